@@ -1,0 +1,49 @@
+# The whole set-up is these two targets: each installs what is missing, then runs.
+SHELL := /bin/bash
+PY    := .venv/bin/python
+DEBS  := mesa-vulkan-drivers libvulkan1 glslang-tools vulkan-validationlayers xvfb xdotool \
+         libx11-6 libx11-xcb1 libxcursor1 libxrandr2 libxinerama1 libxi6 libxext6
+STAMP := .venv/.installed
+
+.PHONY: demo test deps debs shaders lint bench clean
+
+demo: deps
+	@$(PY) -m vkengine.demo
+
+test: deps
+	@$(PY) -m pytest $(PYTEST_ARGS)
+
+deps: debs $(STAMP)
+
+# Debian packages: only those missing are installed; the check itself takes milliseconds.
+debs:
+	@missing=$$(for p in $(DEBS); do dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q '^install ok installed' || echo $$p; done); \
+	if [ -n "$$missing" ]; then \
+	  if [ "$$(id -u)" != 0 ]; then \
+	    echo "make: these Debian packages are missing and installing them needs root: $$missing"; \
+	    echo "make: run 'sudo apt-get install $$missing' (or run make as root)"; exit 1; \
+	  fi; \
+	  echo "make: installing Debian packages: $$missing"; \
+	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $$missing >/dev/null || exit 1; \
+	fi
+
+# The virtualenv, with the project installed editable and its test extra; redone only when
+# pyproject.toml changes.
+$(STAMP): pyproject.toml
+	@echo "make: creating .venv and installing the project (editable, with [test])"
+	@test -x $(PY) || python3 -m venv .venv
+	@$(PY) -m pip install -q --upgrade pip >/dev/null
+	@$(PY) -m pip install -q -e '.[test]'
+	@touch $@
+
+shaders: deps
+	@$(PY) shaders/compile.py
+
+lint: deps
+	@.venv/bin/ruff check .
+
+bench: deps
+	@for b in benchmarks/bench_*.py; do echo "== $$b"; $(PY) $$b || exit 1; done
+
+clean:
+	rm -rf .venv out

@@ -1,0 +1,299 @@
+"""Command line: ``generator <shape> ARGS... OUT`` (course syntax), ``generator info FILE``.
+
+Exit status: 0 on success, 2 for usage errors (nothing is written), 1 when a
+file cannot be read or written. Errors are one line on stderr,
+``generator: error: ...``, never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import shlex
+import sys
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+from . import primitives
+from .errors import ModelError, UsageError
+from .mesh import Mesh
+
+PROG = "generator"
+
+
+class _Parser(argparse.ArgumentParser):
+    """ArgumentParser that raises UsageError instead of printing usage and exiting,
+    so main() reports every usage problem the same way (one line, exit 2)."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        raise UsageError(f"{message} (see '{self.prog} --help')")
+
+
+# --- argument conversion: errors name the argument as the help spells it ---------------
+
+
+def _length(name: str, text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not math.isfinite(value) or value <= 0.0:
+        raise UsageError(f"{name} must be a positive number (got {text!r})")
+    return value
+
+
+def _count(name: str, text: str, minimum: int) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        # Accept "10.0", which some scripts produce, but not "10.5".
+        try:
+            f = float(text)
+        except ValueError:
+            f = math.nan
+        if not (math.isfinite(f) and f.is_integer()):
+            raise UsageError(f"{name} must be an integer >= {minimum} (got {text!r})") from None
+        value = int(f)
+    if value < minimum:
+        raise UsageError(f"{name} must be an integer >= {minimum} (got {text!r})")
+    return value
+
+
+def _out(text: str) -> str:
+    ext = os.path.splitext(text)[1].lower()
+    if ext not in (".3d", ".ply", ".obj"):
+        raise UsageError(f"OUT must end in .3d, .ply or .obj (got {text!r})")
+    if os.path.isdir(text):
+        raise UsageError(f"OUT {text!r} is a directory")
+    return text
+
+
+# --- the subcommands -----------------------------------------------------------------------
+
+# name -> (description, [(ARG, kind, help)], builder); kind is "len", a minimum
+# count (int) or "path".
+_Spec = tuple[str, list[tuple[str, object, str]], Callable[..., Mesh]]
+
+SHAPES: dict[str, _Spec] = {
+    "plane": (
+        "A square on the XZ plane, centred at the origin, facing +Y.",
+        [
+            ("LENGTH", "len", "side length (a positive real number)"),
+            ("DIVISIONS", 1, "squares per side (integer >= 1)"),
+        ],
+        primitives.plane,
+    ),
+    "box": (
+        "An axis-aligned cube centred at the origin; each face is a DIVISIONS x DIVISIONS grid.",
+        [
+            ("LENGTH", "len", "edge length (a positive real number)"),
+            ("DIVISIONS", 1, "grid squares per face side (integer >= 1)"),
+        ],
+        primitives.box,
+    ),
+    "sphere": (
+        "A sphere centred at the origin, Y the polar axis, triangle fans at the poles.",
+        [
+            ("RADIUS", "len", "radius (a positive real number)"),
+            ("SLICES", 3, "divisions around the Y axis (integer >= 3)"),
+            ("STACKS", 2, "divisions from the bottom pole to the top pole (integer >= 2)"),
+        ],
+        primitives.sphere,
+    ),
+    "cone": (
+        "A cone with its base on y = 0 and its apex at y = HEIGHT.",
+        [
+            ("RADIUS", "len", "base radius (a positive real number)"),
+            ("HEIGHT", "len", "height along +Y (a positive real number)"),
+            ("SLICES", 3, "divisions around the Y axis (integer >= 3)"),
+            ("STACKS", 1, "divisions of the side from base to apex (integer >= 1)"),
+        ],
+        primitives.cone,
+    ),
+    "patch": (
+        "Bicubic Bezier patches read from a course .patch file (e.g. the Utah teapot); "
+        "each patch becomes a (T+1) x (T+1) grid of vertices.",
+        [
+            (
+                "PATCHFILE",
+                "path",
+                "the .patch file (patch count, 16 indices per patch, "
+                "point count, one 'x, y, z' per point)",
+            ),
+            ("TESSELLATION", 1, "divisions per patch side, T (integer >= 1)"),
+        ],
+        lambda path, t: _patch(path, t),
+    ),
+    "cylinder": (
+        "A cylinder with its bottom cap on y = 0 and its top cap on y = HEIGHT.",
+        [
+            ("RADIUS", "len", "radius (a positive real number)"),
+            ("HEIGHT", "len", "height along +Y (a positive real number)"),
+            ("SLICES", 3, "divisions around the Y axis (integer >= 3)"),
+            ("STACKS", 1, "divisions of the side from bottom to top (integer >= 1)"),
+        ],
+        primitives.cylinder,
+    ),
+    "torus": (
+        "A torus around the Y axis, centred at the origin.",
+        [
+            ("MAJOR_RADIUS", "len", "distance from the centre to the tube's centre line"),
+            ("MINOR_RADIUS", "len", "radius of the tube (smaller than MAJOR_RADIUS)"),
+            ("SLICES", 3, "divisions around the Y axis (integer >= 3)"),
+            ("STACKS", 3, "divisions around the tube (integer >= 3)"),
+        ],
+        primitives.torus,
+    ),
+    "ring": (
+        "A flat annulus in the XZ plane, visible from both sides (for planetary rings); "
+        "texture s runs from the inner edge (0) to the outer edge (1), t around.",
+        [
+            ("INNER_RADIUS", "len", "inner radius (a positive real number)"),
+            ("OUTER_RADIUS", "len", "outer radius (greater than INNER_RADIUS)"),
+            ("SLICES", 3, "divisions around the Y axis (integer >= 3)"),
+        ],
+        primitives.ring,
+    ),
+}
+
+
+def _patch(path: str, tessellation: int) -> Mesh:
+    from .patch import patch  # only the patch command needs it
+
+    return patch(path, tessellation)
+
+
+_EPILOG = """\
+OUT ending in .3d or .ply writes the model format (PLY 1.0, binary little
+endian unless --ascii); .obj writes Wavefront OBJ. Files are replaced
+atomically. 'generator info FILE' describes a model. Exit status: 0 ok,
+2 usage error (nothing written), 1 file error."""
+
+
+def _build_parser() -> _Parser:
+    parser = _Parser(
+        prog=PROG,
+        description="Generate the course's models (.3d PLY or .obj) and inspect them.",
+        epilog=_EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    for name, (description, args, _) in SHAPES.items():
+        p = sub.add_parser(
+            name,
+            help=description.split(";")[0],
+            description=description,
+            epilog=_EPILOG,
+            formatter_class=argparse.RawDescriptionHelpFormatter,
+        )
+        for arg, _kind, text in args:
+            p.add_argument(arg, help=text)
+        p.add_argument("OUT", help="output file: .3d or .ply (model format) or .obj")
+        p.add_argument("--ascii", action="store_true", help="write PLY as text instead of binary")
+    info = sub.add_parser(
+        "info",
+        help="print vertex/triangle counts, bounds and attribute ranges of a model",
+        description="Print vertex and triangle counts, bounds and attribute ranges of a "
+        ".3d/.ply model.",
+    )
+    info.add_argument("FILE", help="a .3d or .ply model file")
+    return parser
+
+
+def _info(path: str) -> str:
+    from .ply import read_ply
+
+    mesh = read_ply(path)
+    comments = []
+    try:
+        with open(path, "rb") as f:
+            head = f.read(4096)
+        for line in head.split(b"end_header")[0].decode("ascii", "replace").splitlines():
+            if line.startswith(("format ", "comment ")):
+                comments.append(line.strip())
+    except OSError:  # read_ply just succeeded; a race here only loses the comments
+        pass
+
+    def rng(a: np.ndarray) -> str:
+        if a.size == 0:
+            return "(none)"
+        lo, hi = a.min(axis=0), a.max(axis=0)
+        return (
+            "min ("
+            + ", ".join(f"{x:.6g}" for x in lo)
+            + ")  max ("
+            + ", ".join(f"{x:.6g}" for x in hi)
+            + ")"
+        )
+
+    lengths = np.linalg.norm(mesh.normals, axis=1)
+    out = [f"{path}:"] + [f"  {c}" for c in comments]
+    out += [
+        f"  vertices:  {mesh.vertex_count}",
+        f"  triangles: {mesh.triangle_count}",
+        f"  bounds:    {rng(mesh.positions)}",
+        f"  normals:   {rng(mesh.normals)}",
+        "  |normal|:  "
+        + (f"{lengths.min():.6g} .. {lengths.max():.6g}" if lengths.size else "(none)"),
+        f"  s, t:      {rng(mesh.uvs)}",
+    ]
+    if mesh.triangle_count:
+        used = np.unique(mesh.indices).size
+        out.append(f"  used vertices: {used} of {mesh.vertex_count}")
+    return "\n".join(out)
+
+
+def _run(argv: list[str]) -> int:
+    parser = _build_parser()
+    if not argv:
+        raise UsageError(
+            f"a command is required: {', '.join([*SHAPES, 'info'])} (see '{PROG} --help')"
+        )
+    ns = parser.parse_args(argv)
+    if ns.command == "info":
+        print(_info(ns.FILE))
+        return 0
+    _description, args, build = SHAPES[ns.command]
+    values: list[object] = []
+    for arg, kind, _ in args:
+        text = getattr(ns, arg)
+        if kind == "len":
+            values.append(_length(arg, text))
+        elif kind == "path":
+            values.append(text)
+        else:
+            values.append(_count(arg, text, int(kind)))  # type: ignore[call-overload]
+    out = _out(ns.OUT)
+    mesh = build(*values)
+
+    from . import write_model
+
+    write_model(out, mesh, comment=f"{PROG} {shlex.join(argv)}", ascii=ns.ascii)
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line with ``argv`` (default sys.argv[1:]); return the exit status."""
+    args = list(sys.argv[1:] if argv is None else argv)
+    try:
+        return _run(args)
+    except UsageError as exc:
+        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        return 2
+    except ModelError as exc:
+        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        return 1
+    except OSError as exc:
+        where = f" {exc.filename!r}" if exc.filename else ""
+        print(f"{PROG}: error: cannot write{where}: {exc.strerror or exc}", file=sys.stderr)
+        return 1
+    except MemoryError:
+        print(f"{PROG}: error: out of memory; use fewer divisions", file=sys.stderr)
+        return 1
+    except SystemExit as exc:  # --help / --version from argparse
+        return int(exc.code or 0) if not isinstance(exc.code, str) else 2
+    except KeyboardInterrupt:
+        print(f"{PROG}: error: interrupted", file=sys.stderr)
+        return 130

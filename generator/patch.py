@@ -1,0 +1,205 @@
+"""Bezier patch files (the course's .patch format) and their tessellation.
+
+File format (text)::
+
+    P                       number of patches
+    i0, i1, ..., i15        P lines: 16 control point indices per patch (row-major 4x4)
+    K                       number of control points
+    x, y, z                 K lines: one control point each
+
+Patch control point ``4*i + j`` is P_ij; the surface is
+``p(u, v) = sum_ij B_i(u) B_j(v) P_ij`` with the cubic Bernstein basis, i.e. the
+course's ``U M P M^T V^T`` with u along i and v along j.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+from ._grid import check_count, check_vertex_budget, grid_triangles
+from .errors import ModelError
+from .mesh import Mesh
+
+#: Offsets tried, in order, when the tangents cross to zero at a vertex (a
+#: patch edge collapsed to a point, as at the teapot's lid knob and bottom):
+#: the normal is taken a little way inside the patch, where it is defined and
+#: (to within the offset) equal to the limit normal at the degenerate point.
+_DEGENERATE_OFFSETS = (1e-4, 1e-3, 1e-2, 1e-1)
+
+
+def read_patch_file(path: str | os.PathLike[str]) -> np.ndarray:
+    """Parse a .patch file into control points, (P, 4, 4, 3) float64 (P patches, P_ij xyz).
+
+    Raises ModelError("path:line: what is wrong") for malformed content and
+    ModelError("path: ...") when the file cannot be read.
+    """
+    name = os.fspath(path)
+    try:
+        text = Path(name).read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+        raise ModelError(f"{name}: cannot read patch file: {reason}") from None
+    # Keep the real line numbers while skipping blank lines.
+    lines = [(no, ln.strip()) for no, ln in enumerate(text.splitlines(), 1) if ln.strip()]
+    pos = 0
+    last_line = len(text.splitlines())
+
+    def take(what: str) -> tuple[int, str]:
+        nonlocal pos
+        if pos >= len(lines):
+            raise ModelError(f"{name}:{last_line + 1}: unexpected end of file, expected {what}")
+        item = lines[pos]
+        pos += 1
+        return item
+
+    def count(what: str) -> int:
+        no, ln = take(what)
+        try:
+            value = int(ln)
+        except ValueError:
+            raise ModelError(f"{name}:{no}: expected {what}, got {ln!r}") from None
+        if value < 1:
+            raise ModelError(f"{name}:{no}: {what} must be at least 1, got {value}")
+        return value
+
+    n_patches = count("the number of patches")
+    patches = np.empty((n_patches, 16), dtype=np.int64)
+    for p in range(n_patches):
+        no, ln = take(f"patch {p + 1} of {n_patches} (16 indices)")
+        fields = [f.strip() for f in ln.split(",")]
+        if len(fields) != 16:
+            raise ModelError(
+                f"{name}:{no}: a patch needs 16 control point indices, got {len(fields)}"
+            )
+        try:
+            patches[p] = [int(f) for f in fields]
+        except ValueError:
+            raise ModelError(f"{name}:{no}: control point indices must be integers") from None
+        if (patches[p] < 0).any():
+            raise ModelError(f"{name}:{no}: negative control point index")
+    n_points_line = lines[pos][0] if pos < len(lines) else last_line + 1
+    n_points = count("the number of control points")
+    points = np.empty((n_points, 3), dtype=np.float64)
+    for k in range(n_points):
+        no, ln = take(f"control point {k + 1} of {n_points} (x, y, z)")
+        fields = ln.split(",")
+        if len(fields) != 3:
+            raise ModelError(f"{name}:{no}: a control point needs 3 coordinates, got {len(fields)}")
+        try:
+            points[k] = [float(f) for f in fields]
+        except ValueError:
+            raise ModelError(f"{name}:{no}: coordinates must be numbers, got {ln!r}") from None
+        if not np.isfinite(points[k]).all():
+            raise ModelError(f"{name}:{no}: coordinates must be finite, got {ln!r}")
+    if pos < len(lines):
+        no, _ = lines[pos]
+        raise ModelError(f"{name}:{no}: unexpected data after the last control point")
+    worst = int(patches.max())
+    if worst >= n_points:
+        row = int(np.argwhere(patches >= n_points)[0, 0])
+        raise ModelError(
+            f"{name}:{lines[1 + row][0]}: control point index {worst} out of range "
+            f"(the file has {n_points} points, declared on line {n_points_line})"
+        )
+    return points[patches].reshape(n_patches, 4, 4, 3)
+
+
+def _bernstein(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Cubic Bernstein basis and its derivative at parameters t (n,): two (n, 4) float64."""
+    s = 1.0 - t
+    basis = np.stack([s**3, 3 * t * s**2, 3 * t**2 * s, t**3], axis=1)
+    deriv = np.stack([-3 * s**2, 3 * s * (1 - 3 * t), 3 * t * (2 - 3 * t), 3 * t**2], axis=1)
+    return basis, deriv
+
+
+def _tangent_cross(control: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """dp/dv x dp/du at pointwise parameters: control (K,4,4,3), u, v (K,) -> (K, 3)."""
+    bu, du = _bernstein(u)
+    bv, dv = _bernstein(v)
+    tu = np.einsum("ki,kj,kijc->kc", du, bv, control)
+    tv = np.einsum("ki,kj,kijc->kc", bu, dv, control)
+    return np.cross(tv, tu)
+
+
+def bezier_patches(control: np.ndarray, tessellation: int) -> Mesh:
+    """Tessellate bicubic Bezier patches, all at once.
+
+    Args:
+        control: (P, 4, 4, 3) control points, as returned by read_patch_file.
+        tessellation: T >= 1 divisions per patch side.
+
+    Returns a Mesh with P*(T+1)^2 vertices and 2*P*T^2 triangles; each patch has
+    its own grid (vertices are not merged across patches). Vertex (u, v) has
+    texture (1-u, 1-v) and normal normalise(dp/dv x dp/du) (the course's
+    tangentV x tangentU, outward for the teapot); where that cross product
+    vanishes the normal is taken slightly inside the patch, so it is never
+    NaN or zero. Triangles are counter-clockwise seen from the normal side.
+    """
+    t = check_count("TESSELLATION", tessellation, 1)
+    control = np.asarray(control, dtype=np.float64)
+    if control.ndim != 4 or control.shape[1:] != (4, 4, 3):
+        raise ValueError(f"control points must have shape (P, 4, 4, 3), got {control.shape}")
+    n_patches = control.shape[0]
+    g = t + 1
+    check_vertex_budget(n_patches * g * g)
+
+    params = np.linspace(0.0, 1.0, g)
+    basis, deriv = _bernstein(params)
+    # (P, T+1, T+1, 3): axis 1 is u (along control index i), axis 2 is v.
+    pos = np.einsum("ai,bj,pijc->pabc", basis, basis, control, optimize=True)
+    tan_u = np.einsum("ai,bj,pijc->pabc", deriv, basis, control, optimize=True)
+    tan_v = np.einsum("ai,bj,pijc->pabc", basis, deriv, control, optimize=True)
+    nrm = np.cross(tan_v, tan_u).reshape(-1, 3)
+
+    # A cross product this small relative to the patch's size squared means a
+    # vanishing tangent (degenerate edge), not a genuinely tiny patch.
+    extent = np.ptp(control.reshape(n_patches, -1, 3), axis=1).max(axis=1)
+    scale = np.repeat(np.maximum(extent, 1e-30) ** 2, g * g)
+    length = np.linalg.norm(nrm, axis=1)
+    bad = np.flatnonzero(length <= 1e-10 * scale)
+    uu = np.broadcast_to(params[None, :, None], (n_patches, g, g)).reshape(-1)
+    vv = np.broadcast_to(params[None, None, :], (n_patches, g, g)).reshape(-1)
+    for eps in _DEGENERATE_OFFSETS:
+        if bad.size == 0:
+            break
+        # Step toward the patch centre in both parameters.
+        u = uu[bad] + eps * np.sign(0.5 - uu[bad])
+        v = vv[bad] + eps * np.sign(0.5 - vv[bad])
+        fixed = _tangent_cross(control[bad // (g * g)], u, v)
+        nrm[bad] = fixed
+        length[bad] = np.linalg.norm(fixed, axis=1)
+        bad = bad[length[bad] <= 1e-10 * scale[bad]]
+    if bad.size:
+        # Only a patch collapsed to a line or point gets here; any unit vector
+        # is as right as another, and it keeps the normals finite.
+        nrm[bad] = (0.0, 1.0, 0.0)
+        length[bad] = 1.0
+    nrm /= length[:, None]
+
+    uv = np.empty((g, g, 2))
+    uv[:, :, 0] = 1.0 - params[:, None]
+    uv[:, :, 1] = 1.0 - params[None, :]
+    uvs = np.broadcast_to(uv[None], (n_patches, g, g, 2)).reshape(-1, 2)
+
+    # Grid columns follow v and rows follow u, so the template's winding faces
+    # d/dv x d/du, the same side as the normal.
+    local = grid_triangles(t, t, g)
+    offsets = (np.arange(n_patches, dtype=np.uint32) * np.uint32(g * g))[:, None, None]
+    indices = (local[None, :, :] + offsets).reshape(-1, 3)
+    return Mesh(
+        positions=pos.reshape(-1, 3).astype(np.float32),
+        normals=nrm.astype(np.float32),
+        uvs=uvs.astype(np.float32),
+        indices=indices,
+    )
+
+
+def patch(source: str | os.PathLike[str] | np.ndarray, tessellation: int) -> Mesh:
+    """Tessellate a patch file (path) or already parsed control points (P, 4, 4, 3)."""
+    if isinstance(source, np.ndarray):
+        return bezier_patches(source, tessellation)
+    check_count("TESSELLATION", tessellation, 1)
+    return bezier_patches(read_patch_file(source), tessellation)

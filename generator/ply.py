@@ -1,0 +1,368 @@
+"""The .3d model format: PLY 1.0 with x y z nx ny nz s t floats and triangle faces.
+
+Layout written (binary_little_endian by default, ascii on request)::
+
+    ply
+    format binary_little_endian 1.0
+    comment generator sphere 1 10 10 sphere.3d
+    element vertex N
+    property float x ... property float t      (x y z nx ny nz s t, in that order)
+    element face M
+    property list uchar uint vertex_indices
+    end_header
+
+followed by N records of 8 float32 and M records of (uchar 3, 3 x uint32).
+The reader accepts any PLY 1.0 file with a vertex element holding scalar x, y,
+z (normals nx ny nz and texture s t / u v / texture_u texture_v optional,
+zero when absent) and a face element holding one list of triangle indices, in
+either encoding; everything else is reported as ModelError("path: ...").
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+from ._atomic import atomic_writer
+from .errors import ModelError
+from .mesh import Mesh
+
+VERTEX_PROPERTIES = ("x", "y", "z", "nx", "ny", "nz", "s", "t")
+
+#: PLY scalar type names -> numpy type codes (endianness added per file).
+_PLY_TYPES = {
+    "char": "i1", "int8": "i1", "uchar": "u1", "uint8": "u1",
+    "short": "i2", "int16": "i2", "ushort": "u2", "uint16": "u2",
+    "int": "i4", "int32": "i4", "uint": "u4", "uint32": "u4",
+    "float": "f4", "float32": "f4", "double": "f8", "float64": "f8",
+}  # fmt: skip
+
+#: Packed (unaligned) binary face record: 1 uchar count + 3 uint32 = 13 bytes.
+FACE_DTYPE = np.dtype([("n", "u1"), ("i", "<u4", (3,))])
+
+#: Header reading: chunk size and the most we look through for end_header.
+_HEAD_CHUNK = 65536
+_MAX_HEADER = 1 << 20
+
+_UV_NAMES = (("s", "t"), ("u", "v"), ("texture_u", "texture_v"), ("texture_s", "texture_t"))
+
+
+def _header(mesh: Mesh, comment: str, ascii: bool) -> bytes:
+    lines = ["ply", f"format {'ascii' if ascii else 'binary_little_endian'} 1.0"]
+    if comment:
+        # A newline would end the comment and corrupt the header.
+        lines.append("comment " + " ".join(comment.split()))
+    lines.append(f"element vertex {mesh.vertex_count}")
+    lines += [f"property float {p}" for p in VERTEX_PROPERTIES]
+    lines.append(f"element face {mesh.triangle_count}")
+    lines.append("property list uchar uint vertex_indices")
+    lines.append("end_header")
+    return ("\n".join(lines) + "\n").encode("ascii", "replace")
+
+
+def _write_rows(f: object, fmt: str, rows: np.ndarray, chunk: int = 65536) -> None:
+    """Write rows with a printf format per row, a chunk at a time (bounded memory)."""
+    for start in range(0, rows.shape[0], chunk):
+        block = rows[start : start + chunk]
+        f.write(((fmt * block.shape[0]) % tuple(block.ravel().tolist())).encode("ascii"))  # type: ignore[attr-defined]
+
+
+def write_ply(
+    path: str | os.PathLike[str], mesh: Mesh, comment: str = "", ascii: bool = False
+) -> None:
+    """Write ``mesh`` as a PLY/.3d file, atomically (a failure leaves ``path`` untouched).
+
+    ``comment`` becomes one ``comment`` header line (the generator passes
+    ``"generator <command line>"``). ``ascii`` selects the text encoding;
+    floats are written with 9 significant digits, which round-trips float32.
+    """
+    header = _header(mesh, comment, ascii)
+    with atomic_writer(path) as f:
+        f.write(header)
+        if ascii:
+            _write_rows(f, "%.9g " * 7 + "%.9g\n", mesh.interleaved())
+            _write_rows(f, "3 %d %d %d\n", mesh.indices)
+        else:
+            # One contiguous write per element: the vertex block is already the
+            # file's record layout; faces go through the packed 13-byte dtype.
+            f.write(mesh.interleaved().astype("<f4", copy=False).data)
+            faces = np.empty(mesh.triangle_count, dtype=FACE_DTYPE)
+            faces["n"] = 3
+            faces["i"] = mesh.indices
+            f.write(faces.data)
+
+
+class _Header:
+    """The parsed header: format, element list and where the body starts."""
+
+    def __init__(self, fmt: str, elements: list[tuple[str, int, list[tuple[str, ...]]]], body: int):
+        self.fmt = fmt
+        self.elements = elements
+        self.body = body
+
+
+def _parse_header(name: str, data: bytes) -> _Header:
+    if not data.startswith(b"ply"):
+        raise ModelError(f"{name}: not a PLY/.3d file (bad magic, expected 'ply')")
+    end = data.find(b"end_header")
+    if end < 0:
+        raise ModelError(f"{name}: header has no end_header line (truncated or not PLY)")
+    nl = data.find(b"\n", end)
+    if nl < 0:
+        raise ModelError(f"{name}: truncated after end_header")
+    try:
+        text = data[:end].decode("ascii")
+    except UnicodeDecodeError:
+        raise ModelError(f"{name}: header is not ASCII text") from None
+    if data[end:nl].strip() != b"end_header":
+        raise ModelError(f"{name}: malformed end_header line")
+    lines = text.replace("\r\n", "\n").split("\n")
+    if lines[0].strip() != "ply":
+        raise ModelError(f"{name}: not a PLY/.3d file (bad magic, expected 'ply')")
+    fmt = ""
+    elements: list[tuple[str, int, list[tuple[str, ...]]]] = []
+    for no, raw in enumerate(lines[1:], 2):
+        words = raw.split()
+        if not words or words[0] in ("comment", "obj_info"):
+            continue
+        key = words[0]
+        if key == "format":
+            if fmt or len(words) != 3 or words[2] != "1.0":
+                raise ModelError(f"{name}: header line {no}: bad format line {raw.strip()!r}")
+            if words[1] not in ("ascii", "binary_little_endian", "binary_big_endian"):
+                raise ModelError(f"{name}: header line {no}: unknown format {words[1]!r}")
+            fmt = words[1]
+        elif key == "element":
+            if not fmt:
+                raise ModelError(f"{name}: header line {no}: element before the format line")
+            if len(words) != 3 or not words[2].isdigit():
+                raise ModelError(f"{name}: header line {no}: bad element line {raw.strip()!r}")
+            elements.append((words[1], int(words[2]), []))
+        elif key == "property":
+            if not elements:
+                raise ModelError(f"{name}: header line {no}: property before any element")
+            props = elements[-1][2]
+            if len(words) == 3 and words[1] in _PLY_TYPES:
+                props.append(("scalar", _PLY_TYPES[words[1]], words[2]))
+            elif (
+                len(words) == 5
+                and words[1] == "list"
+                and words[2] in _PLY_TYPES
+                and words[3] in _PLY_TYPES
+            ):
+                props.append(("list", _PLY_TYPES[words[2]], _PLY_TYPES[words[3]], words[4]))
+            else:
+                raise ModelError(f"{name}: header line {no}: bad property line {raw.strip()!r}")
+        else:
+            raise ModelError(f"{name}: header line {no}: unexpected {raw.strip()!r}")
+    if not fmt:
+        raise ModelError(f"{name}: header has no format line")
+    return _Header(fmt, elements, nl + 1)
+
+
+def _layout(name: str, header: _Header) -> tuple[int, list[tuple[str, str]], int, tuple[str, str]]:
+    """Check the element structure; return (N, vertex props, M, (count type, index type))."""
+    names = [e[0] for e in header.elements]
+    if names != ["vertex", "face"]:
+        raise ModelError(
+            f"{name}: expected elements 'vertex' then 'face', found {', '.join(names) or 'none'}"
+        )
+    (_, n, vprops), (_, m, fprops) = header.elements
+    if any(p[0] != "scalar" for p in vprops):
+        raise ModelError(f"{name}: vertex element has a list property")
+    vnames = [p[2] for p in vprops]
+    if len(set(vnames)) != len(vnames):
+        raise ModelError(f"{name}: vertex element repeats a property")
+    missing = [c for c in ("x", "y", "z") if c not in vnames]
+    if missing:
+        raise ModelError(f"{name}: vertex element lacks property {missing[0]}")
+    if (
+        len(fprops) != 1
+        or fprops[0][0] != "list"
+        or fprops[0][3]
+        not in (
+            "vertex_indices",
+            "vertex_index",
+        )
+    ):
+        raise ModelError(f"{name}: face element must have exactly one list property vertex_indices")
+    if fprops[0][2][0] == "f":
+        raise ModelError(f"{name}: face indices must be integers")
+    return n, [(p[2], p[1]) for p in vprops], m, (fprops[0][1], fprops[0][2])
+
+
+def _to_mesh(name: str, columns: dict[str, np.ndarray], n: int, idx: np.ndarray) -> Mesh:
+    """Assemble and validate the Mesh from named vertex columns and (M, 3) indices."""
+
+    def stack(*keys: str) -> np.ndarray:
+        return np.stack([np.asarray(columns[k], dtype=np.float32) for k in keys], axis=1)
+
+    pos = stack("x", "y", "z")
+    nrm = stack("nx", "ny", "nz") if all(k in columns for k in ("nx", "ny", "nz")) else None
+    uv = None
+    for pair in _UV_NAMES:
+        if all(k in columns for k in pair):
+            uv = stack(*pair)
+            break
+    return _checked(
+        name,
+        pos,
+        nrm if nrm is not None else np.zeros((n, 3), np.float32),
+        uv if uv is not None else np.zeros((n, 2), np.float32),
+        idx,
+        n,
+    )
+
+
+def _checked(
+    name: str,
+    pos: np.ndarray,
+    nrm: np.ndarray,
+    uv: np.ndarray,
+    idx: np.ndarray,
+    n: int,
+    known_finite: bool = False,
+) -> Mesh:
+    for label, arr in (("position", pos), ("normal", nrm), ("texture coordinate", uv)):
+        if known_finite:
+            break
+        finite = np.isfinite(arr)
+        if not finite.all():
+            bad = int(np.argwhere(~finite)[0, 0])
+            raise ModelError(f"{name}: vertex {bad} has a non-finite {label} (NaN or inf)")
+    if idx.size:
+        if idx.dtype.kind == "i" and idx.min() < 0:
+            face = int(np.argwhere(idx < 0)[0, 0])
+            raise ModelError(f"{name}: face {face} has a negative vertex index")
+        top = int(idx.max())
+        if top >= n:
+            face = int(np.argwhere(idx >= n)[0, 0])
+            raise ModelError(
+                f"{name}: face {face} refers to vertex {top}, out of range (the file has {n})"
+            )
+    return Mesh(positions=pos, normals=nrm, uvs=uv, indices=idx)
+
+
+def _read_binary(name: str, data: np.ndarray, header: _Header) -> Mesh:
+    """Decode the binary body; ``data`` holds the bytes after the header (uint8 array)."""
+    n, vprops, m, (count_t, index_t) = _layout(name, header)
+    end = "<" if header.fmt == "binary_little_endian" else ">"
+    vdtype = np.dtype([(p, end + t) for p, t in vprops])
+    fdtype = np.dtype([("n", end + count_t), ("i", end + index_t, (3,))])
+    start = 0
+    fstart = start + n * vdtype.itemsize
+    expected = fstart + m * fdtype.itemsize
+    if len(data) < fstart:
+        raise ModelError(
+            f"{name}: truncated: {n} vertices need {n * vdtype.itemsize} bytes, "
+            f"the file has {len(data) - start}"
+        )
+    # A face with another vertex count shifts all later records: look at the
+    # counts first so that case is named rather than reported as truncation.
+    avail = min(m, (len(data) - fstart) // fdtype.itemsize)
+    faces = np.frombuffer(data, dtype=fdtype, count=avail, offset=fstart)
+    if avail and (faces["n"] != 3).any():
+        bad = int(np.argmax(faces["n"] != 3))
+        raise ModelError(
+            f"{name}: face {bad} has {int(faces['n'][bad])} vertices; only triangles are supported"
+        )
+    if len(data) < expected:
+        raise ModelError(
+            f"{name}: truncated: {m} faces need {m * fdtype.itemsize} bytes, "
+            f"the file has {len(data) - fstart}"
+        )
+    if len(data) > expected:
+        raise ModelError(f"{name}: {len(data) - expected} unexpected bytes after the last face")
+    # One copy out of the packed records; astype is a no-op for our own uint32.
+    idx = np.ascontiguousarray(faces["i"]).astype(
+        np.uint32 if index_t[0] == "u" else np.int64, copy=False
+    )
+    if [p for p, _ in vprops] == list(VERTEX_PROPERTIES) and all(t == "f4" for _, t in vprops):
+        # Fast path, our own layout: one (N, 8) float32 view, checked for finiteness in
+        # one contiguous pass (the per-attribute search only runs to name a failure).
+        v = np.frombuffer(data, dtype=end + "f4", count=n * 8, offset=start).reshape(n, 8)
+        ok = bool(np.isfinite(v).all())
+        return _checked(name, v[:, 0:3], v[:, 3:6], v[:, 6:8], idx, n, known_finite=ok)
+    verts = np.frombuffer(data, dtype=vdtype, count=n, offset=start)
+    return _to_mesh(name, {p: verts[p] for p, _ in vprops}, n, idx)
+
+
+def _read_ascii(name: str, data: bytes, header: _Header) -> Mesh:
+    n, vprops, m, _ = _layout(name, header)
+    body = data[header.body :].replace(b"\r\n", b"\n").split(b"\n")
+    if len(body) < n + m or (m and not body[n + m - 1].strip()):
+        raise ModelError(f"{name}: truncated: expected {n} vertex lines and {m} face lines")
+    k = len(vprops)
+    try:
+        vtok = b" ".join(body[:n]).split()
+        if len(vtok) != n * k:
+            raise ValueError
+        verts = np.array(vtok, dtype=np.float64).reshape(n, k)
+    except ValueError:
+        for no, line in enumerate(body[:n]):
+            try:
+                ok = len([float(x) for x in line.split()]) == k
+            except ValueError:
+                ok = False
+            if not ok:
+                raise ModelError(
+                    f"{name}: vertex {no}: expected {k} numbers, "
+                    f"got {line.decode(errors='replace')!r}"
+                ) from None
+        raise ModelError(f"{name}: malformed vertex data") from None
+    faces_txt = body[n : n + m]
+    try:
+        ftok = b" ".join(faces_txt).split()
+        if len(ftok) != 4 * m:
+            raise ValueError
+        faces = np.array(ftok, dtype=np.int64).reshape(m, 4)
+        if (faces[:, 0] != 3).any():
+            raise ValueError
+    except ValueError:
+        for no, line in enumerate(faces_txt):
+            words = line.split()
+            if not words or not all(w.lstrip(b"-").isdigit() for w in words):
+                raise ModelError(f"{name}: face {no}: malformed face line") from None
+            if int(words[0]) != 3 or len(words) != 4:
+                raise ModelError(
+                    f"{name}: face {no} has {words[0].decode()} vertices; only triangles are "
+                    "supported"
+                ) from None
+        raise ModelError(f"{name}: malformed face data") from None
+    if any(line.strip() for line in body[n + m :]):
+        raise ModelError(f"{name}: unexpected data after the last face")
+    return _to_mesh(name, {p: verts[:, c] for c, (p, _) in enumerate(vprops)}, n, faces[:, 1:])
+
+
+def read_ply(path: str | os.PathLike[str]) -> Mesh:
+    """Read a PLY/.3d model (ascii or binary) into a validated Mesh.
+
+    Checks the header (magic, format, element and property lines), the record
+    counts against the data, that all faces are triangles, that every index
+    is < N and that all values are finite. Any problem raises
+    ModelError("path: what is wrong") with a one-line message.
+    """
+    name = os.fspath(path)
+    try:
+        with open(name, "rb") as f:
+            head = f.read(_HEAD_CHUNK)
+            # Headers are small, but comments can make one longer than a chunk.
+            while b"end_header" not in head and len(head) < _MAX_HEADER:
+                more = f.read(_HEAD_CHUNK)
+                if not more:
+                    break
+                head += more
+            header = _parse_header(name, head)
+            if header.fmt == "ascii":
+                return _read_ascii(name, head + f.read(), header)
+            # Read the body straight into a numpy buffer: one copy, no bytes object
+            # (whose fresh pages cost as much again as the read itself).
+            size = os.fstat(f.fileno()).st_size - header.body
+            f.seek(header.body)
+            body = np.empty(max(size, 0), dtype=np.uint8)
+            if f.readinto(body) != body.size:
+                raise ModelError(f"{name}: file changed size while being read")
+    except OSError as exc:
+        raise ModelError(f"{name}: cannot read: {exc.strerror or exc}") from None
+    return _read_binary(name, body, header)

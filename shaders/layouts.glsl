@@ -1,0 +1,36 @@
+// GPU data layouts shared by every shader. Each struct has a numpy twin in
+// vkengine/render/layouts.py with the same size (asserted there); keep them in step.
+
+struct DrawData {            // one per model instance, 144 bytes
+    mat4 world;              // model -> world
+    mat4 normal;             // inverse-transpose of world's 3x3, padded to mat4
+    uint material;           // index into materials[]
+    uint pad0, pad1, pad2;
+};
+
+struct Material {            // 80 bytes
+    vec4 diffuse;            // rgb 0..1, a = alpha
+    vec4 ambient;
+    vec4 specular;
+    vec4 emissive;
+    float shininess;         // 0..128
+    float pad0, pad1, pad2;
+};
+
+struct Light {               // 32 bytes, eye space
+    vec4 position;           // w = 0: directional (xyz towards the light); w = 1: positional
+    vec4 direction;          // spot direction; w = cos(cutoff), or -2 for no cutoff
+};
+
+layout(std140, set = 0, binding = 0) uniform FrameUniforms {
+    mat4 view;
+    mat4 proj;
+    vec4 global_ambient;
+    uint light_count;
+    float point_size;
+    uint fpad0, fpad1;
+} frame;
+
+layout(std430, set = 0, binding = 1) readonly buffer DrawBuffer { DrawData draws[]; };
+layout(std430, set = 0, binding = 2) readonly buffer MaterialBuffer { Material materials[]; };
+layout(std430, set = 0, binding = 3) readonly buffer LightBuffer { Light lights[]; };

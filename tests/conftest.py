@@ -1,0 +1,137 @@
+"""Test infrastructure shared by every test module.
+
+* Every Vulkan object a test creates lives under ``VK_LAYER_KHRONOS_validation`` with a
+  debug-utils messenger (``VKENGINE_VALIDATION=1`` is set for this process and for every
+  subprocess it starts). Any warning or error the layer reports fails the test that was
+  running, with the message printed; engine subprocesses exit 3 when the layer spoke.
+* ``xdisplay`` starts a private Xvfb on a free display and stops it by its PID.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+
+os.environ["VKENGINE_VALIDATION"] = "1"
+
+ROOT = Path(__file__).resolve().parents[1]
+REFERENCE = ROOT.parent / "shared" / "reference"
+ARTIFACTS = ROOT / "tests" / "_artifacts"
+
+
+def _log():
+    # Imported lazily: CPU-only test modules must not need the Vulkan loader.
+    if "vkengine.gpu.context" not in sys.modules:
+        return None
+    return sys.modules["vkengine.gpu.context"].validation_log
+
+
+def _check_validation(phase: str) -> None:
+    log = _log()
+    if log is None or not log.messages:
+        return
+    messages = list(log.messages)
+    log.clear()
+    text = "\n".join(f"  - {m}" for m in messages)
+    raise AssertionError(f"Vulkan validation layer reported {len(messages)} message(s) "
+                         f"during {phase}:\n{text}")
+
+
+@pytest.hookimpl(wrapper=True)
+def pytest_runtest_setup(item: pytest.Item) -> Iterator[None]:
+    log = _log()
+    if log is not None:
+        log.clear()
+    yield
+    _check_validation("set-up")
+
+
+@pytest.hookimpl(wrapper=True)
+def pytest_runtest_call(item: pytest.Item) -> Iterator[None]:
+    result = yield
+    _check_validation("the test")
+    return result
+
+
+@pytest.hookimpl(wrapper=True)
+def pytest_runtest_teardown(item: pytest.Item, nextitem: pytest.Item | None) -> Iterator[None]:
+    result = yield
+    _check_validation("tear-down")
+    return result
+
+
+def pytest_report_header(config: pytest.Config) -> list[str]:
+    return ["vulkan: VKENGINE_VALIDATION=1, VK_LAYER_KHRONOS_validation with a debug-utils "
+            "messenger on every Vulkan test; any message fails the test"]
+
+
+def pytest_terminal_summary(terminalreporter, exitstatus, config) -> None:
+    lines = config.stash.get(SMOKE_KEY, [])
+    for line in lines:
+        terminalreporter.write_line(line)
+
+
+SMOKE_KEY = pytest.StashKey[list]()
+
+
+@pytest.fixture
+def report(request: pytest.FixtureRequest):
+    """``report(line)`` prints ``line`` in the run's closing summary."""
+    stash = request.config.stash
+    stash.setdefault(SMOKE_KEY, [])
+    return stash[SMOKE_KEY].append
+
+
+@pytest.fixture
+def gpu():
+    """A validated Vulkan context on the default device, destroyed after the test."""
+    from vkengine.gpu.context import create_context
+
+    ctx, _ = create_context(validation=True)
+    try:
+        yield ctx
+    finally:
+        ctx.destroy()
+
+
+@pytest.fixture(scope="session")
+def xdisplay() -> Iterator[str]:
+    """A private Xvfb server; yields its ``DISPLAY`` string, e.g. ``":5"``."""
+    exe = shutil.which("Xvfb")
+    if exe is None:
+        pytest.fail("Xvfb is not installed (Debian package 'xvfb'); run 'make test'")
+    read_fd, write_fd = os.pipe()
+    proc = subprocess.Popen(
+        [exe, "-displayfd", str(write_fd), "-screen", "0", "2048x1536x24", "-nolisten", "tcp"],
+        pass_fds=(write_fd,), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+    )
+    os.close(write_fd)
+    number = b""
+    deadline = time.monotonic() + 20
+    with os.fdopen(read_fd, "rb") as pipe:
+        while not number.endswith(b"\n") and time.monotonic() < deadline:
+            chunk = pipe.read(1)
+            if not chunk:
+                break
+            number += chunk
+    if not number.strip():
+        proc.kill()
+        pytest.fail("Xvfb did not start")
+    display = f":{int(number)}"
+    try:
+        yield display
+    finally:
+        proc.send_signal(signal.SIGTERM)
+        try:
+            proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()

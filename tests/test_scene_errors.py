@@ -1,0 +1,391 @@
+"""Malformed scenes give one-line ``file:LINE: ...`` errors; oddities give warnings."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from vkengine.errors import EngineError, SceneError
+from vkengine.scene import load_scene
+
+HEAD = """<world>
+    <window width="512" height="512" />
+    <camera>
+        <position x="3" y="2" z="1" />
+        <lookAt x="0" y="0" z="0" />
+        <projection fov="60" near="1" far="1000" />
+    </camera>
+"""
+
+PTS3 = '<point x="1"/>\n<point x="2"/>\n<point x="3" z="1"/>'
+PTS4 = PTS3 + '\n<point y="3"/>'
+
+
+def group(inner: str) -> str:
+    return f"<group>\n{inner}\n<models><model file='m.3d'/></models>\n</group>"
+
+
+def tr(inner: str) -> str:
+    return group(f"<transform>\n{inner}\n</transform>")
+
+
+def world(body: str, head: str = HEAD) -> str:
+    return f"{head}{body}\n</world>\n"
+
+
+# (id, document, text on the offending line, words the message must contain)
+CASES = [
+    ("unclosed", world("<group>\n<models>\n</group>"), "</group>", "syntax error"),
+    ("bad-attr-syntax", world('<group x=1>\n</group>'), "<group x=1>", "syntax error"),
+    ("undefined-entity", world("<group>&nope;\n</group>"), "&nope;", "undefined entity"),
+    ("junk-after-root", HEAD + "</world>\n<world/>\n", "<world/>", "syntax error"),
+    ("root-not-world", "<scene>\n<group/>\n</scene>\n", "<scene>", "expected <world>"),
+    (
+        "light-type",
+        world('<lights>\n<light type="laser" posx="1" posy="1" posz="1"/>\n</lights>'),
+        "laser",
+        'unknown light type "laser"',
+    ),
+    ("light-no-type", world('<lights>\n<light posx="1"/>\n</lights>'), "<light ", '"type"'),
+    (
+        "light-missing-pos",
+        world('<lights>\n<light type="point" posx="1" posy="1"/>\n</lights>'),
+        "<light ",
+        '"posz"',
+    ),
+    (
+        "light-zero-dir",
+        world('<lights>\n<light type="DIRECTIONAL" dirX="0" dirY="0" dirZ="0"/>\n</lights>'),
+        "<light ",
+        "direction is zero",
+    ),
+    (
+        "spot-no-cutoff",
+        world(
+            '<lights>\n<light type="spot" posx="0" posy="0" posz="0" '
+            'dirx="0" diry="-1" dirz="0"/>\n</lights>'
+        ),
+        "<light ",
+        '"cutoff"',
+    ),
+    (
+        "spot-cutoff-range",
+        world(
+            '<lights>\n<light type="spot" posx="0" posy="0" posz="0" '
+            'dirx="0" diry="-1" dirz="0" cutoff="200"/>\n</lights>'
+        ),
+        "<light ",
+        "cutoff 200",
+    ),
+    ("nan-number", world(tr('<translate x="abc" y="0" z="0"/>')), 'x="abc"', "not a number"),
+    ("nan", world(tr('<translate x="nan"/>')), 'x="nan"', "not a finite number"),
+    ("inf", world(tr('<scale x="inf"/>')), 'x="inf"', "not a finite number"),
+    ("overflow", world(tr('<scale y="1e999"/>')), 'y="1e999"', "not a finite number"),
+    ("rotate-no-angle", world(tr('<rotate x="1"/>')), "<rotate", '"angle" or "time"'),
+    ("rotate-zero-axis", world(tr('<rotate angle="30"/>')), "<rotate", "axis"),
+    ("rotate-zero-time", world(tr('<rotate time="0" y="1"/>')), "<rotate", "must be positive"),
+    ("rotate-neg-time", world(tr('<rotate time="-3" y="1"/>')), "<rotate", "must be positive"),
+    (
+        "three-points",
+        world(tr(f'<translate time="10" align="true">\n{PTS3}\n</translate>')),
+        "<translate",
+        "at least 4 <point>s, found 3",
+    ),
+    (
+        "curve-zero-time",
+        world(tr(f'<translate time="0">\n{PTS4}\n</translate>')),
+        "<translate",
+        "must be positive",
+    ),
+    (
+        "curve-bad-align",
+        world(tr(f'<translate time="2" align="maybe">\n{PTS4}\n</translate>')),
+        "<translate",
+        "true or false",
+    ),
+    (
+        "points-without-time",
+        world(tr(f"<translate>\n{PTS4}\n</translate>")),
+        "<translate>",
+        "needs a time",
+    ),
+    (
+        "point-bad-number",
+        world(tr(f'<translate time="2">\n{PTS3}\n<point x="1,5"/>\n</translate>')),
+        'x="1,5"',
+        "not a number",
+    ),
+    ("model-no-file", world("<group>\n<models>\n<model/>\n</models>\n</group>"), "<model/>",
+     '"file"'),
+    ("window-zero", world("", HEAD.replace('width="512"', 'width="0"')), "<window", "width"),
+    ("window-negative", world("", HEAD.replace('height="512"', 'height="-5"')), "<window",
+     "positive integer"),
+    ("window-fraction", world("", HEAD.replace('width="512"', 'width="12.5"')), "<window",
+     "positive integer"),
+    ("near-ge-far", world("", HEAD.replace('far="1000"', 'far="1"')), "<projection",
+     "less than far"),
+    ("near-zero", world("", HEAD.replace('near="1"', 'near="0"')), "<projection",
+     "must be positive"),
+    ("fov-180", world("", HEAD.replace('fov="60"', 'fov="180"')), "<projection", "fov 180"),
+    ("fov-0", world("", HEAD.replace('fov="60"', 'fov="0"')), "<projection", "fov 0"),
+    (
+        "eye-is-target",
+        world("", HEAD.replace('<position x="3" y="2" z="1" />', '<position x="0" y="0" z="0"/>')),
+        "<camera>",
+        "same point",
+    ),
+    (
+        "up-parallel",
+        world("", HEAD.replace('<lookAt x="0" y="0" z="0" />', '<lookAt x="3" y="5" z="1"/>')),
+        "<camera>",
+        "parallel",
+    ),
+    (
+        "color-range",
+        world(
+            "<group>\n<models>\n<model file='m.3d'>\n<color>\n"
+            '<diffuse R="300" G="0" B="0"/>\n</color>\n</model>\n</models>\n</group>'
+        ),
+        "<diffuse",
+        "outside 0..255",
+    ),
+    (
+        "shininess-range",
+        world(
+            "<group>\n<models>\n<model file='m.3d'>\n<color>\n"
+            '<shininess value="129"/>\n</color>\n</model>\n</models>\n</group>'
+        ),
+        "<shininess",
+        "outside 0..128",
+    ),
+    (
+        "attr-twice",
+        world(tr('<translate x="1" X="2"/>')),
+        "<translate",
+        "twice",
+    ),
+    (
+        "doctype",
+        '<?xml version="1.0"?>\n<!DOCTYPE world>\n<world/>\n',
+        "<!DOCTYPE",
+        "DOCTYPE",
+    ),
+]
+
+
+def line_of(text: str, needle: str) -> int:
+    return next(i for i, line in enumerate(text.splitlines(), 1) if needle in line)
+
+
+def expect_error(path: Path, line: int, *words: str, check_files: bool = False) -> str:
+    with pytest.raises(SceneError) as info:
+        load_scene(path, check_files=check_files)
+    message = str(info.value)
+    assert "\n" not in message
+    assert message.startswith(f"{path}:{line}: "), message
+    for w in words:
+        assert w in message, message
+    return message
+
+
+def test_there_are_at_least_twenty_cases() -> None:
+    assert len(CASES) >= 20
+
+
+@pytest.mark.parametrize(("doc", "needle", "words"), [c[1:] for c in CASES],
+                         ids=[c[0] for c in CASES])
+def test_malformed_scene(tmp_path: Path, doc: str, needle: str, words: str) -> None:
+    path = tmp_path / "broken_scene.xml"
+    path.write_text(doc)
+    expect_error(path, line_of(doc, needle), words)
+
+
+def test_scene_error_is_an_engine_error() -> None:
+    assert issubclass(SceneError, EngineError)
+
+
+def test_missing_model_and_texture_files(tmp_path: Path) -> None:
+    doc = world(
+        "<group>\n<models>\n<model file='sub/there.3d'>\n<texture file = 'nope.png'/>\n"
+        "</model>\n<model file='missing.3d'/>\n</models>\n</group>"
+    )
+    path = tmp_path / "s.xml"
+    path.write_text(doc)
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "sub" / "there.3d").write_text("")
+    msg = expect_error(path, line_of(doc, "nope.png"), "texture file not found",
+                       check_files=True)
+    assert str(tmp_path.resolve() / "nope.png") in msg
+    (tmp_path / "nope.png").write_bytes(b"")
+    msg = expect_error(path, line_of(doc, "missing.3d"), "model file not found",
+                       check_files=True)
+    assert str(tmp_path.resolve() / "missing.3d") in msg
+    scene = load_scene(path, check_files=False)
+    assert scene.model_files[0] == (tmp_path / "sub" / "there.3d").resolve()
+    assert scene.materials[0].texture == (tmp_path / "nope.png").resolve()
+
+
+def test_missing_unreadable_and_non_utf8_files(tmp_path: Path) -> None:
+    missing = tmp_path / "nothing.xml"
+    with pytest.raises(SceneError, match=r"nothing\.xml: scene file not found$"):
+        load_scene(missing)
+    with pytest.raises(SceneError, match="is a directory"):
+        load_scene(tmp_path)
+    bad = tmp_path / "latin.xml"
+    bad.write_bytes(b"<world>\n<!-- caf\xe9 -->\n</world>\n")
+    expect_error(bad, 2, "not UTF-8")
+    empty = tmp_path / "empty.xml"
+    empty.write_bytes(b"")
+    expect_error(empty, 1, "syntax error")
+
+
+def test_entity_expansion_bomb_is_refused(tmp_path: Path) -> None:
+    lol = "".join(
+        f'<!ENTITY lol{i} "{f"&lol{i - 1};" * 10}">\n' for i in range(1, 10)
+    )
+    doc = f'<?xml version="1.0"?>\n<!DOCTYPE world [\n<!ENTITY lol0 "lol">\n{lol}]>\n'
+    doc += "<world><group>&lol9;</group></world>\n"
+    path = tmp_path / "bomb.xml"
+    path.write_text(doc)
+    expect_error(path, 2, "DOCTYPE")
+
+
+def test_external_entity_is_refused(tmp_path: Path) -> None:
+    secret = tmp_path / "secret.txt"
+    secret.write_text("TOPSECRET")
+    doc = (
+        '<?xml version="1.0"?>\n'
+        f'<!DOCTYPE world [<!ENTITY x SYSTEM "file://{secret}">]>\n'
+        "<world>&x;</world>\n"
+    )
+    path = tmp_path / "xxe.xml"
+    path.write_text(doc)
+    msg = expect_error(path, 2, "not allowed")
+    assert "TOPSECRET" not in msg
+
+
+def test_external_dtd_is_refused(tmp_path: Path) -> None:
+    doc = '<?xml version="1.0"?>\n<!DOCTYPE world SYSTEM "http://example.com/w.dtd">\n<world/>'
+    path = tmp_path / "dtd.xml"
+    path.write_text(doc)
+    expect_error(path, 2, "DOCTYPE")
+
+
+def test_unknown_elements_and_attributes_are_warnings(tmp_path: Path) -> None:
+    doc = world(
+        '<foo bar="1"/>\n<group>\n<transform>\n<shear x="1"/>\n'
+        '<translate x="1" w="2"/>\n</transform>\n<models>\n<model file="m.3d"/>\n</models>\n'
+        "<sound/>\nstray text\n</group>"
+    )
+    path = tmp_path / "warn.xml"
+    path.write_text(doc)
+    scene = load_scene(path, check_files=False)
+    assert scene.instance_count == 1
+    w = scene.warnings
+    assert f"{path}:{line_of(doc, '<foo')}: unknown element <foo> inside <world> (ignored)" in w
+    assert any(
+        m.startswith(f"{path}:{line_of(doc, '<shear')}: unknown element <shear>") for m in w
+    )
+    assert any(
+        m.startswith(f"{path}:{line_of(doc, 'w=')}: unknown attribute \"w\"") for m in w
+    )
+    assert any(m.startswith(f"{path}:{line_of(doc, '<sound')}: unknown element") for m in w)
+    assert any(
+        m.startswith(f"{path}:{line_of(doc, 'stray')}: unexpected text") for m in w
+    )
+    assert len(w) == 5
+    np.testing.assert_allclose(scene.evaluate(0).world[0][:3, 3], (1, 0, 0))
+
+
+def test_case_insensitive_names_and_spaced_attributes(tmp_path: Path) -> None:
+    doc = world(
+        '<LIGHTS>\n<Light TYPE = "Spot" POSX="1" posY="2" PosZ="3" dirx="0" DIRY="-2" '
+        'dirz="0" CutOff="30"/>\n</LIGHTS>\n'
+        '<group>\n<transform>\n<Translate X = "1" Y="2"/>\n<ROTATE ANGLE="90" Z="1"/>\n'
+        "</transform>\n<models>\n<model FILE='m.3d'>\n<COLOR><Diffuse r='255'/></COLOR>\n"
+        "</model>\n</models>\n</group>"
+    )
+    path = tmp_path / "case.xml"
+    path.write_text(doc)
+    scene = load_scene(path, check_files=False)
+    assert scene.warnings == []
+    (light,) = scene.lights
+    assert light.kind == "spot" and light.cutoff == 30.0
+    np.testing.assert_array_equal(light.position, (1, 2, 3))
+    np.testing.assert_array_equal(light.direction, (0, -1, 0))
+    w = scene.evaluate(0).world[0]
+    np.testing.assert_allclose(w[:3, 3], (1, 2, 0), atol=1e-6)
+    np.testing.assert_allclose(w[:3, 0], (0, 1, 0), atol=1e-6)
+    (mat,) = scene.materials
+    # a partly given colour: R from the file, G and B (and the rest) from the defaults
+    np.testing.assert_allclose(mat.diffuse, np.array([255, 200, 200]) / 255, atol=1e-7)
+    np.testing.assert_allclose(mat.ambient, np.full(3, 50 / 255), atol=1e-7)
+
+
+def test_defaults_empty_world_and_several_root_groups(tmp_path: Path) -> None:
+    path = tmp_path / "empty.xml"
+    path.write_text("<world/>")
+    scene = load_scene(path)
+    assert (scene.width, scene.height) == (512, 512)
+    np.testing.assert_array_equal(scene.camera.position, (0, 0, 5))
+    assert (scene.camera.fov, scene.camera.near, scene.camera.far) == (60, 1, 1000)
+    assert scene.instance_count == 0 and not scene.has_lights and not scene.paths
+    frame = scene.evaluate(1.0)
+    assert frame.world.shape == (0, 4, 4) and frame.normal.shape == (0, 3, 3)
+    doc = (
+        "<world>\n<group><transform><translate x='1'/></transform>"
+        "<models><model file='a.3d'/></models></group>\n"
+        "<group><transform><translate x='2'/></transform>"
+        "<models><model file='b.3d'/><model file='a.3d'/></models></group>\n</world>"
+    )
+    path.write_text(doc)
+    scene = load_scene(path, check_files=False)
+    assert scene.instance_model.tolist() == [0, 1, 0]
+    np.testing.assert_allclose(scene.evaluate(0).world[:, 0, 3], (1, 2, 2))
+
+
+def test_deep_nesting_of_ten_thousand_animated_groups(tmp_path: Path) -> None:
+    depth = 10_000
+    doc = (
+        "<world>"
+        + "<group><transform><rotate time='10000' z='1'/></transform>"
+        "<models><model file='m.3d'/></models>\n" * depth
+        + "</group>" * depth
+        + "</world>"
+    )
+    path = tmp_path / "deep.xml"
+    path.write_text(doc)
+    scene = load_scene(path, check_files=False)
+    assert scene.instance_count == depth
+    # after 2.5 s each level has turned 2.5 * 360 / 10000 degrees: the deepest 2.5 turns
+    world = scene.evaluate(2.5).world
+    np.testing.assert_allclose(world[-1][:3, :3], np.diag((-1, -1, 1)), atol=1e-5)
+    a = np.radians(0.09 * 5000)
+    c, s = np.cos(a), np.sin(a)
+    np.testing.assert_allclose(world[4999][:2, :2], [[c, -s], [s, c]], atol=1e-5)
+
+
+def test_deep_nesting_of_static_groups(tmp_path: Path) -> None:
+    depth = 10_000
+    doc = (
+        "<world>"
+        + "<group><transform><translate x='0.001'/></transform>\n" * depth
+        + "<models><model file='m.3d'/></models>"
+        + "</group>" * depth
+        + "</world>"
+    )
+    path = tmp_path / "deep_static.xml"
+    path.write_text(doc)
+    scene = load_scene(path, check_files=False)
+    np.testing.assert_allclose(scene.evaluate(0).world[0][0, 3], 10.0, rtol=1e-6)
+
+
+def test_messages_use_the_path_as_given(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    (tmp_path / "rel.xml").write_text("<world>\n<group>\n<oops>\n</group>\n</world>")
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(SceneError) as info:
+        load_scene("rel.xml")
+    assert re.match(r"^rel\.xml:4: XML syntax error: mismatched tag$", str(info.value))

@@ -1,0 +1,57 @@
+"""The Python API: ``render(path, time=0.0, size=None, ...) -> (H, W, 4) uint8``."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from .errors import EngineError
+
+
+def write_png(path: str | Path, rgba: np.ndarray) -> Path:
+    """Write (H, W, 4) uint8 pixels to ``path`` atomically (no half-written file)."""
+    from PIL import Image
+
+    path = Path(path)
+    if path.parent and not path.parent.exists():
+        path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".png", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            Image.fromarray(np.ascontiguousarray(rgba), "RGBA").save(fh, format="PNG")
+        os.replace(tmp, path)
+    except OSError as exc:
+        Path(tmp).unlink(missing_ok=True)
+        raise EngineError(f"{path}: cannot write PNG ({exc.strerror or exc})") from None
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def render(path: str | Path, time: float = 0.0, size: tuple[int, int] | None = None, *,
+           axes: bool = False, paths: bool = False, shading: str = "phong",
+           polygon: str | None = None, samples: int = 4, device: str | None = None) -> np.ndarray:
+    """Render the scene file at ``path`` for scene time ``time`` (seconds).
+
+    ``size`` is (width, height); default the scene's window. Returns (H, W, 4) uint8 RGBA.
+    Raises ``EngineError`` (one-line message) for bad scenes, models or devices.
+    """
+    from .gpu.context import create_context
+    from .rendering.offscreen import OffscreenRenderer
+    from .rendering.renderer import RenderOptions
+    from .scene import load_scene
+
+    scene = load_scene(path)
+    width, height = size or (scene.width, scene.height)
+    opts = RenderOptions(shading=shading, axes=axes, paths=paths, polygon=polygon,
+                         samples=samples)
+    ctx, _ = create_context(device=device)
+    try:
+        with OffscreenRenderer(ctx, scene, width, height, opts) as off:
+            return off.draw(time, read=True)
+    finally:
+        ctx.destroy()

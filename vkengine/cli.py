@@ -1,0 +1,186 @@
+"""``vkengine SCENE.xml``: a window when there is a display, or ``--output OUT.png``."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time as _time
+from pathlib import Path
+
+from .errors import EngineError
+
+KEYS = """\
+keys (window):
+  left-drag rotate (orbit) | right-drag or wheel zoom | middle-drag pan
+  C switch orbit / first-person camera (WASD + mouse look, shift faster)
+  R reset to the scene's camera     F fill / wireframe / points
+  A axes     P Catmull-Rom paths     N normals
+  Space pause time     + / - time speed     S save a screenshot PNG
+  H print this list    Esc or Q quit"""
+
+
+def _size(text: str) -> tuple[int, int]:
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--size wants WIDTHxHEIGHT, got {text!r}") from None
+    if not (1 <= w <= 16384 and 1 <= h <= 16384):
+        raise argparse.ArgumentTypeError(f"--size {text}: each side must be 1..16384")
+    return w, h
+
+
+def _nonneg_float(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if v != v or v in (float("inf"), float("-inf")):
+        raise argparse.ArgumentTypeError(f"not a finite number: {text!r}")
+    return v
+
+
+def _positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1: {text!r}")
+    return v
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="vkengine", description="Draw a course XML scene with Vulkan: in a window, "
+        "or offscreen to a PNG with --output.", epilog=KEYS,
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("scene", nargs="?", help="the scene's XML file")
+    p.add_argument("-o", "--output", metavar="OUT.png", help="render offscreen to this PNG")
+    p.add_argument("--time", type=_nonneg_float, default=0.0, metavar="T",
+                   help="scene time in seconds for --output (default 0)")
+    p.add_argument("--size", type=_size, metavar="WxH", help="image or window size "
+                   "(default: the scene's window)")
+    p.add_argument("--axes", action="store_true", help="draw the X, Y, Z axes (red, green, "
+                   "blue)")
+    p.add_argument("--paths", action="store_true", help="draw the Catmull-Rom paths")
+    p.add_argument("--normals", action="store_true", help="draw vertex normals")
+    p.add_argument("--polygon", choices=("fill", "line", "point"),
+                   help="polygon mode (default: fill for lit scenes, line for unlit ones)")
+    p.add_argument("--shading", choices=("phong", "gouraud"), default="phong",
+                   help="per-fragment (phong, default) or per-vertex (gouraud) lighting")
+    p.add_argument("--msaa", type=_positive_int, default=4, metavar="N",
+                   help="multisample count, clamped to the device's (default 4; 1 = off)")
+    p.add_argument("--stats", action="store_true", help="print GPU resource and draw counts")
+    p.add_argument("--frames", type=_positive_int, metavar="N",
+                   help="draw N frames and exit, printing timings")
+    p.add_argument("--fps", type=float, default=30.0, metavar="F",
+                   help="scene frames per second for --output with --frames (default 30)")
+    p.add_argument("--present", choices=("fifo", "mailbox", "immediate"), default="fifo",
+                   help="window present mode (default fifo)")
+    p.add_argument("--device", metavar="NAME", help="Vulkan device: index or part of its "
+                   "name (also VKENGINE_DEVICE); default a GPU, else lavapipe")
+    p.add_argument("--list-devices", action="store_true", help="list Vulkan devices and exit")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        code = _run(parser, args)
+    except EngineError as exc:
+        print(f"vkengine: {exc}", file=sys.stderr)
+        code = 1
+    except KeyboardInterrupt:
+        code = 130
+    return _validation_exit(code)
+
+
+def _validation_exit(code: int) -> int:
+    """Exit 3 when the validation layer reported anything (tests rely on it)."""
+    mod = sys.modules.get("vkengine.gpu.context")
+    if mod is not None and mod.validation_log.messages and code == 0:
+        print(f"vkengine: the validation layer reported {len(mod.validation_log.messages)} "
+              "message(s)", file=sys.stderr)
+        return 3
+    return code
+
+
+def _run(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
+    if args.list_devices:
+        return _list_devices()
+    if not args.scene:
+        parser.error("the scene's XML file is required")
+    from .rendering.renderer import RenderOptions
+    from .scene import load_scene
+
+    t0 = _time.perf_counter()
+    scene = load_scene(args.scene)
+    for w in scene.warnings:
+        print(f"vkengine: warning: {w}", file=sys.stderr)
+    opts = RenderOptions(shading=args.shading, axes=args.axes, paths=args.paths,
+                         normals=args.normals, polygon=args.polygon, samples=args.msaa)
+    if args.output:
+        return _offscreen(scene, args, opts, t0)
+    if not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
+        print("vkengine: no display available (DISPLAY is not set); render to a file with "
+              f"--output OUT.png, e.g. 'vkengine {args.scene} --output out.png'",
+              file=sys.stderr)
+        return 2
+    from .window import run_window
+
+    return run_window(scene, args, opts)
+
+
+def _list_devices() -> int:
+    from .gpu.context import _create_instance, list_devices
+    from .gpu.vk import vk
+
+    instance, _keep = _create_instance(False, [])
+    try:
+        for d in list_devices(instance):
+            print(f"{d.index}: {d.name} ({d.kind_name})")
+    finally:
+        vk.vkDestroyInstance(instance, None)
+    return 0
+
+
+def _offscreen(scene: object, args: argparse.Namespace, opts: object, t0: float) -> int:
+    from .api import write_png
+    from .gpu.context import create_context
+    from .rendering.offscreen import OffscreenRenderer
+
+    width, height = args.size or (scene.width, scene.height)
+    ctx, _ = create_context(device=args.device)
+    try:
+        with OffscreenRenderer(ctx, scene, width, height, opts) as off:
+            if args.frames and args.frames > 1:
+                _sequence(off, args)
+            else:
+                pixels = off.draw(args.time, read=True)
+                out = write_png(args.output, pixels)
+                print(f"vkengine: wrote {out} ({width}x{height}, t={args.time:g} s, "
+                      f"{(_time.perf_counter() - t0) * 1000:.0f} ms, {ctx.device_name})")
+            if args.stats:
+                for line in off.renderer.stats().lines():
+                    print(f"  {line}")
+    finally:
+        ctx.destroy()
+    return 0
+
+
+def _sequence(off: object, args: argparse.Namespace) -> None:
+    """``--output out.png --frames N``: out_0000.png ... at ``--fps`` scene frames/s."""
+    from .api import write_png
+
+    base = Path(args.output)
+    n = args.frames
+    for k in range(n):
+        t = args.time + k / args.fps
+        pixels = off.draw(t, read=True)
+        out = base.with_name(f"{base.stem}_{k:04d}{base.suffix or '.png'}")
+        write_png(out, pixels)
+        done = (k + 1) * 30 // n
+        print(f"\r[{'#' * done}{'.' * (30 - done)}] {k + 1}/{n} {out}", end="", flush=True)
+    print()

@@ -1,0 +1,1 @@
+"""Thin, explicit wrappers over Vulkan objects: one module per concept."""

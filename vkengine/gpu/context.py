@@ -1,0 +1,426 @@
+"""Instance, validation messenger, physical-device choice, logical device and queue.
+
+One ``Context`` owns these for the life of a renderer. ``destroy()`` is idempotent and
+tears down in reverse order of creation; nothing relies on ``__del__``.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+from ..errors import DeviceError
+from .vk import ffi, lib, vk
+
+VALIDATION_LAYER = "VK_LAYER_KHRONOS_validation"
+DEBUG_UTILS = "VK_EXT_debug_utils"
+LINE_RASTERIZATION = "VK_EXT_line_rasterization"
+
+# Preference order when the user names no device: a real GPU first, lavapipe last.
+_TYPE_RANK = {
+    vk.VK_PHYSICAL_DEVICE_TYPE_DISCRETE_GPU: 0,
+    vk.VK_PHYSICAL_DEVICE_TYPE_INTEGRATED_GPU: 1,
+    vk.VK_PHYSICAL_DEVICE_TYPE_VIRTUAL_GPU: 2,
+    vk.VK_PHYSICAL_DEVICE_TYPE_CPU: 3,
+}
+_TYPE_NAME = {
+    vk.VK_PHYSICAL_DEVICE_TYPE_DISCRETE_GPU: "discrete GPU",
+    vk.VK_PHYSICAL_DEVICE_TYPE_INTEGRATED_GPU: "integrated GPU",
+    vk.VK_PHYSICAL_DEVICE_TYPE_VIRTUAL_GPU: "virtual GPU",
+    vk.VK_PHYSICAL_DEVICE_TYPE_CPU: "CPU",
+}
+
+NO_DRIVER = (
+    "no Vulkan device found: install a Vulkan driver, e.g. the Debian package "
+    "'mesa-vulkan-drivers' (lavapipe, software rendering)"
+)
+
+
+class ValidationLog:
+    """Collects every message the validation layer sends; tests fail on any."""
+
+    def __init__(self) -> None:
+        self.messages: list[str] = []
+        self.echo = True
+
+    def clear(self) -> None:
+        self.messages.clear()
+
+    def __call__(self, severity: int, types: int, data: object, user: object) -> int:
+        text = _text(data.pMessage)
+        self.messages.append(text)
+        if self.echo:
+            print(f"vkengine: validation: {text}", file=sys.stderr, flush=True)
+        return vk.VK_FALSE
+
+
+validation_log = ValidationLog()
+
+
+def _text(value: object) -> str:
+    """The binding returns char arrays sometimes as ``str``, sometimes as cdata."""
+    if isinstance(value, str):
+        return value
+    return ffi.string(value).decode("utf-8", "replace")
+
+
+def validation_requested() -> bool:
+    """True when ``VKENGINE_VALIDATION`` asks for the Khronos validation layer."""
+    return os.environ.get("VKENGINE_VALIDATION", "").lower() in ("1", "true", "yes", "on")
+
+
+def _layer_available(name: str) -> bool:
+    try:
+        layers = vk.vkEnumerateInstanceLayerProperties()
+    except vk.VkError:
+        return False
+    return any(_text(p.layerName) == name for p in layers)
+
+
+def _messenger_info() -> object:
+    sev = (
+        vk.VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT
+        | vk.VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT
+    )
+    kinds = (
+        vk.VK_DEBUG_UTILS_MESSAGE_TYPE_GENERAL_BIT_EXT
+        | vk.VK_DEBUG_UTILS_MESSAGE_TYPE_VALIDATION_BIT_EXT
+        | vk.VK_DEBUG_UTILS_MESSAGE_TYPE_PERFORMANCE_BIT_EXT
+    )
+    return vk.VkDebugUtilsMessengerCreateInfoEXT(
+        messageSeverity=sev, messageType=kinds, pfnUserCallback=validation_log
+    )
+
+
+@dataclass
+class DeviceInfo:
+    """What the user sees of a physical device."""
+
+    handle: object
+    name: str
+    kind: int
+    index: int
+
+    @property
+    def kind_name(self) -> str:
+        return _TYPE_NAME.get(self.kind, "other")
+
+
+@dataclass
+class Context:
+    """The Vulkan objects every other part of the engine hangs off."""
+
+    instance: object
+    physical_device: object
+    device: object
+    queue: object
+    queue_family: int
+    info: DeviceInfo
+    validation: bool
+    max_samples: int
+    memory_types: list[tuple[int, int]]  # (propertyFlags, heapIndex) per memory type
+    non_solid_fill: bool
+    bresenham_lines: bool = False  # VK_EXT_line_rasterization: lines drawn like OpenGL's
+    command_pool: object = None
+    messenger: object = None
+    _destroy_messenger: Callable | None = None
+    _keep: list = field(default_factory=list)
+
+    @property
+    def device_name(self) -> str:
+        return self.info.name
+
+    def memory_type(self, type_bits: int, want: int, fallback: int = 0) -> int:
+        """Index of a memory type allowed by ``type_bits`` with flags ``want``.
+
+        ``fallback`` flags are tried when no type has all of ``want``.
+        """
+        for flags_needed in (want, fallback):
+            for i, (flags, _heap) in enumerate(self.memory_types):
+                if type_bits & (1 << i) and (flags & flags_needed) == flags_needed:
+                    return i
+        raise DeviceError(f"{self.device_name}: no suitable memory type (flags {want:#x})")
+
+    def submit_once(self, record: Callable[[object], None]) -> None:
+        """Record commands with ``record(cmd)``, submit them and wait for completion."""
+        cmd = vk.vkAllocateCommandBuffers(
+            self.device,
+            vk.VkCommandBufferAllocateInfo(
+                commandPool=self.command_pool,
+                level=vk.VK_COMMAND_BUFFER_LEVEL_PRIMARY,
+                commandBufferCount=1,
+            ),
+        )[0]
+        vk.vkBeginCommandBuffer(
+            cmd,
+            vk.VkCommandBufferBeginInfo(flags=vk.VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT),
+        )
+        record(cmd)
+        vk.vkEndCommandBuffer(cmd)
+        fence = vk.vkCreateFence(self.device, vk.VkFenceCreateInfo(), None)
+        try:
+            vk.vkQueueSubmit(
+                self.queue, 1, [vk.VkSubmitInfo(commandBufferCount=1, pCommandBuffers=[cmd])],
+                fence,
+            )
+            vk.vkWaitForFences(self.device, 1, [fence], vk.VK_TRUE, 10**10)
+        finally:
+            vk.vkDestroyFence(self.device, fence, None)
+            vk.vkFreeCommandBuffers(self.device, self.command_pool, 1, [cmd])
+
+    def wait_idle(self) -> None:
+        if self.device is not None:
+            vk.vkDeviceWaitIdle(self.device)
+
+    def destroy(self) -> None:
+        """Destroy pool, device, messenger and instance, in that order (idempotent)."""
+        if self.device is not None:
+            vk.vkDeviceWaitIdle(self.device)
+            if self.command_pool is not None:
+                vk.vkDestroyCommandPool(self.device, self.command_pool, None)
+                self.command_pool = None
+            vk.vkDestroyDevice(self.device, None)
+            self.device = None
+        if self.messenger is not None and self._destroy_messenger is not None:
+            self._destroy_messenger(self.instance, self.messenger, None)
+            self.messenger = None
+        if self.instance is not None:
+            vk.vkDestroyInstance(self.instance, None)
+            self.instance = None
+
+    def __enter__(self) -> Context:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.destroy()
+
+
+def _create_instance(validation: bool, extensions: Sequence[str]) -> tuple[object, list]:
+    layers: list[str] = []
+    exts = list(extensions)
+    keep: list = []
+    next_info = None
+    if validation:
+        if not _layer_available(VALIDATION_LAYER):
+            raise DeviceError(
+                f"validation was requested but {VALIDATION_LAYER} is not installed: "
+                "install the Debian package 'vulkan-validationlayers'"
+            )
+        layers.append(VALIDATION_LAYER)
+        exts.append(DEBUG_UTILS)
+        # Chained so that instance creation and destruction are checked too.
+        next_info = _messenger_info()
+        keep.append(next_info)
+    app = vk.VkApplicationInfo(
+        pApplicationName="vkengine",
+        applicationVersion=1,
+        pEngineName="vkengine",
+        engineVersion=1,
+        apiVersion=vk.VK_MAKE_VERSION(1, 2, 0),
+    )
+    info = vk.VkInstanceCreateInfo(
+        pNext=next_info,
+        pApplicationInfo=app,
+        enabledLayerCount=len(layers),
+        ppEnabledLayerNames=layers or None,
+        enabledExtensionCount=len(exts),
+        ppEnabledExtensionNames=exts or None,
+    )
+    keep += [app, info, layers, exts]
+    try:
+        instance = vk.vkCreateInstance(info, None)
+    except (vk.VkErrorIncompatibleDriver, vk.VkErrorInitializationFailed):
+        raise DeviceError(NO_DRIVER) from None
+    except vk.VkErrorExtensionNotPresent:
+        raise DeviceError(
+            f"the Vulkan loader lacks an instance extension among {exts}: "
+            "install 'mesa-vulkan-drivers' (and a display for windowed mode)"
+        ) from None
+    return instance, keep
+
+
+def list_devices(instance: object) -> list[DeviceInfo]:
+    """Every physical device the loader reports, in the loader's order."""
+    try:
+        handles = vk.vkEnumeratePhysicalDevices(instance)
+    except vk.VkError:
+        return []
+    out = []
+    for i, h in enumerate(handles):
+        props = vk.vkGetPhysicalDeviceProperties(h)
+        out.append(DeviceInfo(h, _text(props.deviceName), props.deviceType, i))
+    return out
+
+
+def choose_device(devices: list[DeviceInfo], wanted: str | None) -> DeviceInfo:
+    """The device named by ``wanted`` (index or case-insensitive substring), else the best."""
+    if not devices:
+        raise DeviceError(NO_DRIVER)
+    if wanted:
+        if wanted.isdigit() and int(wanted) < len(devices):
+            return devices[int(wanted)]
+        matches = [d for d in devices if wanted.lower() in d.name.lower()]
+        if not matches:
+            names = ", ".join(f"{d.index}: {d.name}" for d in devices)
+            raise DeviceError(f"no Vulkan device matches {wanted!r}; available: {names}")
+        return matches[0]
+    return min(devices, key=lambda d: (_TYPE_RANK.get(d.kind, 9), d.index))
+
+
+def _graphics_family(phys: object, supports_present: Callable[[int], bool] | None) -> int:
+    families = vk.vkGetPhysicalDeviceQueueFamilyProperties(phys)
+    for i, fam in enumerate(families):
+        if fam.queueFlags & vk.VK_QUEUE_GRAPHICS_BIT and (
+            supports_present is None or supports_present(i)
+        ):
+            return i
+    raise DeviceError("the Vulkan device has no graphics queue that can present")
+
+
+def create_context(
+    device: str | None = None,
+    validation: bool | None = None,
+    instance_extensions: Sequence[str] = (),
+    surface_factory: Callable[[object], object] | None = None,
+) -> tuple[Context, object]:
+    """Create the context.
+
+    ``device`` (or ``VKENGINE_DEVICE``) names the physical device; ``validation`` (default
+    from ``VKENGINE_VALIDATION``) turns on the Khronos layer with a messenger feeding
+    ``validation_log``. With ``surface_factory(instance) -> VkSurfaceKHR`` the queue must
+    present to that surface and the swapchain extension is enabled; the surface is
+    returned (else ``None``) and its owner destroys it before the context.
+    """
+    if validation is None:
+        validation = validation_requested()
+    wanted = device or os.environ.get("VKENGINE_DEVICE") or None
+    instance, keep = _create_instance(validation, instance_extensions)
+    ctx: Context | None = None
+    surface = None
+    messenger = None
+    destroy_messenger = None
+    try:
+        if validation:
+            create = vk.vkGetInstanceProcAddr(instance, "vkCreateDebugUtilsMessengerEXT")
+            destroy_messenger = vk.vkGetInstanceProcAddr(
+                instance, "vkDestroyDebugUtilsMessengerEXT"
+            )
+            minfo = _messenger_info()
+            keep.append(minfo)
+            messenger = create(instance, minfo, None)
+        chosen = choose_device(list_devices(instance), wanted)
+        phys = chosen.handle
+        supports_present = None
+        if surface_factory is not None:
+            surface = surface_factory(instance)
+            get_support = vk.vkGetInstanceProcAddr(
+                instance, "vkGetPhysicalDeviceSurfaceSupportKHR"
+            )
+
+            def supports_present(i: int) -> bool:
+                return bool(get_support(phys, i, surface))
+
+        family = _graphics_family(phys, supports_present)
+        props = vk.vkGetPhysicalDeviceProperties(phys)
+        counts = (
+            props.limits.framebufferColorSampleCounts & props.limits.framebufferDepthSampleCounts
+        )
+        max_samples = max(s for s in (1, 2, 4, 8) if counts & s)
+        features = vk.vkGetPhysicalDeviceFeatures(phys)
+        non_solid = bool(features.fillModeNonSolid)
+        mem = vk.vkGetPhysicalDeviceMemoryProperties(phys)
+        memory_types = [
+            (mem.memoryTypes[i].propertyFlags, mem.memoryTypes[i].heapIndex)
+            for i in range(mem.memoryTypeCount)
+        ]
+        device_exts = ["VK_KHR_swapchain"] if surface_factory is not None else []
+        line_features = _bresenham_features(phys)
+        if line_features is not None:
+            device_exts.append(LINE_RASTERIZATION)
+            keep.append(line_features)
+        queue_info = vk.VkDeviceQueueCreateInfo(
+            queueFamilyIndex=family, queueCount=1, pQueuePriorities=[1.0]
+        )
+        enabled = vk.VkPhysicalDeviceFeatures(fillModeNonSolid=vk.VK_TRUE if non_solid else 0)
+        dinfo = vk.VkDeviceCreateInfo(
+            pNext=line_features,
+            queueCreateInfoCount=1,
+            pQueueCreateInfos=[queue_info],
+            enabledExtensionCount=len(device_exts),
+            ppEnabledExtensionNames=device_exts or None,
+            pEnabledFeatures=enabled,
+        )
+        dev = vk.vkCreateDevice(phys, dinfo, None)
+        ctx = Context(
+            instance=instance,
+            physical_device=phys,
+            device=dev,
+            queue=vk.vkGetDeviceQueue(dev, family, 0),
+            queue_family=family,
+            info=chosen,
+            validation=validation,
+            max_samples=max_samples,
+            memory_types=memory_types,
+            non_solid_fill=non_solid,
+            bresenham_lines=line_features is not None,
+            messenger=messenger,
+            _destroy_messenger=destroy_messenger,
+            _keep=keep,
+        )
+        ctx.command_pool = vk.vkCreateCommandPool(
+            dev,
+            vk.VkCommandPoolCreateInfo(
+                flags=vk.VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT,
+                queueFamilyIndex=family,
+            ),
+            None,
+        )
+    except BaseException:
+        if ctx is not None:
+            if surface is not None:
+                _destroy_surface(instance, surface)
+            ctx.destroy()
+        else:
+            if surface is not None:
+                _destroy_surface(instance, surface)
+            if messenger is not None:
+                destroy_messenger(instance, messenger, None)
+            vk.vkDestroyInstance(instance, None)
+        raise
+    return ctx, surface
+
+
+def _bresenham_features(phys: object) -> object | None:
+    """Feature struct enabling Bresenham lines, or None where the device lacks them.
+
+    OpenGL draws aliased lines one pixel per major-axis step (the course's axes and
+    wireframes); Vulkan's default parallelogram lines differ by a pixel here and there.
+    """
+    names = {_text(e.extensionName) for e in
+             vk.vkEnumerateDeviceExtensionProperties(phys, None)}
+    if LINE_RASTERIZATION not in names:
+        return None
+    query = vk.VkPhysicalDeviceLineRasterizationFeaturesEXT()
+    vk.vkGetPhysicalDeviceFeatures2(phys, vk.VkPhysicalDeviceFeatures2(pNext=query))
+    if not query.bresenhamLines:
+        return None
+    return vk.VkPhysicalDeviceLineRasterizationFeaturesEXT(bresenhamLines=vk.VK_TRUE)
+
+
+def _destroy_surface(instance: object, surface: object) -> None:
+    vk.vkGetInstanceProcAddr(instance, "vkDestroySurfaceKHR")(instance, surface, None)
+
+
+__all__ = [
+    "NO_DRIVER",
+    "Context",
+    "DeviceInfo",
+    "choose_device",
+    "create_context",
+    "lib",
+    "list_devices",
+    "validation_log",
+    "validation_requested",
+]

@@ -1,0 +1,59 @@
+"""Descriptor set layouts, a pool and the writes the renderer needs."""
+
+from __future__ import annotations
+
+from .context import Context
+from .vk import vk
+
+UBO = vk.VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER
+SSBO = vk.VK_DESCRIPTOR_TYPE_STORAGE_BUFFER
+SAMPLER = vk.VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER
+ALL = vk.VK_SHADER_STAGE_VERTEX_BIT | vk.VK_SHADER_STAGE_FRAGMENT_BIT
+
+
+def create_layout(ctx: Context, types: list[int], stages: int = ALL) -> object:
+    """A set layout with one descriptor per entry of ``types``, at bindings 0, 1, ..."""
+    bindings = [vk.VkDescriptorSetLayoutBinding(binding=i, descriptorType=t, descriptorCount=1,
+                                                stageFlags=stages)
+                for i, t in enumerate(types)]
+    info = vk.VkDescriptorSetLayoutCreateInfo(bindingCount=len(bindings), pBindings=bindings)
+    return vk.vkCreateDescriptorSetLayout(ctx.device, info, None)
+
+
+def create_pool(ctx: Context, sets: int, counts: dict[int, int]) -> object:
+    sizes = [vk.VkDescriptorPoolSize(type=t, descriptorCount=max(n, 1)) for t, n in
+             counts.items()]
+    info = vk.VkDescriptorPoolCreateInfo(maxSets=max(sets, 1), poolSizeCount=len(sizes),
+                                         pPoolSizes=sizes)
+    return vk.vkCreateDescriptorPool(ctx.device, info, None)
+
+
+def allocate_sets(ctx: Context, pool: object, layout: object, count: int) -> list:
+    if count == 0:
+        return []
+    info = vk.VkDescriptorSetAllocateInfo(descriptorPool=pool, descriptorSetCount=count,
+                                          pSetLayouts=[layout] * count)
+    return list(vk.vkAllocateDescriptorSets(ctx.device, info))
+
+
+def write_buffers(ctx: Context, dset: object, buffers: list[tuple[int, object, int]]) -> None:
+    """Bind ``(type, VkBuffer, size)`` at bindings 0, 1, ... of ``dset``."""
+    infos = [vk.VkDescriptorBufferInfo(buffer=b, offset=0, range=size) for _, b, size in buffers]
+    writes = [vk.VkWriteDescriptorSet(dstSet=dset, dstBinding=i, dstArrayElement=0,
+                                      descriptorCount=1, descriptorType=t,
+                                      pBufferInfo=[infos[i]])
+              for i, (t, _, _) in enumerate(buffers)]
+    vk.vkUpdateDescriptorSets(ctx.device, len(writes), writes, 0, None)
+
+
+def write_image(ctx: Context, dset: object, view: object, sampler: object) -> None:
+    info = vk.VkDescriptorImageInfo(sampler=sampler, imageView=view,
+                                    imageLayout=vk.VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL)
+    write = vk.VkWriteDescriptorSet(dstSet=dset, dstBinding=0, dstArrayElement=0,
+                                    descriptorCount=1, descriptorType=SAMPLER,
+                                    pImageInfo=[info])
+    vk.vkUpdateDescriptorSets(ctx.device, 1, [write], 0, None)
+
+
+__all__ = ["ALL", "SAMPLER", "SSBO", "UBO", "allocate_sets", "create_layout", "create_pool",
+           "write_buffers", "write_image"]

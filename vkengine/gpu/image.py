@@ -1,0 +1,168 @@
+"""Images: render targets (colour, depth, multisampled) and mipmapped textures."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .context import Context
+from .memory import DEVICE, allocate, create_buffer
+from .vk import vk
+
+COLOR = vk.VK_IMAGE_ASPECT_COLOR_BIT
+DEPTH = vk.VK_IMAGE_ASPECT_DEPTH_BIT
+
+
+@dataclass
+class Image:
+    """A 2D ``VkImage`` with its memory and one view over all its mip levels."""
+
+    ctx: Context
+    handle: object
+    memory: object
+    view: object
+    format: int
+    width: int
+    height: int
+    mip_levels: int = 1
+    samples: int = 1
+    aspect: int = COLOR
+
+    def destroy(self) -> None:
+        if self.handle is None:
+            return
+        dev = self.ctx.device
+        vk.vkDestroyImageView(dev, self.view, None)
+        vk.vkDestroyImage(dev, self.handle, None)
+        vk.vkFreeMemory(dev, self.memory, None)
+        self.handle = None
+
+    def __enter__(self) -> Image:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.destroy()
+
+
+def create_view(ctx: Context, image: object, fmt: int, aspect: int, mips: int = 1) -> object:
+    rng = vk.VkImageSubresourceRange(aspectMask=aspect, baseMipLevel=0, levelCount=mips,
+                                     baseArrayLayer=0, layerCount=1)
+    info = vk.VkImageViewCreateInfo(image=image, viewType=vk.VK_IMAGE_VIEW_TYPE_2D, format=fmt,
+                                    subresourceRange=rng)
+    return vk.vkCreateImageView(ctx.device, info, None)
+
+
+def create_image(ctx: Context, width: int, height: int, fmt: int, usage: int,
+                 aspect: int = COLOR, samples: int = 1, mip_levels: int = 1) -> Image:
+    """A device-local, optimally tiled image in ``UNDEFINED`` layout."""
+    info = vk.VkImageCreateInfo(
+        imageType=vk.VK_IMAGE_TYPE_2D, format=fmt,
+        extent=vk.VkExtent3D(width=width, height=height, depth=1),
+        mipLevels=mip_levels, arrayLayers=1, samples=samples,
+        tiling=vk.VK_IMAGE_TILING_OPTIMAL, usage=usage,
+        sharingMode=vk.VK_SHARING_MODE_EXCLUSIVE,
+        initialLayout=vk.VK_IMAGE_LAYOUT_UNDEFINED,
+    )
+    handle = vk.vkCreateImage(ctx.device, info, None)
+    memory = allocate(ctx, vk.vkGetImageMemoryRequirements(ctx.device, handle), DEVICE)
+    vk.vkBindImageMemory(ctx.device, handle, memory, 0)
+    view = create_view(ctx, handle, fmt, aspect, mip_levels)
+    return Image(ctx, handle, memory, view, fmt, width, height, mip_levels, samples, aspect)
+
+
+def barrier(cmd: object, image: object, old: int, new: int, src_access: int, dst_access: int,
+            src_stage: int, dst_stage: int, aspect: int = COLOR, base_mip: int = 0,
+            mips: int = 1) -> None:
+    rng = vk.VkImageSubresourceRange(aspectMask=aspect, baseMipLevel=base_mip, levelCount=mips,
+                                     baseArrayLayer=0, layerCount=1)
+    b = vk.VkImageMemoryBarrier(
+        srcAccessMask=src_access, dstAccessMask=dst_access, oldLayout=old, newLayout=new,
+        srcQueueFamilyIndex=vk.VK_QUEUE_FAMILY_IGNORED,
+        dstQueueFamilyIndex=vk.VK_QUEUE_FAMILY_IGNORED, image=image, subresourceRange=rng,
+    )
+    vk.vkCmdPipelineBarrier(cmd, src_stage, dst_stage, 0, 0, None, 0, None, 1, [b])
+
+
+def mip_count(width: int, height: int) -> int:
+    return int(np.floor(np.log2(max(width, height)))) + 1
+
+
+def create_texture(ctx: Context, rgba: np.ndarray) -> Image:
+    """A sampled RGBA8 texture with a full mip chain built by linear blits.
+
+    ``rgba``: (H, W, 4) uint8, row 0 at the top of the picture (v = 0).
+    """
+    h, w = rgba.shape[:2]
+    fmt = vk.VK_FORMAT_R8G8B8A8_UNORM
+    props = vk.vkGetPhysicalDeviceFormatProperties(ctx.physical_device, fmt)
+    can_blit = bool(props.optimalTilingFeatures
+                    & vk.VK_FORMAT_FEATURE_SAMPLED_IMAGE_FILTER_LINEAR_BIT)
+    mips = mip_count(w, h) if can_blit else 1
+    usage = (vk.VK_IMAGE_USAGE_SAMPLED_BIT | vk.VK_IMAGE_USAGE_TRANSFER_DST_BIT
+             | vk.VK_IMAGE_USAGE_TRANSFER_SRC_BIT)
+    tex = create_image(ctx, w, h, fmt, usage, mip_levels=mips)
+    T = vk.VK_PIPELINE_STAGE_TRANSFER_BIT
+    with create_buffer(ctx, rgba.nbytes, vk.VK_BUFFER_USAGE_TRANSFER_SRC_BIT) as staging:
+        staging.write(rgba)
+
+        def record(cmd: object) -> None:
+            barrier(cmd, tex.handle, vk.VK_IMAGE_LAYOUT_UNDEFINED,
+                    vk.VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 0, vk.VK_ACCESS_TRANSFER_WRITE_BIT,
+                    vk.VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, T, mips=mips)
+            region = vk.VkBufferImageCopy(
+                bufferOffset=0, bufferRowLength=0, bufferImageHeight=0,
+                imageSubresource=vk.VkImageSubresourceLayers(aspectMask=COLOR, mipLevel=0,
+                                                             baseArrayLayer=0, layerCount=1),
+                imageOffset=vk.VkOffset3D(x=0, y=0, z=0),
+                imageExtent=vk.VkExtent3D(width=w, height=h, depth=1),
+            )
+            vk.vkCmdCopyBufferToImage(cmd, staging.handle, tex.handle,
+                                      vk.VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, [region])
+            _record_mipmaps(cmd, tex)
+
+        ctx.submit_once(record)
+    return tex
+
+
+def _record_mipmaps(cmd: object, tex: Image) -> None:
+    """Each level from the one above; every level ends in SHADER_READ_ONLY_OPTIMAL."""
+    T = vk.VK_PIPELINE_STAGE_TRANSFER_BIT
+    F = vk.VK_PIPELINE_STAGE_FRAGMENT_SHADER_BIT
+    DST = vk.VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL
+    SRC = vk.VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL
+    READ = vk.VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL
+    W, R = vk.VK_ACCESS_TRANSFER_WRITE_BIT, vk.VK_ACCESS_TRANSFER_READ_BIT
+    S = vk.VK_ACCESS_SHADER_READ_BIT
+    w, h = tex.width, tex.height
+    for level in range(1, tex.mip_levels):
+        barrier(cmd, tex.handle, DST, SRC, W, R, T, T, base_mip=level - 1)
+        nw, nh = max(w // 2, 1), max(h // 2, 1)
+        blit = vk.VkImageBlit(
+            srcSubresource=vk.VkImageSubresourceLayers(aspectMask=COLOR, mipLevel=level - 1,
+                                                       baseArrayLayer=0, layerCount=1),
+            srcOffsets=[vk.VkOffset3D(x=0, y=0, z=0), vk.VkOffset3D(x=w, y=h, z=1)],
+            dstSubresource=vk.VkImageSubresourceLayers(aspectMask=COLOR, mipLevel=level,
+                                                       baseArrayLayer=0, layerCount=1),
+            dstOffsets=[vk.VkOffset3D(x=0, y=0, z=0), vk.VkOffset3D(x=nw, y=nh, z=1)],
+        )
+        vk.vkCmdBlitImage(cmd, tex.handle, SRC, tex.handle, DST, 1, [blit],
+                          vk.VK_FILTER_LINEAR)
+        barrier(cmd, tex.handle, SRC, READ, R, S, T, F, base_mip=level - 1)
+        w, h = nw, nh
+    barrier(cmd, tex.handle, DST, READ, W, S, T, F, base_mip=tex.mip_levels - 1)
+
+
+def create_sampler(ctx: Context, mip_levels: int) -> object:
+    """Trilinear, repeating, as the course's textures expect."""
+    rep = vk.VK_SAMPLER_ADDRESS_MODE_REPEAT
+    info = vk.VkSamplerCreateInfo(
+        magFilter=vk.VK_FILTER_LINEAR, minFilter=vk.VK_FILTER_LINEAR,
+        mipmapMode=vk.VK_SAMPLER_MIPMAP_MODE_LINEAR, addressModeU=rep, addressModeV=rep,
+        addressModeW=rep, minLod=0.0, maxLod=float(mip_levels),
+    )
+    return vk.vkCreateSampler(ctx.device, info, None)
+
+
+__all__ = ["COLOR", "DEPTH", "Image", "barrier", "create_image", "create_sampler",
+           "create_texture", "create_view", "mip_count"]

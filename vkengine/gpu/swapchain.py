@@ -1,0 +1,121 @@
+"""The window's swapchain: images, views and raw acquire/present entry points."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from ..errors import EngineError
+from .context import Context
+from .image import COLOR, create_view
+from .vk import ffi, lib, vk
+
+PRESENT_MODES = {
+    "fifo": vk.VK_PRESENT_MODE_FIFO_KHR,
+    "mailbox": vk.VK_PRESENT_MODE_MAILBOX_KHR,
+    "immediate": vk.VK_PRESENT_MODE_IMMEDIATE_KHR,
+}
+# Unorm, like the offscreen target, so window and PNG show the same pixel values.
+PREFERRED_FORMATS = (vk.VK_FORMAT_B8G8R8A8_UNORM, vk.VK_FORMAT_R8G8B8A8_UNORM)
+
+
+def _device_fn(ctx: Context, name: str) -> object:
+    """A raw device-level function pointer (no wrapper cost in the frame loop)."""
+    ptr = lib.vkGetDeviceProcAddr(ctx.device, name.encode())
+    if ptr == ffi.NULL:
+        raise EngineError(f"the Vulkan device lacks {name}")
+    return ffi.cast(f"PFN_{name}", ptr)
+
+
+@dataclass
+class SwapchainFns:
+    acquire: object
+    present: object
+    create: object
+    destroy: object
+    get_images: object
+
+    @classmethod
+    def load(cls, ctx: Context) -> SwapchainFns:
+        return cls(*(_device_fn(ctx, n) for n in (
+            "vkAcquireNextImageKHR", "vkQueuePresentKHR", "vkCreateSwapchainKHR",
+            "vkDestroySwapchainKHR", "vkGetSwapchainImagesKHR")))
+
+
+@dataclass
+class Swapchain:
+    """One generation of swapchain images; recreate it on resize."""
+
+    ctx: Context
+    fns: SwapchainFns
+    handle: object
+    format: int
+    width: int
+    height: int
+    images: list = field(default_factory=list)
+    views: list = field(default_factory=list)
+    present_mode: int = vk.VK_PRESENT_MODE_FIFO_KHR
+
+    def destroy(self) -> None:
+        if self.handle is None:
+            return
+        for v in self.views:
+            vk.vkDestroyImageView(self.ctx.device, v, None)
+        self.views = []
+        self.fns.destroy(self.ctx.device, self.handle, ffi.NULL)
+        self.handle = None
+
+
+def surface_format(ctx: Context, surface: object) -> int:
+    get = vk.vkGetInstanceProcAddr(ctx.instance, "vkGetPhysicalDeviceSurfaceFormatsKHR")
+    formats = [f.format for f in get(ctx.physical_device, surface)]
+    for want in PREFERRED_FORMATS:
+        if want in formats:
+            return want
+    return formats[0]
+
+
+def surface_extent(ctx: Context, surface: object) -> tuple[object, int, int]:
+    """(capabilities, width, height) the surface reports now; (…, 0, 0) when minimised."""
+    get = vk.vkGetInstanceProcAddr(ctx.instance, "vkGetPhysicalDeviceSurfaceCapabilitiesKHR")
+    caps = get(ctx.physical_device, surface)
+    return caps, caps.currentExtent.width, caps.currentExtent.height
+
+
+def create_swapchain(ctx: Context, fns: SwapchainFns, surface: object, fmt: int, width: int,
+                     height: int, mode: str, old: Swapchain | None = None) -> Swapchain:
+    caps, cw, ch = surface_extent(ctx, surface)
+    if cw != 0xFFFFFFFF:  # the surface dictates the size
+        width, height = cw, ch
+    width = min(max(width, caps.minImageExtent.width), caps.maxImageExtent.width)
+    height = min(max(height, caps.minImageExtent.height), caps.maxImageExtent.height)
+    get_modes = vk.vkGetInstanceProcAddr(ctx.instance,
+                                         "vkGetPhysicalDeviceSurfacePresentModesKHR")
+    modes = list(get_modes(ctx.physical_device, surface))
+    present = PRESENT_MODES[mode] if PRESENT_MODES[mode] in modes else \
+        vk.VK_PRESENT_MODE_FIFO_KHR
+    count = caps.minImageCount + 1
+    if caps.maxImageCount:
+        count = min(count, caps.maxImageCount)
+    usage = vk.VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT
+    if caps.supportedUsageFlags & vk.VK_IMAGE_USAGE_TRANSFER_SRC_BIT:
+        usage |= vk.VK_IMAGE_USAGE_TRANSFER_SRC_BIT   # screenshots read the image back
+    info = vk.VkSwapchainCreateInfoKHR(
+        surface=surface, minImageCount=count, imageFormat=fmt,
+        imageColorSpace=vk.VK_COLOR_SPACE_SRGB_NONLINEAR_KHR,
+        imageExtent=vk.VkExtent2D(width=width, height=height), imageArrayLayers=1,
+        imageUsage=usage, imageSharingMode=vk.VK_SHARING_MODE_EXCLUSIVE,
+        preTransform=caps.currentTransform,
+        compositeAlpha=vk.VK_COMPOSITE_ALPHA_OPAQUE_BIT_KHR, presentMode=present,
+        clipped=vk.VK_TRUE, oldSwapchain=old.handle if old is not None else None)
+    out = ffi.new("VkSwapchainKHR*")
+    result = fns.create(ctx.device, ffi.addressof(info), ffi.NULL, out)
+    if result != vk.VK_SUCCESS:
+        raise EngineError(f"cannot create the swapchain (VkResult {result})")
+    handle = out[0]
+    n = ffi.new("uint32_t*")
+    fns.get_images(ctx.device, handle, n, ffi.NULL)
+    arr = ffi.new("VkImage[]", n[0])
+    fns.get_images(ctx.device, handle, n, arr)
+    images = [arr[i] for i in range(n[0])]
+    views = [create_view(ctx, img, fmt, COLOR) for img in images]
+    return Swapchain(ctx, fns, handle, fmt, width, height, images, views, present)

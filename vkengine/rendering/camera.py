@@ -1,0 +1,39 @@
+"""Camera matrices for Vulkan's clip space (y down, depth 0..1)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def look_at(eye: np.ndarray, target: np.ndarray, up: np.ndarray) -> np.ndarray:
+    """(4, 4) float32 view matrix, as gluLookAt builds it (camera looks down -Z)."""
+    eye, target, up = (np.asarray(a, dtype=np.float64) for a in (eye, target, up))
+    f = target - eye
+    f /= np.linalg.norm(f)
+    s = np.cross(f, up)
+    ns = np.linalg.norm(s)
+    if ns < 1e-12:  # up parallel to the view direction: pick any perpendicular
+        s = np.cross(f, [1.0, 0.0, 0.0] if abs(f[0]) < 0.9 else [0.0, 0.0, 1.0])
+        ns = np.linalg.norm(s)
+    s /= ns
+    u = np.cross(s, f)
+    m = np.identity(4)
+    m[0, :3], m[1, :3], m[2, :3] = s, u, -f
+    m[:3, 3] = -m[:3, :3] @ eye
+    return m.astype(np.float32)
+
+
+def perspective(fov_y_deg: float, aspect: float, near: float, far: float) -> np.ndarray:
+    """(4, 4) float32 projection like gluPerspective, but for Vulkan's clip space.
+
+    Vulkan's y axis points down and depth runs 0..1, so y is negated and z remapped;
+    without this everything would render upside down.
+    """
+    f = 1.0 / np.tan(np.radians(fov_y_deg) / 2.0)
+    m = np.zeros((4, 4), dtype=np.float64)
+    m[0, 0] = f / aspect
+    m[1, 1] = -f
+    m[2, 2] = far / (near - far)
+    m[2, 3] = near * far / (near - far)
+    m[3, 2] = -1.0
+    return m.astype(np.float32)

@@ -1,0 +1,468 @@
+"""Draws a loaded scene into any framebuffer of a compatible render pass.
+
+Set-up (once): GPU copies of every distinct mesh and texture, one descriptor set per
+texture, a material buffer, pipelines, and the batches: instances sorted by
+(translucency, texture, mesh) so that each batch is one instanced draw whose per-draw
+data (world and normal matrices, material index) sits contiguously in a storage buffer.
+
+Per frame: ``prepare`` evaluates the scene for time ``t`` and writes all per-draw data,
+lights and overlay lines with one numpy copy each; ``record`` issues a handful of raw
+``vulkan.lib`` calls per batch. Python's work per frame grows with the number of
+batches, not of objects.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..gpu import descriptors as ds
+from ..gpu.context import Context
+from ..gpu.memory import Buffer, create_buffer
+from ..gpu.pipeline import LINE_FORMAT, PipelineDesc, create_pipeline, create_render_pass
+from ..gpu.vk import ffi, lib, vk
+from ..scene import Scene
+from . import layouts as L
+from .camera import perspective
+from .resources import GpuMesh, MeshCache, TextureCache
+
+DEPTH_FORMAT = vk.VK_FORMAT_D32_SFLOAT
+AXIS_LENGTH = 100.0
+PATH_SAMPLES = 100
+POLYGON_MODES = ("fill", "line", "point")
+# Where a mesh edge lies exactly on an axis (a cone's base spokes), the course shows the
+# axis: meshes get a few depth units of bias away from the viewer.
+MESH_DEPTH_BIAS = 4.0
+_POLY = {"fill": vk.VK_POLYGON_MODE_FILL, "line": vk.VK_POLYGON_MODE_LINE,
+         "point": vk.VK_POLYGON_MODE_POINT}
+GRAPHICS = vk.VK_PIPELINE_BIND_POINT_GRAPHICS
+
+
+@dataclass
+class RenderOptions:
+    """What the user can switch; ``samples`` is clamped to what the device offers."""
+
+    shading: str = "phong"      # "phong" (per fragment) or "gouraud" (per vertex)
+    axes: bool = False
+    paths: bool = False
+    normals: bool = False
+    polygon: str | None = None  # "fill", "line", "point"; None: fill if lit, else line
+    samples: int = 4
+    background: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)
+
+
+@dataclass
+class Batch:
+    """Instances ``first .. first+count`` of the sorted draw buffer, all of one mesh."""
+
+    mesh: GpuMesh
+    texture_set: object
+    first: int
+    count: int
+    translucent: bool
+    vertex_buffers: object = None   # prebuilt cffi arrays for the raw calls
+    offsets: object = None
+
+
+@dataclass
+class FrameSlot:
+    """Per-frame-in-flight buffers: written by the CPU while the other slot renders."""
+
+    uniforms: Buffer
+    draws: Buffer
+    lights: Buffer
+    lines: Buffer
+    set0: object
+    set0_array: object
+    line_count: int = 0
+    draw_view: np.ndarray | None = None
+
+
+@dataclass
+class Stats:
+    buffers: int = 0
+    textures: int = 0
+    descriptor_sets: int = 0
+    draws: int = 0
+    triangles: int = 0
+    instances: int = 0
+    meshes: int = 0
+
+    def lines(self) -> list[str]:
+        return [f"{k.replace('_', ' ')}: {v}" for k, v in self.__dict__.items()]
+
+
+@dataclass
+class _Recording:
+    """cffi structures reused by every ``record`` call."""
+
+    viewport: object = field(default_factory=lambda: ffi.new("VkViewport*"))
+    scissor: object = field(default_factory=lambda: ffi.new("VkRect2D*"))
+    clears: object = field(default_factory=lambda: ffi.new("VkClearValue[3]"))
+    begin: object = field(default_factory=lambda: ffi.new("VkRenderPassBeginInfo*"))
+    zero: object = field(default_factory=lambda: ffi.new("VkDeviceSize[1]"))
+    tex_set: object = field(default_factory=lambda: ffi.new("VkDescriptorSet[1]"))
+    line_buffer: object = field(default_factory=lambda: ffi.new("VkBuffer[1]"))
+
+
+class SceneRenderer:
+    """GPU state for one scene and one colour format; see the module docstring."""
+
+    def __init__(self, ctx: Context, scene: Scene, color_format: int, final_layout: int,
+                 options: RenderOptions | None = None, slots: int = 2) -> None:
+        self.ctx = ctx
+        self.scene = scene
+        self.options = options or RenderOptions()
+        self.color_format = color_format
+        # Multisampled lines resolve to partial coverage, dimming the aliased one-pixel
+        # wireframe the course draws; so MSAA is for filled scenes only.
+        self.samples = _pick_samples(ctx, self.options.samples if self.polygon == "fill" else 1)
+        self._destroyers: list = []
+        self._pipelines: dict[tuple[str, str], object] = {}
+        self.meshes = MeshCache(ctx)
+        self.textures = TextureCache(ctx)
+        self._destroyers += [self.meshes.destroy, self.textures.destroy]
+        try:
+            self._build(final_layout, slots)
+        except BaseException:
+            self.destroy()
+            raise
+
+    # -- set-up -------------------------------------------------------------------------
+
+    def _build(self, final_layout: int, slots: int) -> None:
+        ctx, scene = self.ctx, self.scene
+        dev = ctx.device
+        self.render_pass = create_render_pass(ctx, self.color_format, DEPTH_FORMAT,
+                                              self.samples, final_layout)
+        self._destroyers.append(lambda: vk.vkDestroyRenderPass(dev, self.render_pass, None))
+        self.set0_layout = ds.create_layout(ctx, [ds.UBO, ds.SSBO, ds.SSBO, ds.SSBO])
+        self._destroyers.append(
+            lambda: vk.vkDestroyDescriptorSetLayout(dev, self.set0_layout, None))
+        self.set1_layout = ds.create_layout(ctx, [ds.SAMPLER], vk.VK_SHADER_STAGE_FRAGMENT_BIT)
+        self._destroyers.append(
+            lambda: vk.vkDestroyDescriptorSetLayout(dev, self.set1_layout, None))
+        self.layout = vk.vkCreatePipelineLayout(dev, vk.VkPipelineLayoutCreateInfo(
+            setLayoutCount=2, pSetLayouts=[self.set0_layout, self.set1_layout]), None)
+        self._destroyers.append(lambda: vk.vkDestroyPipelineLayout(dev, self.layout, None))
+
+        # Meshes and textures, memoised by path; the white texture serves untextured draws.
+        gpu_meshes = [self.meshes.get(p) for p in scene.model_files]
+        tex_paths: list = [None]
+        for m in scene.materials:
+            if m.texture is not None and m.texture not in tex_paths:
+                tex_paths.append(m.texture)
+        gpu_textures = [self.textures.get(p) for p in tex_paths]
+        max_mips = max(t.image.mip_levels for t in gpu_textures)
+        from ..gpu.image import create_sampler
+
+        self.sampler = create_sampler(ctx, max_mips)
+        self._destroyers.append(lambda: vk.vkDestroySampler(dev, self.sampler, None))
+
+        self.pool = ds.create_pool(ctx, slots + len(gpu_textures),
+                                   {ds.UBO: slots, ds.SSBO: 3 * slots,
+                                    ds.SAMPLER: len(gpu_textures)})
+        self._destroyers.append(lambda: vk.vkDestroyDescriptorPool(dev, self.pool, None))
+        tex_sets = ds.allocate_sets(ctx, self.pool, self.set1_layout, len(gpu_textures))
+        for dset, tex in zip(tex_sets, gpu_textures, strict=True):
+            ds.write_image(ctx, dset, tex.image.view, self.sampler)
+        self._texture_sets = tex_sets
+
+        # Materials: static, one buffer shared by all frames.
+        mats = np.zeros(max(len(scene.materials), 1), dtype=L.MATERIAL)
+        for i, m in enumerate(scene.materials):
+            mats[i]["diffuse"] = (*m.diffuse, 1.0)
+            mats[i]["ambient"] = (*m.ambient, 1.0)
+            mats[i]["specular"] = (*m.specular, 1.0)
+            mats[i]["emissive"] = (*m.emissive, 1.0)
+            mats[i]["shininess"] = m.shininess
+        self.materials = create_buffer(ctx, mats.nbytes, vk.VK_BUFFER_USAGE_STORAGE_BUFFER_BIT)
+        self.materials.write(mats)
+        self._destroyers.append(self.materials.destroy)
+
+        self._build_batches(gpu_meshes, gpu_textures, tex_paths, tex_sets)
+        self.slots = [self._make_slot(i) for i in range(slots)]
+        for i, slot in enumerate(ds.allocate_sets(ctx, self.pool, self.set0_layout, slots)):
+            s = self.slots[i]
+            s.set0 = slot
+            s.set0_array = ffi.new("VkDescriptorSet[1]", [slot])
+            ds.write_buffers(ctx, slot, [
+                (ds.UBO, s.uniforms.handle, s.uniforms.size),
+                (ds.SSBO, s.draws.handle, s.draws.size),
+                (ds.SSBO, self.materials.handle, self.materials.size),
+                (ds.SSBO, s.lights.handle, s.lights.size),
+            ])
+        self._rec = _Recording()
+        self._framebuffer_begin: dict = {}
+
+    def _build_batches(self, gpu_meshes: list[GpuMesh], gpu_textures: list, tex_paths: list,
+                       tex_sets: list) -> None:
+        scene = self.scene
+        n = scene.instance_count
+        mat_tex = np.array([tex_paths.index(m.texture) for m in scene.materials] or [0],
+                           dtype=np.int64)
+        inst_tex = mat_tex[scene.instance_material] if n else np.zeros(0, np.int64)
+        translucent = np.array([t.translucent for t in gpu_textures], dtype=bool)[inst_tex]
+        mesh_idx = np.asarray(scene.instance_model, dtype=np.int64)
+        # Opaque first, then translucent; within each, grouped by texture then mesh.
+        self.order = np.lexsort((mesh_idx, inst_tex, translucent)) if n else np.zeros(0, int)
+        self.batches: list[Batch] = []
+        keys = np.stack([translucent, inst_tex, mesh_idx], axis=1)[self.order] if n else []
+        start = 0
+        for i in range(1, n + 1):
+            if i == n or (keys[i] != keys[start]).any():
+                k = keys[start]
+                mesh = gpu_meshes[int(k[2])]
+                b = Batch(mesh, tex_sets[int(k[1])], start, i - start, bool(k[0]))
+                b.vertex_buffers = ffi.new("VkBuffer[1]", [mesh.vertices.handle])
+                self.batches.append(b)
+                start = i
+        self._sorted_material = np.asarray(scene.instance_material, dtype=np.uint32)[self.order]
+
+    def _make_slot(self, index: int) -> FrameSlot:
+        ctx, n = self.ctx, max(self.scene.instance_count, 1)
+        usage_s = vk.VK_BUFFER_USAGE_STORAGE_BUFFER_BIT
+        uniforms = create_buffer(ctx, L.FRAME.itemsize, vk.VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT)
+        self._destroyers.append(uniforms.destroy)
+        draws = create_buffer(ctx, n * L.DRAW.itemsize, usage_s)
+        self._destroyers.append(draws.destroy)
+        lights = create_buffer(ctx, max(len(self.scene.lights), 1) * L.LIGHT.itemsize, usage_s)
+        self._destroyers.append(lights.destroy)
+        lines = create_buffer(ctx, 6 * L.LINE_VERTEX.itemsize,
+                              vk.VK_BUFFER_USAGE_VERTEX_BUFFER_BIT)
+        slot = FrameSlot(uniforms, draws, lights, lines, None, None)
+        self._destroyers.append(lambda: slot.lines.destroy())
+        view = draws.view(L.DRAW, self.scene.instance_count)
+        view["material"] = self._sorted_material
+        view["normal"][:, 3, 3] = 1.0
+        slot.draw_view = view
+        return slot
+
+    def pipeline(self, kind: str, polygon: str) -> object:
+        """The pipeline for ``kind`` (lit, lit_blend, flat, line), built on first use."""
+        key = (kind, polygon)
+        pipe = self._pipelines.get(key)
+        if pipe is not None:
+            return pipe
+        shading = "gouraud" if self.options.shading == "gouraud" else "phong"
+        mode = _POLY[polygon] if self.ctx.non_solid_fill else vk.VK_POLYGON_MODE_FILL
+        if kind == "line":
+            desc = PipelineDesc("line.vert.spv", "line.frag.spv", vertex_format=LINE_FORMAT,
+                                topology=vk.VK_PRIMITIVE_TOPOLOGY_LINE_LIST,
+                                cull=vk.VK_CULL_MODE_NONE)
+        elif kind == "flat":
+            desc = PipelineDesc("flat.vert.spv", "flat.frag.spv", polygon_mode=mode,
+                                depth_bias=MESH_DEPTH_BIAS)
+        else:
+            desc = PipelineDesc(f"lit_{shading}.vert.spv", f"lit_{shading}.frag.spv",
+                                polygon_mode=mode, blend=kind == "lit_blend",
+                                depth_bias=MESH_DEPTH_BIAS,
+                                depth_write=kind != "lit_blend",
+                                cull=vk.VK_CULL_MODE_NONE if kind == "lit_blend"
+                                else vk.VK_CULL_MODE_BACK_BIT)
+        pipe = create_pipeline(self.ctx, desc, self.layout, self.render_pass, self.samples)
+        self._pipelines[key] = pipe
+        return pipe
+
+    @property
+    def polygon(self) -> str:
+        """The polygon mode in use: scenes without lights are wireframe, as in the course."""
+        if self.options.polygon:
+            return self.options.polygon
+        return "fill" if self.scene.has_lights else "line"
+
+    # -- per frame ----------------------------------------------------------------------
+
+    def camera_matrices(self, width: int, height: int) -> tuple[np.ndarray, np.ndarray]:
+        """The scene camera's (view, projection) for a target of this size."""
+        cam = self.scene.camera
+        proj = perspective(cam.fov, width / max(height, 1), cam.near, cam.far)
+        return cam.view_matrix(), proj
+
+    def prepare(self, slot_index: int, t: float, view: np.ndarray, proj: np.ndarray) -> None:
+        """Write everything slot ``slot_index`` needs to draw scene time ``t``.
+
+        The slot's previous frame must have finished (its fence waited for).
+        """
+        slot = self.slots[slot_index]
+        frame = self.scene.evaluate(t)
+        if self.scene.instance_count:
+            d = slot.draw_view
+            d["world"] = frame.world[self.order].transpose(0, 2, 1)
+            d["normal"][:, :3, :3] = frame.normal[self.order].transpose(0, 2, 1)
+        u = np.zeros(1, dtype=L.FRAME)
+        u["view"] = view.T
+        u["proj"] = proj.T
+        u["global_ambient"] = (1.0, 1.0, 1.0, 1.0)
+        u["light_count"] = len(self.scene.lights)
+        u["point_size"] = 1.0
+        slot.uniforms.write(u)
+        if self.scene.lights:
+            slot.lights.write(self._eye_lights(view))
+        self._write_lines(slot, t, frame)
+
+    def _eye_lights(self, view: np.ndarray) -> np.ndarray:
+        lights = self.scene.lights
+        out = np.zeros(len(lights), dtype=L.LIGHT)
+        rot = view[:3, :3]
+        for i, light in enumerate(lights):
+            if light.kind == "directional":
+                out[i]["position"] = (*(rot @ light.direction), 0.0)
+                out[i]["direction"] = (0.0, 0.0, -1.0, L.NO_CUTOFF)
+            else:
+                out[i]["position"] = (*(view @ np.append(light.position, 1.0))[:3], 1.0)
+                if light.kind == "spot":
+                    out[i]["direction"] = (*(rot @ light.direction),
+                                           np.cos(np.radians(light.cutoff)))
+                else:
+                    out[i]["direction"] = (0.0, 0.0, -1.0, L.NO_CUTOFF)
+        return out
+
+    def _write_lines(self, slot: FrameSlot, t: float, frame: object) -> None:
+        parts = []
+        opts = self.options
+        if opts.axes:
+            a = AXIS_LENGTH
+            v = np.zeros(6, dtype=L.LINE_VERTEX)
+            for k in range(3):
+                v["position"][2 * k, k], v["position"][2 * k + 1, k] = -a, a
+                v["colour"][2 * k: 2 * k + 2, k] = 1.0
+            parts.append(v)
+        if opts.paths:
+            for path in self.scene.paths:
+                pts = np.asarray(path.sample(PATH_SAMPLES), dtype=np.float64)
+                m = np.asarray(path.parent_matrix(t), dtype=np.float64)
+                world = pts @ m[:3, :3].T + m[:3, 3]
+                seg = np.zeros(2 * len(world), dtype=L.LINE_VERTEX)
+                seg["position"][0::2] = world
+                seg["position"][1::2] = np.roll(world, -1, axis=0)
+                seg["colour"] = (1.0, 1.0, 0.3)
+                parts.append(seg)
+        if opts.normals:
+            parts.append(self._normal_lines(frame))
+        data = np.concatenate(parts) if parts else np.zeros(0, dtype=L.LINE_VERTEX)
+        if data.nbytes > slot.lines.size:
+            slot.lines.destroy()
+            slot.lines = create_buffer(self.ctx, data.nbytes * 2,
+                                       vk.VK_BUFFER_USAGE_VERTEX_BUFFER_BIT)
+        if data.size:
+            slot.lines.write(data)
+        slot.line_count = int(data.size)
+
+    def _normal_lines(self, frame: object, limit: int = 500_000) -> np.ndarray:
+        """World-space segments from each vertex along its normal (capped in number)."""
+        out = []
+        total = 0
+        scale = 0.1
+        for b in self.batches:
+            idx = self.order[b.first:b.first + b.count]
+            p, n = b.mesh.positions, b.mesh.normals
+            if total + len(idx) * len(p) > limit:
+                break
+            w = frame.world[idx].astype(np.float64)
+            nm = frame.normal[idx].astype(np.float64)
+            wp = np.einsum("kij,vj->kvi", w[:, :3, :3], p) + w[:, None, :3, 3]
+            wn = np.einsum("kij,vj->kvi", nm, n)
+            wn /= np.maximum(np.linalg.norm(wn, axis=2, keepdims=True), 1e-12)
+            seg = np.zeros((len(idx), len(p), 2), dtype=L.LINE_VERTEX)
+            seg["position"][..., 0, :] = wp
+            seg["position"][..., 1, :] = wp + scale * wn
+            seg["colour"] = (0.2, 0.8, 1.0)
+            out.append(seg.reshape(-1))
+            total += len(idx) * len(p)
+        return np.concatenate(out) if out else np.zeros(0, dtype=L.LINE_VERTEX)
+
+    def record(self, cmd: object, slot_index: int, framebuffer: object, width: int,
+               height: int) -> None:
+        """Record the render pass for slot ``slot_index`` into ``cmd`` (already begun)."""
+        rec, slot = self._rec, self.slots[slot_index]
+        begin = self._begin_info(framebuffer, width, height)
+        lib.vkCmdBeginRenderPass(cmd, begin, vk.VK_SUBPASS_CONTENTS_INLINE)
+        vp = rec.viewport
+        vp.x, vp.y, vp.width, vp.height, vp.minDepth, vp.maxDepth = 0, 0, width, height, 0, 1
+        rec.scissor.extent.width, rec.scissor.extent.height = width, height
+        lib.vkCmdSetViewport(cmd, 0, 1, vp)
+        lib.vkCmdSetScissor(cmd, 0, 1, rec.scissor)
+        lib.vkCmdBindDescriptorSets(cmd, GRAPHICS, self.layout, 0, 1, slot.set0_array, 0,
+                                    ffi.NULL)
+        # Overlay lines first, like the course engine draws its axes: where a mesh edge
+        # lies exactly on an axis the axis stays visible (depth test LESS).
+        if slot.line_count:
+            lib.vkCmdBindPipeline(cmd, GRAPHICS, self.pipeline("line", "fill"))
+            rec.line_buffer[0] = slot.lines.handle
+            lib.vkCmdBindVertexBuffers(cmd, 0, 1, rec.line_buffer, rec.zero)
+            lib.vkCmdDraw(cmd, slot.line_count, 1, 0, 0)
+        poly = self.polygon
+        base = "lit" if self.scene.has_lights else "flat"
+        bound_pipe = None
+        bound_set = None
+        for b in self.batches:
+            pipe = self.pipeline("lit_blend" if b.translucent and base == "lit" else base, poly)
+            if pipe is not bound_pipe:
+                lib.vkCmdBindPipeline(cmd, GRAPHICS, pipe)
+                bound_pipe = pipe
+            if b.texture_set is not bound_set:
+                rec.tex_set[0] = b.texture_set
+                lib.vkCmdBindDescriptorSets(cmd, GRAPHICS, self.layout, 1, 1, rec.tex_set, 0,
+                                            ffi.NULL)
+                bound_set = b.texture_set
+            lib.vkCmdBindVertexBuffers(cmd, 0, 1, b.vertex_buffers, rec.zero)
+            lib.vkCmdBindIndexBuffer(cmd, b.mesh.indices.handle, 0, vk.VK_INDEX_TYPE_UINT32)
+            lib.vkCmdDrawIndexed(cmd, b.mesh.index_count, b.count, 0, 0, b.first)
+        lib.vkCmdEndRenderPass(cmd)
+
+    def _begin_info(self, framebuffer: object, width: int, height: int) -> object:
+        key = (int(ffi.cast("uintptr_t", framebuffer)), width, height)
+        info = self._framebuffer_begin.get(key)
+        if info is None:
+            rec = self._rec
+            bg = self.options.background
+            for i in range(4):
+                rec.clears[0].color.float32[i] = bg[i]
+            rec.clears[1].depthStencil.depth = 1.0
+            info = ffi.new("VkRenderPassBeginInfo*")
+            info.sType = vk.VK_STRUCTURE_TYPE_RENDER_PASS_BEGIN_INFO
+            info.renderPass = self.render_pass
+            info.framebuffer = framebuffer
+            info.renderArea.extent.width = width
+            info.renderArea.extent.height = height
+            info.clearValueCount = 3 if self.samples > 1 else 2
+            info.pClearValues = rec.clears
+            self._framebuffer_begin[key] = info
+        return info
+
+    def forget_framebuffer(self, framebuffer: object) -> None:
+        """Drop cached begin-infos of a framebuffer that is being destroyed."""
+        addr = int(ffi.cast("uintptr_t", framebuffer))
+        for key in [k for k in self._framebuffer_begin if k[0] == addr]:
+            del self._framebuffer_begin[key]
+
+    def stats(self) -> Stats:
+        s = Stats()
+        s.meshes = len(self.meshes)
+        s.textures = len(self.textures)
+        s.buffers = 2 * len(self.meshes) + 1 + 4 * len(self.slots)
+        s.descriptor_sets = len(self._texture_sets) + len(self.slots)
+        s.draws = len(self.batches) + (1 if self.slots[0].line_count else 0)
+        s.triangles = sum(b.mesh.index_count // 3 * b.count for b in self.batches)
+        s.instances = self.scene.instance_count
+        return s
+
+    def destroy(self) -> None:
+        """Destroy everything in reverse order of creation (idempotent)."""
+        if self.ctx.device is None:
+            return
+        self.ctx.wait_idle()
+        for pipe in self._pipelines.values():
+            vk.vkDestroyPipeline(self.ctx.device, pipe, None)
+        self._pipelines.clear()
+        while self._destroyers:
+            self._destroyers.pop()()
+
+
+def _pick_samples(ctx: Context, wanted: int) -> int:
+    n = 1
+    while n * 2 <= min(max(wanted, 1), ctx.max_samples):
+        n *= 2
+    return n

@@ -1,0 +1,126 @@
+"""Memoised GPU copies of model files and images, keyed by resolved path.
+
+A scene that names the same model (or texture) a thousand times gets one vertex and
+index buffer (or one texture) for it: the seed's ``VertexBuffers`` map.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import EngineError
+from ..gpu.context import Context
+from ..gpu.image import Image, create_texture
+from ..gpu.memory import Buffer, upload_buffer
+from ..gpu.vk import vk
+
+
+@dataclass
+class GpuMesh:
+    vertices: Buffer
+    indices: Buffer
+    index_count: int
+    vertex_count: int
+    # Kept on the CPU for the normals overlay; (N, 3) float32 each.
+    positions: np.ndarray
+    normals: np.ndarray
+
+    def destroy(self) -> None:
+        self.indices.destroy()
+        self.vertices.destroy()
+
+
+@dataclass
+class GpuTexture:
+    image: Image
+    translucent: bool  # some texel has alpha < 255: drawn blended, after opaque geometry
+
+    def destroy(self) -> None:
+        self.image.destroy()
+
+
+def read_image(path: Path) -> np.ndarray:
+    """(H, W, 4) uint8 RGBA pixels of an image file, with a one-line error if unreadable."""
+    from PIL import Image as PILImage
+    from PIL import UnidentifiedImageError
+
+    try:
+        with PILImage.open(path) as im:
+            im.load()
+            rgba = im.convert("RGBA")
+    except FileNotFoundError:
+        raise EngineError(f"{path}: texture file not found") from None
+    except (OSError, UnidentifiedImageError, ValueError) as exc:
+        raise EngineError(f"{path}: cannot read texture image ({exc})") from None
+    arr = np.asarray(rgba, dtype=np.uint8)
+    if arr.shape[0] < 1 or arr.shape[1] < 1:
+        raise EngineError(f"{path}: texture image is empty")
+    return np.ascontiguousarray(arr)
+
+
+class MeshCache:
+    """One ``GpuMesh`` per distinct model file."""
+
+    def __init__(self, ctx: Context) -> None:
+        self.ctx = ctx
+        self._meshes: dict[Path, GpuMesh] = {}
+
+    def get(self, path: Path) -> GpuMesh:
+        key = Path(path).resolve()
+        mesh = self._meshes.get(key)
+        if mesh is None:
+            mesh = self._meshes[key] = self._load(key)
+        return mesh
+
+    def _load(self, path: Path) -> GpuMesh:
+        from generator import ModelError, read_model
+
+        try:
+            m = read_model(path)
+        except ModelError as exc:
+            raise EngineError(str(exc)) from None
+        vbuf = upload_buffer(self.ctx, m.interleaved(), vk.VK_BUFFER_USAGE_VERTEX_BUFFER_BIT)
+        try:
+            idx = np.ascontiguousarray(m.indices, dtype=np.uint32).reshape(-1)
+            ibuf = upload_buffer(self.ctx, idx, vk.VK_BUFFER_USAGE_INDEX_BUFFER_BIT)
+        except BaseException:
+            vbuf.destroy()
+            raise
+        return GpuMesh(vbuf, ibuf, int(idx.size), int(m.positions.shape[0]), m.positions,
+                       m.normals)
+
+    def __len__(self) -> int:
+        return len(self._meshes)
+
+    def destroy(self) -> None:
+        for mesh in reversed(list(self._meshes.values())):
+            mesh.destroy()
+        self._meshes.clear()
+
+
+class TextureCache:
+    """One ``GpuTexture`` per distinct image file; ``None`` maps to a 1x1 white texture."""
+
+    def __init__(self, ctx: Context) -> None:
+        self.ctx = ctx
+        self._textures: dict[Path | None, GpuTexture] = {}
+
+    def get(self, path: Path | None) -> GpuTexture:
+        key = None if path is None else Path(path).resolve()
+        tex = self._textures.get(key)
+        if tex is None:
+            rgba = np.full((1, 1, 4), 255, dtype=np.uint8) if key is None else read_image(key)
+            translucent = bool((rgba[..., 3] < 255).any())
+            tex = self._textures[key] = GpuTexture(create_texture(self.ctx, rgba), translucent)
+        return tex
+
+    def __len__(self) -> int:
+        return len(self._textures)
+
+    def destroy(self) -> None:
+        for tex in reversed(list(self._textures.values())):
+            tex.destroy()
+        self._textures.clear()

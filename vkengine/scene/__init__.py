@@ -1,0 +1,13 @@
+"""The scene model: the course's XML scene files as numpy data (no Vulkan here).
+
+    from vkengine.scene import load_scene
+    scene = load_scene("scenes/test_3_1.xml")
+    frame = scene.evaluate(t)        # frame.world (N, 4, 4), frame.normal (N, 3, 3) float32
+"""
+
+from vkengine.scene.curves import CatmullRom
+from vkengine.scene.loader import load_scene
+from vkengine.scene.scene import Scene
+from vkengine.scene.types import Camera, Frame, Light, Material
+
+__all__ = ["Camera", "CatmullRom", "Frame", "Light", "Material", "Scene", "load_scene"]

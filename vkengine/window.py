@@ -1,0 +1,454 @@
+"""The windowed engine: a GLFW window, its swapchain and the interactive controls.
+
+The same ``SceneRenderer`` that draws offscreen draws here, into swapchain images, with
+two frames in flight. The swapchain is recreated on resize and survives minimising.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .controls import FlyCamera, OrbitCamera
+from .errors import EngineError
+from .gpu.context import Context, create_context
+from .gpu.image import COLOR, DEPTH, Image, barrier, create_image
+from .gpu.memory import create_buffer
+from .gpu.swapchain import Swapchain, SwapchainFns, create_swapchain, surface_format
+from .gpu.vk import ffi, vk
+from .rendering.offscreen import FrameLoop
+from .rendering.renderer import DEPTH_FORMAT, POLYGON_MODES, RenderOptions, SceneRenderer
+from .scene import Scene
+
+SLOTS = 2
+PRESENT_LAYOUT = vk.VK_IMAGE_LAYOUT_PRESENT_SRC_KHR
+
+
+class Targets:
+    """Swapchain plus the depth / multisample images and framebuffers sized to it."""
+
+    def __init__(self, ctx: Context, renderer: SceneRenderer, swapchain: Swapchain) -> None:
+        self.ctx, self.renderer, self.swapchain = ctx, renderer, swapchain
+        w, h = swapchain.width, swapchain.height
+        s = renderer.samples
+        self.images: list[Image] = [create_image(
+            ctx, w, h, DEPTH_FORMAT, vk.VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT,
+            aspect=DEPTH, samples=s)]
+        depth = self.images[0]
+        msaa = None
+        if s > 1:
+            msaa = create_image(ctx, w, h, swapchain.format,
+                                vk.VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT
+                                | vk.VK_IMAGE_USAGE_TRANSIENT_ATTACHMENT_BIT, samples=s)
+            self.images.append(msaa)
+        self.framebuffers = []
+        for view in swapchain.views:
+            views = [msaa.view, depth.view, view] if msaa else [view, depth.view]
+            self.framebuffers.append(vk.vkCreateFramebuffer(ctx.device, vk.VkFramebufferCreateInfo(
+                renderPass=renderer.render_pass, attachmentCount=len(views), pAttachments=views,
+                width=w, height=h, layers=1), None))
+        self.render_done = [vk.vkCreateSemaphore(ctx.device, vk.VkSemaphoreCreateInfo(), None)
+                            for _ in swapchain.images]
+        self.render_done_arrays = [ffi.new("VkSemaphore[1]", [x]) for x in self.render_done]
+
+    def destroy(self, keep_swapchain: bool = False) -> None:
+        dev = self.ctx.device
+        for sem in self.render_done:
+            vk.vkDestroySemaphore(dev, sem, None)
+        self.render_done = []
+        for fb in self.framebuffers:
+            self.renderer.forget_framebuffer(fb)
+            vk.vkDestroyFramebuffer(dev, fb, None)
+        self.framebuffers = []
+        for img in reversed(self.images):
+            img.destroy()
+        self.images = []
+        if not keep_swapchain:
+            self.swapchain.destroy()
+
+
+class WindowApp:
+    """One window showing one scene; ``run()`` is the frame loop."""
+
+    def __init__(self, scene: Scene, options: RenderOptions, size: tuple[int, int] | None = None,
+                 present: str = "fifo", device: str | None = None, visible: bool = True) -> None:
+        import glfw
+
+        self.glfw = glfw
+        self.scene = scene
+        self.options = options
+        self.present = present
+        if not glfw.init():
+            raise EngineError("cannot open a window: GLFW could not connect to the display "
+                              "(is DISPLAY right?); use --output OUT.png to render to a file")
+        self._owned: list = []
+        self.window = None
+        try:
+            glfw.window_hint(glfw.CLIENT_API, glfw.NO_API)
+            glfw.window_hint(glfw.VISIBLE, glfw.TRUE if visible else glfw.FALSE)
+            w, h = size or (scene.width, scene.height)
+            self.title = f"{scene.name} - vkengine"
+            self.window = glfw.create_window(w, h, self.title, None, None)
+            if not self.window:
+                raise EngineError("cannot create a window on this display")
+            exts = list(glfw.get_required_instance_extensions() or [])
+            self.ctx, self.surface = create_context(device=device, instance_extensions=exts,
+                                                    surface_factory=self._make_surface)
+            self._setup()
+        except BaseException:
+            self.close()
+            raise
+
+    def _make_surface(self, instance: object) -> object:
+        out = ffi.new("VkSurfaceKHR*")
+        if self.glfw.create_window_surface(instance, self.window, None, out) != 0:
+            raise EngineError("cannot create a Vulkan surface for the window")
+        return out[0]
+
+    def _setup(self) -> None:
+        ctx = self.ctx
+        self.format = surface_format(ctx, self.surface)
+        self.renderer = SceneRenderer(ctx, self.scene, self.format, PRESENT_LAYOUT,
+                                      self.options, slots=SLOTS)
+        self.fns = SwapchainFns.load(ctx)
+        self.loop = FrameLoop(ctx, SLOTS)
+        self.acquired = [vk.vkCreateSemaphore(ctx.device, vk.VkSemaphoreCreateInfo(), None)
+                         for _ in range(SLOTS)]
+        self.acquired_arrays = [ffi.new("VkSemaphore[1]", [s]) for s in self.acquired]
+        self.wait_stage = ffi.new("VkPipelineStageFlags[1]",
+                                  [vk.VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT])
+        self.submits = []
+        for i in range(SLOTS):
+            s = ffi.new("VkSubmitInfo*")
+            s.sType = vk.VK_STRUCTURE_TYPE_SUBMIT_INFO
+            s.waitSemaphoreCount = 1
+            s.pWaitSemaphores = self.acquired_arrays[i]
+            s.pWaitDstStageMask = self.wait_stage
+            s.commandBufferCount = 1
+            s.pCommandBuffers = self.loop.cmd_arrays[i]
+            s.signalSemaphoreCount = 1
+            self.submits.append(s)
+        self.image_index = ffi.new("uint32_t*")
+        self.swapchain_array = ffi.new("VkSwapchainKHR[1]")
+        self.present_info = ffi.new("VkPresentInfoKHR*")
+        self.present_info.sType = vk.VK_STRUCTURE_TYPE_PRESENT_INFO_KHR
+        self.present_info.waitSemaphoreCount = 1
+        self.present_info.swapchainCount = 1
+        self.present_info.pSwapchains = self.swapchain_array
+        self.present_info.pImageIndices = self.image_index
+        self.targets: Targets | None = None
+        self._recreate()
+        self.camera_mode = "orbit"
+        self.reset_camera()
+        self.time = 0.0
+        self.speed = 1.0
+        self.paused = False
+        self.slot = 0
+        self.frames = 0
+        self._capture: dict | None = None
+        self._resized = False
+        self._mouse: dict[int, bool] = {}
+        self._cursor = (0.0, 0.0)
+        self.screenshots: list[Path] = []
+        glfw = self.glfw
+        glfw.set_framebuffer_size_callback(self.window, self._on_resize)
+        glfw.set_key_callback(self.window, self._on_key)
+        glfw.set_mouse_button_callback(self.window, self._on_mouse)
+        glfw.set_cursor_pos_callback(self.window, self._on_cursor)
+        glfw.set_scroll_callback(self.window, self._on_scroll)
+
+    # -- swapchain ------------------------------------------------------------------------
+
+    def _recreate(self) -> bool:
+        """(Re)build the swapchain at the framebuffer's size; False while minimised."""
+        w, h = self.glfw.get_framebuffer_size(self.window)
+        if w == 0 or h == 0:
+            return False
+        self.ctx.wait_idle()
+        old = self.targets
+        if old is not None:
+            old.destroy(keep_swapchain=True)
+        sc = create_swapchain(self.ctx, self.fns, self.surface, self.format, w, h,
+                              self.present, old.swapchain if old else None)
+        if old is not None:
+            old.swapchain.destroy()
+        self.targets = Targets(self.ctx, self.renderer, sc)
+        self.swapchain_array[0] = sc.handle
+        self._resized = False
+        return True
+
+    # -- input ------------------------------------------------------------------------------
+
+    def reset_camera(self) -> None:
+        cam = self.scene.camera
+        self.orbit = OrbitCamera.from_eye(cam.position, cam.look_at, cam.up)
+        self.fly = FlyCamera.from_eye(cam.position, cam.look_at)
+        self._scene_view = True   # the scene's own matrix until the user moves
+
+    def view_matrix(self) -> np.ndarray:
+        if self._scene_view:
+            return self.scene.camera.view_matrix()
+        return self.orbit.view() if self.camera_mode == "orbit" else self.fly.view()
+
+    def _on_resize(self, window: object, w: int, h: int) -> None:
+        self._resized = True
+
+    def _on_mouse(self, window: object, button: int, action: int, mods: int) -> None:
+        self._mouse[button] = action == self.glfw.PRESS
+        self._cursor = self.glfw.get_cursor_pos(window)
+
+    def _on_cursor(self, window: object, x: float, y: float) -> None:
+        glfw = self.glfw
+        dx, dy = x - self._cursor[0], y - self._cursor[1]
+        self._cursor = (x, y)
+        if not any(self._mouse.values()):
+            return
+        self._scene_view = False
+        if self.camera_mode == "fly":
+            self.fly.look(dx, dy)
+        elif self._mouse.get(glfw.MOUSE_BUTTON_LEFT):
+            self.orbit.rotate(dx, dy)
+        elif self._mouse.get(glfw.MOUSE_BUTTON_RIGHT):
+            self.orbit.zoom(-dy / 20.0)
+        elif self._mouse.get(glfw.MOUSE_BUTTON_MIDDLE):
+            self.orbit.pan(dx, dy)
+
+    def _on_scroll(self, window: object, dx: float, dy: float) -> None:
+        self._scene_view = False
+        if self.camera_mode == "orbit":
+            self.orbit.zoom(dy)
+        else:
+            self.fly.move(dy, 0, 0, 0.5)
+
+    def _on_key(self, window: object, key: int, scancode: int, action: int, mods: int) -> None:
+        glfw = self.glfw
+        if action != glfw.PRESS:
+            return
+        opts = self.options
+        if key in (glfw.KEY_ESCAPE, glfw.KEY_Q):
+            glfw.set_window_should_close(window, True)
+        elif key == glfw.KEY_C:
+            self.camera_mode = "fly" if self.camera_mode == "orbit" else "orbit"
+            eye = self.orbit.eye if self.camera_mode == "fly" else self.fly.position
+            if self.camera_mode == "fly":
+                self.fly = FlyCamera.from_eye(eye, self.orbit.target)
+            self._scene_view = False
+            print(f"vkengine: camera: {'first person' if self.camera_mode == 'fly' else 'orbit'}")
+        elif key == glfw.KEY_R:
+            self.camera_mode = "orbit"
+            self.reset_camera()
+        elif key == glfw.KEY_F:
+            i = POLYGON_MODES.index(self.renderer.polygon)
+            opts.polygon = POLYGON_MODES[(i + 1) % len(POLYGON_MODES)]
+            print(f"vkengine: polygon mode: {opts.polygon}")
+        elif key == glfw.KEY_A:
+            opts.axes = not opts.axes
+        elif key == glfw.KEY_P:
+            opts.paths = not opts.paths
+        elif key == glfw.KEY_N:
+            opts.normals = not opts.normals
+        elif key == glfw.KEY_SPACE:
+            self.paused = not self.paused
+        elif key in (glfw.KEY_EQUAL, glfw.KEY_KP_ADD):
+            self.speed *= 2.0
+            print(f"vkengine: time speed x{self.speed:g}")
+        elif key in (glfw.KEY_MINUS, glfw.KEY_KP_SUBTRACT):
+            self.speed /= 2.0
+            print(f"vkengine: time speed x{self.speed:g}")
+        elif key == glfw.KEY_S:
+            self._capture = {"save": True}
+        elif key == glfw.KEY_H:
+            from .cli import KEYS
+
+            print(KEYS)
+
+    def _poll_movement(self, dt: float) -> None:
+        if self.camera_mode != "fly":
+            return
+        glfw, win = self.glfw, self.window
+        f = (glfw.get_key(win, glfw.KEY_W) == glfw.PRESS) - (glfw.get_key(win, glfw.KEY_S)
+                                                               == glfw.PRESS)
+        r = (glfw.get_key(win, glfw.KEY_D) == glfw.PRESS) - (glfw.get_key(win, glfw.KEY_A)
+                                                               == glfw.PRESS)
+        if f or r:
+            fast = glfw.get_key(win, glfw.KEY_LEFT_SHIFT) == glfw.PRESS
+            self.fly.move(f, r, 0, dt * (20.0 if fast else 4.0))
+            self._scene_view = False
+
+    # -- frames -----------------------------------------------------------------------------
+
+    def draw_frame(self) -> bool:
+        """Acquire, prepare, record, submit, present one frame; False if nothing was drawn."""
+        if self._resized and not self._recreate():
+            return False
+        t = self.targets
+        i = self.slot
+        self.loop.wait(i)
+        res = self.fns.acquire(self.ctx.device, t.swapchain.handle, 10**10, self.acquired[i],
+                               ffi.NULL, self.image_index)
+        if res == vk.VK_ERROR_OUT_OF_DATE_KHR:
+            self._recreate()
+            return False
+        if res not in (vk.VK_SUCCESS, vk.VK_SUBOPTIMAL_KHR):
+            raise EngineError(f"vkAcquireNextImageKHR failed (VkResult {res})")
+        image = self.image_index[0]
+        cmd = self.loop.start(i)
+        sc = t.swapchain
+        proj = self.renderer.camera_matrices(sc.width, sc.height)[1]
+        self.renderer.prepare(i, self.time, self.view_matrix(), proj)
+        self.renderer.record(cmd, i, t.framebuffers[image], sc.width, sc.height)
+        capture = self._capture
+        if capture is not None:
+            self._record_capture(cmd, sc, image, capture)
+        submit = self.submits[i]
+        submit.pSignalSemaphores = t.render_done_arrays[image]
+        self.loop.submit(i, submit)
+        self.present_info.pWaitSemaphores = t.render_done_arrays[image]
+        res = self.fns.present(self.ctx.queue, self.present_info)
+        if res in (vk.VK_ERROR_OUT_OF_DATE_KHR, vk.VK_SUBOPTIMAL_KHR):
+            self._resized = True
+        elif res != vk.VK_SUCCESS:
+            raise EngineError(f"vkQueuePresentKHR failed (VkResult {res})")
+        if capture is not None:
+            self.loop.wait(i)
+            self._finish_capture(capture, sc)
+        self.slot = (i + 1) % SLOTS
+        self.frames += 1
+        return True
+
+    def _record_capture(self, cmd: object, sc: Swapchain, image: int, capture: dict) -> None:
+        buf = create_buffer(self.ctx, sc.width * sc.height * 4,
+                            vk.VK_BUFFER_USAGE_TRANSFER_DST_BIT)
+        capture["buffer"] = buf
+        img = sc.images[image]
+        T = vk.VK_PIPELINE_STAGE_TRANSFER_BIT
+        barrier(cmd, img, PRESENT_LAYOUT, vk.VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL,
+                vk.VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT, vk.VK_ACCESS_TRANSFER_READ_BIT,
+                vk.VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT, T)
+        region = vk.VkBufferImageCopy(
+            bufferOffset=0, bufferRowLength=0, bufferImageHeight=0,
+            imageSubresource=vk.VkImageSubresourceLayers(aspectMask=COLOR, mipLevel=0,
+                                                         baseArrayLayer=0, layerCount=1),
+            imageOffset=vk.VkOffset3D(x=0, y=0, z=0),
+            imageExtent=vk.VkExtent3D(width=sc.width, height=sc.height, depth=1))
+        vk.vkCmdCopyImageToBuffer(cmd, img, vk.VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL,
+                                  buf.handle, 1, [region])
+        barrier(cmd, img, vk.VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, PRESENT_LAYOUT,
+                vk.VK_ACCESS_TRANSFER_READ_BIT, 0, T, vk.VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT)
+
+    def _finish_capture(self, capture: dict, sc: Swapchain) -> None:
+        buf = capture.pop("buffer")
+        px = buf.view(np.uint8).reshape(sc.height, sc.width, 4).copy()
+        buf.destroy()
+        if sc.format == vk.VK_FORMAT_B8G8R8A8_UNORM:
+            px = px[..., [2, 1, 0, 3]]
+        px[..., 3] = 255
+        self._capture = None
+        capture["pixels"] = px
+        if capture.get("save"):
+            from .api import write_png
+
+            stem = Path(self.scene.name).stem
+            path = Path.cwd() / f"screenshot_{stem}_{len(self.screenshots) + 1:03d}.png"
+            write_png(path, px)
+            self.screenshots.append(path)
+            print(f"vkengine: screenshot saved to {path}", flush=True)
+
+    def capture(self) -> np.ndarray:
+        """Draw one frame and return its swapchain image as (H, W, 4) uint8 RGBA."""
+        request: dict = {}
+        while "pixels" not in request:
+            self._capture = request
+            self.draw_frame()
+        return request["pixels"]
+
+    def run(self, frames: int | None = None) -> dict:
+        """The frame loop until the window closes or ``frames`` frames were drawn."""
+        glfw = self.glfw
+        times: list[float] = []
+        cpu0, wall0 = time.thread_time(), time.perf_counter()
+        last = wall0
+        title_at, title_frames = wall0, 0
+        while not glfw.window_should_close(self.window):
+            glfw.poll_events()
+            now = time.perf_counter()
+            dt = now - last
+            last = now
+            if not self.paused:
+                self.time += dt * self.speed
+            self._poll_movement(dt)
+            if not self.draw_frame():
+                glfw.wait_events_timeout(0.05)   # minimised: sleep instead of spinning
+                continue
+            times.append(time.perf_counter() - now)
+            title_frames += 1
+            if now - title_at >= 0.5:
+                fps = title_frames / (now - title_at)
+                glfw.set_window_title(self.window, f"{self.title} - {fps:.0f} frames/s, "
+                                      f"{1000.0 / max(fps, 1e-9):.2f} ms")
+                title_at, title_frames = now, 0
+            if frames is not None and len(times) >= frames:
+                break
+        self.loop.wait_all()
+        wall = time.perf_counter() - wall0
+        n = max(len(times), 1)
+        ms = np.array(times or [0.0]) * 1000.0
+        return {"frames": len(times), "fps": len(times) / wall if wall else 0.0,
+                "mean_ms": float(ms.mean()), "p99_ms": float(np.percentile(ms, 99)),
+                "cpu_ms": (time.thread_time() - cpu0) * 1000.0 / n}
+
+    def close(self) -> None:
+        """Destroy everything in reverse order of creation (idempotent)."""
+        ctx = getattr(self, "ctx", None)
+        if ctx is not None and ctx.device is not None:
+            ctx.wait_idle()
+            if getattr(self, "loop", None) is not None:
+                self.loop.destroy()
+            for s in getattr(self, "acquired", []):
+                vk.vkDestroySemaphore(ctx.device, s, None)
+            self.acquired = []
+            if getattr(self, "targets", None) is not None:
+                self.targets.destroy()
+                self.targets = None
+            if getattr(self, "renderer", None) is not None:
+                self.renderer.destroy()
+                self.renderer = None
+            if getattr(self, "surface", None) is not None:
+                vk.vkGetInstanceProcAddr(ctx.instance, "vkDestroySurfaceKHR")(
+                    ctx.instance, self.surface, None)
+                self.surface = None
+            ctx.destroy()
+        if self.window is not None:
+            self.glfw.destroy_window(self.window)
+            self.window = None
+        self.glfw.terminate()
+
+    def __enter__(self) -> WindowApp:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def run_window(scene: Scene, args: argparse.Namespace, opts: RenderOptions) -> int:
+    """``vkengine SCENE.xml`` with a display: the interactive window."""
+    from .cli import KEYS
+
+    with WindowApp(scene, opts, size=args.size, present=args.present,
+                   device=args.device) as app:
+        if args.frames is None:
+            print(f"vkengine: {scene.name} on {app.ctx.device_name}; H lists the keys\n{KEYS}",
+                  flush=True)
+        s = app.run(args.frames)
+        if args.frames is not None:
+            print(f"vkengine: {s['frames']} frames, {s['fps']:.1f} frames/s, mean "
+                  f"{s['mean_ms']:.2f} ms, p99 {s['p99_ms']:.2f} ms, Python CPU "
+                  f"{s['cpu_ms']:.3f} ms/frame ({app.ctx.device_name}, "
+                  f"{app.targets.swapchain.width}x{app.targets.swapchain.height})")
+        if args.stats:
+            for line in app.renderer.stats().lines():
+                print(f"  {line}")
+    return 0
