@@ -18,9 +18,10 @@ class Mesh:
         indices: (M, 3) uint32, vertex indices of each triangle; front faces are
             counter-clockwise seen from the side the normals point to.
 
-    The constructor converts its inputs to C-contiguous arrays of those dtypes
-    (a no-op when they already are) and checks the shapes, so a Mesh handed to
-    the renderer can be uploaded as it is.
+    The constructor packs the vertex attributes into one (N, 8) float32 array
+    (``interleaved()``) and keeps ``positions``, ``normals`` and ``uvs`` as views
+    into it; indices become C-contiguous uint32. A Mesh handed to the renderer is
+    uploaded as it is.
     """
 
     positions: np.ndarray
@@ -30,20 +31,33 @@ class Mesh:
 
     def __post_init__(self) -> None:
         # object.__setattr__ because the dataclass is frozen: normalise once here
-        # so that every consumer can rely on dtype and layout.
-        for name, dtype, width in (
-            ("positions", np.float32, 3),
-            ("normals", np.float32, 3),
-            ("uvs", np.float32, 2),
-            ("indices", np.uint32, 3),
-        ):
-            arr = np.ascontiguousarray(getattr(self, name), dtype=dtype)
-            if arr.ndim != 2 or arr.shape[1] != width:
-                raise ValueError(f"Mesh.{name} must have shape (n, {width}), got {arr.shape}")
-            object.__setattr__(self, name, arr)
-        n = self.positions.shape[0]
-        if self.normals.shape[0] != n or self.uvs.shape[0] != n:
-            raise ValueError("Mesh positions, normals and uvs must have the same length")
+        # so that every consumer can rely on dtype and layout. The three vertex
+        # attributes end up as views into one (N, 8) float32 array, the layout of the
+        # .3d file and of the GPU vertex buffer, so reading a model and uploading it
+        # copies the vertex data once (a reader may hand over such views directly).
+        pos, nrm, uv = self.positions, self.normals, self.uvs
+        vertices = _interleaved_base(pos, nrm, uv)
+        shared = vertices is not None
+        if not shared:
+            for name, width in (("positions", 3), ("normals", 3), ("uvs", 2)):
+                arr = np.asarray(getattr(self, name))
+                if arr.ndim != 2 or arr.shape[1] != width:
+                    raise ValueError(f"Mesh.{name} must have shape (n, {width}), got {arr.shape}")
+            n = np.asarray(pos).shape[0]
+            if np.asarray(nrm).shape[0] != n or np.asarray(uv).shape[0] != n:
+                raise ValueError("Mesh positions, normals and uvs must have the same length")
+            vertices = np.empty((n, 8), dtype=np.float32)
+            vertices[:, 0:3] = pos
+            vertices[:, 3:6] = nrm
+            vertices[:, 6:8] = uv
+        object.__setattr__(self, "positions", vertices[:, 0:3])
+        object.__setattr__(self, "normals", vertices[:, 3:6])
+        object.__setattr__(self, "uvs", vertices[:, 6:8])
+        object.__setattr__(self, "_vertices", vertices)
+        idx = np.ascontiguousarray(self.indices, dtype=np.uint32)
+        if idx.ndim != 2 or idx.shape[1] != 3:
+            raise ValueError(f"Mesh.indices must have shape (n, 3), got {idx.shape}")
+        object.__setattr__(self, "indices", idx)
 
     @property
     def vertex_count(self) -> int:
@@ -61,8 +75,27 @@ class Mesh:
         Columns are x y z nx ny nz s t, the layout of the .3d file and of the
         renderer's vertex buffer.
         """
-        out = np.empty((self.vertex_count, 8), dtype=np.float32)
-        out[:, 0:3] = self.positions
-        out[:, 3:6] = self.normals
-        out[:, 6:8] = self.uvs
-        return out
+        return self._vertices
+
+
+def _interleaved_base(pos: object, nrm: object, uv: object) -> np.ndarray | None:
+    """The (N, 8) float32 array that ``pos``, ``nrm`` and ``uv`` are column views of.
+
+    None unless they are the x y z / nx ny nz / s t columns of one C-ordered (N, 8)
+    float32 block of memory (what the .3d reader hands over), so no copy is needed.
+    """
+    arrays = (pos, nrm, uv)
+    if not all(isinstance(a, np.ndarray) and a.dtype == np.float32 and a.ndim == 2
+               for a in arrays):
+        return None
+    n = pos.shape[0]
+    if [a.shape for a in arrays] != [(n, 3), (n, 3), (n, 2)]:
+        return None
+    if any(a.strides != (32, 4) for a in arrays) and n > 1:
+        return None
+    start = pos.__array_interface__["data"][0]
+    if (nrm.__array_interface__["data"][0] != start + 12
+            or uv.__array_interface__["data"][0] != start + 24):
+        return None
+    base = np.lib.stride_tricks.as_strided(pos, shape=(n, 8), strides=(32, 4))
+    return base

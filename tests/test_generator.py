@@ -111,7 +111,8 @@ def assert_mesh_sane(mesh: Mesh) -> None:
     assert mesh.uvs.dtype == np.float32 and mesh.uvs.shape == (n, 2)
     assert mesh.indices.dtype == np.uint32 and mesh.indices.shape == (mesh.triangle_count, 3)
     for a in (mesh.positions, mesh.normals, mesh.uvs):
-        assert a.flags.c_contiguous and np.isfinite(a).all()
+        # Views into the one interleaved array that is uploaded as it is.
+        assert np.shares_memory(a, mesh.interleaved()) and np.isfinite(a).all()
     np.testing.assert_allclose(np.linalg.norm(mesh.normals, axis=1), 1.0, atol=1e-5)
     assert mesh.uvs.min() >= 0.0 and mesh.uvs.max() <= 1.0
     assert int(mesh.indices.max()) < n

@@ -193,3 +193,40 @@ def test_static_scene_is_not_animated(tmp_path: Path) -> None:
     scene = load_scene(random_scene(tmp_path, 3, 0.0), check_files=False)
     assert not scene.animated and not scene.paths
     np.testing.assert_array_equal(scene.evaluate(0).world, scene.evaluate(5).world)
+
+
+def pts(seed: int) -> str:
+    rng = np.random.default_rng(seed)
+    return "".join(
+        '<point x="{:.3f}" y="{:.3f}" z="{:.3f}"/>'.format(*rng.uniform(-3, 3, 3))
+        for _ in range(5)
+    )
+
+
+def test_every_node_kind_and_fusion_boundary(tmp_path: Path) -> None:
+    spin = '<rotate time="3" x="0.3" y="1" z="0.2"/>'
+    kinds = {
+        "rot": spin,
+        "curve": f'<translate time="4">{pts(1)}</translate>',
+        "curve+spin": f'<translate time="4">{pts(2)}</translate>{spin}',
+        "aligned": f'<translate time="5" align="true">{pts(3)}</translate>',
+        "aligned+spin": f'<translate time="5" align="true">{pts(4)}</translate>{spin}',
+        # a static op between: no fusion; a timed rotate in a child: no fusion either
+        "curve,static,rot": f'<translate time="4">{pts(5)}</translate><scale x="2"/>{spin}',
+    }
+    body = ""
+    for ops in kinds.values():
+        child = f"<group><transform>{spin}</transform><models><model file='c.3d'/></models>"
+        body += (
+            f"<group><transform>{ops}</transform><models><model file='m.3d'/></models>"
+            f"{child}</group></group>"
+        )
+    path = tmp_path / "kinds.xml"
+    path.write_text(f"<world><group><transform><translate x='1'/></transform>{body}"
+                    "</group></world>")
+    scene = load_scene(path, check_files=False)
+    ev = scene._eval
+    assert all(runs.idx.size for runs in ev.runs.values())  # all five blocks are present
+    assert ev.node_count == 1 + 1 + 1 + 1 + 1 + 2 + 6  # two fused groups, six child rotates
+    for t in (0.0, 0.4, 2.9, 11.0):
+        np.testing.assert_allclose(scene.evaluate(t).world, naive(path, t), atol=2e-5)

@@ -43,15 +43,17 @@ def render(path: str | Path, time: float = 0.0, size: tuple[int, int] | None = N
     from .gpu.context import create_context
     from .rendering.offscreen import OffscreenRenderer
     from .rendering.renderer import RenderOptions
+    from .rendering.resources import ModelPrefetch
     from .scene import load_scene
 
     scene = load_scene(path)
     width, height = size or (scene.width, scene.height)
     opts = RenderOptions(shading=shading, axes=axes, paths=paths, polygon=polygon,
                          samples=samples)
+    prefetch = ModelPrefetch(scene.model_files)
     ctx, _ = create_context(device=device)
     try:
-        with OffscreenRenderer(ctx, scene, width, height, opts) as off:
+        with OffscreenRenderer(ctx, scene, width, height, opts, prefetch) as off:
             return off.draw(time, read=True)
     finally:
         ctx.destroy()

@@ -150,11 +150,13 @@ def _offscreen(scene: object, args: argparse.Namespace, opts: object, t0: float)
     from .api import write_png
     from .gpu.context import create_context
     from .rendering.offscreen import OffscreenRenderer
+    from .rendering.resources import ModelPrefetch
 
     width, height = args.size or (scene.width, scene.height)
+    prefetch = ModelPrefetch(scene.model_files)
     ctx, _ = create_context(device=args.device)
     try:
-        with OffscreenRenderer(ctx, scene, width, height, opts) as off:
+        with OffscreenRenderer(ctx, scene, width, height, opts, prefetch) as off:
             if args.frames and args.frames > 1:
                 _sequence(off, args)
             else:

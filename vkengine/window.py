@@ -7,6 +7,7 @@ two frames in flight. The swapchain is recreated on resize and survives minimisi
 from __future__ import annotations
 
 import argparse
+import os
 import time
 from pathlib import Path
 
@@ -25,6 +26,21 @@ from .scene import Scene
 
 SLOTS = 2
 PRESENT_LAYOUT = vk.VK_IMAGE_LAYOUT_PRESENT_SRC_KHR
+# run() records the resident memory after these frames (a leak check for --frames).
+RSS_FRAMES = (100, 600)
+# In first-person mode these keys move the camera, so their toggles (A axes, S screenshot)
+# are not taken from them there.
+MOVEMENT_KEYS = ("KEY_W", "KEY_A", "KEY_S", "KEY_D")
+
+
+def resident_mb() -> float:
+    """This process's resident memory in MB (Linux /proc; 0.0 elsewhere)."""
+    try:
+        with open("/proc/self/statm") as fh:
+            pages = int(fh.read().split()[1])
+    except (OSError, IndexError, ValueError):
+        return 0.0
+    return pages * os.sysconf("SC_PAGE_SIZE") / 1e6
 
 
 class Targets:
@@ -228,13 +244,18 @@ class WindowApp:
         if action != glfw.PRESS:
             return
         opts = self.options
+        if self.camera_mode == "fly" and key in [getattr(glfw, k) for k in MOVEMENT_KEYS]:
+            return   # WASD: polled by _poll_movement
         if key in (glfw.KEY_ESCAPE, glfw.KEY_Q):
             glfw.set_window_should_close(window, True)
         elif key == glfw.KEY_C:
             self.camera_mode = "fly" if self.camera_mode == "orbit" else "orbit"
-            eye = self.orbit.eye if self.camera_mode == "fly" else self.fly.position
             if self.camera_mode == "fly":
-                self.fly = FlyCamera.from_eye(eye, self.orbit.target)
+                self.fly = FlyCamera.from_eye(self.orbit.eye, self.orbit.target)
+            else:   # orbit around the point straight ahead, as far as the old target was
+                f = self.fly
+                self.orbit = OrbitCamera.from_eye(
+                    f.position, f.position + self.orbit.radius * f.forward, self.orbit.up)
             self._scene_view = False
             print(f"vkengine: camera: {'first person' if self.camera_mode == 'fly' else 'orbit'}")
         elif key == glfw.KEY_R:
@@ -360,10 +381,13 @@ class WindowApp:
     def capture(self) -> np.ndarray:
         """Draw one frame and return its swapchain image as (H, W, 4) uint8 RGBA."""
         request: dict = {}
-        while "pixels" not in request:
+        for _ in range(100):
             self._capture = request
-            self.draw_frame()
-        return request["pixels"]
+            if self.draw_frame():
+                return request["pixels"]
+            self.glfw.wait_events_timeout(0.01)   # minimised or out of date: try again
+        self._capture = None
+        raise EngineError("cannot capture the window: nothing could be drawn (minimised?)")
 
     def run(self, frames: int | None = None) -> dict:
         """The frame loop until the window closes or ``frames`` frames were drawn."""
@@ -372,6 +396,7 @@ class WindowApp:
         cpu0, wall0 = time.thread_time(), time.perf_counter()
         last = wall0
         title_at, title_frames = wall0, 0
+        rss: dict[int, float] = {}
         while not glfw.window_should_close(self.window):
             glfw.poll_events()
             now = time.perf_counter()
@@ -384,6 +409,8 @@ class WindowApp:
                 glfw.wait_events_timeout(0.05)   # minimised: sleep instead of spinning
                 continue
             times.append(time.perf_counter() - now)
+            if len(times) in RSS_FRAMES:
+                rss[len(times)] = resident_mb()
             title_frames += 1
             if now - title_at >= 0.5:
                 fps = title_frames / (now - title_at)
@@ -398,7 +425,7 @@ class WindowApp:
         ms = np.array(times or [0.0]) * 1000.0
         return {"frames": len(times), "fps": len(times) / wall if wall else 0.0,
                 "mean_ms": float(ms.mean()), "p99_ms": float(np.percentile(ms, 99)),
-                "cpu_ms": (time.thread_time() - cpu0) * 1000.0 / n}
+                "cpu_ms": (time.thread_time() - cpu0) * 1000.0 / n, "rss_mb_at": rss}
 
     def close(self) -> None:
         """Destroy everything in reverse order of creation (idempotent)."""
@@ -448,6 +475,10 @@ def run_window(scene: Scene, args: argparse.Namespace, opts: RenderOptions) -> i
                   f"{s['mean_ms']:.2f} ms, p99 {s['p99_ms']:.2f} ms, Python CPU "
                   f"{s['cpu_ms']:.3f} ms/frame ({app.ctx.device_name}, "
                   f"{app.targets.swapchain.width}x{app.targets.swapchain.height})")
+            rss = s["rss_mb_at"]
+            if len(rss) == len(RSS_FRAMES):
+                print("vkengine: RSS " + ", ".join(f"frame {k}: {v:.1f} MB"
+                                                   for k, v in rss.items()))
         if args.stats:
             for line in app.renderer.stats().lines():
                 print(f"  {line}")

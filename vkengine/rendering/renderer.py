@@ -25,7 +25,7 @@ from ..gpu.vk import ffi, lib, vk
 from ..scene import Scene
 from . import layouts as L
 from .camera import perspective
-from .resources import GpuMesh, MeshCache, TextureCache
+from .resources import GpuMesh, MeshCache, ModelPrefetch, TextureCache
 
 DEPTH_FORMAT = vk.VK_FORMAT_D32_SFLOAT
 AXIS_LENGTH = 100.0
@@ -110,7 +110,8 @@ class SceneRenderer:
     """GPU state for one scene and one colour format; see the module docstring."""
 
     def __init__(self, ctx: Context, scene: Scene, color_format: int, final_layout: int,
-                 options: RenderOptions | None = None, slots: int = 2) -> None:
+                 options: RenderOptions | None = None, slots: int = 2,
+                 prefetch: ModelPrefetch | None = None) -> None:
         self.ctx = ctx
         self.scene = scene
         self.options = options or RenderOptions()
@@ -120,7 +121,7 @@ class SceneRenderer:
         self.samples = _pick_samples(ctx, self.options.samples if self.polygon == "fill" else 1)
         self._destroyers: list = []
         self._pipelines: dict[tuple[str, str], object] = {}
-        self.meshes = MeshCache(ctx)
+        self.meshes = MeshCache(ctx, prefetch)
         self.textures = TextureCache(ctx)
         self._destroyers += [self.meshes.destroy, self.textures.destroy]
         try:
@@ -146,6 +147,9 @@ class SceneRenderer:
         self.layout = vk.vkCreatePipelineLayout(dev, vk.VkPipelineLayoutCreateInfo(
             setLayoutCount=2, pSetLayouts=[self.set0_layout, self.set1_layout]), None)
         self._destroyers.append(lambda: vk.vkDestroyPipelineLayout(dev, self.layout, None))
+
+        # The pipeline the scene needs first, compiled while models are still being read.
+        self.pipeline("lit" if scene.has_lights else "flat", self.polygon)
 
         # Meshes and textures, memoised by path; the white texture serves untextured draws.
         gpu_meshes = [self.meshes.get(p) for p in scene.model_files]
@@ -219,6 +223,14 @@ class SceneRenderer:
                 self.batches.append(b)
                 start = i
         self._sorted_material = np.asarray(scene.instance_material, dtype=np.uint32)[self.order]
+        # Per sorted instance: its mesh's bounding sphere, for ordering batches by depth.
+        centres = np.array([m.centre for m in gpu_meshes] or [[0.0, 0.0, 0.0]])
+        radii = np.array([m.radius for m in gpu_meshes] or [0.0])
+        self._bound_centre = centres[mesh_idx[self.order]] if n else np.zeros((0, 3))
+        self._bound_radius = radii[mesh_idx[self.order]] if n else np.zeros(0)
+        self._batch_starts = np.array([b.first for b in self.batches], dtype=np.int64)
+        self._translucent = np.array([b.translucent for b in self.batches], dtype=bool)
+        self.draw_order: list[Batch] = list(self.batches)
 
     def _make_slot(self, index: int) -> FrameSlot:
         ctx, n = self.ctx, max(self.scene.instance_count, 1)
@@ -289,8 +301,10 @@ class SceneRenderer:
         frame = self.scene.evaluate(t)
         if self.scene.instance_count:
             d = slot.draw_view
-            d["world"] = frame.world[self.order].transpose(0, 2, 1)
+            world = frame.world[self.order]
+            d["world"] = world.transpose(0, 2, 1)
             d["normal"][:, :3, :3] = frame.normal[self.order].transpose(0, 2, 1)
+            self._sort_batches(world, view)
         u = np.zeros(1, dtype=L.FRAME)
         u["view"] = view.T
         u["proj"] = proj.T
@@ -301,6 +315,24 @@ class SceneRenderer:
         if self.scene.lights:
             slot.lights.write(self._eye_lights(view))
         self._write_lines(slot, t, frame)
+
+    def _sort_batches(self, world: np.ndarray, view: np.ndarray) -> None:
+        """Opaque batches near to far, then translucent ones far to near.
+
+        A batch's depth is the farthest point of its instances' bounding spheres, so large
+        backdrops (a ground plane, a sky) come last and early depth testing skips the
+        pixels the objects in front already cover: on lavapipe that doubles the frame
+        rate of test_4_6. Costs O(instances) numpy work and O(batches) Python.
+        """
+        if len(self.batches) < 2:
+            return
+        centre = np.einsum("nij,nj->ni", world[:, :3, :3], self._bound_centre) + world[:, :3, 3]
+        eye = -view[:3, :3].T @ view[:3, 3]
+        scale = np.sqrt((world[:, :3, :3] ** 2).sum(axis=1).max(axis=1))
+        far = np.linalg.norm(centre - eye, axis=1) + scale * self._bound_radius
+        key = np.maximum.reduceat(far, self._batch_starts)
+        order = np.lexsort((np.where(self._translucent, -key, key), self._translucent))
+        self.draw_order = [self.batches[i] for i in order]
 
     def _eye_lights(self, view: np.ndarray) -> np.ndarray:
         lights = self.scene.lights
@@ -397,7 +429,7 @@ class SceneRenderer:
         base = "lit" if self.scene.has_lights else "flat"
         bound_pipe = None
         bound_set = None
-        for b in self.batches:
+        for b in self.draw_order:
             pipe = self.pipeline("lit_blend" if b.translucent and base == "lit" else base, poly)
             if pipe is not bound_pipe:
                 lib.vkCmdBindPipeline(cmd, GRAPHICS, pipe)

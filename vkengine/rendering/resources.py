@@ -27,6 +27,8 @@ class GpuMesh:
     # Kept on the CPU for the normals overlay; (N, 3) float32 each.
     positions: np.ndarray
     normals: np.ndarray
+    centre: np.ndarray = None   # (3,) bounding-sphere centre (box centre) in model space
+    radius: float = 0.0
 
     def destroy(self) -> None:
         self.indices.destroy()
@@ -61,12 +63,40 @@ def read_image(path: Path) -> np.ndarray:
     return np.ascontiguousarray(arr)
 
 
+class ModelPrefetch:
+    """Reads model files on a worker thread while Vulkan is being set up.
+
+    File reading and numpy's checks release the GIL, so a big model is read while the
+    main thread creates the instance, device and pipelines (first frame sooner).
+    """
+
+    def __init__(self, paths: list[Path]) -> None:
+        from concurrent.futures import ThreadPoolExecutor
+
+        from generator import read_model
+
+        self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="vkengine-models")
+        self._futures = {Path(p).resolve(): self._pool.submit(read_model, p) for p in paths}
+        self._pool.shutdown(wait=False)
+
+    def take(self, path: Path) -> object | None:
+        """The Mesh read for ``path`` (re-raising its ModelError), or None if not asked."""
+        future = self._futures.pop(path, None)
+        return None if future is None else future.result()
+
+    def cancel(self) -> None:
+        for f in self._futures.values():
+            f.cancel()
+        self._futures.clear()
+
+
 class MeshCache:
     """One ``GpuMesh`` per distinct model file."""
 
-    def __init__(self, ctx: Context) -> None:
+    def __init__(self, ctx: Context, prefetch: ModelPrefetch | None = None) -> None:
         self.ctx = ctx
         self._meshes: dict[Path, GpuMesh] = {}
+        self._prefetch = prefetch
 
     def get(self, path: Path) -> GpuMesh:
         key = Path(path).resolve()
@@ -79,7 +109,9 @@ class MeshCache:
         from generator import ModelError, read_model
 
         try:
-            m = read_model(path)
+            m = self._prefetch.take(path) if self._prefetch is not None else None
+            if m is None:
+                m = read_model(path)
         except ModelError as exc:
             raise EngineError(str(exc)) from None
         vbuf = upload_buffer(self.ctx, m.interleaved(), vk.VK_BUFFER_USAGE_VERTEX_BUFFER_BIT)
@@ -89,13 +121,20 @@ class MeshCache:
         except BaseException:
             vbuf.destroy()
             raise
+        lo = m.positions.min(axis=0) if len(m.positions) else np.zeros(3)
+        hi = m.positions.max(axis=0) if len(m.positions) else np.zeros(3)
+        centre = (lo + hi) / 2.0
+        # The box's circumscribed sphere: a bound, cheap even for a million vertices.
+        radius = float(np.linalg.norm(hi - lo)) / 2.0
         return GpuMesh(vbuf, ibuf, int(idx.size), int(m.positions.shape[0]), m.positions,
-                       m.normals)
+                       m.normals, centre.astype(np.float64), radius)
 
     def __len__(self) -> int:
         return len(self._meshes)
 
     def destroy(self) -> None:
+        if self._prefetch is not None:
+            self._prefetch.cancel()
         for mesh in reversed(list(self._meshes.values())):
             mesh.destroy()
         self._meshes.clear()

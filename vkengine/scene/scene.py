@@ -17,6 +17,13 @@ sorted by depth at load), and (4) gathers each instance's node matrix and multip
 Very deep node trees (more than ``_LEVEL_LOOP_MAX`` levels) are composed by pointer jumping
 instead, ``log2(depth)`` batched products, so a 10,000-level chain costs milliseconds, not a
 Python loop of 10,000 steps.
+
+Two refinements, both measured on the 10,000-instance benchmark: a timed rotate written right
+after a timed translate in the same group is fused into that curve's node (one node, not two:
+the usual "orbit, then spin" group costs one composition), and the ops' own matrices are
+computed in float32 (sin/cos and gathers are several times faster) while composition stays
+float64 (deep trees use float64 throughout, where float32 rounding would accumulate).
+All matrices are column-vector convention (``v' = M @ v``), row-major numpy arrays.
 """
 
 from __future__ import annotations
