@@ -412,12 +412,6 @@ MODELS = [
         "generator patch models/teapot.patch 8 models/teapot.3d",
         "the comet (the course's teapot Bezier patches)",
     ),
-    (
-        "models/sky.3d",
-        "(an INWARD-facing sphere: normals -n, winding reversed) e.g. "
-        "generator sphere 1 48 32 models/sky.3d with inverted normals/winding",
-        "the star sky, scaled 1500; drawn from inside",
-    ),
 ]
 
 
@@ -432,11 +426,10 @@ def build() -> tuple[str, dict]:
         w.line(f"       {path:18s} {cmd}")
         w.line(f"       {'':18s}   ({what})")
     w.line("     textures: scenes/textures/make_textures.py writes textures/*.png")
-    w.line("     engine needs: alpha blending for textures/saturn_ring.png (draw the ring after")
-    w.line("     the opaque geometry, depth test on, depth write off, both faces), and the sky")
-    w.line(
-        "     sphere seen from inside (inward-facing model, or no back-face culling for it). -->"
-    )
+    w.line("     saturn_ring.png has transparent gaps: the engine draws translucent textures")
+    w.line("     blended, after the opaque geometry. The sky is models/sphere.3d scaled by")
+    w.line("     (-1500, 1500, 1500): the mirror turns its inside towards the camera, so")
+    w.line("     back-face culling keeps the inside and the star map reads the right way round. -->")
     w.line("<!--" + FORMULAS.replace("--", "- -") + "-->")
     w.open("world")
     w.line('<window width="1920" height="1080" />')
@@ -456,13 +449,13 @@ def build() -> tuple[str, dict]:
 
     # ---- sky
     w.comment(
-        "Star sky: a huge sphere around everything, unlit (emissive only); needs an "
-        "inward-facing model"
+        "Star sky: the sphere model, mirrored in X so its inside faces the camera, "
+        "unlit (emissive only)"
     )
     w.open("group")
-    transform(w, [scale(SKY_SCALE)])
+    transform(w, [scale(-SKY_SCALE, SKY_SCALE, SKY_SCALE)])
     w.model(
-        "models/sky.3d",
+        "models/sphere.3d",
         "textures/stars.png",
         diffuse=(0, 0, 0),
         ambient=(0, 0, 0),

@@ -9,12 +9,11 @@
                             (Saturn's rings, made at 1.2..2.3 and scaled by Saturn's radius only)
        models/teapot.3d   generator patch models/teapot.patch 8 models/teapot.3d
                             (the comet (the course's teapot Bezier patches))
-       models/sky.3d      (an INWARD-facing sphere: normals -n, winding reversed) e.g. generator sphere 1 48 32 models/sky.3d with inverted normals/winding
-                            (the star sky, scaled 1500; drawn from inside)
      textures: scenes/textures/make_textures.py writes textures/*.png
-     engine needs: alpha blending for textures/saturn_ring.png (draw the ring after
-     the opaque geometry, depth test on, depth write off, both faces), and the sky
-     sphere seen from inside (inward-facing model, or no back-face culling for it). -->
+     saturn_ring.png has transparent gaps: the engine draws translucent textures
+     blended, after the opaque geometry. The sky is models/sphere.3d scaled by
+     (-1500, 1500, 1500): the mirror turns its inside towards the camera, so
+     back-face culling keeps the inside and the star map reads the right way round. -->
 <!--
   Compression of the real solar system (all deterministic, see scenes/make_solar_system.py):
     body radius     r = 0.01504 * R_km^0.4   (Earth 0.5; Sun 3.27;
@@ -46,13 +45,13 @@
     <light type="point" posx="0" posy="0" posz="0" />
   </lights>
   <group>
-    <!-- Star sky: a huge sphere around everything, unlit (emissive only); needs an inward-facing model -->
+    <!-- Star sky: the sphere model, mirrored in X so its inside faces the camera, unlit (emissive only) -->
     <group>
       <transform>
-        <scale x="1500" y="1500" z="1500"/>
+        <scale x="-1500" y="1500" z="1500"/>
       </transform>
       <models>
-        <model file="models/sky.3d">
+        <model file="models/sphere.3d">
           <texture file="textures/stars.png"/>
           <color>
             <diffuse R="0" G="0" B="0"/>

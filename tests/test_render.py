@@ -179,6 +179,18 @@ def test_translucent_texture_blends_over_opaque(tmp_path: Path) -> None:
     assert 100 < r < 160 and 100 < b < 160      # half red sphere, half blue glass
 
 
+def test_msaa_smooths_edges(tmp_path: Path) -> None:
+    path = scene_file(tmp_path, model("sphere.3d", colour(diffuse="0 0 0",
+                                                          emissive="255 255 255")),
+                      '<light type="point" posx="0" posy="0" posz="9"/>')
+    hard = vkengine.render(path, samples=1)[..., 0]
+    soft = vkengine.render(path, samples=4)[..., 0]
+    # Without MSAA the silhouette is black or white; with it, edge pixels are in between.
+    assert np.count_nonzero((hard > 0) & (hard < 255)) == 0
+    assert np.count_nonzero((soft > 20) & (soft < 235)) > 50
+    assert np.abs(hard.astype(int) - soft.astype(int)).mean() < 3
+
+
 def test_one_gpu_mesh_per_model_file(tmp_path: Path) -> None:
     from vkengine.gpu.context import create_context
     from vkengine.rendering.offscreen import OffscreenRenderer

@@ -34,10 +34,12 @@ def write_png(path: str | Path, rgba: np.ndarray) -> Path:
 
 def render(path: str | Path, time: float = 0.0, size: tuple[int, int] | None = None, *,
            axes: bool = False, paths: bool = False, shading: str = "phong",
-           polygon: str | None = None, samples: int = 4, device: str | None = None) -> np.ndarray:
+           polygon: str | None = None, samples: int | None = None,
+           device: str | None = None) -> np.ndarray:
     """Render the scene file at ``path`` for scene time ``time`` (seconds).
 
-    ``size`` is (width, height); default the scene's window. Returns (H, W, 4) uint8 RGBA.
+    ``size`` is (width, height); default the scene's window. ``samples`` is the MSAA count
+    (default 4 on a GPU, 1 on lavapipe). Returns (H, W, 4) uint8 RGBA.
     Raises ``EngineError`` (one-line message) for bad scenes, models or devices.
     """
     from .gpu.context import create_context

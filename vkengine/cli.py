@@ -69,8 +69,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="polygon mode (default: fill for lit scenes, line for unlit ones)")
     p.add_argument("--shading", choices=("phong", "gouraud"), default="phong",
                    help="per-fragment (phong, default) or per-vertex (gouraud) lighting")
-    p.add_argument("--msaa", type=_positive_int, default=4, metavar="N",
-                   help="multisample count, clamped to the device's (default 4; 1 = off)")
+    p.add_argument("--msaa", type=_positive_int, metavar="N",
+                   help="multisample count, clamped to the device's (default 4 on a GPU, "
+                   "1 = off on lavapipe, where MSAA costs 3-8x the frame time)")
     p.add_argument("--stats", action="store_true", help="print GPU resource and draw counts")
     p.add_argument("--frames", type=_positive_int, metavar="N",
                    help="draw N frames and exit, printing timings")

@@ -48,7 +48,7 @@ class RenderOptions:
     paths: bool = False
     normals: bool = False
     polygon: str | None = None  # "fill", "line", "point"; None: fill if lit, else line
-    samples: int = 4
+    samples: int | None = None  # None: 4 on a GPU, 1 on a CPU device (see _pick_samples)
     background: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)
 
 
@@ -118,7 +118,7 @@ class SceneRenderer:
         self.color_format = color_format
         # Multisampled lines resolve to partial coverage, dimming the aliased one-pixel
         # wireframe the course draws; so MSAA is for filled scenes only.
-        self.samples = _pick_samples(ctx, self.options.samples if self.polygon == "fill" else 1)
+        self.samples = _pick_samples(ctx, self.options.samples) if self.polygon == "fill" else 1
         self._destroyers: list = []
         self._pipelines: dict[tuple[str, str], object] = {}
         self.meshes = MeshCache(ctx, prefetch)
@@ -228,7 +228,12 @@ class SceneRenderer:
         radii = np.array([m.radius for m in gpu_meshes] or [0.0])
         self._bound_centre = centres[mesh_idx[self.order]] if n else np.zeros((0, 3))
         self._bound_radius = radii[mesh_idx[self.order]] if n else np.zeros(0)
-        self._batch_starts = np.array([b.first for b in self.batches], dtype=np.int64)
+        # Up to 32 evenly spread instances per batch stand for it in the depth ordering:
+        # the order only affects speed (early depth rejection), never the picture.
+        picks = [np.unique(np.linspace(b.first, b.first + b.count - 1, min(b.count, 32))
+                           .astype(np.int64)) for b in self.batches]
+        self._sample = np.concatenate(picks) if picks else np.zeros(0, np.int64)
+        self._sample_starts = np.cumsum([0] + [len(p) for p in picks[:-1]]).astype(np.int64)
         self._translucent = np.array([b.translucent for b in self.batches], dtype=bool)
         self.draw_order: list[Batch] = list(self.batches)
 
@@ -322,15 +327,17 @@ class SceneRenderer:
         A batch's depth is the farthest point of its instances' bounding spheres, so large
         backdrops (a ground plane, a sky) come last and early depth testing skips the
         pixels the objects in front already cover: on lavapipe that doubles the frame
-        rate of test_4_6. Costs O(instances) numpy work and O(batches) Python.
+        rate of test_4_6. Costs O(batches) work, on sampled instances.
         """
         if len(self.batches) < 2:
             return
-        centre = np.einsum("nij,nj->ni", world[:, :3, :3], self._bound_centre) + world[:, :3, 3]
+        idx = self._sample
+        rot = world[idx, :3, :3]
+        centre = (rot @ self._bound_centre[idx, :, None])[:, :, 0] + world[idx, :3, 3]
         eye = -view[:3, :3].T @ view[:3, 3]
-        scale = np.sqrt((world[:, :3, :3] ** 2).sum(axis=1).max(axis=1))
-        far = np.linalg.norm(centre - eye, axis=1) + scale * self._bound_radius
-        key = np.maximum.reduceat(far, self._batch_starts)
+        scale = np.sqrt(np.einsum("nij,nij->nj", rot, rot).max(axis=1))
+        far = np.sqrt(((centre - eye) ** 2).sum(axis=1)) + scale * self._bound_radius[idx]
+        key = np.maximum.reduceat(far, self._sample_starts)
         order = np.lexsort((np.where(self._translucent, -key, key), self._translucent))
         self.draw_order = [self.batches[i] for i in order]
 
@@ -493,7 +500,14 @@ class SceneRenderer:
             self._destroyers.pop()()
 
 
-def _pick_samples(ctx: Context, wanted: int) -> int:
+def _pick_samples(ctx: Context, wanted: int | None) -> int:
+    """The MSAA sample count: ``wanted`` clamped to the device's maximum.
+
+    By default 4 on a GPU and 1 on a CPU rasteriser such as lavapipe, where 4x MSAA
+    measured 3 to 8 times the frame time (benchmarks/bench_render.py).
+    """
+    if wanted is None:
+        wanted = 1 if ctx.info.kind == vk.VK_PHYSICAL_DEVICE_TYPE_CPU else 4
     n = 1
     while n * 2 <= min(max(wanted, 1), ctx.max_samples):
         n *= 2

@@ -1,0 +1,404 @@
+"""The window (issue 6), driven as a user would: a real GLFW window on a private Xvfb.
+
+Mouse and keyboard input is real X input: ``xdotool`` sends it through the XTEST
+extension (the server treats it like a device's), and GLFW receives it via ``poll_events``.
+Xvfb has no window manager; the GLFW window gets the input focus on its own, and
+``xdotool windowfocus --sync`` makes sure of it before keys are pressed.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import subprocess
+import sys
+import time
+from collections.abc import Callable, Iterator
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import REFERENCE, ROOT
+from PIL import Image
+from test_conformance import prepare_scene
+from test_render import colour, model, scene_file
+
+import vkengine
+from vkengine.rendering.renderer import RenderOptions
+from vkengine.scene import load_scene
+
+LIGHT = '<light type="directional" dirx="-1" diry="1" dirz="1"/>'
+BODY = ('<group><transform><translate x="-0.6" y="0" z="0"/></transform>'
+        + model("sphere.3d", colour(diffuse="220 120 60", specular="255 255 255",
+                                    shininess=40))
+        + '</group><group><transform><translate x="0.7" y="0.3" z="-0.5"/>'
+        '<rotate angle="30" x="1" y="1" z="0"/></transform>'
+        + model("box.3d", colour(diffuse="60 160 220", ambient="20 20 20")) + "</group>")
+SUMMARY = re.compile(r"(\d+) frames, ([\d.]+) frames/s, mean ([\d.]+) ms, p99 ([\d.]+) ms, "
+                     r"Python CPU ([\d.]+) ms/frame")
+RSS = re.compile(r"RSS frame 100: ([\d.]+) MB, frame 600: ([\d.]+) MB")
+
+
+def diff(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    assert a.shape == b.shape, (a.shape, b.shape)
+    return np.abs(a[..., :3].astype(np.int16) - b[..., :3].astype(np.int16))
+
+
+def assert_same_picture(window: np.ndarray, offscreen: np.ndarray) -> None:
+    d = diff(window, offscreen)
+    assert d.mean() < 0.5 and d.max() <= 8, (d.mean(), d.max())
+    assert (window[..., 3] == 255).all()
+
+
+def xdotool(*args: str) -> str:
+    done = subprocess.run(["xdotool", *args], capture_output=True, text=True, timeout=30)
+    assert done.returncode == 0, (args, done.stderr)
+    return done.stdout.strip()
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _tools() -> None:
+    if shutil.which("xdotool") is None:
+        pytest.fail("xdotool is not installed (Debian package 'xdotool'); run 'make test'")
+
+
+@pytest.fixture
+def display(xdisplay: str, monkeypatch: pytest.MonkeyPatch) -> str:
+    monkeypatch.setenv("DISPLAY", xdisplay)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    return xdisplay
+
+
+@pytest.fixture
+def open_app(display: str) -> Iterator[Callable]:
+    """``open_app(path, options, **kw)``: a WindowApp, closed after the test."""
+    from vkengine.window import WindowApp
+
+    apps = []
+
+    def make(path: Path, options: RenderOptions | None = None, **kw: object) -> WindowApp:
+        kw.setdefault("present", "immediate")
+        app = WindowApp(load_scene(path), options or RenderOptions(), **kw)
+        apps.append(app)
+        app.paused = True
+        return app
+
+    yield make
+    for app in apps:
+        app.close()
+
+
+@pytest.fixture
+def lit_scene(tmp_path: Path) -> Path:
+    return scene_file(tmp_path, BODY, LIGHT, size=160)
+
+
+@pytest.fixture(scope="module")
+def textured_scene(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return prepare_scene(REFERENCE / "phase4" / "test_4_6.xml",
+                         tmp_path_factory.mktemp("test_4_6"))
+
+
+def window_id(app: object) -> str:
+    return str(app.glfw.get_x11_window(app.window))
+
+
+def pump(app: object, until: Callable[[], bool] | None = None, frames: int = 3,
+         timeout: float = 10.0) -> None:
+    """Process X events and draw frames: ``frames`` of them, or until ``until()``."""
+    deadline = time.monotonic() + timeout
+    n = 0
+    while True:
+        app.glfw.poll_events()
+        app.draw_frame()
+        n += 1
+        if (until() if until else n >= frames) or time.monotonic() > deadline:
+            return
+        time.sleep(0.005)
+
+
+# -- 1. the window shows what the offscreen renderer renders --------------------------------
+
+@pytest.mark.parametrize("options", [dict(), dict(axes=True, shading="gouraud")],
+                         ids=["phong", "gouraud-axes"])
+def test_window_and_offscreen_are_the_same_picture(open_app: Callable, lit_scene: Path,
+                                                   options: dict) -> None:
+    app = open_app(lit_scene, RenderOptions(**options))
+    app.time = 0.75
+    pump(app)
+    img = app.capture()
+    assert img.shape == (160, 160, 4)
+    ref = vkengine.render(lit_scene, time=0.75, **options)
+    assert_same_picture(img, ref)
+    assert img[..., :3].max() > 100   # something is drawn, not a black frame
+
+
+def test_textured_reference_scene_window_matches_offscreen(open_app: Callable,
+                                                           textured_scene: Path) -> None:
+    app = open_app(textured_scene, RenderOptions(axes=True, shading="gouraud"))
+    scene = app.scene
+    assert (scene.width, scene.height) == (512, 512)
+    for t in (0.0, 2.5):
+        app.time = t
+        img = app.capture()
+        assert img.shape == (512, 512, 4)
+        assert_same_picture(img, vkengine.render(textured_scene, time=t, axes=True,
+                                                 shading="gouraud"))
+
+
+def test_window_has_scene_size_and_title_with_frame_rate(open_app: Callable,
+                                                         lit_scene: Path) -> None:
+    app = open_app(lit_scene, present="fifo")   # the default (Xvfb does not pace it)
+    name = app.scene.name
+    assert name in app.title
+    wid = window_id(app)
+    assert wid in xdotool("search", "--name", re.escape(name)).split()
+    assert name in xdotool("getwindowname", wid)
+    geometry = xdotool("getwindowgeometry", wid)
+    assert "160x160" in geometry
+    assert app.glfw.get_framebuffer_size(app.window) == (160, 160)
+    # Scene time runs while not paused; the title gets frames/s and ms twice a second.
+    app.paused = False
+    n, title, t0 = 30, "", time.monotonic()
+    while "frames/s" not in title and time.monotonic() - t0 < 20:
+        n *= 2       # until one run() lasts more than half a second
+        summary = app.run(frames=n)
+        title = xdotool("getwindowname", wid)
+    assert re.search(rf"{re.escape(name)}.* \d+ frames/s, [\d.]+ ms", title), title
+    assert app.time > 0.4 and summary["frames"] == n
+
+
+# -- 2. input through the real window --------------------------------------------------------
+
+def drag(app: object, button: int, start: tuple[int, int], end: tuple[int, int]) -> None:
+    wid = window_id(app)
+    xdotool("mousemove", "--window", wid, *map(str, start))
+    pump(app)
+    xdotool("mousedown", str(button))
+    pump(app)
+    steps = 4
+    for k in range(1, steps + 1):
+        x = start[0] + (end[0] - start[0]) * k // steps
+        y = start[1] + (end[1] - start[1]) * k // steps
+        xdotool("mousemove", "--window", wid, str(x), str(y))
+        pump(app, frames=2)
+    xdotool("mouseup", str(button))
+    pump(app)
+
+
+def press(app: object, key: str, until: Callable[[], bool]) -> None:
+    xdotool("windowfocus", "--sync", window_id(app))
+    xdotool("key", key)
+    pump(app, until)
+    assert until(), f"key {key!r} had no effect"
+
+
+def test_mouse_drags_move_the_orbit_camera(open_app: Callable, textured_scene: Path) -> None:
+    app = open_app(textured_scene)
+    scene_view = app.scene.camera.view_matrix()
+    before = app.capture()
+    np.testing.assert_allclose(app.view_matrix(), scene_view)
+    orbit = app.orbit
+    az, el, r, target = orbit.azimuth, orbit.elevation, orbit.radius, orbit.target.copy()
+
+    drag(app, 1, (200, 200), (300, 240))           # left: rotate
+    assert orbit.azimuth == pytest.approx(az - 0.01 * 100, abs=1e-6)
+    assert orbit.elevation == pytest.approx(el + 0.01 * 40, abs=1e-6)
+    assert orbit.radius == pytest.approx(r)
+    assert not np.allclose(app.view_matrix(), scene_view, atol=1e-3)
+    rotated = app.capture()
+    assert diff(rotated, before).mean() > 2
+
+    drag(app, 3, (250, 250), (250, 210))           # right: zoom (drag up comes closer)
+    assert orbit.radius < r
+    r2 = orbit.radius
+    xdotool("click", "--repeat", "2", "5")         # wheel down: further away
+    pump(app, lambda: orbit.radius > r2)
+    assert orbit.radius > r2
+
+    drag(app, 2, (250, 250), (300, 250))           # middle: pan
+    assert not np.allclose(orbit.target, target)
+    assert diff(app.capture(), rotated).mean() > 1
+
+
+def test_keys_through_the_real_window(open_app: Callable, textured_scene: Path,
+                                      tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                      capsys: pytest.CaptureFixture) -> None:
+    monkeypatch.chdir(tmp_path)
+    app = open_app(textured_scene)
+    opts = app.options
+    fill = app.capture()
+    assert app.renderer.polygon == "fill"
+
+    press(app, "f", lambda: app.renderer.polygon == "line")
+    wire = app.capture()
+    assert diff(wire, fill).mean() > 5
+    press(app, "f", lambda: app.renderer.polygon == "point")
+    press(app, "f", lambda: app.renderer.polygon == "fill")
+    assert_same_picture(app.capture(), fill)
+
+    press(app, "s", lambda: len(app.screenshots) == 1)
+    shot = app.screenshots[0]
+    assert shot.parent == tmp_path and shot.suffix == ".png"
+    assert f"screenshot saved to {shot}" in capsys.readouterr().out
+    with Image.open(shot) as im:
+        saved = np.asarray(im.convert("RGBA"))
+    assert saved.shape == (512, 512, 4)
+    assert_same_picture(saved, fill)
+
+    press(app, "a", lambda: opts.axes)
+    axes = app.capture()
+    assert diff(axes, fill).max() > 100
+    press(app, "a", lambda: not opts.axes)
+    press(app, "p", lambda: opts.paths)
+    press(app, "n", lambda: opts.normals)
+    assert diff(app.capture(), fill).max() > 50
+    press(app, "n", lambda: not opts.normals)
+
+    assert app.paused
+    press(app, "space", lambda: not app.paused)
+    press(app, "space", lambda: app.paused)
+    press(app, "plus", lambda: app.speed == 2.0)
+    press(app, "minus", lambda: app.speed == 1.0)
+    press(app, "minus", lambda: app.speed == 0.5)
+    printed: list[str] = []
+    press(app, "h", lambda: printed.append(capsys.readouterr().out) or "Esc" in "".join(printed))
+
+    # C: first person; WASD held down moves, the mouse looks; R: back to the scene camera.
+    scene_view = app.scene.camera.view_matrix()
+    press(app, "c", lambda: app.camera_mode == "fly")
+    start = app.fly.position.copy()
+    forward = app.fly.forward.copy()
+    xdotool("windowfocus", "--sync", window_id(app))
+    xdotool("keydown", "w")
+    try:
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < 0.5:
+            app.run(frames=2)
+    finally:
+        xdotool("keyup", "w")
+    pump(app)
+    moved = app.fly.position - start
+    assert np.dot(moved, forward) > 0.5 and np.linalg.norm(np.cross(moved, forward)) < 1e-3
+    # In first person A and S move: they do not toggle the axes or save screenshots.
+    xdotool("key", "s", "a")
+    press(app, "space", lambda: not app.paused)   # X events come in order: s, a arrived
+    assert not opts.axes and len(app.screenshots) == 1
+    press(app, "space", lambda: app.paused)
+    yaw = app.fly.yaw
+    drag(app, 1, (200, 200), (260, 200))
+    assert app.fly.yaw == pytest.approx(yaw + 0.003 * 60, abs=1e-6)
+    press(app, "c", lambda: app.camera_mode == "orbit")
+    # Switching back keeps the first-person view where it was.
+    np.testing.assert_allclose(app.orbit.eye, app.fly.position, atol=1e-4)
+    np.testing.assert_allclose(app.view_matrix(), app.fly.view(), atol=1e-4)
+    press(app, "r", lambda: np.allclose(app.view_matrix(), scene_view))
+    assert_same_picture(app.capture(), fill)
+
+    assert not app.glfw.window_should_close(app.window)
+    press(app, "q", lambda: app.glfw.window_should_close(app.window))
+    assert app.run()["frames"] == 0        # the loop ends at once
+    app.glfw.set_window_should_close(app.window, False)
+    press(app, "Escape", lambda: app.glfw.window_should_close(app.window))
+
+
+# -- 3. resizing and minimising --------------------------------------------------------------
+
+def test_hundred_resizes_then_the_right_picture(open_app: Callable, lit_scene: Path) -> None:
+    app = open_app(lit_scene)
+    glfw = app.glfw
+    rng = np.random.default_rng(6)
+    sizes = [(int(w), int(h)) for w, h in rng.integers(40, 420, size=(100, 2))]
+    sizes[-1] = (301, 187)
+    for w, h in sizes:
+        glfw.set_window_size(app.window, w, h)
+        pump(app, lambda w=w, h=h: (app.targets.swapchain.width,
+                                    app.targets.swapchain.height) == (w, h), timeout=5)
+        sc = app.targets.swapchain
+        assert (sc.width, sc.height) == (w, h) == glfw.get_framebuffer_size(app.window)
+    app.time = 1.25
+    assert_same_picture(app.capture(), vkengine.render(lit_scene, time=1.25, size=(301, 187)))
+
+
+def test_minimise_and_restore(open_app: Callable, lit_scene: Path) -> None:
+    app = open_app(lit_scene)
+    glfw = app.glfw
+    wid = window_id(app)
+    app.time = 0.5
+    ref = vkengine.render(lit_scene, time=0.5)
+    pump(app)
+
+    # glfwIconifyWindow asks the window manager; Xvfb has none, so nothing happens.
+    glfw.iconify_window(app.window)
+    pump(app)
+    glfw.restore_window(app.window)
+    pump(app)
+    assert_same_picture(app.capture(), ref)
+
+    # What a window manager does to minimise on X11: unmap the window (its size stays).
+    xdotool("windowunmap", "--sync", wid)
+    assert app.run(frames=10)["frames"] == 10
+    xdotool("windowmap", "--sync", wid)
+    pump(app)
+    assert_same_picture(app.capture(), ref)
+
+    # Zero size (how other platforms minimise; X11 windows cannot be 0x0): the
+    # framebuffer-size callback says 0x0, so no swapchain can be made and nothing drawn.
+    real_size = glfw.get_framebuffer_size
+    sc = app.targets.swapchain
+    glfw_module = sys.modules[glfw.__name__]
+    try:
+        glfw_module.get_framebuffer_size = lambda window: (0, 0)
+        app._on_resize(app.window, 0, 0)
+        for _ in range(3):
+            assert app.draw_frame() is False
+        assert app.targets.swapchain is sc
+        with pytest.raises(vkengine.EngineError, match="minimised"):
+            app.capture()
+    finally:
+        glfw_module.get_framebuffer_size = real_size
+    app._on_resize(app.window, *real_size(app.window))
+    assert app.draw_frame() is True
+    assert app.targets.swapchain is not sc
+    assert_same_picture(app.capture(), ref)
+
+
+# -- 4. vkengine SCENE --frames N ----------------------------------------------------------
+
+def run_engine(*args: str, display: str, timeout: float = 300) -> subprocess.CompletedProcess:
+    env = {**os.environ, "DISPLAY": display, "VKENGINE_VALIDATION": "1"}
+    env.pop("WAYLAND_DISPLAY", None)
+    return subprocess.run([sys.executable, "-m", "vkengine", *args], capture_output=True,
+                          text=True, timeout=timeout, env=env, cwd=ROOT)
+
+
+def test_frames_600_textured_scene(xdisplay: str, textured_scene: Path) -> None:
+    done = run_engine(str(textured_scene), "--frames", "600", display=xdisplay)
+    assert done.returncode == 0, done.stderr
+    assert "validation" not in done.stderr, done.stderr
+    m = SUMMARY.search(done.stdout)
+    assert m, done.stdout
+    frames, fps, mean, p99, cpu = int(m[1]), *map(float, m.groups()[1:])
+    assert frames == 600 and fps > 0 and 0 < mean <= p99 and cpu > 0
+    assert "512x512" in done.stdout
+    rss = RSS.search(done.stdout)
+    assert rss, done.stdout
+    at100, at600 = map(float, rss.groups())
+    assert abs(at600 - at100) <= 5.0, (at100, at600)
+
+
+@pytest.mark.parametrize("mode", ["immediate", "mailbox", "fifo"])
+def test_present_modes(xdisplay: str, lit_scene: Path, mode: str) -> None:
+    done = run_engine(str(lit_scene), "--frames", "20", "--present", mode, display=xdisplay)
+    assert done.returncode == 0, done.stderr
+    assert SUMMARY.search(done.stdout)[1] == "20"
+
+
+def test_help_lists_the_keys(lit_scene: Path) -> None:
+    done = run_engine("--help", display=":0")
+    assert done.returncode == 0
+    for text in ("left-drag", "right-drag", "wheel", "middle-drag", "WASD", "shift",
+                 "C switch", "R reset", "F fill", "A axes", "P ", "N normals", "Space",
+                 "+ / -", "S save", "H print", "Esc", "Q quit", "--frames", "--present"):
+        assert text in done.stdout, text
