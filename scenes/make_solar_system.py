@@ -15,6 +15,7 @@ positive rotation about +Y.
 
 from __future__ import annotations
 
+import itertools
 import math
 import os
 import xml.etree.ElementTree as ET
@@ -29,20 +30,28 @@ SEED = 2024
 # compression of the real solar system into scene units
 
 R_EARTH_KM = 6371.0
-EARTH_RADIUS = 0.5  # scene units
+EARTH_RADIUS = 0.8  # scene units: planets are drawn 1.6x the 0.5 of the former plain law
 K_RADIUS = EARTH_RADIUS / R_EARTH_KM**0.4
-MOON_SIZE_FACTOR = 0.6
-MIN_MOON_RADIUS = 0.06
+SUN_RADIUS = 4.1  # the Sun keeps the same law with its own factor, so it stays the largest
+R_SUN_KM = 695700.0
+K_SUN = SUN_RADIUS / R_SUN_KM**0.4
+MOON_SIZE_FACTOR = 0.45
+MIN_MOON_RADIUS = 0.08
 A_NEPTUNE = 30.07
-NEPTUNE_DISTANCE = 100.0
+NEPTUNE_DISTANCE = 115.0
 EARTH_YEAR_S = 20.0
 DAY_S = 3.0
 BELT_AU = (2.1, 3.25)
-ROOM_FRACTION = 0.65  # share of the gap to the nearest neighbouring orbit a moon system may use
+ROOM_MARGIN = 0.35  # a moon system ends this far short of a neighbour planet's swept orbit
+BELT_HALF_THICKNESS = 0.3  # asteroids: size plus most of the vertical scatter
 
 
 def body_radius(r_km: float) -> float:
     return K_RADIUS * r_km**0.4
+
+
+def sun_radius(r_km: float) -> float:
+    return K_SUN * r_km**0.4
 
 
 def orbit_distance(a_au: float) -> float:
@@ -67,20 +76,28 @@ def moon_distance_factor(a_over_r: float) -> float:
 
 FORMULAS = f"""
   Compression of the real solar system (all deterministic, see scenes/make_solar_system.py):
-    body radius     r = {K_RADIUS:.5f} * R_km^0.4   (Earth 0.5; Sun {body_radius(695700):.2f};
-                    moons get an extra x{MOON_SIZE_FACTOR} and at least {MIN_MOON_RADIUS})
+    planet radius   r = {K_RADIUS:.5f} * R_km^0.4   (Mercury {body_radius(2439.7):.2f}, Mars {body_radius(3389.5):.2f},
+                    Venus {body_radius(6051.8):.2f}, Earth {body_radius(6371):.2f}, Neptune {body_radius(24622):.2f},
+                    Uranus {body_radius(25362):.2f}, Saturn {body_radius(58232):.2f}, Jupiter {body_radius(69911):.2f}):
+                    the fourth-root-like law keeps the real order while squeezing the
+                    range, and planets are drawn {EARTH_RADIUS / 0.5:g}x a plain law (Earth 0.5) so
+                    that every disc is visible next to its orbit
+    Sun radius      r = {K_SUN:.5f} * R_km^0.4 = {sun_radius(R_SUN_KM):.2f}   (the same law with a smaller
+                    factor: the largest body, yet well inside Mercury's perihelion)
+    moon radius     r = {MOON_SIZE_FACTOR} * planet law, at least {MIN_MOON_RADIUS}
     orbit size      d = {NEPTUNE_DISTANCE:g} * sqrt(a_AU / {A_NEPTUNE})   (Mercury {orbit_distance(0.387):.1f},
-                    Earth {orbit_distance(1.0):.1f}, Neptune {NEPTUNE_DISTANCE:g}); each orbit keeps its real
+                    Earth {orbit_distance(1.0):.1f}, Jupiter {orbit_distance(5.203):.1f}, Neptune {NEPTUNE_DISTANCE:g}); each orbit keeps its real
                     eccentricity, inclination, node and perihelion (J2000), so the Sun sits at a focus
     orbit period    T = {EARTH_YEAR_S:g} s * sqrt(P_years)   (Mercury {orbit_period(0.2408):.1f} s ..
                     Neptune {orbit_period(164.8):.0f} s); Catmull-Rom points are spaced evenly in mean
                     anomaly, so bodies speed up at perihelion as Kepler says
     spin / month    T = {DAY_S:g} s * sqrt(period_days)   (Earth day {day_period(1.0):.0f} s, Moon month
                     {day_period(27.32):.1f} s); retrograde spins come from tilts over 90 degrees
-    moon orbits     d = r_planet * (1 + 0.35 * (a / R_planet)^0.6); a moon system is shrunk
-                    uniformly when its outermost moon would reach further than
-                    {ROOM_FRACTION} x the minimum gap between the planet's orbit and its
-                    neighbours' orbits (or the asteroid belt)
+    moon orbits     d = r_planet * (1 + 0.35 * (a / R_planet)^0.6); when the outermost moon
+                    would come closer than {ROOM_MARGIN} to the tube a neighbour sweeps along its
+                    orbit (its radius, Saturn's ring, the asteroid belt), the heights
+                    above the planet's surface (Saturn: above its ring) are scaled down
+                    uniformly, so moons stay outside the planet and in order
     asteroid belt   a drawn in {BELT_AU[0]}..{BELT_AU[1]} AU around 2.7 AU with Kirkwood gaps (2.50, 2.82,
                     2.95 AU), mapped with the orbit-size law; period T = {EARTH_YEAR_S:g} s * a^0.75
 """
@@ -226,10 +243,10 @@ KIRKWOOD_GAPS_AU = (2.50, 2.82, 2.95)
 
 ORBIT_POINTS = 32
 COMET = dict(
-    perihelion=15.0, e=0.7, incl=12.0, node=40.0, arg_peri=110.0, points=120, scale=0.12, m0=200.0
+    perihelion=15.0, e=0.7, incl=12.0, node=40.0, arg_peri=110.0, points=120, scale=0.3, m0=286.0
 )
 SKY_SCALE = 1500.0
-CAMERA = dict(position=(0.0, 14.0, 34.0), look_at=(0.0, 0.0, 0.0), fov=60, near=0.1, far=2000)
+CAMERA = dict(position=(-36.0, 22.0, 36.0), look_at=(0.0, -2.0, -6.0), fov=60, near=0.1, far=2000)
 
 # ------------------------------------------------------------------------------------------
 # orbital mechanics helpers
@@ -396,10 +413,13 @@ def catmull_translate(w: Writer, period: float, pts: np.ndarray, align: bool):
 
 
 MODELS = [
-    ("models/sphere.3d", "generator sphere 1 48 32 models/sphere.3d", "Sun, planets, big moons"),
+    ("models/sphere.3d", "generator sphere 1 48 32 models/sphere.3d", "the Sun"),
+    ("models/planet.3d", "generator sphere 1 32 24 models/planet.3d", "the planets"),
+    ("models/moon.3d", "generator sphere 1 16 12 models/moon.3d", "the round moons"),
+    ("models/sky.3d", "generator sphere 1 24 12 models/sky.3d", "the star sky"),
     (
         "models/rock.3d",
-        "generator sphere 1 8 6 models/rock.3d",
+        "generator sphere 1 5 2 models/rock.3d",
         "asteroids, Phobos, Deimos (low poly)",
     ),
     (
@@ -427,7 +447,7 @@ def build() -> tuple[str, dict]:
         w.line(f"       {'':18s}   ({what})")
     w.line("     textures: scenes/textures/make_textures.py writes textures/*.png")
     w.line("     saturn_ring.png has transparent gaps: the engine draws translucent textures")
-    w.line("     blended, after the opaque geometry. The sky is models/sphere.3d scaled by")
+    w.line("     blended, after the opaque geometry. The sky is models/sky.3d scaled by")
     w.line("     (-1500, 1500, 1500): the mirror turns its inside towards the camera, so")
     w.line("     back-face culling keeps the inside and the star map reads the right way round. -->")
     w.line("<!--" + FORMULAS.replace("--", "- -") + "-->")
@@ -455,7 +475,7 @@ def build() -> tuple[str, dict]:
     w.open("group")
     transform(w, [scale(-SKY_SCALE, SKY_SCALE, SKY_SCALE)])
     w.model(
-        "models/sphere.3d",
+        "models/sky.3d",
         "textures/stars.png",
         diffuse=(0, 0, 0),
         ambient=(0, 0, 0),
@@ -465,7 +485,7 @@ def build() -> tuple[str, dict]:
     w.close("group")
 
     # ---- Sun
-    sun_r = body_radius(SUN["radius_km"])
+    sun_r = sun_radius(SUN["radius_km"])
     w.comment(
         f"The Sun: radius {sun_r:.2f}, tilt {SUN['tilt']} deg, one turn every "
         f"{day_period(SUN['rotation_days']):.1f} s; the point light sits at its centre"
@@ -490,9 +510,11 @@ def build() -> tuple[str, dict]:
     belt_inner, belt_outer = orbit_distance(BELT_AU[0]), orbit_distance(BELT_AU[1])
     belt_ring_inner = ellipse_points(belt_inner, 0, 0, 0, 0, 400)
     belt_ring_outer = ellipse_points(belt_outer, 0, 0, 0, 0, 400)
+    extent: dict[str, float] = {}  # how far each planet's system (moons, ring) reaches
     for idx, p in enumerate(PLANETS):
         name, r_km, a, e, inc, _node, _varpi, _L, per, rot_days, tilt, tex = p
         r = body_radius(r_km)
+        extent[name] = r * (2.3 if name == "Saturn" else 1.0)
         d = orbit_distance(a)
         T = orbit_period(per)
         spin = day_period(rot_days)
@@ -509,35 +531,38 @@ def build() -> tuple[str, dict]:
             transform(w, [rot(tilt, 0, 0, 1)])
             w.open("group")
             transform(w, [rot_time(spin), scale(r)])
-            w.model("models/sphere.3d", f"textures/{tex}.png")
+            w.model("models/planet.3d", f"textures/{tex}.png")
             w.close("group")
             w.comment("the rings: ring.3d spans 1.2..2.3, so it is scaled by Saturn's radius only")
             w.open("group")
             transform(w, [scale(r)])
-            w.model("models/ring.3d", "textures/saturn_ring.png")
+            # Ambient 80: the rings scatter sunlight even when it grazes their plane.
+            w.model("models/ring.3d", "textures/saturn_ring.png", ambient=(80, 80, 80))
             w.close("group")
             w.close("group")
             stats["models"] += 2
         else:
             w.open("group")
             transform(w, [rot(tilt, 0, 0, 1), rot_time(spin), scale(r)])
-            w.model("models/sphere.3d", f"textures/{tex}.png")
+            w.model("models/planet.3d", f"textures/{tex}.png")
             w.close("group")
             stats["models"] += 1
         # moons: children of the orbit group, in the planet's equatorial plane
         moons = [m for m in MOONS if m[0] == name]
         if moons:
-            gaps = []
+            gaps = []  # (gap between the orbits, half-width of the neighbour's tube)
             for j in (idx - 1, idx + 1):
                 if 0 <= j < len(PLANETS):
-                    gaps.append(min_curve_gap(dense[name], dense[names[j]]))
+                    rj = body_radius(PLANETS[j][1]) * (2.3 if names[j] == "Saturn" else 1.0)
+                    gaps.append((min_curve_gap(dense[name], dense[names[j]]), rj))
             if name == "Mars":
-                gaps.append(min_curve_gap(dense[name], belt_ring_inner))
+                gaps.append((min_curve_gap(dense[name], belt_ring_inner), BELT_HALF_THICKNESS))
             if name == "Jupiter":
-                gaps.append(min_curve_gap(dense[name], belt_ring_outer))
-            room = ROOM_FRACTION * min(gaps)
+                gaps.append((min_curve_gap(dense[name], belt_ring_outer), BELT_HALF_THICKNESS))
+            room = min(g - rj - ROOM_MARGIN for g, rj in gaps)
             print(
-                f"{name}: min gap to neighbouring orbits {min(gaps):.2f}, room for moons {room:.2f}"
+                f"{name}: min gap to neighbouring orbits {min(g for g, _ in gaps):.2f}, "
+                f"room for moons {room:.2f}"
             )
             entries = []
             for _, mname, ma, mr, mper, minc, mtex, tint in moons:
@@ -549,15 +574,20 @@ def build() -> tuple[str, dict]:
                     model = "models/rock.3d"
                 else:
                     size = (max(MOON_SIZE_FACTOR * body_radius(mr), MIN_MOON_RADIUS),) * 3
-                    model = "models/sphere.3d"
+                    model = "models/moon.3d"
                 md = r * moon_distance_factor(ma / r_km)
                 entries.append([mname, md, size, mper, minc, mtex, tint, model])
             far = max(e_[1] + max(e_[2]) for e_ in entries)
             shrink = 1.0
+            # heights are measured from the planet's surface (Saturn: from its ring's edge)
+            base = r * (2.3 if name == "Saturn" else 1.0)
             if far > room:
-                shrink = (room - max(entries[-1][2])) / entries[-1][1]
+                last = entries[-1]
+                shrink = (room - max(last[2]) - base) / (last[1] - base)
+                assert shrink > 0, (name, room, base)
                 for e_ in entries:
-                    e_[1] *= shrink
+                    e_[1] = base + (e_[1] - base) * shrink
+            extent[name] = max(extent[name], max(e_[1] + max(e_[2]) for e_ in entries))
             for mname, md, size, mper, minc, mtex, tint, model in entries:
                 plane_tilt = 0.0 if name == "Earth" else tilt
                 phase = float(rng.uniform(0, 360))
@@ -585,6 +615,21 @@ def build() -> tuple[str, dict]:
                 stats["moons"] += 1
         w.close("group")
 
+    # clearances: every system stays clear of its neighbours' systems and of the Sun
+    peri = float(np.linalg.norm(dense[names[0]], axis=1).min())
+    print(f"Sun radius {sun_r:.2f}, Mercury perihelion {peri:.2f}, clear by "
+          f"{peri - sun_r - extent[names[0]]:.2f}")
+    assert peri - sun_r - extent[names[0]] > 2.0
+    for n1, n2 in itertools.pairwise(names):
+        gap = min_curve_gap(dense[n1], dense[n2])
+        r1 = extent[n1] if n1 != "Saturn" else 2.3 * body_radius(PLANETS[5][1])
+        r2 = extent[n2] if n2 != "Saturn" else 2.3 * body_radius(PLANETS[5][1])
+        b1 = body_radius(PLANETS[names.index(n1)][1]) * (2.3 if n1 == "Saturn" else 1)
+        b2 = body_radius(PLANETS[names.index(n2)][1]) * (2.3 if n2 == "Saturn" else 1)
+        clear = min(gap - r1 - b2, gap - r2 - b1)
+        print(f"{n1}-{n2}: orbits {gap:.2f} apart; each system clears the other planet's "
+              f"swept orbit by {clear:.2f} (both systems at once: {gap - r1 - r2:.2f})")
+        assert clear >= ROOM_MARGIN - 1e-6, (n1, n2, clear)
     # ---- asteroid belt
     w.comment(
         f"Asteroid belt: {N_ASTEROIDS} rocks, a in {BELT_AU[0]}..{BELT_AU[1]} AU (scene {belt_inner:.1f}.."

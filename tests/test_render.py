@@ -213,6 +213,28 @@ def test_one_gpu_mesh_per_model_file(tmp_path: Path) -> None:
     assert stats.draws == 2      # one instanced draw per mesh, whatever the object count
 
 
+def test_instances_outside_the_view_are_culled(tmp_path: Path) -> None:
+    from vkengine.gpu.context import create_context
+    from vkengine.rendering.offscreen import OffscreenRenderer
+    from vkengine.scene import load_scene
+
+    # 50 spheres in front of the camera and 50 behind it: only the first half is drawn.
+    groups = "".join(f'<group><transform><translate x="{((i % 10) - 4.5) * 0.4}" y="0" '
+                     f'z="{-2 if i < 50 else 8}"/><scale x="0.2" y="0.2" z="0.2"/>'
+                     f'</transform>{model("sphere.3d")}</group>' for i in range(100))
+    path = scene_file(tmp_path, groups, '<light type="point" posx="0" posy="0" posz="9"/>')
+    ctx, _ = create_context()
+    try:
+        with OffscreenRenderer(ctx, load_scene(path), 64, 64) as off:
+            img = off.draw(0.0, read=True)
+            stats = off.renderer.stats()
+    finally:
+        ctx.destroy()
+    assert stats.culled == 50
+    assert stats.triangles == 50 * 960
+    assert img[..., :3].max() > 100     # the visible half is drawn
+
+
 def test_committed_spirv_is_current() -> None:
     out = subprocess.run([sys.executable, str(ROOT / "shaders" / "compile.py"), "--check"],
                          capture_output=True, text=True)

@@ -797,10 +797,10 @@ def make_stars():
     lanes = smoothstep(0.5, 0.68, fbm(p, 4.0, 3, 142)) * np.exp(-((dist / 0.07) ** 2))
     glow = glow * bulge * (1.0 - 0.55 * lanes)
     glow = _upsample_wrap(glow, W, H)
-    img += glow[..., None] * np.array([0.030, 0.029, 0.036], np.float32)
+    img += glow[..., None] * np.array([0.050, 0.048, 0.060], np.float32)
     # the stars: uniform on the sphere plus an excess near the band
     rng = np.random.default_rng(143)
-    N = 30000
+    N = 64000
     z = rng.uniform(-1, 1, N)
     lo = rng.uniform(0, TAU, N)
     la = np.arcsin(z)
@@ -809,11 +809,11 @@ def make_stars():
     la, lo = la[keep], lo[keep]
     M = la.size
     # magnitudes 0..8 with counts growing as 10^(0.4 m) (most stars faint); texel value
-    # 10^(-0.25 (m - 1)): m 1 -> 1.0, m 5 -> 0.10, m 8 -> 0.018
+    # 10^(-0.2 (m - 1)): m 1 -> 1.0, m 5 -> 0.16, m 8 -> 0.04
     u = rng.uniform(size=M)
     k = 0.4 * np.log(10.0)
     mag = np.log1p(u * np.expm1(k * 8.0)) / k
-    value = np.clip(10.0 ** (-0.25 * (mag - 1.0)), 0.0, 1.0)
+    value = np.clip(10.0 ** (-0.2 * (mag - 1.0)), 0.0, 1.0)
     tcol = rng.uniform(0, 1, M)
     cols = ramp(
         tcol,

@@ -77,6 +77,10 @@ class FrameSlot:
     set0_array: object
     line_count: int = 0
     draw_view: np.ndarray | None = None
+    # Per batch, this frame: where its visible instances start in ``draws`` and how many.
+    batch_first: list[int] = field(default_factory=list)
+    batch_count: list[int] = field(default_factory=list)
+    visible: int = 0
 
 
 @dataclass
@@ -87,6 +91,7 @@ class Stats:
     draws: int = 0
     triangles: int = 0
     instances: int = 0
+    culled: int = 0     # instances outside the view frustum in the last frame
     meshes: int = 0
 
     def lines(self) -> list[str]:
@@ -198,6 +203,7 @@ class SceneRenderer:
                 (ds.SSBO, s.lights.handle, s.lights.size),
             ])
         self._rec = _Recording()
+        self._last_slot = 0
         self._framebuffer_begin: dict = {}
 
     def _build_batches(self, gpu_meshes: list[GpuMesh], gpu_textures: list, tex_paths: list,
@@ -228,14 +234,11 @@ class SceneRenderer:
         radii = np.array([m.radius for m in gpu_meshes] or [0.0])
         self._bound_centre = centres[mesh_idx[self.order]] if n else np.zeros((0, 3))
         self._bound_radius = radii[mesh_idx[self.order]] if n else np.zeros(0)
-        # Up to 32 evenly spread instances per batch stand for it in the depth ordering:
-        # the order only affects speed (early depth rejection), never the picture.
-        picks = [np.unique(np.linspace(b.first, b.first + b.count - 1, min(b.count, 32))
-                           .astype(np.int64)) for b in self.batches]
-        self._sample = np.concatenate(picks) if picks else np.zeros(0, np.int64)
-        self._sample_starts = np.cumsum([0] + [len(p) for p in picks[:-1]]).astype(np.int64)
+        self._batch_starts = np.array([b.first for b in self.batches], dtype=np.int64)
+        self._batch_of = np.repeat(np.arange(len(self.batches)), [b.count for b in
+                                                                  self.batches])
         self._translucent = np.array([b.translucent for b in self.batches], dtype=bool)
-        self.draw_order: list[Batch] = list(self.batches)
+        self.draw_order: list[int] = list(range(len(self.batches)))
 
     def _make_slot(self, index: int) -> FrameSlot:
         ctx, n = self.ctx, max(self.scene.instance_count, 1)
@@ -249,9 +252,10 @@ class SceneRenderer:
         lines = create_buffer(ctx, 6 * L.LINE_VERTEX.itemsize,
                               vk.VK_BUFFER_USAGE_VERTEX_BUFFER_BIT)
         slot = FrameSlot(uniforms, draws, lights, lines, None, None)
+        slot.batch_first = [b.first for b in self.batches]
+        slot.batch_count = [b.count for b in self.batches]
         self._destroyers.append(lambda: slot.lines.destroy())
         view = draws.view(L.DRAW, self.scene.instance_count)
-        view["material"] = self._sorted_material
         view["normal"][:, 3, 3] = 1.0
         slot.draw_view = view
         return slot
@@ -275,9 +279,7 @@ class SceneRenderer:
             desc = PipelineDesc(f"lit_{shading}.vert.spv", f"lit_{shading}.frag.spv",
                                 polygon_mode=mode, blend=kind == "lit_blend",
                                 depth_bias=MESH_DEPTH_BIAS,
-                                depth_write=kind != "lit_blend",
-                                cull=vk.VK_CULL_MODE_NONE if kind == "lit_blend"
-                                else vk.VK_CULL_MODE_BACK_BIT)
+                                depth_write=kind != "lit_blend")
         pipe = create_pipeline(self.ctx, desc, self.layout, self.render_pass, self.samples)
         self._pipelines[key] = pipe
         return pipe
@@ -303,13 +305,10 @@ class SceneRenderer:
         The slot's previous frame must have finished (its fence waited for).
         """
         slot = self.slots[slot_index]
+        self._last_slot = slot_index
         frame = self.scene.evaluate(t)
         if self.scene.instance_count:
-            d = slot.draw_view
-            world = frame.world[self.order]
-            d["world"] = world.transpose(0, 2, 1)
-            d["normal"][:, :3, :3] = frame.normal[self.order].transpose(0, 2, 1)
-            self._sort_batches(world, view)
+            self._write_draws(slot, frame, view, proj)
         u = np.zeros(1, dtype=L.FRAME)
         u["view"] = view.T
         u["proj"] = proj.T
@@ -321,25 +320,42 @@ class SceneRenderer:
             slot.lights.write(self._eye_lights(view))
         self._write_lines(slot, t, frame)
 
-    def _sort_batches(self, world: np.ndarray, view: np.ndarray) -> None:
-        """Opaque batches near to far, then translucent ones far to near.
+    def _write_draws(self, slot: FrameSlot, frame: object, view: np.ndarray,
+                     proj: np.ndarray) -> None:
+        """Cull, order and write this frame's per-draw data with whole-array numpy.
 
-        A batch's depth is the farthest point of its instances' bounding spheres, so large
-        backdrops (a ground plane, a sky) come last and early depth testing skips the
-        pixels the objects in front already cover: on lavapipe that doubles the frame
-        rate of test_4_6. Costs O(batches) work, on sampled instances.
+        Instances whose bounding sphere lies outside the view frustum are dropped; the
+        visible ones are packed batch by batch, so each batch is still one instanced
+        draw (``batch_first``/``batch_count``). Batches are ordered for the GPU: opaque
+        ones near to far, then translucent ones far to near. A batch's depth is the
+        farthest point of its instances' bounding spheres, so large backdrops (a ground
+        plane, a sky) come last and early depth testing skips the pixels that objects in
+        front already cover: on lavapipe that doubles the frame rate of test_4_6.
         """
-        if len(self.batches) < 2:
-            return
-        idx = self._sample
-        rot = world[idx, :3, :3]
-        centre = (rot @ self._bound_centre[idx, :, None])[:, :, 0] + world[idx, :3, 3]
-        eye = -view[:3, :3].T @ view[:3, 3]
-        scale = np.sqrt(np.einsum("nij,nij->nj", rot, rot).max(axis=1))
-        far = np.sqrt(((centre - eye) ** 2).sum(axis=1)) + scale * self._bound_radius[idx]
-        key = np.maximum.reduceat(far, self._sample_starts)
-        order = np.lexsort((np.where(self._translucent, -key, key), self._translucent))
-        self.draw_order = [self.batches[i] for i in order]
+        order = self.order
+        world = frame.world[order]
+        rot = world[:, :3, :3]
+        centre = world[:, :3, 3] + (rot @ self._bound_centre[:, :, None])[:, :, 0]
+        radius = np.sqrt((rot * rot).sum(axis=1).max(axis=1)) * self._bound_radius
+        planes = _frustum_planes(proj @ view)
+        dist = centre @ planes[:, :3].T + planes[:, 3]          # (N, 6) signed distances
+        visible = (dist >= -radius[:, None]).all(axis=1)
+        idx = np.flatnonzero(visible)
+        k = idx.size
+        d = slot.draw_view
+        d["world"][:k] = world[idx].transpose(0, 2, 1)
+        d["normal"][:k, :3, :3] = frame.normal[order[idx]].transpose(0, 2, 1)
+        d["material"][:k] = self._sorted_material[idx]
+        counts = np.bincount(self._batch_of[idx], minlength=len(self.batches))
+        slot.batch_count = counts.tolist()
+        slot.batch_first = (np.cumsum(counts) - counts).tolist()
+        slot.visible = k
+        if len(self.batches) > 1:
+            eye = -view[:3, :3].T @ view[:3, 3]
+            far = np.sqrt(((centre - eye) ** 2).sum(axis=1)) + radius
+            key = np.maximum.reduceat(far, self._batch_starts)
+            ranked = np.lexsort((np.where(self._translucent, -key, key), self._translucent))
+            self.draw_order = ranked.tolist()
 
     def _eye_lights(self, view: np.ndarray) -> np.ndarray:
         lights = self.scene.lights
@@ -436,7 +452,12 @@ class SceneRenderer:
         base = "lit" if self.scene.has_lights else "flat"
         bound_pipe = None
         bound_set = None
-        for b in self.draw_order:
+        counts, firsts = slot.batch_count, slot.batch_first
+        for i in self.draw_order:
+            count = counts[i]
+            if not count:
+                continue
+            b = self.batches[i]
             pipe = self.pipeline("lit_blend" if b.translucent and base == "lit" else base, poly)
             if pipe is not bound_pipe:
                 lib.vkCmdBindPipeline(cmd, GRAPHICS, pipe)
@@ -448,7 +469,7 @@ class SceneRenderer:
                 bound_set = b.texture_set
             lib.vkCmdBindVertexBuffers(cmd, 0, 1, b.vertex_buffers, rec.zero)
             lib.vkCmdBindIndexBuffer(cmd, b.mesh.indices.handle, 0, vk.VK_INDEX_TYPE_UINT32)
-            lib.vkCmdDrawIndexed(cmd, b.mesh.index_count, b.count, 0, 0, b.first)
+            lib.vkCmdDrawIndexed(cmd, b.mesh.index_count, count, 0, 0, firsts[i])
         lib.vkCmdEndRenderPass(cmd)
 
     def _begin_info(self, framebuffer: object, width: int, height: int) -> object:
@@ -483,9 +504,12 @@ class SceneRenderer:
         s.textures = len(self.textures)
         s.buffers = 2 * len(self.meshes) + 1 + 4 * len(self.slots)
         s.descriptor_sets = len(self._texture_sets) + len(self.slots)
-        s.draws = len(self.batches) + (1 if self.slots[0].line_count else 0)
-        s.triangles = sum(b.mesh.index_count // 3 * b.count for b in self.batches)
+        last = self.slots[self._last_slot]
+        s.draws = sum(1 for c in last.batch_count if c) + (1 if last.line_count else 0)
+        s.triangles = sum(b.mesh.index_count // 3 * c
+                          for b, c in zip(self.batches, last.batch_count, strict=True))
         s.instances = self.scene.instance_count
+        s.culled = self.scene.instance_count - last.visible
         return s
 
     def destroy(self) -> None:
@@ -498,6 +522,16 @@ class SceneRenderer:
         self._pipelines.clear()
         while self._destroyers:
             self._destroyers.pop()()
+
+
+def _frustum_planes(clip: np.ndarray) -> np.ndarray:
+    """(6, 4) planes (a, b, c, d), normalised, of Vulkan's clip volume in world space.
+
+    Inside is ``a x + b y + c z + d >= 0`` for -w <= x, y <= w and 0 <= z <= w.
+    """
+    m = clip.astype(np.float64)
+    planes = np.stack([m[3] + m[0], m[3] - m[0], m[3] + m[1], m[3] - m[1], m[2], m[3] - m[2]])
+    return planes / np.linalg.norm(planes[:, :3], axis=1, keepdims=True)
 
 
 def _pick_samples(ctx: Context, wanted: int | None) -> int:

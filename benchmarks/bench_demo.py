@@ -1,0 +1,105 @@
+"""The solar-system demo's speed, offscreen at 1920x1080 and windowed at 1900x900.
+
+    .venv/bin/python benchmarks/bench_demo.py [--frames N]
+
+MSAA is off for these figures so they compare with OpenGL engines that have none. The
+scene time advances 1/60 s per frame, so every frame is a new evaluation of all
+~2,400 animated instances. "Python share" is the main thread's CPU time (Python plus the
+driver calls it makes) over the wall time of the frames; lavapipe rasterises on its own
+threads. The windowed run starts a private Xvfb and uses --present immediate.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from vkengine.demo import SCENE, ensure_models  # noqa: E402
+from vkengine.gpu.context import create_context  # noqa: E402
+from vkengine.rendering.offscreen import OffscreenRenderer  # noqa: E402
+from vkengine.rendering.renderer import RenderOptions  # noqa: E402
+from vkengine.scene import load_scene  # noqa: E402
+
+
+def offscreen(frames: int) -> tuple[float, float]:
+    scene = load_scene(SCENE)
+    ctx, _ = create_context(validation=False)
+    try:
+        with OffscreenRenderer(ctx, scene, 1920, 1080, RenderOptions(samples=1)) as off:
+            for i in range(10):
+                off.draw(i / 60)
+            off.finish()
+            cpu0, t0 = time.thread_time(), time.perf_counter()
+            for i in range(frames - 1):
+                off.draw(10 + i / 60)
+            off.draw(10 + frames / 60, read=True)
+            wall, cpu = time.perf_counter() - t0, time.thread_time() - cpu0
+    finally:
+        ctx.destroy()
+    return frames / wall, cpu / wall
+
+
+def start_xvfb() -> tuple[subprocess.Popen, str]:
+    exe = shutil.which("Xvfb")
+    if exe is None:
+        raise SystemExit("bench_demo: Xvfb is not installed (make deps)")
+    r, w = os.pipe()
+    proc = subprocess.Popen([exe, "-displayfd", str(w), "-screen", "0", "1920x1080x24",
+                             "-nolisten", "tcp"], pass_fds=(w,), stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    os.close(w)
+    with os.fdopen(r) as pipe:
+        number = pipe.readline().strip()
+    return proc, f":{number}"
+
+
+def windowed(frames: int) -> tuple[float, float, str]:
+    proc, display = start_xvfb()
+    try:
+        env = dict(os.environ, DISPLAY=display)
+        env.pop("VKENGINE_VALIDATION", None)
+        done = subprocess.run([sys.executable, "-m", "vkengine", str(SCENE), "--frames",
+                               str(frames), "--present", "immediate", "--msaa", "1",
+                               "--size", "1900x900"], env=env, capture_output=True,
+                              text=True, timeout=600)
+    finally:
+        proc.terminate()
+        proc.wait()
+    line = next((ln for ln in done.stdout.splitlines() if "frames/s" in ln), "")
+    if done.returncode != 0 or not line:
+        raise SystemExit(f"bench_demo: windowed run failed: {done.stderr.strip()}")
+    fps = float(re.search(r"([\d.]+) frames/s", line).group(1))
+    cpu = float(re.search(r"Python CPU ([\d.]+) ms/frame", line).group(1))
+    return fps, cpu * fps / 1000.0, line
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--frames", type=int, default=300)
+    args = parser.parse_args()
+    ensure_models()
+    scene = load_scene(SCENE)
+    print(f"{scene.name}: {scene.instance_count} instances, {len(scene.model_files)} model "
+          f"files, {len(scene.materials)} materials")
+    off_fps, off_share = offscreen(args.frames)
+    win_fps, win_share, line = windowed(args.frames)
+    print(f"{'run':32s} {'frames/s':>9s} {'Python share':>13s}  target")
+    print(f"{'offscreen 1920x1080, no MSAA':32s} {off_fps:9.1f} {off_share:12.1%}   "
+          ">= 100 frames/s, Python <= 5 %")
+    print(f"{'window 1900x900 (Xvfb), no MSAA':32s} {win_fps:9.1f} {win_share:12.1%}   "
+          ">= 100 frames/s (C++/GL course demo: 81)")
+    print(f"  engine summary: {line}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
