@@ -1,10 +1,16 @@
 // Fixed-function OpenGL lighting with the course's conventions: lights have white diffuse
 // and specular and no ambient term, a global ambient multiplies the material's ambient,
 // no attenuation, infinite viewer (half vector with (0, 0, 1)), spot exponent 0.
+//
+// ``base`` is the part no light changes: emissive + global ambient * material ambient.
 
-vec3 shade(vec3 P, vec3 N, Material m) {
-    vec3 colour = m.emissive.rgb + frame.global_ambient.rgb * m.ambient.rgb;
-    for (uint i = 0u; i < frame.light_count; ++i) {
+// The scene's light count, fixed when the pipeline is made: a loop of known length is
+// unrolled (per-fragment lighting of test_4_6 went from 6.4 to 5.5 ms on lavapipe).
+layout(constant_id = 0) const uint LIGHT_COUNT = 0u;
+
+vec3 shade(vec3 P, vec3 N, vec3 base, vec3 diffuse, vec3 specular, float shininess) {
+    vec3 colour = base;
+    for (uint i = 0u; i < LIGHT_COUNT; ++i) {
         Light l = lights[i];
         vec3 L;
         if (l.position.w == 0.0) {
@@ -19,9 +25,13 @@ vec3 shade(vec3 P, vec3 N, Material m) {
         if (nl <= 0.0) {
             continue;
         }
-        colour += nl * m.diffuse.rgb;
+        colour += nl * diffuse;
         float nh = max(dot(N, normalize(L + vec3(0.0, 0.0, 1.0))), 0.0);
-        colour += (m.shininess > 0.0 ? pow(nh, m.shininess) : 1.0) * m.specular.rgb;
+        colour += (shininess > 0.0 ? pow(nh, shininess) : 1.0) * specular;
     }
     return colour;
+}
+
+vec3 unlit_part(Material m) {
+    return m.emissive.rgb + frame.global_ambient.rgb * m.ambient.rgb;
 }

@@ -1,11 +1,10 @@
 #version 450
 // Lit meshes. Built twice: with GOURAUD the lighting is evaluated here per vertex (the
-// fixed-function look of the course screenshots), otherwise per fragment (lit.frag).
+// fixed-function look of the course screenshots), otherwise per fragment (lit.frag), which
+// gets the material as flat inputs so that it reads no buffer per fragment.
 #extension GL_GOOGLE_include_directive : require
 #include "layouts.glsl"
-#ifdef GOURAUD
 #include "lighting.glsl"
-#endif
 
 layout(location = 0) in vec3 in_position;
 layout(location = 1) in vec3 in_normal;
@@ -14,24 +13,29 @@ layout(location = 2) in vec2 in_uv;
 layout(location = 0) out vec3 out_eye;
 layout(location = 1) out vec3 out_normal;
 layout(location = 2) out vec2 out_uv;
-layout(location = 3) flat out uint out_material;
-layout(location = 4) out vec4 out_colour;
+layout(location = 3) out vec4 out_colour;          // Gouraud: the lit colour
+layout(location = 4) flat out vec4 out_base;       // Phong: unlit part, alpha
+layout(location = 5) flat out vec3 out_diffuse;
+layout(location = 6) flat out vec4 out_specular;   // rgb, shininess
 
 void main() {
     DrawData d = draws[gl_InstanceIndex];
     vec4 eye = frame.view * (d.world * vec4(in_position, 1.0));
     vec3 n = normalize(mat3(frame.view) * (mat3(d.normal) * in_normal));
+    Material m = materials[d.material];
     out_eye = eye.xyz;
     out_normal = n;
     // Texture t = 0 is the image's bottom row, as the course's OpenGL engine loads it.
     out_uv = vec2(in_uv.x, 1.0 - in_uv.y);
-    out_material = d.material;
 #ifdef GOURAUD
-    Material m = materials[d.material];
-    out_colour = vec4(clamp(shade(eye.xyz, n, m), 0.0, 1.0), m.diffuse.a);
+    out_colour = vec4(clamp(shade(eye.xyz, n, unlit_part(m), m.diffuse.rgb, m.specular.rgb,
+                                  m.shininess), 0.0, 1.0), m.diffuse.a);
 #else
     out_colour = vec4(1.0);
 #endif
+    out_base = vec4(unlit_part(m), m.diffuse.a);
+    out_diffuse = m.diffuse.rgb;
+    out_specular = vec4(m.specular.rgb, m.shininess);
     gl_PointSize = frame.point_size;
     gl_Position = frame.proj * eye;
 }

@@ -16,7 +16,7 @@ import numpy as np
 from .controls import FlyCamera, OrbitCamera
 from .errors import EngineError
 from .gpu.context import Context, create_context
-from .gpu.image import COLOR, DEPTH, Image, barrier, create_image
+from .gpu.image import DEPTH, Image, barrier, copy_to_buffer, create_image
 from .gpu.memory import create_buffer
 from .gpu.swapchain import Swapchain, SwapchainFns, create_swapchain, surface_format
 from .gpu.vk import ffi, vk
@@ -349,14 +349,7 @@ class WindowApp:
         barrier(cmd, img, PRESENT_LAYOUT, vk.VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL,
                 vk.VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT, vk.VK_ACCESS_TRANSFER_READ_BIT,
                 vk.VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT, T)
-        region = vk.VkBufferImageCopy(
-            bufferOffset=0, bufferRowLength=0, bufferImageHeight=0,
-            imageSubresource=vk.VkImageSubresourceLayers(aspectMask=COLOR, mipLevel=0,
-                                                         baseArrayLayer=0, layerCount=1),
-            imageOffset=vk.VkOffset3D(x=0, y=0, z=0),
-            imageExtent=vk.VkExtent3D(width=sc.width, height=sc.height, depth=1))
-        vk.vkCmdCopyImageToBuffer(cmd, img, vk.VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL,
-                                  buf.handle, 1, [region])
+        copy_to_buffer(cmd, img, buf.handle, sc.width, sc.height)
         barrier(cmd, img, vk.VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, PRESENT_LAYOUT,
                 vk.VK_ACCESS_TRANSFER_READ_BIT, 0, T, vk.VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT)
 

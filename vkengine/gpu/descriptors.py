@@ -11,11 +11,17 @@ SAMPLER = vk.VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER
 ALL = vk.VK_SHADER_STAGE_VERTEX_BIT | vk.VK_SHADER_STAGE_FRAGMENT_BIT
 
 
-def create_layout(ctx: Context, types: list[int], stages: int = ALL) -> object:
-    """A set layout with one descriptor per entry of ``types``, at bindings 0, 1, ..."""
-    bindings = [vk.VkDescriptorSetLayoutBinding(binding=i, descriptorType=t, descriptorCount=1,
-                                                stageFlags=stages)
-                for i, t in enumerate(types)]
+def create_layout(ctx: Context, types: list[int], stages: int = ALL,
+                  immutable_sampler: object = None) -> object:
+    """A set layout with one descriptor per entry of ``types``, at bindings 0, 1, ...
+
+    ``immutable_sampler`` is baked into every combined-image-sampler binding.
+    """
+    samplers = [immutable_sampler] if immutable_sampler is not None else None
+    bindings = [vk.VkDescriptorSetLayoutBinding(
+        binding=i, descriptorType=t, descriptorCount=1, stageFlags=stages,
+        pImmutableSamplers=samplers if t == SAMPLER else None)
+        for i, t in enumerate(types)]
     info = vk.VkDescriptorSetLayoutCreateInfo(bindingCount=len(bindings), pBindings=bindings)
     return vk.vkCreateDescriptorSetLayout(ctx.device, info, None)
 

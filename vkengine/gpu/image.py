@@ -84,6 +84,19 @@ def barrier(cmd: object, image: object, old: int, new: int, src_access: int, dst
     vk.vkCmdPipelineBarrier(cmd, src_stage, dst_stage, 0, 0, None, 0, None, 1, [b])
 
 
+def copy_to_buffer(cmd: object, image: object, buffer: object, width: int,
+                   height: int) -> None:
+    """Record a copy of mip 0 of a colour image in TRANSFER_SRC layout into ``buffer``."""
+    region = vk.VkBufferImageCopy(
+        bufferOffset=0, bufferRowLength=0, bufferImageHeight=0,
+        imageSubresource=vk.VkImageSubresourceLayers(aspectMask=COLOR, mipLevel=0,
+                                                     baseArrayLayer=0, layerCount=1),
+        imageOffset=vk.VkOffset3D(x=0, y=0, z=0),
+        imageExtent=vk.VkExtent3D(width=width, height=height, depth=1))
+    vk.vkCmdCopyImageToBuffer(cmd, image, vk.VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, buffer, 1,
+                              [region])
+
+
 def mip_count(width: int, height: int) -> int:
     return int(np.floor(np.log2(max(width, height)))) + 1
 
@@ -153,8 +166,8 @@ def _record_mipmaps(cmd: object, tex: Image) -> None:
     barrier(cmd, tex.handle, DST, READ, W, S, T, F, base_mip=tex.mip_levels - 1)
 
 
-def create_sampler(ctx: Context, mip_levels: int) -> object:
-    """Trilinear, repeating, as the course's textures expect."""
+def create_sampler(ctx: Context, mip_levels: int = 1000) -> object:
+    """Trilinear, repeating, as the course's textures expect (all mip levels by default)."""
     rep = vk.VK_SAMPLER_ADDRESS_MODE_REPEAT
     info = vk.VkSamplerCreateInfo(
         magFilter=vk.VK_FILTER_LINEAR, minFilter=vk.VK_FILTER_LINEAR,
@@ -164,5 +177,6 @@ def create_sampler(ctx: Context, mip_levels: int) -> object:
     return vk.vkCreateSampler(ctx.device, info, None)
 
 
-__all__ = ["COLOR", "DEPTH", "Image", "barrier", "create_image", "create_sampler",
+__all__ = ["COLOR", "DEPTH", "Image", "barrier", "copy_to_buffer", "create_image",
+           "create_sampler",
            "create_texture", "create_view", "mip_count"]

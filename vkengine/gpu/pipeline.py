@@ -5,9 +5,11 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+
 from ..errors import EngineError
 from .context import Context
-from .vk import vk
+from .vk import ffi, vk
 
 SHADER_DIR = Path(__file__).resolve().parents[2] / "shaders"
 
@@ -67,6 +69,8 @@ class PipelineDesc:
     line_width: float = 1.0
     # Pushes meshes a hair behind overlay lines at the same depth (see renderer).
     depth_bias: float = 0.0
+    # Specialization constants (uint32), constant_id 0, 1, ... in both stages.
+    constants: tuple[int, ...] = ()
 
 
 def create_pipeline(ctx: Context, desc: PipelineDesc, layout: object, render_pass: object,
@@ -75,11 +79,20 @@ def create_pipeline(ctx: Context, desc: PipelineDesc, layout: object, render_pas
     vert = load_shader(ctx, desc.vert)
     frag = load_shader(ctx, desc.frag)
     try:
+        spec = None
+        if desc.constants:
+            data = np.array(desc.constants, dtype=np.uint32)
+            entries = [vk.VkSpecializationMapEntry(constantID=i, offset=4 * i, size=4)
+                       for i in range(len(data))]
+            spec = vk.VkSpecializationInfo(mapEntryCount=len(entries), pMapEntries=entries,
+                                           dataSize=data.nbytes, pData=ffi.from_buffer(data))
         stages = [
             vk.VkPipelineShaderStageCreateInfo(stage=vk.VK_SHADER_STAGE_VERTEX_BIT,
-                                               module=vert, pName="main"),
+                                               module=vert, pName="main",
+                                               pSpecializationInfo=spec),
             vk.VkPipelineShaderStageCreateInfo(stage=vk.VK_SHADER_STAGE_FRAGMENT_BIT,
-                                               module=frag, pName="main"),
+                                               module=frag, pName="main",
+                                               pSpecializationInfo=spec),
         ]
         bindings, attrs = desc.vertex_format.describe()
         vertex_input = vk.VkPipelineVertexInputStateCreateInfo(
@@ -179,8 +192,11 @@ def create_render_pass(ctx: Context, color_format: int, depth_format: int, sampl
     access = (vk.VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT
               | vk.VK_ACCESS_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT)
     deps = [
+        # The previous frame's attachment writes and its copy out of the colour image
+        # (offscreen read-back, window blit) finish before this frame writes again.
         vk.VkSubpassDependency(srcSubpass=vk.VK_SUBPASS_EXTERNAL, dstSubpass=0,
-                               srcStageMask=stages, dstStageMask=stages, srcAccessMask=access,
+                               srcStageMask=stages | vk.VK_PIPELINE_STAGE_TRANSFER_BIT,
+                               dstStageMask=stages, srcAccessMask=access,
                                dstAccessMask=access),
         vk.VkSubpassDependency(srcSubpass=0, dstSubpass=vk.VK_SUBPASS_EXTERNAL,
                                srcStageMask=vk.VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT,

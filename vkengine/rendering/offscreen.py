@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..gpu.context import Context
-from ..gpu.image import COLOR, DEPTH, barrier, create_image
+from ..gpu.image import DEPTH, barrier, copy_to_buffer, create_image
 from ..gpu.memory import create_buffer
 from ..gpu.vk import ffi, lib, vk
 from ..scene import Scene
@@ -140,15 +140,7 @@ class OffscreenRenderer:
         self.loop.wait_all()
 
     def _record_copy(self, cmd: object) -> None:
-        region = vk.VkBufferImageCopy(
-            bufferOffset=0, bufferRowLength=0, bufferImageHeight=0,
-            imageSubresource=vk.VkImageSubresourceLayers(aspectMask=COLOR, mipLevel=0,
-                                                         baseArrayLayer=0, layerCount=1),
-            imageOffset=vk.VkOffset3D(x=0, y=0, z=0),
-            imageExtent=vk.VkExtent3D(width=self.width, height=self.height, depth=1))
-        vk.vkCmdCopyImageToBuffer(cmd, self.color.handle,
-                                  vk.VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL,
-                                  self.readback.handle, 1, [region])
+        copy_to_buffer(cmd, self.color.handle, self.readback.handle, self.width, self.height)
         barrier(cmd, self.color.handle, vk.VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL,
                 vk.VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, vk.VK_ACCESS_TRANSFER_READ_BIT, 0,
                 vk.VK_PIPELINE_STAGE_TRANSFER_BIT, vk.VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT)

@@ -19,6 +19,7 @@ import numpy as np
 
 from ..gpu import descriptors as ds
 from ..gpu.context import Context
+from ..gpu.image import create_sampler
 from ..gpu.memory import Buffer, create_buffer
 from ..gpu.pipeline import LINE_FORMAT, PipelineDesc, create_pipeline, create_render_pass
 from ..gpu.vk import ffi, lib, vk
@@ -61,6 +62,7 @@ class Batch:
     first: int
     count: int
     translucent: bool
+    unlit: bool = False             # material has no diffuse or specular colour
     vertex_buffers: object = None   # prebuilt cffi arrays for the raw calls
     offsets: object = None
 
@@ -146,7 +148,12 @@ class SceneRenderer:
         self.set0_layout = ds.create_layout(ctx, [ds.UBO, ds.SSBO, ds.SSBO, ds.SSBO])
         self._destroyers.append(
             lambda: vk.vkDestroyDescriptorSetLayout(dev, self.set0_layout, None))
-        self.set1_layout = ds.create_layout(ctx, [ds.SAMPLER], vk.VK_SHADER_STAGE_FRAGMENT_BIT)
+        # One sampler (trilinear, repeat) serves every texture: an immutable part of the
+        # texture set layout.
+        self.sampler = create_sampler(ctx)
+        self._destroyers.append(lambda: vk.vkDestroySampler(dev, self.sampler, None))
+        self.set1_layout = ds.create_layout(ctx, [ds.SAMPLER], vk.VK_SHADER_STAGE_FRAGMENT_BIT,
+                                            immutable_sampler=self.sampler)
         self._destroyers.append(
             lambda: vk.vkDestroyDescriptorSetLayout(dev, self.set1_layout, None))
         self.layout = vk.vkCreatePipelineLayout(dev, vk.VkPipelineLayoutCreateInfo(
@@ -163,11 +170,6 @@ class SceneRenderer:
             if m.texture is not None and m.texture not in tex_paths:
                 tex_paths.append(m.texture)
         gpu_textures = [self.textures.get(p) for p in tex_paths]
-        max_mips = max(t.image.mip_levels for t in gpu_textures)
-        from ..gpu.image import create_sampler
-
-        self.sampler = create_sampler(ctx, max_mips)
-        self._destroyers.append(lambda: vk.vkDestroySampler(dev, self.sampler, None))
 
         self.pool = ds.create_pool(ctx, slots + len(gpu_textures),
                                    {ds.UBO: slots, ds.SSBO: 3 * slots,
@@ -215,16 +217,25 @@ class SceneRenderer:
         inst_tex = mat_tex[scene.instance_material] if n else np.zeros(0, np.int64)
         translucent = np.array([t.translucent for t in gpu_textures], dtype=bool)[inst_tex]
         mesh_idx = np.asarray(scene.instance_model, dtype=np.int64)
+        # A material without diffuse and specular colour is not lit at all: its colour is
+        # emissive + ambient everywhere, so the per-vertex pipeline gives the very same
+        # pixels at a fraction of the cost (a full-screen sky, on lavapipe).
+        mat_unlit = np.array([not (np.any(m.diffuse) or np.any(m.specular))
+                              for m in scene.materials] or [False], dtype=bool)
+        unlit = mat_unlit[scene.instance_material] if n else np.zeros(0, bool)
         # Opaque first, then translucent; within each, grouped by texture then mesh.
-        self.order = np.lexsort((mesh_idx, inst_tex, translucent)) if n else np.zeros(0, int)
+        self.order = (np.lexsort((mesh_idx, inst_tex, unlit, translucent)) if n
+                      else np.zeros(0, int))
         self.batches: list[Batch] = []
-        keys = np.stack([translucent, inst_tex, mesh_idx], axis=1)[self.order] if n else []
+        keys = (np.stack([translucent, unlit, inst_tex, mesh_idx], axis=1)[self.order] if n
+                else [])
         start = 0
         for i in range(1, n + 1):
             if i == n or (keys[i] != keys[start]).any():
                 k = keys[start]
-                mesh = gpu_meshes[int(k[2])]
-                b = Batch(mesh, tex_sets[int(k[1])], start, i - start, bool(k[0]))
+                mesh = gpu_meshes[int(k[3])]
+                b = Batch(mesh, tex_sets[int(k[2])], start, i - start, bool(k[0]),
+                          unlit=bool(k[1]))
                 b.vertex_buffers = ffi.new("VkBuffer[1]", [mesh.vertices.handle])
                 self.batches.append(b)
                 start = i
@@ -261,12 +272,18 @@ class SceneRenderer:
         return slot
 
     def pipeline(self, kind: str, polygon: str) -> object:
-        """The pipeline for ``kind`` (lit, lit_blend, flat, line), built on first use."""
+        """The pipeline for ``kind``, built on first use.
+
+        ``lit``/``lit_blend`` (the chosen shading), ``unlit``/``unlit_blend`` (per-vertex
+        shaders for materials that light cannot change), ``flat`` (white) or ``line``.
+        """
         key = (kind, polygon)
         pipe = self._pipelines.get(key)
         if pipe is not None:
             return pipe
         shading = "gouraud" if self.options.shading == "gouraud" else "phong"
+        if kind.startswith("unlit"):
+            shading = "gouraud"
         mode = _POLY[polygon] if self.ctx.non_solid_fill else vk.VK_POLYGON_MODE_FILL
         if kind == "line":
             desc = PipelineDesc("line.vert.spv", "line.frag.spv", vertex_format=LINE_FORMAT,
@@ -277,9 +294,10 @@ class SceneRenderer:
                                 depth_bias=MESH_DEPTH_BIAS)
         else:
             desc = PipelineDesc(f"lit_{shading}.vert.spv", f"lit_{shading}.frag.spv",
-                                polygon_mode=mode, blend=kind == "lit_blend",
+                                polygon_mode=mode, blend=kind.endswith("_blend"),
                                 depth_bias=MESH_DEPTH_BIAS,
-                                depth_write=kind != "lit_blend")
+                                depth_write=not kind.endswith("_blend"),
+                                constants=(len(self.scene.lights),))
         pipe = create_pipeline(self.ctx, desc, self.layout, self.render_pass, self.samples)
         self._pipelines[key] = pipe
         return pipe
@@ -458,7 +476,10 @@ class SceneRenderer:
             if not count:
                 continue
             b = self.batches[i]
-            pipe = self.pipeline("lit_blend" if b.translucent and base == "lit" else base, poly)
+            kind = base
+            if base == "lit":
+                kind = ("unlit" if b.unlit else "lit") + ("_blend" if b.translucent else "")
+            pipe = self.pipeline(kind, poly)
             if pipe is not bound_pipe:
                 lib.vkCmdBindPipeline(cmd, GRAPHICS, pipe)
                 bound_pipe = pipe
