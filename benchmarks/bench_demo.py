@@ -14,7 +14,6 @@ from __future__ import annotations
 import argparse
 import os
 import re
-import shutil
 import subprocess
 import sys
 import time
@@ -22,6 +21,9 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "tests"))
+
+from xvfb import start_xvfb, stop_xvfb  # noqa: E402
 
 from vkengine.demo import SCENE, ensure_models  # noqa: E402
 from vkengine.gpu.context import create_context  # noqa: E402
@@ -48,22 +50,8 @@ def offscreen(frames: int) -> tuple[float, float]:
     return frames / wall, cpu / wall
 
 
-def start_xvfb() -> tuple[subprocess.Popen, str]:
-    exe = shutil.which("Xvfb")
-    if exe is None:
-        raise SystemExit("bench_demo: Xvfb is not installed (make deps)")
-    r, w = os.pipe()
-    proc = subprocess.Popen([exe, "-displayfd", str(w), "-screen", "0", "1920x1080x24",
-                             "-nolisten", "tcp"], pass_fds=(w,), stdout=subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL)
-    os.close(w)
-    with os.fdopen(r) as pipe:
-        number = pipe.readline().strip()
-    return proc, f":{number}"
-
-
 def windowed(frames: int) -> tuple[float, float, str]:
-    proc, display = start_xvfb()
+    proc, display = start_xvfb("1920x1080x24")
     try:
         env = dict(os.environ, DISPLAY=display)
         env.pop("VKENGINE_VALIDATION", None)
@@ -72,8 +60,7 @@ def windowed(frames: int) -> tuple[float, float, str]:
                                "--size", "1900x900"], env=env, capture_output=True,
                               text=True, timeout=600)
     finally:
-        proc.terminate()
-        proc.wait()
+        stop_xvfb(proc)
     line = next((ln for ln in done.stdout.splitlines() if "frames/s" in ln), "")
     if done.returncode != 0 or not line:
         raise SystemExit(f"bench_demo: windowed run failed: {done.stderr.strip()}")

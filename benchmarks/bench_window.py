@@ -13,54 +13,20 @@ from __future__ import annotations
 import argparse
 import os
 import re
-import shutil
-import signal
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
 
+from xvfb import start_xvfb, stop_xvfb  # noqa: E402
+
 SCENES = ("test_4_1", "test_4_2", "test_4_3", "test_4_4", "test_4_6")
 TARGET = ("test_4_6", 250.0)
 SUMMARY = re.compile(r"(\d+) frames, ([\d.]+) frames/s, mean ([\d.]+) ms, p99 ([\d.]+) ms, "
                      r"Python CPU ([\d.]+) ms/frame \((.*), (\d+x\d+)\)")
-
-
-def start_xvfb() -> tuple[subprocess.Popen, str]:
-    """A private Xvfb on a free display (chosen by the server via -displayfd)."""
-    exe = shutil.which("Xvfb")
-    if exe is None:
-        sys.exit("bench_window: Xvfb is not installed (Debian package 'xvfb')")
-    read_fd, write_fd = os.pipe()
-    proc = subprocess.Popen([exe, "-displayfd", str(write_fd), "-screen", "0", "2048x1536x24",
-                             "-nolisten", "tcp"], pass_fds=(write_fd,),
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    os.close(write_fd)
-    number = b""
-    deadline = time.monotonic() + 20
-    with os.fdopen(read_fd, "rb") as pipe:
-        while not number.endswith(b"\n") and time.monotonic() < deadline:
-            chunk = pipe.read(1)
-            if not chunk:
-                break
-            number += chunk
-    if not number.strip():
-        proc.kill()
-        sys.exit("bench_window: Xvfb did not start")
-    return proc, f":{int(number)}"
-
-
-def stop(proc: subprocess.Popen) -> None:
-    proc.send_signal(signal.SIGTERM)
-    try:
-        proc.wait(timeout=10)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        proc.wait()
 
 
 def main() -> int:
@@ -95,7 +61,7 @@ def main() -> int:
                 rows.append((name, float(m[2]), float(m[3]), float(m[4]), float(m[5]),
                              m[7], m[6]))
     finally:
-        stop(xvfb)
+        stop_xvfb(xvfb)
 
     print(f"vkengine windowed: --frames {args.frames} --present {args.present} "
           f"--msaa {args.msaa}, Xvfb {display}, device {rows[0][6]}")

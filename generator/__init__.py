@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import os
 
+from ._atomic import atomic_writer
 from .errors import ModelError, UsageError
 from .mesh import Mesh
 from .obj import write_obj
@@ -48,6 +49,7 @@ __all__ = [
     "Mesh",
     "ModelError",
     "UsageError",
+    "atomic_writer",
     "bezier_patches",
     "box",
     "cone",

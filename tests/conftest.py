@@ -10,11 +10,7 @@
 from __future__ import annotations
 
 import os
-import shutil
-import signal
-import subprocess
 import sys
-import time
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -105,33 +101,13 @@ def gpu():
 @pytest.fixture(scope="session")
 def xdisplay() -> Iterator[str]:
     """A private Xvfb server; yields its ``DISPLAY`` string, e.g. ``":5"``."""
-    exe = shutil.which("Xvfb")
-    if exe is None:
-        pytest.fail("Xvfb is not installed (Debian package 'xvfb'); run 'make test'")
-    read_fd, write_fd = os.pipe()
-    proc = subprocess.Popen(
-        [exe, "-displayfd", str(write_fd), "-screen", "0", "2048x1536x24", "-nolisten", "tcp"],
-        pass_fds=(write_fd,), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-    )
-    os.close(write_fd)
-    number = b""
-    deadline = time.monotonic() + 20
-    with os.fdopen(read_fd, "rb") as pipe:
-        while not number.endswith(b"\n") and time.monotonic() < deadline:
-            chunk = pipe.read(1)
-            if not chunk:
-                break
-            number += chunk
-    if not number.strip():
-        proc.kill()
-        pytest.fail("Xvfb did not start")
-    display = f":{int(number)}"
+    from xvfb import XvfbError, start_xvfb, stop_xvfb
+
+    try:
+        proc, display = start_xvfb()
+    except XvfbError as exc:
+        pytest.fail(str(exc))
     try:
         yield display
     finally:
-        proc.send_signal(signal.SIGTERM)
-        try:
-            proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
+        stop_xvfb(proc)

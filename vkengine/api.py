@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -15,20 +13,15 @@ def write_png(path: str | Path, rgba: np.ndarray) -> Path:
     """Write (H, W, 4) uint8 pixels to ``path`` atomically (no half-written file)."""
     from PIL import Image
 
+    from generator import atomic_writer
+
     path = Path(path)
-    if path.parent and not path.parent.exists():
-        path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".png", dir=path.parent)
     try:
-        with os.fdopen(fd, "wb") as fh:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with atomic_writer(path) as fh:
             Image.fromarray(np.ascontiguousarray(rgba), "RGBA").save(fh, format="PNG")
-        os.replace(tmp, path)
     except OSError as exc:
-        Path(tmp).unlink(missing_ok=True)
         raise EngineError(f"{path}: cannot write PNG ({exc.strerror or exc})") from None
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
     return path
 
 

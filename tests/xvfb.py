@@ -1,0 +1,53 @@
+"""A private Xvfb server, for the window tests and the windowed benchmarks."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import signal
+import subprocess
+import time
+
+
+class XvfbError(RuntimeError):
+    pass
+
+
+def start_xvfb(screen: str = "2048x1536x24", timeout: float = 20.0
+               ) -> tuple[subprocess.Popen, str]:
+    """Start Xvfb on a free display (the server picks it: -displayfd).
+
+    Returns (process, DISPLAY string such as ":5"); stop it with ``stop_xvfb``.
+    """
+    exe = shutil.which("Xvfb")
+    if exe is None:
+        raise XvfbError("Xvfb is not installed (Debian package 'xvfb'); run 'make test'")
+    read_fd, write_fd = os.pipe()
+    proc = subprocess.Popen([exe, "-displayfd", str(write_fd), "-screen", "0", screen,
+                             "-nolisten", "tcp"], pass_fds=(write_fd,),
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    os.close(write_fd)
+    number = b""
+    deadline = time.monotonic() + timeout
+    with os.fdopen(read_fd, "rb") as pipe:
+        while not number.endswith(b"\n") and time.monotonic() < deadline:
+            chunk = pipe.read(1)
+            if not chunk:
+                break
+            number += chunk
+    if not number.strip():
+        stop_xvfb(proc)
+        raise XvfbError("Xvfb did not start")
+    return proc, f":{int(number)}"
+
+
+def stop_xvfb(proc: subprocess.Popen) -> None:
+    """Stop the server by its PID (SIGTERM, then SIGKILL after 10 s)."""
+    if proc.poll() is not None:
+        return
+    proc.send_signal(signal.SIGTERM)
+    try:
+        proc.wait(timeout=10)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait()
