@@ -13,7 +13,8 @@ from .errors import EngineError
 KEYS = """\
 keys (window):
   left-drag rotate (orbit) | right-drag or wheel zoom | middle-drag pan
-  C switch orbit / first-person camera (WASD + mouse look, shift faster)
+  C switch orbit / first-person camera (WASD + mouse look, shift faster;
+    in first person W A S D move, so A and S act as below only in orbit mode)
   R reset to the scene's camera     F fill / wireframe / points
   A axes     P Catmull-Rom paths     N normals
   Space pause time     + / - time speed     S save a screenshot PNG

@@ -239,12 +239,12 @@ class SceneRenderer:
                 b.vertex_buffers = ffi.new("VkBuffer[1]", [mesh.vertices.handle])
                 self.batches.append(b)
                 start = i
-        self._sorted_material = np.asarray(scene.instance_material, dtype=np.uint32)[self.order]
-        # Per sorted instance: its mesh's bounding sphere, for ordering batches by depth.
+        # Per instance: its mesh's bounding sphere, for culling and ordering batches.
         centres = np.array([m.centre for m in gpu_meshes] or [[0.0, 0.0, 0.0]])
         radii = np.array([m.radius for m in gpu_meshes] or [0.0])
-        self._bound_centre = centres[mesh_idx[self.order]] if n else np.zeros((0, 3))
-        self._bound_radius = radii[mesh_idx[self.order]] if n else np.zeros(0)
+        self._bound_centre = centres[mesh_idx] if n else np.zeros((0, 3))   # scene order
+        self._bound_radius = radii[mesh_idx] if n else np.zeros(0)
+        self._instance_material = np.asarray(scene.instance_material, dtype=np.uint32)
         self._batch_starts = np.array([b.first for b in self.batches], dtype=np.int64)
         self._batch_of = np.repeat(np.arange(len(self.batches)), [b.count for b in
                                                                   self.batches])
@@ -350,28 +350,35 @@ class SceneRenderer:
         plane, a sky) come last and early depth testing skips the pixels that objects in
         front already cover: on lavapipe that doubles the frame rate of test_4_6.
         """
-        order = self.order
-        world = frame.world[order]
-        rot = world[:, :3, :3]
-        centre = world[:, :3, 3] + (rot @ self._bound_centre[:, :, None])[:, :, 0]
-        radius = np.sqrt((rot * rot).sum(axis=1).max(axis=1)) * self._bound_radius
+        world = frame.world                                     # (N, 4, 4), scene order
+        c = self._bound_centre                                  # (N, 3) model space
+        centre = (world[:, :3, 3] + world[:, :3, 0] * c[:, 0:1] + world[:, :3, 1] * c[:, 1:2]
+                  + world[:, :3, 2] * c[:, 2:3])
+        # Elementwise over (N,) columns: numpy's reductions over tiny axes cost ~5x more.
+        sq = world[:, :3, :3] ** 2
+        cols = sq[:, 0, :] + sq[:, 1, :] + sq[:, 2, :]          # squared axis lengths
+        scale = np.sqrt(np.maximum(np.maximum(cols[:, 0], cols[:, 1]), cols[:, 2]))
+        radius = scale * self._bound_radius
         planes = _frustum_planes(proj @ view)
-        dist = centre @ planes[:, :3].T + planes[:, 3]          # (N, 6) signed distances
-        visible = (dist >= -radius[:, None]).all(axis=1)
-        idx = np.flatnonzero(visible)
+        dist = planes[:, :3] @ centre.T + planes[:, 3:4]        # (6, N) signed distances
+        nearest = dist[0]
+        for row in dist[1:]:
+            nearest = np.minimum(nearest, row)
+        inside = (nearest >= -radius)[self.order]
+        idx = self.order[inside]                                # visible, batch by batch
         k = idx.size
         d = slot.draw_view
         d["world"][:k] = world[idx].transpose(0, 2, 1)
-        d["normal"][:k, :3, :3] = frame.normal[order[idx]].transpose(0, 2, 1)
-        d["material"][:k] = self._sorted_material[idx]
-        counts = np.bincount(self._batch_of[idx], minlength=len(self.batches))
+        d["normal"][:k, :3, :3] = frame.normal[idx].transpose(0, 2, 1)
+        d["material"][:k] = self._instance_material[idx]
+        counts = np.bincount(self._batch_of[inside], minlength=len(self.batches))
         slot.batch_count = counts.tolist()
         slot.batch_first = (np.cumsum(counts) - counts).tolist()
         slot.visible = k
         if len(self.batches) > 1:
             eye = -view[:3, :3].T @ view[:3, 3]
             far = np.sqrt(((centre - eye) ** 2).sum(axis=1)) + radius
-            key = np.maximum.reduceat(far, self._batch_starts)
+            key = np.maximum.reduceat(far[self.order], self._batch_starts)
             ranked = np.lexsort((np.where(self._translucent, -key, key), self._translucent))
             self.draw_order = ranked.tolist()
 
