@@ -1,9 +1,8 @@
 // GPU data layouts shared by every shader. Each struct has a numpy twin in
 // vkengine/render/layouts.py with the same size (asserted there); keep them in step.
 
-struct DrawData {            // one per model instance, 144 bytes
-    mat4 world;              // model -> world
-    mat4 normal;             // inverse-transpose of world's 3x3, padded to mat4
+struct DrawData {            // one per model instance, 80 bytes
+    mat4 world;              // model -> world (normals: see normal_matrix in lit.vert)
     uint material;           // index into materials[]
     uint pad0, pad1, pad2;
 };

@@ -18,10 +18,18 @@ layout(location = 4) flat out vec4 out_base;       // Phong: unlit part, alpha
 layout(location = 5) flat out vec3 out_diffuse;
 layout(location = 6) flat out vec4 out_specular;   // rgb, shininess
 
+// The inverse-transpose of m up to a positive factor: its cofactor matrix, with the sign
+// of det(m) so that mirrored models keep outward normals. The renormalisation after it
+// removes the factor (and makes scales leave brightness alone, as the course requires).
+mat3 normal_matrix(mat3 m) {
+    mat3 c = mat3(cross(m[1], m[2]), cross(m[2], m[0]), cross(m[0], m[1]));
+    return dot(m[0], c[0]) < 0.0 ? -c : c;
+}
+
 void main() {
     DrawData d = draws[gl_InstanceIndex];
     vec4 eye = frame.view * (d.world * vec4(in_position, 1.0));
-    vec3 n = normalize(mat3(frame.view) * (mat3(d.normal) * in_normal));
+    vec3 n = normalize(mat3(frame.view) * (normal_matrix(mat3(d.world)) * in_normal));
     Material m = materials[d.material];
     out_eye = eye.xyz;
     out_normal = n;

@@ -8,8 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-DRAW = np.dtype([("world", "<f4", (4, 4)), ("normal", "<f4", (4, 4)), ("material", "<u4"),
-                 ("pad", "<u4", (3,))])
+DRAW = np.dtype([("world", "<f4", (4, 4)), ("material", "<u4"), ("pad", "<u4", (3,))])
 MATERIAL = np.dtype([("diffuse", "<f4", (4,)), ("ambient", "<f4", (4,)),
                      ("specular", "<f4", (4,)), ("emissive", "<f4", (4,)),
                      ("shininess", "<f4"), ("pad", "<f4", (3,))])
@@ -19,7 +18,7 @@ FRAME = np.dtype([("view", "<f4", (4, 4)), ("proj", "<f4", (4, 4)),
                   ("point_size", "<f4"), ("pad", "<u4", (2,))])
 LINE_VERTEX = np.dtype([("position", "<f4", (3,)), ("colour", "<f4", (3,))])
 
-assert DRAW.itemsize == 144
+assert DRAW.itemsize == 80
 assert MATERIAL.itemsize == 80
 assert LIGHT.itemsize == 32
 assert FRAME.itemsize == 160

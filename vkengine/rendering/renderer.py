@@ -266,9 +266,7 @@ class SceneRenderer:
         slot.batch_first = [b.first for b in self.batches]
         slot.batch_count = [b.count for b in self.batches]
         self._destroyers.append(lambda: slot.lines.destroy())
-        view = draws.view(L.DRAW, self.scene.instance_count)
-        view["normal"][:, 3, 3] = 1.0
-        slot.draw_view = view
+        slot.draw_view = draws.view(L.DRAW, self.scene.instance_count)
         return slot
 
     def pipeline(self, kind: str, polygon: str) -> object:
@@ -369,7 +367,6 @@ class SceneRenderer:
         k = idx.size
         d = slot.draw_view
         d["world"][:k] = world[idx].transpose(0, 2, 1)
-        d["normal"][:k, :3, :3] = frame.normal[idx].transpose(0, 2, 1)
         d["material"][:k] = self._instance_material[idx]
         counts = np.bincount(self._batch_of[inside], minlength=len(self.batches))
         slot.batch_count = counts.tolist()

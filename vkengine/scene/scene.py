@@ -35,7 +35,6 @@ from pathlib import Path
 import numpy as np
 
 from vkengine.scene.curves import CatmullRom, CurveTable, align_rows
-from vkengine.scene.transforms import normal_matrices
 from vkengine.scene.types import Camera, Frame, Light, Material
 
 _LEVEL_LOOP_MAX = 48
@@ -206,7 +205,6 @@ class _Evaluator:
         self.static_world = np.where((inst_node < 0)[:, None, None], rel, 0.0).astype(
             np.float32
         )
-        self.static_normal = normal_matrices(self.static_world)
         dyn = np.flatnonzero(inst_node >= 0)
         self.dyn_all = dyn.shape[0] == n  # lets the per-frame code skip a scatter
         self.dyn_idx = dyn
@@ -326,10 +324,10 @@ class _Evaluator:
             return pre.copy()
         return self.node_worlds(t)[p] @ pre
 
-    def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray]:
-        """World (N, 4, 4) and normal (N, 3, 3) matrices, float32, at time t."""
+    def evaluate(self, t: float) -> np.ndarray:
+        """World (N, 4, 4) matrices, float32, at time t."""
         if not self.animated:
-            return self.static_world.copy(), self.static_normal.copy()
+            return self.static_world.copy()
         g = np.take(self.node_worlds(t), self.dyn_node, axis=0)
         if self.dyn_rel_diag is not None:
             if not self.dyn_rel_identity:
@@ -337,14 +335,11 @@ class _Evaluator:
         else:
             g = np.matmul(g, self.dyn_rel)
         dyn_world = g.astype(np.float32)
-        dyn_normal = normal_matrices(dyn_world)
         if self.dyn_all:
-            return dyn_world, dyn_normal
+            return dyn_world
         world = self.static_world.copy()
-        normal = self.static_normal.copy()
         world[self.dyn_idx] = dyn_world
-        normal[self.dyn_idx] = dyn_normal
-        return world, normal
+        return world
 
 
 @dataclass(eq=False)
@@ -402,5 +397,4 @@ class Scene:
         t = float(t)
         if not np.isfinite(t):
             raise ValueError(f"time must be finite, not {t}")
-        world, normal = self._eval.evaluate(t)
-        return Frame(world=world, normal=normal, time=t)
+        return Frame(self._eval.evaluate(t), t)

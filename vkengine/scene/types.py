@@ -8,7 +8,7 @@ from typing import Literal
 
 import numpy as np
 
-from vkengine.scene.transforms import look_at
+from vkengine.scene.transforms import look_at, normal_matrices
 
 LightKind = Literal["point", "directional", "spot"]
 
@@ -108,15 +108,24 @@ class Material:
         return hash(self._key())
 
 
-@dataclass(frozen=True, eq=False)
 class Frame:
     """The scene evaluated at one time.
 
     world: (N, 4, 4) float32 world matrix per instance (column vectors, row-major numpy).
-    normal: (N, 3, 3) float32 inverse-transpose of ``world[:, :3, :3]``.
+    normal: (N, 3, 3) float32 inverse-transpose of ``world[:, :3, :3]``, computed on first
+        access (the renderer derives it per vertex on the GPU and never asks).
     time: seconds.
     """
 
-    world: np.ndarray
-    normal: np.ndarray
-    time: float
+    __slots__ = ("_normal", "time", "world")
+
+    def __init__(self, world: np.ndarray, time: float) -> None:
+        self.world = world
+        self.time = time
+        self._normal: np.ndarray | None = None
+
+    @property
+    def normal(self) -> np.ndarray:
+        if self._normal is None:
+            self._normal = normal_matrices(self.world)
+        return self._normal
