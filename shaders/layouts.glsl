@@ -16,9 +16,9 @@ struct Material {            // 80 bytes
     float pad0, pad1, pad2;
 };
 
-struct Light {               // 32 bytes, eye space
-    vec4 position;           // w = 0: directional (xyz towards the light); w = 1: positional
-    vec4 direction;          // spot direction; w = cos(cutoff), or -2 for no cutoff
+struct Light {               // 32 bytes, eye space; sorted directional, point, spot
+    vec4 position;           // directional: unit xyz towards the light; else the position
+    vec4 direction;          // spot: unit direction, w = cos(cutoff); unused otherwise
 };
 
 layout(std140, set = 0, binding = 0) uniform FrameUniforms {

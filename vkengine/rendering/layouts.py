@@ -23,5 +23,3 @@ assert MATERIAL.itemsize == 80
 assert LIGHT.itemsize == 32
 assert FRAME.itemsize == 160
 assert LINE_VERTEX.itemsize == 24
-
-NO_CUTOFF = -2.0  # Light.direction.w for lights without a spot cone

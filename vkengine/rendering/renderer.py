@@ -160,6 +160,10 @@ class SceneRenderer:
             setLayoutCount=2, pSetLayouts=[self.set0_layout, self.set1_layout]), None)
         self._destroyers.append(lambda: vk.vkDestroyPipelineLayout(dev, self.layout, None))
 
+        # The shaders see the lights sorted by kind, with the counts as constants.
+        kinds = ("directional", "point", "spot")
+        self._light_order = sorted(scene.lights, key=lambda lt: kinds.index(lt.kind))
+        self._light_counts = tuple(sum(lt.kind == k for lt in scene.lights) for k in kinds)
         # The pipeline the scene needs first, compiled while models are still being read.
         self.pipeline("lit" if scene.has_lights else "flat", self.polygon)
 
@@ -295,7 +299,7 @@ class SceneRenderer:
                                 polygon_mode=mode, blend=kind.endswith("_blend"),
                                 depth_bias=MESH_DEPTH_BIAS,
                                 depth_write=not kind.endswith("_blend"),
-                                constants=(len(self.scene.lights),))
+                                constants=self._light_counts)
         pipe = create_pipeline(self.ctx, desc, self.layout, self.render_pass, self.samples)
         self._pipelines[key] = pipe
         return pipe
@@ -380,20 +384,19 @@ class SceneRenderer:
             self.draw_order = ranked.tolist()
 
     def _eye_lights(self, view: np.ndarray) -> np.ndarray:
-        lights = self.scene.lights
-        out = np.zeros(len(lights), dtype=L.LIGHT)
+        """(L,) LIGHT records in eye space, in ``self._light_order`` (by kind)."""
+        out = np.zeros(len(self._light_order), dtype=L.LIGHT)
         rot = view[:3, :3]
-        for i, light in enumerate(lights):
+        for i, light in enumerate(self._light_order):
             if light.kind == "directional":
-                out[i]["position"] = (*(rot @ light.direction), 0.0)
-                out[i]["direction"] = (0.0, 0.0, -1.0, L.NO_CUTOFF)
+                d = rot @ light.direction
+                out[i]["position"] = (*(d / np.linalg.norm(d)), 0.0)
             else:
                 out[i]["position"] = (*(view @ np.append(light.position, 1.0))[:3], 1.0)
-                if light.kind == "spot":
-                    out[i]["direction"] = (*(rot @ light.direction),
-                                           np.cos(np.radians(light.cutoff)))
-                else:
-                    out[i]["direction"] = (0.0, 0.0, -1.0, L.NO_CUTOFF)
+            if light.kind == "spot":
+                d = rot @ light.direction
+                out[i]["direction"] = (*(d / np.linalg.norm(d)),
+                                       np.cos(np.radians(light.cutoff)))
         return out
 
     def _write_lines(self, slot: FrameSlot, t: float, frame: object) -> None:
