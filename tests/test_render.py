@@ -103,6 +103,23 @@ def test_spot_light_has_a_hard_cutoff(tmp_path: Path) -> None:
     assert 20 < lit.size < 60
 
 
+def test_mixed_light_kinds_in_any_order(tmp_path: Path) -> None:
+    body = ('<transform><rotate angle="90" x="1" y="0" z="0"/></transform>'
+            + model("plane.3d", colour(diffuse="60 60 60", specular="255 255 255",
+                                       shininess=20)))
+    spot = ('<light type="spot" posx="0.5" posy="0" posz="2" dirx="0" diry="0" dirz="-1" '
+            'cutoff="10"/>')
+    point = '<light type="point" posx="-1" posy="0" posz="1"/>'
+    sun = '<light type="directional" dirx="0" diry="1" dirz="1"/>'
+    a = vkengine.render(scene_file(tmp_path, body, spot + point + sun))
+    b = vkengine.render(scene_file(tmp_path, body, sun + spot + point))
+    assert np.array_equal(a, b)
+    # Each light adds its own part: all three together are brighter than any two.
+    two = vkengine.render(scene_file(tmp_path, body, point + sun)).astype(int)
+    lit_by_spot = np.abs(a.astype(int) - two)[..., 0] > 20
+    assert 100 < lit_by_spot.sum() < 3000       # the spot's small disc only
+
+
 def test_emissive_and_global_ambient(tmp_path: Path) -> None:
     body = model("sphere.3d", colour(diffuse="0 0 0", ambient="0 0 0", emissive="255 0 0"))
     img = vkengine.render(scene_file(tmp_path, body, '<light type="point" posx="0" posy="5" '
