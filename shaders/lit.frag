@@ -4,6 +4,8 @@
 #include "lighting.glsl"
 
 layout(set = 1, binding = 0) uniform sampler2D albedo;
+// False for untextured materials: sampling costs lavapipe more than the lighting does.
+layout(constant_id = 3) const bool TEXTURED = true;
 
 layout(location = 0) in vec3 in_eye;
 layout(location = 1) in vec3 in_normal;
@@ -23,5 +25,5 @@ void main() {
                                 in_specular.rgb, in_specular.a), 0.0, 1.0), in_base.a);
 #endif
     // The texture modulates the whole lit colour, specular included (GL_MODULATE).
-    out_colour = lit * texture(albedo, in_uv);
+    out_colour = TEXTURED ? lit * texture(albedo, in_uv) : lit;
 }

@@ -63,6 +63,7 @@ class Batch:
     count: int
     translucent: bool
     unlit: bool = False             # material has no diffuse or specular colour
+    textured: bool = True           # False: the white texture, so nothing to sample
     vertex_buffers: object = None   # prebuilt cffi arrays for the raw calls
     offsets: object = None
 
@@ -239,7 +240,7 @@ class SceneRenderer:
                 k = keys[start]
                 mesh = gpu_meshes[int(k[3])]
                 b = Batch(mesh, tex_sets[int(k[2])], start, i - start, bool(k[0]),
-                          unlit=bool(k[1]))
+                          unlit=bool(k[1]), textured=int(k[2]) != 0)
                 b.vertex_buffers = ffi.new("VkBuffer[1]", [mesh.vertices.handle])
                 self.batches.append(b)
                 start = i
@@ -273,13 +274,13 @@ class SceneRenderer:
         slot.draw_view = draws.view(L.DRAW, self.scene.instance_count)
         return slot
 
-    def pipeline(self, kind: str, polygon: str) -> object:
+    def pipeline(self, kind: str, polygon: str, textured: bool = True) -> object:
         """The pipeline for ``kind``, built on first use.
 
         ``lit``/``lit_blend`` (the chosen shading), ``unlit``/``unlit_blend`` (per-vertex
         shaders for materials that light cannot change), ``flat`` (white) or ``line``.
         """
-        key = (kind, polygon)
+        key = (kind, polygon, textured)
         pipe = self._pipelines.get(key)
         if pipe is not None:
             return pipe
@@ -299,7 +300,7 @@ class SceneRenderer:
                                 polygon_mode=mode, blend=kind.endswith("_blend"),
                                 depth_bias=MESH_DEPTH_BIAS,
                                 depth_write=not kind.endswith("_blend"),
-                                constants=self._light_counts)
+                                constants=(*self._light_counts, int(textured)))
         pipe = create_pipeline(self.ctx, desc, self.layout, self.render_pass, self.samples)
         self._pipelines[key] = pipe
         return pipe
@@ -486,7 +487,7 @@ class SceneRenderer:
             kind = base
             if base == "lit":
                 kind = ("unlit" if b.unlit else "lit") + ("_blend" if b.translucent else "")
-            pipe = self.pipeline(kind, poly)
+            pipe = self.pipeline(kind, poly, b.textured)
             if pipe is not bound_pipe:
                 lib.vkCmdBindPipeline(cmd, GRAPHICS, pipe)
                 bound_pipe = pipe
