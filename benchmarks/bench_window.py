@@ -34,6 +34,9 @@ def main() -> int:
     ap.add_argument("--frames", type=int, default=1000)
     ap.add_argument("--present", default="immediate", choices=("immediate", "mailbox", "fifo"))
     ap.add_argument("--msaa", default="1")
+    ap.add_argument("--shading", nargs="+", default=["phong", "gouraud"],
+                    help="phong is the engine's default; gouraud is per-vertex lighting, "
+                    "what the fixed-function OpenGL engines compared with do")
     ap.add_argument("scenes", nargs="*", default=list(SCENES))
     args = ap.parse_args()
 
@@ -49,28 +52,30 @@ def main() -> int:
         with tempfile.TemporaryDirectory(prefix="bench_window_") as tmp:
             for name in args.scenes:
                 xml = prepare_scene(REFERENCE / "phase4" / f"{name}.xml", Path(tmp) / name)
-                cmd = [sys.executable, "-m", "vkengine", str(xml), "--frames",
-                       str(args.frames), "--present", args.present, "--msaa", args.msaa]
-                done = subprocess.run(cmd, capture_output=True, text=True, env=env,
-                                      timeout=600)
-                m = SUMMARY.search(done.stdout)
-                if done.returncode != 0 or m is None:
-                    print(f"{name}: failed (exit {done.returncode})\n{done.stdout}"
-                          f"{done.stderr}", file=sys.stderr)
-                    return 1
-                rows.append((name, float(m[2]), float(m[3]), float(m[4]), float(m[5]),
-                             m[7], m[6]))
+                for shading in args.shading:
+                    cmd = [sys.executable, "-m", "vkengine", str(xml), "--frames",
+                           str(args.frames), "--present", args.present, "--msaa", args.msaa,
+                           "--shading", shading]
+                    done = subprocess.run(cmd, capture_output=True, text=True, env=env,
+                                          timeout=600)
+                    m = SUMMARY.search(done.stdout)
+                    if done.returncode != 0 or m is None:
+                        print(f"{name}: failed (exit {done.returncode})\n{done.stdout}"
+                              f"{done.stderr}", file=sys.stderr)
+                        return 1
+                    rows.append((f"{name} {shading}", float(m[2]), float(m[3]), float(m[4]),
+                                 float(m[5]), m[7], m[6]))
     finally:
         stop_xvfb(xvfb)
 
     print(f"vkengine windowed: --frames {args.frames} --present {args.present} "
           f"--msaa {args.msaa}, Xvfb {display}, device {rows[0][6]}")
-    print(f"{'scene':<10} {'size':>8} {'frames/s':>9} {'mean ms':>8} {'p99 ms':>8} "
+    print(f"{'scene':<18} {'size':>8} {'frames/s':>9} {'mean ms':>8} {'p99 ms':>8} "
           f"{'py CPU ms':>10}")
     for name, fps, mean, p99, cpu, size, _ in rows:
-        print(f"{name:<10} {size:>8} {fps:9.1f} {mean:8.2f} {p99:8.2f} {cpu:10.3f}")
+        print(f"{name:<18} {size:>8} {fps:9.1f} {mean:8.2f} {p99:8.2f} {cpu:10.3f}")
     for name, fps, *_ in rows:
-        if name == TARGET[0]:
+        if name.split()[0] == TARGET[0]:
             ok = fps >= TARGET[1]
             print(f"target {name} >= {TARGET[1]:.0f} frames/s: "
                   f"{'met' if ok else 'MISSED'} ({fps:.1f})")

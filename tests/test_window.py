@@ -275,7 +275,7 @@ def test_keys_through_the_real_window(open_app: Callable, textured_scene: Path,
     try:
         t0 = time.monotonic()
         while time.monotonic() - t0 < 0.5:
-            app.run(frames=2)
+            app.run(frames=30)   # each run() starts with dt = 0: long runs
     finally:
         xdotool("keyup", "w")
     pump(app)

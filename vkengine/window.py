@@ -86,6 +86,80 @@ class Targets:
             self.swapchain.destroy()
 
 
+class Presenter:
+    """Presents frames from a thread of its own.
+
+    On lavapipe, vkQueuePresentKHR waits for the frame to be rendered and then copies it
+    to the X server; presenting on this thread lets the main thread prepare the next
+    frame meanwhile (test_4_6: 4.2 ms a frame when presenting inline, of which 3.0 ms
+    waiting). The thread first waits for the frame's fence, outside any lock, then
+    presents holding ``lock``, which also guards submits and acquires (the queue and the
+    swapchain need external synchronisation). At most one present is outstanding.
+    """
+
+    def __init__(self, app: WindowApp) -> None:
+        import queue
+        import threading
+
+        self.app = app
+        self.lock = threading.Lock()
+        self._jobs: queue.Queue = queue.Queue()
+        self._result = vk.VK_SUCCESS
+        self._error: BaseException | None = None
+        self._thread = threading.Thread(target=self._run, name="vkengine-present",
+                                        daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        app = self.app
+        while True:
+            slot = self._jobs.get()
+            try:
+                if slot is None:
+                    return
+                app.loop.wait(slot)
+                with self.lock:
+                    self._result = app.fns.present(app.ctx.queue, app.present_infos[slot])
+            except BaseException as exc:   # handed to the main thread by present()
+                self._error = exc
+            finally:
+                self._jobs.task_done()
+
+    def drain(self) -> int:
+        """Wait until no present is outstanding; the last one's VkResult."""
+        self._jobs.join()
+        if self._error is not None:
+            error, self._error = self._error, None
+            raise error
+        return self._result
+
+    def present(self, slot: int) -> int:
+        """Queue slot ``slot``'s frame for presenting; the previous present's VkResult."""
+        result = self.drain()
+        if result not in (vk.VK_SUCCESS, vk.VK_SUBOPTIMAL_KHR, vk.VK_ERROR_OUT_OF_DATE_KHR):
+            raise EngineError(f"vkQueuePresentKHR failed (VkResult {result})")
+        self._result = vk.VK_SUCCESS
+        self._jobs.put(slot)
+        return result
+
+    def acquire(self, swapchain: object, semaphore: object, index: object) -> int:
+        """vkAcquireNextImageKHR without holding the lock while an image is not free."""
+        deadline = time.monotonic() + 10.0
+        while True:
+            with self.lock:
+                res = self.app.fns.acquire(self.app.ctx.device, swapchain, 0, semaphore,
+                                           ffi.NULL, index)
+            if res not in (vk.VK_NOT_READY, vk.VK_TIMEOUT) or time.monotonic() > deadline:
+                return res
+            time.sleep(0.0002)
+
+    def stop(self) -> None:
+        if self._thread.is_alive():
+            self._jobs.join()
+            self._jobs.put(None)
+            self._thread.join()
+
+
 class WindowApp:
     """One window showing one scene; ``run()`` is the frame loop."""
 
@@ -147,14 +221,19 @@ class WindowApp:
             s.pCommandBuffers = self.loop.cmd_arrays[i]
             s.signalSemaphoreCount = 1
             self.submits.append(s)
-        self.image_index = ffi.new("uint32_t*")
         self.swapchain_array = ffi.new("VkSwapchainKHR[1]")
-        self.present_info = ffi.new("VkPresentInfoKHR*")
-        self.present_info.sType = vk.VK_STRUCTURE_TYPE_PRESENT_INFO_KHR
-        self.present_info.waitSemaphoreCount = 1
-        self.present_info.swapchainCount = 1
-        self.present_info.pSwapchains = self.swapchain_array
-        self.present_info.pImageIndices = self.image_index
+        # Per slot: the acquired image's index and the present info that shows it.
+        self.image_indices = [ffi.new("uint32_t*") for _ in range(SLOTS)]
+        self.present_infos = []
+        for i in range(SLOTS):
+            info = ffi.new("VkPresentInfoKHR*")
+            info.sType = vk.VK_STRUCTURE_TYPE_PRESENT_INFO_KHR
+            info.waitSemaphoreCount = 1
+            info.swapchainCount = 1
+            info.pSwapchains = self.swapchain_array
+            info.pImageIndices = self.image_indices[i]
+            self.present_infos.append(info)
+        self.presenter = Presenter(self)
         self.targets: Targets | None = None
         self._recreate()
         self.camera_mode = "orbit"
@@ -183,6 +262,7 @@ class WindowApp:
         w, h = self.glfw.get_framebuffer_size(self.window)
         if w == 0 or h == 0:
             return False
+        self.presenter.drain()
         self.ctx.wait_idle()
         old = self.targets
         if old is not None:
@@ -308,14 +388,13 @@ class WindowApp:
         t = self.targets
         i = self.slot
         self.loop.wait(i)
-        res = self.fns.acquire(self.ctx.device, t.swapchain.handle, 10**10, self.acquired[i],
-                               ffi.NULL, self.image_index)
+        res = self.presenter.acquire(t.swapchain.handle, self.acquired[i], self.image_indices[i])
         if res == vk.VK_ERROR_OUT_OF_DATE_KHR:
             self._recreate()
             return False
         if res not in (vk.VK_SUCCESS, vk.VK_SUBOPTIMAL_KHR):
             raise EngineError(f"vkAcquireNextImageKHR failed (VkResult {res})")
-        image = self.image_index[0]
+        image = self.image_indices[i][0]
         cmd = self.loop.start(i)
         sc = t.swapchain
         proj = self.renderer.camera_matrices(sc.width, sc.height)[1]
@@ -326,13 +405,11 @@ class WindowApp:
             self._record_capture(cmd, sc, image, capture)
         submit = self.submits[i]
         submit.pSignalSemaphores = t.render_done_arrays[image]
-        self.loop.submit(i, submit)
-        self.present_info.pWaitSemaphores = t.render_done_arrays[image]
-        res = self.fns.present(self.ctx.queue, self.present_info)
-        if res in (vk.VK_ERROR_OUT_OF_DATE_KHR, vk.VK_SUBOPTIMAL_KHR):
+        with self.presenter.lock:
+            self.loop.submit(i, submit)
+        self.present_infos[i].pWaitSemaphores = t.render_done_arrays[image]
+        if self.presenter.present(i) in (vk.VK_ERROR_OUT_OF_DATE_KHR, vk.VK_SUBOPTIMAL_KHR):
             self._resized = True
-        elif res != vk.VK_SUCCESS:
-            raise EngineError(f"vkQueuePresentKHR failed (VkResult {res})")
         if capture is not None:
             self.loop.wait(i)
             self._finish_capture(capture, sc)
@@ -423,6 +500,9 @@ class WindowApp:
     def close(self) -> None:
         """Destroy everything in reverse order of creation (idempotent)."""
         ctx = getattr(self, "ctx", None)
+        if getattr(self, "presenter", None) is not None:
+            self.presenter.stop()
+            self.presenter = None
         if ctx is not None and ctx.device is not None:
             ctx.wait_idle()
             if getattr(self, "loop", None) is not None:
