@@ -179,7 +179,7 @@ class WindowApp:
         try:
             glfw.window_hint(glfw.CLIENT_API, glfw.NO_API)
             glfw.window_hint(glfw.VISIBLE, glfw.TRUE if visible else glfw.FALSE)
-            w, h = size or (scene.width, scene.height)
+            w, h = size or _fit_screen(glfw, scene.width, scene.height)
             self.title = f"{scene.name} - vkengine"
             self.window = glfw.create_window(w, h, self.title, None, None)
             if not self.window:
@@ -531,6 +531,16 @@ class WindowApp:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+def _fit_screen(glfw: object, width: int, height: int) -> tuple[int, int]:
+    """The scene's window size, scaled down to fit 90 % of the primary screen."""
+    monitor = glfw.get_primary_monitor()
+    mode = glfw.get_video_mode(monitor) if monitor else None
+    if not mode:
+        return width, height
+    k = min(1.0, 0.9 * mode.size.width / width, 0.9 * mode.size.height / height)
+    return max(int(width * k), 1), max(int(height * k), 1)
 
 
 def run_window(scene: Scene, args: argparse.Namespace, opts: RenderOptions) -> int:
