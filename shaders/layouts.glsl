@@ -30,6 +30,7 @@ layout(std140, set = 0, binding = 0) uniform FrameUniforms {
     uint fpad0, fpad1;
 } frame;
 
-layout(std430, set = 0, binding = 1) readonly buffer DrawBuffer { DrawData draws[]; };
+// row_major: the CPU writes numpy's row-major world matrices as they are, without a transpose.
+layout(std430, row_major, set = 0, binding = 1) readonly buffer DrawBuffer { DrawData draws[]; };
 layout(std430, set = 0, binding = 2) readonly buffer MaterialBuffer { Material materials[]; };
 layout(std430, set = 0, binding = 3) readonly buffer LightBuffer { Light lights[]; };

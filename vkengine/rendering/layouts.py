@@ -1,7 +1,8 @@
 """GPU data layouts as numpy dtypes; the GLSL twins are in shaders/layouts.glsl.
 
-Matrices are stored transposed: numpy is row-major with column vectors (``M @ v``),
-GLSL reads ``mat4`` column by column.
+numpy matrices are row-major with column vectors (``M @ v``). The per-draw world matrices
+are written as they are (the GLSL block is declared ``row_major``); the frame's view and
+projection are written transposed, for GLSL's default column-major ``mat4``.
 """
 
 from __future__ import annotations

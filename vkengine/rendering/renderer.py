@@ -371,7 +371,7 @@ class SceneRenderer:
         idx = self.order[inside]                                # visible, batch by batch
         k = idx.size
         d = slot.draw_view
-        d["world"][:k] = world[idx].transpose(0, 2, 1)
+        d["world"][:k] = world[idx]
         d["material"][:k] = self._instance_material[idx]
         counts = np.bincount(self._batch_of[inside], minlength=len(self.batches))
         slot.batch_count = counts.tolist()
