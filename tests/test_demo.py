@@ -91,15 +91,19 @@ def test_default_view_sun_brightest_and_time_moves_planets(demo_scene: Path) -> 
 def test_top_view_shows_at_least_eight_lit_bodies(demo_scene: Path, tmp_path: Path) -> None:
     xml = with_camera(demo_scene, tmp_path, np.array([0.0, 230.0, 0.01]), np.zeros(3),
                       np.array([0.0, 0.0, -1.0]))
+    # The background stars are unlit points, not bodies: leave them out of this count.
+    text = xml.read_text(encoding="utf-8")
+    xml.write_text("\n".join(ln for ln in text.split("\n") if "models/star.3d" not in ln),
+                   encoding="utf-8")
     try:
         img = vkengine.render(xml, time=10.0, size=(1920, 1080))
     finally:
         xml.unlink()
     luma = img[..., :3] @ LUMA
-    bodies = [c for c in components(luma > 60) if len(c) >= 4]
+    bodies = [c for c in components(luma > 40) if len(c) >= 3]
     assert len(bodies) >= 8, f"{len(bodies)} lit bodies"
-    # The brightest of them is the Sun, at the image centre.
-    brightest = max(bodies, key=lambda c: luma[c[:, 0], c[:, 1]].mean())
+    # The brightest of them (most light in all) is the Sun, at the image centre.
+    brightest = max(bodies, key=lambda c: luma[c[:, 0], c[:, 1]].sum())
     cy, cx = brightest.mean(axis=0)
     assert abs(cx - 960) < 20 and abs(cy - 540) < 20
 

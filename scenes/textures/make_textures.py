@@ -20,7 +20,6 @@ angular distance on the sphere (so they wrap across the seam and stay round on t
 
 saturn_ring.png is RGBA, a 1-D radial profile (s = image x: inner edge 0 -> outer edge 1 of
 an annulus from 1.2 to 2.3 Saturn radii) repeated down the rows; alpha is 0 in the gaps.
-stars.png is the inside of the sky sphere.
 """
 
 from __future__ import annotations
@@ -756,93 +755,6 @@ def make_saturn_ring():
     return save("saturn_ring.png", rgba, "RGBA")
 
 
-def _upsample_wrap(a, w: int, h: int):
-    """Bilinear resize of an equirectangular (h0, w0) field to (h, w): wraps in longitude,
-    clamps at the poles (pixel centres aligned)."""
-    h0, w0 = a.shape
-    y = np.clip((np.arange(h) + 0.5) * h0 / h - 0.5, 0, h0 - 1)
-    x = (np.arange(w) + 0.5) * w0 / w - 0.5
-    y0 = np.floor(y).astype(int)
-    y1 = np.minimum(y0 + 1, h0 - 1)
-    fy = (y - y0).astype(np.float32)[:, None]
-    x0 = np.floor(x).astype(int)
-    fx = (x - x0).astype(np.float32)[None, :]
-    x0, x1 = x0 % w0, (x0 + 1) % w0
-    top = a[y0][:, x0] * (1 - fx) + a[y0][:, x1] * fx
-    bot = a[y1][:, x0] * (1 - fx) + a[y1][:, x1] * fx
-    return (top * (1 - fy) + bot * fy).astype(np.float32)
-
-
-def make_stars():
-    """The sky: 4096 x 2048, so one texel is about 2.5 screen pixels at 1920 px wide (fov 60,
-    sky radius 1500).  Stars are single texels (2 x 2 for the few brightest), magnitudes drawn
-    from a steep number-count law (most are faint), slight colour tints from a rough
-    temperature; the Milky Way is a faint, smooth band made at 1024 x 512 and upsampled."""
-    W, H = 4096, 2048
-    img = np.zeros((H, W, 3), np.float32)
-    # the Milky Way: a faint band around a tilted great circle, brighter towards a bulge,
-    # with soft dust lanes; low resolution, so it stays smooth
-    n = np.array([0.45, 0.80, -0.39], np.float32)
-    n /= np.linalg.norm(n)
-    centre = np.cross(n, np.array([0.0, 0.0, 1.0], np.float32)).astype(np.float32)
-    centre /= np.linalg.norm(centre)
-    _lat, _lon, p = sphere_grid(1024, 512)
-    dist = np.abs(n[0] * p[0] + n[1] * p[1] + n[2] * p[2])  # sin of angle to the band plane
-    toward = centre[0] * p[0] + centre[1] * p[1] + centre[2] * p[2]
-    bulge = 0.55 + 0.45 * np.clip(toward, 0, 1) ** 2
-    clouds = fbm(p, 3.0, 4, 141)
-    glow = np.exp(-((dist / 0.17) ** 2)) * (0.55 + 0.45 * clouds) + 0.35 * np.exp(
-        -((dist / 0.06) ** 2)
-    )
-    lanes = smoothstep(0.5, 0.68, fbm(p, 4.0, 3, 142)) * np.exp(-((dist / 0.07) ** 2))
-    glow = glow * bulge * (1.0 - 0.55 * lanes)
-    glow = _upsample_wrap(glow, W, H)
-    img += glow[..., None] * np.array([0.050, 0.048, 0.060], np.float32)
-    # the stars: uniform on the sphere plus an excess near the band
-    rng = np.random.default_rng(143)
-    N = 64000
-    z = rng.uniform(-1, 1, N)
-    lo = rng.uniform(0, TAU, N)
-    la = np.arcsin(z)
-    v = np.stack([np.cos(la) * np.sin(lo), np.sin(la), np.cos(la) * np.cos(lo)], 1)
-    keep = rng.uniform(size=N) < 0.4 + 0.6 * np.exp(-((np.abs(v @ n) / 0.2) ** 2))
-    la, lo = la[keep], lo[keep]
-    M = la.size
-    # magnitudes 0..8 with counts growing as 10^(0.4 m) (most stars faint); texel value
-    # 10^(-0.2 (m - 1)): m 1 -> 1.0, m 5 -> 0.16, m 8 -> 0.04
-    u = rng.uniform(size=M)
-    k = 0.4 * np.log(10.0)
-    mag = np.log1p(u * np.expm1(k * 8.0)) / k
-    value = np.clip(10.0 ** (-0.2 * (mag - 1.0)), 0.0, 1.0)
-    tcol = rng.uniform(0, 1, M)
-    cols = ramp(
-        tcol,
-        [
-            (0.0, (175, 200, 255)),
-            (0.3, (225, 232, 255)),
-            (0.6, (255, 250, 240)),
-            (0.85, (255, 228, 190)),
-            (1.0, (255, 200, 150)),
-        ],
-    )
-    tint = rng.uniform(0.35, 0.8, M)[:, None]  # only partly saturated: slight tints
-    cols = 1.0 - tint * (1.0 - cols)
-    xi = np.floor(lo / TAU * W).astype(int) % W
-    yi = np.clip(np.floor((0.5 * np.pi - la) / np.pi * H).astype(int), 0, H - 1)
-    order = np.argsort(value)  # brighter stars drawn last win a shared texel
-    for j in order:
-        c = cols[j] * value[j]
-        if mag[j] < 1.6:  # the few brightest: 2 x 2 texels
-            ys = np.clip([yi[j], yi[j] + 1], 0, H - 1)
-            xs = [xi[j], (xi[j] + 1) % W]
-            for yy in ys:
-                for xx in xs:
-                    img[yy, xx] = np.maximum(img[yy, xx], c)
-        else:
-            img[yi[j], xi[j]] = np.maximum(img[yi[j], xi[j]], c)
-    return save("stars.png", np.clip(img, 0.0, 1.0))
-
-
 MAKERS = [
     make_sun,
     make_mercury,
@@ -857,7 +769,6 @@ MAKERS = [
     make_rock,
     make_comet,
     make_saturn_ring,
-    make_stars,
 ]
 
 
