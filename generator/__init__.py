@@ -18,7 +18,7 @@ from .mesh import Mesh
 from .obj import write_obj
 from .patch import bezier_patches, patch, read_patch_file
 from .ply import read_ply, write_ply
-from .primitives import box, cone, cylinder, plane, ring, sphere, torus
+from .primitives import box, cone, cylinder, plane, ring, sphere, stars, torus
 
 #: Model file extensions and what writes them.
 MODEL_EXTENSIONS = (".3d", ".ply", ".obj")
@@ -61,6 +61,7 @@ __all__ = [
     "read_ply",
     "ring",
     "sphere",
+    "stars",
     "torus",
     "write_model",
     "write_obj",

@@ -156,6 +156,16 @@ SHAPES: dict[str, _Spec] = {
         ],
         primitives.ring,
     ),
+    "stars": (
+        "A star field for a sky: COUNT small octahedra on a sphere of RADIUS (a fixed seed, "
+        "so always the same sky); texture s is the star's brightness and t its colour "
+        "temperature, to be drawn with an emissive material and a ramp texture.",
+        [
+            ("COUNT", 1, "number of stars (integer >= 1)"),
+            ("RADIUS", "len", "radius of the sky sphere (a positive real number)"),
+        ],
+        primitives.stars,
+    ),
 }
 
 

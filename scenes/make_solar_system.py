@@ -245,12 +245,11 @@ ORBIT_POINTS = 32
 COMET = dict(
     perihelion=15.0, e=0.7, incl=12.0, node=40.0, arg_peri=110.0, points=120, scale=0.3, m0=286.0
 )
-# The star field: small unlit octahedra on a sphere of this radius (far plane 2000), so
-# each is a one- to three-pixel point at 1080p. Geometry rather than a textured sky
-# sphere: on lavapipe sampling a full-screen texture costs ~15 ms a frame at 1080p.
+# The star field: the generator's `stars` model, small octahedra on a sphere of this
+# radius (far plane 2000), one to three pixels each at 1080p. Geometry rather than a
+# textured sky sphere: on lavapipe sampling a full-screen texture costs ~15 ms a frame.
 N_STARS = 4000
 STAR_DISTANCE = 1400.0
-MILKY_WAY_POLE = (0.35, 0.87, -0.35)   # the band is the great circle around this axis
 CAMERA = dict(position=(-36.0, 22.0, 36.0), look_at=(0.0, -2.0, -6.0), fov=60, near=0.1, far=2000)
 
 # ------------------------------------------------------------------------------------------
@@ -421,7 +420,8 @@ MODELS = [
     ("models/sphere.3d", "generator sphere 1 48 32 models/sphere.3d", "the Sun"),
     ("models/planet.3d", "generator sphere 1 32 24 models/planet.3d", "the planets"),
     ("models/moon.3d", "generator sphere 1 16 12 models/moon.3d", "the round moons"),
-    ("models/star.3d", "generator sphere 1 4 2 models/star.3d", "the stars (octahedra)"),
+    ("models/stars.3d", f"generator stars {N_STARS} {STAR_DISTANCE:g} models/stars.3d",
+     "the star field (octahedra on a sphere)"),
     (
         "models/rock.3d",
         "generator sphere 1 5 2 models/rock.3d",
@@ -440,45 +440,15 @@ MODELS = [
 ]
 
 
-def star_field(w: Writer, rng: np.random.Generator, stats: dict) -> None:
-    """N_STARS stars: 55 % uniform on the sky, 45 % crowded near the Milky Way's circle.
-
-    Magnitudes 0..6.5 with counts growing as 10^(0.4 m), so most stars are faint;
-    brightness 10^(-0.2 (m - 1)) sets the emissive grey (slightly tinted by a rough
-    temperature) and, a little, the size. Emissive colours are quantised so that stars
-    share a few dozen materials.
-    """
-    pole = np.array(MILKY_WAY_POLE, dtype=float)
-    pole /= np.linalg.norm(pole)
-    u = np.cross(pole, [0.0, 0.0, 1.0])
-    u /= np.linalg.norm(u)
-    v = np.cross(pole, u)
-    n_band = int(N_STARS * 0.45)
-    dirs = rng.normal(size=(N_STARS, 3))
-    phi = rng.uniform(0, 2 * np.pi, n_band)
-    lat = rng.normal(0, 0.12, n_band)
-    dirs[:n_band] = (np.cos(phi)[:, None] * u + np.sin(phi)[:, None] * v) + lat[:, None] * pole
-    dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
-    # magnitudes: inverse CDF of a density growing as 10^(0.4 m) on [0, 6.5]
-    k = 0.4 * np.log(10)
-    m = np.log(1 + rng.uniform(size=N_STARS) * (np.exp(k * 6.5) - 1)) / k
-    bright = np.clip(10 ** (-0.2 * (m - 1)), 0.12, 1.0)
-    temp = rng.uniform(-1, 1, N_STARS)
-    w.comment(f"Star field: {N_STARS} unlit points at distance {STAR_DISTANCE:g}, 45 % "
-              "along the Milky Way")
+def star_field(w: Writer, stats: dict) -> None:
+    """The background: one model, the generator's star field (see ``generator stars``),
+    unlit, coloured by a brightness/temperature ramp texture."""
+    w.comment(f"Star field: {N_STARS} stars on a sphere of radius {STAR_DISTANCE:g} "
+              "(one model, one draw), 45 % along a Milky Way")
     w.open("group")
-    for d, b, t in zip(dirs, bright, temp, strict=True):
-        x, y, z = d * STAR_DISTANCE
-        size = 2.4 + 1.6 * b
-        tint = np.array([1.0 + 0.12 * t, 1.0, 1.0 - 0.12 * t])
-        rgb = np.clip(np.round(255 * b * tint / 16) * 16, 16, 255)
-        w.line(
-            f"<group><transform>{translate(x, y, z)} {scale(size)}</transform><models>"
-            f'<model file="models/star.3d"><color><diffuse R="0" G="0" B="0"/>'
-            f'<ambient R="0" G="0" B="0"/><emissive {rgb_attrs(rgb)}/></color>'
-            "</model></models></group>"
-        )
-        stats["models"] += 1
+    w.model("models/stars.3d", "textures/star_ramp.png", diffuse=(0, 0, 0), ambient=(0, 0, 0),
+            emissive=(255, 255, 255))
+    stats["models"] += 1
     w.close("group")
 
 
@@ -513,7 +483,7 @@ def build() -> tuple[str, dict]:
     w.open("group")  # the whole system
 
     # ---- star field
-    star_field(w, np.random.default_rng(SEED + 7), stats)
+    star_field(w, stats)
 
     # ---- Sun
     sun_r = sun_radius(SUN["radius_km"])

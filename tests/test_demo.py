@@ -93,8 +93,9 @@ def test_top_view_shows_at_least_eight_lit_bodies(demo_scene: Path, tmp_path: Pa
                       np.array([0.0, 0.0, -1.0]))
     # The background stars are unlit points, not bodies: leave them out of this count.
     text = xml.read_text(encoding="utf-8")
-    xml.write_text("\n".join(ln for ln in text.split("\n") if "models/star.3d" not in ln),
-                   encoding="utf-8")
+    text, n = re.subn(r'<model file="models/stars\.3d">.*?</model>', "", text, flags=re.DOTALL)
+    assert n == 1
+    xml.write_text(text, encoding="utf-8")
     try:
         img = vkengine.render(xml, time=10.0, size=(1920, 1080))
     finally:

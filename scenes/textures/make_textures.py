@@ -755,6 +755,24 @@ def make_saturn_ring():
     return save("saturn_ring.png", rgba, "RGBA")
 
 
+def make_star_ramp():
+    """Colours of the star field (generator stars): s = brightness, t = temperature.
+
+    Texture t = 0 is the image's bottom row (the engine's OpenGL convention), so the
+    bottom rows are the hot, bluish stars and the top rows the cool, orange ones.
+    """
+    w, h = 256, 16
+    b = (np.arange(w) + 0.5) / w
+    t = 1.0 - (np.arange(h) + 0.5) / h            # row 0 is t = 1
+    hot = np.array([0.78, 0.86, 1.0])
+    cool = np.array([1.0, 0.82, 0.62])
+    white = np.ones(3)
+    tint = np.where(t[:, None] < 0.5,
+                    hot + (white - hot) * (2 * t[:, None]),
+                    white + (cool - white) * (2 * t[:, None] - 1))
+    return save("star_ramp.png", b[None, :, None] * tint[:, None, :])
+
+
 MAKERS = [
     make_sun,
     make_mercury,
@@ -769,6 +787,7 @@ MAKERS = [
     make_rock,
     make_comet,
     make_saturn_ring,
+    make_star_ramp,
 ]
 
 
