@@ -25,9 +25,8 @@ layout(std140, set = 0, binding = 0) uniform FrameUniforms {
     mat4 view;
     mat4 proj;
     vec4 global_ambient;
-    uint light_count;
     float point_size;
-    uint fpad0, fpad1;
+    uint fpad0, fpad1, fpad2;    // the light counts are specialization constants
 } frame;
 
 // row_major: the CPU writes numpy's row-major world matrices as they are, without a transpose.

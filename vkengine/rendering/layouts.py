@@ -15,8 +15,8 @@ MATERIAL = np.dtype([("diffuse", "<f4", (4,)), ("ambient", "<f4", (4,)),
                      ("shininess", "<f4"), ("pad", "<f4", (3,))])
 LIGHT = np.dtype([("position", "<f4", (4,)), ("direction", "<f4", (4,))])
 FRAME = np.dtype([("view", "<f4", (4, 4)), ("proj", "<f4", (4, 4)),
-                  ("global_ambient", "<f4", (4,)), ("light_count", "<u4"),
-                  ("point_size", "<f4"), ("pad", "<u4", (2,))])
+                  ("global_ambient", "<f4", (4,)), ("point_size", "<f4"),
+                  ("pad", "<u4", (3,))])
 LINE_VERTEX = np.dtype([("position", "<f4", (3,)), ("colour", "<f4", (3,))])
 
 assert DRAW.itemsize == 80

@@ -334,7 +334,6 @@ class SceneRenderer:
         u["view"] = view.T
         u["proj"] = proj.T
         u["global_ambient"] = (1.0, 1.0, 1.0, 1.0)
-        u["light_count"] = len(self.scene.lights)
         u["point_size"] = 1.0
         slot.uniforms.write(u)
         if self.scene.lights:
