@@ -330,3 +330,18 @@ def test_unknown_device_is_refused(tmp_path: Path) -> None:
     path = scene_file(tmp_path, model("sphere.3d"))
     with pytest.raises(EngineError, match="no Vulkan device matches"):
         vkengine.render(path, device="no-such-gpu")
+
+
+def test_cli_vulkan_error_is_one_line(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                      capsys: pytest.CaptureFixture) -> None:
+    import vkengine.cli as cli
+    from vkengine.gpu.vk import vk
+
+    def fail(*args: object) -> int:
+        raise vk.VkErrorOutOfDeviceMemory()
+
+    monkeypatch.setattr(cli, "_offscreen", fail)
+    path = scene_file(tmp_path, model("sphere.3d"))
+    assert cli.main([str(path), "--output", str(tmp_path / "o.png")]) == 1
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("vkengine: Vulkan error VkErrorOutOfDeviceMemory") and "\n" not in err

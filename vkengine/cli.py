@@ -96,6 +96,14 @@ def main(argv: list[str] | None = None) -> int:
         code = 1
     except KeyboardInterrupt:
         code = 130
+    except Exception as exc:
+        # The Vulkan binding raises one class per VkResult (out of memory, device lost...):
+        # the user gets its name and the request, not a traceback.
+        if not type(exc).__module__.startswith("vulkan"):
+            raise
+        print(f"vkengine: Vulkan error {type(exc).__name__} "
+              f"({args.scene}, {args.size or 'scene size'})", file=sys.stderr)
+        code = 1
     return _validation_exit(code)
 
 
