@@ -171,6 +171,8 @@ class WindowApp:
         self.scene = scene
         self.options = options
         self.present = present
+        # GLFW's own warning would precede our one-line message: report through ours.
+        glfw.ERROR_REPORTING = "ignore"
         if not glfw.init():
             raise EngineError("cannot open a window: GLFW could not connect to the display "
                               "(is DISPLAY right?); use --output OUT.png to render to a file")
