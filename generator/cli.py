@@ -157,7 +157,7 @@ SHAPES: dict[str, _Spec] = {
         primitives.ring,
     ),
     "stars": (
-        "A star field for a sky: COUNT small octahedra on a sphere of RADIUS (a fixed seed, "
+        "A star field for a sky: COUNT small tetrahedra on a sphere of RADIUS (a fixed seed, "
         "so always the same sky); texture s is the star's brightness and t its colour "
         "temperature, to be drawn with an emissive material and a ramp texture.",
         [

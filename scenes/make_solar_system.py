@@ -238,7 +238,7 @@ MOONS = [
 
 SUN = dict(radius_km=695700.0, rotation_days=25.38, tilt=7.25)
 
-N_ASTEROIDS = 2400
+N_ASTEROIDS = 2000
 KIRKWOOD_GAPS_AU = (2.50, 2.82, 2.95)
 
 ORBIT_POINTS = 32
@@ -421,10 +421,10 @@ MODELS = [
     ("models/planet.3d", "generator sphere 1 32 24 models/planet.3d", "the planets"),
     ("models/moon.3d", "generator sphere 1 16 12 models/moon.3d", "the round moons"),
     ("models/stars.3d", f"generator stars {N_STARS} {STAR_DISTANCE:g} models/stars.3d",
-     "the star field (octahedra on a sphere)"),
+     "the star field (tetrahedra on a sphere)"),
     (
         "models/rock.3d",
-        "generator sphere 1 5 2 models/rock.3d",
+        "generator sphere 1 4 2 models/rock.3d",
         "asteroids, Phobos, Deimos (low poly)",
     ),
     (
