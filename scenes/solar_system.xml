@@ -3,9 +3,9 @@
 <!-- models (paths relative to scenes/, made by the project's generator):
        models/sphere.3d   generator sphere 1 48 32 models/sphere.3d
                             (the Sun)
-       models/planet.3d   generator sphere 1 32 24 models/planet.3d
+       models/planet.3d   generator sphere 1 24 16 models/planet.3d
                             (the planets)
-       models/moon.3d     generator sphere 1 16 12 models/moon.3d
+       models/moon.3d     generator sphere 1 12 8 models/moon.3d
                             (the round moons)
        models/stars.3d    generator stars 4000 1400 models/stars.3d
                             (the star field (tetrahedra on a sphere))
