@@ -16,6 +16,7 @@ import os
 import re
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -50,12 +51,17 @@ def offscreen(frames: int) -> tuple[float, float]:
     return frames / wall, cpu / wall
 
 
-def windowed(frames: int) -> tuple[float, float, str]:
+EMPTY = ('<world><window width="1900" height="900"/><camera><position x="0" y="0" z="5"/>'
+         '<lookAt x="0" y="0" z="0"/></camera><lights><light type="point" posx="0" posy="1" '
+         'posz="0"/></lights><group></group></world>')
+
+
+def windowed(frames: int, scene: Path = SCENE) -> tuple[float, float, str]:
     proc, display = start_xvfb("1920x1080x24")
     try:
         env = dict(os.environ, DISPLAY=display)
         env.pop("VKENGINE_VALIDATION", None)
-        done = subprocess.run([sys.executable, "-m", "vkengine", str(SCENE), "--frames",
+        done = subprocess.run([sys.executable, "-m", "vkengine", str(scene), "--frames",
                                str(frames), "--present", "immediate", "--msaa", "1",
                                "--size", "1900x900"], env=env, capture_output=True,
                               text=True, timeout=600)
@@ -85,6 +91,13 @@ def main() -> int:
     print(f"{'window 1900x900 (Xvfb), no MSAA':32s} {win_fps:9.1f} {win_share:12.1%}   "
           ">= 100 frames/s (C++/GL course demo: 81)")
     print(f"  engine summary: {line}")
+    # What the window path alone allows: under Xvfb (no DRI3) lavapipe presents by
+    # sending every frame through the X socket, so even an empty scene is capped.
+    with tempfile.TemporaryDirectory() as tmp:
+        empty = Path(tmp) / "empty.xml"
+        empty.write_text(EMPTY)
+        ceiling, _, _ = windowed(args.frames, empty)
+    print(f"{'window 1900x900, empty scene':32s} {ceiling:9.1f}   (the Xvfb present ceiling)")
     return 0
 
 
