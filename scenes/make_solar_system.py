@@ -4,7 +4,7 @@ Run:  .venv/bin/python scenes/make_solar_system.py      (deterministic: fixed se
 
 The scene is the Sun, the eight planets with their axial tilts and spins, thirteen moons,
 Saturn's rings, an asteroid belt of a few thousand rocks, a teapot comet on an eccentric
-orbit and a star-field sky sphere.  Real data (radii, orbital elements at J2000, periods,
+orbit and a star-field background (the generator's `stars` model).  Real data (radii, orbital elements at J2000, periods,
 tilts) are compressed into scene units by the power laws in ``FORMULAS`` below; the same
 text is written into the XML as a comment.
 
@@ -245,7 +245,7 @@ ORBIT_POINTS = 32
 COMET = dict(
     perihelion=15.0, e=0.7, incl=12.0, node=40.0, arg_peri=110.0, points=120, scale=0.3, m0=286.0
 )
-# The star field: the generator's `stars` model, small octahedra on a sphere of this
+# The star field: the generator's `stars` model, small tetrahedra on a sphere of this
 # radius (far plane 2000), one to three pixels each at 1080p. Geometry rather than a
 # textured sky sphere: on lavapipe sampling a full-screen texture costs ~15 ms a frame.
 N_STARS = 4000
