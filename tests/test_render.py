@@ -345,3 +345,16 @@ def test_cli_vulkan_error_is_one_line(tmp_path: Path, monkeypatch: pytest.Monkey
     assert cli.main([str(path), "--output", str(tmp_path / "o.png")]) == 1
     err = capsys.readouterr().err.strip()
     assert err.startswith("vkengine: Vulkan error VkErrorOutOfDeviceMemory") and "\n" not in err
+
+
+def test_cli_png_sequence(tmp_path: Path) -> None:
+    body = ('<transform><rotate time="2" x="0" y="1" z="0"/></transform>'
+            + model("box.3d", colour(diffuse="255 255 255")))
+    path = scene_file(tmp_path, body, '<light type="directional" dirx="1" diry="1" dirz="1"/>')
+    done = run_cli(str(path), "--output", str(tmp_path / "seq.png"), "--frames", "3",
+                   "--fps", "4", "--size", "64x64")
+    assert done.returncode == 0, done.stderr
+    frames = [np.asarray(Image.open(tmp_path / f"seq_{k:04d}.png")) for k in range(3)]
+    assert not (tmp_path / "seq_0003.png").exists()
+    # An eighth of a turn a frame: the rotating box looks different in each.
+    assert np.abs(frames[0].astype(int) - frames[1].astype(int)).max() > 30

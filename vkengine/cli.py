@@ -168,7 +168,7 @@ def _offscreen(scene: object, args: argparse.Namespace, opts: object, t0: float)
     try:
         with OffscreenRenderer(ctx, scene, width, height, opts, prefetch) as off:
             if args.frames and args.frames > 1:
-                _sequence(off, args)
+                write_sequence(off, args.output, args.frames, args.fps, args.time)
             else:
                 pixels = off.draw(args.time, read=True)
                 out = write_png(args.output, pixels)
@@ -182,17 +182,20 @@ def _offscreen(scene: object, args: argparse.Namespace, opts: object, t0: float)
     return 0
 
 
-def _sequence(off: object, args: argparse.Namespace) -> None:
-    """``--output out.png --frames N``: out_0000.png ... at ``--fps`` scene frames/s."""
+def write_sequence(off: object, output: str | Path, frames: int, fps: float,
+                   start: float = 0.0) -> list[Path]:
+    """Render ``frames`` frames at ``fps`` scene frames/s from time ``start`` into
+    OUT_0000.png, OUT_0001.png ... next to ``output``, with a progress bar."""
     from .api import write_png
 
-    base = Path(args.output)
-    n = args.frames
-    for k in range(n):
-        t = args.time + k / args.fps
-        pixels = off.draw(t, read=True)
+    base = Path(output)
+    paths = []
+    for k in range(frames):
         out = base.with_name(f"{base.stem}_{k:04d}{base.suffix or '.png'}")
-        write_png(out, pixels)
-        done = (k + 1) * 30 // n
-        print(f"\r[{'#' * done}{'.' * (30 - done)}] {k + 1}/{n} {out}", end="", flush=True)
+        write_png(out, off.draw(start + k / fps, read=True))
+        paths.append(out)
+        done = (k + 1) * 30 // frames
+        print(f"\r[{'#' * done}{'.' * (30 - done)}] {k + 1}/{frames} {out}", end="",
+              flush=True)
     print()
+    return paths

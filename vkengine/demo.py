@@ -84,6 +84,7 @@ def _window() -> int:
 
 def _offscreen(args: argparse.Namespace) -> int:
     from .api import write_png
+    from .cli import write_sequence
     from .gpu.context import create_context
     from .rendering.offscreen import OffscreenRenderer
     from .rendering.renderer import RenderOptions
@@ -105,15 +106,8 @@ def _offscreen(args: argparse.Namespace) -> int:
                       f"{time.perf_counter() - t0:.1f} s")
                 print(f"demo: wrote {out}")
                 return 0
-            paths = []
-            for k in range(args.frames):
-                path = out.with_name(f"{out.stem}_{k:04d}.png")
-                write_png(path, off.draw(args.time + k / args.fps, read=True))
-                paths.append(path)
-                done = (k + 1) * 40 // args.frames
-                print(f"\rdemo: [{'#' * done}{'.' * (40 - done)}] {k + 1}/{args.frames}",
-                      end="", flush=True)
-            print(f"\ndemo: wrote {paths[0]} .. {paths[-1]}")
+            paths = write_sequence(off, out, args.frames, args.fps, args.time)
+            print(f"demo: wrote {paths[0]} .. {paths[-1]}")
             _encode_video(out, args.fps)
     finally:
         ctx.destroy()

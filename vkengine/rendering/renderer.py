@@ -64,8 +64,7 @@ class Batch:
     translucent: bool
     unlit: bool = False             # material has no diffuse or specular colour
     textured: bool = True           # False: the white texture, so nothing to sample
-    vertex_buffers: object = None   # prebuilt cffi arrays for the raw calls
-    offsets: object = None
+    vertex_buffers: object = None   # prebuilt cffi array for the raw bind call
 
 
 @dataclass
@@ -128,7 +127,7 @@ class SceneRenderer:
         # wireframe the course draws; so MSAA is for filled scenes only.
         self.samples = _pick_samples(ctx, self.options.samples) if self.polygon == "fill" else 1
         self._destroyers: list = []
-        self._pipelines: dict[tuple[str, str], object] = {}
+        self._pipelines: dict[tuple[str, str, bool], object] = {}
         self.meshes = MeshCache(ctx, prefetch)
         self.textures = TextureCache(ctx)
         self._destroyers += [self.meshes.destroy, self.textures.destroy]
