@@ -28,6 +28,7 @@ TARGETS: dict[str, tuple[str, tuple[str, ...]]] = {
     "flat.frag.spv": ("flat.frag", ()),
     "line.vert.spv": ("line.vert", ()),
     "line.frag.spv": ("line.frag", ()),
+    "cull.comp.spv": ("cull.comp", ()),
 }
 
 

@@ -5,10 +5,12 @@ texture, a material buffer, pipelines, and the batches: instances sorted by
 (translucency, texture, mesh) so that each batch is one instanced draw whose per-draw
 data (world and normal matrices, material index) sits contiguously in a storage buffer.
 
-Per frame: ``prepare`` evaluates the scene for time ``t`` and writes all per-draw data,
-lights and overlay lines with one numpy copy each; ``record`` issues a handful of raw
-``vulkan.lib`` calls per batch. Python's work per frame grows with the number of
-batches, not of objects.
+Per frame: ``prepare`` writes the frame's inputs and ``record`` issues a handful of raw
+``vulkan.lib`` calls per batch. By default a compute pass (culling.py) evaluates the
+animation and culls on the GPU, so Python's work per frame grows with the number of batches,
+not of objects. The CPU path (very deep node trees, or ``RenderOptions(gpu_culling=False)``)
+evaluates the scene in numpy and writes the visible instances' per-draw data with one numpy
+copy. Both draw the same instances in the same order.
 """
 
 from __future__ import annotations
@@ -26,6 +28,8 @@ from ..gpu.vk import ffi, lib, vk
 from ..scene import Scene
 from . import layouts as L
 from .camera import perspective
+from .culling import GpuCulling
+from .culling import supported as gpu_culling_supported
 from .resources import GpuMesh, MeshCache, ModelPrefetch, TextureCache
 
 DEPTH_FORMAT = vk.VK_FORMAT_D32_SFLOAT
@@ -51,6 +55,7 @@ class RenderOptions:
     polygon: str | None = None  # "fill", "line", "point"; None: fill if lit, else line
     samples: int | None = None  # None: 4 on a GPU, 1 on a CPU device (see _pick_samples)
     background: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)
+    gpu_culling: bool = True    # animate and cull on the GPU where the device and scene allow
 
 
 @dataclass
@@ -83,6 +88,7 @@ class FrameSlot:
     batch_first: list[int] = field(default_factory=list)
     batch_count: list[int] = field(default_factory=list)
     visible: int = 0
+    camera: bytes = b""   # view and projection last written to this slot
 
 
 @dataclass
@@ -109,7 +115,6 @@ class _Recording:
     clears: object = field(default_factory=lambda: ffi.new("VkClearValue[3]"))
     begin: object = field(default_factory=lambda: ffi.new("VkRenderPassBeginInfo*"))
     zero: object = field(default_factory=lambda: ffi.new("VkDeviceSize[1]"))
-    tex_set: object = field(default_factory=lambda: ffi.new("VkDescriptorSet[1]"))
     line_buffer: object = field(default_factory=lambda: ffi.new("VkBuffer[1]"))
 
 
@@ -198,6 +203,13 @@ class SceneRenderer:
 
         self._build_batches(gpu_meshes, gpu_textures, tex_paths, tex_sets)
         self.slots = [self._make_slot(i) for i in range(slots)]
+        self.culling: GpuCulling | None = None
+        if (self.options.gpu_culling and scene.instance_count
+                and gpu_culling_supported(ctx, scene)):
+            self.culling = GpuCulling(ctx, scene, self.order, self._batch_of,
+                                      self._bound_centre, self._bound_radius,
+                                      [s.draws for s in self.slots])
+            self._destroyers.append(self.culling.destroy)
         for i, slot in enumerate(ds.allocate_sets(ctx, self.pool, self.set0_layout, slots)):
             s = self.slots[i]
             s.set0 = slot
@@ -209,6 +221,7 @@ class SceneRenderer:
                 (ds.SSBO, s.lights.handle, s.lights.size),
             ])
         self._rec = _Recording()
+        self._plans: dict[str, list[tuple]] = {}
         self._last_slot = 0
         self._framebuffer_begin: dict = {}
 
@@ -326,9 +339,27 @@ class SceneRenderer:
         """
         slot = self.slots[slot_index]
         self._last_slot = slot_index
-        frame = self.scene.evaluate(t)
-        if self.scene.instance_count:
+        # What depends on the camera only is rewritten when the camera moved.
+        camera = view.tobytes() + proj.tobytes()
+        if camera != slot.camera:
+            slot.camera = camera
+            self._write_camera(slot_index, view, proj)
+        frame = None
+        if self.culling is not None:
+            self.culling.prepare(slot_index, t)
+            far = self.culling.take_far(slot_index)
+            if far is not None:
+                self._order_batches(far)
+            else:  # the slot's first frame: the batch order from the CPU
+                frame = self.scene.evaluate(t)
+                self._write_draws(slot, frame, view, proj)
+        elif self.scene.instance_count:
+            frame = self.scene.evaluate(t)
             self._write_draws(slot, frame, view, proj)
+        self._write_lines(slot, t, frame)
+
+    def _write_camera(self, slot_index: int, view: np.ndarray, proj: np.ndarray) -> None:
+        slot = self.slots[slot_index]
         u = np.zeros(1, dtype=L.FRAME)
         u["view"] = view.T
         u["proj"] = proj.T
@@ -337,7 +368,9 @@ class SceneRenderer:
         slot.uniforms.write(u)
         if self.scene.lights:
             slot.lights.write(self._eye_lights(view))
-        self._write_lines(slot, t, frame)
+        if self.culling is not None:
+            eye = -view[:3, :3].T @ view[:3, 3]
+            self.culling.set_camera(slot_index, _frustum_planes(proj @ view), eye, view[2, :3])
 
     def _write_draws(self, slot: FrameSlot, frame: object, view: np.ndarray,
                      proj: np.ndarray) -> None:
@@ -378,8 +411,12 @@ class SceneRenderer:
         if len(self.batches) > 1:
             eye = -view[:3, :3].T @ view[:3, 3]
             far = np.sqrt(((centre - eye) ** 2).sum(axis=1)) + radius
-            key = np.maximum.reduceat(far[self.order], self._batch_starts)
-            ranked = np.lexsort((np.where(self._translucent, -key, key), self._translucent))
+            self._order_batches(np.maximum.reduceat(far[self.order], self._batch_starts))
+
+    def _order_batches(self, far: np.ndarray) -> None:
+        """Opaque batches near to far, then translucent ones far to near, by ``far`` (B,)."""
+        if len(self.batches) > 1:
+            ranked = np.lexsort((np.where(self._translucent, -far, far), self._translucent))
             self.draw_order = ranked.tolist()
 
     def _eye_lights(self, view: np.ndarray) -> np.ndarray:
@@ -398,9 +435,12 @@ class SceneRenderer:
                                        np.cos(np.radians(light.cutoff)))
         return out
 
-    def _write_lines(self, slot: FrameSlot, t: float, frame: object) -> None:
-        parts = []
+    def _write_lines(self, slot: FrameSlot, t: float, frame: object | None) -> None:
+        """The overlay lines; ``frame`` is the scene at ``t`` if already evaluated."""
         opts = self.options
+        if not (opts.axes or opts.paths or opts.normals or slot.line_count):
+            return
+        parts = []
         if opts.axes:
             a = AXIS_LENGTH
             v = np.zeros(6, dtype=L.LINE_VERTEX)
@@ -419,7 +459,7 @@ class SceneRenderer:
                 seg["colour"] = (1.0, 1.0, 0.3)
                 parts.append(seg)
         if opts.normals:
-            parts.append(self._normal_lines(frame))
+            parts.append(self._normal_lines(frame or self.scene.evaluate(t)))
         data = np.concatenate(parts) if parts else np.zeros(0, dtype=L.LINE_VERTEX)
         if data.nbytes > slot.lines.size:
             slot.lines.destroy()
@@ -456,6 +496,13 @@ class SceneRenderer:
                height: int) -> None:
         """Record the render pass for slot ``slot_index`` into ``cmd`` (already begun)."""
         rec, slot = self._rec, self.slots[slot_index]
+        culling = self.culling
+        if culling is not None:
+            culling.record(cmd, slot_index)
+            counts = [b.count for b in self.batches]
+            firsts = [b.first for b in self.batches]
+        else:
+            counts, firsts = slot.batch_count, slot.batch_first
         begin = self._begin_info(framebuffer, width, height)
         lib.vkCmdBeginRenderPass(cmd, begin, vk.VK_SUBPASS_CONTENTS_INLINE)
         vp = rec.viewport
@@ -472,32 +519,40 @@ class SceneRenderer:
             rec.line_buffer[0] = slot.lines.handle
             lib.vkCmdBindVertexBuffers(cmd, 0, 1, rec.line_buffer, rec.zero)
             lib.vkCmdDraw(cmd, slot.line_count, 1, 0, 0)
-        poly = self.polygon
-        base = "lit" if self.scene.has_lights else "flat"
-        bound_pipe = None
-        bound_set = None
-        counts, firsts = slot.batch_count, slot.batch_first
+        plan = self._plans.get(self.polygon) or self._plan(self.polygon)
+        bound_pipe = bound_set = None
+        layout, zero, uint32 = self.layout, rec.zero, vk.VK_INDEX_TYPE_UINT32
         for i in self.draw_order:
             count = counts[i]
             if not count:
                 continue
-            b = self.batches[i]
-            kind = base
-            if base == "lit":
-                kind = ("unlit" if b.unlit else "lit") + ("_blend" if b.translucent else "")
-            pipe = self.pipeline(kind, poly, b.textured)
+            pipe, tex_set, vertex_buffers, indices, index_count = plan[i]
             if pipe is not bound_pipe:
                 lib.vkCmdBindPipeline(cmd, GRAPHICS, pipe)
                 bound_pipe = pipe
-            if b.texture_set is not bound_set:
-                rec.tex_set[0] = b.texture_set
-                lib.vkCmdBindDescriptorSets(cmd, GRAPHICS, self.layout, 1, 1, rec.tex_set, 0,
-                                            ffi.NULL)
-                bound_set = b.texture_set
-            lib.vkCmdBindVertexBuffers(cmd, 0, 1, b.vertex_buffers, rec.zero)
-            lib.vkCmdBindIndexBuffer(cmd, b.mesh.indices.handle, 0, vk.VK_INDEX_TYPE_UINT32)
-            lib.vkCmdDrawIndexed(cmd, b.mesh.index_count, count, 0, 0, firsts[i])
+            if tex_set is not bound_set:
+                lib.vkCmdBindDescriptorSets(cmd, GRAPHICS, layout, 1, 1, tex_set, 0, ffi.NULL)
+                bound_set = tex_set
+            lib.vkCmdBindVertexBuffers(cmd, 0, 1, vertex_buffers, zero)
+            lib.vkCmdBindIndexBuffer(cmd, indices, 0, uint32)
+            lib.vkCmdDrawIndexed(cmd, index_count, count, 0, 0, firsts[i])
         lib.vkCmdEndRenderPass(cmd)
+
+    def _plan(self, poly: str) -> list[tuple]:
+        """Per batch, what ``record`` binds and draws in polygon mode ``poly``."""
+        base = "lit" if self.scene.has_lights else "flat"
+        plan = []
+        tex_arrays: dict[int, object] = {}
+        for b in self.batches:
+            kind = base
+            if base == "lit":
+                kind = ("unlit" if b.unlit else "lit") + ("_blend" if b.translucent else "")
+            key = int(ffi.cast("uintptr_t", b.texture_set))
+            tex = tex_arrays.setdefault(key, ffi.new("VkDescriptorSet[1]", [b.texture_set]))
+            plan.append((self.pipeline(kind, poly, b.textured), tex, b.vertex_buffers,
+                         b.mesh.indices.handle, b.mesh.index_count))
+        self._plans[poly] = plan
+        return plan
 
     def _begin_info(self, framebuffer: object, width: int, height: int) -> object:
         key = (int(ffi.cast("uintptr_t", framebuffer)), width, height)
@@ -532,11 +587,13 @@ class SceneRenderer:
         s.buffers = 2 * len(self.meshes) + 1 + 4 * len(self.slots)
         s.descriptor_sets = len(self._texture_sets) + len(self.slots)
         last = self.slots[self._last_slot]
-        s.draws = sum(1 for c in last.batch_count if c) + (1 if last.line_count else 0)
+        counts = (last.batch_count if self.culling is None
+                  else self.culling.visible(self._last_slot).tolist())
+        s.draws = sum(1 for c in counts if c) + (1 if last.line_count else 0)
         s.triangles = sum(b.mesh.index_count // 3 * c
-                          for b, c in zip(self.batches, last.batch_count, strict=True))
+                          for b, c in zip(self.batches, counts, strict=True))
         s.instances = self.scene.instance_count
-        s.culled = self.scene.instance_count - last.visible
+        s.culled = self.scene.instance_count - sum(counts)
         return s
 
     def destroy(self) -> None:

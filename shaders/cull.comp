@@ -1,0 +1,145 @@
+#version 450
+// Per frame, on the GPU: every instance's world matrix at the frame's time and frustum
+// culling (vkengine/rendering/culling.py has the CPU side and the reasons).
+//
+// One invocation per instance; instances are stored in batch order and written to the same
+// position of draws[], so each batch stays one instanced draw whose size is known when the
+// command buffer is recorded. A culled instance gets a world matrix that sends its every
+// vertex to one point behind the eye, which the clipper drops before any rasterisation.
+//
+// Matrices are column-vector convention; the buffers hold numpy's row-major arrays.
+
+layout(local_size_x = 64) in;
+
+struct Instance {            // 96 bytes, culling.INSTANCE
+    mat4 rel;                // after the node (the world matrix itself when static)
+    vec4 bound;              // model-space bounding sphere: centre, radius
+    uint node;               // animated node above it, NONE when static
+    uint material;
+    uint batch;
+    uint pad;
+};
+
+struct Node {                // 128 bytes, culling.NODE
+    mat4 pre;                // constant ops between the parent node and this op
+    vec4 axis;               // timed rotate: unit axis, w = index into phases[]
+    vec4 spin;               // timed rotate fused after a curve: unit axis, w = phase
+    uint parent;             // NONE at the top
+    uint flags;              // ROTATE, CURVE, ALIGN, SPIN
+    uint curve;              // phase index of the curve's parameter
+    uint seg_offset;         // first segment of the curve in coef[]
+    uint seg_count;
+    uint pad0, pad1, pad2;
+};
+
+struct DrawOut {             // layouts.glsl DrawData
+    mat4 world;
+    uint material;
+    uint pad0, pad1, pad2;
+};
+
+const uint NONE = 0xffffffffu;
+const uint ROTATE = 1u;
+const uint CURVE = 2u;
+const uint ALIGN = 4u;
+const uint SPIN = 8u;
+const float TWO_PI = 6.28318530717958647692;
+
+layout(std430, row_major, set = 0, binding = 0) readonly buffer Instances { Instance instances[]; };
+layout(std430, row_major, set = 0, binding = 1) readonly buffer Nodes { Node nodes[]; };
+// Per segment a, b, c, d (3 floats each) of ((a u + b) u + c) u + d.
+layout(std430, set = 0, binding = 2) readonly buffer Coefficients { float coef[]; };
+layout(std430, set = 0, binding = 3) readonly buffer FrameInput {
+    vec4 planes[6];          // world-space frustum planes, inside: dot(xyz, p) + w >= 0
+    vec4 eye;                // world-space eye position
+    vec4 hidden;             // a point behind the eye, where culled instances go
+    uint instance_count;
+    uint ipad0, ipad1, ipad2;
+    float phases[];          // per timed rotate: turns in [0, 1); per curve: gt in [0, 1)
+} frame_in;
+layout(std430, row_major, set = 0, binding = 4) writeonly buffer Draws { DrawOut draws[]; };
+// Per batch, zeroed by the CPU before the frame: its visible instances, and the farthest
+// point of its instances' bounding spheres from the eye (as float bits: non-negative
+// floats order like their bits), for the statistics and the next frames' batch order.
+layout(std430, set = 0, binding = 5) buffer Visible { uint visible_count[]; };
+layout(std430, set = 0, binding = 6) buffer Far { uint far_bits[]; };
+
+mat3 rotation(vec3 a, float turns) {
+    float angle = turns * TWO_PI;
+    float c = cos(angle);
+    float s = sin(angle);
+    float k = 1.0 - c;
+    // Columns of Rodrigues' matrix (scene.py _rotation_rows gives its rows).
+    return mat3(a.x * a.x * k + c, a.x * a.y * k + a.z * s, a.x * a.z * k - a.y * s,
+                a.x * a.y * k - a.z * s, a.y * a.y * k + c, a.y * a.z * k + a.x * s,
+                a.x * a.z * k + a.y * s, a.y * a.z * k - a.x * s, a.z * a.z * k + c);
+}
+
+// The align frame of curves.align_rows: columns X (the tangent), Y, Z.
+mat3 align_frame(vec3 d) {
+    float len = length(d);
+    vec3 x = len < 1e-12 ? vec3(1.0, 0.0, 0.0) : d / len;
+    float zl = sqrt(x.x * x.x + x.z * x.z);
+    vec3 z = zl < 1e-6 ? normalize(vec3(0.0, x.z, -x.y)) : vec3(-x.z, 0.0, x.x) / zl;
+    return mat3(x, cross(z, x), z);
+}
+
+// pre @ A(t) of one animated node.
+mat4 node_matrix(Node nd) {
+    mat4 a = mat4(1.0);
+    if ((nd.flags & ROTATE) != 0u) {
+        a = mat4(rotation(nd.axis.xyz, frame_in.phases[uint(nd.axis.w)]));
+    } else {
+        float x = frame_in.phases[nd.curve] * float(nd.seg_count);
+        uint seg = min(uint(x), nd.seg_count - 1u);
+        float u = x - float(seg);
+        uint o = (nd.seg_offset + seg) * 12u;
+        vec3 ca = vec3(coef[o], coef[o + 1u], coef[o + 2u]);
+        vec3 cb = vec3(coef[o + 3u], coef[o + 4u], coef[o + 5u]);
+        vec3 cc = vec3(coef[o + 6u], coef[o + 7u], coef[o + 8u]);
+        vec3 cd = vec3(coef[o + 9u], coef[o + 10u], coef[o + 11u]);
+        mat3 r = mat3(1.0);
+        if ((nd.flags & ALIGN) != 0u) {
+            r = align_frame((3.0 * ca * u + 2.0 * cb) * u + cc);
+        }
+        if ((nd.flags & SPIN) != 0u) {
+            r = r * rotation(nd.spin.xyz, frame_in.phases[uint(nd.spin.w)]);
+        }
+        a = mat4(r);
+        a[3] = vec4(((ca * u + cb) * u + cc) * u + cd, 1.0);
+    }
+    return nd.pre * a;
+}
+
+void main() {
+    uint i = gl_GlobalInvocationID.x;
+    if (i >= frame_in.instance_count) {
+        return;
+    }
+    Instance inst = instances[i];
+    mat4 world = inst.rel;
+    uint k = inst.node;
+    while (k != NONE) {
+        Node nd = nodes[k];
+        world = node_matrix(nd) * world;
+        k = nd.parent;
+    }
+    vec3 centre = (world * vec4(inst.bound.xyz, 1.0)).xyz;
+    vec3 sq = vec3(dot(world[0].xyz, world[0].xyz), dot(world[1].xyz, world[1].xyz),
+                   dot(world[2].xyz, world[2].xyz));
+    float radius = sqrt(max(max(sq.x, sq.y), sq.z)) * inst.bound.w;
+    float nearest = dot(frame_in.planes[0].xyz, centre) + frame_in.planes[0].w;
+    for (int p = 1; p < 6; ++p) {
+        vec4 plane = frame_in.planes[p];
+        nearest = min(nearest, dot(plane.xyz, centre) + plane.w);
+    }
+    float far = distance(centre, frame_in.eye.xyz) + radius;
+    atomicMax(far_bits[inst.batch], floatBitsToUint(max(far, 0.0)));
+    if (nearest >= -radius) {
+        atomicAdd(visible_count[inst.batch], 1u);
+    } else {
+        world = mat4(vec4(0.0), vec4(0.0), vec4(0.0), vec4(frame_in.hidden.xyz, 1.0));
+    }
+    draws[i].world = world;
+    draws[i].material = inst.material;
+}

@@ -1,0 +1,259 @@
+"""Scene animation, frustum culling and draw compaction as one compute pass (shaders/cull.comp).
+
+Why: with the scene evaluated in numpy (scene.py) and culled and packed in numpy
+(``SceneRenderer._write_draws``), the solar-system demo spent about 1 ms of Python a frame on
+its 2,024 instances, 10 to 15 % of a frame. Here the CPU uploads, once, everything about the
+scene that does not change (each instance's node, constant matrix, bounding sphere, material
+and batch; each animated node's parent, constant matrix, rotation axis and curve segments) and
+per frame writes only the frame's phases: ``fract(t / period)`` of every timed rotation and
+curve, computed in float64 so that long-running animations stay exact (float32 ``t`` would
+drift by a degree after a few hours). The compute shader, one invocation per instance, does the
+rest and writes the draw records, so Python's work per frame no longer grows with the number
+of instances.
+
+Culled instances are not packed out: each keeps its slot (the draws stay one instanced draw
+per batch, sizes known when recording) with a matrix that collapses it to a point behind the
+eye, which the clipper rejects. Packing would need the counts on the GPU, i.e. indirect
+draws, and on lavapipe every indirect draw waits for the rasteriser to drain before it reads
+its command: 15 of them made the demo's frame 3 ms slower (measured), several times what
+drawing a few culled instances costs.
+
+The batch order (opaque near to far, translucent far to near) needs each batch's distance,
+which the shader also writes, with the number of visible instances per batch (statistics);
+the renderer uses the distances of the slot's previous frame
+(two frames late: an ordering heuristic, harmless to lag) and computes them on the CPU for a
+slot's first frame.
+
+Not used (the CPU path serves) when the tree of animated nodes is deeper than ``MAX_DEPTH``
+(the shader walks each instance's chain of nodes).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..gpu import descriptors as ds
+from ..gpu.context import Context
+from ..gpu.memory import Buffer, create_buffer, upload_buffer
+from ..gpu.pipeline import load_shader
+from ..gpu.vk import ffi, lib, vk
+from ..scene import Scene
+from ..scene import scene as S
+
+MAX_DEPTH = 32
+NONE = 0xFFFFFFFF
+ROTATE, CURVE, ALIGN, SPIN = 1, 2, 4, 8
+WORKGROUP = 64
+
+INSTANCE = np.dtype([("rel", "<f4", (4, 4)), ("bound", "<f4", (4,)), ("node", "<u4"),
+                     ("material", "<u4"), ("batch", "<u4"), ("pad", "<u4")])
+NODE = np.dtype([("pre", "<f4", (4, 4)), ("axis", "<f4", (4,)), ("spin", "<f4", (4,)),
+                 ("parent", "<u4"), ("flags", "<u4"), ("curve", "<u4"), ("seg_offset", "<u4"),
+                 ("seg_count", "<u4"), ("pad", "<u4", (3,))])
+HEADER = np.dtype([("planes", "<f4", (6, 4)), ("eye", "<f4", (4,)), ("hidden", "<f4", (4,)),
+                   ("instance_count", "<u4"), ("pad", "<u4", (3,))])
+assert INSTANCE.itemsize == 96 and NODE.itemsize == 128 and HEADER.itemsize == 144
+
+_BLOCK_FLAGS = {S._ROT: ROTATE, S._CURVE_SPIN: CURVE | SPIN,
+                S._CURVE_ALIGN_SPIN: CURVE | ALIGN | SPIN, S._CURVE_ALIGN: CURVE | ALIGN,
+                S._CURVE: CURVE}
+_STORAGE = vk.VK_BUFFER_USAGE_STORAGE_BUFFER_BIT
+
+
+def supported(ctx: Context, scene: Scene) -> bool:
+    """Whether the compute path can draw this scene on this device (module docs)."""
+    return len(scene._eval.levels) <= MAX_DEPTH
+
+
+def node_table(scene: Scene) -> np.ndarray:
+    """(K,) NODE records of the scene's animated nodes, in the evaluator's order."""
+    ev = scene._eval
+    nodes = np.zeros(max(ev.node_count, 1), dtype=NODE)[: ev.node_count]
+    if not ev.node_count:
+        return nodes
+    nodes["pre"] = ev.pre
+    nodes["parent"] = np.where(ev.parent >= 0, ev.parent, NONE)
+    axes = np.stack(ev.rot_axis, axis=1) if ev.rot_count else np.zeros((0, 3))
+    table = ev.cr_table
+    for block, flags in _BLOCK_FLAGS.items():
+        idx = ev.runs[block].idx
+        if not idx.size:
+            continue
+        nodes["flags"][idx] = flags
+        if block in ev.rot_slice:
+            sl = ev.rot_slice[block]
+            field = "axis" if block == S._ROT else "spin"
+            nodes[field][idx, :3] = axes[sl]
+            nodes[field][idx, 3] = np.arange(sl.start, sl.stop)
+        if block in ev.cr_slice:
+            sl = ev.cr_slice[block]
+            nodes["curve"][idx] = ev.rot_count + np.arange(sl.start, sl.stop)
+            nodes["seg_offset"][idx] = table.seg_offset[sl]
+            nodes["seg_count"][idx] = table.count[sl]
+    return nodes
+
+
+def instance_table(scene: Scene, order: np.ndarray, batch_of: np.ndarray,
+                   centre: np.ndarray, radius: np.ndarray) -> np.ndarray:
+    """(N,) INSTANCE records in draw order ``order`` (scene index per sorted position)."""
+    ev = scene._eval
+    n = scene.instance_count
+    rel = ev.static_world.astype(np.float32)
+    node = np.full(n, NONE, dtype=np.uint32)
+    if ev.dyn_idx.size:
+        rel[ev.dyn_idx] = ev.dyn_rel
+        node[ev.dyn_idx] = ev.dyn_node
+    out = np.zeros(max(n, 1), dtype=INSTANCE)[:n]
+    out["rel"] = rel[order]
+    out["bound"][:, :3] = centre[order]
+    out["bound"][:, 3] = radius[order]
+    out["node"] = node[order]
+    out["material"] = np.asarray(scene.instance_material, dtype=np.uint32)[order]
+    out["batch"] = batch_of
+    return out
+
+
+class _Slot:
+    def __init__(self, ctx: Context, phases: int, batches: int) -> None:
+        self.input = create_buffer(ctx, HEADER.itemsize + 4 * max(phases, 1), _STORAGE)
+        self.visible = create_buffer(ctx, 4 * max(batches, 1), _STORAGE)
+        self.far = create_buffer(ctx, 4 * max(batches, 1), _STORAGE)
+        self.header = self.input.view(HEADER, 1)
+        self.phases = np.frombuffer(self.input.mapped, dtype=np.float32, count=phases,
+                                    offset=HEADER.itemsize)
+        self.visible_view = self.visible.view(np.uint32, batches)
+        self.far_view = self.far.view(np.float32, batches)
+        self.set_array = None
+        self.has_result = False   # a frame of this slot has run: far and visible are valid
+
+    def destroy(self) -> None:
+        for b in (self.far, self.visible, self.input):
+            b.destroy()
+
+
+class GpuCulling:
+    """The compute pass for one ``SceneRenderer`` (module docs).
+
+    ``draws`` are the renderer's per-slot draw buffers, which the pass fills.
+    """
+
+    def __init__(self, ctx: Context, scene: Scene, order: np.ndarray, batch_of: np.ndarray,
+                 centre: np.ndarray, radius: np.ndarray, draws: list[Buffer]) -> None:
+        self.ctx = ctx
+        self._eval = scene._eval
+        self._owned: list = []
+        self.batch_count = int(batch_of.max()) + 1 if batch_of.size else 0
+        self.instance_count = scene.instance_count
+        self.groups = -(-self.instance_count // WORKGROUP)
+        try:
+            self._build(scene, order, batch_of, centre, radius, draws)
+        except BaseException:
+            self.destroy()
+            raise
+
+    def _build(self, scene: Scene, order: np.ndarray, batch_of: np.ndarray,
+               centre: np.ndarray, radius: np.ndarray, draws: list[Buffer]) -> None:
+        ctx, dev = self.ctx, self.ctx.device
+        ev = self._eval
+        static = [
+            instance_table(scene, order, batch_of, centre, radius),
+            node_table(scene),
+            ev.cr_table.coef.astype(np.float32),
+        ]
+        self._static = []
+        for data in static:
+            buf = (upload_buffer(ctx, data, _STORAGE) if data.size
+                   else create_buffer(ctx, 16, _STORAGE))
+            self._owned.append(buf)
+            self._static.append(buf)
+        self.phase_count = ev.rot_count + ev.cr_count
+        self._freq = np.concatenate((ev.rot_freq, ev.cr_freq)).astype(np.float64)
+        self._turns = np.empty_like(self._freq)
+        self.slots = []
+        for _ in draws:
+            slot = _Slot(ctx, self.phase_count, self.batch_count)
+            self._owned.append(slot)
+            self.slots.append(slot)
+        self.set_layout = ds.create_layout(ctx, [ds.SSBO] * 7, vk.VK_SHADER_STAGE_COMPUTE_BIT)
+        self._owned.append(_Destroy(lambda: vk.vkDestroyDescriptorSetLayout(
+            dev, self.set_layout, None)))
+        self.pool = ds.create_pool(ctx, len(draws), {ds.SSBO: 7 * len(draws)})
+        self._owned.append(_Destroy(lambda: vk.vkDestroyDescriptorPool(dev, self.pool, None)))
+        sets = ds.allocate_sets(ctx, self.pool, self.set_layout, len(draws))
+        for slot, dset, draw in zip(self.slots, sets, draws, strict=True):
+            ds.write_buffers(ctx, dset, [(ds.SSBO, b.handle, b.size) for b in (
+                *self._static, slot.input, draw, slot.visible, slot.far)])
+            slot.set_array = ffi.new("VkDescriptorSet[1]", [dset])
+        self.layout = vk.vkCreatePipelineLayout(dev, vk.VkPipelineLayoutCreateInfo(
+            setLayoutCount=1, pSetLayouts=[self.set_layout]), None)
+        self._owned.append(_Destroy(lambda: vk.vkDestroyPipelineLayout(dev, self.layout, None)))
+        module = load_shader(ctx, "cull.comp.spv")
+        try:
+            stage = vk.VkPipelineShaderStageCreateInfo(stage=vk.VK_SHADER_STAGE_COMPUTE_BIT,
+                                                       module=module, pName="main")
+            info = vk.VkComputePipelineCreateInfo(stage=stage, layout=self.layout)
+            self.pipeline = vk.vkCreateComputePipelines(dev, None, 1, [info], None)[0]
+        finally:
+            vk.vkDestroyShaderModule(dev, module, None)
+        self._owned.append(_Destroy(lambda: vk.vkDestroyPipeline(dev, self.pipeline, None)))
+        for slot in self.slots:
+            slot.header["instance_count"] = self.instance_count
+        # Compute writes -> vertex shader reads, and host reads (statistics, batch order).
+        self._barrier = ffi.new("VkMemoryBarrier*")
+        self._barrier.sType = vk.VK_STRUCTURE_TYPE_MEMORY_BARRIER
+        self._barrier.srcAccessMask = vk.VK_ACCESS_SHADER_WRITE_BIT
+        self._barrier.dstAccessMask = vk.VK_ACCESS_SHADER_READ_BIT | vk.VK_ACCESS_HOST_READ_BIT
+        self._dst_stages = (vk.VK_PIPELINE_STAGE_VERTEX_SHADER_BIT
+                            | vk.VK_PIPELINE_STAGE_HOST_BIT)
+
+    def set_camera(self, slot_index: int, planes: np.ndarray, eye: np.ndarray,
+                   back: np.ndarray) -> None:
+        """Slot ``slot_index``'s camera (its previous frame is done): ``planes`` (6, 4)
+        frustum planes, ``eye`` (3,) the eye and ``back`` (3,) the unit direction behind it,
+        all world space."""
+        h = self.slots[slot_index].header
+        h["planes"][0] = planes
+        h["eye"][0, :3] = eye
+        h["hidden"][0, :3] = eye + back
+
+    def prepare(self, slot_index: int, t: float) -> None:
+        """Write slot ``slot_index``'s phases for time ``t`` (its previous frame is done)."""
+        slot = self.slots[slot_index]
+        if self.phase_count:
+            # fract(t / period) in float64, then float32 (module docs).
+            turns = np.multiply(self._freq, t, out=self._turns)
+            np.subtract(turns, np.floor(turns), out=slot.phases, casting="same_kind")
+
+    def record(self, cmd: object, slot_index: int) -> None:
+        """The compute pass and its barrier (outside any render pass)."""
+        slot = self.slots[slot_index]
+        lib.vkCmdBindPipeline(cmd, vk.VK_PIPELINE_BIND_POINT_COMPUTE, self.pipeline)
+        lib.vkCmdBindDescriptorSets(cmd, vk.VK_PIPELINE_BIND_POINT_COMPUTE, self.layout, 0, 1,
+                                    slot.set_array, 0, ffi.NULL)
+        lib.vkCmdDispatch(cmd, self.groups, 1, 1)
+        lib.vkCmdPipelineBarrier(cmd, vk.VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
+                                 self._dst_stages, 0, 1, self._barrier, 0, ffi.NULL, 0,
+                                 ffi.NULL)
+        slot.has_result = True
+
+    def visible(self, slot_index: int) -> np.ndarray:
+        """(B,) visible instances per batch in the slot's last finished frame."""
+        return self.slots[slot_index].visible_view.copy()
+
+    def take_far(self, slot_index: int) -> np.ndarray | None:
+        """(B,) batch distances from the slot's last finished frame (None before one), and
+        zero the slot's outputs for its next frame."""
+        slot = self.slots[slot_index]
+        far = slot.far_view.copy() if slot.has_result else None
+        slot.far_view[:] = 0.0
+        slot.visible_view[:] = 0
+        return far
+
+    def destroy(self) -> None:
+        while self._owned:
+            self._owned.pop().destroy()
+
+
+class _Destroy:
+    def __init__(self, fn: object) -> None:
+        self.destroy = fn
