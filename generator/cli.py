@@ -157,9 +157,10 @@ SHAPES: dict[str, _Spec] = {
         primitives.ring,
     ),
     "stars": (
-        "A star field for a sky: COUNT small tetrahedra on a sphere of RADIUS (a fixed seed, "
-        "so always the same sky); texture s is the star's brightness and t its colour "
-        "temperature, to be drawn with an emissive material and a ramp texture.",
+        "A star field for a sky: COUNT small triangles on a sphere of RADIUS, facing its "
+        "centre (a fixed seed, so always the same sky); texture s is the star's brightness "
+        "and t its colour temperature, to be drawn with an emissive material and a ramp "
+        "texture.",
         [
             ("COUNT", 1, "number of stars (integer >= 1)"),
             ("RADIUS", "len", "radius of the sky sphere (a positive real number)"),

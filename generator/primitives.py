@@ -350,31 +350,29 @@ def ring(inner_radius: float, outer_radius: float, slices: int) -> Mesh:
     return _assemble([(pos, up, uv, flipped(tris)), (pos, -up, uv, tris)])
 
 
-# The four corners of a regular tetrahedron (unit distance from its centre) and its faces,
-# counter-clockwise from outside: the fewest triangles that look the same from anywhere,
-# which matters on a CPU rasteriser where each small triangle costs its set-up.
-_TETRA_CORNERS = np.array([[1, 1, 1], [1, -1, -1], [-1, 1, -1], [-1, -1, 1]],
-                          dtype=np.float64) / np.sqrt(3.0)
-_TETRA_FACES = np.array([[0, 1, 2], [0, 3, 1], [0, 2, 3], [1, 3, 2]], dtype=np.uint32)
 # The Milky Way: 45 % of the stars crowd the great circle around this axis.
 _MILKY_WAY_POLE = np.array([0.35, 0.87, -0.35]) / np.linalg.norm([0.35, 0.87, -0.35])
 
 
 def stars(count: int, radius: float, seed: int = 2024) -> Mesh:
-    """A star field for a sky: ``count`` small tetrahedra scattered on a sphere of ``radius``.
+    """A star field for a sky: ``count`` small triangles scattered on a sphere of ``radius``.
 
     Deterministic for a given ``seed``. 55 % of the stars are uniform on the sphere, 45 %
     crowd a tilted great circle (a Milky Way). Magnitudes 0..6.5 with counts growing as
     10^(0.4 m), so most stars are faint; brightness b = 10^(-0.2 (m - 1)) in [0.12, 1]
-    sets the star's size (radius * (0.0020 + 0.0008 b), one to three pixels across at
-    1080p) and its texture coordinate s = b, while t is a colour temperature in [0, 1]:
-    drawn with an emissive material and a brightness/colour ramp texture, the whole sky is
-    one model and one draw. 4*count vertices, 4*count triangles, each star closed and
-    counter-clockwise from outside.
+    sets the star's size (corners radius * (0.0023 + 0.0009 b) from its centre, one to
+    three pixels across at 1080p) and its texture coordinate s = b, while t is a colour
+    temperature in [0, 1]: drawn with an emissive material and a brightness/colour ramp
+    texture, the whole sky is one model and one draw.
+
+    Each star is one equilateral triangle facing the centre (counter-clockwise seen from
+    there, normals pointing at it): a sky is seen from inside, and on a CPU rasteriser each
+    small triangle costs its set-up, so one triangle a star is a quarter of a tetrahedron's
+    cost for the same pixels. 3*count vertices, count triangles.
     """
     n = check_count("COUNT", count, 1)
     r = check_length("RADIUS", radius)
-    check_vertex_budget(4 * n)
+    check_vertex_budget(3 * n)
     rng = np.random.default_rng(seed)
     pole = _MILKY_WAY_POLE
     u = np.cross(pole, [0.0, 0.0, 1.0])
@@ -390,14 +388,21 @@ def stars(count: int, radius: float, seed: int = 2024) -> Mesh:
     mag = np.log1p(rng.uniform(size=n) * np.expm1(k * 6.5)) / k   # inverse CDF
     bright = np.clip(10.0 ** (-0.2 * (mag - 1.0)), 0.12, 1.0)
     temperature = rng.uniform(0.0, 1.0, n)
-    size = r * (0.0020 + 0.0008 * bright)
-    pos = (dirs * r)[:, None, :] + size[:, None, None] * _TETRA_CORNERS[None, :, :]
-    nrm = np.broadcast_to(_TETRA_CORNERS, pos.shape)
-    uv = np.stack([bright, temperature], axis=1)[:, None, :].repeat(4, axis=1)
-    idx = _TETRA_FACES[None, :, :] + (np.arange(n, dtype=np.uint32) * np.uint32(4))[:, None, None]
+    size = r * (0.0023 + 0.0009 * bright)
+    # A tangent frame (e1, e2, -dir) per star, right-handed so that corners at increasing
+    # angles in (e1, e2) run counter-clockwise seen from the centre.
+    helper = np.where(np.abs(dirs[:, 1:2]) < 0.9, [[0.0, 1.0, 0.0]], [[1.0, 0.0, 0.0]])
+    e1 = np.cross(helper, dirs)
+    e1 /= np.linalg.norm(e1, axis=1, keepdims=True)
+    e2 = np.cross(-dirs, e1)
+    ang = np.radians([90.0, 210.0, 330.0])
+    pos = (dirs * r)[:, None, :] + size[:, None, None] * (
+        np.cos(ang)[None, :, None] * e1[:, None, :] + np.sin(ang)[None, :, None] * e2[:, None, :])
+    nrm = np.repeat(-dirs, 3, axis=0)
+    uv = np.stack([bright, temperature], axis=1).repeat(3, axis=0)
     return Mesh(
         positions=pos.reshape(-1, 3).astype(np.float32),
-        normals=nrm.reshape(-1, 3).astype(np.float32),
-        uvs=uv.reshape(-1, 2).astype(np.float32),
-        indices=idx.reshape(-1, 3),
+        normals=nrm.astype(np.float32),
+        uvs=uv.astype(np.float32),
+        indices=np.arange(3 * n, dtype=np.uint32).reshape(-1, 3),
     )

@@ -245,8 +245,8 @@ ORBIT_POINTS = 32
 COMET = dict(
     perihelion=15.0, e=0.7, incl=12.0, node=40.0, arg_peri=110.0, points=120, scale=0.3, m0=286.0
 )
-# The star field: the generator's `stars` model, small tetrahedra on a sphere of this
-# radius (far plane 2000), one to three pixels each at 1080p. Geometry rather than a
+# The star field: the generator's `stars` model, small triangles facing the centre of a
+# sphere of this radius (far plane 2000), one to three pixels each at 1080p. Geometry rather than a
 # textured sky sphere: on lavapipe sampling a full-screen texture costs ~15 ms a frame.
 N_STARS = 4000
 STAR_DISTANCE = 1400.0
@@ -421,7 +421,7 @@ MODELS = [
     ("models/planet.3d", "generator sphere 1 24 16 models/planet.3d", "the planets"),
     ("models/moon.3d", "generator sphere 1 12 8 models/moon.3d", "the round moons"),
     ("models/stars.3d", f"generator stars {N_STARS} {STAR_DISTANCE:g} models/stars.3d",
-     "the star field (tetrahedra on a sphere)"),
+     "the star field (triangles on a sphere, facing in)"),
     (
         "models/rock.3d",
         "generator sphere 1 4 2 models/rock.3d",

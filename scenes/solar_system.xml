@@ -8,7 +8,7 @@
        models/moon.3d     generator sphere 1 12 8 models/moon.3d
                             (the round moons)
        models/stars.3d    generator stars 4000 1400 models/stars.3d
-                            (the star field (tetrahedra on a sphere))
+                            (the star field (triangles on a sphere, facing in))
        models/rock.3d     generator sphere 1 4 2 models/rock.3d
                             (asteroids, Phobos, Deimos (low poly))
        models/ring.3d     generator ring 1.2 2.3 96 models/ring.3d

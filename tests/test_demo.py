@@ -140,3 +140,17 @@ def test_saturn_ring_shows_through_its_gaps(demo_scene: Path, tmp_path: Path) ->
     assert ((dark > lit.min()) & (dark < lit.max())).any(), "a dark gap between lit bands"
     texture = ROOT / "scenes" / "textures" / "saturn_ring.png"
     assert texture.exists()
+
+
+def test_demo_models_are_remade_when_missing_or_stale(tmp_path: Path) -> None:
+    import os
+
+    scene = tmp_path / "mini.xml"
+    scene.write_text("<!-- models:\n       models/s.3d   generator sphere 1 6 4 models/s.3d\n"
+                     "-->\n<world/>\n", encoding="utf-8")
+    made = ensure_models(scene)
+    assert made == [tmp_path / "models" / "s.3d"] and made[0].stat().st_size > 0
+    assert ensure_models(scene) == []              # up to date: nothing to do
+    later = made[0].stat().st_mtime + 10
+    os.utime(scene, (later, later))                # the scene (its command) changed
+    assert ensure_models(scene) == made

@@ -631,19 +631,24 @@ def test_stars(count: int, radius: float) -> None:
     from generator import stars
 
     mesh = stars(count, radius)
-    assert mesh.vertex_count == 4 * count and mesh.triangle_count == 4 * count
+    assert mesh.vertex_count == 3 * count and mesh.triangle_count == count
     assert_mesh_sane(mesh)
     # Every star sits on the sky sphere, a hair across.
-    d = np.linalg.norm(mesh.positions.astype(np.float64), axis=1)
+    p = mesh.positions.astype(np.float64)
+    d = np.linalg.norm(p, axis=1)
     assert np.all(np.abs(d - radius) <= radius * 0.003)
-    # Each star is a closed tetrahedron wound counter-clockwise from outside.
-    p = mesh.positions.astype(np.float64)[mesh.indices]
-    centres = p.reshape(count, 4, 3, 3).mean(axis=(1, 2))
-    vol = np.einsum("ij,ij->i", p[:, 0] - np.repeat(centres, 4, axis=0),
-                    np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])) / 6.0
-    assert np.all(vol > 0)
-    # Brightness (s) and temperature (t) are the same on all four corners of a star.
-    uv = mesh.uvs.reshape(count, 4, 2)
+    # One triangle a star, facing the centre: counter-clockwise seen from there, normals
+    # pointing at it.
+    tri = p[mesh.indices]
+    centre = tri.mean(axis=1)
+    face = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    assert np.all(np.einsum("ij,ij->i", face, centre) < 0)
+    np.testing.assert_allclose(mesh.normals.reshape(count, 3, 3),
+                               np.repeat(-centre / np.linalg.norm(centre, axis=1,
+                                                                  keepdims=True), 3,
+                                         axis=0).reshape(count, 3, 3), atol=1e-5)
+    # Brightness (s) and temperature (t) are the same on all corners of a star.
+    uv = mesh.uvs.reshape(count, 3, 2)
     assert np.all(uv == uv[:, :1])
     assert uv[:, 0, 0].min() >= 0.12 and uv[:, 0, 0].max() <= 1.0
 
@@ -653,6 +658,6 @@ def test_stars_are_deterministic_and_mostly_faint() -> None:
 
     a, b = stars(2000, 100.0), stars(2000, 100.0)
     assert np.array_equal(a.positions, b.positions)
-    bright = a.uvs[::4, 0]
+    bright = a.uvs[::3, 0]
     assert np.mean(bright < 0.5) > 0.6        # most stars are faint
     assert np.any(bright > 0.9)              # a few are bright

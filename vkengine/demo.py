@@ -28,14 +28,18 @@ _MODEL_LINE = re.compile(r"^\s*(models/\S+\.3d)\s+generator\s+(.+?)\s*$", re.MUL
 
 
 def ensure_models(scene: Path = SCENE) -> list[Path]:
-    """Generate every model listed in the scene's header comment that is missing."""
+    """Generate every model listed in the scene's header comment that is missing or older
+    than the scene file or the generator's code (an update of the project remakes them)."""
+    import generator
     from generator.cli import main as generator_main
 
     made = []
     text = scene.read_text(encoding="utf-8")
+    sources = [scene, *Path(generator.__file__).parent.glob("*.py")]
+    newest = max(p.stat().st_mtime for p in sources)
     for rel, command in _MODEL_LINE.findall(text):
         target = scene.parent / rel
-        if target.exists():
+        if target.exists() and target.stat().st_mtime >= newest:
             continue
         target.parent.mkdir(parents=True, exist_ok=True)
         argv = command.split()
