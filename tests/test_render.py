@@ -159,6 +159,19 @@ def test_more_than_eight_lights(tmp_path: Path) -> None:
     assert abs(int(twelve[64, 64, 0]) - 12 * int(one[64, 64, 0])) <= 12
 
 
+def test_five_hundred_lights_and_a_clear_limit(tmp_path: Path) -> None:
+    # 511 lights behind the sphere add nothing; the 512th (the last one read) lights it.
+    body = model("sphere.3d", colour(diffuse="200 200 200"))
+    behind = '<light type="directional" dirx="0" diry="0" dirz="-1"/>'
+    front = '<light type="directional" dirx="0" diry="0" dirz="1"/>'
+    alone = vkengine.render(scene_file(tmp_path, body, front))
+    last = vkengine.render(scene_file(tmp_path, body, behind * 511 + front))
+    assert int(alone[64, 64, 0]) > 150
+    np.testing.assert_array_equal(last, alone)
+    with pytest.raises(EngineError, match="513 lights; the engine draws at most 512"):
+        vkengine.render(scene_file(tmp_path, body, behind * 513))
+
+
 def test_gouraud_and_phong_agree_on_flat_light(tmp_path: Path) -> None:
     path = scene_file(tmp_path, model("sphere.3d"), '<light type="directional" dirx="0.3" '
                       'diry="0.4" dirz="1"/>')

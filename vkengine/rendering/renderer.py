@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..errors import EngineError
 from ..gpu import descriptors as ds
 from ..gpu.context import Context
 from ..gpu.image import create_sampler
@@ -33,6 +34,8 @@ from .culling import supported as gpu_culling_supported
 from .resources import GpuMesh, MeshCache, ModelPrefetch, TextureCache
 
 DEPTH_FORMAT = vk.VK_FORMAT_D32_SFLOAT
+# The lights' uniform block (shaders/layouts.glsl) within the 16 KB every device offers.
+MAX_LIGHTS = 16384 // 32
 AXIS_LENGTH = 100.0
 PATH_SAMPLES = 100
 POLYGON_MODES = ("fill", "line", "point")
@@ -150,7 +153,7 @@ class SceneRenderer:
         self.render_pass = create_render_pass(ctx, self.color_format, DEPTH_FORMAT,
                                               self.samples, final_layout)
         self._destroyers.append(lambda: vk.vkDestroyRenderPass(dev, self.render_pass, None))
-        self.set0_layout = ds.create_layout(ctx, [ds.UBO, ds.SSBO, ds.SSBO, ds.SSBO])
+        self.set0_layout = ds.create_layout(ctx, [ds.UBO, ds.SSBO, ds.SSBO, ds.UBO])
         self._destroyers.append(
             lambda: vk.vkDestroyDescriptorSetLayout(dev, self.set0_layout, None))
         # One sampler (trilinear, repeat) serves every texture: an immutable part of the
@@ -169,6 +172,9 @@ class SceneRenderer:
         kinds = ("directional", "point", "spot")
         self._light_order = sorted(scene.lights, key=lambda lt: kinds.index(lt.kind))
         self._light_counts = tuple(sum(lt.kind == k for lt in scene.lights) for k in kinds)
+        if len(scene.lights) > MAX_LIGHTS:
+            raise EngineError(f"{scene.path}: {len(scene.lights)} lights; the engine draws at "
+                              f"most {MAX_LIGHTS}")
         # The pipeline the scene needs first, compiled while models are still being read.
         self.pipeline("lit" if scene.has_lights else "flat", self.polygon)
 
@@ -181,7 +187,7 @@ class SceneRenderer:
         gpu_textures = [self.textures.get(p) for p in tex_paths]
 
         self.pool = ds.create_pool(ctx, slots + len(gpu_textures),
-                                   {ds.UBO: slots, ds.SSBO: 3 * slots,
+                                   {ds.UBO: 2 * slots, ds.SSBO: 2 * slots,
                                     ds.SAMPLER: len(gpu_textures)})
         self._destroyers.append(lambda: vk.vkDestroyDescriptorPool(dev, self.pool, None))
         tex_sets = ds.allocate_sets(ctx, self.pool, self.set1_layout, len(gpu_textures))
@@ -218,7 +224,7 @@ class SceneRenderer:
                 (ds.UBO, s.uniforms.handle, s.uniforms.size),
                 (ds.SSBO, s.draws.handle, s.draws.size),
                 (ds.SSBO, self.materials.handle, self.materials.size),
-                (ds.SSBO, s.lights.handle, s.lights.size),
+                (ds.UBO, s.lights.handle, s.lights.size),
             ])
         self._rec = _Recording()
         self._plans: dict[str, list[tuple]] = {}
@@ -275,7 +281,8 @@ class SceneRenderer:
         self._destroyers.append(uniforms.destroy)
         draws = create_buffer(ctx, n * L.DRAW.itemsize, usage_s)
         self._destroyers.append(draws.destroy)
-        lights = create_buffer(ctx, max(len(self.scene.lights), 1) * L.LIGHT.itemsize, usage_s)
+        lights = create_buffer(ctx, max(len(self.scene.lights), 1) * L.LIGHT.itemsize,
+                               vk.VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT)
         self._destroyers.append(lights.destroy)
         lines = create_buffer(ctx, 6 * L.LINE_VERTEX.itemsize,
                               vk.VK_BUFFER_USAGE_VERTEX_BUFFER_BIT)
@@ -312,7 +319,8 @@ class SceneRenderer:
                                 polygon_mode=mode, blend=kind.endswith("_blend"),
                                 depth_bias=MESH_DEPTH_BIAS,
                                 depth_write=not kind.endswith("_blend"),
-                                constants=(*self._light_counts, int(textured)))
+                                constants=(*self._light_counts, int(textured),
+                                           max(len(self.scene.lights), 1)))
         pipe = create_pipeline(self.ctx, desc, self.layout, self.render_pass, self.samples)
         self._pipelines[key] = pipe
         return pipe
