@@ -20,6 +20,9 @@ CAMERA = ('<window width="96" height="96"/><camera><position x="30" y="40" z="50
           '<lights><light type="point" posx="20" posy="30" posz="40"/></lights>')
 
 
+GPU = RenderOptions(gpu_culling=True)
+
+
 def with_camera(path: Path) -> Path:
     for i in range(3):
         write_model(path.parent / f"m{i}.3d", box(1.0 + i * 0.3, 1))
@@ -49,7 +52,7 @@ def gpu_worlds(off: OffscreenRenderer, t: float) -> np.ndarray:
 def test_gpu_worlds_equal_the_reference(ctx, tmp_path: Path, seed: int) -> None:
     path = with_camera(random_scene(tmp_path, seed, 0.6, depth=3))
     scene = load_scene(path)
-    with OffscreenRenderer(ctx, scene, 96, 96) as off:
+    with OffscreenRenderer(ctx, scene, 96, 96, GPU) as off:
         for t in (0.0, 0.37, 2.5, 123.4):
             world = gpu_worlds(off, t)
             assert off.renderer.stats().culled == 0
@@ -78,7 +81,7 @@ def test_every_node_kind_on_the_gpu(ctx, tmp_path: Path) -> None:
     path = with_camera(path)
     scene = load_scene(path)
     assert all(runs.idx.size for runs in scene._eval.runs.values())
-    with OffscreenRenderer(ctx, scene, 96, 96) as off:
+    with OffscreenRenderer(ctx, scene, 96, 96, GPU) as off:
         for t in (0.0, 0.4, 0.5, 2.9, 11.0):   # the CPU path (tested against naive())
             np.testing.assert_allclose(gpu_worlds(off, t), scene.evaluate(t).world, atol=1e-4)
 
@@ -88,7 +91,7 @@ def test_long_running_time_stays_exact(ctx, tmp_path: Path) -> None:
     path = with_camera(random_scene(tmp_path, 2, 0.8, depth=2))
     scene = load_scene(path)
     t = 1_000_000.37
-    with OffscreenRenderer(ctx, scene, 96, 96) as off:
+    with OffscreenRenderer(ctx, scene, 96, 96, GPU) as off:
         np.testing.assert_allclose(gpu_worlds(off, t), scene.evaluate(t).world, atol=2e-4)
 
 
@@ -116,12 +119,25 @@ def test_culled_instances_are_moved_behind_the_eye(ctx, tmp_path: Path) -> None:
     path.write_text('<world><window width="64" height="64"/><camera><position x="0" y="0" '
                     'z="0"/><lookAt x="0" y="0" z="-1"/></camera><lights><light '
                     f'type="point" posx="0" posy="0" posz="0"/></lights>{body}</world>')
-    with OffscreenRenderer(ctx, load_scene(path), 64, 64) as off:
+    with OffscreenRenderer(ctx, load_scene(path), 64, 64, GPU) as off:
         world = gpu_worlds(off, 0.0)
         assert off.renderer.stats().culled == 1
     np.testing.assert_allclose(world[0][:3, 3], (0, 0, -5))
     assert not world[1][:3, :3].any()                  # collapsed to one point ...
     np.testing.assert_allclose(world[1][:3, 3], (0, 0, 1), atol=1e-6)   # ... behind the eye
+
+
+def test_small_scenes_use_the_cpu_path_unless_asked(ctx, tmp_path: Path) -> None:
+    path = with_camera(random_scene(tmp_path, 1, 0.5, depth=2))
+    scene = load_scene(path)
+    assert scene.instance_count < 64
+    with OffscreenRenderer(ctx, scene, 32, 32) as off:
+        assert off.renderer.culling is None
+    many = tmp_path / "many.xml"
+    many.write_text("<world>" + CAMERA + "<group><models>" + "<model file='m0.3d'/>" * 64
+                    + "</models></group></world>")
+    with OffscreenRenderer(ctx, load_scene(many), 32, 32) as off:
+        assert off.renderer.culling is not None
 
 
 def test_very_deep_trees_use_the_cpu_path(ctx, tmp_path: Path) -> None:
@@ -132,7 +148,7 @@ def test_very_deep_trees_use_the_cpu_path(ctx, tmp_path: Path) -> None:
     path = tmp_path / "deep.xml"
     path.write_text("<world>" + CAMERA + body + "</world>")
     scene = load_scene(path)
-    with OffscreenRenderer(ctx, scene, 64, 64) as off:
+    with OffscreenRenderer(ctx, scene, 64, 64, GPU) as off:
         assert off.renderer.culling is None
         img = off.draw(1.0, read=True)
     assert img[..., :3].max() > 50

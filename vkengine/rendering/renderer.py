@@ -34,6 +34,9 @@ from .culling import supported as gpu_culling_supported
 from .resources import GpuMesh, MeshCache, ModelPrefetch, TextureCache
 
 DEPTH_FORMAT = vk.VK_FORMAT_D32_SFLOAT
+# Below this many instances the CPU path costs less than building the compute pipeline
+# (LLVM compiles it on lavapipe: ~0.1 s more before a one-frame render's first pixel).
+GPU_CULLING_MIN_INSTANCES = 64
 # The lights' uniform block (shaders/layouts.glsl) within the 16 KB every device offers.
 MAX_LIGHTS = 16384 // 32
 AXIS_LENGTH = 100.0
@@ -58,7 +61,9 @@ class RenderOptions:
     polygon: str | None = None  # "fill", "line", "point"; None: fill if lit, else line
     samples: int | None = None  # None: 4 on a GPU, 1 on a CPU device (see _pick_samples)
     background: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)
-    gpu_culling: bool = True    # animate and cull on the GPU where the device and scene allow
+    # Animate and cull on the GPU (culling.py): None for scenes of GPU_CULLING_MIN_INSTANCES
+    # or more instances, True for any scene (if its tree is not too deep), False never.
+    gpu_culling: bool | None = None
 
 
 @dataclass
@@ -210,8 +215,10 @@ class SceneRenderer:
         self._build_batches(gpu_meshes, gpu_textures, tex_paths, tex_sets)
         self.slots = [self._make_slot(i) for i in range(slots)]
         self.culling: GpuCulling | None = None
-        if (self.options.gpu_culling and scene.instance_count
-                and gpu_culling_supported(ctx, scene)):
+        use_gpu = self.options.gpu_culling
+        if use_gpu is None:
+            use_gpu = scene.instance_count >= GPU_CULLING_MIN_INSTANCES
+        if use_gpu and scene.instance_count and gpu_culling_supported(ctx, scene):
             self.culling = GpuCulling(ctx, scene, self.order, self._batch_of,
                                       self._bound_centre, self._bound_radius,
                                       [s.draws for s in self.slots])
