@@ -143,7 +143,11 @@ class Presenter:
         return result
 
     def acquire(self, swapchain: object, semaphore: object, index: object) -> int:
-        """vkAcquireNextImageKHR without holding the lock while an image is not free."""
+        """vkAcquireNextImageKHR without holding the lock while an image is not free.
+
+        Polls with a zero timeout (a blocking acquire under the lock would keep the present
+        that frees an image from running); between polls it waits for that present.
+        """
         deadline = time.monotonic() + 10.0
         while True:
             with self.lock:
@@ -151,7 +155,10 @@ class Presenter:
                                            ffi.NULL, index)
             if res not in (vk.VK_NOT_READY, vk.VK_TIMEOUT) or time.monotonic() > deadline:
                 return res
-            time.sleep(0.0002)
+            if self._jobs.unfinished_tasks:
+                self._jobs.join()   # the present in flight frees an image: wait, do not poll
+            else:
+                time.sleep(0.0002)
 
     def stop(self) -> None:
         if self._thread.is_alive():

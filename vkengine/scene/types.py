@@ -39,8 +39,15 @@ class Camera:
             object.__setattr__(self, name, _frozen_vec(getattr(self, name), np.float64))
 
     def view_matrix(self) -> np.ndarray:
-        """gluLookAt view matrix, (4, 4) float32: ``v_eye = V @ v_world`` (OpenGL eye space)."""
-        return look_at(self.position, self.look_at, self.up).astype(np.float32)
+        """gluLookAt view matrix, (4, 4) float32: ``v_eye = V @ v_world`` (OpenGL eye space).
+
+        Computed once (the camera is immutable) and read-only."""
+        view = self.__dict__.get("_view")
+        if view is None:
+            view = look_at(self.position, self.look_at, self.up).astype(np.float32)
+            view.flags.writeable = False
+            object.__setattr__(self, "_view", view)
+        return view
 
 
 @dataclass(frozen=True, eq=False)
