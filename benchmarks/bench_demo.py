@@ -3,10 +3,11 @@
     .venv/bin/python benchmarks/bench_demo.py [--frames N]
 
 MSAA is off for these figures so they compare with OpenGL engines that have none. The
-scene time advances 1/60 s per frame, so every frame is a new evaluation of all
-~2,400 animated instances. "Python share" is the main thread's CPU time (Python plus the
-driver calls it makes) over the wall time of the frames; lavapipe rasterises on its own
-threads. The windowed run starts a private Xvfb and uses --present immediate.
+scene time advances 1/60 s per frame, so every frame is a new evaluation of all 2,024
+animated instances (on the GPU: rendering/culling.py). "Python share" is the main thread's
+CPU time (Python plus the driver calls it makes) over the wall time of the frames; lavapipe
+bins and rasterises on threads of its own. The windowed run starts a private Xvfb and uses
+--present immediate.
 """
 
 from __future__ import annotations
