@@ -425,7 +425,12 @@ MODELS = [
     (
         "models/rock.3d",
         "generator sphere 1 4 2 models/rock.3d",
-        "asteroids, Phobos, Deimos (low poly)",
+        "Phobos, Deimos (low poly)",
+    ),
+    (
+        "models/asteroid.3d",
+        "generator sphere 1 3 2 models/asteroid.3d",
+        "the asteroid belt (six faces: lavapipe pays per small triangle)",
     ),
     (
         "models/ring.3d",
@@ -671,7 +676,7 @@ def build() -> tuple[str, dict]:
             ]
         )
         w.line(
-            f'<group><transform>{ops}</transform><models><model file="models/rock.3d">'
+            f'<group><transform>{ops}</transform><models><model file="models/asteroid.3d">'
             f'<texture file="textures/rock.png"/>{color_block(diffuse=tint, compact=True)}'
             f"</model></models></group>"
         )
