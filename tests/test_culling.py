@@ -137,7 +137,8 @@ def test_small_scenes_use_the_cpu_path_unless_asked(ctx, tmp_path: Path) -> None
     many.write_text("<world>" + CAMERA + "<group><models>" + "<model file='m0.3d'/>" * 64
                     + "</models></group></world>")
     with OffscreenRenderer(ctx, load_scene(many), 32, 32) as off:
-        assert off.renderer.culling is not None
+        assert off.renderer.culling is not None   # a static scene: no animated node at all
+        assert off.draw(0.0, read=True)[..., :3].max() > 50
 
 
 def test_very_deep_trees_use_the_cpu_path(ctx, tmp_path: Path) -> None:

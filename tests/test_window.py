@@ -147,6 +147,25 @@ def test_textured_reference_scene_window_matches_offscreen(open_app: Callable,
                                                  shading="gouraud"))
 
 
+def test_many_animated_instances_window_matches_offscreen(open_app: Callable,
+                                                         tmp_path: Path) -> None:
+    # 80 orbiting boxes: enough for the GPU animation and culling pass in both renderers.
+    groups = "".join(
+        f'<group><transform><rotate time="{3 + i % 7}" x="0" y="1" z="0"/>'
+        f'<translate x="{0.4 + (i % 10) * 0.1:.2f}" y="{(i // 10 - 4) * 0.12:.2f}" z="0"/>'
+        f'<scale x="0.05" y="0.05" z="0.05"/></transform>'
+        + model("box.3d", colour(diffuse=f"{60 + 2 * i} 140 200")) + "</group>"
+        for i in range(80))
+    path = scene_file(tmp_path, groups, LIGHT, size=160)
+    app = open_app(path)
+    assert app.renderer.culling is not None
+    for t in (0.0, 1.3):
+        app.time = t
+        img = app.capture()
+        assert img[..., :3].max() > 100
+        assert_same_picture(img, vkengine.render(path, time=t))
+
+
 def test_window_has_scene_size_and_title_with_frame_rate(open_app: Callable,
                                                          lit_scene: Path) -> None:
     app = open_app(lit_scene, present="fifo")   # the default (Xvfb does not pace it)
