@@ -134,7 +134,8 @@ def test_small_scenes_use_the_cpu_path_unless_asked(ctx, tmp_path: Path) -> None
     with OffscreenRenderer(ctx, scene, 32, 32) as off:
         assert off.renderer.culling is None
     many = tmp_path / "many.xml"
-    many.write_text("<world>" + CAMERA + "<group><models>" + "<model file='m0.3d'/>" * 64
+    many.write_text("<world>" + CAMERA + "<group><transform><scale x='20' y='20' z='20'/>"
+                    "</transform><models>" + "<model file='m0.3d'/>" * 64
                     + "</models></group></world>")
     with OffscreenRenderer(ctx, load_scene(many), 32, 32) as off:
         assert off.renderer.culling is not None   # a static scene: no animated node at all
