@@ -417,7 +417,7 @@ def catmull_translate(w: Writer, period: float, pts: np.ndarray, align: bool):
 
 
 MODELS = [
-    ("models/sphere.3d", "generator sphere 1 48 32 models/sphere.3d", "the Sun"),
+    ("models/sphere.3d", "generator sphere 1 32 24 models/sphere.3d", "the Sun"),
     ("models/planet.3d", "generator sphere 1 24 16 models/planet.3d", "the planets"),
     ("models/moon.3d", "generator sphere 1 12 8 models/moon.3d", "the round moons"),
     ("models/stars.3d", f"generator stars {N_STARS} {STAR_DISTANCE:g} models/stars.3d",
@@ -439,7 +439,7 @@ MODELS = [
     ),
     (
         "models/teapot.3d",
-        "generator patch models/teapot.patch 8 models/teapot.3d",
+        "generator patch models/teapot.patch 5 models/teapot.3d",
         "the comet (the course's teapot Bezier patches)",
     ),
 ]
