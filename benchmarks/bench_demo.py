@@ -1,6 +1,6 @@
 """The solar-system demo's speed, offscreen at 1920x1080 and windowed at 1900x900.
 
-    .venv/bin/python benchmarks/bench_demo.py [--frames N]
+    .venv/bin/python benchmarks/bench_demo.py [--frames N] [--repeat R]
 
 MSAA is off for these figures so they compare with OpenGL engines that have none. The
 scene time advances 1/60 s per frame, so every frame is a new evaluation of all 2,024
@@ -79,19 +79,25 @@ def windowed(frames: int, scene: Path = SCENE) -> tuple[float, float, str]:
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=300)
+    parser.add_argument("--repeat", type=int, default=3,
+                        help="runs of each measurement; the best is the figure (the machine "
+                        "is shared: the others show its noise)")
     args = parser.parse_args()
     ensure_models()
     scene = load_scene(SCENE)
     print(f"{scene.name}: {scene.instance_count} instances, {len(scene.model_files)} model "
           f"files, {len(scene.materials)} materials")
-    off_fps, off_share = offscreen(args.frames)
-    win_fps, win_share, line = windowed(args.frames)
-    print(f"{'run':32s} {'frames/s':>9s} {'Python share':>13s}  target")
+    runs = max(args.repeat, 1)
+    off = sorted(offscreen(args.frames) for _ in range(runs))
+    win = sorted(windowed(args.frames) for _ in range(runs))
+    (off_fps, off_share), (win_fps, win_share, line) = off[-1], win[-1]
+    print(f"{'run (best of ' + str(runs) + ')':32s} {'frames/s':>9s} {'Python share':>13s}  "
+          f"{'all runs':>20s}  target")
     print(f"{'offscreen 1920x1080, no MSAA':32s} {off_fps:9.1f} {off_share:12.1%}   "
-          ">= 100 frames/s, Python <= 5 %")
+          f"{' '.join(f'{r[0]:.0f}' for r in off):>20s}  >= 100 frames/s, Python <= 5 %")
     print(f"{'window 1900x900 (Xvfb), no MSAA':32s} {win_fps:9.1f} {win_share:12.1%}   "
-          ">= 100 frames/s (C++/GL course demo: 81)")
-    print(f"  engine summary: {line}")
+          f"{' '.join(f'{r[0]:.0f}' for r in win):>20s}  >= 100 frames/s (C++/GL demo: 81)")
+    print(f"  engine summary (best run): {line}")
     # What the window path alone allows: under Xvfb (no DRI3) lavapipe presents by
     # sending every frame through the X socket, so even an empty scene is capped.
     with tempfile.TemporaryDirectory() as tmp:
