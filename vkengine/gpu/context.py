@@ -123,8 +123,6 @@ class Context:
     memory_types: list[tuple[int, int]]  # (propertyFlags, heapIndex) per memory type
     non_solid_fill: bool
     bresenham_lines: bool = False  # VK_EXT_line_rasterization: lines drawn like OpenGL's
-    # Indirect draws may start at an instance: the GPU culling pass (rendering/culling.py).
-    draw_indirect_first_instance: bool = False
     command_pool: object = None
     messenger: object = None
     _destroy_messenger: Callable | None = None
@@ -332,7 +330,6 @@ def create_context(
         max_samples = max(s for s in (1, 2, 4, 8) if counts & s)
         features = vk.vkGetPhysicalDeviceFeatures(phys)
         non_solid = bool(features.fillModeNonSolid)
-        first_instance = bool(features.drawIndirectFirstInstance)
         mem = vk.vkGetPhysicalDeviceMemoryProperties(phys)
         memory_types = [
             (mem.memoryTypes[i].propertyFlags, mem.memoryTypes[i].heapIndex)
@@ -346,9 +343,7 @@ def create_context(
         queue_info = vk.VkDeviceQueueCreateInfo(
             queueFamilyIndex=family, queueCount=1, pQueuePriorities=[1.0]
         )
-        enabled = vk.VkPhysicalDeviceFeatures(
-            fillModeNonSolid=vk.VK_TRUE if non_solid else 0,
-            drawIndirectFirstInstance=vk.VK_TRUE if first_instance else 0)
+        enabled = vk.VkPhysicalDeviceFeatures(fillModeNonSolid=vk.VK_TRUE if non_solid else 0)
         dinfo = vk.VkDeviceCreateInfo(
             pNext=line_features,
             queueCreateInfoCount=1,
@@ -370,7 +365,6 @@ def create_context(
             memory_types=memory_types,
             non_solid_fill=non_solid,
             bresenham_lines=line_features is not None,
-            draw_indirect_first_instance=first_instance,
             messenger=messenger,
             _destroy_messenger=destroy_messenger,
             _keep=keep,
