@@ -1,4 +1,4 @@
-"""Scene animation, frustum culling and draw compaction as one compute pass (shaders/cull.comp).
+"""Scene animation and frustum culling as one compute pass (shaders/cull.comp).
 
 Why: with the scene evaluated in numpy (scene.py) and culled and packed in numpy
 (``SceneRenderer._write_draws``), the solar-system demo spent about 1 ms of Python a frame on
@@ -14,18 +14,18 @@ of instances.
 Culled instances are not packed out: each keeps its slot (the draws stay one instanced draw
 per batch, sizes known when recording) with a matrix that collapses it to a point behind the
 eye, which the clipper rejects. Packing would need the counts on the GPU, i.e. indirect
-draws, and on lavapipe every indirect draw waits for the rasteriser to drain before it reads
-its command: 15 of them made the demo's frame 3 ms slower (measured), several times what
-drawing a few culled instances costs.
+draws, and on lavapipe 15 of those made the demo's frame 3 ms slower (measured; it seems to
+drain its rasteriser before reading each command), several times what drawing a few culled
+instances costs.
 
 The batch order (opaque near to far, translucent far to near) needs each batch's distance,
 which the shader also writes, with the number of visible instances per batch (statistics);
-the renderer uses the distances of the slot's previous frame
-(two frames late: an ordering heuristic, harmless to lag) and computes them on the CPU for a
-slot's first frame.
+the renderer uses the distances of the slot's previous frame (two frames late: an ordering
+heuristic, harmless to lag) and computes them on the CPU for a slot's first frame.
 
-Not used (the CPU path serves) when the tree of animated nodes is deeper than ``MAX_DEPTH``
-(the shader walks each instance's chain of nodes).
+Used for scenes of ``renderer.GPU_CULLING_MIN_INSTANCES`` instances or more, unless the tree
+of animated nodes is deeper than ``MAX_DEPTH`` (the shader walks each instance's chain of
+nodes): the CPU path serves those.
 """
 
 from __future__ import annotations
