@@ -60,8 +60,8 @@ _BLOCK_FLAGS = {S._ROT: ROTATE, S._CURVE_SPIN: CURVE | SPIN,
 _STORAGE = vk.VK_BUFFER_USAGE_STORAGE_BUFFER_BIT
 
 
-def supported(ctx: Context, scene: Scene) -> bool:
-    """Whether the compute path can draw this scene on this device (module docs)."""
+def supported(scene: Scene) -> bool:
+    """Whether the compute path can draw this scene (module docs)."""
     return len(scene._eval.levels) <= MAX_DEPTH
 
 

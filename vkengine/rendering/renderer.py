@@ -218,7 +218,7 @@ class SceneRenderer:
         use_gpu = self.options.gpu_culling
         if use_gpu is None:
             use_gpu = scene.instance_count >= GPU_CULLING_MIN_INSTANCES
-        if use_gpu and scene.instance_count and gpu_culling_supported(ctx, scene):
+        if use_gpu and scene.instance_count and gpu_culling_supported(scene):
             self.culling = GpuCulling(ctx, scene, self.order, self._batch_of,
                                       self._bound_centre, self._bound_radius,
                                       [s.draws for s in self.slots])
