@@ -6,6 +6,8 @@ import functools
 
 import numpy as np
 
+from ..scene.transforms import look_at as _scene_look_at
+
 _last_look_at: list = [None, None]
 
 
@@ -19,26 +21,10 @@ def look_at(eye: np.ndarray, target: np.ndarray, up: np.ndarray) -> np.ndarray:
     key = eye.tobytes() + target.tobytes() + up.tobytes()
     if key == _last_look_at[0]:
         return _last_look_at[1]
-    m = _look_at(eye, target, up)
+    m = _scene_look_at(eye, target, up).astype(np.float32)
     m.flags.writeable = False
     _last_look_at[:] = [key, m]
     return m
-
-
-def _look_at(eye: np.ndarray, target: np.ndarray, up: np.ndarray) -> np.ndarray:
-    f = target - eye
-    f /= np.linalg.norm(f)
-    s = np.cross(f, up)
-    ns = np.linalg.norm(s)
-    if ns < 1e-12:  # up parallel to the view direction: pick any perpendicular
-        s = np.cross(f, [1.0, 0.0, 0.0] if abs(f[0]) < 0.9 else [0.0, 0.0, 1.0])
-        ns = np.linalg.norm(s)
-    s /= ns
-    u = np.cross(s, f)
-    m = np.identity(4)
-    m[0, :3], m[1, :3], m[2, :3] = s, u, -f
-    m[:3, 3] = -m[:3, :3] @ eye
-    return m.astype(np.float32)
 
 
 @functools.lru_cache(maxsize=16)

@@ -56,11 +56,18 @@ def rotation_batch(angle_rad: np.ndarray, axis: np.ndarray) -> np.ndarray:
 
 
 def look_at(eye: np.ndarray, center: np.ndarray, up: np.ndarray) -> np.ndarray:
-    """gluLookAt's view matrix, (4, 4) float64. The caller guarantees a non-degenerate frame."""
+    """gluLookAt's view matrix, (4, 4) float64; eye and center must differ.
+
+    Where ``up`` is parallel to the view direction any perpendicular serves as up.
+    """
     f = center - eye
     f = f / np.linalg.norm(f)
     s = np.cross(f, up)
-    s = s / np.linalg.norm(s)
+    ns = np.linalg.norm(s)
+    if ns < 1e-12:
+        s = np.cross(f, [1.0, 0.0, 0.0] if abs(f[0]) < 0.9 else [0.0, 0.0, 1.0])
+        ns = np.linalg.norm(s)
+    s = s / ns
     u = np.cross(s, f)
     m = np.eye(4)
     m[0, :3] = s
