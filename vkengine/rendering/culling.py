@@ -141,7 +141,7 @@ class GpuCulling:
                  centre: np.ndarray, radius: np.ndarray, draws: list[Buffer]) -> None:
         self.ctx = ctx
         self._eval = scene._eval
-        self._owned: list = []
+        self._destroyers: list = []   # undone in reverse order, as in SceneRenderer
         self.batch_count = int(batch_of.max()) + 1 if batch_of.size else 0
         self.instance_count = scene.instance_count
         self.groups = -(-self.instance_count // WORKGROUP)
@@ -164,7 +164,7 @@ class GpuCulling:
         for data in static:
             buf = (upload_buffer(ctx, data, _STORAGE) if data.size
                    else create_buffer(ctx, 16, _STORAGE))
-            self._owned.append(buf)
+            self._destroyers.append(buf.destroy)
             self._static.append(buf)
         self.phase_count = ev.rot_count + ev.cr_count
         self._freq = np.concatenate((ev.rot_freq, ev.cr_freq)).astype(np.float64)
@@ -172,13 +172,13 @@ class GpuCulling:
         self.slots = []
         for _ in draws:
             slot = _Slot(ctx, self.phase_count, self.batch_count)
-            self._owned.append(slot)
+            self._destroyers.append(slot.destroy)
             self.slots.append(slot)
         self.set_layout = ds.create_layout(ctx, [ds.SSBO] * 7, vk.VK_SHADER_STAGE_COMPUTE_BIT)
-        self._owned.append(_Destroy(lambda: vk.vkDestroyDescriptorSetLayout(
-            dev, self.set_layout, None)))
+        self._destroyers.append(
+            lambda: vk.vkDestroyDescriptorSetLayout(dev, self.set_layout, None))
         self.pool = ds.create_pool(ctx, len(draws), {ds.SSBO: 7 * len(draws)})
-        self._owned.append(_Destroy(lambda: vk.vkDestroyDescriptorPool(dev, self.pool, None)))
+        self._destroyers.append(lambda: vk.vkDestroyDescriptorPool(dev, self.pool, None))
         sets = ds.allocate_sets(ctx, self.pool, self.set_layout, len(draws))
         for slot, dset, draw in zip(self.slots, sets, draws, strict=True):
             ds.write_buffers(ctx, dset, [(ds.SSBO, b.handle, b.size) for b in (
@@ -186,7 +186,7 @@ class GpuCulling:
             slot.set_array = ffi.new("VkDescriptorSet[1]", [dset])
         self.layout = vk.vkCreatePipelineLayout(dev, vk.VkPipelineLayoutCreateInfo(
             setLayoutCount=1, pSetLayouts=[self.set_layout]), None)
-        self._owned.append(_Destroy(lambda: vk.vkDestroyPipelineLayout(dev, self.layout, None)))
+        self._destroyers.append(lambda: vk.vkDestroyPipelineLayout(dev, self.layout, None))
         module = load_shader(ctx, "cull.comp.spv")
         try:
             stage = vk.VkPipelineShaderStageCreateInfo(stage=vk.VK_SHADER_STAGE_COMPUTE_BIT,
@@ -195,7 +195,7 @@ class GpuCulling:
             self.pipeline = vk.vkCreateComputePipelines(dev, None, 1, [info], None)[0]
         finally:
             vk.vkDestroyShaderModule(dev, module, None)
-        self._owned.append(_Destroy(lambda: vk.vkDestroyPipeline(dev, self.pipeline, None)))
+        self._destroyers.append(lambda: vk.vkDestroyPipeline(dev, self.pipeline, None))
         for slot in self.slots:
             slot.header["instance_count"] = self.instance_count
         # Compute writes -> vertex shader reads, and host reads (statistics, batch order).
@@ -249,11 +249,10 @@ class GpuCulling:
         slot.visible_view[:] = 0
         return far
 
+    @property
+    def buffer_count(self) -> int:
+        return len(self._static) + 3 * len(self.slots)
+
     def destroy(self) -> None:
-        while self._owned:
-            self._owned.pop().destroy()
-
-
-class _Destroy:
-    def __init__(self, fn: object) -> None:
-        self.destroy = fn
+        while self._destroyers:
+            self._destroyers.pop()()

@@ -275,7 +275,10 @@ class SceneRenderer:
         self._bound_centre = centres[mesh_idx] if n else np.zeros((0, 3))   # scene order
         self._bound_radius = radii[mesh_idx] if n else np.zeros(0)
         self._instance_material = np.asarray(scene.instance_material, dtype=np.uint32)
-        self._batch_starts = np.array([b.first for b in self.batches], dtype=np.int64)
+        # Every instance of each batch, in the draw buffer's order: the GPU path's draws.
+        self._batch_firsts = [b.first for b in self.batches]
+        self._batch_counts = [b.count for b in self.batches]
+        self._batch_starts = np.array(self._batch_firsts, dtype=np.int64)
         self._batch_of = np.repeat(np.arange(len(self.batches)), [b.count for b in
                                                                   self.batches])
         self._translucent = np.array([b.translucent for b in self.batches], dtype=bool)
@@ -294,8 +297,8 @@ class SceneRenderer:
         lines = create_buffer(ctx, 6 * L.LINE_VERTEX.itemsize,
                               vk.VK_BUFFER_USAGE_VERTEX_BUFFER_BIT)
         slot = FrameSlot(uniforms, draws, lights, lines, None, None)
-        slot.batch_first = [b.first for b in self.batches]
-        slot.batch_count = [b.count for b in self.batches]
+        slot.batch_first = list(self._batch_firsts)
+        slot.batch_count = list(self._batch_counts)
         self._destroyers.append(lambda: slot.lines.destroy())
         slot.draw_view = draws.view(L.DRAW, self.scene.instance_count)
         return slot
@@ -384,8 +387,8 @@ class SceneRenderer:
         if self.scene.lights:
             slot.lights.write(self._eye_lights(view))
         if self.culling is not None:
-            eye = -view[:3, :3].T @ view[:3, 3]
-            self.culling.set_camera(slot_index, _frustum_planes(proj @ view), eye, view[2, :3])
+            self.culling.set_camera(slot_index, _frustum_planes(proj @ view), _eye(view),
+                                    view[2, :3])
 
     def _write_draws(self, slot: FrameSlot, frame: object, view: np.ndarray,
                      proj: np.ndarray) -> None:
@@ -424,8 +427,7 @@ class SceneRenderer:
         slot.batch_first = (np.cumsum(counts) - counts).tolist()
         slot.visible = k
         if len(self.batches) > 1:
-            eye = -view[:3, :3].T @ view[:3, 3]
-            far = np.sqrt(((centre - eye) ** 2).sum(axis=1)) + radius
+            far = np.sqrt(((centre - _eye(view)) ** 2).sum(axis=1)) + radius
             self._order_batches(np.maximum.reduceat(far[self.order], self._batch_starts))
 
     def _order_batches(self, far: np.ndarray) -> None:
@@ -514,8 +516,7 @@ class SceneRenderer:
         culling = self.culling
         if culling is not None:
             culling.record(cmd, slot_index)
-            counts = [b.count for b in self.batches]
-            firsts = [b.first for b in self.batches]
+            counts, firsts = self._batch_counts, self._batch_firsts
         else:
             counts, firsts = slot.batch_count, slot.batch_first
         begin = self._begin_info(framebuffer, width, height)
@@ -600,6 +601,8 @@ class SceneRenderer:
         s.meshes = len(self.meshes)
         s.textures = len(self.textures)
         s.buffers = 2 * len(self.meshes) + 1 + 4 * len(self.slots)
+        if self.culling is not None:
+            s.buffers += self.culling.buffer_count
         s.descriptor_sets = len(self._texture_sets) + len(self.slots)
         last = self.slots[self._last_slot]
         counts = (last.batch_count if self.culling is None
@@ -621,6 +624,11 @@ class SceneRenderer:
         self._pipelines.clear()
         while self._destroyers:
             self._destroyers.pop()()
+
+
+def _eye(view: np.ndarray) -> np.ndarray:
+    """(3,) world-space eye position of a view matrix (rotation and translation only)."""
+    return -view[:3, :3].T @ view[:3, 3]
 
 
 def _frustum_planes(clip: np.ndarray) -> np.ndarray:
