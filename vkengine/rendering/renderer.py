@@ -603,6 +603,7 @@ class SceneRenderer:
         s.buffers = 2 * len(self.meshes) + 1 + 4 * len(self.slots)
         if self.culling is not None:
             s.buffers += self.culling.buffer_count
+            s.descriptor_sets += len(self.culling.slots)
         s.descriptor_sets = len(self._texture_sets) + len(self.slots)
         last = self.slots[self._last_slot]
         counts = (last.batch_count if self.culling is None
