@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import re
 import subprocess
 import sys
 import tempfile
@@ -25,6 +24,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tests"))
 
+from bench_window import SUMMARY  # noqa: E402
 from xvfb import start_xvfb, stop_xvfb  # noqa: E402
 
 from vkengine.demo import SCENE, ensure_models  # noqa: E402
@@ -68,12 +68,11 @@ def windowed(frames: int, scene: Path = SCENE) -> tuple[float, float, str]:
                               text=True, timeout=600)
     finally:
         stop_xvfb(proc)
-    line = next((ln for ln in done.stdout.splitlines() if "frames/s" in ln), "")
-    if done.returncode != 0 or not line:
+    m = SUMMARY.search(done.stdout)
+    if done.returncode != 0 or m is None:
         raise SystemExit(f"bench_demo: windowed run failed: {done.stderr.strip()}")
-    fps = float(re.search(r"([\d.]+) frames/s", line).group(1))
-    cpu = float(re.search(r"Python CPU ([\d.]+) ms/frame", line).group(1))
-    return fps, cpu * fps / 1000.0, line
+    fps, cpu = float(m[2]), float(m[5])
+    return fps, cpu * fps / 1000.0, m[0]
 
 
 def main() -> int:
