@@ -86,7 +86,23 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+# Subcommands: ``vkengine NAME ...`` runs ``main(argv)`` of the module named here (each
+# module owns its own parser); anything else is a scene file for the renderer.
+SUBCOMMANDS = {
+    "check": "vkengine.check",
+    "models": "vkengine.models",
+    "compare": "vkengine.compare",
+    "batch": "vkengine.batch",
+}
+
+
 def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv and argv[0] in SUBCOMMANDS and not Path(argv[0]).is_file():
+        import importlib
+
+        module = importlib.import_module(SUBCOMMANDS[argv[0]])
+        return module.main(argv[1:])
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
