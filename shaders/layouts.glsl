@@ -16,9 +16,12 @@ struct Material {            // 80 bytes
     float pad0, pad1, pad2;
 };
 
-struct Light {               // 32 bytes, eye space; sorted directional, point, spot
+struct Light {               // 80 bytes, eye space; sorted directional, point, spot
     vec4 position;           // directional: unit xyz towards the light; else the position
     vec4 direction;          // spot: unit direction, w = cos(cutoff); unused otherwise
+    vec4 diffuse;            // rgb 0..1 (default white); a unused
+    vec4 specular;           // rgb 0..1 (default white)
+    vec4 ambient;            // rgb 0..1 (default black)
 };
 
 layout(std140, set = 0, binding = 0) uniform FrameUniforms {

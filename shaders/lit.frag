@@ -14,6 +14,7 @@ layout(location = 3) in vec4 in_colour;
 layout(location = 4) flat in vec4 in_base;
 layout(location = 5) flat in vec3 in_diffuse;
 layout(location = 6) flat in vec4 in_specular;
+layout(location = 7) flat in vec3 in_ambient;
 
 layout(location = 0) out vec4 out_colour;
 
@@ -21,8 +22,9 @@ void main() {
 #ifdef GOURAUD
     vec4 lit = in_colour;
 #else
-    vec4 lit = vec4(clamp(shade(in_eye, normalize(in_normal), in_base.rgb, in_diffuse,
-                                in_specular.rgb, in_specular.a), 0.0, 1.0), in_base.a);
+    vec3 rgb = shade(in_eye, normalize(in_normal), in_base.rgb, in_ambient, in_diffuse,
+                     in_specular.rgb, in_specular.a);
+    vec4 lit = vec4(clamp(rgb, 0.0, 1.0), in_base.a);
 #endif
     // The texture modulates the whole lit colour, specular included (GL_MODULATE).
     out_colour = TEXTURED ? lit * texture(albedo, in_uv) : lit;

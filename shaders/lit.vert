@@ -17,6 +17,7 @@ layout(location = 3) out vec4 out_colour;          // Gouraud: the lit colour
 layout(location = 4) flat out vec4 out_base;       // Phong: unlit part, alpha
 layout(location = 5) flat out vec3 out_diffuse;
 layout(location = 6) flat out vec4 out_specular;   // rgb, shininess
+layout(location = 7) flat out vec3 out_ambient;    // Phong: for the spot lights' ambient
 
 // The inverse-transpose of m up to a positive factor: its cofactor matrix, with the sign
 // of det(m) so that mirrored models keep outward normals. The renormalisation after it
@@ -36,14 +37,15 @@ void main() {
     // Texture t = 0 is the image's bottom row, as the course's OpenGL engine loads it.
     out_uv = vec2(in_uv.x, 1.0 - in_uv.y);
 #ifdef GOURAUD
-    out_colour = vec4(clamp(shade(eye.xyz, n, unlit_part(m), m.diffuse.rgb, m.specular.rgb,
-                                  m.shininess), 0.0, 1.0), m.diffuse.a);
+    out_colour = vec4(clamp(shade(eye.xyz, n, unlit_part(m), m.ambient.rgb, m.diffuse.rgb,
+                                  m.specular.rgb, m.shininess), 0.0, 1.0), m.diffuse.a);
 #else
     out_colour = vec4(1.0);
 #endif
     out_base = vec4(unlit_part(m), m.diffuse.a);
     out_diffuse = m.diffuse.rgb;
     out_specular = vec4(m.specular.rgb, m.shininess);
+    out_ambient = m.ambient.rgb;
     gl_PointSize = frame.point_size;
     gl_Position = frame.proj * eye;
 }

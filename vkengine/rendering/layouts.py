@@ -13,7 +13,9 @@ DRAW = np.dtype([("world", "<f4", (4, 4)), ("material", "<u4"), ("pad", "<u4", (
 MATERIAL = np.dtype([("diffuse", "<f4", (4,)), ("ambient", "<f4", (4,)),
                      ("specular", "<f4", (4,)), ("emissive", "<f4", (4,)),
                      ("shininess", "<f4"), ("pad", "<f4", (3,))])
-LIGHT = np.dtype([("position", "<f4", (4,)), ("direction", "<f4", (4,))])
+LIGHT = np.dtype([("position", "<f4", (4,)), ("direction", "<f4", (4,)),
+                  ("diffuse", "<f4", (4,)), ("specular", "<f4", (4,)),
+                  ("ambient", "<f4", (4,))])
 FRAME = np.dtype([("view", "<f4", (4, 4)), ("proj", "<f4", (4, 4)),
                   ("global_ambient", "<f4", (4,)), ("point_size", "<f4"),
                   ("pad", "<u4", (3,))])
@@ -21,6 +23,6 @@ LINE_VERTEX = np.dtype([("position", "<f4", (3,)), ("colour", "<f4", (3,))])
 
 assert DRAW.itemsize == 80
 assert MATERIAL.itemsize == 80
-assert LIGHT.itemsize == 32
+assert LIGHT.itemsize == 80
 assert FRAME.itemsize == 160
 assert LINE_VERTEX.itemsize == 24

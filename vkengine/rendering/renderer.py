@@ -37,8 +37,9 @@ DEPTH_FORMAT = vk.VK_FORMAT_D32_SFLOAT
 # Below this many instances the CPU path costs less than building the compute pipeline
 # (LLVM compiles it on lavapipe: ~0.1 s more before a one-frame render's first pixel).
 GPU_CULLING_MIN_INSTANCES = 64
-# The lights' uniform block (shaders/layouts.glsl) within the 16 KB every device offers.
-MAX_LIGHTS = 16384 // 32
+# The lights' uniform block (shaders/layouts.glsl): 512 coloured lights take 40 KB, within
+# the 64 KB lavapipe and desktop GPUs offer; a device offering less gets fewer.
+MAX_LIGHTS = 512
 AXIS_LENGTH = 100.0
 PATH_SAMPLES = 100
 POLYGON_MODES = ("fill", "line", "point")
@@ -177,9 +178,11 @@ class SceneRenderer:
         kinds = ("directional", "point", "spot")
         self._light_order = sorted(scene.lights, key=lambda lt: kinds.index(lt.kind))
         self._light_counts = tuple(sum(lt.kind == k for lt in scene.lights) for k in kinds)
-        if len(scene.lights) > MAX_LIGHTS:
+        limits = vk.vkGetPhysicalDeviceProperties(ctx.physical_device).limits
+        max_lights = min(MAX_LIGHTS, limits.maxUniformBufferRange // L.LIGHT.itemsize)
+        if len(scene.lights) > max_lights:
             raise EngineError(f"{scene.path}: {len(scene.lights)} lights; the engine draws at "
-                              f"most {MAX_LIGHTS}")
+                              f"most {max_lights}")
         # The pipeline the scene needs first, compiled while models are still being read.
         self.pipeline("lit" if scene.has_lights else "flat", self.polygon)
 
@@ -450,6 +453,9 @@ class SceneRenderer:
                 d = rot @ light.direction
                 out[i]["direction"] = (*(d / np.linalg.norm(d)),
                                        np.cos(np.radians(light.cutoff)))
+            out[i]["diffuse"][:3] = light.diffuse
+            out[i]["specular"][:3] = light.specular
+            out[i]["ambient"][:3] = light.ambient
         return out
 
     def _write_lines(self, slot: FrameSlot, t: float, frame: object | None) -> None:

@@ -38,6 +38,7 @@ _DEFAULT_COLOR = {
     "specular": (0.0, 0.0, 0.0),
     "emissive": (0.0, 0.0, 0.0),
 }
+_LIGHT_KINDS = {"spotlight": "spot", "pointlight": "point"}
 _TRUE = {"true", "1", "yes", "on"}
 _FALSE = {"false", "0", "no", "off"}
 
@@ -269,11 +270,13 @@ class _Loader:
         kind = item[1].strip().lower()
         pos = ("posx", "posy", "posz")
         dirs = ("dirx", "diry", "dirz")
+        rgb = ("r", "g", "b")
         needs = {
-            "point": {"type", *pos},
-            "directional": {"type", *dirs},
-            "spot": {"type", *pos, *dirs, "cutoff"},
+            "point": {"type", *pos, *rgb},
+            "directional": {"type", *dirs, *rgb},
+            "spot": {"type", *pos, *dirs, "cutoff", *rgb},
         }
+        kind = _LIGHT_KINDS.get(kind, kind)
         if kind not in needs:
             raise self.error(
                 el,
@@ -299,7 +302,12 @@ class _Loader:
             cutoff = self.number(el, "cutoff")
             if not 0.0 < cutoff <= 180.0:
                 raise self.error(el, f"spot cutoff {cutoff:g} must be in (0, 180] degrees")
-        return Light(kind=kind, position=position, direction=direction, cutoff=cutoff)
+        colours = {"diffuse": (255.0,) * 3, "specular": (255.0,) * 3, "ambient": (0.0,) * 3}
+        if any(k in el.attrs for k in rgb):
+            colours["diffuse"] = colours["specular"] = self.rgb(el, (255.0,) * 3)
+        self.colour_children(el, colours)
+        return Light(kind=kind, position=position, direction=direction, cutoff=cutoff,
+                     **{k: np.array(v) / 255.0 for k, v in colours.items()})
 
     # ----------------------------------------------------------------- groups
 
@@ -452,7 +460,7 @@ class _Loader:
             elif child.name == "color":
                 seen.add(child.name)
                 self.check(child)
-                shininess = self.color(child, colors)
+                shininess = self.colour_children(child, colors)
             else:
                 self.unknown(child, model)
         return Material(
@@ -464,8 +472,15 @@ class _Loader:
             texture=texture,
         )
 
-    def color(self, el: XmlElement, colors: dict[str, tuple[float, ...]]) -> float:
-        """Fill ``colors`` from a ``<color>``; returns the shininess."""
+    def rgb(self, el: XmlElement, default: tuple[float, ...]) -> tuple[float, ...]:
+        rgb = self.vector(el, ("r", "g", "b"), default)
+        bad = [v for v in rgb.tolist() if not 0.0 <= v <= 255.0]
+        if bad:
+            raise self.error(el, f"<{el.tag}> value {bad[0]:g} is outside 0..255")
+        return tuple(rgb.tolist())
+
+    def colour_children(self, el: XmlElement, colors: dict[str, tuple[float, ...]]) -> float:
+        """Fill ``colors`` from ``el``'s colour children; returns the shininess."""
         shininess = 0.0
         seen: set[str] = set()
         for child in el.children:
@@ -476,14 +491,8 @@ class _Loader:
                 seen.add(child.name)
                 self.check(child, {"r", "g", "b"})
                 self.no_children(child)
-                rgb = self.vector(child, ("r", "g", "b"), colors[child.name])
-                bad = [v for v in rgb.tolist() if not 0.0 <= v <= 255.0]
-                if bad:
-                    raise self.error(
-                        child, f"<{child.tag}> value {bad[0]:g} is outside 0..255"
-                    )
-                colors[child.name] = tuple(rgb.tolist())
-            elif child.name == "shininess":
+                colors[child.name] = self.rgb(child, colors[child.name])
+            elif child.name == "shininess" and el.name == "color":
                 seen.add(child.name)
                 self.check(child, {"value"})
                 self.no_children(child)

@@ -58,15 +58,20 @@ class Light:
     direction: (3,) float32, unit length; for 'directional' it points from the scene towards
     the light, for 'spot' it is the spot's axis; zeros for 'point'. cutoff: degrees, the
     spot's half-angle; 180 for point and directional lights (OpenGL's "not a spot").
+    diffuse, specular, ambient: (3,) float32, the XML's 0..255 / 255; defaults white,
+    white and black (OpenGL's GL_LIGHT0), so a light without colours lights as before.
     """
 
     kind: LightKind
     position: np.ndarray
     direction: np.ndarray
     cutoff: float = 180.0
+    diffuse: np.ndarray = field(default_factory=lambda: np.ones(3))
+    specular: np.ndarray = field(default_factory=lambda: np.ones(3))
+    ambient: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
     def __post_init__(self) -> None:
-        for name in ("position", "direction"):
+        for name in ("position", "direction", "diffuse", "specular", "ambient"):
             object.__setattr__(self, name, _frozen_vec(getattr(self, name), np.float32))
 
 
