@@ -4,8 +4,9 @@ PY    := .venv/bin/python
 DEBS  := mesa-vulkan-drivers libvulkan1 glslang-tools vulkan-validationlayers xvfb xdotool \
          libx11-6 libx11-xcb1 libxcursor1 libxrandr2 libxinerama1 libxi6 libxext6
 STAMP := .venv/.installed
+MESA  := .venv/mesa
 
-.PHONY: demo test deps debs shaders lint bench clean
+.PHONY: demo test deps debs mesa shaders lint bench clean
 
 demo: deps
 	@$(PY) -m vkengine.demo
@@ -13,7 +14,7 @@ demo: deps
 test: deps
 	@$(PY) -m pytest $(PYTEST_ARGS)
 
-deps: debs $(STAMP)
+deps: debs $(STAMP) mesa
 
 # Debian packages: only those missing are installed; the check itself takes milliseconds.
 debs:
@@ -35,6 +36,13 @@ $(STAMP): pyproject.toml
 	@$(PY) -m pip install -q --upgrade pip >/dev/null
 	@$(PY) -m pip install -q -e '.[test]'
 	@touch $@
+
+# Mesa 25's lavapipe (1.5x faster windows than Debian 12's 22.3) unpacked from the backports
+# suite into $(MESA), without changing the system's packages or sources; nothing is fetched
+# where the system Mesa is new enough (Debian 13) or VKENGINE_SYSTEM_MESA=1 is set. Any
+# failure leaves the system driver in use. Milliseconds once done.
+mesa: $(STAMP)
+	@$(PY) tools/fetch_mesa.py $(MESA)
 
 shaders: deps
 	@$(PY) shaders/compile.py

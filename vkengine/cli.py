@@ -160,15 +160,17 @@ def _run(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
 
 
 def _list_devices() -> int:
+    from .gpu import driver
     from .gpu.context import _create_instance, list_devices
-    from .gpu.vk import vk
+    from .gpu.vk import ffi, vk
 
     instance, _keep = _create_instance(False, [])
     try:
         for d in list_devices(instance):
-            print(f"{d.index}: {d.name} ({d.kind_name})")
+            print(f"{d.index}: {d.name} ({d.kind_name}): {driver.describe(vk, ffi, d.handle)}")
     finally:
         vk.vkDestroyInstance(instance, None)
+    print(f"driver: {driver.select().line()}")
     return 0
 
 

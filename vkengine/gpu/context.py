@@ -12,7 +12,12 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 from ..errors import DeviceError
+from . import driver
 from .vk import ffi, lib, vk
+
+# At import, not at instance creation: GLFW asks the loader for instance extensions before
+# the window's context exists, and that first scan already loads a driver.
+driver.select()
 
 VALIDATION_LAYER = "VK_LAYER_KHRONOS_validation"
 DEBUG_UTILS = "VK_EXT_debug_utils"

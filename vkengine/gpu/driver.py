@@ -1,0 +1,121 @@
+"""Which Vulkan driver the loader uses: the private newer lavapipe, where ``make`` fetched one.
+
+On Debian 12 ``make`` unpacks Mesa 25's lavapipe from ``bookworm-backports`` into
+``<venv>/mesa`` (``tools/fetch_mesa.py``) without touching the system's packages. Before the
+Vulkan loader first looks for drivers, :func:`select` points it at that driver's ICD
+manifest (``VK_DRIVER_FILES``) and loads the newer libraries it needs (libdrm) into the
+process first: the loader's ``dlopen`` of the driver then finds them already loaded by
+soname. ``LD_LIBRARY_PATH`` cannot do this, because the dynamic linker reads it only when the
+process starts.
+
+The system driver is used instead, silently, where the user chose a driver
+(``VK_DRIVER_FILES``, ``VK_ICD_FILENAMES`` or ``VK_ADD_DRIVER_FILES`` set), where
+``VKENGINE_SYSTEM_MESA=1`` asks for it, or where the private folder is missing or does not
+load. ``vkengine --list-devices`` prints the choice.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import json
+import os
+import sys
+from collections.abc import MutableMapping
+from dataclasses import dataclass
+from pathlib import Path
+
+OPT_OUT = "VKENGINE_SYSTEM_MESA"
+# The loader's own variables: any of them set means the user picked the drivers.
+LOADER_VARS = ("VK_DRIVER_FILES", "VK_ICD_FILENAMES", "VK_ADD_DRIVER_FILES")
+MESA_DIR = Path(sys.prefix) / "mesa"
+MANIFEST = "driver.json"
+# Where the loader looks for ICD manifests when no variable names them (Debian's paths).
+SYSTEM_ICD_DIRS = ("/etc/vulkan/icd.d", "/usr/local/share/vulkan/icd.d", "/usr/share/vulkan/icd.d")
+
+
+@dataclass(frozen=True)
+class DriverChoice:
+    """The outcome of :func:`select`.
+
+    ``icd`` is the manifest the loader was pointed at (None: the loader's own search, i.e.
+    the system's drivers); ``version`` the private Mesa's Debian version; ``reason`` one
+    line saying why.
+    """
+
+    icd: str | None
+    version: str | None
+    reason: str
+
+    def line(self, env: MutableMapping[str, str] = os.environ) -> str:
+        """One line for ``--list-devices``: which driver, why, and the ICD manifests."""
+        if self.icd is not None:
+            return f"private Mesa {self.version} ({self.reason}), ICD {self.icd}"
+        named = [env[v] for v in LOADER_VARS if env.get(v)]
+        icds = named or sorted(str(p) for d in SYSTEM_ICD_DIRS for p in Path(d).glob("*.json"))
+        return f"system drivers ({self.reason}), ICDs {', '.join(icds) or 'none found'}"
+
+
+_choice: DriverChoice | None = None
+# Handles of the preloaded libraries: kept so that they stay loaded for the process.
+_loaded: list[ctypes.CDLL] = []
+
+
+def _truthy(value: str | None) -> bool:
+    return (value or "").lower() in ("1", "true", "yes", "on")
+
+
+def choose(env: MutableMapping[str, str], mesa_dir: Path,
+           load: type[ctypes.CDLL] = ctypes.CDLL) -> DriverChoice:
+    """Decide on the driver, and for the private one preload its libraries and set ``env``.
+
+    A loader variable equal to the private manifest counts as this engine's own choice
+    (inherited by a subprocess), not the user's.
+    """
+    try:
+        manifest = json.loads((mesa_dir / MANIFEST).read_text())
+        icd = str(manifest["icd"])
+        version = str(manifest["version"])
+        preload = [str(p) for p in manifest["preload"]]
+        library = json.loads(Path(icd).read_text())["ICD"]["library_path"]
+    except (OSError, ValueError, KeyError, TypeError):
+        manifest = None
+    chosen = [v for v in LOADER_VARS if env.get(v)]
+    if chosen and (manifest is None or any(env[v] != icd for v in chosen)):
+        return DriverChoice(None, None, f"{chosen[0]} is set")
+    if _truthy(env.get(OPT_OUT)):
+        return DriverChoice(None, None, f"{OPT_OUT}={env[OPT_OUT]} is set")
+    if manifest is None:
+        return DriverChoice(None, None, f"no private Mesa in {mesa_dir}")
+    try:
+        # Dependencies first (the manifest's order), each global so that the driver's
+        # own dlopen resolves its sonames to them; then the driver itself, to learn now,
+        # rather than inside vkCreateInstance, whether it loads at all.
+        handles = [load(path, mode=ctypes.RTLD_GLOBAL) for path in preload]
+        handles.append(load(library))
+    except OSError as exc:
+        return DriverChoice(None, None, f"the private Mesa in {mesa_dir} does not load: {exc}")
+    _loaded.extend(handles)
+    env["VK_DRIVER_FILES"] = env["VK_ICD_FILENAMES"] = icd
+    return DriverChoice(icd, version, f"fetched by make into {mesa_dir}")
+
+
+def select() -> DriverChoice:
+    """Choose the driver for this process once, before the loader first scans for drivers."""
+    global _choice
+    if _choice is None:
+        _choice = choose(os.environ, MESA_DIR)
+    return _choice
+
+
+def describe(vk: object, ffi: object, physical_device: object) -> str:
+    """``driverName driverInfo, Vulkan X.Y.Z`` of a physical device, for ``--list-devices``."""
+    driver = vk.VkPhysicalDeviceDriverProperties(
+        sType=vk.VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_DRIVER_PROPERTIES
+    )
+    props = vk.VkPhysicalDeviceProperties2(pNext=driver)
+    vk.vkGetPhysicalDeviceProperties2(physical_device, props)
+    api = props.properties.apiVersion
+    name = ffi.string(driver.driverName).decode("utf-8", "replace")
+    info = ffi.string(driver.driverInfo).decode("utf-8", "replace")
+    return (f"{name} {info}, Vulkan {vk.VK_VERSION_MAJOR(api)}.{vk.VK_VERSION_MINOR(api)}."
+            f"{vk.VK_VERSION_PATCH(api)}")
