@@ -5,6 +5,10 @@
   subprocess it starts). Any warning or error the layer reports fails the test that was
   running, with the message printed; engine subprocesses exit 3 when the layer spoke.
 * ``xdisplay`` starts a private Xvfb on a free display and stops it by its PID.
+* ``reference`` is the course's reference scenes and screenshots, ``../shared/reference``
+  next to the repository (they are not in it). Without them a test that uses the fixture
+  is skipped with a reason naming the missing directory; with
+  ``VKENGINE_REQUIRE_REFERENCE=1`` (set by .ci/run) it fails instead.
 """
 
 from __future__ import annotations
@@ -21,6 +25,26 @@ os.environ["VKENGINE_VALIDATION"] = "1"
 ROOT = Path(__file__).resolve().parents[1]
 REFERENCE = ROOT.parent / "shared" / "reference"
 ARTIFACTS = ROOT / "tests" / "_artifacts"
+REQUIRE_REFERENCE_ENV = "VKENGINE_REQUIRE_REFERENCE"
+
+
+def reference_missing() -> str | None:
+    """Why the reference scenes cannot be used (one line), or None when they are there."""
+    if (REFERENCE / "README.md").is_file():
+        return None
+    return (f"the course's reference scenes are missing: no {REFERENCE} (they live next to "
+            "the repository, not in it; see README, 'Conformance')")
+
+
+def require_reference() -> Path:
+    """``REFERENCE``; else skip the calling test, or fail it when ``VKENGINE_REQUIRE_REFERENCE``
+    is 1 (CI, where a skip would hide that nothing was compared)."""
+    why = reference_missing()
+    if why is None:
+        return REFERENCE
+    if os.environ.get(REQUIRE_REFERENCE_ENV, "") not in ("", "0"):
+        pytest.fail(f"{why}; {REQUIRE_REFERENCE_ENV}=1 requires them", pytrace=False)
+    pytest.skip(why)
 
 
 def _log():
@@ -96,6 +120,12 @@ def gpu():
         yield ctx
     finally:
         ctx.destroy()
+
+
+@pytest.fixture(scope="session")
+def reference() -> Path:
+    """The reference directory (see ``require_reference``: skip or fail when missing)."""
+    return require_reference()
 
 
 @pytest.fixture(scope="session")

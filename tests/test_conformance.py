@@ -35,6 +35,9 @@ SCENES = {
 SCREENSHOT_CAMERA = {"phase1/test_1_3": ('<position x="3" y="-2" z="1" />',
                                          '<position x="3" y="2" z="1" />')}
 COMMAND = re.compile(r"<!--\s*generator\s+([^>]*?)\s*-->")
+# Every test here reads ../shared/reference: skipped (or failed, under
+# VKENGINE_REQUIRE_REFERENCE=1) with the reason when it is missing.
+pytestmark = pytest.mark.usefixtures("reference")
 
 
 def prepare_scene(xml: Path, workdir: Path, replace: tuple[str, str] | None = None) -> Path:

@@ -9,12 +9,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import REFERENCE
 
 from vkengine.errors import SceneError
 from vkengine.scene import Material, load_scene
 
-REFERENCE = Path(__file__).resolve().parents[1].parent / "shared" / "reference"
-SCENES = sorted(REFERENCE.glob("phase*/*.xml"))
+# Every test here reads ../shared/reference: skipped (or failed, under
+# VKENGINE_REQUIRE_REFERENCE=1) with the reason when it is missing.
+pytestmark = pytest.mark.usefixtures("reference")
 
 # name: (instances, distinct model files, lights, distinct materials, curves)
 EXPECTED = {
@@ -34,6 +36,8 @@ EXPECTED = {
     "test_4_4.xml": (5, 5, 1, 2, 0),
     "test_4_6.xml": (5, 5, 2, 5, 0),
 }
+# test_N_M.xml is in phaseN/; listed from EXPECTED so that collection needs no files.
+SCENES = [REFERENCE / f"phase{name.split('_')[1]}" / name for name in sorted(EXPECTED)]
 
 
 def load(name: str):
@@ -62,7 +66,7 @@ def scl(s: float) -> np.ndarray:
 
 
 def test_every_reference_scene_is_listed() -> None:
-    assert {p.name for p in SCENES} == set(EXPECTED)
+    assert sorted(REFERENCE.glob("phase*/*.xml")) == SCENES
 
 
 @pytest.mark.parametrize("path", SCENES, ids=lambda p: p.name)

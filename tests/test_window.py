@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import REFERENCE, ROOT
+from conftest import ROOT
 from PIL import Image
 from test_conformance import prepare_scene
 from test_render import colour, model, scene_file
@@ -95,8 +95,8 @@ def lit_scene(tmp_path: Path) -> Path:
 
 
 @pytest.fixture(scope="module")
-def textured_scene(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    return prepare_scene(REFERENCE / "phase4" / "test_4_6.xml",
+def textured_scene(tmp_path_factory: pytest.TempPathFactory, reference: Path) -> Path:
+    return prepare_scene(reference / "phase4" / "test_4_6.xml",
                          tmp_path_factory.mktemp("test_4_6"))
 
 
