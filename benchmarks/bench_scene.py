@@ -78,7 +78,7 @@ def bench(name: str, text: str, folder: Path, calls: int) -> None:
         times.append(time.perf_counter() - start)
     print(
         f"{name:5s}: {scene.instance_count} instances, {len(scene.paths)} curves, "
-        f"{scene._eval.node_count} animated ops | load {load_s * 1e3:.0f} ms | "
+        f"{scene.program.node_count} animated ops | load {load_s * 1e3:.0f} ms | "
         f"evaluate mean {statistics.fmean(times) * 1e3:.3f} ms, "
         f"best {min(times) * 1e3:.3f} ms over {calls} calls"
     )

@@ -12,7 +12,7 @@ from generator import box, write_model
 from vkengine.gpu.context import create_context
 from vkengine.rendering.offscreen import OffscreenRenderer
 from vkengine.rendering.renderer import RenderOptions
-from vkengine.scene import load_scene
+from vkengine.scene import NodeKind, load_scene
 
 # A camera far enough away to see every instance of the random scenes.
 CAMERA = ('<window width="96" height="96"/><camera><position x="30" y="40" z="50"/>'
@@ -80,7 +80,7 @@ def test_every_node_kind_on_the_gpu(ctx, tmp_path: Path) -> None:
                     "<models><model file='m2.3d'/></models></group></world>")
     path = with_camera(path)
     scene = load_scene(path)
-    assert all(runs.idx.size for runs in scene._eval.runs.values())
+    assert set(scene.program.nodes["kind"].tolist()) == set(NodeKind)   # all five kinds
     with OffscreenRenderer(ctx, scene, 96, 96, GPU) as off:
         for t in (0.0, 0.4, 0.5, 2.9, 11.0):   # the CPU path (tested against naive())
             np.testing.assert_allclose(gpu_worlds(off, t), scene.evaluate(t).world, atol=1e-4)
@@ -154,3 +154,43 @@ def test_very_deep_trees_use_the_cpu_path(ctx, tmp_path: Path) -> None:
         assert off.renderer.culling is None
         img = off.draw(1.0, read=True)
     assert img[..., :3].max() > 50
+
+
+def test_stats_count_what_was_created(ctx, tmp_path: Path, monkeypatch) -> None:
+    # An 80-instance animated scene takes the GPU path. The oracle counts the Vulkan calls
+    # themselves: buffers created and not destroyed, descriptor sets allocated.
+    from vkengine.gpu.vk import vk
+    from vkengine.rendering.renderer import SceneRenderer
+
+    calls = {"buffers": 0, "sets": 0}
+
+    def counting(name: str, key: str, amount):
+        real = getattr(vk, name)
+
+        def wrapper(*args, **kwargs):
+            out = real(*args, **kwargs)
+            calls[key] += amount(args)
+            return out
+        monkeypatch.setattr(vk, name, wrapper)
+
+    counting("vkCreateBuffer", "buffers", lambda args: 1)
+    counting("vkDestroyBuffer", "buffers", lambda args: -1)
+    counting("vkAllocateDescriptorSets", "sets", lambda args: args[1].descriptorSetCount)
+    path = tmp_path / "eighty.xml"
+    path.write_text("<world><group><transform><rotate time='5' x='0' y='1' z='0'/><scale "
+                    "x='20' y='20' z='20'/></transform><models>"
+                    + "<model file='m0.3d'/>" * 80 + "</models></group></world>")
+    scene = load_scene(with_camera(path))
+    renderer = SceneRenderer(ctx, scene, vk.VK_FORMAT_R8G8B8A8_UNORM,
+                             vk.VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL)
+    try:
+        assert renderer.culling is not None
+        stats = renderer.stats()
+        assert (stats.buffers, stats.descriptor_sets) == (calls["buffers"], calls["sets"])
+        # one mesh's two buffers, materials, four per frame slot; the GPU pass's three
+        # tables and three per slot. Sets: the white texture, one per slot, the pass's two.
+        assert (stats.buffers, stats.descriptor_sets) == (2 + 1 + 2 * 4 + 3 + 2 * 3, 5)
+        assert (stats.meshes, stats.textures, stats.instances) == (1, 1, 80)
+    finally:
+        renderer.destroy()
+    assert renderer.count.buffers == 0 and calls["buffers"] == 0   # all destroyed

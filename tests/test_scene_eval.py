@@ -9,7 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from vkengine.scene import load_scene
+from vkengine.scene import NodeKind, load_scene
+from vkengine.scene.scene import LEVEL_LOOP_MAX
 
 CR = np.array(
     [[-0.5, 1.5, -1.5, 0.5], [1.0, -2.5, 2.0, -0.5], [-0.5, 0.0, 0.5, 0.0], [0.0, 1.0, 0.0, 0.0]]
@@ -168,7 +169,7 @@ def test_deep_random_chain_uses_pointer_jumping_correctly(tmp_path: Path) -> Non
     path = tmp_path / "chain.xml"
     path.write_text("<world>" + body + "</group>" * 80 + "</world>")
     scene = load_scene(path, check_files=False)
-    assert scene._eval.deep
+    assert scene.program.depth > LEVEL_LOOP_MAX   # the jumping composer's depth
     for t in (0.0, 1.3, 4.2):
         expected = naive(path, t)
         scale = np.abs(expected).max(axis=(1, 2), keepdims=True)
@@ -225,8 +226,8 @@ def test_every_node_kind_and_fusion_boundary(tmp_path: Path) -> None:
     path.write_text(f"<world><group><transform><translate x='1'/></transform>{body}"
                     "</group></world>")
     scene = load_scene(path, check_files=False)
-    ev = scene._eval
-    assert all(runs.idx.size for runs in ev.runs.values())  # all five blocks are present
-    assert ev.node_count == 1 + 1 + 1 + 1 + 1 + 2 + 6  # two fused groups, six child rotates
+    program = scene.program
+    assert set(program.nodes["kind"].tolist()) == set(NodeKind)  # all five kinds are present
+    assert program.node_count == 1 + 1 + 1 + 1 + 1 + 2 + 6  # two fused groups, six child rotates
     for t in (0.0, 0.4, 2.9, 11.0):
         np.testing.assert_allclose(scene.evaluate(t).world, naive(path, t), atol=2e-5)

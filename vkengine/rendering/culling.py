@@ -37,8 +37,8 @@ from ..gpu.context import Context
 from ..gpu.memory import Buffer, create_buffer, upload_buffer
 from ..gpu.pipeline import load_shader
 from ..gpu.vk import ffi, lib, vk
-from ..scene import Scene
-from ..scene import scene as S
+from ..scene import Scene, SceneProgram
+from .counting import ResourceCount
 
 MAX_DEPTH = 32
 NONE = 0xFFFFFFFF
@@ -54,70 +54,67 @@ HEADER = np.dtype([("planes", "<f4", (6, 4)), ("eye", "<f4", (4,)), ("hidden", "
                    ("instance_count", "<u4"), ("pad", "<u4", (3,))])
 assert INSTANCE.itemsize == 96 and NODE.itemsize == 128 and HEADER.itemsize == 144
 
-_BLOCK_FLAGS = {S._ROT: ROTATE, S._CURVE_SPIN: CURVE | SPIN,
-                S._CURVE_ALIGN_SPIN: CURVE | ALIGN | SPIN, S._CURVE_ALIGN: CURVE | ALIGN,
-                S._CURVE: CURVE}
 _STORAGE = vk.VK_BUFFER_USAGE_STORAGE_BUFFER_BIT
 
 
 def supported(scene: Scene) -> bool:
     """Whether the compute path can draw this scene (module docs)."""
-    return len(scene._eval.levels) <= MAX_DEPTH
+    return scene.program.depth <= MAX_DEPTH
 
 
-def node_table(scene: Scene) -> np.ndarray:
-    """(K,) NODE records of the scene's animated nodes, in the evaluator's order."""
-    ev = scene._eval
-    nodes = np.zeros(max(ev.node_count, 1), dtype=NODE)[: ev.node_count]
-    if not ev.node_count:
+def phase_frequencies(program: SceneProgram) -> np.ndarray:
+    """(R + C,) float64 turns per second: the rotations', then the curves'; the shader's
+    ``phases[]`` are ``fract(t * frequency)`` in this order."""
+    return np.concatenate((1.0 / program.rotations["period"], 1.0 / program.curves["period"]))
+
+
+def node_table(program: SceneProgram) -> np.ndarray:
+    """(K,) NODE records of the scene's animated nodes, in the program's order."""
+    src = program.nodes
+    k = program.node_count
+    nodes = np.zeros(max(k, 1), dtype=NODE)[:k]
+    if not k:
         return nodes
-    nodes["pre"] = ev.pre
-    nodes["parent"] = np.where(ev.parent >= 0, ev.parent, NONE)
-    axes = np.stack(ev.rot_axis, axis=1) if ev.rot_count else np.zeros((0, 3))
-    table = ev.cr_table
-    for block, flags in _BLOCK_FLAGS.items():
-        idx = ev.runs[block].idx
-        if not idx.size:
-            continue
-        nodes["flags"][idx] = flags
-        if block in ev.rot_slice:
-            sl = ev.rot_slice[block]
-            field = "axis" if block == S._ROT else "spin"
-            nodes[field][idx, :3] = axes[sl]
-            nodes[field][idx, 3] = np.arange(sl.start, sl.stop)
-        if block in ev.cr_slice:
-            sl = ev.cr_slice[block]
-            nodes["curve"][idx] = ev.rot_count + np.arange(sl.start, sl.stop)
-            nodes["seg_offset"][idx] = table.seg_offset[sl]
-            nodes["seg_count"][idx] = table.count[sl]
+    rotations, curves = program.rotations, program.curves
+    nodes["pre"] = src["pre"]
+    nodes["parent"] = np.where(src["parent"] >= 0, src["parent"], NONE)
+    for field, flag in (("rotation", ROTATE), ("spin", SPIN)):
+        has = np.flatnonzero(src[field] >= 0)
+        rows = src[field][has]
+        nodes["flags"][has] |= flag
+        out = "axis" if field == "rotation" else "spin"
+        nodes[out][has, :3] = rotations["axis"][rows]
+        nodes[out][has, 3] = rows   # the rotation's index in phases[]
+    has = np.flatnonzero(src["curve"] >= 0)
+    rows = src["curve"][has]
+    nodes["flags"][has] |= CURVE | np.where(curves["align"][rows], ALIGN, 0).astype(np.uint32)
+    nodes["curve"][has] = len(rotations) + rows
+    nodes["seg_offset"][has] = curves["seg_offset"][rows]
+    nodes["seg_count"][has] = curves["seg_count"][rows]
     return nodes
 
 
-def instance_table(scene: Scene, order: np.ndarray, batch_of: np.ndarray,
+def instance_table(program: SceneProgram, order: np.ndarray, batch_of: np.ndarray,
                    centre: np.ndarray, radius: np.ndarray) -> np.ndarray:
     """(N,) INSTANCE records in draw order ``order`` (scene index per sorted position)."""
-    ev = scene._eval
-    n = scene.instance_count
-    rel = ev.static_world.astype(np.float32)
-    node = np.full(n, NONE, dtype=np.uint32)
-    if ev.dyn_idx.size:
-        rel[ev.dyn_idx] = ev.dyn_rel
-        node[ev.dyn_idx] = ev.dyn_node
+    src = program.instances[order]
+    n = src.shape[0]
     out = np.zeros(max(n, 1), dtype=INSTANCE)[:n]
-    out["rel"] = rel[order]
+    out["rel"] = src["rel"]
     out["bound"][:, :3] = centre[order]
     out["bound"][:, 3] = radius[order]
-    out["node"] = node[order]
-    out["material"] = np.asarray(scene.instance_material, dtype=np.uint32)[order]
+    out["node"] = np.where(src["node"] >= 0, src["node"], NONE)
+    out["material"] = src["material"]
     out["batch"] = batch_of
     return out
 
 
 class _Slot:
-    def __init__(self, ctx: Context, phases: int, batches: int) -> None:
-        self.input = create_buffer(ctx, HEADER.itemsize + 4 * max(phases, 1), _STORAGE)
-        self.visible = create_buffer(ctx, 4 * max(batches, 1), _STORAGE)
-        self.far = create_buffer(ctx, 4 * max(batches, 1), _STORAGE)
+    def __init__(self, ctx: Context, phases: int, batches: int, count: ResourceCount) -> None:
+        self.input = count.buffer(
+            create_buffer(ctx, HEADER.itemsize + 4 * max(phases, 1), _STORAGE))
+        self.visible = count.buffer(create_buffer(ctx, 4 * max(batches, 1), _STORAGE))
+        self.far = count.buffer(create_buffer(ctx, 4 * max(batches, 1), _STORAGE))
         self.header = self.input.view(HEADER, 1)
         self.phases = np.frombuffer(self.input.mapped, dtype=np.float32, count=phases,
                                     offset=HEADER.itemsize)
@@ -134,13 +131,15 @@ class _Slot:
 class GpuCulling:
     """The compute pass for one ``SceneRenderer`` (module docs).
 
-    ``draws`` are the renderer's per-slot draw buffers, which the pass fills.
+    ``draws`` are the renderer's per-slot draw buffers, which the pass fills; ``count``
+    counts what the pass creates (the renderer's, for ``--stats``).
     """
 
     def __init__(self, ctx: Context, scene: Scene, order: np.ndarray, batch_of: np.ndarray,
-                 centre: np.ndarray, radius: np.ndarray, draws: list[Buffer]) -> None:
+                 centre: np.ndarray, radius: np.ndarray, draws: list[Buffer],
+                 count: ResourceCount | None = None) -> None:
         self.ctx = ctx
-        self._eval = scene._eval
+        self.count = count if count is not None else ResourceCount()
         self._destroyers: list = []   # undone in reverse order, as in SceneRenderer
         self.batch_count = int(batch_of.max()) + 1 if batch_of.size else 0
         self.instance_count = scene.instance_count
@@ -154,24 +153,24 @@ class GpuCulling:
     def _build(self, scene: Scene, order: np.ndarray, batch_of: np.ndarray,
                centre: np.ndarray, radius: np.ndarray, draws: list[Buffer]) -> None:
         ctx, dev = self.ctx, self.ctx.device
-        ev = self._eval
+        program = scene.program
         static = [
-            instance_table(scene, order, batch_of, centre, radius),
-            node_table(scene),
-            ev.cr_table.coef.astype(np.float32),
+            instance_table(program, order, batch_of, centre, radius),
+            node_table(program),
+            program.segments.astype(np.float32),
         ]
         self._static = []
         for data in static:
-            buf = (upload_buffer(ctx, data, _STORAGE) if data.size
-                   else create_buffer(ctx, 16, _STORAGE))
+            buf = self.count.buffer(upload_buffer(ctx, data, _STORAGE) if data.size
+                                    else create_buffer(ctx, 16, _STORAGE))
             self._destroyers.append(buf.destroy)
             self._static.append(buf)
-        self.phase_count = ev.rot_count + ev.cr_count
-        self._freq = np.concatenate((ev.rot_freq, ev.cr_freq)).astype(np.float64)
+        self._freq = phase_frequencies(program)
+        self.phase_count = int(self._freq.shape[0])
         self._turns = np.empty_like(self._freq)
         self.slots = []
         for _ in draws:
-            slot = _Slot(ctx, self.phase_count, self.batch_count)
+            slot = _Slot(ctx, self.phase_count, self.batch_count, self.count)
             self._destroyers.append(slot.destroy)
             self.slots.append(slot)
         self.set_layout = ds.create_layout(ctx, [ds.SSBO] * 7, vk.VK_SHADER_STAGE_COMPUTE_BIT)
@@ -179,7 +178,7 @@ class GpuCulling:
             lambda: vk.vkDestroyDescriptorSetLayout(dev, self.set_layout, None))
         self.pool = ds.create_pool(ctx, len(draws), {ds.SSBO: 7 * len(draws)})
         self._destroyers.append(lambda: vk.vkDestroyDescriptorPool(dev, self.pool, None))
-        sets = ds.allocate_sets(ctx, self.pool, self.set_layout, len(draws))
+        sets = self.count.sets(ds.allocate_sets(ctx, self.pool, self.set_layout, len(draws)))
         for slot, dset, draw in zip(self.slots, sets, draws, strict=True):
             ds.write_buffers(ctx, dset, [(ds.SSBO, b.handle, b.size) for b in (
                 *self._static, slot.input, draw, slot.visible, slot.far)])
@@ -248,10 +247,6 @@ class GpuCulling:
         slot.far_view[:] = 0.0
         slot.visible_view[:] = 0
         return far
-
-    @property
-    def buffer_count(self) -> int:
-        return len(self._static) + 3 * len(self.slots)
 
     def destroy(self) -> None:
         while self._destroyers:

@@ -28,7 +28,9 @@ from ..gpu.pipeline import LINE_FORMAT, PipelineDesc, create_pipeline, create_re
 from ..gpu.vk import ffi, lib, vk
 from ..scene import Scene
 from . import layouts as L
+from .batching import draw_order, plan_batches
 from .camera import perspective
+from .counting import ResourceCount
 from .culling import GpuCulling
 from .culling import supported as gpu_culling_supported
 from .resources import GpuMesh, MeshCache, ModelPrefetch, TextureCache
@@ -142,6 +144,7 @@ class SceneRenderer:
         self.samples = _pick_samples(ctx, self.options.samples) if self.polygon == "fill" else 1
         self._destroyers: list = []
         self._pipelines: dict[tuple[str, str, bool], object] = {}
+        self.count = ResourceCount()   # what this renderer holds, for --stats
         self.meshes = MeshCache(ctx, prefetch)
         self.textures = TextureCache(ctx)
         self._destroyers += [self.meshes.destroy, self.textures.destroy]
@@ -188,17 +191,16 @@ class SceneRenderer:
 
         # Meshes and textures, memoised by path; the white texture serves untextured draws.
         gpu_meshes = [self.meshes.get(p) for p in scene.model_files]
-        tex_paths: list = [None]
-        for m in scene.materials:
-            if m.texture is not None and m.texture not in tex_paths:
-                tex_paths.append(m.texture)
-        gpu_textures = [self.textures.get(p) for p in tex_paths]
+        self.count.meshes(gpu_meshes)
+        gpu_textures = [self.textures.get(p) for p in scene.program.texture_files]
+        self.count.textures(gpu_textures)
 
         self.pool = ds.create_pool(ctx, slots + len(gpu_textures),
                                    {ds.UBO: 2 * slots, ds.SSBO: 2 * slots,
                                     ds.SAMPLER: len(gpu_textures)})
         self._destroyers.append(lambda: vk.vkDestroyDescriptorPool(dev, self.pool, None))
-        tex_sets = ds.allocate_sets(ctx, self.pool, self.set1_layout, len(gpu_textures))
+        tex_sets = self.count.sets(ds.allocate_sets(ctx, self.pool, self.set1_layout,
+                                                    len(gpu_textures)))
         for dset, tex in zip(tex_sets, gpu_textures, strict=True):
             ds.write_image(ctx, dset, tex.image.view, self.sampler)
         self._texture_sets = tex_sets
@@ -211,11 +213,12 @@ class SceneRenderer:
             mats[i]["specular"] = (*m.specular, 1.0)
             mats[i]["emissive"] = (*m.emissive, 1.0)
             mats[i]["shininess"] = m.shininess
-        self.materials = create_buffer(ctx, mats.nbytes, vk.VK_BUFFER_USAGE_STORAGE_BUFFER_BIT)
+        self.materials = self.count.buffer(
+            create_buffer(ctx, mats.nbytes, vk.VK_BUFFER_USAGE_STORAGE_BUFFER_BIT))
         self.materials.write(mats)
         self._destroyers.append(self.materials.destroy)
 
-        self._build_batches(gpu_meshes, gpu_textures, tex_paths, tex_sets)
+        self._build_batches(gpu_meshes, gpu_textures, tex_sets)
         self.slots = [self._make_slot(i) for i in range(slots)]
         self.culling: GpuCulling | None = None
         use_gpu = self.options.gpu_culling
@@ -224,9 +227,10 @@ class SceneRenderer:
         if use_gpu and scene.instance_count and gpu_culling_supported(scene):
             self.culling = GpuCulling(ctx, scene, self.order, self._batch_of,
                                       self._bound_centre, self._bound_radius,
-                                      [s.draws for s in self.slots])
+                                      [s.draws for s in self.slots], self.count)
             self._destroyers.append(self.culling.destroy)
-        for i, slot in enumerate(ds.allocate_sets(ctx, self.pool, self.set0_layout, slots)):
+        set0 = self.count.sets(ds.allocate_sets(ctx, self.pool, self.set0_layout, slots))
+        for i, slot in enumerate(set0):
             s = self.slots[i]
             s.set0 = slot
             s.set0_array = ffi.new("VkDescriptorSet[1]", [slot])
@@ -241,64 +245,48 @@ class SceneRenderer:
         self._last_slot = 0
         self._framebuffer_begin: dict = {}
 
-    def _build_batches(self, gpu_meshes: list[GpuMesh], gpu_textures: list, tex_paths: list,
+    def _build_batches(self, gpu_meshes: list[GpuMesh], gpu_textures: list,
                        tex_sets: list) -> None:
         scene = self.scene
-        n = scene.instance_count
-        mat_tex = np.array([tex_paths.index(m.texture) for m in scene.materials] or [0],
-                           dtype=np.int64)
-        inst_tex = mat_tex[scene.instance_material] if n else np.zeros(0, np.int64)
-        translucent = np.array([t.translucent for t in gpu_textures], dtype=bool)[inst_tex]
-        mesh_idx = np.asarray(scene.instance_model, dtype=np.int64)
-        # A material without diffuse and specular colour is not lit at all: its colour is
-        # emissive + ambient everywhere, so the per-vertex pipeline gives the very same
-        # pixels at a fraction of the cost (a full-screen sky, on lavapipe).
-        mat_unlit = np.array([not (np.any(m.diffuse) or np.any(m.specular))
-                              for m in scene.materials] or [False], dtype=bool)
-        unlit = mat_unlit[scene.instance_material] if n else np.zeros(0, bool)
-        # Opaque first, then translucent; within each, grouped by texture then mesh.
-        self.order = (np.lexsort((mesh_idx, inst_tex, unlit, translucent)) if n
-                      else np.zeros(0, int))
+        plan = plan_batches(scene.program,
+                            np.array([t.translucent for t in gpu_textures], dtype=bool))
+        self.order = plan.order
         self.batches: list[Batch] = []
-        keys = (np.stack([translucent, unlit, inst_tex, mesh_idx], axis=1)[self.order] if n
-                else [])
-        start = 0
-        for i in range(1, n + 1):
-            if i == n or (keys[i] != keys[start]).any():
-                k = keys[start]
-                mesh = gpu_meshes[int(k[3])]
-                b = Batch(mesh, tex_sets[int(k[2])], start, i - start, bool(k[0]),
-                          unlit=bool(k[1]), textured=int(k[2]) != 0)
-                b.vertex_buffers = ffi.new("VkBuffer[1]", [mesh.vertices.handle])
-                self.batches.append(b)
-                start = i
+        for first, count, model, tex, translucent, unlit in plan.batches.tolist():
+            mesh = gpu_meshes[model]
+            b = Batch(mesh, tex_sets[tex], first, count, translucent, unlit=unlit,
+                      textured=tex != 0)
+            b.vertex_buffers = ffi.new("VkBuffer[1]", [mesh.vertices.handle])
+            self.batches.append(b)
         # Per instance: its mesh's bounding sphere, for culling and ordering batches.
+        mesh_idx = scene.program.instances["model"]
         centres = np.array([m.centre for m in gpu_meshes] or [[0.0, 0.0, 0.0]])
         radii = np.array([m.radius for m in gpu_meshes] or [0.0])
-        self._bound_centre = centres[mesh_idx] if n else np.zeros((0, 3))   # scene order
-        self._bound_radius = radii[mesh_idx] if n else np.zeros(0)
+        self._bound_centre = centres[mesh_idx]   # scene order
+        self._bound_radius = radii[mesh_idx]
         self._instance_material = np.asarray(scene.instance_material, dtype=np.uint32)
         # Every instance of each batch, in the draw buffer's order: the GPU path's draws.
-        self._batch_firsts = [b.first for b in self.batches]
-        self._batch_counts = [b.count for b in self.batches]
-        self._batch_starts = np.array(self._batch_firsts, dtype=np.int64)
-        self._batch_of = np.repeat(np.arange(len(self.batches)), [b.count for b in
-                                                                  self.batches])
-        self._translucent = np.array([b.translucent for b in self.batches], dtype=bool)
+        self._batch_firsts = plan.batches["first"].tolist()
+        self._batch_counts = plan.batches["count"].tolist()
+        self._batch_starts = plan.batches["first"]
+        self._batch_of = plan.batch_of
+        self._batch_table = plan.batches
         self.draw_order: list[int] = list(range(len(self.batches)))
 
     def _make_slot(self, index: int) -> FrameSlot:
         ctx, n = self.ctx, max(self.scene.instance_count, 1)
         usage_s = vk.VK_BUFFER_USAGE_STORAGE_BUFFER_BIT
-        uniforms = create_buffer(ctx, L.FRAME.itemsize, vk.VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT)
+        uniforms = self.count.buffer(
+            create_buffer(ctx, L.FRAME.itemsize, vk.VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT))
         self._destroyers.append(uniforms.destroy)
-        draws = create_buffer(ctx, n * L.DRAW.itemsize, usage_s)
+        draws = self.count.buffer(create_buffer(ctx, n * L.DRAW.itemsize, usage_s))
         self._destroyers.append(draws.destroy)
-        lights = create_buffer(ctx, max(len(self.scene.lights), 1) * L.LIGHT.itemsize,
-                               vk.VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT)
+        lights = self.count.buffer(
+            create_buffer(ctx, max(len(self.scene.lights), 1) * L.LIGHT.itemsize,
+                          vk.VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT))
         self._destroyers.append(lights.destroy)
-        lines = create_buffer(ctx, 6 * L.LINE_VERTEX.itemsize,
-                              vk.VK_BUFFER_USAGE_VERTEX_BUFFER_BIT)
+        lines = self.count.buffer(create_buffer(ctx, 6 * L.LINE_VERTEX.itemsize,
+                                                vk.VK_BUFFER_USAGE_VERTEX_BUFFER_BIT))
         slot = FrameSlot(uniforms, draws, lights, lines, None, None)
         slot.batch_first = list(self._batch_firsts)
         slot.batch_count = list(self._batch_counts)
@@ -436,8 +424,7 @@ class SceneRenderer:
     def _order_batches(self, far: np.ndarray) -> None:
         """Opaque batches near to far, then translucent ones far to near, by ``far`` (B,)."""
         if len(self.batches) > 1:
-            ranked = np.lexsort((np.where(self._translucent, -far, far), self._translucent))
-            self.draw_order = ranked.tolist()
+            self.draw_order = draw_order(self._batch_table, far)
 
     def _eye_lights(self, view: np.ndarray) -> np.ndarray:
         """(L,) LIGHT records in eye space, in ``self._light_order`` (by kind)."""
@@ -486,8 +473,8 @@ class SceneRenderer:
         data = np.concatenate(parts) if parts else np.zeros(0, dtype=L.LINE_VERTEX)
         if data.nbytes > slot.lines.size:
             slot.lines.destroy()
-            slot.lines = create_buffer(self.ctx, data.nbytes * 2,
-                                       vk.VK_BUFFER_USAGE_VERTEX_BUFFER_BIT)
+            slot.lines = self.count.buffer(create_buffer(self.ctx, data.nbytes * 2,
+                                                         vk.VK_BUFFER_USAGE_VERTEX_BUFFER_BIT))
         if data.size:
             slot.lines.write(data)
         slot.line_count = int(data.size)
@@ -604,13 +591,10 @@ class SceneRenderer:
 
     def stats(self) -> Stats:
         s = Stats()
-        s.meshes = len(self.meshes)
-        s.textures = len(self.textures)
-        s.buffers = 2 * len(self.meshes) + 1 + 4 * len(self.slots)
-        if self.culling is not None:
-            s.buffers += self.culling.buffer_count
-            s.descriptor_sets += len(self.culling.slots)
-        s.descriptor_sets = len(self._texture_sets) + len(self.slots)
+        s.meshes = len(self.count.mesh_ids)
+        s.textures = len(self.count.texture_ids)
+        s.buffers = self.count.buffers
+        s.descriptor_sets = self.count.descriptor_sets
         last = self.slots[self._last_slot]
         counts = (last.batch_count if self.culling is None
                   else self.culling.visible(self._last_slot).tolist())

@@ -33,32 +33,57 @@ _PARALLEL_EPS = 1e-6
 _ZERO_EPS = 1e-12
 
 
+def segment_coefficients(points: np.ndarray) -> np.ndarray:
+    """(n, 12) float64 power-basis cubics of a closed loop of (n, 3) control points.
+
+    Row s holds a, b, c, d (3 each) of segment s's ``((a u + b) u + c) u + d``, i.e.
+    ``CATMULL_ROM @ [P[s-1], P[s], P[s+1], P[s+2]]``.
+    """
+    n = points.shape[0]
+    ring = points[np.arange(-1, n + 2) % n]  # P[-1], P[0], ..., P[n+1]
+    windows = np.stack([ring[s : s + 4] for s in range(n)])  # (n, 4, 3)
+    return np.einsum("ij,sjk->sik", CATMULL_ROM, windows).reshape(n, 12)
+
+
 class CurveTable:
     """Many loops prepared for batched evaluation.
 
-    At build time every segment's cubic is expanded once into power-basis coefficients
-    (``CATMULL_ROM @ [P[s-1], P[s], P[s+1], P[s+2]]``), so a frame does a single row gather
-    and Horner's rule, with no modulo arithmetic on indices and no per-frame basis product.
+    Every segment's cubic is expanded once into power-basis coefficients
+    (``segment_coefficients``), so a frame does a single row gather and Horner's rule, with
+    no modulo arithmetic on indices and no per-frame basis product.
+
+    seg_count: (K,) segments (= control points) per loop; period: (K,) seconds per loop;
+    coef: (S, 12) the loops' segments one after the other, S = seg_count.sum().
     """
 
-    def __init__(self, curves: list[CatmullRom], dtype: type = np.float64) -> None:
-        counts = [c.count for c in curves]
-        self.size = len(curves)
-        self.count = np.array(counts, dtype=np.float64)
+    def __init__(
+        self,
+        seg_count: np.ndarray,
+        period: np.ndarray,
+        coef: np.ndarray,
+        dtype: type = np.float64,
+    ) -> None:
+        counts = np.asarray(seg_count, dtype=np.int64)
+        self.size = int(counts.shape[0])
+        self.count = counts.astype(np.float64)
         """(K,) float64 control-point (= segment) count per loop."""
-        self.last = np.array(counts, dtype=np.int64) - 1
+        self.last = counts - 1
         self.seg_offset = np.concatenate(([0], np.cumsum(counts)[:-1])).astype(np.int64)
-        self.period = np.array([c.period for c in curves], dtype=np.float64)
-        blocks = []
-        for c in curves:
-            n = c.count
-            ring = c.points[np.arange(-1, n + 2) % n]  # P[-1], P[0], ..., P[n+1]
-            windows = np.stack([ring[s : s + 4] for s in range(n)])  # (n, 4, 3)
-            blocks.append(np.einsum("ij,sjk->sik", CATMULL_ROM, windows).reshape(n, 12))
-        coef = np.concatenate(blocks) if blocks else np.zeros((0, 12))
+        self.period = np.asarray(period, dtype=np.float64)
         self.dtype = dtype
-        self.coef = coef.astype(dtype)
+        self.coef = np.asarray(coef).reshape(-1, 12).astype(dtype)
         """(S, 12) ``dtype``: per segment a, b, c, d (3 each) of ((a u + b) u + c) u + d."""
+
+    @classmethod
+    def of(cls, curves: list[CatmullRom], dtype: type = np.float64) -> CurveTable:
+        """The table of these loops, in this order."""
+        coef = [segment_coefficients(c.points) for c in curves]
+        return cls(
+            np.array([c.count for c in curves], dtype=np.int64),
+            np.array([c.period for c in curves], dtype=np.float64),
+            np.concatenate(coef) if coef else np.zeros((0, 12)),
+            dtype,
+        )
 
     def evaluate(
         self, gt: np.ndarray, which: np.ndarray | None = None
@@ -157,6 +182,11 @@ class CatmullRom:
         self._parent_fn = parent_fn
         self._table: CurveTable | None = None
 
+    def set_parent_matrix(self, parent_fn: Callable[[float], np.ndarray]) -> None:
+        """Where ``parent_matrix`` comes from: ``parent_fn(t)``, a (4, 4) matrix (the scene
+        sets it once its evaluator exists)."""
+        self._parent_fn = parent_fn
+
     @property
     def count(self) -> int:
         """Number of control points."""
@@ -164,7 +194,7 @@ class CatmullRom:
 
     def _eval(self, gt: np.ndarray | float) -> tuple[np.ndarray, np.ndarray, tuple[int, ...]]:
         if self._table is None:
-            self._table = CurveTable([self])
+            self._table = CurveTable.of([self])
         g = np.asarray(gt, dtype=np.float64)
         flat = g.reshape(-1)
         pos, der = self._table.evaluate(flat, np.zeros(flat.shape[0], dtype=np.int64))

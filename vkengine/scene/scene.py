@@ -14,7 +14,7 @@ frame the evaluator therefore (1) builds every ``A(t)`` in two vectorised passes
 rotates, all curves), (2) multiplies the few non-identity ``P`` in, (3) composes level by level
 of the node tree, each level one batched ``np.matmul`` over a contiguous slice (nodes are
 sorted by depth at load), and (4) gathers each instance's node matrix and multiplies its ``C``.
-Very deep node trees (more than ``_LEVEL_LOOP_MAX`` levels) are composed by pointer jumping
+Very deep node trees (more than ``LEVEL_LOOP_MAX`` levels) are composed by pointer jumping
 instead, ``log2(depth)`` batched products, so a 10,000-level chain costs milliseconds, not a
 Python loop of 10,000 steps.
 
@@ -35,37 +35,18 @@ from pathlib import Path
 import numpy as np
 
 from vkengine.scene.curves import CatmullRom, CurveTable, align_rows
+from vkengine.scene.program import (
+    CURVE_KINDS,
+    ROTATION_KINDS,
+    InstanceSpec,
+    NodeKind,
+    NodeSpec,
+    SceneProgram,
+    build_program,
+)
 from vkengine.scene.types import Camera, Frame, Light, Material
 
-_LEVEL_LOOP_MAX = 48
-
-
-@dataclass(slots=True)
-class NodeSpec:
-    """One animated op as the loader records it (parents are recorded before children).
-
-    parent: index of the animated node above, -1 for none; pre: (4, 4) float64 constant
-    matrix between the parent node (or the world origin) and this op. Exactly one of
-    ``rotate`` ((unit axis (3,), period)) and ``curve`` is set; a curve node may also have a
-    ``spin``, a timed rotate written right after the curve in the same group, fused into the
-    node (its matrix is then T(p) @ R_align @ R_spin).
-    """
-
-    parent: int
-    pre: np.ndarray
-    rotate: tuple[np.ndarray, float] | None = None
-    curve: CatmullRom | None = None
-    spin: tuple[np.ndarray, float] | None = None
-
-
-@dataclass(slots=True)
-class InstanceSpec:
-    """One drawn model: node (-1 when static), rel (4, 4) constant after the node, indices."""
-
-    node: int
-    rel: np.ndarray
-    model: int
-    material: int
+LEVEL_LOOP_MAX = 48
 
 
 class _Runs:
@@ -96,22 +77,6 @@ class _Runs:
             buf[d0:d1, i, j] = values[s0:s1]
 
 
-# Node blocks, in sort order within a depth. The timed rotations are computed in one batch in
-# the order ROT, CURVE_SPIN, CURVE_ALIGN_SPIN, and the curves in the order CURVE_ALIGN_SPIN,
-# CURVE_ALIGN, CURVE_SPIN, CURVE, so every block reads contiguous slices of those batches.
-_ROT, _CURVE_SPIN, _CURVE_ALIGN_SPIN, _CURVE_ALIGN, _CURVE = range(5)
-_ROT_ORDER = (_ROT, _CURVE_SPIN, _CURVE_ALIGN_SPIN)
-_CURVE_ORDER = (_CURVE_ALIGN_SPIN, _CURVE_ALIGN, _CURVE_SPIN, _CURVE)
-
-
-def _block_of(n: NodeSpec) -> int:
-    if n.curve is None:
-        return _ROT
-    if n.curve.align:
-        return _CURVE_ALIGN_SPIN if n.spin is not None else _CURVE_ALIGN
-    return _CURVE_SPIN if n.spin is not None else _CURVE
-
-
 def _mul3(a: list[np.ndarray], b: list[np.ndarray]) -> list[np.ndarray]:
     """Row-major 3x3 product of matrices given as nine (K,) entry arrays each."""
     return [
@@ -121,26 +86,17 @@ def _mul3(a: list[np.ndarray], b: list[np.ndarray]) -> list[np.ndarray]:
     ]
 
 
-class _Evaluator:
-    """The flattened, depth-sorted program behind ``Scene.evaluate`` (module docs)."""
+class Evaluator:
+    """The numpy evaluator behind ``Scene.evaluate`` (module docs), built from the scene's
+    program alone; what it precomputes is its own."""
 
-    def __init__(self, nodes: list[NodeSpec], instances: list[InstanceSpec]) -> None:
-        k = len(nodes)
-        parent = np.array([n.parent for n in nodes], dtype=np.int64)
-        level = np.zeros(k, dtype=np.int64)
-        for i in range(k):  # parents precede children, so one forward pass suffices
-            if parent[i] >= 0:
-                level[i] = level[parent[i]] + 1
-        block = np.array([_block_of(n) for n in nodes], dtype=np.int64)
-        order = np.lexsort((block, level))  # by depth, then block: contiguous runs per block
-        new_of_old = np.empty(k, dtype=np.int64)
-        new_of_old[order] = np.arange(k)
+    def __init__(self, program: SceneProgram) -> None:
+        nodes = program.nodes
+        k = program.node_count
         self.node_count = k
-        self.node_of_spec = new_of_old
-        par = parent[order]
-        self.parent = np.where(par >= 0, new_of_old[np.maximum(par, 0)], -1)
-        lev = level[order]
-        block = block[order]
+        self.parent = nodes["parent"].astype(np.int64)
+        lev = nodes["level"]
+        block = nodes["kind"]
         self.levels: list[tuple[int, int, np.ndarray]] = []
         if k:
             bounds = np.flatnonzero(np.diff(lev)) + 1
@@ -148,67 +104,58 @@ class _Evaluator:
             ends = np.concatenate((bounds, [k]))
             for lo, hi in zip(starts.tolist(), ends.tolist(), strict=True):
                 self.levels.append((lo, hi, self.parent[lo:hi].copy()))
-        self.deep = len(self.levels) > _LEVEL_LOOP_MAX
+        self.deep = program.depth > LEVEL_LOOP_MAX
         # The ops' own matrices are computed in float32 (SIMD sin/cos and half-size gathers
         # make this several times faster) and composed in float64. Their rounding (~1e-7)
         # is below the float32 output's, except in very deep trees where it would add up
         # level after level: those stay float64 throughout.
         self.local_dtype = np.float64 if self.deep else np.float32
 
-        specs = [nodes[i] for i in order.tolist()]
-        pre = np.array([s.pre for s in specs]).reshape(k, 4, 4)
+        pre = nodes["pre"]
         self.pre = pre
         ident = np.all(pre == np.eye(4), axis=(1, 2))
         self.pre_idx = np.flatnonzero(~ident)
         self.pre_mat = pre[self.pre_idx]
 
-        members = {b: np.flatnonzero(block == b) for b in range(5)}
-        self.runs = {b: _Runs(members[b]) for b in range(5)}
+        self.runs = {b: _Runs(np.flatnonzero(block == b)) for b in NodeKind}
 
-        # Timed rotations (ROT nodes' own, and curve nodes' spins), blocks in _ROT_ORDER.
-        rot_specs: list[tuple[np.ndarray, float]] = []
-        self.rot_slice: dict[int, slice] = {}
-        for b in _ROT_ORDER:
-            first = len(rot_specs)
-            for i in members[b].tolist():
-                rot_specs.append(specs[i].rotate if b == _ROT else specs[i].spin)
-            self.rot_slice[b] = slice(first, len(rot_specs))
-        self.rot_count = len(rot_specs)
-        axis = np.array([r[0] for r in rot_specs]).reshape(-1, 3)
-        axis = axis.astype(self.local_dtype)
+        # Timed rotations (ROTATE nodes' own, and curve nodes' spins), kinds in
+        # ROTATION_KINDS, each kind's rows contiguous and in node order (program docs).
+        rotations = program.rotations
+        self.rot_slice = {b: program.kind_rows(rotations, b) for b in ROTATION_KINDS}
+        self.rot_count = int(rotations.shape[0])
+        axis = rotations["axis"].astype(self.local_dtype)
         x, y, z = axis[:, 0].copy(), axis[:, 1].copy(), axis[:, 2].copy()
         # Constant parts of Rodrigues' formula, so a frame does only the angle-dependent work.
         self.rot_axis = (x, y, z)
         self.rot_outer = (x * x, y * y, z * z, x * y, x * z, y * z)
-        self.rot_freq = np.array([1.0 / r[1] for r in rot_specs])
+        self.rot_freq = 1.0 / rotations["period"]
 
-        # Curves, blocks in _CURVE_ORDER; the aligned ones come first.
-        curves: list[CatmullRom] = []
-        self.cr_slice: dict[int, slice] = {}
-        for b in _CURVE_ORDER:
-            first = len(curves)
-            curves.extend(specs[i].curve for i in members[b].tolist())
-            self.cr_slice[b] = slice(first, len(curves))
-        self.cr_count = len(curves)
-        self.cr_aligned = self.cr_slice[_CURVE_ALIGN].stop
-        self.cr_table = CurveTable(curves, self.local_dtype)
+        # Curves, kinds in CURVE_KINDS; the aligned ones come first.
+        curves = program.curves
+        self.cr_slice = {b: program.kind_rows(curves, b) for b in CURVE_KINDS}
+        self.cr_count = int(curves.shape[0])
+        self.cr_aligned = int(np.count_nonzero(curves["align"]))
+        self.cr_table = CurveTable(curves["seg_count"], curves["period"], program.segments,
+                                   self.local_dtype)
         self.cr_freq = 1.0 / self.cr_table.period
 
         # The animated ops' matrices: identity everywhere except the entries rewritten per
         # frame, so the buffer is reused and only those entries are written.
         self.a_buf = np.tile(np.eye(4), (k, 1, 1))
 
-        n = len(instances)
+        inst = program.instances
+        n = int(inst.shape[0])
         self.instance_count = n
-        inst_node = np.array([s.node for s in instances], dtype=np.int64)
-        rel = np.array([s.rel for s in instances]).reshape(n, 4, 4)
+        inst_node = inst["node"].astype(np.int64)
+        rel = inst["rel"]
         self.static_world = np.where((inst_node < 0)[:, None, None], rel, 0.0).astype(
             np.float32
         )
         dyn = np.flatnonzero(inst_node >= 0)
         self.dyn_all = dyn.shape[0] == n  # lets the per-frame code skip a scatter
         self.dyn_idx = dyn
-        self.dyn_node = new_of_old[inst_node[dyn]] if dyn.size else dyn
+        self.dyn_node = inst_node[dyn]
         dyn_rel = rel[dyn]
         # Most rel matrices are identity or a trailing scale: then an elementwise product
         # replaces the batched matrix product.
@@ -256,14 +203,14 @@ class _Evaluator:
         """Write every animated op's matrix at time t into the node buffer a (K, 4, 4)."""
         if self.rot_count:
             rot = self._rotation_rows(t)
-            for b in (_ROT, _CURVE_SPIN):
+            for b in (NodeKind.ROTATE, NodeKind.CURVE_SPIN):
                 sl = self.rot_slice[b]
                 if sl.stop > sl.start:
                     self._write_rotation(a, b, [r[sl] for r in rot])
         if not self.cr_count:
             return
         pos, der = self.cr_table.evaluate(t * self.cr_freq)
-        for b in _CURVE_ORDER:
+        for b in CURVE_KINDS:
             sl = self.cr_slice[b]
             if sl.stop > sl.start:
                 for i in range(3):
@@ -271,13 +218,14 @@ class _Evaluator:
         if self.cr_aligned:
             na = self.cr_aligned
             align = align_rows(*(d[:na] if na < self.cr_count else d for d in der))
-            sl = self.cr_slice[_CURVE_ALIGN_SPIN]
+            sl = self.cr_slice[NodeKind.CURVE_ALIGN_SPIN]
             if sl.stop > sl.start:
-                spin = [r[self.rot_slice[_CURVE_ALIGN_SPIN]] for r in rot]
-                self._write_rotation(a, _CURVE_ALIGN_SPIN, _mul3([e[sl] for e in align], spin))
-            sl = self.cr_slice[_CURVE_ALIGN]
+                both = NodeKind.CURVE_ALIGN_SPIN
+                spin = [r[self.rot_slice[both]] for r in rot]
+                self._write_rotation(a, both, _mul3([e[sl] for e in align], spin))
+            sl = self.cr_slice[NodeKind.CURVE_ALIGN]
             if sl.stop > sl.start:
-                self._write_rotation(a, _CURVE_ALIGN, [e[sl] for e in align])
+                self._write_rotation(a, NodeKind.CURVE_ALIGN, [e[sl] for e in align])
 
     def node_worlds(self, t: float) -> np.ndarray:
         """World matrices of all animated nodes at time t, (K, 4, 4) float64."""
@@ -348,6 +296,8 @@ class Scene:
 
     Instances are the ``<model>`` elements in document order. ``instance_model`` (N,) int32
     indexes ``model_files``; ``instance_material`` (N,) int32 indexes ``materials``.
+    ``program`` holds the scene's tables (program.py); the loader passes the node and
+    instance specs they are built from.
     """
 
     path: Path
@@ -362,18 +312,22 @@ class Scene:
     instance_material: np.ndarray
     paths: list[CatmullRom]
     warnings: list[str] = field(default_factory=list)
+    file_lines: dict[Path, int] = field(default_factory=dict)
+    """Model or texture file -> the first scene line naming it (for messages)."""
+    program: SceneProgram = field(init=False, repr=False)
+    """The scene as tables (program.py): what the evaluators read."""
     _nodes: list[NodeSpec] = field(default_factory=list, repr=False)
     _instances: list[InstanceSpec] = field(default_factory=list, repr=False)
 
     def __post_init__(self) -> None:
-        self._eval = _Evaluator(self._nodes, self._instances)
-        # Let each curve find its local-to-world matrix through the evaluator.
-        for node, spec in enumerate(self._nodes):
+        self.program, row_of_spec = build_program(self._nodes, self._instances,
+                                                  self.materials, self.paths)
+        self._eval = Evaluator(self.program)
+        # Each curve finds its local-to-world matrix through the evaluator.
+        for spec, row in zip(self._nodes, row_of_spec.tolist(), strict=True):
             if spec.curve is not None:
-                spec.curve._parent_fn = partial(
-                    self._eval.node_pre_world, int(self._eval.node_of_spec[node])
-                )
-        # The specs are only needed to build the evaluator.
+                spec.curve.set_parent_matrix(partial(self._eval.node_pre_world, row))
+        # The specs are only needed to build the program.
         self._nodes = []
         self._instances = []
 
@@ -390,7 +344,7 @@ class Scene:
     @property
     def animated(self) -> bool:
         """True when some instance moves (a frame then depends on time)."""
-        return self._eval.animated
+        return self.program.animated
 
     def evaluate(self, t: float) -> Frame:
         """The scene at time ``t`` seconds (any finite real; curves and rotations loop)."""

@@ -1,0 +1,82 @@
+"""Which instances go into which draw, and in which order: pure functions, no GPU.
+
+A batch is one instanced draw: consecutive instances of the sorted draw buffer that share a
+mesh, a texture and a pipeline. Instances are sorted by (translucent, unlit, texture, mesh):
+opaque before translucent (blending needs what lies behind drawn first), then grouped so
+that a pipeline or texture is bound only when it changes. Per frame the batches are drawn
+opaque near to far, then translucent far to near (``draw_order``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..scene import SceneProgram
+
+BATCH = np.dtype([
+    ("first", "<i8"),        # first position in the sorted draw buffer
+    ("count", "<i8"),        # instances
+    ("model", "<i4"),        # index into Scene.model_files
+    ("texture", "<i4"),      # index into SceneProgram.texture_files (0: none)
+    ("translucent", "?"),    # its texture has a texel with alpha < 255: drawn blended
+    ("unlit", "?"),          # its material has no diffuse and no specular colour
+])
+
+
+@dataclass(frozen=True, eq=False)
+class BatchPlan:
+    """order: (N,) int64, the scene index of each draw-buffer position; batches: (B,)
+    ``BATCH`` in draw-buffer order; batch_of: (N,) int64, the batch of each position."""
+
+    order: np.ndarray
+    batches: np.ndarray
+    batch_of: np.ndarray
+
+
+def unlit_materials(program: SceneProgram) -> np.ndarray:
+    """(M,) bool: materials without diffuse and specular colour.
+
+    Light cannot change their colour (emissive + ambient everywhere), so the per-vertex
+    pipeline gives the very same pixels at a fraction of the cost (a full-screen sky, on
+    lavapipe).
+    """
+    m = program.materials
+    return ~(m["diffuse"].any(axis=1) | m["specular"].any(axis=1))
+
+
+def plan_batches(program: SceneProgram, translucent_textures: np.ndarray) -> BatchPlan:
+    """The batches of a scene; ``translucent_textures`` (T,) bool per
+    ``program.texture_files`` entry (known once the images are read)."""
+    inst = program.instances
+    n = int(inst.shape[0])
+    if not n:
+        return BatchPlan(np.zeros(0, np.int64), np.zeros(0, BATCH), np.zeros(0, np.int64))
+    material = inst["material"]
+    texture = program.materials["texture"][material].astype(np.int64)
+    translucent = np.asarray(translucent_textures, dtype=bool)[texture]
+    unlit = unlit_materials(program)[material]
+    model = inst["model"].astype(np.int64)
+    order = np.lexsort((model, texture, unlit, translucent))
+    keys = np.stack([translucent, unlit, texture, model], axis=1)[order]
+    first = np.concatenate(([0], np.flatnonzero((np.diff(keys, axis=0) != 0).any(axis=1)) + 1))
+    batches = np.zeros(first.shape[0], dtype=BATCH)
+    batches["first"] = first
+    batches["count"] = np.diff(np.append(first, n))
+    head = keys[first]
+    batches["translucent"], batches["unlit"] = head[:, 0], head[:, 1]
+    batches["texture"], batches["model"] = head[:, 2], head[:, 3]
+    batch_of = np.repeat(np.arange(first.shape[0]), batches["count"])
+    return BatchPlan(order, batches, batch_of)
+
+
+def draw_order(batches: np.ndarray, far: np.ndarray) -> list[int]:
+    """Batch indices, opaque ones near to far, then translucent ones far to near.
+
+    ``far`` (B,): each batch's farthest bounding-sphere point from the eye, so that large
+    backdrops (a ground plane, a sky) come last among the opaque batches and early depth
+    testing skips the pixels that objects in front already cover.
+    """
+    translucent = batches["translucent"]
+    return np.lexsort((np.where(translucent, -far, far), translucent)).tolist()
