@@ -231,3 +231,31 @@ def test_every_node_kind_and_fusion_boundary(tmp_path: Path) -> None:
     assert program.node_count == 1 + 1 + 1 + 1 + 1 + 2 + 6  # two fused groups, six child rotates
     for t in (0.0, 0.4, 2.9, 11.0):
         np.testing.assert_allclose(scene.evaluate(t).world, naive(path, t), atol=2e-5)
+
+
+def test_program_tables_keep_their_documented_order(tmp_path: Path) -> None:
+    from vkengine.scene import CURVE_KINDS, ROTATION_KINDS
+
+    program = load_scene(random_scene(tmp_path, 3, 0.7, depth=4), check_files=False).program
+    nodes = program.nodes
+    assert program.node_count > 20 and program.depth >= 4
+    assert not nodes.flags.writeable and not program.instances.flags.writeable
+    order = np.lexsort((nodes["kind"], nodes["level"]))
+    np.testing.assert_array_equal(order, np.arange(program.node_count))   # level, then kind
+    has_parent = nodes["parent"] >= 0
+    assert (nodes["parent"][has_parent] < np.flatnonzero(has_parent)).all()
+    np.testing.assert_array_equal(nodes["level"][has_parent],
+                                  nodes["level"][nodes["parent"][has_parent]] + 1)
+    for table, kinds in ((program.rotations, ROTATION_KINDS), (program.curves, CURVE_KINDS)):
+        kind = nodes["kind"][table["node"]]
+        rank = np.array([kinds.index(k) for k in kind.tolist()])
+        assert (np.diff(rank) >= 0).all() and (np.diff(table["node"])[np.diff(rank) == 0]
+                                               > 0).all()
+    # every rotation and curve row is referenced by exactly its node
+    rows = np.concatenate([nodes["rotation"], nodes["spin"]])
+    assert sorted(rows[rows >= 0].tolist()) == list(range(len(program.rotations)))
+    np.testing.assert_array_equal(nodes["curve"][program.curves["node"]],
+                                  np.arange(len(program.curves)))
+    counts = program.curves["seg_count"]
+    np.testing.assert_array_equal(program.curves["seg_offset"], np.cumsum(counts) - counts)
+    assert program.segments.shape == (counts.sum(), 12)

@@ -119,7 +119,7 @@ class InstanceSpec:
     material: int
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, repr=False)
 class SceneProgram:
     """The tables of one scene (module docs); every array is read-only."""
 
@@ -131,6 +131,11 @@ class SceneProgram:
     materials: np.ndarray
     texture_files: tuple[Path | None, ...]
     """Distinct texture files in material order, after None (the white texture) at 0."""
+
+    def __repr__(self) -> str:
+        return (f"SceneProgram(nodes={len(self.nodes)}, rotations={len(self.rotations)}, "
+                f"curves={len(self.curves)}, instances={len(self.instances)}, "
+                f"materials={len(self.materials)})")
 
     @property
     def node_count(self) -> int:
