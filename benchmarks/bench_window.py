@@ -1,18 +1,34 @@
-"""Windowed frame rate on the phase-4 reference scenes, under a private Xvfb.
+"""Windowed frame rate on the phase-4 reference scenes and empty windows, under a private Xvfb.
 
-    .venv/bin/python benchmarks/bench_window.py [--frames N] [--present MODE] [--msaa N]
+    .venv/bin/python benchmarks/bench_window.py [--frames N] [--present MODE ...]
+        [--images N ...] [--driver default|private|system|both] [--rounds R] [SCENE ...]
 
-Runs ``vkengine SCENE --frames N --present immediate --msaa 1`` for each scene (a fresh
-process each, at the scene's window size, no validation layer) and prints frames/s, mean
-and p99 frame time and Python CPU ms per frame from the engine's summary line.
-Target: test_4_6 at 250 frames/s or more.
+Runs ``vkengine SCENE --frames N --present MODE --msaa 1`` for each scene (a fresh process
+each, at the scene's window size, no validation layer) and prints frames/s, mean and p99
+frame time and Python CPU ms per frame from the engine's summary line. A scene named
+``empty:WxH`` is an empty window of that size: its frame time is the present's own cost.
+
+``--driver both`` compares the private Mesa that ``make`` fetched (``private``) with the
+system's (``system``, via ``VKENGINE_SYSTEM_MESA=1``); ``--images`` sets the swapchain's
+image count (``VKENGINE_SWAPCHAIN_IMAGES``). Every combination runs once per round, the
+rounds one after another, so that a slow phase of this shared machine hits all of them
+alike; the figures are medians over the rounds, every run is listed.
+
+    bench_window.py test_4_6 empty:512x512 empty:1900x900 --driver both --rounds 5
+    bench_window.py empty:512x512 empty:1900x900 --present fifo mailbox immediate \\
+        --images 3 4 --shading phong --rounds 5
+
+Target: test_4_6 at 250 frames/s or more. The C++/GL column is the course's C++ engine on
+this machine kind (issue 15: Mesa 22.3's llvmpipe, Xvfb), where it was measured.
 """
 
 from __future__ import annotations
 
 import argparse
+import itertools
 import os
 import re
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -27,58 +43,157 @@ SCENES = ("test_4_1", "test_4_2", "test_4_3", "test_4_4", "test_4_6")
 TARGET = ("test_4_6", 250.0)
 SUMMARY = re.compile(r"(\d+) frames, ([\d.]+) frames/s, mean ([\d.]+) ms, p99 ([\d.]+) ms, "
                      r"Python CPU ([\d.]+) ms/frame \((.*), (\d+x\d+)\)")
+# The C++/GLUT course engine's frames/s (issue 15), by (scene, shading).
+CPP = {("test_4_1", "phong"): 1016.0, ("test_4_6", "phong"): 243.0,
+       ("test_4_6", "gouraud"): 231.0, ("empty:512x512", ""): 2757.0,
+       ("empty:1900x900", ""): 601.0}
+# What each --driver name adds to the engine's environment.
+DRIVERS = {"default": {}, "private": {}, "system": {"VKENGINE_SYSTEM_MESA": "1"}}
+LOADER_VARS = ("VK_DRIVER_FILES", "VK_ICD_FILENAMES", "VK_ADD_DRIVER_FILES")
+
+
+def empty_scene(width: int, height: int) -> str:
+    """The XML of a scene with nothing in it, in a ``width`` x ``height`` window."""
+    return (f'<world><window width="{width}" height="{height}"/><camera><position x="0" y="0" '
+            'z="5"/><lookAt x="0" y="0" z="0"/></camera><lights><light type="point" posx="0" '
+            'posy="1" posz="0"/></lights><group></group></world>')
+
+
+def driver_env(base: dict[str, str], name: str) -> dict[str, str]:
+    """``base`` for a run on driver ``name``: the engine then picks that driver itself.
+
+    ``default`` keeps ``base`` as it is (the user's choice, if any). Otherwise the loader
+    variables are dropped (a user's, or the engine's own from choosing the private Mesa
+    in this process), so that the child decides afresh.
+    """
+    if name == "default":
+        return dict(base)
+    env = {k: v for k, v in base.items() if k not in (*LOADER_VARS, "VKENGINE_SYSTEM_MESA")}
+    env.update(DRIVERS[name])
+    return env
+
+
+def driver_line(env: dict[str, str]) -> str:
+    """What ``vkengine --list-devices`` says about the driver under ``env``."""
+    out = subprocess.run([sys.executable, "-m", "vkengine", "--list-devices"], env=env,
+                         capture_output=True, text=True, timeout=60)
+    first = out.stdout.splitlines()[:1]
+    return first[0].split(": ", 2)[-1] if first else f"unknown ({out.stderr.strip()})"
+
+
+def check_private() -> None:
+    """Exit with one line unless ``make`` fetched a private Mesa for this interpreter."""
+    from vkengine.gpu import driver
+
+    if not (driver.MESA_DIR / driver.MANIFEST).is_file():
+        raise SystemExit(f"bench_window: no private Mesa in {driver.MESA_DIR} to compare "
+                         "(run 'make test' on Debian 12 first)")
+
+
+def scene_file(name: str, tmp: Path) -> Path:
+    """The XML to run for ``name``: a prepared phase-4 reference scene or an empty window."""
+    if name.startswith("empty:"):
+        m = re.fullmatch(r"empty:(\d+)x(\d+)", name)
+        if m is None:
+            raise SystemExit(f"bench_window: {name!r}: write an empty window as empty:WxH")
+        path = tmp / f"empty_{m[1]}x{m[2]}.xml"
+        path.write_text(empty_scene(int(m[1]), int(m[2])))
+        return path
+    from conftest import REFERENCE
+    from test_conformance import prepare_scene
+
+    return prepare_scene(REFERENCE / "phase4" / f"{name}.xml", tmp / name)
+
+
+def run_once(xml: Path, args: argparse.Namespace, shading: str, present: str,
+             env: dict[str, str]) -> re.Match:
+    cmd = [sys.executable, "-m", "vkengine", str(xml), "--frames", str(args.frames),
+           "--present", present, "--msaa", args.msaa]
+    if shading:
+        cmd += ["--shading", shading]
+    done = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=600)
+    m = SUMMARY.search(done.stdout)
+    if done.returncode != 0 or m is None:
+        raise SystemExit(f"bench_window: {xml.name} failed (exit {done.returncode})\n"
+                         f"{done.stdout}{done.stderr}")
+    return m
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--frames", type=int, default=1000)
-    ap.add_argument("--present", default="immediate", choices=("immediate", "mailbox", "fifo"))
+    ap.add_argument("--present", nargs="+", default=["immediate"],
+                    choices=("immediate", "mailbox", "fifo"))
+    ap.add_argument("--images", nargs="+", type=int, default=[0],
+                    help="swapchain image counts to try (0: the engine's default)")
     ap.add_argument("--msaa", default="1")
     ap.add_argument("--shading", nargs="+", default=["phong", "gouraud"],
                     help="phong is the engine's default; gouraud is per-vertex lighting, "
                     "what the fixed-function OpenGL engines compared with do")
+    ap.add_argument("--driver", default="default", choices=(*DRIVERS, "both"))
+    ap.add_argument("--rounds", type=int, default=1)
     ap.add_argument("scenes", nargs="*", default=list(SCENES))
     args = ap.parse_args()
+    drivers = ["private", "system"] if args.driver == "both" else [args.driver]
+    if "private" in drivers:
+        check_private()
 
-    from conftest import REFERENCE
-    from test_conformance import prepare_scene
-
-    xvfb, display = start_xvfb()
-    env = {k: v for k, v in os.environ.items() if k not in ("WAYLAND_DISPLAY",
-                                                            "VKENGINE_VALIDATION")}
-    env["DISPLAY"] = display
-    rows = []
+    xvfb, display = start_xvfb("2048x1536x24")
+    base = {k: v for k, v in os.environ.items() if k not in ("WAYLAND_DISPLAY",
+                                                             "VKENGINE_VALIDATION")}
+    base["DISPLAY"] = display
+    runs: dict[tuple, list[re.Match]] = {}
     try:
         with tempfile.TemporaryDirectory(prefix="bench_window_") as tmp:
+            files = {name: scene_file(name, Path(tmp)) for name in args.scenes}
+            combos = []
             for name in args.scenes:
-                xml = prepare_scene(REFERENCE / "phase4" / f"{name}.xml", Path(tmp) / name)
-                for shading in args.shading:
-                    cmd = [sys.executable, "-m", "vkengine", str(xml), "--frames",
-                           str(args.frames), "--present", args.present, "--msaa", args.msaa,
-                           "--shading", shading]
-                    done = subprocess.run(cmd, capture_output=True, text=True, env=env,
-                                          timeout=600)
-                    m = SUMMARY.search(done.stdout)
-                    if done.returncode != 0 or m is None:
-                        print(f"{name}: failed (exit {done.returncode})\n{done.stdout}"
-                              f"{done.stderr}", file=sys.stderr)
-                        return 1
-                    rows.append((f"{name} {shading}", float(m[2]), float(m[3]), float(m[4]),
-                                 float(m[5]), m[7], m[6]))
+                # An empty window has no lighting to choose.
+                shadings = [""] if name.startswith("empty:") else args.shading
+                combos += itertools.product([name], shadings, args.present, args.images,
+                                            drivers)
+            lines = {d: driver_line(driver_env(base, d)) for d in drivers}
+            for _ in range(max(args.rounds, 1)):
+                for combo in combos:
+                    name, shading, present, images, drv = combo
+                    env = driver_env(base, drv)
+                    if images:
+                        env["VKENGINE_SWAPCHAIN_IMAGES"] = str(images)
+                    runs.setdefault(combo, []).append(
+                        run_once(files[name], args, shading, present, env))
     finally:
         stop_xvfb(xvfb)
 
-    print(f"vkengine windowed: --frames {args.frames} --present {args.present} "
-          f"--msaa {args.msaa}, Xvfb {display}, device {rows[0][6]}")
-    print(f"{'scene':<18} {'size':>8} {'frames/s':>9} {'mean ms':>8} {'p99 ms':>8} "
-          f"{'py CPU ms':>10}")
-    for name, fps, mean, p99, cpu, size, _ in rows:
-        print(f"{name:<18} {size:>8} {fps:9.1f} {mean:8.2f} {p99:8.2f} {cpu:10.3f}")
-    for name, fps, *_ in rows:
-        if name.split()[0] == TARGET[0]:
+    print(f"vkengine windowed: --frames {args.frames} --msaa {args.msaa}, Xvfb {display}, "
+          f"{max(args.rounds, 1)} interleaved round(s), medians")
+    for d in drivers:
+        print(f"  driver {d}: {lines[d]}")
+    print(f"{'scene':<22} {'present':>9} {'img':>3} {'driver':>7} {'size':>9} {'frames/s':>9} "
+          f"{'ms/frame':>8} {'p99 ms':>7} {'py ms':>6} {'C++/GL':>7}  runs (frames/s)")
+    medians: dict[tuple, float] = {}
+    for combo, ms in runs.items():
+        name, shading, present, images, drv = combo
+        fps = statistics.median(float(m[2]) for m in ms)
+        medians[combo] = fps
+        p99 = statistics.median(float(m[4]) for m in ms)
+        cpu = statistics.median(float(m[5]) for m in ms)
+        cpp = CPP.get((name, shading))
+        label = f"{name} {shading}".strip()
+        print(f"{label:<22} {present:>9} {images or 'def':>3} {drv:>7} {ms[0][7]:>9} "
+              f"{fps:9.1f} {1000 / fps:8.3f} {p99:7.2f} {cpu:6.3f} "
+              f"{f'{cpp:.0f}' if cpp else '':>7}  {' '.join(f'{float(m[2]):.0f}' for m in ms)}")
+    if len(drivers) == 2:
+        for combo, fps in medians.items():
+            if combo[4] == "private":
+                other = medians[(*combo[:4], "system")]
+                label = f"{combo[0]} {combo[1]}".strip()
+                print(f"private / system: {label} {combo[2]}: {fps / other:.2f}x")
+    for combo, fps in medians.items():
+        # The engine's default lighting, on the driver it picks by itself.
+        if combo[:2] == (TARGET[0], "phong") and combo[4] in ("default", "private"):
             ok = fps >= TARGET[1]
-            print(f"target {name} >= {TARGET[1]:.0f} frames/s: "
-                  f"{'met' if ok else 'MISSED'} ({fps:.1f})")
+            print(f"target {TARGET[0]} phong --present {combo[2]} >= {TARGET[1]:.0f} "
+                  f"frames/s: {'met' if ok else 'MISSED'} ({fps:.1f})")
     return 0
 
 

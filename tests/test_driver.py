@@ -94,6 +94,14 @@ def test_the_engines_own_choice_inherited_by_a_subprocess_is_redone(tmp_path: Pa
     assert load.calls[0][0] == "libdrm.so.2"
 
 
+def test_opt_out_in_a_subprocess_drops_the_inherited_private_icd(tmp_path: Path) -> None:
+    """A benchmark's system-driver child inherits VK_DRIVER_FILES from its private parent."""
+    folder, icd = _folder(tmp_path)
+    env = {"VK_DRIVER_FILES": icd, "VK_ICD_FILENAMES": icd, "VKENGINE_SYSTEM_MESA": "1"}
+    assert driver.choose(env, folder, FakeLoad()).icd is None
+    assert env == {"VKENGINE_SYSTEM_MESA": "1"}
+
+
 def test_opt_out_uses_the_system_driver(tmp_path: Path) -> None:
     folder, _ = _folder(tmp_path)
     env = {"VKENGINE_SYSTEM_MESA": "1"}

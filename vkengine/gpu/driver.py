@@ -82,6 +82,8 @@ def choose(env: MutableMapping[str, str], mesa_dir: Path,
     chosen = [v for v in LOADER_VARS if env.get(v)]
     if chosen and (manifest is None or any(env[v] != icd for v in chosen)):
         return DriverChoice(None, None, f"{chosen[0]} is set")
+    for var in chosen:  # this engine's own, inherited: decided afresh below
+        del env[var]
     if _truthy(env.get(OPT_OUT)):
         return DriverChoice(None, None, f"{OPT_OUT}={env[OPT_OUT]} is set")
     if manifest is None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
 
 from ..errors import EngineError
@@ -14,6 +15,8 @@ PRESENT_MODES = {
     "mailbox": vk.VK_PRESENT_MODE_MAILBOX_KHR,
     "immediate": vk.VK_PRESENT_MODE_IMMEDIATE_KHR,
 }
+# Swapchain images to ask for instead of minImageCount + 1 (clamped to the surface's range).
+IMAGES_VAR = "VKENGINE_SWAPCHAIN_IMAGES"
 # Unorm, like the offscreen target, so window and PNG show the same pixel values.
 PREFERRED_FORMATS = (vk.VK_FORMAT_B8G8R8A8_UNORM, vk.VK_FORMAT_R8G8B8A8_UNORM)
 
@@ -94,6 +97,9 @@ def create_swapchain(ctx: Context, fns: SwapchainFns, surface: object, fmt: int,
     present = PRESENT_MODES[mode] if PRESENT_MODES[mode] in modes else \
         vk.VK_PRESENT_MODE_FIFO_KHR
     count = caps.minImageCount + 1
+    wanted = os.environ.get(IMAGES_VAR, "")
+    if wanted.isdigit():  # a measuring knob (benchmarks/bench_window.py --images)
+        count = max(int(wanted), caps.minImageCount)
     if caps.maxImageCount:
         count = min(count, caps.maxImageCount)
     usage = vk.VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT
