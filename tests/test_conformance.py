@@ -14,10 +14,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import ARTIFACTS, REFERENCE
-from imagecompare import compare, crop_client, side_by_side
 from PIL import Image
 
 from generator.cli import main as generator_main
+from vkengine.compare import compare, crop_client, side_by_side
 
 # scene -> (max MAE, min IoU); lit untextured 3 / 0.98, textured 6 / 0.98, wireframe 0.9.
 LIT, TEXTURED, WIRE = (3.0, 0.98), (6.0, 0.98), (None, 0.9)

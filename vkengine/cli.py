@@ -175,45 +175,46 @@ def _list_devices() -> int:
 
 
 def _offscreen(scene: object, args: argparse.Namespace, opts: object, t0: float) -> int:
-    from .api import write_png
-    from .gpu.context import create_context
-    from .rendering.offscreen import OffscreenRenderer
-    from .rendering.resources import ModelPrefetch
+    from .api import Renderer, check_output, write_image
 
-    width, height = args.size or (scene.width, scene.height)
-    prefetch = ModelPrefetch(scene.model_files)
-    ctx, _ = create_context(device=args.device)
-    try:
-        with OffscreenRenderer(ctx, scene, width, height, opts, prefetch) as off:
-            if args.frames and args.frames > 1:
-                write_sequence(off, args.output, args.frames, args.fps, args.time)
-            else:
-                pixels = off.draw(args.time, read=True)
-                out = write_png(args.output, pixels)
-                print(f"vkengine: wrote {out} ({width}x{height}, t={args.time:g} s, "
-                      f"{(_time.perf_counter() - t0) * 1000:.0f} ms, {ctx.device_name})")
-            if args.stats:
-                for line in off.renderer.stats().lines():
-                    print(f"  {line}")
-    finally:
-        ctx.destroy()
+    kind = check_output(args.output)   # an unwritable format fails before any rendering
+    with Renderer(args.device) as r, r.target(scene, args.size, opts) as off:
+        frames = args.frames or 1
+        if frames > 1 or kind != "image":
+            paths = write_sequence(off, args.output, frames, args.fps, args.time)
+            what = (f"{frames} frames at {args.fps:g} frames/s from t={args.time:g} s"
+                    if frames > 1 else f"1 frame, t={args.time:g} s")
+            shown = f"{paths[0]} .. {paths[-1]}" if len(paths) > 1 else f"{paths[0]}"
+            print(f"vkengine: wrote {shown} ({off.width}x{off.height}, {what}, "
+                  f"{_time.perf_counter() - t0:.1f} s, {r.device_name})")
+        else:
+            out = write_image(args.output, off.draw(args.time, read=True))
+            print(f"vkengine: wrote {out} ({off.width}x{off.height}, t={args.time:g} s, "
+                  f"{(_time.perf_counter() - t0) * 1000:.0f} ms, {r.device_name})")
+        if args.stats:
+            for line in off.renderer.stats().lines():
+                print(f"  {line}")
     return 0
 
 
 def write_sequence(off: object, output: str | Path, frames: int, fps: float,
                    start: float = 0.0) -> list[Path]:
-    """Render ``frames`` frames at ``fps`` scene frames/s from time ``start`` into
-    OUT_0000.png, OUT_0001.png ... next to ``output``, with a progress bar."""
-    from .api import write_png
+    """Render ``frames`` frames at ``fps`` scene frames/s from time ``start``.
+
+    By ``output``'s extension: ``.gif`` an animated GIF, ``.mp4`` a video through ffmpeg
+    (one file each), else still images OUT_0000.EXT, OUT_0001.EXT ... next to ``output``.
+    Returns the paths written.
+    """
+    from .api import check_output, progress, write_gif, write_image, write_video
 
     base = Path(output)
+    kind = check_output(base)
+    pixels = (off.draw(start + k / fps, read=True) for k in range(frames))
+    if kind == "gif":
+        return [write_gif(base, progress(pixels, frames, base.name), fps)[0]]
+    if kind == "video":
+        return [write_video(base, progress(pixels, frames, base.name), fps)[0]]
     paths = []
-    for k in range(frames):
-        out = base.with_name(f"{base.stem}_{k:04d}{base.suffix or '.png'}")
-        write_png(out, off.draw(start + k / fps, read=True))
-        paths.append(out)
-        done = (k + 1) * 30 // frames
-        print(f"\r[{'#' * done}{'.' * (30 - done)}] {k + 1}/{frames} {out}", end="",
-              flush=True)
-    print()
+    for k, rgba in enumerate(progress(pixels, frames, base.name)):
+        paths.append(write_image(base.with_name(f"{base.stem}_{k:04d}{base.suffix}"), rgba))
     return paths

@@ -77,14 +77,17 @@ class OffscreenRenderer:
     """Renders a scene at ``width`` x ``height`` and reads frames back as (H, W, 4) uint8."""
 
     def __init__(self, ctx: Context, scene: Scene, width: int, height: int,
-                 options: RenderOptions | None = None, prefetch: object = None) -> None:
+                 options: RenderOptions | None = None, prefetch: object = None,
+                 meshes: object = None, textures: object = None) -> None:
+        """``meshes``/``textures``: caches shared with other renders (not destroyed here)."""
         self.ctx = ctx
         self.width, self.height = width, height
         self._owned: list = []
         try:
             self.renderer = SceneRenderer(ctx, scene, COLOR_FORMAT,
                                           vk.VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, options,
-                                          prefetch=prefetch)
+                                          prefetch=prefetch, meshes=meshes,
+                                          textures=textures)
             self._owned.append(self.renderer)
             self._build()
         except BaseException:

@@ -134,7 +134,8 @@ class SceneRenderer:
 
     def __init__(self, ctx: Context, scene: Scene, color_format: int, final_layout: int,
                  options: RenderOptions | None = None, slots: int = 2,
-                 prefetch: ModelPrefetch | None = None) -> None:
+                 prefetch: ModelPrefetch | None = None, meshes: MeshCache | None = None,
+                 textures: TextureCache | None = None) -> None:
         self.ctx = ctx
         self.scene = scene
         self.options = options or RenderOptions()
@@ -145,9 +146,13 @@ class SceneRenderer:
         self._destroyers: list = []
         self._pipelines: dict[tuple[str, str, bool], object] = {}
         self.count = ResourceCount()   # what this renderer holds, for --stats
-        self.meshes = MeshCache(ctx, prefetch)
-        self.textures = TextureCache(ctx)
-        self._destroyers += [self.meshes.destroy, self.textures.destroy]
+        # Caches passed in are shared with other renders (vkengine.Renderer) and outlive
+        # this one: they are not destroyed here.
+        self.meshes = meshes if meshes is not None else MeshCache(ctx, prefetch)
+        self.textures = textures if textures is not None else TextureCache(ctx)
+        self._destroyers += [c.destroy for c, shared in ((self.meshes, meshes),
+                                                         (self.textures, textures))
+                             if shared is None]
         try:
             self._build(final_layout, slots)
         except BaseException:
