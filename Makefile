@@ -41,7 +41,7 @@ $(STAMP): pyproject.toml
 # suite into $(MESA), without changing the system's packages or sources; nothing is fetched
 # where the system Mesa is new enough (Debian 13) or VKENGINE_SYSTEM_MESA=1 is set. Any
 # failure leaves the system driver in use. Milliseconds once done.
-mesa: $(STAMP)
+mesa: debs $(STAMP)
 	@$(PY) tools/fetch_mesa.py $(MESA)
 
 shaders: deps
