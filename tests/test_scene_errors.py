@@ -85,9 +85,13 @@ CASES = [
     ("inf", world(tr('<scale x="inf"/>')), 'x="inf"', "not a finite number"),
     ("overflow", world(tr('<scale y="1e999"/>')), 'y="1e999"', "not a finite number"),
     ("rotate-no-angle", world(tr('<rotate x="1"/>')), "<rotate", '"angle" or "time"'),
-    ("rotate-zero-axis", world(tr('<rotate angle="30"/>')), "<rotate", "axis"),
-    ("rotate-zero-time", world(tr('<rotate time="0" y="1"/>')), "<rotate", "must be positive"),
-    ("rotate-neg-time", world(tr('<rotate time="-3" y="1"/>')), "<rotate", "must be positive"),
+    ("rotate-zero-time", world(tr('<rotate time="0" y="1"/>')), "<rotate", "must not be zero"),
+    ("rotate-tiny-time", world(tr('<rotate time="1e-9" y="1"/>')), "<rotate", "too short"),
+    ("curve-neg-time", world(tr(f'<translate time="-2">\n{PTS4}\n</translate>')), "<translate",
+     "must be positive"),
+    ("too-large", world(tr('<translate x="1e300"/>')), 'x="1e300"', "too large"),
+    ("scales-overflow", world(tr('<scale x="1e10"/>\n<scale y="1e10"/>')), 'y="1e10"',
+     "exceeds the engine's range"),
     (
         "three-points",
         world(tr(f'<translate time="10" align="true">\n{PTS3}\n</translate>')),
@@ -388,4 +392,5 @@ def test_messages_use_the_path_as_given(tmp_path: Path, monkeypatch: pytest.Monk
     monkeypatch.chdir(tmp_path)
     with pytest.raises(SceneError) as info:
         load_scene("rel.xml")
-    assert re.match(r"^rel\.xml:4: XML syntax error: mismatched tag$", str(info.value))
+    assert re.match(r"^rel\.xml:4: XML syntax error: mismatched tag: </group> does not close "
+                    r"<oops>, opened at line 3, column 1$", str(info.value))

@@ -27,6 +27,7 @@ from ..gpu.memory import Buffer, create_buffer
 from ..gpu.pipeline import LINE_FORMAT, PipelineDesc, create_pipeline, create_render_pass
 from ..gpu.vk import ffi, lib, vk
 from ..scene import Scene
+from ..scene.loader import read_named
 from . import layouts as L
 from .batching import draw_order, plan_batches
 from .camera import perspective
@@ -195,9 +196,10 @@ class SceneRenderer:
         self.pipeline("lit" if scene.has_lights else "flat", self.polygon)
 
         # Meshes and textures, memoised by path; the white texture serves untextured draws.
-        gpu_meshes = [self.meshes.get(p) for p in scene.model_files]
+        gpu_meshes = [read_named(scene, self.meshes.get, p) for p in scene.model_files]
         self.count.meshes(gpu_meshes)
-        gpu_textures = [self.textures.get(p) for p in scene.program.texture_files]
+        gpu_textures = [read_named(scene, self.textures.get, p)
+                        for p in scene.program.texture_files]
         self.count.textures(gpu_textures)
 
         self.pool = ds.create_pool(ctx, slots + len(gpu_textures),

@@ -1,23 +1,37 @@
 """A small, safe XML reader built directly on expat.
 
-Why not ``xml.etree``: the loader needs the line of every element for its messages, and it must
-refuse DTDs and entities (entity-expansion bombs, external entities) outright. expat reports
-the current line in each start handler, and a DOCTYPE / entity declaration handler that raises
-stops the parse before anything is expanded. Building the tree with handlers is also iterative,
-so nesting depth is limited only by memory.
+Why not ``xml.etree``: the loader needs the line and column of every element for its
+messages, and it must refuse DTDs and entities (entity-expansion bombs, external entities)
+outright. expat reports the current position in each start handler, and a DOCTYPE / entity
+declaration handler that raises stops the parse before anything is expanded. Building the
+tree with handlers is also iterative, so nesting depth is limited only by memory.
+
+expat is given the file's bytes, so it decodes them by the XML declaration's ``encoding``
+(UTF-8 when there is none; UTF-16 by its byte-order mark; ISO-8859-1, US-ASCII and the
+single-byte codecs Python knows, such as windows-1252).
 """
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 from xml.parsers import expat
 
 from vkengine.errors import SceneError
 
+_QUOTE_MAX = 60
+
+
+def quote(text: str, limit: int = _QUOTE_MAX) -> str:
+    """``text`` for a message, cut to about ``limit`` characters (a 50 MB value stays short)."""
+    if len(text) <= limit:
+        return text
+    return f"{text[:limit]}... ({len(text):,} characters)"
+
 
 @dataclass(slots=True, eq=False)
 class XmlElement:
-    """One element: its tag, attributes, line and child elements (text is not kept)."""
+    """One element: its tag, attributes, position and child elements (text is not kept)."""
 
     tag: str
     """The tag as written (used in messages)."""
@@ -26,22 +40,66 @@ class XmlElement:
     attrs: dict[str, tuple[str, str]]
     """Lower-case attribute name -> (name as written, value)."""
     line: int
+    col: int
+    """1-based column of the ``<``."""
+    offset: int
+    """Byte offset of the ``<`` in the file (to find an attribute's position on demand)."""
     children: list[XmlElement] = field(default_factory=list)
     text_line: int = 0
     """Line of the first non-blank character data inside the element, 0 if none."""
+    text_col: int = 0
+
+
+class XmlDocument:
+    """The parsed file: its root element and the bytes (for attribute positions)."""
+
+    def __init__(self, root: XmlElement, data: bytes, encoding: str) -> None:
+        self.root = root
+        self.data = data
+        self.encoding = encoding
+
+    def attr_position(self, el: XmlElement, written: str) -> tuple[int, int]:
+        """(line, column) of attribute ``written`` (its name as written) of ``el``.
+
+        Found by scanning the start tag's bytes, only when a message needs it; falls back to
+        the element's own position (e.g. in UTF-16 files)."""
+        try:
+            name = written.encode(self.encoding)
+        except (LookupError, UnicodeError):
+            return el.line, el.col
+        end = self.data.find(b">", el.offset)
+        end = len(self.data) if end < 0 else end
+        found = re.compile(rb"\s(" + re.escape(name) + rb")\s*=").search(
+            self.data, el.offset, end
+        )
+        if found is None:
+            return el.line, el.col
+        pos = found.start(1)
+        head = self.data[el.offset : pos]
+        newlines = head.count(b"\n")
+        if not newlines:
+            return el.line, el.col + (pos - el.offset)
+        return el.line + newlines, pos - self.data.rfind(b"\n", 0, pos)
 
 
 class _Refused(Exception):
-    """Raised inside an expat handler; carries the message, the line is read afterwards."""
+    """Raised inside an expat handler; carries the message, the position is read afterwards."""
 
 
-def parse_xml(text: str, source: str) -> XmlElement:
-    """Parse ``text`` and return its root element.
+_DECLARED = re.compile(rb"""^(?:\xef\xbb\xbf)?<\?xml[^>]*?encoding\s*=\s*["']([A-Za-z0-9._-]+)""")
 
-    ``source`` is the name used in messages. Raises SceneError ``source:LINE: ...`` for syntax
-    errors, DOCTYPE declarations (hence any entity declaration or external DTD) and duplicate
-    attributes that differ only by case.
+
+def parse_xml(data: bytes, source: str) -> XmlDocument:
+    """Parse the file's bytes ``data`` and return the document.
+
+    ``source`` is the name used in messages. Raises SceneError ``source:LINE: ...`` for
+    syntax errors (mismatched tags name the element left open and where it was opened),
+    text that is not in the declared encoding, DOCTYPE declarations (hence any entity
+    declaration or external DTD) and duplicate attributes that differ only by case.
+    The error's ``column`` attribute is the 1-based column, 0 when unknown.
     """
+    declared = _DECLARED.match(data)
+    encoding = declared.group(1).decode("ascii").lower() if declared else "utf-8"
     parser = expat.ParserCreate()
     # Never read an external DTD or parameter entity, even if a DOCTYPE slipped through.
     parser.SetParamEntityParsing(expat.XML_PARAM_ENTITY_PARSING_NEVER)
@@ -56,10 +114,14 @@ def parse_xml(text: str, source: str) -> XmlElement:
             low = key.lower()
             if low in attrs:
                 raise _Refused(
-                    f'<{tag}> has attribute "{low}" twice (names are case-insensitive)'
+                    f'<{quote(tag)}> has attribute "{quote(low)}" twice '
+                    "(names are case-insensitive)"
                 )
             attrs[low] = (key, value)
-        element = XmlElement(tag, tag.lower(), attrs, parser.CurrentLineNumber)
+        element = XmlElement(
+            tag, tag.lower(), attrs, parser.CurrentLineNumber,
+            parser.CurrentColumnNumber + 1, parser.CurrentByteIndex,
+        )  # fmt: skip
         if stack:
             stack[-1].children.append(element)
         else:
@@ -73,7 +135,12 @@ def parse_xml(text: str, source: str) -> XmlElement:
         stripped = data.lstrip()
         if stack and not stack[-1].text_line and stripped:
             lead = data[: len(data) - len(stripped)]
-            stack[-1].text_line = parser.CurrentLineNumber + lead.count("\n")
+            top = stack[-1]
+            top.text_line = parser.CurrentLineNumber + lead.count("\n")
+            top.text_col = (
+                len(lead) - lead.rfind("\n") if "\n" in lead
+                else parser.CurrentColumnNumber + len(lead) + 1
+            )  # fmt: skip
 
     def doctype(*_args: object) -> None:
         raise _Refused("DOCTYPE declarations are not allowed (DTDs and entities are refused)")
@@ -92,13 +159,78 @@ def parse_xml(text: str, source: str) -> XmlElement:
     parser.UnparsedEntityDeclHandler = entity
     parser.ExternalEntityRefHandler = external
     try:
-        # A str is parsed as UTF-8 whatever the XML declaration says; the caller decoded it.
-        parser.Parse(text, True)
+        parser.Parse(data, True)
     except expat.ExpatError as err:
-        message = expat.ErrorString(err.code) if err.code is not None else str(err)
-        raise SceneError(f"{source}:{err.lineno}: XML syntax error: {message}") from None
+        raise _syntax_error(err, data, source, stack, encoding, declared is not None) from None
     except _Refused as err:
-        raise SceneError(f"{source}:{parser.CurrentLineNumber}: {err}") from None
+        raise _located(
+            f"{source}:{parser.CurrentLineNumber}: {err}", parser.CurrentColumnNumber + 1
+        ) from None
+    except (LookupError, ValueError) as err:  # an encoding Python has no codec for
+        raise _located(f"{source}:1: cannot read the declared encoding: {err}", 1) from None
     if not root:  # pragma: no cover - expat reports "no element found" first
-        raise SceneError(f"{source}:1: XML syntax error: no element found")
-    return root[0]
+        raise _located(f"{source}:1: XML syntax error: no element found", 1)
+    return XmlDocument(root[0], data, encoding)
+
+
+def _located(message: str, column: int) -> SceneError:
+    err = SceneError(message)
+    err.column = column  # type: ignore[attr-defined]
+    return err
+
+
+def _syntax_error(
+    err: expat.ExpatError, data: bytes, source: str, stack: list[XmlElement],
+    encoding: str, declared: bool,
+) -> SceneError:  # fmt: skip
+    """The one-line message for an expat error, with the detail a student needs."""
+    message = expat.ErrorString(err.code) if err.code is not None else str(err)
+    column = (err.offset or 0) + 1
+    where = f"{source}:{err.lineno}"
+    if err.code == expat.errors.codes[expat.errors.XML_ERROR_TAG_MISMATCH] and stack:
+        opened = stack[-1]
+        closing = _closing_name(data, err)
+        found = f"</{quote(closing)}> " if closing else "the end tag "
+        message = (
+            f"mismatched tag: {found}does not close <{quote(opened.tag)}>, "
+            f"opened at line {opened.line}, column {opened.col}"
+        )
+    elif err.code == expat.errors.codes[expat.errors.XML_ERROR_NO_ELEMENTS] and stack:
+        opened = stack[-1]
+        message = (
+            f"{message}: the file ends inside <{quote(opened.tag)}>, opened at line "
+            f"{opened.line}, column {opened.col}"
+        )
+    elif err.code == expat.errors.codes[expat.errors.XML_ERROR_INVALID_TOKEN] and (
+        encoding.replace("-", "").replace("_", "") in ("utf8", "")
+    ):
+        bad = _first_non_utf8(data)
+        if bad is not None:
+            line = data[:bad].count(b"\n") + 1
+            hint = (
+                "" if declared else
+                '; if it is Latin-1, declare it: <?xml version="1.0" encoding="ISO-8859-1"?>'
+            )  # fmt: skip
+            return _located(
+                f"{source}:{line}: not UTF-8 text (byte 0x{data[bad]:02x}){hint}",
+                bad - data.rfind(b"\n", 0, bad),
+            )
+    return _located(f"{where}: XML syntax error: {message}", column)
+
+
+def _closing_name(data: bytes, err: expat.ExpatError) -> str:
+    """The name in the end tag expat stopped at (``err`` points into ``</name``)."""
+    lines = data.split(b"\n", err.lineno)
+    if len(lines) < err.lineno:
+        return ""
+    text = lines[err.lineno - 1][max((err.offset or 0) - 2, 0):]
+    found = re.match(rb"</?([^\s>/]+)", text)
+    return found.group(1).decode("utf-8", "replace") if found else ""
+
+
+def _first_non_utf8(data: bytes) -> int | None:
+    try:
+        data.decode("utf-8")
+    except UnicodeDecodeError as err:
+        return err.start
+    return None

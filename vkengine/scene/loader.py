@@ -1,35 +1,65 @@
-"""``load_scene``: the course's XML scene format -> ``Scene``.
+"""``load_scene``: the course's XML scene format -> ``Scene``; ``check_scene``: every problem.
+
+One implementation serves both: the loader reports through a ``Diagnostics`` object that
+raises at the first error when loading for rendering and collects every error and warning
+for ``vkengine check``. Attributes are read through the table in schema.py (type, default,
+accepted spellings), which docs/scene-format.md is tested against.
 
 Conventions the loader settles (the course leaves them open):
 
-* Element and attribute names and the light ``type`` value are matched case-insensitively.
+* Element and attribute names and the light ``type`` value are matched case-insensitively;
+  ``type`` also accepts ``spotlight``, ``pointlight`` and ``directionallight``.
 * Defaults: window 512 x 512; camera position (0, 0, 5), lookAt (0, 0, 0), up (0, 1, 0),
   fov 60, near 1, far 1000 (any of them may be left out, also single attributes); a missing
   translate or rotate-axis component is 0, a missing scale component 1, a missing colour
-  component the default colour's (diffuse 200, ambient 50, specular and emissive 0),
-  shininess 0.
-* Light directions are normalised; a spot light needs ``cutoff`` in (0, 180].
+  component the default colour's (diffuse 200, ambient 50, specular and emissive 0; lights
+  diffuse and specular 255, ambient 0), shininess 0. An empty value (``y=""``) is a warning
+  and the default.
+* Light directions are normalised; a spot light needs ``cutoff`` in (0, 180]. A light's
+  ``r g b`` set its diffuse and specular colour; ``<diffuse>``, ``<specular>`` and
+  ``<ambient>`` children set one each.
+* A timed rotate with a negative time spins the other way (period |time|). A zero rotation
+  axis is a warning and no rotation.
 * Several root ``<group>``s are all drawn, in order; a world without one is an empty scene.
   Several ``<transform>``s in one group apply in the order written (with a warning).
-* Instances are the ``<model>`` elements in document order.
-* Unknown elements, unknown attributes and stray text are warnings (with their line), never
-  errors; values that cannot be meant (non-numbers, NaN/inf, zero axis, near >= far, ...)
-  are errors.
+* Instances are the ``<model>`` elements in document order. A ``<texture>`` or ``<color>``
+  written after a ``<model .../>`` as its sibling belongs to that model (with a warning).
+* Colours are on the course's 0..255 scale; a ``<color>`` (or a light) whose components are
+  all <= 1 (some > 0) is drawn as written, with a warning that 0..1 was probably meant.
+* Unknown elements, unknown attributes and stray text are warnings (with their line and a
+  suggestion for a misspelt name), never errors, and what is inside an unknown element is
+  still checked (as warnings). Values that cannot be meant (non-numbers, NaN/inf, numbers
+  beyond +-1e18, a zero time, near >= far, ...) are errors.
 """
 
 from __future__ import annotations
 
+import difflib
+import errno
 import math
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
+from typing import Any, TypeVar
 
 import numpy as np
 
-from vkengine.errors import SceneError
+from vkengine.errors import EngineError, SceneError
 from vkengine.scene import transforms as tf
-from vkengine.scene._xml import XmlElement, parse_xml
+from vkengine.scene._xml import XmlDocument, XmlElement, parse_xml, quote
 from vkengine.scene.curves import CatmullRom
+from vkengine.scene.diagnostics import Diagnostics
 from vkengine.scene.scene import InstanceSpec, NodeSpec, Scene
+from vkengine.scene.schema import (
+    BOOL,
+    BOOLEANS,
+    CHOICE,
+    ELEMENTS,
+    INTEGER,
+    LIGHT_TYPES,
+    MAGNITUDE_LIMIT,
+    NUMBER,
+    Attr,
+)
 from vkengine.scene.types import Camera, Light, Material
 
 _DEFAULT_COLOR = {
@@ -38,9 +68,23 @@ _DEFAULT_COLOR = {
     "specular": (0.0, 0.0, 0.0),
     "emissive": (0.0, 0.0, 0.0),
 }
-_LIGHT_KINDS = {"spotlight": "spot", "pointlight": "point"}
-_TRUE = {"true", "1", "yes", "on"}
-_FALSE = {"false", "0", "no", "off"}
+_LIGHT_COLOR = {
+    "diffuse": (255.0, 255.0, 255.0),
+    "specular": (255.0, 255.0, 255.0),
+    "ambient": (0.0, 0.0, 0.0),
+}
+_LIGHT_NEEDS = {
+    "point": ("posx", "posy", "posz"),
+    "directional": ("dirx", "diry", "dirz"),
+    "spot": ("posx", "posy", "posz", "dirx", "diry", "dirz", "cutoff"),
+}  # the attributes each light type needs
+# Shorter periods make t / period overflow for times a window reaches in days.
+_MIN_PERIOD = 1e-3
+# Catmull-Rom weights sum to at most 1.25 in absolute value: |curve(t)| <= 1.25 max |p|.
+_CR_OVERSHOOT = 1.25
+T = TypeVar("T")
+_ATTRS = {name: {a.name: a for a in el.attrs} for name, el in ELEMENTS.items()}
+_POS, _DIR = ("posx", "posy", "posz"), ("dirx", "diry", "dirz")
 
 
 def load_scene(path: str | Path, check_files: bool = True) -> Scene:
@@ -48,8 +92,61 @@ def load_scene(path: str | Path, check_files: bool = True) -> Scene:
 
     ``check_files``: require every model and texture file named by the scene to exist
     (paths are relative to the XML file's folder; the scene stores them absolute).
-    Raises SceneError with a one-line ``file:LINE: what is wrong`` message on any problem.
+    Raises SceneError with a one-line ``file:LINE: what is wrong`` message on the first
+    error; warnings are in ``Scene.warnings``.
     """
+    diag = Diagnostics(str(path), collect=False)
+    scene = _read(path, diag, check_files)
+    assert scene is not None  # without collecting, any error raised
+    return scene
+
+
+def check_scene(path: str | Path, open_files: bool = True) -> Diagnostics:
+    """Every error and warning of a scene file (``vkengine check``).
+
+    ``open_files``: also read every model and texture file the scene names, reporting a
+    file that cannot be used at the first scene line naming it.
+    """
+    diag = Diagnostics(str(path), collect=True)
+    try:
+        loader = _read(path, diag, True, keep_loader=True)
+    except SceneError as err:  # the file cannot be parsed at all: one error
+        diag.collect = True
+        line, col, text = _split_located(err, str(path))
+        diag.error(line, col, text)
+        return diag
+    if open_files and isinstance(loader, _Loader):
+        loader.open_files()
+    return diag
+
+
+def read_named(scene: Scene, read: Callable[[Any], T], path: Path | None) -> T:
+    """``read(path)`` for a model or texture file of ``scene``; its EngineError comes back
+    prefixed with the scene line that names the file: ``scene.xml:LINE: path: what``."""
+    try:
+        return read(path)
+    except EngineError as err:
+        line = getattr(scene, "file_lines", {}).get(path)
+        where = f"{scene.path}:{line}" if line else f"{scene.path}"
+        raise SceneError(f"{where}: {err}") from None
+
+
+def _split_located(err: SceneError, source: str) -> tuple[int, int, str]:
+    text = str(err)
+    col = getattr(err, "column", 0)
+    head, sep, rest = text.partition(": ")
+    if head.startswith(source + ":") and sep:
+        tail = head[len(source) + 1:]
+        if tail.isdigit():
+            return int(tail), col, rest
+    if head == source and sep:
+        return 0, 0, rest
+    return 0, 0, text
+
+
+def _read(
+    path: str | Path, diag: Diagnostics, check_files: bool, keep_loader: bool = False
+) -> Scene | _Loader | None:
     source = str(path)
     p = Path(path)
     try:
@@ -59,102 +156,249 @@ def load_scene(path: str | Path, check_files: bool = True) -> Scene:
     except IsADirectoryError:
         raise SceneError(f"{source}: is a directory, not a scene file") from None
     except OSError as err:
-        raise SceneError(f"{source}: cannot read scene file: {err.strerror or err}") from None
-    try:
-        text = data.decode("utf-8-sig")
-    except UnicodeDecodeError as err:
-        line = data[: err.start].count(b"\n") + 1
-        raise SceneError(
-            f"{source}:{line}: not UTF-8 text (byte 0x{data[err.start]:02x})"
-        ) from None
-    root = parse_xml(text, source)
-    return _Loader(source, p.resolve(), check_files).load(root)
+        raise SceneError(f"{source}: cannot read scene file: {_os_reason(err, source)}") from None
+    except ValueError:
+        raise SceneError(f"{quote(source)}: the file name contains a NUL byte") from None
+    doc = parse_xml(data, source)
+    loader = _Loader(doc, p.resolve(), diag, check_files)
+    scene = loader.load()
+    return loader if keep_loader else scene
+
+
+def _os_reason(err: OSError, name: str) -> str:
+    if err.errno == errno.ENAMETOOLONG:
+        return f"the name is too long for the system ({len(name):,} characters)"
+    return err.strerror or str(err)
 
 
 class _Loader:
-    def __init__(self, source: str, path: Path, check_files: bool) -> None:
-        self.source = source
+    def __init__(self, doc: XmlDocument, path: Path, diag: Diagnostics, check_files: bool) -> None:
+        self.doc = doc
+        self.source = diag.source
         self.path = path
         self.base = path.parent
+        self.diag = diag
         self.check_files = check_files
-        self.warnings: list[str] = []
+        self.ignoring: list[str] = []
+        """Tags of the unknown elements being walked: problems inside are warnings."""
         self.nodes: list[NodeSpec] = []
         self.instances: list[InstanceSpec] = []
         self.model_index: dict[Path, int] = {}
         self.material_index: dict[Material, int] = {}
         self.paths: list[CatmullRom] = []
-        self.files: dict[str, tuple[Path, bool]] = {}
+        self.files: dict[str, Path | None] = {}
+        self.file_lines: dict[Path, int] = {}
+        self.file_kind: dict[Path, tuple[str, int]] = {}
+        """File -> (model or texture, column of the element first naming it)."""
 
     # ----------------------------------------------------------------- messages
 
-    def error(self, el: XmlElement, message: str) -> SceneError:
-        return SceneError(f"{self.source}:{el.line}: {message}")
+    def at(self, el: XmlElement, attr: str | None) -> tuple[int, int]:
+        if attr is None or attr not in el.attrs:
+            return el.line, el.col
+        return self.doc.attr_position(el, el.attrs[attr][0])
 
-    def warn(self, line: int, message: str) -> None:
-        self.warnings.append(f"{self.source}:{line}: {message}")
+    def error(self, el: XmlElement, message: str, attr: str | None = None,
+              kind: str = "") -> None:
+        """An error at ``el`` (or its attribute ``attr``, lower-case): raises when loading
+        for rendering; inside an unknown element it is a warning."""
+        if self.ignoring:
+            self.warn(el, f"{message} (inside the ignored <{quote(self.ignoring[0])}>)",
+                      attr, kind)
+            return
+        line, col = self.at(el, attr)
+        self.diag.error(line, col, message, kind)
 
-    def unknown(self, el: XmlElement, parent: XmlElement) -> None:
-        self.warn(el.line, f"unknown element <{el.tag}> inside <{parent.tag}> (ignored)")
+    def warn(self, el: XmlElement, message: str, attr: str | None = None,
+             kind: str = "") -> None:
+        line, col = self.at(el, attr)
+        self.diag.warning(line, col, message, kind)
 
-    def check(self, el: XmlElement, allowed: frozenset[str] | set[str] = frozenset()) -> None:
-        """Warn about attributes outside ``allowed`` and about stray text."""
-        for low, (written, _value) in el.attrs.items():
-            if low not in allowed:
-                self.warn(el.line, f'unknown attribute "{written}" on <{el.tag}> (ignored)')
-        if el.text_line:
-            self.warn(el.text_line, f"unexpected text inside <{el.tag}> (ignored)")
+    def unknown(self, el: XmlElement, parent: XmlElement, hint: str = "") -> None:
+        """Warn about an unknown element (suggesting a known one) and check inside it."""
+        allowed = ELEMENTS[parent.name].children if parent.name in ELEMENTS else ()
+        guess = _closest(el.name, allowed) or _closest(el.name, tuple(ELEMENTS))
+        if self.diag.wants("warning", "unknown element"):
+            tip = f"; did you mean <{guess}>?" if guess else ""
+            self.warn(el, f"unknown element <{quote(el.tag)}> inside <{quote(parent.tag)}> "
+                      f"(ignored){tip}{hint}", kind="unknown element")
+        else:
+            self.diag.count("warning", "unknown element")
+        self.ignoring.append(el.tag)
+        try:
+            self.walk_ignored(el, guess)
+        finally:
+            self.ignoring.pop()
+
+    def walk_ignored(self, top: XmlElement, guess: str | None) -> None:
+        """Check the attributes of everything inside an ignored element (as warnings)."""
+        stack: list[tuple[XmlElement, str | None]] = [(top, guess)]
+        while stack:
+            el, name = stack.pop()
+            if name is not None:
+                self.attrs(el, name)
+            for child in reversed(el.children):
+                known = child.name in ELEMENTS
+                stack.append((child, child.name if known else None))
+
+    def no_children(self, el: XmlElement) -> None:
+        for child in el.children:
+            self.unknown(child, el)
 
     # ----------------------------------------------------------------- values
 
-    def number(self, el: XmlElement, key: str, default: float | None = None) -> float:
-        """Attribute ``key`` as a finite float; ``default`` None makes it required."""
-        item = el.attrs.get(key)
-        if item is None:
-            if default is None:
-                raise self.error(el, f'<{el.tag}> needs attribute "{key}"')
-            return default
-        written, raw = item
+    def attrs(self, el: XmlElement, name: str | None = None) -> dict[str, object]:
+        """``el``'s attributes read through the table (as element ``name``, default its own):
+        lower-case name -> float / bool / str, only those written with a usable value.
+
+        Unknown attributes and empty values are warnings (an empty value means the
+        default); a value of the wrong type is an error (and left out)."""
+        spec = _ATTRS.get(name or el.name, {})
+        out: dict[str, object] = {}
+        for low, (written, raw) in el.attrs.items():
+            a = spec.get(low)
+            if a is None:
+                self.unknown_attr(el, low, written, spec)
+                continue
+            value = raw.strip()
+            if not value:
+                if a.default is not None:
+                    use = f"the default, {a.default}, is used"
+                else:
+                    use = "taken as not written"
+                self.warn(el, f'<{quote(el.tag)}> {written}="" is empty ({use})', low,
+                          kind="empty attribute value")
+                continue
+            if a.kind == NUMBER or a.kind == INTEGER:
+                number = self.number(el, low, written, value)
+                if number is not None:
+                    out[low] = number
+            elif a.kind == BOOL:
+                word = BOOLEANS.get(value.lower())
+                if word is None:
+                    self.error(el, f'<{quote(el.tag)}> {written}="{quote(raw)}" must be true or '
+                               "false", low)
+                else:
+                    out[low] = word
+            elif a.kind == CHOICE:
+                out[low] = value.lower()
+            else:
+                out[low] = value
+        if el.text_line:
+            self.diag.warning(el.text_line, el.text_col,
+                              f"unexpected text inside <{quote(el.tag)}> (ignored)",
+                              "unexpected text")
+        return out
+
+    def unknown_attr(self, el: XmlElement, low: str, written: str,
+                     spec: dict[str, Attr]) -> None:
+        kind = "unknown attribute"
+        if not self.diag.wants("warning", kind):  # 200,000 of them cost a count each
+            self.diag.count("warning", kind)
+            return
+        guess = _closest(low, tuple(spec))
+        tip = f'; did you mean "{guess}"?' if guess else ""
+        self.warn(el, f'unknown attribute "{quote(written)}" on <{quote(el.tag)}> '
+                  f"(ignored){tip}", low, kind)
+
+    def number(self, el: XmlElement, low: str, written: str, value: str) -> float | None:
         try:
-            value = float(raw.strip())
+            number = float(value)
         except ValueError:
-            raise self.error(el, f'<{el.tag}> {written}="{raw}" is not a number') from None
-        if not math.isfinite(value):
-            raise self.error(el, f'<{el.tag}> {written}="{raw}" is not a finite number')
-        return value
+            self.error(el, f'<{quote(el.tag)}> {written}="{quote(value)}" is not a number', low)
+            return None
+        if not math.isfinite(number):
+            self.error(el, f'<{quote(el.tag)}> {written}="{quote(value)}" is not a finite '
+                       "number", low)
+            return None
+        if abs(number) > MAGNITUDE_LIMIT:
+            self.error(el, f'<{quote(el.tag)}> {written}="{quote(value)}" is too large: the '
+                       f"engine's range is +-{MAGNITUDE_LIMIT:g} (the GPU computes in float32)",
+                       low)
+            return None
+        return number
 
-    def vector(
-        self, el: XmlElement, keys: tuple[str, str, str], default: tuple[float, ...] | None
-    ) -> np.ndarray:
-        """Three attributes as a (3,) float64; ``default`` None makes all three required."""
-        if default is None:
-            return np.array([self.number(el, k) for k in keys])
-        return np.array([self.number(el, k, d) for k, d in zip(keys, default, strict=True)])
+    @staticmethod
+    def absent(el: XmlElement, key: str) -> bool:
+        """Attribute ``key`` not written or empty (a bad value is written: reported)."""
+        item = el.attrs.get(key)
+        return item is None or not item[1].strip()
 
-    def positive_time(self, el: XmlElement) -> float:
-        value = self.number(el, "time")
-        if value <= 0.0:
-            raise self.error(el, f'<{el.tag}> time="{el.attrs["time"][1]}" must be positive')
-        return value
+    def required(self, el: XmlElement, values: dict[str, object], key: str,
+                 fallback: float = 0.0) -> float:
+        value = values.get(key)
+        if value is None:
+            if self.absent(el, key):  # else its bad value was reported already
+                self.error(el, f'<{quote(el.tag)}> needs attribute "{key}"',
+                           kind="missing attribute")
+            return fallback
+        return float(value)  # type: ignore[arg-type]
 
-    def file_path(self, el: XmlElement, what: str) -> Path:
-        item = el.attrs.get("file")
-        if item is None or not item[1].strip():
-            raise self.error(el, f'<{el.tag}> needs attribute "file"')
-        raw = item[1].strip()
-        known = self.files.get(raw)
-        if known is None:  # big scenes name the same few files thousands of times
+    @staticmethod
+    def vec(values: dict[str, object], keys: tuple[str, ...],
+            default: tuple[float, ...]) -> tuple[float, ...]:
+        return tuple(float(values.get(k, d)) for k, d in zip(keys, default, strict=True))  # type: ignore[arg-type]
+
+    def file_path(self, el: XmlElement, values: dict[str, object], what: str) -> Path | None:
+        raw = values.get("file")
+        if raw is None:
+            if self.absent(el, "file"):
+                self.error(el, f'<{quote(el.tag)}> needs attribute "file"',
+                           kind="missing attribute")
+            return None
+        assert isinstance(raw, str)
+        if raw in self.files:  # big scenes name the same few files thousands of times
+            return self.files[raw]
+        resolved: Path | None = None
+        problem = ""
+        try:
             resolved = (self.base / raw).resolve()
-            known = self.files[raw] = (resolved, self.check_files and resolved.is_file())
-        if self.check_files and not known[1]:
-            raise self.error(el, f"{what} file not found: {known[0]}")
-        return known[0]
+            if self.check_files and not resolved.is_file():
+                there = " (it is a folder)" if resolved.is_dir() else ""
+                problem = f"{what} file not found: {quote(str(resolved), 300)}{there}"
+        except OSError as err:
+            resolved = None
+            problem = f'{what} file name "{quote(raw)}" cannot be used: {_os_reason(err, raw)}'
+        except ValueError:
+            resolved = None
+            problem = f'{what} file name "{quote(raw)}" contains a NUL byte'
+        if problem:
+            self.error(el, problem, "file", kind=f"{what} file")
+            resolved = None
+        self.files[raw] = resolved
+        if resolved is not None:
+            self.file_lines.setdefault(resolved, el.line)
+            self.file_kind.setdefault(resolved, (what, el.col))
+        return resolved
+
+    def open_files(self) -> None:
+        """Read every model and texture the scene names (check mode): a file that cannot be
+        used is an error at the first line naming it."""
+        from generator import ModelError, read_model
+        from vkengine.rendering.resources import read_image
+
+        for path, line in self.file_lines.items():
+            kind, col = self.file_kind[path]
+            try:
+                if kind == "model":
+                    read_model(path)
+                else:
+                    read_image(path)
+            except (ModelError, EngineError) as err:
+                self.diag.error(line, col, f"cannot use the {kind} file: {err}")
+            except (OSError, ValueError, MemoryError) as err:
+                self.diag.error(line, col, f"cannot read the {kind} file {quote(str(path), 300)}: "
+                                f"{err.strerror if isinstance(err, OSError) else err}")
 
     # ----------------------------------------------------------------- world
 
-    def load(self, root: XmlElement) -> Scene:
+    def load(self) -> Scene | None:
+        """The scene; None when collecting and there were errors."""
+        root = self.doc.root
         if root.name != "world":
-            raise self.error(root, f"the root element is <{root.tag}>, expected <world>")
-        self.check(root)
+            self.error(root, f"the root element is <{quote(root.tag)}>, expected <world>")
+            return None
+        self.attrs(root)
         width = height = 512
         camera = Camera()
         lights: list[Light] = []
@@ -162,7 +406,7 @@ class _Loader:
         for child in root.children:
             if child.name in ("window", "camera"):
                 if child.name in seen:
-                    self.warn(child.line, f"a second <{child.tag}> (ignored)")
+                    self.warn(child, f"a second <{child.tag}> (ignored)")
                     continue
                 seen.add(child.name)
                 if child.name == "window":
@@ -170,17 +414,21 @@ class _Loader:
                 else:
                     camera = self.camera(child)
             elif child.name == "lights":
-                self.check(child)
+                self.attrs(child)
                 for light in child.children:
                     if light.name == "light":
-                        lights.append(self.light(light))
+                        made = self.light(light)
+                        if made is not None:
+                            lights.append(made)
                     else:
                         self.unknown(light, child)
             elif child.name == "group":
                 self.group_tree(child)
             else:
                 self.unknown(child, root)
-        return Scene(
+        if self.diag.errors:
+            return None
+        scene = Scene(
             path=self.path,
             name=self.path.name,
             width=width,
@@ -192,30 +440,33 @@ class _Loader:
             instance_model=np.array([i.model for i in self.instances], dtype=np.int32),
             instance_material=np.array([i.material for i in self.instances], dtype=np.int32),
             paths=self.paths,
-            warnings=self.warnings,
+            warnings=self.diag.warning_lines(),
             _nodes=self.nodes,
             _instances=self.instances,
         )
+        scene.file_lines = self.file_lines
+        return scene
 
     def window(self, el: XmlElement) -> tuple[int, int]:
-        self.check(el, {"width", "height"})
+        values = self.attrs(el)
+        self.no_children(el)
         size = []
         for key in ("width", "height"):
-            value = self.number(el, key, 512.0)
+            value = float(values.get(key, 512.0))  # type: ignore[arg-type]
             if value < 1 or not value.is_integer():
-                raise self.error(
-                    el, f'<{el.tag}> {key}="{el.attrs[key][1]}" must be a positive integer'
-                )
+                self.error(el, f'<{el.tag}> {key}="{quote(el.attrs[key][1])}" must be a '
+                           "positive integer", key)
+                value = 512.0
             size.append(int(value))
         return size[0], size[1]
 
     def camera(self, el: XmlElement) -> Camera:
-        self.check(el)
+        self.attrs(el)
         d = Camera()
-        values = {
-            "position": d.position,
-            "lookat": d.look_at,
-            "up": d.up,
+        vectors = {
+            "position": tuple(d.position.tolist()),
+            "lookat": tuple(d.look_at.tolist()),
+            "up": tuple(d.up.tolist()),
         }
         fov, near, far = d.fov, d.near, d.far
         seen: set[str] = set()
@@ -225,244 +476,325 @@ class _Loader:
                 self.unknown(child, el)
                 continue
             if child.name in seen:
-                self.warn(child.line, f"a second <{child.tag}> (ignored)")
+                self.warn(child, f"a second <{child.tag}> (ignored)")
                 continue
             seen.add(child.name)
+            values = self.attrs(child)
+            self.no_children(child)
             if child.name == "projection":
-                self.check(child, {"fov", "near", "far"})
                 projection = child
-                fov = self.number(child, "fov", fov)
-                near = self.number(child, "near", near)
-                far = self.number(child, "far", far)
+                fov = float(values.get("fov", fov))  # type: ignore[arg-type]
+                near = float(values.get("near", near))  # type: ignore[arg-type]
+                far = float(values.get("far", far))  # type: ignore[arg-type]
             else:
-                self.check(child, {"x", "y", "z"})
-                values[child.name] = self.vector(
-                    child, ("x", "y", "z"), tuple(values[child.name].tolist())
-                )
+                vectors[child.name] = self.vec(values, ("x", "y", "z"), vectors[child.name])
         if not 0.0 < fov < 180.0:
-            raise self.error(projection, f"fov {fov:g} must be between 0 and 180 degrees")
+            self.error(projection, f"fov {fov:g} must be between 0 and 180 degrees", "fov")
+            fov = d.fov
         if near <= 0.0:
-            raise self.error(projection, f"near {near:g} must be positive")
-        if near >= far:
-            raise self.error(projection, f"near {near:g} must be less than far {far:g}")
-        forward = values["lookat"] - values["position"]
+            self.error(projection, f"near {near:g} must be positive", "near")
+        elif near >= far:
+            self.error(projection, f"near {near:g} must be less than far {far:g}", "far")
+        position, look_at, up = (np.array(vectors[k]) for k in ("position", "lookat", "up"))
+        forward = look_at - position
         fl = float(np.linalg.norm(forward))
+        ul = float(np.linalg.norm(up))
         if fl == 0.0:
-            raise self.error(el, "the camera position and lookAt are the same point")
-        ul = float(np.linalg.norm(values["up"]))
-        if ul == 0.0:
-            raise self.error(el, "the camera up vector is zero")
-        if np.linalg.norm(np.cross(forward / fl, values["up"] / ul)) < 1e-9:
-            raise self.error(el, "the camera up vector is parallel to the view direction")
-        return Camera(
-            position=values["position"],
-            look_at=values["lookat"],
-            up=values["up"],
-            fov=fov,
-            near=near,
-            far=far,
-        )
+            self.error(el, "the camera position and lookAt are the same point")
+        elif ul == 0.0:
+            self.error(el, "the camera up vector is zero")
+        elif np.linalg.norm(np.cross(forward / fl, up / ul)) < 1e-9:
+            self.error(el, "the camera up vector is parallel to the view direction")
+        if self.diag.errors:
+            return d
+        return Camera(position=position, look_at=look_at, up=up, fov=fov, near=near, far=far)
 
-    def light(self, el: XmlElement) -> Light:
-        item = el.attrs.get("type")
-        if item is None:
-            raise self.error(el, '<light> needs attribute "type"')
-        kind = item[1].strip().lower()
-        pos = ("posx", "posy", "posz")
-        dirs = ("dirx", "diry", "dirz")
-        rgb = ("r", "g", "b")
-        needs = {
-            "point": {"type", *pos, *rgb},
-            "directional": {"type", *dirs, *rgb},
-            "spot": {"type", *pos, *dirs, "cutoff", *rgb},
-        }
-        kind = _LIGHT_KINDS.get(kind, kind)
-        if kind not in needs:
-            raise self.error(
-                el,
-                f'unknown light type "{item[1]}" (expected point, directional or spot)',
-            )
-        for low, (written, _v) in el.attrs.items():
-            if low not in needs[kind]:
-                known = low in needs["spot"]
-                why = f"not used by a {kind} light" if known else "unknown attribute"
-                self.warn(el.line, f'{why} "{written}" on <{el.tag}> (ignored)')
-        if el.text_line:
-            self.warn(el.text_line, f"unexpected text inside <{el.tag}> (ignored)")
-        position = self.vector(el, pos, None) if kind != "directional" else np.zeros(3)
+    def light(self, el: XmlElement) -> Light | None:
+        values = self.attrs(el)
+        written = values.get("type")
+        if written is None:
+            if self.absent(el, "type"):
+                self.error(el, '<light> needs attribute "type"', kind="missing attribute")
+            return None
+        assert isinstance(written, str)
+        kind = LIGHT_TYPES.get(written)
+        if kind is None:
+            guess = _closest(written, tuple(LIGHT_TYPES))
+            tip = f'; did you mean "{guess}"?' if guess else ""
+            self.error(el, f'unknown light type "{quote(el.attrs["type"][1])}" (expected point, '
+                       f"directional or spot){tip}", "type")
+            return None
+        needs = _LIGHT_NEEDS[kind]
+        for low in el.attrs:
+            if low in _LIGHT_NEEDS["spot"] and low not in needs:
+                self.warn(el, f'not used by a {kind} light "{el.attrs[low][0]}" on '
+                          f"<{el.tag}> (ignored)", low, kind="attribute not used")
+        position = np.zeros(3)
         direction = np.zeros(3)
         cutoff = 180.0
+        if kind != "directional":
+            position = np.array([self.required(el, values, k) for k in _POS])
         if kind != "point":
-            direction = self.vector(el, dirs, None)
+            direction = np.array([self.required(el, values, k) for k in _DIR])
             length = float(np.linalg.norm(direction))
             if length == 0.0:
-                raise self.error(el, f"the {kind} light's direction is zero")
-            direction = direction / length
+                self.error(el, f"the {kind} light's direction is zero")
+                direction = np.array([0.0, 0.0, 1.0])
+            else:
+                direction = direction / length
         if kind == "spot":
-            cutoff = self.number(el, "cutoff")
+            cutoff = self.required(el, values, "cutoff", 180.0)
             if not 0.0 < cutoff <= 180.0:
-                raise self.error(el, f"spot cutoff {cutoff:g} must be in (0, 180] degrees")
-        colours = {"diffuse": (255.0,) * 3, "specular": (255.0,) * 3, "ambient": (0.0,) * 3}
-        if any(k in el.attrs for k in rgb):
-            colours["diffuse"] = colours["specular"] = self.rgb(el, (255.0,) * 3)
-        self.colour_children(el, colours)
+                self.error(el, f"spot cutoff {cutoff:g} must be in (0, 180] degrees", "cutoff")
+                cutoff = 180.0
+        colours = dict(_LIGHT_COLOR)
+        written_rgb: list[float] = []
+        if any(k in values for k in "rgb"):
+            rgb = self.rgb(el, values, colours["diffuse"], written_rgb)
+            colours["diffuse"] = colours["specular"] = rgb
+        self.colour_children(el, colours, written_rgb)
+        self.small_scale(el, written_rgb, "light")
         return Light(kind=kind, position=position, direction=direction, cutoff=cutoff,
                      **{k: np.array(v) / 255.0 for k, v in colours.items()})
 
     # ----------------------------------------------------------------- groups
 
     def group_tree(self, top: XmlElement) -> None:
-        """Walk one root group with an explicit stack (no recursion limit on nesting)."""
-        stack: list[tuple[Iterator[XmlElement], XmlElement, int, np.ndarray]] = []
-        node, rel = self.enter_group(top, -1, np.eye(4))
-        stack.append((iter(top.children), top, node, rel))
+        """Walk one root group with an explicit stack (no recursion limit on nesting).
+
+        The state per group is (node, rel, lin, tr): the nearest animated node above (-1:
+        none), the constant (4, 4) product since then, and bounds on the world matrix's
+        3x3 part (spectral norm) and translation (length), to refuse transforms the GPU's
+        float32 cannot hold before they overflow anywhere.
+        """
+        stack: list[tuple[Iterator[XmlElement], XmlElement, tuple]] = []
+        state = self.enter_group(top, (-1, np.eye(4), 1.0, 0.0))
+        stack.append((iter(top.children), top, state))
         while stack:
-            children, group, node, rel = stack[-1]
+            children, group, state = stack[-1]
             child = next(children, None)
             if child is None:
                 stack.pop()
             elif child.name == "group":
-                c_node, c_rel = self.enter_group(child, node, rel)
-                stack.append((iter(child.children), child, c_node, c_rel))
+                c_state = self.enter_group(child, state)
+                stack.append((iter(child.children), child, c_state))
             elif child.name == "models":
-                self.models(child, node, rel)
+                self.models(child, state[0], state[1])
             elif child.name != "transform":  # transforms were applied on entry
                 self.unknown(child, group)
 
-    def enter_group(
-        self, group: XmlElement, node: int, rel: np.ndarray
-    ) -> tuple[int, np.ndarray]:
-        """Apply the group's transforms to the inherited (node, rel) state and return it.
+    def enter_group(self, group: XmlElement, state: tuple) -> tuple:
+        """Apply the group's transforms to the inherited state and return the new one.
 
-        ``node`` is the nearest animated node above (-1: none) and ``rel`` the constant
-        (4, 4) product since then; a static op multiplies ``rel`` on the right, an animated
-        op becomes a new node whose ``pre`` is ``rel`` and restarts ``rel`` at identity.
+        A static op multiplies ``rel`` on the right, an animated op becomes a new node
+        whose ``pre`` is ``rel`` and restarts ``rel`` at identity.
         """
-        self.check(group)
+        node, rel, lin, tr = state
+        self.attrs(group)
         transforms = [c for c in group.children if c.name == "transform"]
         if len(transforms) > 1:
-            self.warn(
-                transforms[1].line,
-                "more than one <transform> in a group; they are applied in order",
-            )
+            self.warn(transforms[1], "more than one <transform> in a group; they are applied "
+                      "in order", kind="several transforms")
         # A curve node made by this group and followed at once by a timed rotate (nothing
         # static between, nothing else can use it yet) takes the rotate as its "spin": one
         # node instead of two, which halves the per-frame work of the course's usual
         # "orbit then spin" groups.
         spin_target = -1
         for transform in transforms:
-            self.check(transform)
+            self.attrs(transform)
             for op in transform.children:
-                if op.name in ("translate", "rotate", "scale"):
-                    fusable, spin_target = spin_target, -1
-                if op.name == "translate":
-                    if "time" in op.attrs:
-                        self.nodes.append(NodeSpec(node, rel, curve=self.curve(op)))
-                        node, rel = len(self.nodes) - 1, np.eye(4)
-                        spin_target = node
+                name = op.name
+                if name not in ("translate", "rotate", "scale"):
+                    self.unknown(op, transform)
+                    continue
+                fusable, spin_target = spin_target, -1
+                values = self.attrs(op)
+                if name == "translate" and not self.absent(op, "time"):
+                    made = self.curve(op, values)
+                    if made is None:
                         continue
-                    self.check(op, {"x", "y", "z"})
+                    curve, extent = made
+                    grown = tr + lin * extent
+                    if self.too_large(op, lin, grown):
+                        continue
+                    tr = grown
+                    self.nodes.append(NodeSpec(node, rel, curve=curve))
+                    node, rel = len(self.nodes) - 1, np.eye(4)
+                    spin_target = node
+                    continue
+                if name == "translate":
                     if op.children:
-                        raise self.error(op, "<translate> with <point>s needs a time")
-                    rel = rel @ tf.translate(*self.vector(op, ("x", "y", "z"), (0, 0, 0)))
-                elif op.name == "rotate":
-                    self.check(op, {"angle", "time", "x", "y", "z"})
-                    axis = self.vector(op, ("x", "y", "z"), (0, 0, 0))
-                    length = float(np.linalg.norm(axis))
-                    if length == 0.0:
-                        raise self.error(op, "<rotate> axis (x, y, z) is zero")
-                    axis = axis / length
-                    if "time" in op.attrs:
-                        if "angle" in op.attrs:
-                            self.warn(op.line, "<rotate> has both time and angle; angle ignored")
-                        rot = (axis, self.positive_time(op))
+                        self.error(op, "<translate> with <point>s needs a time")
+                        continue
+                    v = self.vec(values, ("x", "y", "z"), (0.0, 0.0, 0.0))
+                    grown = tr + lin * math.hypot(*v)
+                    if not self.too_large(op, lin, grown):
+                        tr = grown
+                        rel = rel @ tf.translate(*v)
+                elif name == "scale":
+                    self.no_children(op)
+                    v = self.vec(values, ("x", "y", "z"), (1.0, 1.0, 1.0))
+                    grown = lin * max(abs(v[0]), abs(v[1]), abs(v[2]))
+                    if not self.too_large(op, grown, tr):
+                        lin = grown
+                        rel = rel @ tf.scale(*v)
+                else:
+                    self.no_children(op)
+                    made_rot = self.rotation(op, values)
+                    if made_rot is None:
+                        continue
+                    axis, period, angle = made_rot
+                    if period is not None:
+                        rot = (axis, period)
                         if fusable >= 0:
                             self.nodes[fusable].spin = rot
                         else:
                             self.nodes.append(NodeSpec(node, rel, rotate=rot))
                             node, rel = len(self.nodes) - 1, np.eye(4)
-                    elif "angle" in op.attrs:
-                        rel = rel @ tf.rotate(self.number(op, "angle"), axis)
                     else:
-                        raise self.error(op, '<rotate> needs attribute "angle" or "time"')
-                    self.no_children(op)
-                elif op.name == "scale":
-                    self.check(op, {"x", "y", "z"})
-                    rel = rel @ tf.scale(*self.vector(op, ("x", "y", "z"), (1, 1, 1)))
-                    self.no_children(op)
-                else:
-                    self.unknown(op, transform)
-        return node, rel
+                        rel = rel @ tf.rotate(angle, axis)
+        return node, rel, lin, tr
 
-    def no_children(self, el: XmlElement) -> None:
-        for child in el.children:
-            self.unknown(child, el)
+    def too_large(self, op: XmlElement, lin: float, tr: float) -> bool:
+        if max(lin, tr) <= MAGNITUDE_LIMIT:
+            return False
+        self.error(op, f"with this <{op.tag}> the model's transform exceeds the engine's "
+                   f"range of +-{MAGNITUDE_LIMIT:g} (the GPU computes in float32)")
+        return True
 
-    def curve(self, op: XmlElement) -> CatmullRom:
-        self.check(op, {"time", "align", "x", "y", "z"})
+    def rotation(self, op: XmlElement, values: dict[str, object]
+                 ) -> tuple[np.ndarray, float | None, float] | None:
+        """(unit axis, period or None, angle) of a ``<rotate>``; None: no rotation."""
+        timed = "time" in values
+        if not timed and "angle" not in values:
+            if self.absent(op, "time") and self.absent(op, "angle"):
+                self.error(op, '<rotate> needs attribute "angle" or "time"',
+                           kind="missing attribute")
+            return None
+        if timed and "angle" in values:
+            self.warn(op, "<rotate> has both time and angle; angle ignored", "angle")
+        axis = np.array(self.vec(values, ("x", "y", "z"), (0.0, 0.0, 0.0)))
+        length = float(np.linalg.norm(axis))
+        if length == 0.0:
+            self.warn(op, "<rotate> axis (x, y, z) is zero: no rotation", kind="zero axis")
+            return None
+        axis = axis / length
+        if not timed:
+            return axis, None, float(values["angle"])  # type: ignore[arg-type]
+        period = float(values["time"])  # type: ignore[arg-type]
+        if period == 0.0:
+            self.error(op, '<rotate> time="0" must not be zero (a negative time spins the '
+                       "other way)", "time")
+            return None
+        if abs(period) < _MIN_PERIOD:
+            self.error(op, f"<rotate> time {period:g} is too short (at least {_MIN_PERIOD:g} "
+                       "seconds a turn)", "time")
+            return None
+        # A negative period turns the other way: about the opposite axis.
+        return (axis if period > 0 else -axis), abs(period), 0.0
+
+    def curve(self, op: XmlElement, values: dict[str, object]
+              ) -> tuple[CatmullRom, float] | None:
+        """The Catmull-Rom curve of a timed translate and a bound on its distance from the
+        origin; None after an error."""
         for key in ("x", "y", "z"):
             if key in op.attrs:
-                self.warn(op.line, f'<{op.tag}> with time: "{op.attrs[key][0]}" ignored')
+                self.warn(op, f'<{op.tag}> with time: "{op.attrs[key][0]}" ignored', key)
                 break
-        period = self.positive_time(op)
-        align = False
-        if "align" in op.attrs:
-            written, raw = op.attrs["align"]
-            word = raw.strip().lower()
-            if word not in _TRUE | _FALSE:
-                raise self.error(op, f'<{op.tag}> {written}="{raw}" must be true or false')
-            align = word in _TRUE
+        period = values.get("time")
+        ok = True
+        if period is None:
+            ok = False  # an unusable value, reported already
+        elif not float(period) > 0.0:  # type: ignore[arg-type]
+            self.error(op, f'<{op.tag}> time="{quote(op.attrs["time"][1])}" must be positive',
+                       "time")
+            ok = False
+        elif float(period) < _MIN_PERIOD:  # type: ignore[arg-type]
+            self.error(op, f"<{op.tag}> time {period:g} is too short (at least "
+                       f"{_MIN_PERIOD:g} seconds a loop)", "time")
+            ok = False
+        align = bool(values.get("align", False))
         points = []
         for child in op.children:
             if child.name != "point":
                 self.unknown(child, op)
                 continue
-            self.check(child, {"x", "y", "z"})
+            p = self.attrs(child)
             self.no_children(child)
-            points.append(self.vector(child, ("x", "y", "z"), (0, 0, 0)))
+            points.append(self.vec(p, ("x", "y", "z"), (0.0, 0.0, 0.0)))
         if len(points) < 4:
-            raise self.error(
-                op, f"a Catmull-Rom <{op.tag}> needs at least 4 <point>s, found {len(points)}"
-            )
-        curve = CatmullRom(np.array(points), period, align, line=op.line)
+            self.error(op, f"a Catmull-Rom <{op.tag}> needs at least 4 <point>s, found "
+                       f"{len(points)}")
+            return None
+        if not ok:
+            return None
+        pts = np.array(points)
+        curve = CatmullRom(pts, float(period), align, line=op.line)  # type: ignore[arg-type]
         self.paths.append(curve)
-        return curve
+        return curve, _CR_OVERSHOOT * float(np.sqrt((pts * pts).sum(axis=1).max()))
 
     # ----------------------------------------------------------------- models
 
     def models(self, models: XmlElement, node: int, rel: np.ndarray) -> None:
-        self.check(models)
-        for model in models.children:
+        self.attrs(models)
+        children = models.children
+        i = 0
+        while i < len(children):
+            model = children[i]
+            i += 1
             if model.name != "model":
-                self.unknown(model, models)
+                hint = ""
+                if model.name in ("texture", "color"):
+                    hint = f"; a <{model.tag}> belongs inside a <model>"
+                self.unknown(model, models, hint)
                 continue
-            self.check(model, {"file"})
-            file = self.file_path(model, "model")
-            material = self.material(model)
-            m_index = self.model_index.setdefault(file, len(self.model_index))
+            # <texture>/<color> written after a self-closed <model .../> as its siblings
+            # are meant for that model.
+            extra: list[XmlElement] = []
+            while i < len(children) and children[i].name in ("texture", "color"):
+                sib = children[i]
+                file = model.attrs.get("file", ("file", "..."))[1]
+                self.warn(sib, f"<{sib.tag}> after <{model.tag} file=\"{quote(file)}\"/> "
+                          f"(line {model.line}) is taken as that model's; write it inside: "
+                          f'<model file="{quote(file)}"><{sib.tag} .../></model>',
+                          kind="sibling of a model")
+                extra.append(sib)
+                i += 1
+            values = self.attrs(model)
+            file_path = self.file_path(model, values, "model")
+            material = self.material(model, model.children + extra)
+            if file_path is None or material is None:
+                continue
+            m_index = self.model_index.setdefault(file_path, len(self.model_index))
             t_index = self.material_index.setdefault(material, len(self.material_index))
             self.instances.append(InstanceSpec(node, rel, m_index, t_index))
 
-    def material(self, model: XmlElement) -> Material:
+    def material(self, model: XmlElement, children: list[XmlElement]) -> Material | None:
         texture: Path | None = None
-        colors = {k: v for k, v in _DEFAULT_COLOR.items()}
+        colors = dict(_DEFAULT_COLOR)
         shininess = 0.0
         seen: set[str] = set()
-        for child in model.children:
+        ok = True
+        for child in children:
             if child.name in seen:
-                self.warn(child.line, f"a second <{child.tag}> (ignored)")
+                self.warn(child, f"a second <{child.tag}> (ignored)")
                 continue
             if child.name == "texture":
                 seen.add(child.name)
-                self.check(child, {"file"})
+                values = self.attrs(child)
                 self.no_children(child)
-                texture = self.file_path(child, "texture")
+                texture = self.file_path(child, values, "texture")
+                ok = ok and texture is not None
             elif child.name == "color":
                 seen.add(child.name)
-                self.check(child)
-                shininess = self.colour_children(child, colors)
+                self.attrs(child)
+                written: list[float] = []
+                shininess = self.colour_children(child, colors, written)
+                self.small_scale(child, written, "color")
             else:
                 self.unknown(child, model)
+        if not ok:
+            return None
         return Material(
             diffuse=np.array(colors["diffuse"]) / 255.0,
             ambient=np.array(colors["ambient"]) / 255.0,
@@ -472,33 +804,55 @@ class _Loader:
             texture=texture,
         )
 
-    def rgb(self, el: XmlElement, default: tuple[float, ...]) -> tuple[float, ...]:
-        rgb = self.vector(el, ("r", "g", "b"), default)
-        bad = [v for v in rgb.tolist() if not 0.0 <= v <= 255.0]
-        if bad:
-            raise self.error(el, f"<{el.tag}> value {bad[0]:g} is outside 0..255")
-        return tuple(rgb.tolist())
+    def rgb(self, el: XmlElement, values: dict[str, object], default: tuple[float, ...],
+            written: list[float]) -> tuple[float, ...]:
+        """r g b of ``el`` (0..255) over ``default``; appends the written ones to
+        ``written``."""
+        rgb = self.vec(values, ("r", "g", "b"), default)
+        for key, v in zip("rgb", rgb, strict=True):
+            if key in values:
+                written.append(v)
+                if not 0.0 <= v <= 255.0:
+                    self.error(el, f"<{el.tag}> value {v:g} is outside 0..255", key)
+        return tuple(min(max(v, 0.0), 255.0) for v in rgb)
 
-    def colour_children(self, el: XmlElement, colors: dict[str, tuple[float, ...]]) -> float:
+    def colour_children(self, el: XmlElement, colors: dict[str, tuple[float, ...]],
+                        written: list[float]) -> float:
         """Fill ``colors`` from ``el``'s colour children; returns the shininess."""
         shininess = 0.0
         seen: set[str] = set()
         for child in el.children:
             if child.name in seen:
-                self.warn(child.line, f"a second <{child.tag}> (ignored)")
+                self.warn(child, f"a second <{child.tag}> (ignored)")
                 continue
             if child.name in colors:
                 seen.add(child.name)
-                self.check(child, {"r", "g", "b"})
+                values = self.attrs(child)
                 self.no_children(child)
-                colors[child.name] = self.rgb(child, colors[child.name])
+                colors[child.name] = self.rgb(child, values, colors[child.name], written)
             elif child.name == "shininess" and el.name == "color":
                 seen.add(child.name)
-                self.check(child, {"value"})
+                values = self.attrs(child)
                 self.no_children(child)
-                shininess = self.number(child, "value")
+                shininess = float(values.get("value", 0.0))  # type: ignore[arg-type]
                 if not 0.0 <= shininess <= 128.0:
-                    raise self.error(child, f"shininess {shininess:g} is outside 0..128")
+                    self.error(child, f"shininess {shininess:g} is outside 0..128", "value")
+                    shininess = 0.0
             else:
                 self.unknown(child, el)
         return shininess
+
+    def small_scale(self, el: XmlElement, written: list[float], what: str) -> None:
+        """Warn when every colour component written is <= 1 and some is > 0."""
+        if written and max(written) <= 1.0 and max(written) > 0.0:
+            self.warn(el, f"the <{el.tag}> components are all between 0 and 1, but colours "
+                      "are on a 0..255 scale: drawn as written (nearly black); for a 0..1 "
+                      "colour multiply by 255 (0.8 -> 204)", kind=f"0..1 {what}")
+
+
+def _closest(name: str, candidates: tuple[str, ...] | list[str]) -> str | None:
+    """The candidate nearest to a misspelt ``name``, if one is near enough."""
+    if len(name) > 40 or not candidates:
+        return None
+    found = difflib.get_close_matches(name, candidates, n=1, cutoff=0.75)
+    return found[0] if found else None

@@ -1,0 +1,38 @@
+"""``vkengine check SCENE.xml ...``: every error and warning of a scene file, at once.
+
+Each problem is one line ``file:LINE:COL: error|warning: what is wrong`` (in file order),
+then a one-line summary per file. The model and texture files the scene names are opened
+and validated too. Exit status 0 when no file has errors (warnings are fine), 1 otherwise,
+2 for a usage error.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from vkengine.scene.loader import check_scene
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        prog="vkengine check",
+        description="Check scene files: list every error and warning (file:line:col), "
+        "models and textures included, without rendering.",
+    )
+    parser.add_argument("scenes", nargs="+", metavar="SCENE.xml", help="scene files to check")
+    parser.add_argument("--no-files", action="store_true",
+                        help="do not open the model and texture files (only check they exist)")
+    args = parser.parse_args(argv)
+    failed = False
+    try:
+        for scene in args.scenes:
+            diag = check_scene(scene, open_files=not args.no_files)
+            for line in diag.report_lines():
+                print(line)
+            print(diag.summary())
+            failed = failed or diag.errors > 0
+    except BrokenPipeError:  # `vkengine check x.xml | head`
+        sys.stderr.close()
+        return 1 if failed else 0
+    return 1 if failed else 0
