@@ -39,9 +39,10 @@ ICD_LIBRARY = "libvulkan_lvp.so"
 KEYRING = "/usr/share/keyrings/debian-archive-keyring.gpg"
 MIRROR = "http://deb.debian.org/debian"
 MANIFEST = "driver.json"
-# A library's soname link (libdrm.so.2), not its versioned file nor a development link.
+# One relation of a Depends field: "libdrm2 (>= 2.4.121)", "python3:any".
 DEPENDS = re.compile(r"\s*([^\s(:]+)(?::\S+)?\s*(?:\(\s*(>=|<=|>>|<<|=)\s*([^)\s]+)\s*\))?")
-SONAME = re.compile(r"lib.+\.so\.\d+")
+# A shared library's file name (not a development link, libfoo.so).
+LIBRARY = re.compile(r"lib.+\.so(\.\d+)+")
 
 
 class FetchError(Exception):
@@ -228,10 +229,11 @@ def install(dest: Path, debs: dict[str, Path], order: list[str], version: str,
         run(["dpkg-deb", "-x", str(debs[name]), str(root)])
         if name == PACKAGE:
             continue
-        # Shared libraries by soname (libdrm.so.2), each one file: symlinks resolved.
+        # The shared libraries themselves (libdrm.so.2.123.0, libLLVM.so.19.1), not their
+        # links: a library preloaded by path is then found by its soname (DT_SONAME).
         for path in sorted(root.glob("usr/lib/*/*.so.*")) + sorted(root.glob("lib/*/*.so.*")):
-            if SONAME.fullmatch(path.name):
-                shutil.copyfile(path.resolve(), lib / path.name)
+            if LIBRARY.fullmatch(path.name) and path.is_file() and not path.is_symlink():
+                shutil.copyfile(path, lib / path.name)
                 preload.append(str(lib / path.name))
     found = sorted((staging / PACKAGE).glob(f"usr/lib/*/{ICD_LIBRARY}"))
     if not found:
