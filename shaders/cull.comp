@@ -9,34 +9,11 @@
 //
 // Matrices are column-vector convention; the buffers hold numpy's row-major arrays.
 
+#extension GL_GOOGLE_include_directive : require
+#define LAYOUTS_STRUCTS_ONLY
+#include "layouts.glsl"
+
 layout(local_size_x = 64) in;
-
-struct Instance {            // 96 bytes, culling.INSTANCE
-    mat4 rel;                // after the node (the world matrix itself when static)
-    vec4 bound;              // model-space bounding sphere: centre, radius
-    uint node;               // animated node above it, NONE when static
-    uint material;
-    uint batch;
-    uint pad;
-};
-
-struct Node {                // 128 bytes, culling.NODE
-    mat4 pre;                // constant ops between the parent node and this op
-    vec4 axis;               // timed rotate: unit axis, w = index into phases[]
-    vec4 spin;               // timed rotate fused after a curve: unit axis, w = phase
-    uint parent;             // NONE at the top
-    uint flags;              // ROTATE, CURVE, ALIGN, SPIN
-    uint curve;              // phase index of the curve's parameter
-    uint seg_offset;         // first segment of the curve in coef[]
-    uint seg_count;
-    uint pad0, pad1, pad2;
-};
-
-struct DrawOut {             // layouts.glsl DrawData
-    mat4 world;
-    uint material;
-    uint pad0, pad1, pad2;
-};
 
 const uint NONE = 0xffffffffu;
 const uint ROTATE = 1u;
@@ -45,19 +22,17 @@ const uint ALIGN = 4u;
 const uint SPIN = 8u;
 const float TWO_PI = 6.28318530717958647692;
 
-layout(std430, row_major, set = 0, binding = 0) readonly buffer Instances { Instance instances[]; };
-layout(std430, row_major, set = 0, binding = 1) readonly buffer Nodes { Node nodes[]; };
+layout(std430, row_major, set = 0, binding = 0) readonly buffer Instances {
+    CullInstance instances[];
+};
+layout(std430, row_major, set = 0, binding = 1) readonly buffer Nodes { CullNode nodes[]; };
 // Per segment a, b, c, d (3 floats each) of ((a u + b) u + c) u + d.
 layout(std430, set = 0, binding = 2) readonly buffer Coefficients { float coef[]; };
 layout(std430, set = 0, binding = 3) readonly buffer FrameInput {
-    vec4 planes[6];          // world-space frustum planes, inside: dot(xyz, p) + w >= 0
-    vec4 eye;                // world-space eye position
-    vec4 hidden;             // a point behind the eye, where culled instances go
-    uint instance_count;
-    uint ipad0, ipad1, ipad2;
+    CullHeader header;
     float phases[];          // per timed rotate: turns in [0, 1); per curve: gt in [0, 1)
 } frame_in;
-layout(std430, row_major, set = 0, binding = 4) writeonly buffer Draws { DrawOut draws[]; };
+layout(std430, row_major, set = 0, binding = 4) writeonly buffer Draws { DrawData draws[]; };
 // Per batch, zeroed by the CPU before the frame: its visible instances, and the farthest
 // point of its instances' bounding spheres from the eye (as float bits: non-negative
 // floats order like their bits), for the statistics and the next frames' batch order.
@@ -85,7 +60,7 @@ mat3 align_frame(vec3 d) {
 }
 
 // pre @ A(t) of one animated node.
-mat4 node_matrix(Node nd) {
+mat4 node_matrix(CullNode nd) {
     mat4 a = mat4(1.0);
     if ((nd.flags & ROTATE) != 0u) {
         a = mat4(rotation(nd.axis.xyz, frame_in.phases[uint(nd.axis.w)]));
@@ -113,14 +88,14 @@ mat4 node_matrix(Node nd) {
 
 void main() {
     uint i = gl_GlobalInvocationID.x;
-    if (i >= frame_in.instance_count) {
+    if (i >= frame_in.header.instance_count) {
         return;
     }
-    Instance inst = instances[i];
+    CullInstance inst = instances[i];
     mat4 world = inst.rel;
     uint k = inst.node;
     while (k != NONE) {
-        Node nd = nodes[k];
+        CullNode nd = nodes[k];
         world = node_matrix(nd) * world;
         k = nd.parent;
     }
@@ -128,17 +103,18 @@ void main() {
     vec3 sq = vec3(dot(world[0].xyz, world[0].xyz), dot(world[1].xyz, world[1].xyz),
                    dot(world[2].xyz, world[2].xyz));
     float radius = sqrt(max(max(sq.x, sq.y), sq.z)) * inst.bound.w;
-    float nearest = dot(frame_in.planes[0].xyz, centre) + frame_in.planes[0].w;
+    vec4 first = frame_in.header.planes[0];
+    float nearest = dot(first.xyz, centre) + first.w;
     for (int p = 1; p < 6; ++p) {
-        vec4 plane = frame_in.planes[p];
+        vec4 plane = frame_in.header.planes[p];
         nearest = min(nearest, dot(plane.xyz, centre) + plane.w);
     }
-    float far = distance(centre, frame_in.eye.xyz) + radius;
+    float far = distance(centre, frame_in.header.eye.xyz) + radius;
     atomicMax(far_bits[inst.batch], floatBitsToUint(max(far, 0.0)));
     if (nearest >= -radius) {
         atomicAdd(visible_count[inst.batch], 1u);
     } else {
-        world = mat4(vec4(0.0), vec4(0.0), vec4(0.0), vec4(frame_in.hidden.xyz, 1.0));
+        world = mat4(vec4(0.0), vec4(0.0), vec4(0.0), vec4(frame_in.header.hidden.xyz, 1.0));
     }
     draws[i].world = world;
     draws[i].material = inst.material;

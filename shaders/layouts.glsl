@@ -1,5 +1,7 @@
 // GPU data layouts shared by every shader. Each struct has a numpy twin in
-// vkengine/render/layouts.py with the same size (asserted there); keep them in step.
+// vkengine/rendering/layouts.py (GLSL_TWINS); tests/test_layouts.py checks every field's
+// offset and size against it, and the constant ids against layouts.SpecConstant.
+// A shader that declares its own bindings (cull.comp) defines LAYOUTS_STRUCTS_ONLY first.
 
 struct DrawData {            // one per model instance, 80 bytes
     mat4 world;              // model -> world (normals: see normal_matrix in lit.vert)
@@ -24,13 +26,46 @@ struct Light {               // 80 bytes, eye space; sorted directional, point, 
     vec4 ambient;            // rgb 0..1 (default black)
 };
 
-layout(std140, set = 0, binding = 0) uniform FrameUniforms {
+struct FrameData {           // 160 bytes, std140; the light counts are constants
     mat4 view;
     mat4 proj;
     vec4 global_ambient;
     float point_size;
-    uint fpad0, fpad1, fpad2;    // the light counts are specialization constants
-} frame;
+    uint pad0, pad1, pad2;
+};
+
+// The compute pass (cull.comp; vkengine/rendering/culling.py has the reasons).
+struct CullInstance {        // 96 bytes
+    mat4 rel;                // after the node (the world matrix itself when static)
+    vec4 bound;              // model-space bounding sphere: centre, radius
+    uint node;               // animated node above it, NONE when static
+    uint material;
+    uint batch;
+    uint pad;
+};
+
+struct CullNode {            // 128 bytes
+    mat4 pre;                // constant ops between the parent node and this op
+    vec4 axis;               // timed rotate: unit axis, w = index into phases[]
+    vec4 spin;               // timed rotate fused after a curve: unit axis, w = phase
+    uint parent;             // NONE at the top
+    uint flags;              // ROTATE, CURVE, ALIGN, SPIN
+    uint curve;              // phase index of the curve's parameter
+    uint seg_offset;         // first segment of the curve in coef[]
+    uint seg_count;
+    uint pad0, pad1, pad2;
+};
+
+struct CullHeader {          // 144 bytes, before the frame's phases
+    vec4 planes[6];          // world-space frustum planes, inside: dot(xyz, p) + w >= 0
+    vec4 eye;                // world-space eye position
+    vec4 hidden;             // a point behind the eye, where culled instances go
+    uint instance_count;
+    uint pad0, pad1, pad2;
+};
+
+#ifndef LAYOUTS_STRUCTS_ONLY
+layout(std140, set = 0, binding = 0) uniform FrameUniforms { FrameData frame; };
 
 // row_major: the CPU writes numpy's row-major world matrices as they are, without a transpose.
 layout(std430, row_major, set = 0, binding = 1) readonly buffer DrawBuffer { DrawData draws[]; };
@@ -40,3 +75,4 @@ layout(std430, set = 0, binding = 2) readonly buffer MaterialBuffer { Material m
 // which made per-fragment lighting of test_4_6 ~15 % faster.
 layout(constant_id = 4) const uint LIGHT_CAPACITY = 1u;
 layout(std140, set = 0, binding = 3) uniform LightBuffer { Light lights[LIGHT_CAPACITY]; };
+#endif

@@ -38,6 +38,7 @@ from ..gpu.memory import Buffer, create_buffer, upload_buffer
 from ..gpu.pipeline import load_shader
 from ..gpu.vk import ffi, lib, vk
 from ..scene import Scene, SceneProgram
+from . import layouts as L
 from .counting import ResourceCount
 
 MAX_DEPTH = 32
@@ -45,14 +46,6 @@ NONE = 0xFFFFFFFF
 ROTATE, CURVE, ALIGN, SPIN = 1, 2, 4, 8
 WORKGROUP = 64
 
-INSTANCE = np.dtype([("rel", "<f4", (4, 4)), ("bound", "<f4", (4,)), ("node", "<u4"),
-                     ("material", "<u4"), ("batch", "<u4"), ("pad", "<u4")])
-NODE = np.dtype([("pre", "<f4", (4, 4)), ("axis", "<f4", (4,)), ("spin", "<f4", (4,)),
-                 ("parent", "<u4"), ("flags", "<u4"), ("curve", "<u4"), ("seg_offset", "<u4"),
-                 ("seg_count", "<u4"), ("pad", "<u4", (3,))])
-HEADER = np.dtype([("planes", "<f4", (6, 4)), ("eye", "<f4", (4,)), ("hidden", "<f4", (4,)),
-                   ("instance_count", "<u4"), ("pad", "<u4", (3,))])
-assert INSTANCE.itemsize == 96 and NODE.itemsize == 128 and HEADER.itemsize == 144
 
 _STORAGE = vk.VK_BUFFER_USAGE_STORAGE_BUFFER_BIT
 
@@ -69,10 +62,10 @@ def phase_frequencies(program: SceneProgram) -> np.ndarray:
 
 
 def node_table(program: SceneProgram) -> np.ndarray:
-    """(K,) NODE records of the scene's animated nodes, in the program's order."""
+    """(K,) ``layouts.CULL_NODE`` records of the scene's animated nodes, in the program's order."""
     src = program.nodes
     k = program.node_count
-    nodes = np.zeros(max(k, 1), dtype=NODE)[:k]
+    nodes = np.zeros(max(k, 1), dtype=L.CULL_NODE)[:k]
     if not k:
         return nodes
     rotations, curves = program.rotations, program.curves
@@ -96,10 +89,11 @@ def node_table(program: SceneProgram) -> np.ndarray:
 
 def instance_table(program: SceneProgram, order: np.ndarray, batch_of: np.ndarray,
                    centre: np.ndarray, radius: np.ndarray) -> np.ndarray:
-    """(N,) INSTANCE records in draw order ``order`` (scene index per sorted position)."""
+    """(N,) ``layouts.CULL_INSTANCE`` records in draw order ``order`` (scene index per
+    sorted position)."""
     src = program.instances[order]
     n = src.shape[0]
-    out = np.zeros(max(n, 1), dtype=INSTANCE)[:n]
+    out = np.zeros(max(n, 1), dtype=L.CULL_INSTANCE)[:n]
     out["rel"] = src["rel"]
     out["bound"][:, :3] = centre[order]
     out["bound"][:, 3] = radius[order]
@@ -112,12 +106,12 @@ def instance_table(program: SceneProgram, order: np.ndarray, batch_of: np.ndarra
 class _Slot:
     def __init__(self, ctx: Context, phases: int, batches: int, count: ResourceCount) -> None:
         self.input = count.buffer(
-            create_buffer(ctx, HEADER.itemsize + 4 * max(phases, 1), _STORAGE))
+            create_buffer(ctx, L.CULL_HEADER.itemsize + 4 * max(phases, 1), _STORAGE))
         self.visible = count.buffer(create_buffer(ctx, 4 * max(batches, 1), _STORAGE))
         self.far = count.buffer(create_buffer(ctx, 4 * max(batches, 1), _STORAGE))
-        self.header = self.input.view(HEADER, 1)
+        self.header = self.input.view(L.CULL_HEADER, 1)
         self.phases = np.frombuffer(self.input.mapped, dtype=np.float32, count=phases,
-                                    offset=HEADER.itemsize)
+                                    offset=L.CULL_HEADER.itemsize)
         self.visible_view = self.visible.view(np.uint32, batches)
         self.far_view = self.far.view(np.float32, batches)
         self.set_array = None

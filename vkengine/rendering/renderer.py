@@ -327,11 +327,17 @@ class SceneRenderer:
                                 polygon_mode=mode, blend=kind.endswith("_blend"),
                                 depth_bias=MESH_DEPTH_BIAS,
                                 depth_write=not kind.endswith("_blend"),
-                                constants=(*self._light_counts, int(textured),
-                                           max(len(self.scene.lights), 1)))
+                                constants=self._constants(textured))
         pipe = create_pipeline(self.ctx, desc, self.layout, self.render_pass, self.samples)
         self._pipelines[key] = pipe
         return pipe
+
+    def _constants(self, textured: bool) -> tuple[int, ...]:
+        """The lit shaders' specialization constants (layouts.SpecConstant)."""
+        directional, point, spot = self._light_counts
+        return L.spec_constants(directional_count=directional, point_count=point,
+                                spot_count=spot, textured=int(textured),
+                                light_capacity=max(len(self.scene.lights), 1))
 
     @property
     def polygon(self) -> str:
