@@ -3,47 +3,98 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
-from .errors import UsageError
+from .errors import UsageError, quote
 
 #: Largest vertex count a primitive may be asked for. 50 M vertices is 1.6 GB of
 #: vertex data; beyond that a typo (an extra zero) would exhaust memory instead
 #: of giving a clear error.
 MAX_VERTICES = 50_000_000
 
+#: The largest float32, 3.4028235e38: model files store float32, so no coordinate
+#: may exceed it. Lengths are refused from there on, which also keeps every
+#: float64 intermediate of the primitives (at most a few times a length, or a
+#: length squared in a patch's normal) far from float64 overflow.
+FLOAT32_MAX = float(np.finfo(np.float32).max)
 
-def check_length(name: str, value: float) -> float:
-    """Return ``value`` as float if it is a finite number > 0, else raise UsageError naming it."""
+
+def _shown(value: object) -> str:
+    """An argument as an error message shows it: repr, cut short (a 1 MB argument stays a
+    short line; an integer of thousands of digits is given by its magnitude)."""
+    if isinstance(value, int) and abs(value) >= 10**18:
+        return f"about 10^{int((abs(value).bit_length() - 1) * math.log10(2))}"
+    return quote(value) if isinstance(value, str) else quote(repr(value), quoted=False)
+
+
+def check_length(name: str, value: float | str) -> float:
+    """Return ``value`` (a number or its text) as float if it is finite, > 0 and below
+    FLOAT32_MAX, else raise UsageError naming it."""
     try:
         v = float(value)
-    except (TypeError, ValueError):
-        raise UsageError(f"{name} must be a positive number (got {value!r})") from None
-    if not math.isfinite(v) or v <= 0.0:
-        raise UsageError(f"{name} must be a positive number (got {value!r})")
+    except (TypeError, ValueError, OverflowError):
+        v = math.nan
+    if not (0.0 < v < FLOAT32_MAX):  # also false for nan
+        raise UsageError(
+            f"{name} must be a positive number below {FLOAT32_MAX:.8g} (got {_shown(value)})"
+        )
     return v
 
 
-def check_count(name: str, value: int, minimum: int) -> int:
-    """Return ``value`` as int if it is an integer >= ``minimum``, else raise UsageError."""
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        if isinstance(value, float) and value.is_integer():
-            value = int(value)
-        else:
-            raise UsageError(f"{name} must be an integer >= {minimum} (got {value!r})")
-    if value < minimum:
-        raise UsageError(f"{name} must be an integer >= {minimum} (got {value!r})")
-    return int(value)
+def check_count(name: str, value: int | float | str, minimum: int) -> int:
+    """Return ``value`` as int if it is an integer >= ``minimum``, else raise UsageError.
+
+    Text is accepted as the command line gives it, including "10.0" (some scripts
+    write counts that way) but not "10.5".
+    """
+    number = value
+    if isinstance(number, str):
+        try:
+            number = int(number)
+        except ValueError:
+            if number.strip().isascii() and number.strip().isdigit():
+                # More digits than int() converts (4300): an integer, just far too large.
+                raise UsageError(f"{name} is far too large (got {_shown(value)})") from None
+            try:
+                number = float(number)
+            except ValueError:
+                number = math.nan
+    if isinstance(number, float) and number.is_integer():  # inf and nan are not
+        number = int(number)
+    if isinstance(number, bool) or not isinstance(number, (int, np.integer)) or number < minimum:
+        raise UsageError(f"{name} must be an integer >= {minimum} (got {_shown(value)})")
+    return int(number)
 
 
 def check_vertex_budget(vertices: int) -> None:
     """Refuse meshes above MAX_VERTICES before any array is allocated."""
     if vertices > MAX_VERTICES:
+        many = f"{vertices:,}" if vertices < 10**18 else _shown(vertices)
         raise UsageError(
-            f"the requested mesh would have {vertices:,} vertices, more than the limit "
+            f"the requested mesh would have {many} vertices, more than the limit "
             f"of {MAX_VERTICES:,}; use fewer divisions/slices/stacks"
         )
+
+
+def float32_coordinates(values: np.ndarray, names: Sequence[str]) -> np.ndarray:
+    """``values`` (float64, any shape) as float32; UsageError naming ``names`` (the
+    arguments that scale the model) when a value is not finite in float32.
+
+    The one place where a primitive's or patch's evaluated positions become the
+    file's float32: the check is on the result, so a sum of lengths that is too
+    large (a torus of radii 3e38 and 2e38) is caught as well as a single one.
+    """
+    with np.errstate(over="ignore", invalid="ignore"):  # overflow is reported below
+        out = values.astype(np.float32)
+    if not np.isfinite(out).all():
+        largest = float(np.max(np.abs(values), initial=0.0))  # nan propagates, silently
+        raise UsageError(
+            f"{' and '.join(names)} too large: the model's coordinates reach {largest:.4g}, "
+            f"beyond the float32 range of model files ({FLOAT32_MAX:.8g})"
+        )
+    return out
 
 
 def grid_triangles(rows: int, cols: int, stride: int, offset: int = 0) -> np.ndarray:

@@ -8,7 +8,7 @@ file cannot be read or written. Errors are one line on stderr,
 from __future__ import annotations
 
 import argparse
-import math
+import contextlib
 import os
 import shlex
 import sys
@@ -17,7 +17,8 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from . import primitives
-from .errors import ModelError, UsageError
+from ._grid import check_count, check_length
+from .errors import ModelError, UsageError, quote
 from .mesh import Mesh
 
 PROG = "generator"
@@ -32,41 +33,16 @@ class _Parser(argparse.ArgumentParser):
 
 
 # --- argument conversion: errors name the argument as the help spells it ---------------
-
-
-def _length(name: str, text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        value = math.nan
-    if not math.isfinite(value) or value <= 0.0:
-        raise UsageError(f"{name} must be a positive number (got {text!r})")
-    return value
-
-
-def _count(name: str, text: str, minimum: int) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        # Accept "10.0", which some scripts produce, but not "10.5".
-        try:
-            f = float(text)
-        except ValueError:
-            f = math.nan
-        if not (math.isfinite(f) and f.is_integer()):
-            raise UsageError(f"{name} must be an integer >= {minimum} (got {text!r})") from None
-        value = int(f)
-    if value < minimum:
-        raise UsageError(f"{name} must be an integer >= {minimum} (got {text!r})")
-    return value
+# Lengths and counts go through the primitives' own checks (generator._grid), so the
+# command line and the library accept and refuse the same values with the same words.
 
 
 def _out(text: str) -> str:
     ext = os.path.splitext(text)[1].lower()
     if ext not in (".3d", ".ply", ".obj"):
-        raise UsageError(f"OUT must end in .3d, .ply or .obj (got {text!r})")
+        raise UsageError(f"OUT must end in .3d, .ply or .obj (got {quote(text, 4096)})")
     if os.path.isdir(text):
-        raise UsageError(f"OUT {text!r} is a directory")
+        raise UsageError(f"OUT {quote(text, 4096)} is a directory")
     return text
 
 
@@ -264,18 +240,18 @@ def _run(argv: list[str]) -> int:
         )
     ns = parser.parse_args(argv)
     if ns.command == "info":
-        print(_info(ns.FILE))
+        sys.stdout.write(_info(ns.FILE) + "\n")
         return 0
     _description, args, build = SHAPES[ns.command]
     values: list[object] = []
     for arg, kind, _ in args:
         text = getattr(ns, arg)
         if kind == "len":
-            values.append(_length(arg, text))
+            values.append(check_length(arg, text))
         elif kind == "path":
             values.append(text)
         else:
-            values.append(_count(arg, text, int(kind)))  # type: ignore[call-overload]
+            values.append(check_count(arg, text, int(kind)))  # type: ignore[call-overload]
     out = _out(ns.OUT)
     mesh = build(*values)
 
@@ -285,11 +261,36 @@ def _run(argv: list[str]) -> int:
     return 0
 
 
+def _flush_stdout() -> None:
+    """Flush stdout; a reader that has gone (``generator info x.3d | head -1``) is not an
+    error: the rest of the output is dropped quietly and the exit status stays."""
+    try:
+        sys.stdout.flush()
+    except BrokenPipeError:
+        # Point the descriptor at /dev/null, or Python's own flush at exit would
+        # report the broken pipe again ("Exception ignored ...").
+        with contextlib.suppress(OSError, ValueError):
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+            os.close(devnull)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line with ``argv`` (default sys.argv[1:]); return the exit status."""
     args = list(sys.argv[1:] if argv is None else argv)
     try:
+        return _main(args)
+    finally:
+        _flush_stdout()
+
+
+def _main(args: list[str]) -> int:
+    try:
         return _run(args)
+    except BrokenPipeError as exc:
+        if exc.filename is None:  # stdout's reader went away (a model file names itself)
+            return 0
+        return _file_error(exc)
     except UsageError as exc:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 2
@@ -297,9 +298,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 1
     except OSError as exc:
-        where = f" {exc.filename!r}" if exc.filename else ""
-        print(f"{PROG}: error: cannot write{where}: {exc.strerror or exc}", file=sys.stderr)
-        return 1
+        return _file_error(exc)
     except MemoryError:
         print(f"{PROG}: error: out of memory; use fewer divisions", file=sys.stderr)
         return 1
@@ -308,3 +307,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"{PROG}: error: interrupted", file=sys.stderr)
         return 130
+
+
+def _file_error(exc: OSError) -> int:
+    """Report a failed write in one line naming the file (the writer names the user's
+    path, never its temporary file); exit status 1."""
+    # Paths are quoted whole up to PATH_MAX (4096); only a longer one, which the
+    # system refused anyway, is cut.
+    where = f" {quote(os.fsdecode(exc.filename), 4096)}" if exc.filename else ""
+    print(f"{PROG}: error: cannot write{where}: {exc.strerror or exc}", file=sys.stderr)
+    return 1

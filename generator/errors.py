@@ -21,3 +21,11 @@ class UsageError(Exception):
     The message names the offending argument, e.g. ``"SLICES must be an
     integer >= 3 (got '2')"``.
     """
+
+
+def quote(text: str, limit: int = 60, quoted: bool = True) -> str:
+    """``text`` for a one-line message: its repr (``quoted``) or itself, cut to ``limit``
+    characters with "..." and the full length added, so a 1 MB line or argument is
+    quoted as a short one."""
+    shown = repr(text[:limit]) if quoted else text[:limit]
+    return shown if len(text) <= limit else f"{shown}... ({len(text):,} characters)"

@@ -19,8 +19,14 @@ from pathlib import Path
 
 import numpy as np
 
-from ._grid import check_count, check_vertex_budget, grid_triangles
-from .errors import ModelError
+from ._grid import (
+    FLOAT32_MAX,
+    check_count,
+    check_vertex_budget,
+    float32_coordinates,
+    grid_triangles,
+)
+from .errors import ModelError, UsageError, quote
 from .mesh import Mesh
 
 #: Offsets tried, in order, when the tangents cross to zero at a vertex (a
@@ -34,7 +40,10 @@ def read_patch_file(path: str | os.PathLike[str]) -> np.ndarray:
     """Parse a .patch file into control points, (P, 4, 4, 3) float64 (P patches, P_ij xyz).
 
     Raises ModelError("path:line: what is wrong") for malformed content and
-    ModelError("path: ...") when the file cannot be read.
+    ModelError("path: ...") when the file cannot be read. Every count is checked
+    against the lines the file has before anything is allocated for it, indices
+    may be integers of any size (too large is out of range, not an overflow) and
+    coordinates must fit float32, the model file's type. Quoted text is cut short.
     """
     name = os.fspath(path)
     try:
@@ -56,16 +65,29 @@ def read_patch_file(path: str | os.PathLike[str]) -> np.ndarray:
         return item
 
     def count(what: str) -> int:
+        """A count line; each counted item is one of the lines that follow."""
         no, ln = take(what)
         try:
             value = int(ln)
-        except ValueError:
-            raise ModelError(f"{name}:{no}: expected {what}, got {ln!r}") from None
+        except ValueError:  # also a number of more than 4300 digits
+            raise ModelError(f"{name}:{no}: expected {what}, got {quote(ln)}") from None
         if value < 1:
-            raise ModelError(f"{name}:{no}: {what} must be at least 1, got {value}")
+            raise ModelError(f"{name}:{no}: {what} must be at least 1, got {quote(ln)}")
+        # Each item is one line, so a count beyond the lines left (10^12 patches in a
+        # small file) is refused here, before it sizes an array.
+        left = len(lines) - pos
+        if value > left:
+            many = f"{value:,}" if value < 10**18 else quote(ln)
+            raise ModelError(
+                f"{name}:{no}: {what} is {many}, but the file has only "
+                f"{max(left, 0):,} more lines for them"
+            )
         return value
 
     n_patches = count("the number of patches")
+    # Indices beyond the file's line count cannot name a point (each point is a line);
+    # they are stored as that bound, and the line is read again for the message.
+    too_big = len(lines)
     patches = np.empty((n_patches, 16), dtype=np.int64)
     for p in range(n_patches):
         no, ln = take(f"patch {p + 1} of {n_patches} (16 indices)")
@@ -74,12 +96,22 @@ def read_patch_file(path: str | os.PathLike[str]) -> np.ndarray:
             raise ModelError(
                 f"{name}:{no}: a patch needs 16 control point indices, got {len(fields)}"
             )
-        try:
-            patches[p] = [int(f) for f in fields]
-        except ValueError:
-            raise ModelError(f"{name}:{no}: control point indices must be integers") from None
-        if (patches[p] < 0).any():
-            raise ModelError(f"{name}:{no}: negative control point index")
+        row = []
+        for f in fields:
+            try:
+                index = int(f)
+            except ValueError:
+                # More digits than int() converts: out of range whatever the file holds.
+                if f.isascii() and f.isdigit():
+                    index = too_big
+                else:
+                    raise ModelError(
+                        f"{name}:{no}: control point indices must be integers, got {quote(f)}"
+                    ) from None
+            if index < 0:
+                raise ModelError(f"{name}:{no}: negative control point index {quote(f)}")
+            row.append(min(index, too_big))
+        patches[p] = row
     n_points_line = lines[pos][0] if pos < len(lines) else last_line + 1
     n_points = count("the number of control points")
     points = np.empty((n_points, 3), dtype=np.float64)
@@ -91,18 +123,26 @@ def read_patch_file(path: str | os.PathLike[str]) -> np.ndarray:
         try:
             points[k] = [float(f) for f in fields]
         except ValueError:
-            raise ModelError(f"{name}:{no}: coordinates must be numbers, got {ln!r}") from None
-        if not np.isfinite(points[k]).all():
-            raise ModelError(f"{name}:{no}: coordinates must be finite, got {ln!r}")
+            raise ModelError(f"{name}:{no}: coordinates must be numbers, got {quote(ln)}") from None
+    point_lines = lines[pos - n_points : pos]
     if pos < len(lines):
         no, _ = lines[pos]
         raise ModelError(f"{name}:{no}: unexpected data after the last control point")
-    worst = int(patches.max())
-    if worst >= n_points:
-        row = int(np.argwhere(patches >= n_points)[0, 0])
+    # Model files hold float32: a coordinate beyond it (or inf, nan) cannot be written.
+    bad = np.flatnonzero(~(np.abs(points) <= FLOAT32_MAX).all(axis=1))
+    if bad.size:
+        no, ln = point_lines[int(bad[0])]
         raise ModelError(
-            f"{name}:{lines[1 + row][0]}: control point index {worst} out of range "
-            f"(the file has {n_points} points, declared on line {n_points_line})"
+            f"{name}:{no}: coordinates must be finite and at most {FLOAT32_MAX:.8g} in "
+            f"magnitude (the float32 range of model files), got {quote(ln)}"
+        )
+    out_of_range = np.argwhere(patches >= n_points)
+    if out_of_range.size:
+        row, col = (int(i) for i in out_of_range[0])
+        no, ln = lines[1 + row]
+        raise ModelError(
+            f"{name}:{no}: control point index {quote(ln.split(',')[col].strip(), quoted=False)} "
+            f"out of range (the file has {n_points} points, declared on line {n_points_line})"
         )
     return points[patches].reshape(n_patches, 4, 4, 3)
 
@@ -142,6 +182,11 @@ def bezier_patches(control: np.ndarray, tessellation: int) -> Mesh:
     control = np.asarray(control, dtype=np.float64)
     if control.ndim != 4 or control.shape[1:] != (4, 4, 3):
         raise ValueError(f"control points must have shape (P, 4, 4, 3), got {control.shape}")
+    if not (np.abs(control) <= FLOAT32_MAX).all():
+        # read_patch_file reports this with the line; here it is a caller's array.
+        raise UsageError(
+            f"control points must be finite and at most {FLOAT32_MAX:.8g} in magnitude"
+        )
     n_patches = control.shape[0]
     g = t + 1
     check_vertex_budget(n_patches * g * g)
@@ -150,16 +195,19 @@ def bezier_patches(control: np.ndarray, tessellation: int) -> Mesh:
     basis, deriv = _bernstein(params)
     # (P, T+1, T+1, 3): axis 1 is u (along control index i), axis 2 is v.
     pos = np.einsum("ai,bj,pijc->pabc", basis, basis, control, optimize=True)
-    tan_u = np.einsum("ai,bj,pijc->pabc", deriv, basis, control, optimize=True)
-    tan_v = np.einsum("ai,bj,pijc->pabc", basis, deriv, control, optimize=True)
+    # The normal's direction does not depend on the patch's size, so the tangents are
+    # taken of each patch scaled to extent 1: a cross product of 1e-300-sized tangents
+    # would underflow to zero and one of 1e200-sized ones overflow to inf.
+    extent = np.ptp(control.reshape(n_patches, -1, 3), axis=1).max(axis=1)
+    unit = control / np.where(extent > 0.0, extent, 1.0)[:, None, None, None]
+    tan_u = np.einsum("ai,bj,pijc->pabc", deriv, basis, unit, optimize=True)
+    tan_v = np.einsum("ai,bj,pijc->pabc", basis, deriv, unit, optimize=True)
     nrm = np.cross(tan_v, tan_u).reshape(-1, 3)
 
-    # A cross product this small relative to the patch's size squared means a
-    # vanishing tangent (degenerate edge), not a genuinely tiny patch.
-    extent = np.ptp(control.reshape(n_patches, -1, 3), axis=1).max(axis=1)
-    scale = np.repeat(np.maximum(extent, 1e-30) ** 2, g * g)
+    # A cross product this small (the patch's size being 1) means a vanishing
+    # tangent (degenerate edge), not a genuinely tiny patch.
     length = np.linalg.norm(nrm, axis=1)
-    bad = np.flatnonzero(length <= 1e-10 * scale)
+    bad = np.flatnonzero(length <= 1e-10)
     uu = np.broadcast_to(params[None, :, None], (n_patches, g, g)).reshape(-1)
     vv = np.broadcast_to(params[None, None, :], (n_patches, g, g)).reshape(-1)
     for eps in _DEGENERATE_OFFSETS:
@@ -168,10 +216,10 @@ def bezier_patches(control: np.ndarray, tessellation: int) -> Mesh:
         # Step toward the patch centre in both parameters.
         u = uu[bad] + eps * np.sign(0.5 - uu[bad])
         v = vv[bad] + eps * np.sign(0.5 - vv[bad])
-        fixed = _tangent_cross(control[bad // (g * g)], u, v)
+        fixed = _tangent_cross(unit[bad // (g * g)], u, v)
         nrm[bad] = fixed
         length[bad] = np.linalg.norm(fixed, axis=1)
-        bad = bad[length[bad] <= 1e-10 * scale[bad]]
+        bad = bad[length[bad] <= 1e-10]
     if bad.size:
         # Only a patch collapsed to a line or point gets here; any unit vector
         # is as right as another, and it keeps the normals finite.
@@ -190,9 +238,10 @@ def bezier_patches(control: np.ndarray, tessellation: int) -> Mesh:
     offsets = (np.arange(n_patches, dtype=np.uint32) * np.uint32(g * g))[:, None, None]
     indices = (local[None, :, :] + offsets).reshape(-1, 3)
     return Mesh(
-        positions=pos.reshape(-1, 3).astype(np.float32),
-        normals=nrm.astype(np.float32),
-        uvs=uvs.astype(np.float32),
+        # A convex combination of the control points, so within their (float32) range.
+        positions=float32_coordinates(pos.reshape(-1, 3), ("control points",)),
+        normals=nrm,
+        uvs=uvs,
         indices=indices,
     )
 

@@ -20,12 +20,22 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._grid import check_count, check_length, check_vertex_budget, flipped, grid_triangles
+from ._grid import (
+    check_count,
+    check_length,
+    check_vertex_budget,
+    flipped,
+    float32_coordinates,
+    grid_triangles,
+)
 from .errors import UsageError
 from .mesh import Mesh
 
 TAU = 2.0 * np.pi
 
+#: (positions, normals, uvs, local triangles) of one part of a mesh: float64 (n, 3),
+#: (n, 3), (n, 2) and uint32 (m, 3) indices into the part's own vertices.
+_Part = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
 
 
 def _slice_angles(slices: int, count: int) -> tuple[np.ndarray, np.ndarray]:
@@ -80,15 +90,17 @@ def _disc(
     return pos, nrm, uv, tris
 
 
-def _assemble(parts: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]) -> Mesh:
-    """Concatenate (positions, normals, uvs, local triangles) parts into one Mesh."""
-    offsets = np.cumsum([0] + [p[0].shape[0] for p in parts[:-1]])
-    return Mesh(
-        positions=np.concatenate([p[0] for p in parts]).astype(np.float32),
-        normals=np.concatenate([p[1] for p in parts]).astype(np.float32),
-        uvs=np.concatenate([p[2] for p in parts]).astype(np.float32),
-        indices=np.concatenate([p[3] + np.uint32(o) for p, o in zip(parts, offsets, strict=True)]),
-    )
+def _assemble(parts: list[_Part], lengths: tuple[str, ...]) -> Mesh:
+    """Concatenate parts into one Mesh; UsageError naming ``lengths`` (the arguments that
+    scale the shape) if a position does not fit float32."""
+    if len(parts) == 1:
+        pos, nrm, uv, tris = parts[0]
+    else:
+        offsets = np.cumsum([0] + [p[0].shape[0] for p in parts[:-1]])
+        pos, nrm, uv = (np.concatenate([p[k] for p in parts]) for k in range(3))
+        tris = np.concatenate([p[3] + np.uint32(o) for p, o in zip(parts, offsets, strict=True)])
+    # Normals and texture coordinates are within [-1, 1]: Mesh casts them as they are.
+    return Mesh(positions=float32_coordinates(pos, lengths), normals=nrm, uvs=uv, indices=tris)
 
 
 def _face_grid(
@@ -121,7 +133,7 @@ def plane(length: float, divisions: int) -> Mesh:
     divisions = check_count("DIVISIONS", divisions, 1)
     check_vertex_budget((divisions + 1) ** 2)
     x, _, z = np.eye(3)
-    return _assemble([_face_grid(length, divisions, np.zeros(3), x, -z)])
+    return _assemble([_face_grid(length, divisions, np.zeros(3), x, -z)], ("LENGTH",))
 
 
 def box(length: float, divisions: int) -> Mesh:
@@ -146,7 +158,7 @@ def box(length: float, divisions: int) -> Mesh:
         (x * h, -z, y),  # right  +X
         (-x * h, z, y),  # left   -X
     ]
-    return _assemble([_face_grid(length, divisions, c, u, v) for c, u, v in faces])
+    return _assemble([_face_grid(length, divisions, c, u, v) for c, u, v in faces], ("LENGTH",))
 
 
 def sphere(radius: float, slices: int, stacks: int) -> Mesh:
@@ -192,12 +204,9 @@ def sphere(radius: float, slices: int, stacks: int) -> Mesh:
     bottom_fan = np.stack([j, ring1 + j + 1, ring1 + j], axis=1)
     top_fan = np.stack([last + j, last + j + 1, top + j], axis=1)
     body = grid_triangles(m - 2, n, n + 1, ring1)
-    return Mesh(
-        positions=(normals * radius).astype(np.float32),
-        normals=normals.astype(np.float32),
-        uvs=np.concatenate([bottom_uv, body_uv, top_uv]).astype(np.float32),
-        indices=np.concatenate([bottom_fan.astype(np.uint32), body, top_fan.astype(np.uint32)]),
-    )
+    uvs = np.concatenate([bottom_uv, body_uv, top_uv])
+    tris = np.concatenate([bottom_fan.astype(np.uint32), body, top_fan.astype(np.uint32)])
+    return _assemble([(normals * radius, normals, uvs, tris)], ("RADIUS",))
 
 
 def cone(radius: float, height: float, slices: int, stacks: int) -> Mesh:
@@ -249,7 +258,7 @@ def cone(radius: float, height: float, slices: int, stacks: int) -> Mesh:
         np.concatenate([side_uv.reshape(-1, 2), apex_uv]),
         side_tris,
     )
-    return _assemble([side, _disc(r, 0.0, n, facing_up=False)])
+    return _assemble([side, _disc(r, 0.0, n, facing_up=False)], ("RADIUS", "HEIGHT"))
 
 
 def cylinder(radius: float, height: float, slices: int, stacks: int) -> Mesh:
@@ -279,7 +288,8 @@ def cylinder(radius: float, height: float, slices: int, stacks: int) -> Mesh:
         _uv_grid(n, m),
         grid_triangles(m, n, n + 1),
     )
-    return _assemble([side, _disc(r, 0.0, n, facing_up=False), _disc(r, h, n, facing_up=True)])
+    caps = [_disc(r, 0.0, n, facing_up=False), _disc(r, h, n, facing_up=True)]
+    return _assemble([side, *caps], ("RADIUS", "HEIGHT"))
 
 
 def torus(major_radius: float, minor_radius: float, slices: int, stacks: int) -> Mesh:
@@ -312,7 +322,8 @@ def torus(major_radius: float, minor_radius: float, slices: int, stacks: int) ->
     pos[:, :, 0] += big * sa[None, :]
     pos[:, :, 2] += big * ca[None, :]
     return _assemble(
-        [(pos.reshape(-1, 3), nrm.reshape(-1, 3), _uv_grid(n, m), grid_triangles(m, n, n + 1))]
+        [(pos.reshape(-1, 3), nrm.reshape(-1, 3), _uv_grid(n, m), grid_triangles(m, n, n + 1))],
+        ("MAJOR_RADIUS", "MINOR_RADIUS"),
     )
 
 
@@ -347,7 +358,7 @@ def ring(inner_radius: float, outer_radius: float, slices: int) -> Mesh:
     # Columns advance with a, rows outward: d/da x d/dradius points to -Y, so
     # the grid faces down as built and is flipped for the upper copy.
     tris = grid_triangles(1, n, n + 1)
-    return _assemble([(pos, up, uv, flipped(tris)), (pos, -up, uv, tris)])
+    return _assemble([(pos, up, uv, flipped(tris)), (pos, -up, uv, tris)], ("OUTER_RADIUS",))
 
 
 # The Milky Way: 45 % of the stars crowd the great circle around this axis.
@@ -400,9 +411,5 @@ def stars(count: int, radius: float, seed: int = 2024) -> Mesh:
         np.cos(ang)[None, :, None] * e1[:, None, :] + np.sin(ang)[None, :, None] * e2[:, None, :])
     nrm = np.repeat(-dirs, 3, axis=0)
     uv = np.stack([bright, temperature], axis=1).repeat(3, axis=0)
-    return Mesh(
-        positions=pos.reshape(-1, 3).astype(np.float32),
-        normals=nrm.astype(np.float32),
-        uvs=uv.astype(np.float32),
-        indices=np.arange(3 * n, dtype=np.uint32).reshape(-1, 3),
-    )
+    tris = np.arange(3 * n, dtype=np.uint32).reshape(-1, 3)
+    return _assemble([(pos.reshape(-1, 3), nrm, uv, tris)], ("RADIUS",))

@@ -412,6 +412,12 @@ BAD_PATCHES = [
     ("1\n" + ", ".join(["0"] * 15 + ["5"]) + "\n1\n1, 2, 3\n", "out of range"),
     ("1\n" + ", ".join(["0"] * 16) + "\n1\n1, 2, 3\n4, 5, 6\n", "unexpected data"),
     ("1\n" + ", ".join(["0"] * 16) + "\n1\nnan, 2, 3\n", "finite"),
+    ("1\n" + ", ".join(["0"] * 16) + "\n1\n1e39, 2, 3\n", "float32 range"),
+    ("1\n" + ", ".join(["0"] * 15 + ["9" * 40]) + "\n1\n1, 2, 3\n", "index 9999"),
+    ("1\n" + ", ".join(["0"] * 15 + ["9" * 5000]) + "\n1\n1, 2, 3\n", "5,000 characters"),
+    ("10000000000000\n" + ", ".join(["0"] * 16) + "\n1\n1, 2, 3\n", "file has only 3 more"),
+    ("1\n" + ", ".join(["0"] * 16) + "\n" + "7" * 30 + "\n1, 2, 3\n", "only 1 more"),
+    ("x" * 1_000_000 + "\n", "1,000,000 characters"),
 ]
 
 
@@ -423,6 +429,7 @@ def test_malformed_patch_file(tmp_path: Path, text: str, message: str) -> None:
         g.read_patch_file(path)
     text_msg = str(info.value)
     assert text_msg.startswith(f"{path}:") and "\n" not in text_msg
+    assert len(text_msg) < len(str(path)) + 300, "long lines are quoted cut short"
     assert text_msg[len(str(path)) + 1 :].split(":")[0].isdigit()  # file:line: ...
 
 
@@ -661,3 +668,59 @@ def test_stars_are_deterministic_and_mostly_faint() -> None:
     bright = a.uvs[::3, 0]
     assert np.mean(bright < 0.5) > 0.6        # most stars are faint
     assert np.any(bright > 0.9)              # a few are bright
+
+
+# --- extreme values: the float32 range of model files, no numpy warnings ------------------
+
+
+@pytest.mark.filterwarnings("error")
+@pytest.mark.parametrize(
+    ("build", "args", "names"),
+    [
+        (g.plane, (1e39, 2), "LENGTH"),
+        (g.box, (math.inf, 2), "LENGTH"),
+        (g.sphere, (10**400, 8, 4), "RADIUS"),
+        (g.cone, (1.0, 3.5e38, 8, 1), "HEIGHT"),
+        (g.cylinder, (3.5e38, 1.0, 8, 1), "RADIUS"),
+        (g.torus, (3e38, 2e38, 8, 8), "MAJOR_RADIUS and MINOR_RADIUS too large"),
+        (g.ring, (1.0, 1e39, 8), "OUTER_RADIUS"),
+        (g.stars, (10, 1e39), "RADIUS"),
+        (g.sphere, (1.0, 10**5000, 4), r"about 10\^5000 vertices"),
+    ],
+)
+def test_float32_overflow_is_a_usage_error(build, args, names: str) -> None:
+    with pytest.raises(UsageError, match=names) as info:
+        build(*args)
+    assert "\n" not in str(info.value) and len(str(info.value)) < 300
+
+
+@pytest.mark.filterwarnings("error")
+@pytest.mark.parametrize("scale", [1e-300, 1e-40, 1e37, "largest"])
+def test_patch_normals_do_not_depend_on_scale(scale: float | str) -> None:
+    control = g.read_patch_file(TEAPOT)
+    if scale == "largest":  # the teapot's largest coordinate becomes float32's largest
+        scale = 0.9999 * float(np.finfo(np.float32).max) / float(np.abs(control).max())
+    reference = g.bezier_patches(control, 6)
+    mesh = g.bezier_patches(control * scale, 6)
+    assert np.isfinite(mesh.interleaved()).all()
+    np.testing.assert_allclose(mesh.normals, reference.normals, atol=1e-6)
+
+
+@pytest.mark.parametrize("bad", [math.inf, math.nan, 1e39])
+def test_patch_control_points_must_fit_float32(bad: float) -> None:
+    control = g.read_patch_file(TEAPOT)
+    control[3, 1, 2, 0] = bad
+    with pytest.raises(UsageError, match="control points must be finite"):
+        g.bezier_patches(control, 2)
+
+
+def test_length_and_count_checks_take_the_command_line_text() -> None:
+    from generator._grid import check_count, check_length
+
+    assert check_length("LENGTH", "2.5") == 2.5
+    assert check_count("DIVISIONS", "10.0", 1) == 10
+    for text in ("10.5", "x", "inf", "0"):
+        with pytest.raises(UsageError, match=f"DIVISIONS must be an integer >= 1 \\(got '{text}'"):
+            check_count("DIVISIONS", text, 1)
+    with pytest.raises(UsageError, match=r"LENGTH must be a positive number below 3\.4028235e"):
+        check_length("LENGTH", "3.5e38")

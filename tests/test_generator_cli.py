@@ -197,3 +197,96 @@ def test_cli_matches_library(tmp_path: Path) -> None:
     a, b = g.read_model(out), g.torus(3.0, 1.0, 12, 7)
     np.testing.assert_array_equal(a.interleaved(), b.interleaved())
     np.testing.assert_array_equal(a.indices, b.indices)
+
+
+# --- extreme values: one line, no numpy warning (warnings are errors in these runs) -------
+
+STRICT = [sys.executable, "-W", "error", "-m", "generator"]
+STRICT_ENV = {
+    **os.environ,
+    "PYTHONPATH": str(Path(__file__).resolve().parent.parent),
+    "PYTHONWARNINGS": "error",
+}
+HUGE = "9" * 1_000_000  # a 1 MB line: quoted cut short
+LONG_ARG = "9" * 100_000  # the longest argument Linux passes is 128 KiB
+
+
+def strict(argv: list[str]) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [*STRICT, *argv], env=STRICT_ENV, capture_output=True, text=True, check=False, timeout=60
+    )
+
+
+@pytest.mark.parametrize(
+    ("argv", "names"),
+    [
+        (["plane", "1e39", "3"], ["LENGTH"]),
+        (["box", "3.5e38", "1"], ["LENGTH"]),
+        (["sphere", "1e400", "8", "4"], ["RADIUS"]),
+        (["sphere", "1", "8", "1e400"], ["STACKS"]),
+        (["cone", "1", "1e300", "8", "2"], ["HEIGHT"]),
+        (["cylinder", "3.4028236e38", "1", "8", "2"], ["RADIUS"]),
+        # Each length fits float32, their sum does not: caught on the result.
+        (["torus", "3e38", "2e38", "8", "8"], ["MAJOR_RADIUS", "MINOR_RADIUS"]),
+        (["ring", "1", "1e39", "8"], ["OUTER_RADIUS"]),
+        (["stars", "10", "1e39"], ["RADIUS"]),
+        (["plane", LONG_ARG, "3"], ["LENGTH", "100,000 characters"]),
+        (["plane", "1", LONG_ARG], ["DIVISIONS", "100,000 characters"]),
+    ],
+)
+def test_overflowing_arguments(tmp_path: Path, argv: list[str], names: list[str]) -> None:
+    proc = strict([*argv, str(tmp_path / "out.3d")])
+    assert proc.returncode == 2, proc.stderr
+    assert proc.stderr.startswith("generator: error: ") and proc.stderr.count("\n") == 1
+    assert len(proc.stderr) < 400, "a long argument is quoted cut short"
+    for name in names:
+        assert name in proc.stderr
+    assert os.listdir(tmp_path) == []
+
+
+def test_largest_lengths_still_work(tmp_path: Path) -> None:
+    out = tmp_path / "big.3d"
+    proc = strict(["torus", "2e38", "1e38", "8", "8", str(out)])
+    assert (proc.returncode, proc.stderr) == (0, "")
+    mesh = g.read_model(out)
+    assert np.isfinite(mesh.positions).all() and np.abs(mesh.positions).max() > 2.9e38
+
+
+ZEROS = ", ".join(["0"] * 16)
+
+
+@pytest.mark.parametrize(
+    ("text", "line", "message"),
+    [
+        ("1000000000000\n" + ZEROS + "\n1\n1, 2, 3\n", 1, "1,000,000,000,000, but the file"),
+        ("9" * 40 + "\n" + ZEROS + "\n1\n1, 2, 3\n", 1, "but the file has only 3"),
+        (HUGE + "\n" + ZEROS + "\n1\n1, 2, 3\n", 1, "1,000,000 characters"),
+        ("1\n" + ZEROS + "\n" + "9" * 30 + "\n1, 2, 3\n", 3, "number of control points"),
+        ("1\n" + ZEROS[:-1] + "1" + "9" * 30 + "\n1\n1, 2, 3\n", 2, "index 1999"),
+        ("1\n" + ZEROS[:-1] + HUGE + "\n1\n1, 2, 3\n", 2, "out of range"),
+        ("1\n" + ZEROS[:-1] + "-" + "9" * 30 + "\n1\n1, 2, 3\n", 2, "negative"),
+        ("1\n" + ZEROS + "\n1\n1e39, 2, 3\n", 4, "float32"),
+        ("1\n" + ZEROS + "\n1\n-1e300, 2, 3\n", 4, "float32"),
+        ("1\n" + ZEROS + "\n1\n" + HUGE + ", 2, 3\n", 4, "float32"),
+        ("1\n" + ZEROS + "\n1\n1, 2, " + HUGE + "x\n", 4, "1,000,007 characters"),
+    ],
+)
+def test_patch_file_extremes(tmp_path: Path, text: str, line: int, message: str) -> None:
+    patch = tmp_path / "bad.patch"
+    patch.write_text(text)
+    proc = strict(["patch", str(patch), "2", str(tmp_path / "out.3d")])
+    assert proc.returncode == 1, proc.stderr
+    assert proc.stderr.startswith(f"generator: error: {patch}:{line}: ")
+    assert proc.stderr.count("\n") == 1 and len(proc.stderr) < 400
+    assert message in proc.stderr
+    assert os.listdir(tmp_path) == ["bad.patch"]
+
+
+def test_patch_at_float32_limit_is_finite(tmp_path: Path) -> None:
+    patch = tmp_path / "edge.patch"
+    indices = ", ".join(str(i % 2) for i in range(16))
+    patch.write_text(f"1\n{indices}\n2\n-3.4e38, 1e-300, 3.4e38\n3.4e38, -3e38, 1\n")
+    out = tmp_path / "edge.3d"
+    proc = strict(["patch", str(patch), "3", str(out)])
+    assert (proc.returncode, proc.stderr) == (0, "")
+    assert np.isfinite(g.read_model(out).interleaved()).all()

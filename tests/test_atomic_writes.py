@@ -1,0 +1,242 @@
+"""The generator's file output under faults: signals, SIGKILL leftovers, non-regular targets,
+permissions, full disks and file-size limits, and a stdout reader that goes away.
+
+Each test runs the real command line in a subprocess (``python -W error -m generator``),
+since signals, ulimit and broken pipes act on a process, and checks the directory
+afterwards: the old file intact or the new one complete, and no temporary file.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import signal
+import stat
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+import generator as g
+from generator._atomic import atomic_writer
+
+ROOT = Path(__file__).resolve().parent.parent
+ENV = {**os.environ, "PYTHONPATH": str(ROOT), "PYTHONWARNINGS": "error"}
+GENERATOR = [sys.executable, "-W", "error", "-m", "generator"]
+# A model whose --ascii write takes most of a second (35 MB of formatted text), so a
+# signal sent once its temporary file exists lands in the middle of the write.
+SLOW = ["sphere", "1", "500", "500"]
+
+
+def start(args: list[str], **kw: object) -> subprocess.Popen[str]:
+    return subprocess.Popen(
+        [*GENERATOR, *args], env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+        text=True, **kw,  # type: ignore[call-overload]
+    )
+
+
+def generate(args: list[str], **kw: object) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [*GENERATOR, *args], env=ENV, capture_output=True, text=True, check=False, timeout=120,
+        **kw,  # type: ignore[call-overload]
+    )
+
+
+def temp_files(directory: Path) -> list[str]:
+    return sorted(n for n in os.listdir(directory) if n.endswith(".tmp"))
+
+
+def wait_for_temp_file(directory: Path, proc: subprocess.Popen[str]) -> str:
+    """Block until the writer's temporary file exists (the write has begun)."""
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:
+        found = temp_files(directory)
+        if found:
+            return found[0]
+        assert proc.poll() is None, f"generator ended before writing: {proc.communicate()}"
+        time.sleep(0.002)
+    raise AssertionError("no temporary file appeared")
+
+
+def old_model(path: Path) -> bytes:
+    assert subprocess.run([*GENERATOR, "plane", "1", "1", str(path)], env=ENV).returncode == 0
+    return path.read_bytes()
+
+
+@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGINT, signal.SIGHUP])
+def test_signal_during_write_removes_temp_file(tmp_path: Path, signum: int) -> None:
+    out = tmp_path / "big.3d"
+    before = old_model(out)
+    proc = start([*SLOW, str(out), "--ascii"])
+    wait_for_temp_file(tmp_path, proc)
+    proc.send_signal(signum)
+    _, err = proc.communicate(timeout=60)
+    assert os.listdir(tmp_path) == ["big.3d"], "the temporary file was left behind"
+    assert out.read_bytes() == before, "the old model must be untouched"
+    if signum == signal.SIGINT:  # KeyboardInterrupt: the command line's own message
+        assert proc.returncode == 130 and err == "generator: error: interrupted\n"
+    else:  # re-sent after the clean-up: the process ends as the signal's default says
+        assert proc.returncode == -signum and err == ""
+
+
+def test_sigkill_leftover_is_removed_by_next_write(tmp_path: Path) -> None:
+    out = tmp_path / "big.3d"
+    proc = start([*SLOW, str(out), "--ascii"])
+    leftover = wait_for_temp_file(tmp_path, proc)
+    proc.kill()
+    proc.communicate(timeout=60)
+    assert temp_files(tmp_path) == [leftover]  # SIGKILL cannot be caught
+    match = re.fullmatch(r"\.big\.3d\.~([0-9a-f]{4})\.(\d+)\.[0-9a-f]{8}\.tmp", leftover)
+    assert match, leftover
+    host = match.group(1)
+    # Files the sweep must not touch: a user's look-alikes, another host's temporary
+    # file, and one of a process that is still running (this one).
+    keep = [
+        ".big.3d.tmp",
+        "big.3d.~1.tmp",
+        f".big.3d.~{host}.{proc.pid}.0123456789.tmp",
+        f".big.3d.~{'0000' if host != '0000' else '1111'}.{proc.pid}.deadbeef.tmp",
+        f".big.3d.~{host}.{os.getpid()}.deadbeef.tmp",
+        f".other.3d.~{host}.{proc.pid}.deadbeef.tmp",
+    ]
+    for name in keep:
+        (tmp_path / name).write_text("user data")
+    result = generate(["plane", "1", "2", str(out)])
+    assert (result.returncode, result.stderr) == (0, "")
+    assert sorted(os.listdir(tmp_path)) == sorted(["big.3d", *keep])
+    assert g.read_model(out).vertex_count == 9
+
+
+def test_device_and_fifo_targets_are_written_not_replaced(tmp_path: Path) -> None:
+    null_link = tmp_path / "null.3d"
+    null_link.symlink_to(os.devnull)
+    result = generate(["sphere", "1", "8", "4", str(null_link)])
+    assert (result.returncode, result.stderr) == (0, "")
+    assert null_link.is_symlink() and stat.S_ISCHR(os.stat(os.devnull).st_mode)
+
+    fifo = tmp_path / "pipe.3d"
+    os.mkfifo(fifo)
+    received: list[bytes] = []
+    reader = threading.Thread(target=lambda: received.append(fifo.read_bytes()))
+    reader.start()
+    result = generate(["sphere", "1", "8", "4", str(fifo)])
+    reader.join(timeout=60)
+    assert (result.returncode, result.stderr) == (0, "")
+    assert stat.S_ISFIFO(os.lstat(fifo).st_mode), "the FIFO was replaced"
+    regular = tmp_path / "regular.3d"
+    assert generate(["sphere", "1", "8", "4", str(regular)]).returncode == 0
+    # The same bytes as a file, less the comment line that names the output.
+    assert received[0].replace(b"pipe.3d", b"regular.3d") == regular.read_bytes()
+    assert sorted(os.listdir(tmp_path)) == ["null.3d", "pipe.3d", "regular.3d"]
+
+
+def test_library_writer_on_a_device() -> None:
+    with atomic_writer(os.devnull) as f:
+        f.write(b"discarded")
+    assert stat.S_ISCHR(os.stat(os.devnull).st_mode)
+
+
+def test_symlink_is_followed_and_kept(tmp_path: Path) -> None:
+    real = tmp_path / "real.3d"
+    before = old_model(real)
+    link = tmp_path / "link.3d"
+    link.symlink_to("real.3d")
+    assert generate(["plane", "1", "3", str(link)]).returncode == 0
+    assert link.is_symlink() and os.readlink(link) == "real.3d"
+    assert real.read_bytes() != before and g.read_model(real).vertex_count == 16
+    assert sorted(os.listdir(tmp_path)) == ["link.3d", "real.3d"]
+
+
+@pytest.mark.parametrize("mode", [0o600, 0o640, 0o755, 0o444])
+def test_replaced_file_keeps_its_permissions(tmp_path: Path, mode: int) -> None:
+    out = tmp_path / "m.obj"
+    old_model(out)
+    out.chmod(mode)
+    assert generate(["box", "1", "2", str(out)]).returncode == 0
+    assert stat.S_IMODE(out.stat().st_mode) == mode
+    assert "\nf " in out.read_text()
+
+
+def test_new_file_mode_follows_umask(tmp_path: Path) -> None:
+    out = tmp_path / "m.3d"
+    result = generate(["box", "1", "2", str(out)], preexec_fn=lambda: os.umask(0o027))
+    assert result.returncode == 0
+    assert stat.S_IMODE(out.stat().st_mode) == 0o640
+
+
+def check_file_error(result: subprocess.CompletedProcess[str], path: Path, reason: str) -> None:
+    """One line, exit 1, naming the user's path (never the temporary file)."""
+    assert result.returncode == 1
+    assert result.stderr == f"generator: error: cannot write {str(path)!r}: {reason}\n"
+
+
+def test_file_size_limit_names_the_path(tmp_path: Path) -> None:
+    out = tmp_path / "big.3d"
+    before = old_model(out)
+    # ulimit -f counts 1024-byte blocks in bash: 64 KiB, the model is 1.3 MB.
+    cmd = " ".join([*GENERATOR, "sphere", "1", "200", "200", str(out)])
+    result = subprocess.run(
+        ["bash", "-c", f"ulimit -f 64 && exec {cmd}"],
+        env=ENV, capture_output=True, text=True, check=False, timeout=120,
+    )
+    check_file_error(result, out, "File too large")
+    assert os.listdir(tmp_path) == ["big.3d"] and out.read_bytes() == before
+
+
+def test_full_device_names_the_path(tmp_path: Path) -> None:
+    out = tmp_path / "full.3d"
+    out.symlink_to("/dev/full")  # every write to it fails with ENOSPC
+    check_file_error(generate(["plane", "1", "1", str(out)]), out, "No space left on device")
+
+
+def test_full_file_system_names_the_path(tmp_path: Path) -> None:
+    small = tmp_path / "small"
+    small.mkdir()
+    mounted = subprocess.run(
+        ["mount", "-t", "tmpfs", "-o", "size=256k", "tmpfs", str(small)],
+        capture_output=True, check=False,
+    )
+    if mounted.returncode != 0:
+        pytest.skip("cannot mount a small tmpfs here (needs root); ENOSPC is covered "
+                    "by test_full_device_names_the_path")
+    try:
+        out = small / "big.3d"
+        before = old_model(out)
+        check_file_error(generate(["sphere", "1", "200", "200", str(out)]), out,
+                         "No space left on device")
+        assert os.listdir(small) == ["big.3d"] and out.read_bytes() == before
+    finally:
+        subprocess.run(["umount", str(small)], check=True)
+
+
+def test_error_names_user_path_not_temp_file(tmp_path: Path) -> None:
+    out = tmp_path / "missing" / "m.3d"
+    check_file_error(generate(["plane", "1", "1", str(out)]), out, "No such file or directory")
+
+
+def test_info_to_a_closed_pipe_is_quiet(tmp_path: Path) -> None:
+    model = tmp_path / "s.3d"
+    old_model(model)
+    read_end, write_end = os.pipe()
+    os.close(read_end)  # the reader is gone before the first byte, as with `| head -0`
+    try:
+        result = subprocess.run(
+            [*GENERATOR, "info", str(model)], env=ENV, stdout=write_end,
+            stderr=subprocess.PIPE, text=True, check=False, timeout=60,
+        )
+    finally:
+        os.close(write_end)
+    assert (result.returncode, result.stderr) == (0, "")
+
+
+def test_info_piped_to_head(tmp_path: Path) -> None:
+    model = tmp_path / "s.3d"
+    old_model(model)
+    result = subprocess.run(
+        ["bash", "-c", f"set -o pipefail; {' '.join(GENERATOR)} info {model} | head -1"],
+        env=ENV, capture_output=True, text=True, check=False, timeout=60,
+    )
+    assert (result.returncode, result.stdout, result.stderr) == (0, f"{model}:\n", "")
