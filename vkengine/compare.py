@@ -58,8 +58,10 @@ def gaussian_blur(img: np.ndarray, sigma: float) -> np.ndarray:
         padded = np.pad(out, pad, mode="edge")
         acc = np.zeros_like(out)
         n = out.shape[axis]
+        window = [slice(None)] * out.ndim
         for i, w in enumerate(k):
-            acc += w * np.take(padded, np.arange(i, i + n), axis=axis)
+            window[axis] = slice(i, i + n)   # a view: no copy per tap
+            acc += w * padded[tuple(window)]
         out = acc
     return out
 

@@ -1,0 +1,116 @@
+"""``vkengine batch`` against one ``vkengine.render()`` per scene, on the course's scenes.
+
+    .venv/bin/python benchmarks/bench_batch.py [--repeat 3] [--jobs 1]
+
+The reference scenes (../shared/reference: those with a screenshot, and test_1_6 if it
+loads) get their models generated as tests/test_conformance.py does. Then, in the course's
+look (axes, Gouraud) at each scene's window size:
+
+* single: each scene rendered by one ``vkengine.render()`` call in one Python process (a
+  Vulkan context, models, textures and pipelines each time; after one untimed render, so
+  imports and first-use costs are not counted): the time of each call, the best of
+  ``--repeat`` runs per scene, summed;
+* batch: the whole ``vkengine batch SCENES... --out DIR`` command (process start-up and
+  imports included), best of ``--repeat``.
+
+Prints both and the ratio batch / sum of singles (the target is <= 1.5). Validation is off.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tests"))
+from test_conformance import REFERENCE, prepare_scene  # noqa: E402
+
+# The tests' conftest turns validation on for the process it is imported into: a benchmark
+# measures the engine as users run it.
+os.environ["VKENGINE_VALIDATION"] = "0"
+
+SINGLE = """
+import sys, time, vkengine
+vkengine.render(sys.argv[1], axes=True, shading="gouraud")   # imports, first-use costs
+for xml in sys.argv[1:]:
+    t0 = time.perf_counter()
+    vkengine.render(xml, axes=True, shading="gouraud")
+    print(f"{time.perf_counter() - t0:.4f}")
+"""
+
+
+def scenes(work: Path) -> list[Path]:
+    from vkengine.errors import EngineError
+    from vkengine.scene import load_scene
+
+    out = []
+    for xml in sorted(REFERENCE.glob("phase*/*.xml")):
+        if not xml.with_suffix(".png").exists() and xml.stem != "test_1_6":
+            continue
+        try:
+            path = prepare_scene(xml, work / xml.stem)
+            load_scene(path)
+        except (EngineError, AssertionError, SystemExit) as exc:
+            print(f"  left out {xml.name}: {str(exc).splitlines()[0] if str(exc) else exc}")
+            continue
+        out.append(path)
+    return out
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--repeat", type=int, default=3)
+    p.add_argument("--jobs", type=int, default=1)
+    args = p.parse_args()
+    if not REFERENCE.is_dir():
+        print(f"bench_batch: {REFERENCE} is missing (the course's reference scenes)")
+        return 2
+    with tempfile.TemporaryDirectory(prefix="bench-batch-") as tmp:
+        work = Path(tmp)
+        print("preparing the reference scenes (generating their models)")
+        xmls = scenes(work)
+        names = [x.stem for x in xmls]
+        print(f"{len(xmls)} scenes: {' '.join(names)}")
+        env = dict(os.environ, VKENGINE_VALIDATION="0")
+        # A first scene rendered once in a separate process warms the disk cache and
+        # lavapipe's shader cache for both sides alike.
+        subprocess.run([sys.executable, "-c", SINGLE, str(xmls[0])], env=env, check=True,
+                       capture_output=True)
+        best = [float("inf")] * len(xmls)
+        for _ in range(args.repeat):
+            done = subprocess.run([sys.executable, "-c", SINGLE, *map(str, xmls)], env=env,
+                                  check=True, capture_output=True, text=True)
+            for i, line in enumerate(done.stdout.split()):
+                best[i] = min(best[i], float(line))
+        batch = float("inf")
+        for _ in range(args.repeat):
+            t0 = time.perf_counter()
+            done = subprocess.run([sys.executable, "-m", "vkengine", "batch", *map(str, xmls),
+                                   "--out", str(work / "out"), "--axes", "--shading",
+                                   "gouraud", "--jobs", str(args.jobs)], env=env,
+                                  capture_output=True, text=True)
+            wall = time.perf_counter() - t0
+            if done.returncode != 0:
+                print(done.stdout + done.stderr)
+                return 1
+            batch = min(batch, wall)
+        summary = done.stdout.strip().splitlines()[-1]
+    print(f"{'scene':<10} single render (s)")
+    for name, t in zip(names, best, strict=True):
+        print(f"{name:<10} {t:8.3f}")
+    total = sum(best)
+    print(f"sum of single renders: {total:.2f} s (vkengine.render() per scene, best of "
+          f"{args.repeat})")
+    print(f"vkengine batch, whole command: {batch:.2f} s (best of {args.repeat}; its own "
+          f"line: {summary})")
+    print(f"ratio batch / sum of singles: {batch / total:.2f} (target <= 1.5)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
