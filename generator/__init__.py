@@ -14,17 +14,46 @@ import os
 
 from ._atomic import atomic_writer
 from .errors import ModelError, UsageError
-from .mesh import Mesh
+from .formats import FOREIGN_EXTENSIONS, Inference, infer_command, read_foreign
+from .mesh import Mesh, vertex_normals
 from .obj import write_obj
 from .patch import bezier_patches, patch, read_patch_file
 from .ply import read_ply, write_ply
 from .primitives import box, cone, cylinder, plane, ring, sphere, stars, torus
 
-#: Model file extensions and what writes them.
+#: Model file extensions the generator writes.
 MODEL_EXTENSIONS = (".3d", ".ply", ".obj")
 
-#: read_model reads .3d and .ply (both are PLY 1.0, by content not by name).
-read_model = read_ply
+#: Model file extensions read_model reads.
+READ_EXTENSIONS = (".3d", ".ply", *FOREIGN_EXTENSIONS)
+
+
+def read_model(path: str | os.PathLike[str]) -> Mesh:
+    """Read a model file into a validated Mesh, by its extension.
+
+    .3d and .ply: PLY 1.0 through the project's fast reader (other tools' PLY
+    layouts through trimesh); .obj, .stl, .off, .glb, .gltf: through trimesh. Any
+    other extension is read as PLY when the file starts with ``ply``. Normals the
+    file lacks are computed (smooth, area-weighted); texture coordinates it lacks
+    are zero and ``mesh.has_uvs`` is False. Every failure is one-line
+    ``ModelError("path: what is wrong")``.
+    """
+    name = os.fspath(path)
+    ext = os.path.splitext(name)[1].lower()
+    if ext in FOREIGN_EXTENSIONS:
+        return read_foreign(name, ext)
+    if ext not in (".3d", ".ply"):
+        try:
+            with open(name, "rb") as f:
+                magic = f.read(3)
+        except OSError as exc:
+            raise ModelError(f"{name}: cannot read: {exc.strerror or exc}") from None
+        if magic != b"ply":
+            raise ModelError(
+                f"{name}: unknown model format {ext or '(no extension)'!r}; read are "
+                + ", ".join(READ_EXTENSIONS)
+            )
+    return read_ply(name)
 
 
 def write_model(
@@ -45,7 +74,10 @@ def write_model(
 
 
 __all__ = [
+    "FOREIGN_EXTENSIONS",
     "MODEL_EXTENSIONS",
+    "READ_EXTENSIONS",
+    "Inference",
     "Mesh",
     "ModelError",
     "UsageError",
@@ -54,8 +86,10 @@ __all__ = [
     "box",
     "cone",
     "cylinder",
+    "infer_command",
     "patch",
     "plane",
+    "read_foreign",
     "read_model",
     "read_patch_file",
     "read_ply",
@@ -63,6 +97,7 @@ __all__ = [
     "sphere",
     "stars",
     "torus",
+    "vertex_normals",
     "write_model",
     "write_obj",
     "write_ply",

@@ -183,24 +183,25 @@ def _build_parser() -> _Parser:
         "info",
         help="print vertex/triangle counts, bounds and attribute ranges of a model",
         description="Print vertex and triangle counts, bounds and attribute ranges of a "
-        ".3d/.ply model.",
+        "model file (.3d/.ply, or .obj, .stl, .off, .glb/.gltf through trimesh).",
     )
-    info.add_argument("FILE", help="a .3d or .ply model file")
+    info.add_argument("FILE", help="a model file: .3d, .ply, .obj, .stl, .off, .glb or .gltf")
     return parser
 
 
 def _info(path: str) -> str:
-    from .ply import read_ply
+    from . import read_model
 
-    mesh = read_ply(path)
+    mesh = read_model(path)
     comments = []
     try:
         with open(path, "rb") as f:
             head = f.read(4096)
-        for line in head.split(b"end_header")[0].decode("ascii", "replace").splitlines():
+        lines = head.split(b"end_header")[0].decode("ascii", "replace").splitlines()
+        for line in lines if head.startswith(b"ply") else []:
             if line.startswith(("format ", "comment ")):
                 comments.append(line.strip())
-    except OSError:  # read_ply just succeeded; a race here only loses the comments
+    except OSError:  # read_model just succeeded; a race here only loses the comments
         pass
 
     def rng(a: np.ndarray) -> str:
@@ -224,7 +225,7 @@ def _info(path: str) -> str:
         f"  normals:   {rng(mesh.normals)}",
         "  |normal|:  "
         + (f"{lengths.min():.6g} .. {lengths.max():.6g}" if lengths.size else "(none)"),
-        f"  s, t:      {rng(mesh.uvs)}",
+        f"  s, t:      {rng(mesh.uvs) if mesh.has_uvs else '(none in the file: zero)'}",
     ]
     if mesh.triangle_count:
         used = np.unique(mesh.indices).size

@@ -17,6 +17,8 @@ class Mesh:
         uvs: (N, 2) float32, texture coordinates s, t.
         indices: (M, 3) uint32, vertex indices of each triangle; front faces are
             counter-clockwise seen from the side the normals point to.
+        has_uvs: False when the source had no texture coordinates (``uvs`` is then
+            all zero), so a renderer can warn when such a model is given a texture.
 
     The constructor packs the vertex attributes into one (N, 8) float32 array
     (``interleaved()``) and keeps ``positions``, ``normals`` and ``uvs`` as views
@@ -28,6 +30,7 @@ class Mesh:
     normals: np.ndarray
     uvs: np.ndarray
     indices: np.ndarray
+    has_uvs: bool = True
 
     def __post_init__(self) -> None:
         # object.__setattr__ because the dataclass is frozen: normalise once here
@@ -99,3 +102,30 @@ def _interleaved_base(pos: object, nrm: object, uv: object) -> np.ndarray | None
         return None
     base = np.lib.stride_tricks.as_strided(pos, shape=(n, 8), strides=(32, 4))
     return base
+
+
+def vertex_normals(positions: np.ndarray, indices: np.ndarray) -> np.ndarray:
+    """Smooth, area-weighted unit vertex normals of a triangle mesh.
+
+    ``positions`` (N, 3) float, ``indices`` (M, 3) integer (all < N); returns (N, 3)
+    float32. Each triangle adds its unnormalised cross product (length twice its
+    area) to its three corners, so big faces weigh more than slivers; a vertex that
+    no triangle of non-zero area uses gets a zero normal (it draws nothing anyway).
+    Computed in float64: coordinates up to float32's limit do not overflow.
+    """
+    pos = np.asarray(positions, dtype=np.float64)
+    idx = np.asarray(indices).astype(np.intp, copy=False)
+    n = pos.shape[0]
+    with np.errstate(all="ignore"):
+        a, b, c = pos[idx[:, 0]], pos[idx[:, 1]], pos[idx[:, 2]]
+        face = np.cross(b - a, c - a)
+        flat = idx.reshape(-1)
+        acc = np.stack(
+            [np.bincount(flat, weights=np.repeat(face[:, k], 3), minlength=n) for k in range(3)],
+            axis=1,
+        )
+        length = np.linalg.norm(acc, axis=1, keepdims=True)
+        out = np.where(length > 0, acc / np.where(length > 0, length, 1.0), 0.0)
+    # A face spanning more than float64 can hold leaves inf/NaN: no usable direction.
+    out[~np.isfinite(out).all(axis=1)] = 0.0
+    return out.astype(np.float32)

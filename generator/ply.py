@@ -25,7 +25,8 @@ import os
 import numpy as np
 
 from ._atomic import atomic_writer
-from .errors import ModelError
+from .errors import ModelError, quote
+from .formats import checked_mesh, not_ply_message, read_foreign
 from .mesh import Mesh
 
 VERTEX_PROPERTIES = ("x", "y", "z", "nx", "ny", "nz", "s", "t")
@@ -161,42 +162,112 @@ def _parse_header(name: str, data: bytes) -> _Header:
     return _Header(fmt, elements, nl + 1)
 
 
-def _layout(name: str, header: _Header) -> tuple[int, list[tuple[str, str]], int, tuple[str, str]]:
-    """Check the element structure; return (N, vertex props, M, (count type, index type))."""
+#: Largest count each integer list-count type can hold (bounds a list's length).
+_COUNT_MAX = {"u1": 255, "i1": 127, "u2": 65535, "i2": 32767, "u4": 2**32 - 1, "i4": 2**31 - 1}
+
+#: Generous bound on an ascii value's text (a %.17g double is 24 bytes).
+_ASCII_VALUE_MAX = 64
+
+
+def _num(value: int) -> str:
+    """A count for a message: exact when readable, else its order of magnitude, so a
+    header with a thousand-digit count still gives a short line."""
+    return f"{value:,}" if value < 10**15 else f"about 10^{len(str(value)) - 1}"
+
+
+def _check_size(name: str, header: _Header, body: int) -> None:
+    """Compare the bytes after the header (``body``) with what the header describes.
+
+    Runs on the file's size before any data is read or allocated: a header claiming
+    more records than the file holds, or a file far larger than its records can
+    take, is refused here (a 40 GB file is never read to find that out). Lists make
+    the size a range: at least their count field, at most the count type's maximum.
+    """
+    lo = hi = 0
+    for _, count, props in header.elements:
+        rlo = rhi = 0
+        for prop in props:
+            if prop[0] == "list" and prop[1][0] == "f":
+                raise ModelError(f"{name}: a list's count type must be an integer type")
+            if header.fmt == "ascii":
+                values = 1 if prop[0] == "scalar" else 1 + _COUNT_MAX[prop[1]]
+                rlo += 2  # a digit and a separator, at the least
+                rhi += values * _ASCII_VALUE_MAX
+            elif prop[0] == "scalar":
+                size = np.dtype(prop[1]).itemsize
+                rlo += size
+                rhi += size
+            else:
+                size = np.dtype(prop[1]).itemsize
+                rlo += size
+                rhi += size + _COUNT_MAX[prop[1]] * np.dtype(prop[2]).itemsize
+        lo += count * rlo
+        hi += count * rhi
+    counts = " and ".join(f"{_num(c)} {e}" for e, c, _ in header.elements) + " records"
+    if header.fmt == "ascii":
+        lo, hi = max(lo - 1, 0), hi + 4096  # the last newline; blank lines at the end
+    if body < lo:
+        raise ModelError(
+            f"{name}: truncated: its header's {counts} need at least {_num(lo)} bytes of "
+            f"data, the file has {body:,}"
+        )
+    if body > hi:
+        raise ModelError(
+            f"{name}: {_num(body - hi)} unexpected bytes: its header's {counts} take at "
+            f"most {_num(hi)} bytes of data, the file has {body:,} (not read)"
+        )
+
+
+class _General(Exception):
+    """The file is PLY the fast reader does not decode: hand it to the general reader."""
+
+
+class _Layout:
+    """The fast reader's subset of PLY: a vertex element of scalars then a face element
+    of one integer index list. ``own``: exactly the layout the generator writes, whose
+    faces must be triangles (another count there means a corrupt file)."""
+
+    def __init__(self, n: int, vprops: list[tuple[str, str]], m: int, count_t: str,
+                 index_t: str) -> None:
+        self.n, self.vprops, self.m, self.count_t, self.index_t = n, vprops, m, count_t, index_t
+        self.own = ([p for p, _ in vprops] == list(VERTEX_PROPERTIES)
+                    and all(t == "f4" for _, t in vprops) and count_t == "u1" and index_t == "u4")
+
+
+def _layout(name: str, header: _Header) -> _Layout | None:
+    """Check the element structure; None if valid-looking PLY outside the fast subset."""
     names = [e[0] for e in header.elements]
-    if names != ["vertex", "face"]:
+    if "vertex" not in names or "face" not in names:
         raise ModelError(
             f"{name}: expected elements 'vertex' then 'face', found {', '.join(names) or 'none'}"
         )
-    (_, n, vprops), (_, m, fprops) = header.elements
-    if any(p[0] != "scalar" for p in vprops):
-        raise ModelError(f"{name}: vertex element has a list property")
-    vnames = [p[2] for p in vprops]
+    vprops = header.elements[names.index("vertex")][2]
+    vnames = [p[-1] for p in vprops]
     if len(set(vnames)) != len(vnames):
         raise ModelError(f"{name}: vertex element repeats a property")
     missing = [c for c in ("x", "y", "z") if c not in vnames]
     if missing:
         raise ModelError(f"{name}: vertex element lacks property {missing[0]}")
-    if (
-        len(fprops) != 1
-        or fprops[0][0] != "list"
-        or fprops[0][3]
-        not in (
-            "vertex_indices",
-            "vertex_index",
-        )
-    ):
-        raise ModelError(f"{name}: face element must have exactly one list property vertex_indices")
-    if fprops[0][2][0] == "f":
+    if any(p[0] == "list" and p[-1] in ("x", "y", "z") for p in vprops):
+        raise ModelError(f"{name}: vertex property x, y or z is a list")
+    fprops = header.elements[names.index("face")][2]
+    lists = [p for p in fprops if p[0] == "list" and p[3] in ("vertex_indices", "vertex_index")]
+    if not lists:
+        raise ModelError(f"{name}: face element has no list property vertex_indices")
+    if lists[0][2][0] == "f":
         raise ModelError(f"{name}: face indices must be integers")
-    return n, [(p[2], p[1]) for p in vprops], m, (fprops[0][1], fprops[0][2])
+    if names != ["vertex", "face"] or any(p[0] != "scalar" for p in vprops) or len(fprops) != 1:
+        return None
+    (_, n, _), (_, m, _) = header.elements
+    return _Layout(n, [(p[2], p[1]) for p in vprops], m, fprops[0][1], fprops[0][2])
 
 
-def _to_mesh(name: str, columns: dict[str, np.ndarray], n: int, idx: np.ndarray) -> Mesh:
-    """Assemble and validate the Mesh from named vertex columns and (M, 3) indices."""
+def _to_mesh(name: str, columns: dict[str, np.ndarray], idx: np.ndarray) -> Mesh:
+    """Assemble and validate the Mesh from named vertex columns and (M, 3) indices;
+    normals absent from the file are computed, absent texture coordinates are zero."""
 
     def stack(*keys: str) -> np.ndarray:
-        return np.stack([np.asarray(columns[k], dtype=np.float32) for k in keys], axis=1)
+        return np.stack([columns[k] for k in keys], axis=1)
 
     pos = stack("x", "y", "z")
     nrm = stack("nx", "ny", "nz") if all(k in columns for k in ("nx", "ny", "nz")) else None
@@ -205,51 +276,15 @@ def _to_mesh(name: str, columns: dict[str, np.ndarray], n: int, idx: np.ndarray)
         if all(k in columns for k in pair):
             uv = stack(*pair)
             break
-    return _checked(
-        name,
-        pos,
-        nrm if nrm is not None else np.zeros((n, 3), np.float32),
-        uv if uv is not None else np.zeros((n, 2), np.float32),
-        idx,
-        n,
-    )
+    return checked_mesh(name, pos, nrm, uv, idx)
 
 
-def _checked(
-    name: str,
-    pos: np.ndarray,
-    nrm: np.ndarray,
-    uv: np.ndarray,
-    idx: np.ndarray,
-    n: int,
-    known_finite: bool = False,
-) -> Mesh:
-    for label, arr in (("position", pos), ("normal", nrm), ("texture coordinate", uv)):
-        if known_finite:
-            break
-        finite = np.isfinite(arr)
-        if not finite.all():
-            bad = int(np.argwhere(~finite)[0, 0])
-            raise ModelError(f"{name}: vertex {bad} has a non-finite {label} (NaN or inf)")
-    if idx.size:
-        if idx.dtype.kind == "i" and idx.min() < 0:
-            face = int(np.argwhere(idx < 0)[0, 0])
-            raise ModelError(f"{name}: face {face} has a negative vertex index")
-        top = int(idx.max())
-        if top >= n:
-            face = int(np.argwhere(idx >= n)[0, 0])
-            raise ModelError(
-                f"{name}: face {face} refers to vertex {top}, out of range (the file has {n})"
-            )
-    return Mesh(positions=pos, normals=nrm, uvs=uv, indices=idx)
-
-
-def _read_binary(name: str, data: np.ndarray, header: _Header) -> Mesh:
+def _read_binary(name: str, data: np.ndarray, header: _Header, lay: _Layout) -> Mesh:
     """Decode the binary body; ``data`` holds the bytes after the header (uint8 array)."""
-    n, vprops, m, (count_t, index_t) = _layout(name, header)
+    n, vprops, m = lay.n, lay.vprops, lay.m
     end = "<" if header.fmt == "binary_little_endian" else ">"
     vdtype = np.dtype([(p, end + t) for p, t in vprops])
-    fdtype = np.dtype([("n", end + count_t), ("i", end + index_t, (3,))])
+    fdtype = np.dtype([("n", end + lay.count_t), ("i", end + lay.index_t, (3,))])
     start = 0
     fstart = start + n * vdtype.itemsize
     expected = fstart + m * fdtype.itemsize
@@ -263,11 +298,15 @@ def _read_binary(name: str, data: np.ndarray, header: _Header) -> Mesh:
     avail = min(m, (len(data) - fstart) // fdtype.itemsize)
     faces = np.frombuffer(data, dtype=fdtype, count=avail, offset=fstart)
     if avail and (faces["n"] != 3).any():
+        if not lay.own:
+            raise _General  # polygons from another tool: triangulated by the general reader
         bad = int(np.argmax(faces["n"] != 3))
         raise ModelError(
             f"{name}: face {bad} has {int(faces['n'][bad])} vertices; only triangles are supported"
         )
     if len(data) < expected:
+        if not lay.own:
+            raise _General
         raise ModelError(
             f"{name}: truncated: {m} faces need {m * fdtype.itemsize} bytes, "
             f"the file has {len(data) - fstart}"
@@ -276,20 +315,20 @@ def _read_binary(name: str, data: np.ndarray, header: _Header) -> Mesh:
         raise ModelError(f"{name}: {len(data) - expected} unexpected bytes after the last face")
     # One copy out of the packed records; astype is a no-op for our own uint32.
     idx = np.ascontiguousarray(faces["i"]).astype(
-        np.uint32 if index_t[0] == "u" else np.int64, copy=False
+        np.uint32 if lay.index_t[0] == "u" else np.int64, copy=False
     )
-    if [p for p, _ in vprops] == list(VERTEX_PROPERTIES) and all(t == "f4" for _, t in vprops):
+    if lay.own:
         # Fast path, our own layout: one (N, 8) float32 view, checked for finiteness in
         # one contiguous pass (the per-attribute search only runs to name a failure).
         v = np.frombuffer(data, dtype=end + "f4", count=n * 8, offset=start).reshape(n, 8)
         ok = bool(np.isfinite(v).all())
-        return _checked(name, v[:, 0:3], v[:, 3:6], v[:, 6:8], idx, n, known_finite=ok)
+        return checked_mesh(name, v[:, 0:3], v[:, 3:6], v[:, 6:8], idx, known_finite=ok)
     verts = np.frombuffer(data, dtype=vdtype, count=n, offset=start)
-    return _to_mesh(name, {p: verts[p] for p, _ in vprops}, n, idx)
+    return _to_mesh(name, {p: verts[p] for p, _ in vprops}, idx)
 
 
-def _read_ascii(name: str, data: bytes, header: _Header) -> Mesh:
-    n, vprops, m, _ = _layout(name, header)
+def _read_ascii(name: str, data: bytes, header: _Header, lay: _Layout) -> Mesh:
+    n, vprops, m = lay.n, lay.vprops, lay.m
     body = data[header.body :].replace(b"\r\n", b"\n").split(b"\n")
     if len(body) < n + m or (m and not body[n + m - 1].strip()):
         raise ModelError(f"{name}: truncated: expected {n} vertex lines and {m} face lines")
@@ -299,7 +338,7 @@ def _read_ascii(name: str, data: bytes, header: _Header) -> Mesh:
         if len(vtok) != n * k:
             raise ValueError
         verts = np.array(vtok, dtype=np.float64).reshape(n, k)
-    except ValueError:
+    except (ValueError, OverflowError):
         for no, line in enumerate(body[:n]):
             try:
                 ok = len([float(x) for x in line.split()]) == k
@@ -308,7 +347,7 @@ def _read_ascii(name: str, data: bytes, header: _Header) -> Mesh:
             if not ok:
                 raise ModelError(
                     f"{name}: vertex {no}: expected {k} numbers, "
-                    f"got {line.decode(errors='replace')!r}"
+                    f"got {quote(line.decode('ascii', 'replace'))}"
                 ) from None
         raise ModelError(f"{name}: malformed vertex data") from None
     faces_txt = body[n : n + m]
@@ -319,34 +358,61 @@ def _read_ascii(name: str, data: bytes, header: _Header) -> Mesh:
         faces = np.array(ftok, dtype=np.int64).reshape(m, 4)
         if (faces[:, 0] != 3).any():
             raise ValueError
-    except ValueError:
-        for no, line in enumerate(faces_txt):
-            words = line.split()
-            if not words or not all(w.lstrip(b"-").isdigit() for w in words):
-                raise ModelError(f"{name}: face {no}: malformed face line") from None
-            if int(words[0]) != 3 or len(words) != 4:
-                raise ModelError(
-                    f"{name}: face {no} has {words[0].decode()} vertices; only triangles are "
-                    "supported"
-                ) from None
+    except (ValueError, OverflowError):
+        _ascii_face_error(name, faces_txt, n, lay.own)
         raise ModelError(f"{name}: malformed face data") from None
     if any(line.strip() for line in body[n + m :]):
         raise ModelError(f"{name}: unexpected data after the last face")
-    return _to_mesh(name, {p: verts[:, c] for c, (p, _) in enumerate(vprops)}, n, faces[:, 1:])
+    return _to_mesh(name, {p: verts[:, c] for c, (p, _) in enumerate(vprops)}, faces[:, 1:])
+
+
+def _ascii_face_error(name: str, lines: list[bytes], n: int, own: bool) -> None:
+    """Find and raise the first bad face line (Python integers: any size is named, not
+    overflowed); raise _General for polygons in another tool's layout."""
+    polygons = False
+    for no, line in enumerate(lines):
+        words = line.split()
+        if not words or not all(w.lstrip(b"-").isdigit() for w in words):
+            text = quote(line.decode("ascii", "replace"))
+            raise ModelError(f"{name}: face {no}: malformed face line {text}")
+        count, *index = (int(w) for w in words)
+        if count != len(index):
+            raise ModelError(
+                f"{name}: face {no}: the count {_num(abs(count))} does not match its "
+                f"{len(index)} indices"
+            )
+        bad = [i for i in index if not 0 <= i < n]
+        if bad:
+            what = "a negative vertex index" if bad[0] < 0 else (
+                f"vertex {_num(bad[0])}, out of range (the file has {n})")
+            raise ModelError(f"{name}: face {no} refers to {what}")
+        if count != 3:
+            if own:
+                raise ModelError(
+                    f"{name}: face {no} has {count} vertices; only triangles are supported")
+            polygons = True
+    if polygons:
+        raise _General
 
 
 def read_ply(path: str | os.PathLike[str]) -> Mesh:
     """Read a PLY/.3d model (ascii or binary) into a validated Mesh.
 
-    Checks the header (magic, format, element and property lines), the record
-    counts against the data, that all faces are triangles, that every index
-    is < N and that all values are finite. Any problem raises
-    ModelError("path: what is wrong") with a one-line message.
+    Checks the header (magic, format, element and property lines), the file's size
+    against the header (before reading the data), the record counts against the
+    data, that every index is < N and that all values are finite. The project's own
+    layout (and any PLY of one vertex and one triangle face element) is decoded
+    here; other PLY (polygons, extra elements, face properties) goes to trimesh,
+    which triangulates. Absent normals are computed, absent texture coordinates are
+    zero (``Mesh.has_uvs`` False). Any problem raises ModelError("path: what is
+    wrong") with a one-line message.
     """
     name = os.fspath(path)
     try:
         with open(name, "rb") as f:
             head = f.read(_HEAD_CHUNK)
+            if not head.startswith(b"ply"):
+                raise ModelError(not_ply_message(name, head))
             # Headers are small, but comments can make one longer than a chunk.
             while b"end_header" not in head and len(head) < _MAX_HEADER:
                 more = f.read(_HEAD_CHUNK)
@@ -354,15 +420,32 @@ def read_ply(path: str | os.PathLike[str]) -> Mesh:
                     break
                 head += more
             header = _parse_header(name, head)
-            if header.fmt == "ascii":
-                return _read_ascii(name, head + f.read(), header)
-            # Read the body straight into a numpy buffer: one copy, no bytes object
-            # (whose fresh pages cost as much again as the read itself).
             size = os.fstat(f.fileno()).st_size - header.body
-            f.seek(header.body)
-            body = np.empty(max(size, 0), dtype=np.uint8)
-            if f.readinto(body) != body.size:
-                raise ModelError(f"{name}: file changed size while being read")
+            _check_size(name, header, size)
+            lay = _layout(name, header)
+            if lay is None:
+                body = None
+            elif header.fmt == "ascii":
+                f.seek(0)
+                body = f.read()
+            else:
+                # Read the body straight into a numpy buffer: one copy, no bytes object
+                # (whose fresh pages cost as much again as the read itself).
+                f.seek(header.body)
+                body = np.empty(max(size, 0), dtype=np.uint8)
+                if f.readinto(body) != body.size:
+                    raise ModelError(f"{name}: file changed size while being read")
     except OSError as exc:
         raise ModelError(f"{name}: cannot read: {exc.strerror or exc}") from None
-    return _read_binary(name, body, header)
+    except MemoryError:
+        raise ModelError(f"{name}: not enough memory to read it") from None
+    try:
+        if lay is None:
+            raise _General
+        if header.fmt == "ascii":
+            return _read_ascii(name, body, header, lay)  # type: ignore[arg-type]
+        return _read_binary(name, body, header, lay)  # type: ignore[arg-type]
+    except _General:
+        return read_foreign(name, ".ply")
+
+

@@ -1,0 +1,327 @@
+"""Model files in other tools' formats (through trimesh), and which generator command
+makes a model file of a given name.
+
+``read_foreign`` reads .obj, .stl, .off, .glb/.gltf and PLY layouts the project's own
+reader does not take (polygons, extra elements or face properties) into a ``Mesh``:
+every mesh of a scene file with its node transform applied, concatenated; missing
+normals computed (smooth, area-weighted), missing texture coordinates zero with
+``Mesh.has_uvs`` False. Every failure is ``ModelError("path: what is wrong")``.
+
+``infer_command`` turns a course-style file name (``sphere_1_10_10.3d``) into the
+``generator`` command line that makes it; the reader's error for a foreign ``.3d`` file
+and ``vkengine models`` both use it.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import math
+import os
+import re
+import shlex
+import warnings
+from collections.abc import Iterator
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import ModelError
+from .mesh import Mesh, vertex_normals
+
+#: Extensions read_model hands to trimesh (PLY goes through the project's reader first).
+FOREIGN_EXTENSIONS = (".obj", ".stl", ".off", ".glb", ".gltf")
+
+_KIND = {".obj": "OBJ", ".stl": "STL", ".off": "OFF", ".glb": "glTF", ".gltf": "glTF",
+         ".ply": "PLY", ".3d": "PLY"}  # fmt: skip
+
+
+@contextlib.contextmanager
+def _quiet() -> Iterator[None]:
+    """Silence trimesh's logging and numpy's warnings while a foreign file is read.
+
+    trimesh reports what it skips (materials, unknown keys) through ``logging`` and
+    its numpy code can warn on bad data; the user gets our one-line error instead.
+    """
+    log = logging.getLogger("trimesh")
+    was = log.disabled
+    log.disabled = True
+    try:
+        with warnings.catch_warnings(), np.errstate(all="ignore"):
+            warnings.simplefilter("ignore")
+            yield
+    finally:
+        log.disabled = was
+
+
+def _reason(exc: BaseException) -> str:
+    """One short line describing ``exc`` (trimesh's messages can be long or multi-line)."""
+    text = " ".join(str(exc).split())
+    text = f"{type(exc).__name__}: {text}" if text else type(exc).__name__
+    return text if len(text) <= 160 else text[:157] + "..."
+
+
+def read_foreign(path: str | os.PathLike[str], ext: str | None = None) -> Mesh:
+    """Read an OBJ, STL, OFF, glTF/GLB or general PLY file into one validated Mesh.
+
+    ``ext`` (".obj", ...) selects the parser; default: the file's extension. Scenes
+    with several meshes are concatenated, each transformed by its node's matrix (a
+    mirroring matrix also flips the winding, so front faces stay front faces).
+    Points, lines and empty meshes contribute nothing; a file with no triangle at all
+    is an error. Raises ModelError("path: ...") on any failure, one line.
+    """
+    name = os.fspath(path)
+    ext = (ext or os.path.splitext(name)[1]).lower()
+    kind = _KIND.get(ext, ext.lstrip(".").upper())
+    if not os.path.isfile(name):
+        why = "no such file" if not os.path.exists(name) else "not a regular file"
+        raise ModelError(f"{name}: cannot read: {why}")
+    try:
+        import trimesh
+    except ImportError:
+        raise ModelError(
+            f"{name}: reading {kind} files needs the 'trimesh' package (pip install trimesh)"
+        ) from None
+    with _quiet():
+        try:
+            scene = trimesh.load_scene(name, file_type=ext.lstrip("."), process=False)
+            parts = list(_parts(scene))
+        except ModelError:
+            raise
+        except ImportError as exc:
+            # trimesh falls back to optional modules on input it cannot parse otherwise
+            # (an STL that is neither valid binary nor plain ASCII, say).
+            raise ModelError(
+                f"{name}: cannot read as {kind}: malformed file (trimesh wanted the optional "
+                f"module {exc.name!r} to go on)"
+            ) from None
+        except Exception as exc:  # trimesh raises every kind; none may reach the user
+            raise ModelError(f"{name}: cannot read as {kind}: {_reason(exc)}") from None
+        return _concatenate(name, kind, parts)
+
+
+_Part = tuple[np.ndarray, np.ndarray | None, np.ndarray | None, np.ndarray]
+
+
+def _parts(scene: object) -> Iterator[_Part]:
+    """(positions, normals or None, uvs or None, faces) of each triangle mesh in the
+    scene, in world space: float64 (n, 3), (n, 3), (n, 2) and int64 (m, 3)."""
+    import trimesh
+
+    for node in scene.graph.nodes_geometry:  # type: ignore[attr-defined]
+        matrix, geom_name = scene.graph[node]  # type: ignore[attr-defined]
+        geom = scene.geometry.get(geom_name)  # type: ignore[attr-defined]
+        if not isinstance(geom, trimesh.Trimesh) or len(geom.faces) == 0:
+            continue
+        pos = np.asarray(geom.vertices, dtype=np.float64)
+        faces = np.asarray(geom.faces, dtype=np.int64)
+        # Normals the file itself gave are in trimesh's cache; anything else it would
+        # compute itself (angle-weighted): we compute ours (area-weighted) instead.
+        nrm = None
+        if "vertex_normals" in geom._cache:
+            cached = np.asarray(geom.vertex_normals, dtype=np.float64)
+            if cached.shape == pos.shape:
+                nrm = cached
+        uv = getattr(geom.visual, "uv", None)
+        uv = np.asarray(uv, dtype=np.float64) if uv is not None else None
+        if uv is not None and uv.shape != (len(pos), 2):
+            uv = None
+        if nrm is None and uv is None:
+            # Nothing but positions (STL stores each triangle's corners apart): merging
+            # equal positions loses nothing and makes the computed normals smooth.
+            pos, inverse = np.unique(pos, axis=0, return_inverse=True)
+            faces = inverse.reshape(-1)[faces]
+        m = np.asarray(matrix, dtype=np.float64)
+        if not np.allclose(m, np.eye(4)):
+            lin = m[:3, :3]
+            pos = pos @ lin.T + m[:3, 3]
+            if nrm is not None:
+                nrm = nrm @ np.linalg.inv(lin).T
+                length = np.linalg.norm(nrm, axis=1, keepdims=True)
+                nrm = np.where(length > 0, nrm / np.where(length > 0, length, 1.0), 0.0)
+            if np.linalg.det(lin) < 0:
+                faces = faces[:, ::-1]
+        yield pos, nrm, uv, faces
+
+
+def _concatenate(name: str, kind: str, parts: list[_Part]) -> Mesh:
+    if not parts:
+        raise ModelError(f"{name}: the {kind} file holds no triangles")
+    offsets = np.cumsum([0] + [len(p[0]) for p in parts])
+    pos = np.concatenate([p[0] for p in parts])
+    faces = np.concatenate([p[3] + off for p, off in zip(parts, offsets[:-1], strict=True)])
+    has_normals = all(p[1] is not None for p in parts)
+    has_uvs = all(p[2] is not None for p in parts)
+    nrm = np.concatenate([p[1] for p in parts]) if has_normals else None  # type: ignore[misc]
+    uv = None
+    if any(p[2] is not None for p in parts):
+        uv = np.concatenate([p[2] if p[2] is not None else np.zeros((len(p[0]), 2))
+                             for p in parts])
+    return checked_mesh(name, pos, nrm, uv, faces, has_uvs=has_uvs)
+
+
+def checked_mesh(
+    name: str,
+    pos: np.ndarray,
+    nrm: np.ndarray | None,
+    uv: np.ndarray | None,
+    idx: np.ndarray,
+    has_uvs: bool | None = None,
+    known_finite: bool = False,
+) -> Mesh:
+    """Validate and assemble a Mesh read from file ``name``.
+
+    ``pos`` (N, 3), ``nrm`` (N, 3) or None (computed from the triangles), ``uv``
+    (N, 2) or None (zero, ``has_uvs`` False), ``idx`` (M, 3) integer. Checks that
+    every value is finite after conversion to float32 (a double beyond float32's
+    range is reported, not turned into inf), that every index is in 0..N-1 and that
+    there is a triangle at all.
+    ``known_finite`` skips the finiteness scan when the caller did it already.
+    """
+    n = int(pos.shape[0])
+    if idx.shape[0] == 0:
+        # Nothing to draw: surely not what the scene's author meant.
+        raise ModelError(f"{name}: the model holds no triangles ({n} vertices, no faces)")
+    if idx.size:
+        if idx.dtype.kind == "i" and idx.min() < 0:
+            face = int(np.argwhere(idx < 0)[0, 0])
+            raise ModelError(f"{name}: face {face} has a negative vertex index")
+        top = int(idx.max())
+        if top >= n:
+            face = int(np.argwhere(idx >= n)[0, 0])
+            raise ModelError(
+                f"{name}: face {face} refers to vertex {top}, out of range (the file has {n})"
+            )
+    with np.errstate(over="ignore", invalid="ignore"):
+        arrays = [np.asarray(a, dtype=np.float32) if a is not None else None
+                  for a in (pos, nrm, uv)]
+    pos32, nrm32, uv32 = arrays
+    if not known_finite:
+        for label, arr in (("position", pos32), ("normal", nrm32), ("texture coordinate", uv32)):
+            if arr is None:
+                continue
+            finite = np.isfinite(arr)
+            if not finite.all():
+                bad = int(np.argwhere(~finite)[0, 0])
+                raise ModelError(
+                    f"{name}: vertex {bad} has a non-finite {label} (NaN, inf or beyond "
+                    "float32's range)"
+                )
+    if nrm32 is None:
+        nrm32 = vertex_normals(pos32, idx)
+    if has_uvs is None:
+        has_uvs = uv32 is not None
+    if uv32 is None:
+        uv32 = np.zeros((n, 2), np.float32)
+    return Mesh(positions=pos32, normals=nrm32, uvs=uv32, indices=idx, has_uvs=has_uvs)
+
+
+# --- file name -> generator command ---------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Inference:
+    """What a model file's name says about the command that makes it.
+
+    ``argv``: the complete ``generator`` arguments (without the program name), paths
+    as given, or None when the name does not say (or, for a patch, no single .patch
+    file is beside the model). ``shown``: the command to print, with a placeholder
+    such as PATCHFILE where ``argv`` is None but the shape is known; ``note``: why
+    the command is incomplete or absent ("" when ``argv`` is complete).
+    """
+
+    argv: list[str] | None
+    shown: str | None
+    note: str = ""
+
+
+#: Names students give the patch command's output.
+_PATCH_NAMES = ("bezier", "patch", "teapot")
+_NUMBER = re.compile(r"^\d+(\.\d*)?$|^\.\d+$")
+
+
+def infer_command(path: str | os.PathLike[str]) -> Inference:
+    """The generator command that makes ``path``, from the course's naming habit.
+
+    ``sphere_1_10_10.3d`` -> ``sphere 1 10 10 sphere_1_10_10.3d``; the parameters
+    follow the shape in the generator's argument order, separated by ``_`` (or ``-``).
+    ``bezier_10.3d`` (also ``patch_10``, ``teapot_10``) -> ``patch PATCHFILE 10 ...``,
+    PATCHFILE being the one .patch file in the model's folder (teapot.patch preferred
+    for a ``teapot_`` name); with none or several, ``argv`` is None and ``note`` says so.
+    """
+    from .cli import SHAPES  # the CLI's own table: the same arguments, in the same order
+
+    out = os.fspath(path)
+    stem, ext = os.path.splitext(os.path.basename(out))
+    if ext.lower() not in (".3d", ".ply", ".obj"):
+        return Inference(None, None, f"the generator does not write {ext or 'extensionless'} "
+                         "files")
+    words = re.split(r"[_-]", stem)
+    shape = words[0].lower()
+    values = words[1:]
+    if shape in _PATCH_NAMES:
+        return _infer_patch(out, shape, values)
+    spec = SHAPES.get(shape)
+    if spec is None or shape == "patch":
+        return Inference(None, None, f"the name {stem!r} does not start with a shape "
+                         f"({', '.join(SHAPES)})")
+    params = spec[1]
+    if len(values) != len(params) or not all(_fits(v, kind) for v, (_, kind, _) in
+                                             zip(values, params, strict=False)):
+        wanted = "_".join([shape, *(p[0] for p in params)])
+        return Inference(None, None, f"the name {stem!r} is not {wanted}{ext}")
+    argv = [shape, *values, out]
+    return Inference(argv, "generator " + shlex.join(argv))
+
+
+def _fits(text: str, kind: object) -> bool:
+    """Whether ``text`` is a valid value of a generator argument of ``kind``."""
+    if not _NUMBER.match(text):
+        return False
+    if kind == "len":
+        value = float(text)
+        return math.isfinite(value) and value > 0
+    return text.isdigit() and int(text) >= int(kind)  # type: ignore[call-overload]
+
+
+def _infer_patch(out: str, shape: str, values: list[str]) -> Inference:
+    if len(values) != 1 or not _fits(values[0], 1):
+        return Inference(None, None, f"a patch model's name is {shape}_TESSELLATION"
+                         f"{os.path.splitext(out)[1]}")
+    folder = os.path.dirname(out)
+    try:
+        found = sorted(f for f in os.listdir(folder or ".") if f.lower().endswith(".patch"))
+    except OSError:
+        found = []
+    if shape == "teapot" and "teapot.patch" in found:
+        found = ["teapot.patch"]
+    if len(found) == 1:
+        argv = ["patch", os.path.join(folder, found[0]), values[0], out]
+        return Inference(argv, "generator " + shlex.join(argv))
+    shown = "generator " + shlex.join(["patch", "PATCHFILE", values[0], out])
+    where = folder or "the current folder"
+    note = (f"PATCHFILE is the .patch file it was made from: none is in {where}" if not found
+            else f"PATCHFILE is one of {', '.join(found)} in {where}")
+    return Inference(None, shown, note)
+
+
+def not_ply_message(name: str, head: bytes) -> str:
+    """The one-line error for a model file that is not PLY (``head``: its first bytes).
+
+    Says what the file looks like when it is one of the text formats other groups of
+    the course wrote (a count, then coordinates), and the command that makes it.
+    """
+    first = head.split(b"\n", 1)[0].strip()
+    looks = ""
+    if re.fullmatch(rb"\d+", first):
+        looks = ", it looks like another course format (a vertex count, then coordinates)"
+    elif first.startswith((b"v ", b"#")):
+        looks = ", it looks like OBJ text: name it .obj"
+    msg = (f"{name}: not this project's model format (a .3d file is PLY 1.0; bad magic, "
+           f"expected 'ply'{looks})")
+    guess = infer_command(name)
+    if guess.argv is not None:
+        return f"{msg}; make it with: {guess.shown}"
+    if guess.shown is not None:
+        return f"{msg}; make it with: {guess.shown} ({guess.note})"
+    return f"{msg}; make it with the generator (see 'generator --help')"
