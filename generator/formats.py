@@ -134,6 +134,8 @@ def _parts(scene: object) -> Iterator[_Part]:
         m = np.asarray(matrix, dtype=np.float64)
         if not np.allclose(m, np.eye(4)):
             lin = m[:3, :3]
+            if not np.isfinite(m).all() or abs(np.linalg.det(lin)) < 1e-300:
+                continue  # a node scaled to nothing (a common way to hide one) draws nothing
             pos = pos @ lin.T + m[:3, 3]
             if nrm is not None:
                 nrm = nrm @ np.linalg.inv(lin).T

@@ -124,6 +124,16 @@ def test_glb_with_several_meshes_applies_node_transforms(tmp_path: Path) -> None
     assert (np.sum(mesh.normals * (p - vcentre), axis=1) > 0).all()
 
 
+def test_glb_node_scaled_to_nothing_is_skipped(tmp_path: Path) -> None:
+    cube = g.box(1.0, 1)
+    tm = trimesh.Trimesh(cube.positions, cube.indices, process=False)
+    scene = trimesh.Scene()
+    scene.add_geometry(tm, node_name="shown")
+    scene.add_geometry(tm, node_name="hidden", transform=np.diag([0.0, 0.0, 0.0, 1.0]))
+    scene.export(tmp_path / "h.glb")
+    assert read_model(tmp_path / "h.glb").triangle_count == cube.triangle_count
+
+
 def test_gltf_with_external_buffer(tmp_path: Path) -> None:
     s = g.sphere(1.0, 8, 4)
     tm = trimesh.Trimesh(s.positions, s.indices, process=False)
