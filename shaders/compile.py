@@ -29,6 +29,8 @@ TARGETS: dict[str, tuple[str, tuple[str, ...]]] = {
     "line.vert.spv": ("line.vert", ()),
     "line.frag.spv": ("line.frag", ()),
     "cull.comp.spv": ("cull.comp", ()),
+    "overlay.vert.spv": ("overlay.vert", ()),
+    "overlay.frag.spv": ("overlay.frag", ()),
 }
 
 

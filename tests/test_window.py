@@ -72,16 +72,18 @@ def display(xdisplay: str, monkeypatch: pytest.MonkeyPatch) -> str:
 
 @pytest.fixture
 def open_app(display: str) -> Iterator[Callable]:
-    """``open_app(path, options, **kw)``: a WindowApp, closed after the test."""
-    from vkengine.window import WindowApp
+    """``open_app(path, options, **kw)``: a WindowApp (``kw``: WindowOptions fields), paused,
+    without the overlay, closed after the test."""
+    from vkengine.window import WindowApp, WindowOptions
 
     apps = []
 
     def make(path: Path, options: RenderOptions | None = None, **kw: object) -> WindowApp:
         kw.setdefault("present", "immediate")
-        app = WindowApp(load_scene(path), options or RenderOptions(), **kw)
+        kw.setdefault("overlay_seconds", 0.0)   # these tests compare with offscreen renders
+        app = WindowApp(load_scene(path), options or RenderOptions(), WindowOptions(**kw))
         apps.append(app)
-        app.paused = True
+        app.clock.paused = True
         return app
 
     yield make
@@ -125,7 +127,7 @@ def pump(app: object, until: Callable[[], bool] | None = None, frames: int = 3,
 def test_window_and_offscreen_are_the_same_picture(open_app: Callable, lit_scene: Path,
                                                    options: dict) -> None:
     app = open_app(lit_scene, RenderOptions(**options))
-    app.time = 0.75
+    app.clock.time = 0.75
     pump(app)
     img = app.capture()
     assert img.shape == (160, 160, 4)
@@ -140,7 +142,7 @@ def test_textured_reference_scene_window_matches_offscreen(open_app: Callable,
     scene = app.scene
     assert (scene.width, scene.height) == (512, 512)
     for t in (0.0, 2.5):
-        app.time = t
+        app.clock.time = t
         img = app.capture()
         assert img.shape == (512, 512, 4)
         assert_same_picture(img, vkengine.render(textured_scene, time=t, axes=True,
@@ -160,7 +162,7 @@ def test_many_animated_instances_window_matches_offscreen(open_app: Callable,
     app = open_app(path)
     assert app.renderer.culling is not None
     for t in (0.0, 1.3):
-        app.time = t
+        app.clock.time = t
         img = app.capture()
         assert img[..., :3].max() > 100
         assert_same_picture(img, vkengine.render(path, time=t))
@@ -178,14 +180,14 @@ def test_window_has_scene_size_and_title_with_frame_rate(open_app: Callable,
     assert "160x160" in geometry
     assert app.glfw.get_framebuffer_size(app.window) == (160, 160)
     # Scene time runs while not paused; the title gets frames/s and ms twice a second.
-    app.paused = False
+    app.clock.paused = False
     n, title, t0 = 30, "", time.monotonic()
     while "frames/s" not in title and time.monotonic() - t0 < 20:
         n *= 2       # until one run() lasts more than half a second
         summary = app.run(frames=n)
         title = xdotool("getwindowname", wid)
     assert re.search(rf"{re.escape(name)}.* \d+ frames/s, [\d.]+ ms", title), title
-    assert app.time > 0.4 and summary["frames"] == n
+    assert app.clock.time > 0.4 and summary["frames"] == n
 
 
 # -- 2. input through the real window --------------------------------------------------------
@@ -218,7 +220,7 @@ def test_mouse_drags_move_the_orbit_camera(open_app: Callable, textured_scene: P
     scene_view = app.scene.camera.view_matrix()
     before = app.capture()
     np.testing.assert_allclose(app.view_matrix(), scene_view)
-    orbit = app.orbit
+    orbit = app.camera.orbit
     az, el, r, target = orbit.azimuth, orbit.elevation, orbit.radius, orbit.target.copy()
 
     drag(app, 1, (200, 200), (300, 240))           # left: rotate
@@ -275,20 +277,20 @@ def test_keys_through_the_real_window(open_app: Callable, textured_scene: Path,
     assert diff(app.capture(), fill).max() > 50
     press(app, "n", lambda: not opts.normals)
 
-    assert app.paused
-    press(app, "space", lambda: not app.paused)
-    press(app, "space", lambda: app.paused)
-    press(app, "plus", lambda: app.speed == 2.0)
-    press(app, "minus", lambda: app.speed == 1.0)
-    press(app, "minus", lambda: app.speed == 0.5)
+    assert app.clock.paused
+    press(app, "space", lambda: not app.clock.paused)
+    press(app, "space", lambda: app.clock.paused)
+    press(app, "plus", lambda: app.clock.speed == 2.0)
+    press(app, "minus", lambda: app.clock.speed == 1.0)
+    press(app, "minus", lambda: app.clock.speed == 0.5)
     printed: list[str] = []
     press(app, "h", lambda: printed.append(capsys.readouterr().out) or "Esc" in "".join(printed))
 
     # C: first person; WASD held down moves, the mouse looks; R: back to the scene camera.
     scene_view = app.scene.camera.view_matrix()
-    press(app, "c", lambda: app.camera_mode == "fly")
-    start = app.fly.position.copy()
-    forward = app.fly.forward.copy()
+    press(app, "c", lambda: app.camera.mode == "fly")
+    start = app.camera.fly.position.copy()
+    forward = app.camera.fly.forward.copy()
     xdotool("windowfocus", "--sync", window_id(app))
     xdotool("keydown", "w")
     try:
@@ -298,20 +300,36 @@ def test_keys_through_the_real_window(open_app: Callable, textured_scene: Path,
     finally:
         xdotool("keyup", "w")
     pump(app)
-    moved = app.fly.position - start
+    moved = app.camera.fly.position - start
     assert np.dot(moved, forward) > 0.5 and np.linalg.norm(np.cross(moved, forward)) < 1e-3
     # In first person A and S move: they do not toggle the axes or save screenshots.
     xdotool("key", "s", "a")
-    press(app, "space", lambda: not app.paused)   # X events come in order: s, a arrived
+    press(app, "space", lambda: not app.clock.paused)   # X events come in order: s, a arrived
     assert not opts.axes and len(app.screenshots) == 1
-    press(app, "space", lambda: app.paused)
-    yaw = app.fly.yaw
-    drag(app, 1, (200, 200), (260, 200))
-    assert app.fly.yaw == pytest.approx(yaw + 0.003 * 60, abs=1e-6)
-    press(app, "c", lambda: app.camera_mode == "orbit")
+    press(app, "space", lambda: app.clock.paused)
+    # The cursor is captured: the mouse looks around without a button.
+    assert app.input.captured
+    wid = window_id(app)
+    yaw = app.camera.fly.yaw
+    pump(app)   # GLFW keeps a captured cursor at the window's centre, (256, 256)
+    xdotool("mousemove", "--window", wid, "316", "256")
+    pump(app, lambda: app.camera.fly.yaw != yaw)
+    assert app.camera.fly.yaw == pytest.approx(yaw + 0.003 * 60, abs=1e-6)
+    # Esc frees the cursor and the window stays open; a free mouse does not look.
+    press(app, "Escape", lambda: not app.input.captured)
+    assert not app.glfw.window_should_close(app.window)
+    assert "cursor released" in capsys.readouterr().out
+    yaw = app.camera.fly.yaw
+    xdotool("mousemove", "--window", wid, "100", "120")
+    pump(app)
+    assert app.camera.fly.yaw == yaw
+    xdotool("click", "1")   # a click in the window takes the cursor again
+    pump(app, lambda: app.input.captured)
+    assert app.input.captured and app.camera.fly.yaw == yaw
+    press(app, "c", lambda: app.camera.mode == "orbit")
     # Switching back keeps the first-person view where it was.
-    np.testing.assert_allclose(app.orbit.eye, app.fly.position, atol=1e-4)
-    np.testing.assert_allclose(app.view_matrix(), app.fly.view(), atol=1e-4)
+    np.testing.assert_allclose(app.camera.orbit.eye, app.camera.fly.position, atol=1e-4)
+    np.testing.assert_allclose(app.view_matrix(), app.camera.fly.view(), atol=1e-4)
     press(app, "r", lambda: np.allclose(app.view_matrix(), scene_view))
     assert_same_picture(app.capture(), fill)
 
@@ -336,7 +354,7 @@ def test_hundred_resizes_then_the_right_picture(open_app: Callable, lit_scene: P
                                     app.targets.swapchain.height) == (w, h), timeout=5)
         sc = app.targets.swapchain
         assert (sc.width, sc.height) == (w, h) == glfw.get_framebuffer_size(app.window)
-    app.time = 1.25
+    app.clock.time = 1.25
     assert_same_picture(app.capture(), vkengine.render(lit_scene, time=1.25, size=(301, 187)))
 
 
@@ -344,7 +362,7 @@ def test_minimise_and_restore(open_app: Callable, lit_scene: Path) -> None:
     app = open_app(lit_scene)
     glfw = app.glfw
     wid = window_id(app)
-    app.time = 0.5
+    app.clock.time = 0.5
     ref = vkengine.render(lit_scene, time=0.5)
     pump(app)
 
@@ -369,7 +387,7 @@ def test_minimise_and_restore(open_app: Callable, lit_scene: Path) -> None:
     glfw_module = sys.modules[glfw.__name__]
     try:
         glfw_module.get_framebuffer_size = lambda window: (0, 0)
-        app._on_resize(app.window, 0, 0)
+        app.resized()
         for _ in range(3):
             assert app.draw_frame() is False
         assert app.targets.swapchain is sc
@@ -377,7 +395,7 @@ def test_minimise_and_restore(open_app: Callable, lit_scene: Path) -> None:
             app.capture()
     finally:
         glfw_module.get_framebuffer_size = real_size
-    app._on_resize(app.window, *real_size(app.window))
+    app.resized()
     assert app.draw_frame() is True
     assert app.targets.swapchain is not sc
     assert_same_picture(app.capture(), ref)

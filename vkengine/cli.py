@@ -8,17 +8,8 @@ import sys
 import time as _time
 from pathlib import Path
 
+from .controls import KEYS
 from .errors import EngineError
-
-KEYS = """\
-keys (window):
-  left-drag rotate (orbit) | right-drag or wheel zoom | middle-drag pan
-  C switch orbit / first-person camera (WASD + mouse look, shift faster;
-    in first person W A S D move, so A and S act as below only in orbit mode)
-  R reset to the scene's camera     F fill / wireframe / points
-  A axes     P Catmull-Rom paths     N normals
-  Space pause time     + / - time speed     S save a screenshot PNG
-  H print this list    Esc or Q quit"""
 
 
 def _size(text: str) -> tuple[int, int]:
@@ -59,7 +50,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("scene", nargs="?", help="the scene's XML file")
     p.add_argument("-o", "--output", metavar="OUT.png", help="render offscreen to this PNG")
     p.add_argument("--time", type=_nonneg_float, default=0.0, metavar="T",
-                   help="scene time in seconds for --output (default 0)")
+                   help="scene time in seconds: of the --output image, or where the "
+                   "window's clock starts (default 0)")
     p.add_argument("--size", type=_size, metavar="WxH", help="image or window size "
                    "(default: the scene's window)")
     p.add_argument("--axes", action="store_true", help="draw the X, Y, Z axes (red, green, "
@@ -77,7 +69,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--frames", type=_positive_int, metavar="N",
                    help="draw N frames and exit, printing timings")
     p.add_argument("--fps", type=float, default=30.0, metavar="F",
-                   help="scene frames per second for --output with --frames (default 30)")
+                   help="scene frames per second for --output with --frames, and the "
+                   "step of the window's [ and ] keys (default 30)")
+    p.add_argument("--screenshots", metavar="DIR", default=".",
+                   help="folder for the window's S screenshots (default: the current one)")
     p.add_argument("--present", choices=("fifo", "mailbox", "immediate"), default="fifo",
                    help="window present mode (default fifo)")
     p.add_argument("--device", metavar="NAME", help="Vulkan device: index or part of its "
@@ -154,9 +149,12 @@ def _run(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
               f"--output OUT.png, e.g. 'vkengine {args.scene} --output out.png'",
               file=sys.stderr)
         return 2
-    from .window import run_window
+    from .window import WindowOptions, run_window
 
-    return run_window(scene, args, opts)
+    return run_window(scene, opts, WindowOptions(
+        size=args.size, present=args.present, device=args.device, frames=args.frames,
+        stats=args.stats, time=args.time, fps=args.fps, screenshots=args.screenshots,
+        overlay_seconds=0.0 if args.frames else 4.0))
 
 
 def _list_devices() -> int:

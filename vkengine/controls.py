@@ -1,4 +1,5 @@
-"""Interactive cameras (no Vulkan, no GLFW): orbit around the look-at point, first person."""
+"""The window's controls without Vulkan or GLFW: the key list, the orbit and first-person
+cameras, the camera rig the window switches between them with, and the scene clock."""
 
 from __future__ import annotations
 
@@ -86,3 +87,126 @@ class FlyCamera:
         r /= np.linalg.norm(r) or 1.0
         self.position = self.position + distance * (forward * f + right * r
                                                     + up * np.array([0.0, 1.0, 0.0]))
+
+
+KEYS = """\
+keys (window):
+  left-drag rotate (orbit) | right-drag or wheel zoom | middle-drag pan
+  C switch orbit / first-person camera (WASD + mouse look, shift faster;
+    in first person W A S D move, so A and S act as below only in orbit mode;
+    the mouse looks without a button: Esc frees the cursor, a click takes it back)
+  R reset to the scene's camera     F fill / wireframe / points
+  A axes     P Catmull-Rom paths     N normals     O on-screen overlay
+  Space pause time     [ / ] one frame back / forward (pauses)     + / - time speed
+  S save a screenshot PNG (in --screenshots DIR)     H print this list
+  Esc or Q quit (in first person, Esc first frees the cursor)"""
+
+# The overlay's short form of KEYS (it must fit a small window).
+OVERLAY_KEYS = """\
+drag: left rotate, right zoom, middle pan
+C camera  R reset  F fill/wire/points
+A axes  P paths  N normals  O overlay
+Space pause  [ ] step  + - speed
+S screenshot  H keys  Esc/Q quit"""
+
+CAMERA_MODES = {"orbit": "orbit", "fly": "first person"}
+
+
+class CameraRig:
+    """The window's camera: the scene's own until the user moves, then orbit or fly.
+
+    ``view(scene_camera)`` is the (4, 4) float32 view matrix to draw with.
+    """
+
+    def __init__(self, camera: object) -> None:
+        self.mode = "orbit"
+        self.reset(camera)
+
+    def reset(self, camera: object) -> None:
+        """Back to the scene camera ``camera`` (position, look_at, up), orbit mode."""
+        self.mode = "orbit"
+        self.orbit = OrbitCamera.from_eye(camera.position, camera.look_at, camera.up)
+        self.fly = FlyCamera.from_eye(camera.position, camera.look_at)
+        self.scene_view = True   # the scene's own matrix until the user moves
+
+    def adopt(self, camera: object) -> None:
+        """A reloaded scene's camera: taken if the user has not moved, else ignored."""
+        if self.scene_view:
+            self.reset(camera)
+
+    def view(self, camera: object) -> np.ndarray:
+        if self.scene_view:
+            return camera.view_matrix()
+        return self.orbit.view() if self.mode == "orbit" else self.fly.view()
+
+    def toggle(self) -> str:
+        """Orbit <-> first person, keeping the view where it is; the new mode's name."""
+        if self.mode == "orbit":
+            self.mode = "fly"
+            self.fly = FlyCamera.from_eye(self.orbit.eye, self.orbit.target)
+        else:   # orbit around the point straight ahead, as far as the old target was
+            self.mode = "orbit"
+            f = self.fly
+            self.orbit = OrbitCamera.from_eye(
+                f.position, f.position + self.orbit.radius * f.forward, self.orbit.up)
+        self.scene_view = False
+        return CAMERA_MODES[self.mode]
+
+    def drag(self, button: str, dx: float, dy: float) -> None:
+        """A mouse move of (dx, dy) pixels with ``button`` ("left", "right", "middle")
+        held, or "look" for first-person mouse look without a button."""
+        self.scene_view = False
+        if self.mode == "fly":
+            self.fly.look(dx, dy)
+        elif button == "left":
+            self.orbit.rotate(dx, dy)
+        elif button == "right":
+            self.orbit.zoom(-dy / 20.0)
+        elif button == "middle":
+            self.orbit.pan(dx, dy)
+
+    def scroll(self, dy: float) -> None:
+        self.scene_view = False
+        if self.mode == "orbit":
+            self.orbit.zoom(dy)
+        else:
+            self.fly.move(dy, 0, 0, 0.5)
+
+    def walk(self, forward: int, right: int, distance: float) -> None:
+        """First-person WASD: ``forward``/``right`` in -1, 0, 1."""
+        if forward or right:
+            self.fly.move(forward, right, 0, distance)
+            self.scene_view = False
+
+
+class SceneClock:
+    """Scene time: runs at ``speed`` unless paused; steps by whole frames of ``fps``."""
+
+    def __init__(self, start: float = 0.0, fps: float = 30.0) -> None:
+        self.time = float(start)
+        self.fps = float(fps)
+        self.speed = 1.0
+        self.paused = False
+
+    def advance(self, dt: float) -> None:
+        """``dt`` seconds of wall time went by."""
+        if not self.paused:
+            self.time += dt * self.speed
+
+    def step(self, frames: int) -> float:
+        """Pause, then move to the ``frames``-th frame boundary (k / fps) from now.
+
+        From a time between frames, one step forward lands on the next boundary, one step
+        back on the previous one, so ``]`` walks the frames an ``--output --frames``
+        sequence at the same ``--fps`` renders.
+        """
+        self.paused = True
+        k = self.time * self.fps
+        eps = 1e-6
+        base = np.floor(k + eps) if frames > 0 else np.ceil(k - eps)
+        self.time = float(base + frames) / self.fps
+        return self.time
+
+    def status(self) -> str:
+        state = "paused" if self.paused else "running"
+        return f"time {self.time:.3f} s  speed x{self.speed:g}  {state}"

@@ -1,28 +1,42 @@
 """The windowed engine: a GLFW window, its swapchain and the interactive controls.
 
 The same ``SceneRenderer`` that draws offscreen draws here, into swapchain images, with
-two frames in flight. The swapchain is recreated on resize and survives minimising.
+two frames in flight. The swapchain is recreated on resize and survives minimising. The
+pieces: ``Targets`` (what is sized to the swapchain), ``Presenter`` (presents on its own
+thread), ``Input`` (GLFW callbacks to camera, clock and toggles), ``ReloadWatcher``
+(live editing: the scene's files polled, the scene reloaded when they change),
+``TitleBar`` (frames/s and errors in the title), ``XDisplayGuard`` (a window or display
+taken away from outside ends the program with one line), and ``WindowApp``, which owns
+the Vulkan objects and runs the frame loop.
 """
 
 from __future__ import annotations
 
-import argparse
+import ctypes
+import ctypes.util
 import os
+import queue
+import sys
+import threading
 import time
+from dataclasses import dataclass
 from pathlib import Path
+from typing import ClassVar
 
 import numpy as np
 
-from .controls import FlyCamera, OrbitCamera
+from .controls import CAMERA_MODES, KEYS, OVERLAY_KEYS, CameraRig, SceneClock
 from .errors import EngineError
 from .gpu.context import Context, create_context
 from .gpu.image import DEPTH, Image, barrier, copy_to_buffer, create_image
 from .gpu.memory import create_buffer
 from .gpu.swapchain import Swapchain, SwapchainFns, create_swapchain, surface_format
 from .gpu.vk import ffi, vk
+from .rendering import overlay as text
 from .rendering.offscreen import FrameLoop
+from .rendering.overlay import Overlay
 from .rendering.renderer import DEPTH_FORMAT, POLYGON_MODES, RenderOptions, SceneRenderer
-from .scene import Scene
+from .scene import Scene, load_scene
 
 SLOTS = 2
 PRESENT_LAYOUT = vk.VK_IMAGE_LAYOUT_PRESENT_SRC_KHR
@@ -31,6 +45,26 @@ RSS_FRAMES = (100, 600)
 # In first-person mode these keys move the camera, so their toggles (A axes, S screenshot)
 # are not taken from them there.
 MOVEMENT_KEYS = ("KEY_W", "KEY_A", "KEY_S", "KEY_D")
+# Live editing: the scene's files are looked at this often; a change is reloaded once the
+# files have stayed the same for one more look (an editor may write a file in pieces).
+WATCH_INTERVAL = 0.25
+
+
+@dataclass
+class WindowOptions:
+    """How ``vkengine SCENE.xml`` runs its window (the CLI's window options)."""
+
+    size: tuple[int, int] | None = None   # None: the scene's window, fitted to the screen
+    present: str = "fifo"
+    device: str | None = None
+    frames: int | None = None             # draw this many frames, print timings, exit
+    stats: bool = False
+    time: float = 0.0                     # the clock's start, in scene seconds
+    fps: float = 30.0                     # the frame that [ and ] step by is 1 / fps
+    screenshots: Path | str = "."         # where S saves its PNGs
+    overlay_seconds: float = 4.0          # the overlay is shown this long at start
+    watch: bool = True                    # reload the scene when its files change
+    visible: bool = True
 
 
 def resident_mb() -> float:
@@ -43,10 +77,345 @@ def resident_mb() -> float:
     return pages * os.sysconf("SC_PAGE_SIZE") / 1e6
 
 
+def scene_files(scene: Scene) -> list[Path]:
+    """Every file the scene is made of: its XML, its models and its textures."""
+    textures = [m.texture for m in scene.materials if m.texture is not None]
+    return [Path(scene.path), *scene.model_files, *textures]
+
+
+class ReloadWatcher:
+    """Polls the (mtime, size) of files; ``poll`` says when to reload.
+
+    ``poll(now)`` is True when the files differ from what was last loaded and have not
+    changed since the previous look, ``WATCH_INTERVAL`` earlier: a reload 0.25 to 0.5 s
+    after the last write, never half-way through one. Polling (a few ``stat`` calls, four
+    times a second) needs no inotify and works for files on any file system.
+    """
+
+    def __init__(self, paths: list[Path], interval: float = WATCH_INTERVAL) -> None:
+        self.interval = interval
+        self.paths: list[Path] = []
+        self._loaded: tuple = ()
+        self._seen: tuple = ()
+        self._next = 0.0
+        self.watch(paths)
+
+    @staticmethod
+    def _stamp(path: Path) -> tuple[int, int] | None:
+        try:
+            st = path.stat()
+        except OSError:
+            return None   # missing (an editor replacing it) or unreadable: a change too
+        return st.st_mtime_ns, st.st_size
+
+    def watch(self, paths: list[Path]) -> None:
+        """Watch ``paths`` from now on; files already watched keep the state last loaded."""
+        known = dict(zip(self.paths, self._loaded, strict=True))
+        self.paths = list(dict.fromkeys(Path(p) for p in paths))
+        self._loaded = tuple(known[p] if p in known else self._stamp(p) for p in self.paths)
+        self._seen = self._loaded
+
+    def poll(self, now: float) -> bool:
+        if now < self._next:
+            return False
+        self._next = now + self.interval
+        stamps = tuple(self._stamp(p) for p in self.paths)
+        settled = stamps == self._seen
+        self._seen = stamps
+        if stamps == self._loaded or not settled:
+            return False
+        self._loaded = stamps   # this state is the one about to be loaded
+        return True
+
+
+class TitleBar:
+    """The window title: scene name, frames/s and ms (twice a second), and the last
+    reload error until a reload succeeds."""
+
+    def __init__(self, glfw: object, window: object, name: str) -> None:
+        self.glfw, self.window = glfw, window
+        self.base = f"{name} - vkengine"
+        self.error: str | None = None
+        self.fps = 0.0
+        self._since, self._frames, self._rate = time.perf_counter(), 0, ""
+
+    @property
+    def text(self) -> str:
+        title = self.base + self._rate
+        return f"{title} - ERROR: {self.error}" if self.error else title
+
+    def start(self, now: float) -> None:
+        """Count frames from ``now`` (a frame loop starts: time before it is not frames)."""
+        self._since, self._frames = now, 0
+
+    def frame(self, now: float) -> None:
+        self._frames += 1
+        if now - self._since >= 0.5:
+            self.fps = self._frames / (now - self._since)
+            self._rate = f" - {self.fps:.0f} frames/s, {1000.0 / max(self.fps, 1e-9):.2f} ms"
+            self._since, self._frames = now, 0
+            self.show()
+
+    def show(self) -> None:
+        self.glfw.set_window_title(self.window, self.text)
+
+
+class XDisplayGuard:
+    """One line instead of an Xlib dump when the window or the display goes away.
+
+    GLFW's X11 backend leaves Xlib's default handlers in place: an X error about a window
+    another client destroyed (``xdotool windowclose``) prints a five-line "X Error of
+    failed request" and exits, and a lost connection (the X server killed, the client
+    disconnected by ``xdotool windowkill`` / ``xkill``) prints "XIO: fatal IO error" and
+    calls exit(). Installed through ctypes on libX11 (the library GLFW itself uses):
+
+    * errors about one of our windows mark it ``gone`` and are otherwise ignored; the
+      frame loop then ends like a closed window (one line, exit 0, everything freed);
+      other X errors go to the handler that was there before (Xlib's or GLFW's);
+    * a lost connection prints one line and ends the process at once with exit status 1.
+      Xlib gives no way back from this handler (if it returns, Xlib exits), and no Vulkan
+      or X call can be made any more, so ``os._exit`` is the one clean way out; 1 is the
+      engine's "it failed" status, because the run did not end as the user asked (a
+      script running ``--frames N`` must see that it was cut short).
+    """
+
+    gone: ClassVar[set[int]] = set()
+    _windows: ClassVar[set[int]] = set()
+    # (libX11, the previous handlers, our two callbacks: ctypes must keep them alive)
+    _installed: ClassVar[tuple | None] = None
+
+    _ERROR = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_void_p)
+    _IO_ERROR = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p)
+
+    class _Event(ctypes.Structure):   # XErrorEvent
+        _fields_ = [("type", ctypes.c_int), ("display", ctypes.c_void_p),
+                    ("resourceid", ctypes.c_ulong), ("serial", ctypes.c_ulong),
+                    ("error_code", ctypes.c_ubyte), ("request_code", ctypes.c_ubyte),
+                    ("minor_code", ctypes.c_ubyte)]
+
+    def __init__(self, window_id: int) -> None:
+        self.window_id = int(window_id)
+        cls = type(self)
+        if cls._installed is None:
+            cls._install()
+        cls._windows.add(self.window_id)
+        cls.gone.discard(self.window_id)
+
+    @property
+    def window_gone(self) -> bool:
+        return self.window_id in self.gone
+
+    def probe(self, display: object) -> bool:
+        """Ask the X server (one round trip) whether the window still exists; marks it
+        gone if not. For after a Vulkan surface error, which comes before any X error."""
+        x11 = type(self)._installed[0]
+        attributes = ctypes.create_string_buffer(512)   # XWindowAttributes is 136 bytes
+        x11.XGetWindowAttributes(display, self.window_id, attributes)
+        return not self.window_gone
+
+    @classmethod
+    def _install(cls) -> None:
+        name = ctypes.util.find_library("X11") or "libX11.so.6"
+        x11 = ctypes.CDLL(name)
+        x11.XSetErrorHandler.restype = ctypes.c_void_p
+        x11.XSetErrorHandler.argtypes = [ctypes.c_void_p]
+        x11.XSetIOErrorHandler.restype = ctypes.c_void_p
+        x11.XSetIOErrorHandler.argtypes = [ctypes.c_void_p]
+        x11.XGetWindowAttributes.argtypes = [ctypes.c_void_p, ctypes.c_ulong, ctypes.c_void_p]
+        previous: list = []
+
+        def on_error(display: int, event: int) -> int:
+            e = ctypes.cast(event, ctypes.POINTER(cls._Event)).contents
+            if e.resourceid in cls._windows:
+                cls.gone.add(int(e.resourceid))
+                return 0
+            if previous and previous[0]:
+                return cls._ERROR(previous[0])(display, event)
+            return 0
+
+        def on_io_error(display: int) -> int:
+            where = os.environ.get("DISPLAY", "")
+            print(f"vkengine: lost the connection to the X display {where}; exiting",
+                  file=sys.stderr, flush=True)
+            os._exit(1)
+
+        error_cb, io_cb = cls._ERROR(on_error), cls._IO_ERROR(on_io_error)
+        previous.append(x11.XSetErrorHandler(ctypes.cast(error_cb, ctypes.c_void_p)))
+        old_io = x11.XSetIOErrorHandler(ctypes.cast(io_cb, ctypes.c_void_p))
+        cls._installed = (x11, previous[0], old_io, error_cb, io_cb)
+
+    def release(self) -> None:
+        """Stop guarding this window (after it was destroyed)."""
+        type(self)._windows.discard(self.window_id)
+
+
+class Input:
+    """GLFW callbacks: mouse and keys move the camera, the clock and the toggles.
+
+    First person captures the cursor (GLFW_CURSOR_DISABLED): the mouse looks around
+    without a button, as in every first-person viewer; Esc gives the cursor back (a
+    click in the window takes it again), and Esc with a free cursor quits.
+    """
+
+    def __init__(self, app: WindowApp) -> None:
+        self.app = app
+        glfw, win = app.glfw, app.window
+        self.glfw = glfw
+        self.buttons: dict[int, bool] = {}
+        self.cursor = (0.0, 0.0)
+        self.captured = False
+        self.button_names = {glfw.MOUSE_BUTTON_LEFT: "left", glfw.MOUSE_BUTTON_RIGHT: "right",
+                             glfw.MOUSE_BUTTON_MIDDLE: "middle"}
+        self.movement = {getattr(glfw, k) for k in MOVEMENT_KEYS}
+        self.actions = _key_actions(app, self)
+        glfw.set_framebuffer_size_callback(win, lambda w, width, height: app.resized())
+        glfw.set_key_callback(win, self.on_key)
+        glfw.set_mouse_button_callback(win, self.on_mouse)
+        glfw.set_cursor_pos_callback(win, self.on_cursor)
+        glfw.set_scroll_callback(win, lambda w, dx, dy: app.camera.scroll(dy))
+
+    def capture(self, on: bool) -> None:
+        """Take (``on``) or give back the cursor; only first person takes it."""
+        glfw = self.glfw
+        self.captured = on
+        glfw.set_input_mode(self.app.window, glfw.CURSOR,
+                            glfw.CURSOR_DISABLED if on else glfw.CURSOR_NORMAL)
+        self.cursor = glfw.get_cursor_pos(self.app.window)
+
+    def on_mouse(self, window: object, button: int, action: int, mods: int) -> None:
+        pressed = action == self.glfw.PRESS
+        if pressed and self.app.camera.mode == "fly" and not self.captured:
+            self.capture(True)   # a click takes the cursor back; it is not a drag
+            return
+        self.buttons[button] = pressed
+        self.cursor = self.glfw.get_cursor_pos(window)
+
+    def on_cursor(self, window: object, x: float, y: float) -> None:
+        dx, dy = x - self.cursor[0], y - self.cursor[1]
+        self.cursor = (x, y)
+        if self.captured:
+            self.app.camera.drag("look", dx, dy)
+            return
+        held = [self.button_names.get(b) for b, down in self.buttons.items() if down]
+        if held:
+            self.app.camera.drag(held[0] or "left", dx, dy)
+
+    def on_key(self, window: object, key: int, scancode: int, action: int, mods: int) -> None:
+        if action != self.glfw.PRESS:
+            return
+        if self.app.camera.mode == "fly" and key in self.movement:
+            return   # WASD: polled by walk()
+        act = self.actions.get(key)
+        if act is not None:
+            act()
+
+    def walk(self, dt: float) -> None:
+        """First person: move while W A S D are held (shift: five times faster)."""
+        app = self.app
+        if app.camera.mode != "fly":
+            return
+        glfw, win = self.glfw, app.window
+
+        def down(k: int) -> int:
+            return int(glfw.get_key(win, k) == glfw.PRESS)
+
+        f = down(glfw.KEY_W) - down(glfw.KEY_S)
+        r = down(glfw.KEY_D) - down(glfw.KEY_A)
+        fast = down(glfw.KEY_LEFT_SHIFT)
+        app.camera.walk(f, r, dt * (20.0 if fast else 4.0))
+
+
+def _key_actions(app: WindowApp, inp: Input) -> dict[int, object]:
+    """Key code -> what it does (the list in ``controls.KEYS``)."""
+    glfw = app.glfw
+    opts, clock = app.options, app.clock
+
+    def say(line: str) -> None:
+        print(f"vkengine: {line}", flush=True)
+
+    def escape() -> None:
+        if inp.captured:
+            inp.capture(False)
+            say("cursor released (click to look around again; Esc again quits)")
+        else:
+            glfw.set_window_should_close(app.window, True)
+
+    def camera_mode() -> None:
+        name = app.camera.toggle()
+        inp.capture(app.camera.mode == "fly")
+        say(f"camera: {name}")
+
+    def reset() -> None:
+        app.camera.reset(app.scene.camera)
+        inp.capture(False)
+
+    def polygon() -> None:
+        i = POLYGON_MODES.index(app.renderer.polygon)
+        opts.polygon = POLYGON_MODES[(i + 1) % len(POLYGON_MODES)]
+        say(f"polygon mode: {opts.polygon}")
+
+    def toggle(name: str) -> object:
+        return lambda: setattr(opts, name, not getattr(opts, name))
+
+    def speed(k: float) -> object:
+        def change() -> None:
+            clock.speed *= k
+            say(f"time speed x{clock.speed:g}")
+        return change
+
+    def step(frames: int) -> object:
+        return lambda: say(f"time {clock.step(frames):.4f} s (paused)")
+
+    def overlay() -> None:
+        app.overlay_shown = not app.overlay_visible()
+        say(f"overlay {'on' if app.overlay_shown else 'off'}")
+
+    def pause() -> None:
+        clock.paused = not clock.paused
+
+    return {
+        glfw.KEY_ESCAPE: escape,
+        glfw.KEY_Q: lambda: glfw.set_window_should_close(app.window, True),
+        glfw.KEY_C: camera_mode, glfw.KEY_R: reset, glfw.KEY_F: polygon,
+        glfw.KEY_A: toggle("axes"), glfw.KEY_P: toggle("paths"), glfw.KEY_N: toggle("normals"),
+        glfw.KEY_SPACE: pause,
+        glfw.KEY_EQUAL: speed(2.0), glfw.KEY_KP_ADD: speed(2.0),
+        glfw.KEY_MINUS: speed(0.5), glfw.KEY_KP_SUBTRACT: speed(0.5),
+        glfw.KEY_LEFT_BRACKET: step(-1), glfw.KEY_RIGHT_BRACKET: step(1),
+        glfw.KEY_S: lambda: app.request_screenshot(), glfw.KEY_O: overlay,
+        glfw.KEY_H: lambda: print(KEYS, flush=True),
+    }
+
+
+class LoopStats:
+    """Frame times of one ``run()``, and the resident memory at ``RSS_FRAMES``."""
+
+    def __init__(self) -> None:
+        self.times: list[float] = []
+        self.rss: dict[int, float] = {}
+        self.cpu0, self.wall0 = time.thread_time(), time.perf_counter()
+
+    def add(self, seconds: float) -> int:
+        self.times.append(seconds)
+        if len(self.times) in RSS_FRAMES:
+            self.rss[len(self.times)] = resident_mb()
+        return len(self.times)
+
+    def summary(self) -> dict:
+        wall = time.perf_counter() - self.wall0
+        n = len(self.times)
+        ms = np.array(self.times or [0.0]) * 1000.0
+        return {"frames": n, "fps": n / wall if wall else 0.0,
+                "mean_ms": float(ms.mean()), "p99_ms": float(np.percentile(ms, 99)),
+                "cpu_ms": (time.thread_time() - self.cpu0) * 1000.0 / max(n, 1),
+                "rss_mb_at": self.rss}
+
+
 class Targets:
     """Swapchain plus the depth / multisample images and framebuffers sized to it."""
 
-    def __init__(self, ctx: Context, renderer: SceneRenderer, swapchain: Swapchain) -> None:
+    def __init__(self, ctx: Context, renderer: SceneRenderer, overlay: Overlay,
+                 swapchain: Swapchain) -> None:
         self.ctx, self.renderer, self.swapchain = ctx, renderer, swapchain
         w, h = swapchain.width, swapchain.height
         s = renderer.samples
@@ -66,6 +435,7 @@ class Targets:
             self.framebuffers.append(vk.vkCreateFramebuffer(ctx.device, vk.VkFramebufferCreateInfo(
                 renderPass=renderer.render_pass, attachmentCount=len(views), pAttachments=views,
                 width=w, height=h, layers=1), None))
+        self.overlay_framebuffers = [overlay.framebuffer(v, w, h) for v in swapchain.views]
         self.render_done = [vk.vkCreateSemaphore(ctx.device, vk.VkSemaphoreCreateInfo(), None)
                             for _ in swapchain.images]
         self.render_done_arrays = [ffi.new("VkSemaphore[1]", [x]) for x in self.render_done]
@@ -79,6 +449,9 @@ class Targets:
             self.renderer.forget_framebuffer(fb)
             vk.vkDestroyFramebuffer(dev, fb, None)
         self.framebuffers = []
+        for fb in self.overlay_framebuffers:
+            vk.vkDestroyFramebuffer(dev, fb, None)
+        self.overlay_framebuffers = []
         for img in reversed(self.images):
             img.destroy()
         self.images = []
@@ -98,8 +471,6 @@ class Presenter:
     """
 
     def __init__(self, app: WindowApp) -> None:
-        import queue
-        import threading
 
         self.app = app
         self.lock = threading.Lock()
@@ -170,31 +541,33 @@ class Presenter:
 class WindowApp:
     """One window showing one scene; ``run()`` is the frame loop."""
 
-    def __init__(self, scene: Scene, options: RenderOptions, size: tuple[int, int] | None = None,
-                 present: str = "fifo", device: str | None = None, visible: bool = True) -> None:
+    def __init__(self, scene: Scene, options: RenderOptions,
+                 settings: WindowOptions | None = None) -> None:
         import glfw
 
         self.glfw = glfw
         self.scene = scene
         self.options = options
-        self.present = present
+        self.settings = settings or WindowOptions()
         # GLFW's own warning would precede our one-line message: report through ours.
         glfw.ERROR_REPORTING = "ignore"
         if not glfw.init():
             raise EngineError("cannot open a window: GLFW could not connect to the display "
                               "(is DISPLAY right?); use --output OUT.png to render to a file")
-        self._owned: list = []
         self.window = None
+        self.xguard: XDisplayGuard | None = None
         try:
             glfw.window_hint(glfw.CLIENT_API, glfw.NO_API)
-            glfw.window_hint(glfw.VISIBLE, glfw.TRUE if visible else glfw.FALSE)
-            w, h = size or _fit_screen(glfw, scene.width, scene.height)
-            self.title = f"{scene.name} - vkengine"
-            self.window = glfw.create_window(w, h, self.title, None, None)
+            glfw.window_hint(glfw.VISIBLE, glfw.TRUE if self.settings.visible else glfw.FALSE)
+            w, h = self.settings.size or _fit_screen(glfw, scene.width, scene.height)
+            self.window = glfw.create_window(w, h, f"{scene.name} - vkengine", None, None)
             if not self.window:
                 raise EngineError("cannot create a window on this display")
+            if glfw.get_platform() == glfw.PLATFORM_X11:
+                self.xguard = XDisplayGuard(glfw.get_x11_window(self.window))
             exts = list(glfw.get_required_instance_extensions() or [])
-            self.ctx, self.surface = create_context(device=device, instance_extensions=exts,
+            self.ctx, self.surface = create_context(device=self.settings.device,
+                                                    instance_extensions=exts,
                                                     surface_factory=self._make_surface)
             self._setup()
         except BaseException:
@@ -208,33 +581,33 @@ class WindowApp:
         return out[0]
 
     def _setup(self) -> None:
-        ctx = self.ctx
+        ctx, s = self.ctx, self.settings
         self.format = surface_format(ctx, self.surface)
         self.renderer = SceneRenderer(ctx, self.scene, self.format, PRESENT_LAYOUT,
                                       self.options, slots=SLOTS)
+        self.overlay = Overlay(ctx, self.format, PRESENT_LAYOUT, SLOTS)
         self.fns = SwapchainFns.load(ctx)
         self.loop = FrameLoop(ctx, SLOTS)
         self.acquired = [vk.vkCreateSemaphore(ctx.device, vk.VkSemaphoreCreateInfo(), None)
                          for _ in range(SLOTS)]
-        self.acquired_arrays = [ffi.new("VkSemaphore[1]", [s]) for s in self.acquired]
+        # cffi frees an array with the object ffi.new returned: these keep them alive.
+        self.acquired_arrays = [ffi.new("VkSemaphore[1]", [x]) for x in self.acquired]
         self.wait_stage = ffi.new("VkPipelineStageFlags[1]",
                                   [vk.VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT])
-        self.submits = []
-        for i in range(SLOTS):
-            s = ffi.new("VkSubmitInfo*")
-            s.sType = vk.VK_STRUCTURE_TYPE_SUBMIT_INFO
-            s.waitSemaphoreCount = 1
-            s.pWaitSemaphores = self.acquired_arrays[i]
-            s.pWaitDstStageMask = self.wait_stage
-            s.commandBufferCount = 1
-            s.pCommandBuffers = self.loop.cmd_arrays[i]
-            s.signalSemaphoreCount = 1
-            self.submits.append(s)
+        self.submits, self.present_infos = [], []
         self.swapchain_array = ffi.new("VkSwapchainKHR[1]")
         # Per slot: the acquired image's index and the present info that shows it.
         self.image_indices = [ffi.new("uint32_t*") for _ in range(SLOTS)]
-        self.present_infos = []
         for i in range(SLOTS):
+            sub = ffi.new("VkSubmitInfo*")
+            sub.sType = vk.VK_STRUCTURE_TYPE_SUBMIT_INFO
+            sub.waitSemaphoreCount = 1
+            sub.pWaitSemaphores = self.acquired_arrays[i]
+            sub.pWaitDstStageMask = self.wait_stage
+            sub.commandBufferCount = 1
+            sub.pCommandBuffers = self.loop.cmd_arrays[i]
+            sub.signalSemaphoreCount = 1
+            self.submits.append(sub)
             info = ffi.new("VkPresentInfoKHR*")
             info.sType = vk.VK_STRUCTURE_TYPE_PRESENT_INFO_KHR
             info.waitSemaphoreCount = 1
@@ -245,26 +618,33 @@ class WindowApp:
         self.presenter = Presenter(self)
         self.targets: Targets | None = None
         self._recreate()
-        self.camera_mode = "orbit"
-        self.reset_camera()
-        self.time = 0.0
-        self.speed = 1.0
-        self.paused = False
+        self.camera = CameraRig(self.scene.camera)
+        self.clock = SceneClock(s.time, s.fps)
         self.slot = 0
         self.frames = 0
         self._capture: dict | None = None
         self._resized = False
-        self._mouse: dict[int, bool] = {}
-        self._cursor = (0.0, 0.0)
         self.screenshots: list[Path] = []
-        glfw = self.glfw
-        glfw.set_framebuffer_size_callback(self.window, self._on_resize)
-        glfw.set_key_callback(self.window, self._on_key)
-        glfw.set_mouse_button_callback(self.window, self._on_mouse)
-        glfw.set_cursor_pos_callback(self.window, self._on_cursor)
-        glfw.set_scroll_callback(self.window, self._on_scroll)
+        self.screenshot_dir = Path(s.screenshots).expanduser().resolve()
+        # The overlay: None shows it until overlay_until, then hides it; O sets True/False.
+        self.overlay_shown: bool | None = None
+        self.overlay_until = time.monotonic() + s.overlay_seconds
+        self._overlay_cache: tuple = ((), None)
+        self.titlebar = TitleBar(self.glfw, self.window, self.scene.name)
+        self.watcher = ReloadWatcher(scene_files(self.scene)) if s.watch else None
+        self.input = Input(self)
 
-    # -- swapchain ------------------------------------------------------------------------
+    @property
+    def title(self) -> str:
+        return self.titlebar.text
+
+    def view_matrix(self) -> np.ndarray:
+        return self.camera.view(self.scene.camera)
+
+    def resized(self) -> None:
+        self._resized = True
+
+    # -- swapchain and live reload ---------------------------------------------------------
 
     def _recreate(self) -> bool:
         """(Re)build the swapchain at the framebuffer's size; False while minimised."""
@@ -277,118 +657,75 @@ class WindowApp:
         if old is not None:
             old.destroy(keep_swapchain=True)
         sc = create_swapchain(self.ctx, self.fns, self.surface, self.format, w, h,
-                              self.present, old.swapchain if old else None)
+                              self.settings.present, old.swapchain if old else None)
         if old is not None:
             old.swapchain.destroy()
-        self.targets = Targets(self.ctx, self.renderer, sc)
+        self.targets = Targets(self.ctx, self.renderer, self.overlay, sc)
         self.swapchain_array[0] = sc.handle
         self._resized = False
         return True
 
-    # -- input ------------------------------------------------------------------------------
-
-    def reset_camera(self) -> None:
-        cam = self.scene.camera
-        self.orbit = OrbitCamera.from_eye(cam.position, cam.look_at, cam.up)
-        self.fly = FlyCamera.from_eye(cam.position, cam.look_at)
-        self._scene_view = True   # the scene's own matrix until the user moves
-
-    def view_matrix(self) -> np.ndarray:
-        if self._scene_view:
-            return self.scene.camera.view_matrix()
-        return self.orbit.view() if self.camera_mode == "orbit" else self.fly.view()
-
-    def _on_resize(self, window: object, w: int, h: int) -> None:
-        self._resized = True
-
-    def _on_mouse(self, window: object, button: int, action: int, mods: int) -> None:
-        self._mouse[button] = action == self.glfw.PRESS
-        self._cursor = self.glfw.get_cursor_pos(window)
-
-    def _on_cursor(self, window: object, x: float, y: float) -> None:
-        glfw = self.glfw
-        dx, dy = x - self._cursor[0], y - self._cursor[1]
-        self._cursor = (x, y)
-        if not any(self._mouse.values()):
-            return
-        self._scene_view = False
-        if self.camera_mode == "fly":
-            self.fly.look(dx, dy)
-        elif self._mouse.get(glfw.MOUSE_BUTTON_LEFT):
-            self.orbit.rotate(dx, dy)
-        elif self._mouse.get(glfw.MOUSE_BUTTON_RIGHT):
-            self.orbit.zoom(-dy / 20.0)
-        elif self._mouse.get(glfw.MOUSE_BUTTON_MIDDLE):
-            self.orbit.pan(dx, dy)
-
-    def _on_scroll(self, window: object, dx: float, dy: float) -> None:
-        self._scene_view = False
-        if self.camera_mode == "orbit":
-            self.orbit.zoom(dy)
-        else:
-            self.fly.move(dy, 0, 0, 0.5)
-
-    def _on_key(self, window: object, key: int, scancode: int, action: int, mods: int) -> None:
-        glfw = self.glfw
-        if action != glfw.PRESS:
-            return
-        opts = self.options
-        if self.camera_mode == "fly" and key in [getattr(glfw, k) for k in MOVEMENT_KEYS]:
-            return   # WASD: polled by _poll_movement
-        if key in (glfw.KEY_ESCAPE, glfw.KEY_Q):
-            glfw.set_window_should_close(window, True)
-        elif key == glfw.KEY_C:
-            self.camera_mode = "fly" if self.camera_mode == "orbit" else "orbit"
-            if self.camera_mode == "fly":
-                self.fly = FlyCamera.from_eye(self.orbit.eye, self.orbit.target)
-            else:   # orbit around the point straight ahead, as far as the old target was
-                f = self.fly
-                self.orbit = OrbitCamera.from_eye(
-                    f.position, f.position + self.orbit.radius * f.forward, self.orbit.up)
-            self._scene_view = False
-            print(f"vkengine: camera: {'first person' if self.camera_mode == 'fly' else 'orbit'}")
-        elif key == glfw.KEY_R:
-            self.camera_mode = "orbit"
-            self.reset_camera()
-        elif key == glfw.KEY_F:
-            i = POLYGON_MODES.index(self.renderer.polygon)
-            opts.polygon = POLYGON_MODES[(i + 1) % len(POLYGON_MODES)]
-            print(f"vkengine: polygon mode: {opts.polygon}")
-        elif key == glfw.KEY_A:
-            opts.axes = not opts.axes
-        elif key == glfw.KEY_P:
-            opts.paths = not opts.paths
-        elif key == glfw.KEY_N:
-            opts.normals = not opts.normals
-        elif key == glfw.KEY_SPACE:
-            self.paused = not self.paused
-        elif key in (glfw.KEY_EQUAL, glfw.KEY_KP_ADD):
-            self.speed *= 2.0
-            print(f"vkengine: time speed x{self.speed:g}")
-        elif key in (glfw.KEY_MINUS, glfw.KEY_KP_SUBTRACT):
-            self.speed /= 2.0
-            print(f"vkengine: time speed x{self.speed:g}")
-        elif key == glfw.KEY_S:
-            self._capture = {"save": True}
-        elif key == glfw.KEY_H:
-            from .cli import KEYS
-
-            print(KEYS)
-
-    def _poll_movement(self, dt: float) -> None:
-        if self.camera_mode != "fly":
-            return
-        glfw, win = self.glfw, self.window
-        f = (glfw.get_key(win, glfw.KEY_W) == glfw.PRESS) - (glfw.get_key(win, glfw.KEY_S)
-                                                               == glfw.PRESS)
-        r = (glfw.get_key(win, glfw.KEY_D) == glfw.PRESS) - (glfw.get_key(win, glfw.KEY_A)
-                                                               == glfw.PRESS)
-        if f or r:
-            fast = glfw.get_key(win, glfw.KEY_LEFT_SHIFT) == glfw.PRESS
-            self.fly.move(f, r, 0, dt * (20.0 if fast else 4.0))
-            self._scene_view = False
+    def reload(self) -> bool:
+        """Load the scene file again and draw it from now on, keeping the camera (unless it
+        was never moved: then the file's camera), the clock and the toggles. On any error
+        the last good scene stays on screen and the error goes to the title, the overlay
+        and one line on stderr; False then."""
+        t0 = time.perf_counter()
+        scene = None
+        try:
+            scene = load_scene(self.scene.path)
+            self.presenter.drain()   # the new renderer uploads through the queue
+            self.ctx.wait_idle()
+            renderer = SceneRenderer(self.ctx, scene, self.format, PRESENT_LAYOUT,
+                                     self.options, slots=SLOTS)
+        except EngineError as exc:
+            if self.watcher is not None:   # a scene that loaded names the files to fix
+                self.watcher.watch(scene_files(scene or self.scene))
+            self.titlebar.error = str(exc)
+            self.titlebar.show()
+            print(f"vkengine: reload failed: {exc}", file=sys.stderr, flush=True)
+            return False
+        for w in scene.warnings:
+            print(f"vkengine: warning: {w}", file=sys.stderr)
+        sc = self.targets.swapchain
+        self.targets.destroy(keep_swapchain=True)   # framebuffers of the old render pass
+        self.renderer.destroy()
+        self.renderer, self.scene = renderer, scene
+        self.targets = Targets(self.ctx, renderer, self.overlay, sc)
+        self.camera.adopt(scene.camera)
+        if self.watcher is not None:
+            self.watcher.watch(scene_files(scene))
+        self.titlebar.error = None
+        self.titlebar.base = f"{scene.name} - vkengine"
+        self.titlebar.show()
+        print(f"vkengine: reloaded {scene.path} "
+              f"({(time.perf_counter() - t0) * 1000:.0f} ms)", flush=True)
+        return True
 
     # -- frames -----------------------------------------------------------------------------
+
+    def overlay_visible(self) -> bool:
+        if self.overlay_shown is None:
+            return time.monotonic() < self.overlay_until
+        return self.overlay_shown
+
+    def overlay_lines(self) -> list[tuple[str, tuple]]:
+        """The overlay's text: (line, rgba) pairs."""
+        fps = self.titlebar.fps
+        ms = f"{1000.0 / fps:.2f} ms" if fps else "- ms"
+        lines = [(f"{fps:.0f} frames/s  {ms}", text.TEXT), (self.clock.status(), text.TEXT),
+                 (f"camera {CAMERA_MODES[self.camera.mode]}", text.TEXT)]
+        if self.titlebar.error:
+            lines.append((f"reload failed: {self.titlebar.error}", text.ERROR))
+        lines.append(("", text.TEXT))
+        lines += [(line, text.TEXT) for line in OVERLAY_KEYS.splitlines()]
+        return lines
+
+    def _overlay_vertices(self, width: int, height: int) -> np.ndarray:
+        key = (tuple(self.overlay_lines()), width, height)
+        if key != self._overlay_cache[0]:
+            self._overlay_cache = (key, text.layout_text(list(key[0]), width, height))
+        return self._overlay_cache[1]
 
     def draw_frame(self) -> bool:
         """Acquire, prepare, record, submit, present one frame; False if nothing was drawn."""
@@ -407,8 +744,11 @@ class WindowApp:
         cmd = self.loop.start(i)
         sc = t.swapchain
         proj = self.renderer.camera_matrices(sc.width, sc.height)[1]
-        self.renderer.prepare(i, self.time, self.view_matrix(), proj)
+        self.renderer.prepare(i, self.clock.time, self.view_matrix(), proj)
         self.renderer.record(cmd, i, t.framebuffers[image], sc.width, sc.height)
+        if self.overlay_visible():
+            self.overlay.record(cmd, i, t.overlay_framebuffers[image], sc.width, sc.height,
+                                self._overlay_vertices(sc.width, sc.height))
         capture = self._capture
         if capture is not None:
             self._record_capture(cmd, sc, image, capture)
@@ -449,13 +789,29 @@ class WindowApp:
         self._capture = None
         capture["pixels"] = px
         if capture.get("save"):
-            from .api import write_png
+            self._save_screenshot(px)
 
-            stem = Path(self.scene.name).stem
-            path = Path.cwd() / f"screenshot_{stem}_{len(self.screenshots) + 1:03d}.png"
+    def request_screenshot(self) -> None:
+        """The next frame is also written to a PNG (the S key)."""
+        self._capture = {"save": True}
+
+    def _save_screenshot(self, px: np.ndarray) -> None:
+        """``screenshot_<scene>_<NNN>.png`` in the screenshot folder, NNN the first number
+        not taken there (screenshots of earlier runs are kept)."""
+        from .api import write_png
+
+        stem = Path(self.scene.name).stem
+        n = len(self.screenshots) + 1
+        while (path := self.screenshot_dir / f"screenshot_{stem}_{n:03d}.png").exists():
+            n += 1
+        try:
+            self.screenshot_dir.mkdir(parents=True, exist_ok=True)
             write_png(path, px)
-            self.screenshots.append(path)
-            print(f"vkengine: screenshot saved to {path}", flush=True)
+        except (EngineError, OSError) as exc:
+            print(f"vkengine: cannot save the screenshot: {exc}", file=sys.stderr, flush=True)
+            return
+        self.screenshots.append(path)
+        print(f"vkengine: screenshot saved to {path}", flush=True)
 
     def capture(self) -> np.ndarray:
         """Draw one frame and return its swapchain image as (H, W, 4) uint8 RGBA."""
@@ -468,43 +824,49 @@ class WindowApp:
         self._capture = None
         raise EngineError("cannot capture the window: nothing could be drawn (minimised?)")
 
+    def closed_from_outside(self, probe: bool = False) -> bool:
+        """True (once said on stdout) when another X client destroyed the window;
+        ``probe``: ask the X server rather than wait for an X error to say so."""
+        if self.xguard is None:
+            return False
+        if probe:
+            self.xguard.probe(self.glfw.get_x11_display())
+        gone = self.xguard.window_gone
+        if gone and not getattr(self, "_said_gone", False):
+            self._said_gone = True
+            print("vkengine: the window was closed from outside", flush=True)
+        return gone
+
     def run(self, frames: int | None = None) -> dict:
         """The frame loop until the window closes or ``frames`` frames were drawn."""
         glfw = self.glfw
-        times: list[float] = []
-        cpu0, wall0 = time.thread_time(), time.perf_counter()
-        last = wall0
-        title_at, title_frames = wall0, 0
-        rss: dict[int, float] = {}
-        while not glfw.window_should_close(self.window):
+        stats = LoopStats()
+        last = stats.wall0
+        self.titlebar.start(last)
+        while not glfw.window_should_close(self.window) and not self.closed_from_outside():
             glfw.poll_events()
             now = time.perf_counter()
-            dt = now - last
+            self.clock.advance(now - last)
+            self.input.walk(now - last)
             last = now
-            if not self.paused:
-                self.time += dt * self.speed
-            self._poll_movement(dt)
-            if not self.draw_frame():
+            if self.watcher is not None and self.watcher.poll(now):
+                self.reload()
+            try:
+                drawn = self.draw_frame()
+            except Exception:
+                # A window destroyed by another client shows first as a lost surface (an
+                # EngineError, or the binding's exception from a swapchain rebuild).
+                if self.closed_from_outside(probe=True):
+                    break
+                raise
+            if not drawn:
                 glfw.wait_events_timeout(0.05)   # minimised: sleep instead of spinning
                 continue
-            times.append(time.perf_counter() - now)
-            if len(times) in RSS_FRAMES:
-                rss[len(times)] = resident_mb()
-            title_frames += 1
-            if now - title_at >= 0.5:
-                fps = title_frames / (now - title_at)
-                glfw.set_window_title(self.window, f"{self.title} - {fps:.0f} frames/s, "
-                                      f"{1000.0 / max(fps, 1e-9):.2f} ms")
-                title_at, title_frames = now, 0
-            if frames is not None and len(times) >= frames:
+            self.titlebar.frame(now)
+            if stats.add(time.perf_counter() - now) == frames:
                 break
         self.loop.wait_all()
-        wall = time.perf_counter() - wall0
-        n = max(len(times), 1)
-        ms = np.array(times or [0.0]) * 1000.0
-        return {"frames": len(times), "fps": len(times) / wall if wall else 0.0,
-                "mean_ms": float(ms.mean()), "p99_ms": float(np.percentile(ms, 99)),
-                "cpu_ms": (time.thread_time() - cpu0) * 1000.0 / n, "rss_mb_at": rss}
+        return stats.summary()
 
     def close(self) -> None:
         """Destroy everything in reverse order of creation (idempotent)."""
@@ -519,12 +881,10 @@ class WindowApp:
             for s in getattr(self, "acquired", []):
                 vk.vkDestroySemaphore(ctx.device, s, None)
             self.acquired = []
-            if getattr(self, "targets", None) is not None:
-                self.targets.destroy()
-                self.targets = None
-            if getattr(self, "renderer", None) is not None:
-                self.renderer.destroy()
-                self.renderer = None
+            for name in ("targets", "overlay", "renderer"):
+                if getattr(self, name, None) is not None:
+                    getattr(self, name).destroy()
+                    setattr(self, name, None)
             if getattr(self, "surface", None) is not None:
                 vk.vkGetInstanceProcAddr(ctx.instance, "vkDestroySurfaceKHR")(
                     ctx.instance, self.surface, None)
@@ -533,7 +893,9 @@ class WindowApp:
         if self.window is not None:
             self.glfw.destroy_window(self.window)
             self.window = None
-        self.glfw.terminate()
+        self.glfw.terminate()   # XCloseDisplay: errors of the last requests arrive here
+        if self.xguard is not None:
+            self.xguard.release()
 
     def __enter__(self) -> WindowApp:
         return self
@@ -552,17 +914,15 @@ def _fit_screen(glfw: object, width: int, height: int) -> tuple[int, int]:
     return max(int(width * k), 1), max(int(height * k), 1)
 
 
-def run_window(scene: Scene, args: argparse.Namespace, opts: RenderOptions) -> int:
+def run_window(scene: Scene, options: RenderOptions, settings: WindowOptions) -> int:
     """``vkengine SCENE.xml`` with a display: the interactive window."""
-    from .cli import KEYS
-
-    with WindowApp(scene, opts, size=args.size, present=args.present,
-                   device=args.device) as app:
-        if args.frames is None:
-            print(f"vkengine: {scene.name} on {app.ctx.device_name}; H lists the keys\n{KEYS}",
-                  flush=True)
-        s = app.run(args.frames)
-        if args.frames is not None:
+    with WindowApp(scene, options, settings) as app:
+        if settings.frames is None:
+            print(f"vkengine: {scene.name} on {app.ctx.device_name}; H lists the keys; "
+                  f"screenshots go to {app.screenshot_dir}; editing {Path(scene.path).name} "
+                  f"or its files reloads it\n{KEYS}", flush=True)
+        s = app.run(settings.frames)
+        if settings.frames is not None:
             print(f"vkengine: {s['frames']} frames, {s['fps']:.1f} frames/s, mean "
                   f"{s['mean_ms']:.2f} ms, p99 {s['p99_ms']:.2f} ms, Python CPU "
                   f"{s['cpu_ms']:.3f} ms/frame ({app.ctx.device_name}, "
@@ -571,7 +931,7 @@ def run_window(scene: Scene, args: argparse.Namespace, opts: RenderOptions) -> i
             if len(rss) == len(RSS_FRAMES):
                 print("vkengine: RSS " + ", ".join(f"frame {k}: {v:.1f} MB"
                                                    for k, v in rss.items()))
-        if args.stats:
+        if settings.stats:
             for line in app.renderer.stats().lines():
                 print(f"  {line}")
     return 0

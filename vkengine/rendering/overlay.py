@@ -1,0 +1,210 @@
+"""The window's on-screen text: a bitmap-font atlas and one textured, blended draw.
+
+The atlas (``vkengine/assets/font_5x7.png``, made by ``vkengine/assets/make_font.py``)
+holds 5x7 glyphs in 6x8 cells. ``layout_text`` turns lines of text into pixel-aligned quads
+(two triangles each, clip coordinates) over a translucent panel; ``Overlay`` draws them in
+a render pass of its own that loads the finished frame and draws on top of it, so the
+scene's render pass and pipelines stay exactly as they are offscreen: the overlay is in
+window screenshots and never in ``--output`` renders.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..assets import make_font as font
+from ..gpu import descriptors as ds
+from ..gpu.context import Context
+from ..gpu.image import create_sampler, create_texture
+from ..gpu.memory import Buffer, create_buffer
+from ..gpu.pipeline import PipelineDesc, VertexFormat, create_pipeline
+from ..gpu.vk import ffi, lib, vk
+from .resources import read_image
+
+# Per vertex: clip-space x, y; atlas texel u, v; colour r, g, b, a (float32 each).
+OVERLAY_FORMAT = VertexFormat((2, 2, 4))
+TEXT = (1.0, 1.0, 1.0, 1.0)
+ERROR = (1.0, 0.35, 0.3, 1.0)
+PANEL = (0.0, 0.0, 0.0, 0.6)
+MARGIN = 4   # panel padding and distance from the window's corner, in glyph pixels
+GRAPHICS = vk.VK_PIPELINE_BIND_POINT_GRAPHICS
+
+
+def text_scale(width: int) -> int:
+    """Screen pixels per font pixel: 1 up to 959 pixels wide, 2 to 1439, then 3."""
+    return int(min(max(width // 480, 1), 3))
+
+
+def layout_text(lines: list[tuple[str, tuple[float, float, float, float]]], width: int,
+                height: int, scale: int | None = None) -> np.ndarray:
+    """Quads for ``lines`` ((text, rgba) pairs) at the window's top-left corner.
+
+    Returns (6 * (1 + glyphs), 8) float32 vertices in ``OVERLAY_FORMAT``: the panel first,
+    then one quad per visible character. Characters outside 32..126 show as ``?``; text
+    past the window's right edge is cut (lines are not wrapped).
+    """
+    s = text_scale(width) if scale is None else scale
+    cols = max((width - 2 * MARGIN * s) // (font.CELL_W * s), 0)
+    shown = [(text[:cols], colour) for text, colour in lines]
+    longest = max((len(t) for t, _ in shown), default=0)
+    cw, ch = font.CELL_W * s, font.CELL_H * s
+    sx, sy = font.cell_origin(font.SOLID)
+    # Per quad: x0, y0 (pixels), size w, h (pixels), u0, v0, du, dv (texels); and colour.
+    # The panel comes first and samples the middle of the solid cell (full ink).
+    quads = [(0, 0, 2 * MARGIN * s + longest * cw, 2 * MARGIN * s + len(shown) * ch,
+              sx + 2, sy + 2, 0, 0)]
+    colours = [PANEL]
+    for row, (text, colour) in enumerate(shown):
+        y = MARGIN * s + row * ch
+        for col, char in enumerate(text):
+            if char == " ":
+                continue
+            u, v = font.cell_origin(ord(char) if 32 <= ord(char) <= 126 else ord("?"))
+            quads.append((MARGIN * s + col * cw, y, cw, ch, u, v, font.CELL_W, font.CELL_H))
+            colours.append(colour)
+    q = np.array(quads, dtype=np.float32)[:, None, :]                 # (Q, 1, 8)
+    corners = np.array([(0, 0), (1, 0), (1, 1), (0, 0), (1, 1), (0, 1)],
+                       dtype=np.float32)[None]                        # (1, 6, 2)
+    out = np.empty((len(quads), 6, 8), dtype=np.float32)
+    # Vulkan clip space: x right, y down, -1..1 across the window.
+    out[..., 0:2] = (q[..., 0:2] + corners * q[..., 2:4]) * (2.0 / np.array(
+        [width, height], dtype=np.float32)) - 1.0
+    out[..., 2:4] = q[..., 4:6] + corners * q[..., 6:8]
+    out[..., 4:8] = np.array(colours, dtype=np.float32)[:, None, :]
+    return out.reshape(-1, 8)
+
+
+class Overlay:
+    """GPU side of the overlay for one colour format; ``record`` draws one text block."""
+
+    def __init__(self, ctx: Context, color_format: int, layout: int, slots: int) -> None:
+        self.ctx = ctx
+        self._destroyers: list = []
+        try:
+            self._build(color_format, layout, slots)
+        except BaseException:
+            self.destroy()
+            raise
+
+    def _build(self, color_format: int, layout: int, slots: int) -> None:
+        ctx = self.ctx
+        dev = ctx.device
+        self.render_pass = _load_pass(ctx, color_format, layout)
+        self._destroyers.append(lambda: vk.vkDestroyRenderPass(dev, self.render_pass, None))
+        self.atlas = create_texture(ctx, read_image(font.ATLAS))
+        self._destroyers.append(self.atlas.destroy)
+        self.sampler = create_sampler(ctx, 0)   # unused by texelFetch, required by the type
+        self._destroyers.append(lambda: vk.vkDestroySampler(dev, self.sampler, None))
+        self.set_layout = ds.create_layout(ctx, [ds.SAMPLER], vk.VK_SHADER_STAGE_FRAGMENT_BIT,
+                                           immutable_sampler=self.sampler)
+        self._destroyers.append(
+            lambda: vk.vkDestroyDescriptorSetLayout(dev, self.set_layout, None))
+        self.pool = ds.create_pool(ctx, 1, {ds.SAMPLER: 1})
+        self._destroyers.append(lambda: vk.vkDestroyDescriptorPool(dev, self.pool, None))
+        dset = ds.allocate_sets(ctx, self.pool, self.set_layout, 1)[0]
+        ds.write_image(ctx, dset, self.atlas.view, self.sampler)
+        self.set_array = ffi.new("VkDescriptorSet[1]", [dset])
+        self.layout = vk.vkCreatePipelineLayout(dev, vk.VkPipelineLayoutCreateInfo(
+            setLayoutCount=1, pSetLayouts=[self.set_layout]), None)
+        self._destroyers.append(lambda: vk.vkDestroyPipelineLayout(dev, self.layout, None))
+        desc = PipelineDesc("overlay.vert.spv", "overlay.frag.spv",
+                            vertex_format=OVERLAY_FORMAT, cull=vk.VK_CULL_MODE_NONE,
+                            depth_write=False, blend=True)
+        self.pipeline = create_pipeline(ctx, desc, self.layout, self.render_pass, 1)
+        self._destroyers.append(lambda: vk.vkDestroyPipeline(dev, self.pipeline, None))
+        # Per frame in flight: a vertex buffer (the other slot's may still be drawing).
+        self._buffers: list[Buffer | None] = [None] * slots
+        self._destroyers.append(self._destroy_buffers)
+        self._drawn: list[bytes] = [b""] * slots
+        self._counts = [0] * slots
+        self._vertex_array = ffi.new("VkBuffer[1]")
+        self._zero = ffi.new("VkDeviceSize[1]")
+        self._viewport = ffi.new("VkViewport*")
+        self._scissor = ffi.new("VkRect2D*")
+        self._begin = ffi.new("VkRenderPassBeginInfo*")
+        self._begin.sType = vk.VK_STRUCTURE_TYPE_RENDER_PASS_BEGIN_INFO
+        self._begin.renderPass = self.render_pass
+
+    def framebuffer(self, view: object, width: int, height: int) -> object:
+        """A framebuffer over a swapchain image view for this pass (caller destroys it)."""
+        return vk.vkCreateFramebuffer(self.ctx.device, vk.VkFramebufferCreateInfo(
+            renderPass=self.render_pass, attachmentCount=1, pAttachments=[view],
+            width=width, height=height, layers=1), None)
+
+    def record(self, cmd: object, slot: int, framebuffer: object, width: int, height: int,
+               vertices: np.ndarray) -> None:
+        """Draw ``vertices`` (from ``layout_text``) over the frame in ``framebuffer``.
+
+        Slot ``slot``'s previous frame must have finished (its buffer is rewritten).
+        """
+        raw = vertices.tobytes()
+        buf = self._buffers[slot]
+        if buf is None or buf.size < len(raw):
+            if buf is not None:
+                buf.destroy()
+            buf = self._buffers[slot] = create_buffer(
+                self.ctx, 2 * len(raw), vk.VK_BUFFER_USAGE_VERTEX_BUFFER_BIT)
+            self._drawn[slot] = b""
+        if raw != self._drawn[slot]:
+            buf.write(vertices)
+            self._drawn[slot] = raw
+        b = self._begin
+        b.framebuffer = framebuffer
+        b.renderArea.extent.width, b.renderArea.extent.height = width, height
+        lib.vkCmdBeginRenderPass(cmd, b, vk.VK_SUBPASS_CONTENTS_INLINE)
+        vp = self._viewport
+        vp.x, vp.y, vp.width, vp.height, vp.minDepth, vp.maxDepth = 0, 0, width, height, 0, 1
+        self._scissor.extent.width, self._scissor.extent.height = width, height
+        lib.vkCmdSetViewport(cmd, 0, 1, vp)
+        lib.vkCmdSetScissor(cmd, 0, 1, self._scissor)
+        lib.vkCmdBindPipeline(cmd, GRAPHICS, self.pipeline)
+        lib.vkCmdBindDescriptorSets(cmd, GRAPHICS, self.layout, 0, 1, self.set_array, 0,
+                                    ffi.NULL)
+        self._vertex_array[0] = buf.handle
+        lib.vkCmdBindVertexBuffers(cmd, 0, 1, self._vertex_array, self._zero)
+        lib.vkCmdDraw(cmd, len(vertices), 1, 0, 0)
+        lib.vkCmdEndRenderPass(cmd)
+
+    def _destroy_buffers(self) -> None:
+        for buf in self._buffers:
+            if buf is not None:
+                buf.destroy()
+        self._buffers = [None] * len(self._buffers)
+
+    def destroy(self) -> None:
+        """Destroy everything in reverse order of creation (idempotent)."""
+        if self._destroyers:
+            self.ctx.wait_idle()
+        while self._destroyers:
+            self._destroyers.pop()()
+
+
+def _load_pass(ctx: Context, color_format: int, layout: int) -> object:
+    """One colour attachment, loaded and stored, in ``layout`` before and after (the
+    scene's render pass leaves a swapchain image in PRESENT_SRC)."""
+    attachment = vk.VkAttachmentDescription(
+        format=color_format, samples=vk.VK_SAMPLE_COUNT_1_BIT,
+        loadOp=vk.VK_ATTACHMENT_LOAD_OP_LOAD, storeOp=vk.VK_ATTACHMENT_STORE_OP_STORE,
+        stencilLoadOp=vk.VK_ATTACHMENT_LOAD_OP_DONT_CARE,
+        stencilStoreOp=vk.VK_ATTACHMENT_STORE_OP_DONT_CARE,
+        initialLayout=layout, finalLayout=layout)
+    ref = vk.VkAttachmentReference(attachment=0,
+                                   layout=vk.VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL)
+    subpass = vk.VkSubpassDescription(pipelineBindPoint=GRAPHICS, colorAttachmentCount=1,
+                                      pColorAttachments=[ref])
+    out = vk.VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT
+    write = vk.VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT
+    deps = [
+        # The scene's pass wrote the image: blend on top only after it has.
+        vk.VkSubpassDependency(srcSubpass=vk.VK_SUBPASS_EXTERNAL, dstSubpass=0,
+                               srcStageMask=out, dstStageMask=out, srcAccessMask=write,
+                               dstAccessMask=write | vk.VK_ACCESS_COLOR_ATTACHMENT_READ_BIT),
+        # A screenshot copies the image out after the overlay is drawn.
+        vk.VkSubpassDependency(srcSubpass=0, dstSubpass=vk.VK_SUBPASS_EXTERNAL,
+                               srcStageMask=out, dstStageMask=vk.VK_PIPELINE_STAGE_TRANSFER_BIT,
+                               srcAccessMask=write, dstAccessMask=vk.VK_ACCESS_TRANSFER_READ_BIT),
+    ]
+    info = vk.VkRenderPassCreateInfo(attachmentCount=1, pAttachments=[attachment],
+                                     subpassCount=1, pSubpasses=[subpass],
+                                     dependencyCount=len(deps), pDependencies=deps)
+    return vk.vkCreateRenderPass(ctx.device, info, None)
