@@ -124,3 +124,79 @@ def test_fly_move_and_look() -> None:
     np.testing.assert_allclose(np.linalg.norm(cam.forward), 1.0)
     np.testing.assert_allclose(eye_of(cam.view()), cam.position, atol=1e-5)
     assert_rigid(cam.view())
+
+
+# -- the scene clock, the camera rig and the key list ---------------------------------------
+
+def test_clock_runs_pauses_and_steps_whole_frames() -> None:
+    from vkengine.controls import SceneClock
+
+    c = SceneClock(start=1.5, fps=30)
+    c.advance(0.25)
+    assert c.time == pytest.approx(1.75) and not c.paused
+    c.speed = 2.0
+    c.advance(0.1)
+    assert c.time == pytest.approx(1.95)
+    assert c.step(1) == pytest.approx(59 / 30) and c.paused   # the next boundary
+    c.advance(5.0)
+    assert c.time == pytest.approx(59 / 30)                  # paused: time stands
+    assert c.step(1) == pytest.approx(60 / 30)
+    assert c.step(-1) == pytest.approx(59 / 30)
+    assert c.step(-1) == pytest.approx(58 / 30)
+    c.time = 0.51                                             # between two frames
+    assert c.step(-1) == pytest.approx(15 / 30)
+    assert "paused" in c.status() and "x2" in c.status()
+    # Stepping from a boundary many times does not drift.
+    c = SceneClock(fps=60)
+    for _ in range(600):
+        c.step(1)
+    assert c.time == 10.0
+
+
+def test_camera_rig_modes_and_reloaded_cameras() -> None:
+    from types import SimpleNamespace
+
+    from vkengine.controls import CameraRig
+
+    def cam(z: float) -> SimpleNamespace:
+        eye = np.array([0.0, 0.0, z])
+        return SimpleNamespace(position=eye, look_at=np.zeros(3), up=UP,
+                               view_matrix=lambda: look_at(eye, np.zeros(3), UP))
+
+    rig = CameraRig(cam(3.0))
+    np.testing.assert_allclose(rig.view(cam(3.0)), look_at(np.array([0, 0, 3.0]),
+                                                           np.zeros(3), UP))
+    rig.adopt(cam(5.0))                     # not moved: a reloaded scene's camera is taken
+    assert rig.orbit.radius == pytest.approx(5.0)
+    rig.drag("left", 30, 0)
+    assert not rig.scene_view
+    az = rig.orbit.azimuth
+    rig.adopt(cam(9.0))                     # moved: the user's camera stays
+    assert rig.orbit.azimuth == az and rig.orbit.radius == pytest.approx(5.0)
+    assert rig.toggle() == "first person" and rig.mode == "fly"
+    yaw = rig.fly.yaw
+    rig.drag("look", 10, 0)                 # first person: any motion looks
+    assert rig.fly.yaw == pytest.approx(yaw + 0.03)
+    rig.walk(1, 0, 0.5)
+    assert rig.toggle() == "orbit"
+    rig.reset(cam(2.0))
+    assert rig.scene_view and rig.mode == "orbit" and rig.orbit.radius == pytest.approx(2.0)
+
+
+def test_key_list_lives_with_the_controls_and_the_window_needs_no_cli() -> None:
+    import subprocess
+    import sys
+
+    from vkengine import cli, controls
+
+    assert cli.KEYS is controls.KEYS
+    for text in ("[ / ]", "O on-screen overlay", "Esc first frees the cursor",
+                 "--screenshots DIR"):
+        assert text in controls.KEYS
+    probe = ("import sys, inspect, vkengine.window as w; "
+             "assert 'vkengine.cli' not in sys.modules, 'window imports the CLI'; "
+             "print(list(inspect.signature(w.run_window).parameters))")
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["['scene',", "'options',", "'settings']"]

@@ -439,3 +439,118 @@ def test_help_lists_the_keys(lit_scene: Path) -> None:
                  "C switch", "R reset", "F fill", "A axes", "P ", "N normals", "Space",
                  "+ / -", "S save", "H print", "Esc", "Q quit", "--frames", "--present"):
         assert text in done.stdout, text
+
+
+# -- 5. the on-screen overlay ---------------------------------------------------------------
+
+def test_overlay_atlas_is_what_the_script_draws() -> None:
+    from vkengine.assets import make_font
+
+    done = subprocess.run([sys.executable, str(Path(make_font.__file__)), "--check"],
+                          capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stdout + done.stderr
+    atlas = make_font.build_atlas()
+    assert atlas.shape == (48, 96, 4)
+    glyphs = {c: make_font.glyph_bits(chr(c)).tobytes() for c in range(33, 127)}
+    assert len(set(glyphs.values())) == len(glyphs)   # every printable glyph differs
+    assert not make_font.glyph_bits(" ").any()
+
+
+def test_overlay_text_layout() -> None:
+    from vkengine.assets import make_font as font
+    from vkengine.rendering.overlay import MARGIN, layout_text, text_scale
+
+    assert [text_scale(w) for w in (160, 959, 960, 1500, 4000)] == [1, 1, 2, 3, 3]
+    v = layout_text([("Ab c", (1, 1, 1, 1)), ("x" * 500, (1, 0, 0, 1))], 200, 100)
+    cols = (200 - 2 * MARGIN) // font.CELL_W                  # what fits in 200 pixels
+    assert v.shape == (6 * (1 + 3 + cols), 8) and v.dtype == np.float32
+    px = (v[:, 0:2] + 1.0) / 2.0 * np.array([200, 100])       # back to pixels
+    np.testing.assert_allclose(px, np.round(px), atol=1e-4)   # pixel-aligned quads
+    assert px[:, 0].max() <= 200 and px[:, 1].min() == 0
+    # The panel covers every glyph; "A" is the second quad, sampling its atlas cell.
+    assert px[:6, 0].max() >= px[6:, 0].max() and px[:6, 1].max() >= px[6:, 1].max()
+    u, w = font.cell_origin(ord("A"))
+    assert v[6:12, 2].min() == u and v[6:12, 2].max() == u + font.CELL_W
+    assert v[6:12, 3].min() == w and (v[-6:, 4:] == (1, 0, 0, 1)).all()
+
+
+def test_overlay_in_the_window_and_its_screenshots(open_app: Callable, lit_scene: Path,
+                                                   tmp_path: Path,
+                                                   capsys: pytest.CaptureFixture) -> None:
+    shots = tmp_path / "shots"
+    shots.mkdir()
+    (shots / "screenshot_scene_001.png").write_bytes(b"an earlier run's")
+    app = open_app(lit_scene, overlay_seconds=60.0, screenshots=str(shots))
+    ref = vkengine.render(lit_scene)
+    assert app.overlay_visible()
+    shown = app.capture()
+    d = diff(shown, ref).max(axis=2)
+    ys, xs = np.nonzero(d)
+    # Text at the top left, white on a dark panel; the rest of the picture untouched.
+    assert ys.max() < 110 and xs.min() < 10 and d[110:].max() == 0
+    assert (shown[ys, xs, :3] == 255).all(axis=1).sum() > 200
+    press(app, "s", lambda: len(app.screenshots) == 1)
+    assert app.screenshots[0] == shots / "screenshot_scene_002.png"   # 001 was taken
+    with Image.open(app.screenshots[0]) as im:
+        assert_same_picture(np.asarray(im.convert("RGBA")), shown)
+    press(app, "o", lambda: not app.overlay_visible())
+    assert "overlay off" in capsys.readouterr().out
+    assert_same_picture(app.capture(), ref)
+    press(app, "o", lambda: app.overlay_visible())
+    assert diff(app.capture(), ref).max() > 100
+
+
+def test_overlay_hides_itself_after_the_start(open_app: Callable, lit_scene: Path) -> None:
+    app = open_app(lit_scene, overlay_seconds=1.0)
+    assert app.overlay_visible()
+    t0 = time.monotonic()
+    pump(app, lambda: not app.overlay_visible(), timeout=30)
+    assert time.monotonic() - t0 > 0.5
+    assert_same_picture(app.capture(), vkengine.render(lit_scene))
+
+
+# -- 6. the window or the display taken away from outside -----------------------------------
+
+def start_engine(scene: Path, display: str, tmp: Path) -> tuple[subprocess.Popen, str]:
+    """``vkengine SCENE`` on ``display``; (process, its window id) once the window is up."""
+    env = {**os.environ, "DISPLAY": display, "VKENGINE_VALIDATION": "1"}
+    env.pop("WAYLAND_DISPLAY", None)
+    with open(tmp / "out.txt", "w") as out, open(tmp / "err.txt", "w") as err:
+        proc = subprocess.Popen([sys.executable, "-m", "vkengine", str(scene)], stdout=out,
+                                stderr=err, env=env, cwd=ROOT)
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and proc.poll() is None:
+        if "H lists the keys" in (tmp / "out.txt").read_text():
+            found = subprocess.run(["xdotool", "search", "--name", "scene.xml - vkengine"],
+                                   capture_output=True, text=True, timeout=30,
+                                   env={**os.environ, "DISPLAY": display})
+            if found.stdout.split():
+                return proc, found.stdout.split()[0]
+        time.sleep(0.05)
+    proc.kill()
+    raise AssertionError("the window did not open: " + (tmp / "err.txt").read_text())
+
+
+def test_window_closed_from_outside_exits_with_one_line(xdisplay: str, lit_scene: Path,
+                                                        tmp_path: Path) -> None:
+    proc, wid = start_engine(lit_scene, xdisplay, tmp_path)
+    # Without a window manager, windowclose destroys the window (XDestroyWindow).
+    subprocess.run(["xdotool", "windowclose", wid], check=True, timeout=30,
+                   env={**os.environ, "DISPLAY": xdisplay})
+    assert proc.wait(timeout=60) == 0
+    out, err = (tmp_path / "out.txt").read_text(), (tmp_path / "err.txt").read_text()
+    assert out.splitlines()[-1] == "vkengine: the window was closed from outside"
+    assert err == ""   # no "X Error of failed request", no validation message
+
+
+def test_lost_display_exits_with_one_line(lit_scene: Path, tmp_path: Path) -> None:
+    from xvfb import start_xvfb, stop_xvfb
+
+    server, display = start_xvfb()   # a server of this test's own: it is killed
+    try:
+        proc, _ = start_engine(lit_scene, display, tmp_path)
+    finally:
+        stop_xvfb(server)
+    assert proc.wait(timeout=60) == 1
+    err = (tmp_path / "err.txt").read_text()
+    assert err == f"vkengine: lost the connection to the X display {display}; exiting\n"
