@@ -134,3 +134,32 @@ def test_batch_compare_course_scenes(tmp_path: Path, name: str, reference: Path)
     done = run_batch(str(xml), "--out", str(tmp_path / "out"), "--compare", str(reference))
     assert done.returncode == 0, done.stdout + done.stderr
     assert done.stdout.splitlines()[1].endswith("pass")
+
+
+def test_batch_progress_bar_on_a_terminal(tmp_path: Path) -> None:
+    """stderr on a terminal (a pseudo-terminal here) gets the progress bar; elsewhere
+    nothing (the other tests check an empty stderr)."""
+    import os
+    import pty
+
+    scenes(tmp_path)
+    master, slave = pty.openpty()
+    proc = subprocess.Popen([sys.executable, "-m", "vkengine", "batch",
+                             str(tmp_path / "scenes"), "--out", str(tmp_path / "out")],
+                            stdout=subprocess.PIPE, stderr=slave, text=True)
+    os.close(slave)
+    chunks = []
+    while True:
+        try:
+            data = os.read(master, 4096)
+        except OSError:   # EIO: the child closed the terminal
+            break
+        if not data:
+            break
+        chunks.append(data)
+    os.close(master)
+    out, _ = proc.communicate(timeout=120)
+    assert proc.returncode == 0, out
+    bar = b"".join(chunks).decode()
+    assert "\r[" in bar and "] 3/3 scenes" in bar and "#" * 30 in bar
+    assert "\r[" not in out

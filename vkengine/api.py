@@ -27,8 +27,10 @@ from .errors import EngineError
 IMAGE_FORMATS = {".png": "PNG", ".jpg": "JPEG", ".jpeg": "JPEG", ".bmp": "BMP",
                  ".tif": "TIFF", ".tiff": "TIFF", ".webp": "WEBP", ".gif": "GIF"}
 _NO_ALPHA = ("JPEG", "BMP", "GIF")
-_SAVE_OPTIONS = {"JPEG": {"quality": 95}, "WEBP": {"lossless": True},
-                 "TIFF": {"compression": "tiff_deflate"}}
+# PNG at zlib level 3: a textured 512x512 render in ~25 ms instead of ~115 ms at Pillow's
+# default 6, for a file ~5 % larger (a batch of renders is otherwise half PNG encoding).
+_SAVE_OPTIONS = {"PNG": {"compress_level": 3}, "JPEG": {"quality": 95},
+                 "WEBP": {"lossless": True}, "TIFF": {"compression": "tiff_deflate"}}
 SHADINGS = ("phong", "gouraud")
 POLYGONS = ("fill", "line", "point")
 

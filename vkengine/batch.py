@@ -215,15 +215,16 @@ def run_jobs(jobs: list[Job], options: dict, device: str | None,
 
 
 def table(jobs: list[Job], outcomes: list[Outcome]) -> list[str]:
-    """The summary: one row per scene (ms per render, comparison, or the error)."""
+    """The summary: one row per scene (renders, their total ms with the scene's set-up,
+    the comparison, or the error)."""
     compared = any(j.reference is not None for j in jobs)
     width = max([len(j.name) for j in jobs] + [5])
-    head = f"{'scene':<{width}}  {'renders':>7}  {'ms each':>8}"
+    head = f"{'scene':<{width}}  {'renders':>7}  {'ms':>6}"
     if compared:
         head += f"  {'MAE':>6}  {'IoU':>6}"
     rows = [head + "  result"]
     for j, o in zip(jobs, outcomes, strict=True):
-        ms = f"{1000 * sum(o.seconds) / len(o.seconds):8.0f}" if o.seconds else f"{'-':>8}"
+        ms = f"{1000 * sum(o.seconds):6.0f}" if o.seconds else f"{'-':>6}"
         row = f"{j.name:<{width}}  {len(o.seconds):>7}  {ms}"
         if compared:
             row += (f"  {o.mae:6.2f}  {o.iou:6.4f}" if o.mae is not None
