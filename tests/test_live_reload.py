@@ -288,3 +288,22 @@ def test_edit_break_and_fix_the_scene_while_the_window_runs(engine: Callable,
     assert e.stderr().count("\n") == 1, e.stderr()   # the one reload error line
     assert sorted(p.name for p in shots.iterdir()) == [
         f"screenshot_scene_{k:03d}.png" for k in range(1, 6)]
+
+
+def test_a_broken_model_keeps_the_picture_until_it_is_fixed(
+        open_app: Callable, edited_scene: Path, capsys: pytest.CaptureFixture) -> None:  # noqa: F811
+    app = open_app(edited_scene)
+    good = app.capture()
+    old = app.renderer
+    box = edited_scene.parent / "box.3d"
+    saved = box.read_bytes()
+    box.write_bytes(b"ply\nformat ascii 1.0\nelement vertex 3\nend_header\n1 2\n")
+    run_until(app, lambda: app.titlebar.error is not None)
+    assert app.renderer is old and str(box) in app.title and "ERROR" in app.title
+    err = capsys.readouterr().err
+    assert err.count("reload failed") == 1 and str(box) in err, err
+    assert_same_picture(app.capture(), good)
+    box.write_bytes(saved)
+    run_until(app, lambda: app.renderer is not old)
+    assert app.titlebar.error is None and "ERROR" not in app.title
+    assert_same_picture(app.capture(), good)

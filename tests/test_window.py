@@ -259,8 +259,8 @@ def test_keys_through_the_real_window(open_app: Callable, textured_scene: Path,
     press(app, "f", lambda: app.renderer.polygon == "fill")
     assert_same_picture(app.capture(), fill)
 
-    press(app, "s", lambda: len(app.screenshots) == 1)
-    shot = app.screenshots[0]
+    press(app, "s", lambda: len(app.shots.saved) == 1)
+    shot = app.shots.saved[0]
     assert shot.parent == tmp_path and shot.suffix == ".png"
     assert f"screenshot saved to {shot}" in capsys.readouterr().out
     with Image.open(shot) as im:
@@ -305,7 +305,7 @@ def test_keys_through_the_real_window(open_app: Callable, textured_scene: Path,
     # In first person A and S move: they do not toggle the axes or save screenshots.
     xdotool("key", "s", "a")
     press(app, "space", lambda: not app.clock.paused)   # X events come in order: s, a arrived
-    assert not opts.axes and len(app.screenshots) == 1
+    assert not opts.axes and len(app.shots.saved) == 1
     press(app, "space", lambda: app.clock.paused)
     # The cursor is captured: the mouse looks around without a button.
     assert app.input.captured
@@ -482,29 +482,29 @@ def test_overlay_in_the_window_and_its_screenshots(open_app: Callable, lit_scene
     (shots / "screenshot_scene_001.png").write_bytes(b"an earlier run's")
     app = open_app(lit_scene, overlay_seconds=60.0, screenshots=str(shots))
     ref = vkengine.render(lit_scene)
-    assert app.overlay_visible()
+    assert app.text.visible()
     shown = app.capture()
     d = diff(shown, ref).max(axis=2)
     ys, xs = np.nonzero(d)
     # Text at the top left, white on a dark panel; the rest of the picture untouched.
     assert ys.max() < 110 and xs.min() < 10 and d[110:].max() == 0
     assert (shown[ys, xs, :3] == 255).all(axis=1).sum() > 200
-    press(app, "s", lambda: len(app.screenshots) == 1)
-    assert app.screenshots[0] == shots / "screenshot_scene_002.png"   # 001 was taken
-    with Image.open(app.screenshots[0]) as im:
+    press(app, "s", lambda: len(app.shots.saved) == 1)
+    assert app.shots.saved[0] == shots / "screenshot_scene_002.png"   # 001 was taken
+    with Image.open(app.shots.saved[0]) as im:
         assert_same_picture(np.asarray(im.convert("RGBA")), shown)
-    press(app, "o", lambda: not app.overlay_visible())
+    press(app, "o", lambda: not app.text.visible())
     assert "overlay off" in capsys.readouterr().out
     assert_same_picture(app.capture(), ref)
-    press(app, "o", lambda: app.overlay_visible())
+    press(app, "o", lambda: app.text.visible())
     assert diff(app.capture(), ref).max() > 100
 
 
 def test_overlay_hides_itself_after_the_start(open_app: Callable, lit_scene: Path) -> None:
     app = open_app(lit_scene, overlay_seconds=1.0)
-    assert app.overlay_visible()
+    assert app.text.visible()
     t0 = time.monotonic()
-    pump(app, lambda: not app.overlay_visible(), timeout=30)
+    pump(app, lambda: not app.text.visible(), timeout=30)
     assert time.monotonic() - t0 > 0.5
     assert_same_picture(app.capture(), vkengine.render(lit_scene))
 

@@ -5,9 +5,10 @@ two frames in flight. The swapchain is recreated on resize and survives minimisi
 pieces: ``Targets`` (what is sized to the swapchain), ``Presenter`` (presents on its own
 thread), ``Input`` (GLFW callbacks to camera, clock and toggles), ``ReloadWatcher``
 (live editing: the scene's files polled, the scene reloaded when they change),
-``TitleBar`` (frames/s and errors in the title), ``XDisplayGuard`` (a window or display
-taken away from outside ends the program with one line), and ``WindowApp``, which owns
-the Vulkan objects and runs the frame loop.
+``TitleBar`` (frames/s and errors in the title), ``OverlayText`` (when the overlay is shown,
+its vertices), ``ScreenshotFolder`` (where S saves), ``XDisplayGuard`` (a window or display
+taken away from outside ends the program with one line), ``LoopStats`` (``--frames``
+timings), and ``WindowApp``, which owns the Vulkan objects and runs the frame loop.
 """
 
 from __future__ import annotations
@@ -367,8 +368,7 @@ def _key_actions(app: WindowApp, inp: Input) -> dict[int, object]:
         return lambda: say(f"time {clock.step(frames):.4f} s (paused)")
 
     def overlay() -> None:
-        app.overlay_shown = not app.overlay_visible()
-        say(f"overlay {'on' if app.overlay_shown else 'off'}")
+        say(f"overlay {'on' if app.text.toggle() else 'off'}")
 
     def pause() -> None:
         clock.paused = not clock.paused
@@ -538,6 +538,99 @@ class Presenter:
             self._thread.join()
 
 
+class OverlayText:
+    """Whether the overlay is shown, and its vertices for the current text.
+
+    Shown for ``seconds`` from the start, then hidden, until O decides (``toggle``).
+    """
+
+    def __init__(self, seconds: float) -> None:
+        self.shown: bool | None = None   # None: by the start-up timer
+        self.until = time.monotonic() + seconds
+        self._cache: tuple = (None, None)
+
+    def visible(self) -> bool:
+        if self.shown is None:
+            return time.monotonic() < self.until
+        return self.shown
+
+    def toggle(self) -> bool:
+        self.shown = not self.visible()
+        return self.shown
+
+    def vertices(self, lines: list[tuple[str, tuple]], width: int, height: int) -> np.ndarray:
+        """``layout_text`` of ``lines``, laid out again only when the text or size changed."""
+        key = (tuple(lines), width, height)
+        if key != self._cache[0]:
+            self._cache = (key, text.layout_text(lines, width, height))
+        return self._cache[1]
+
+
+def overlay_lines(app: WindowApp) -> list[tuple[str, tuple]]:
+    """The overlay's text, (line, rgba) pairs: rate, clock, camera, error, short key list."""
+    fps = app.titlebar.fps
+    ms = f"{1000.0 / fps:.2f} ms" if fps else "- ms"
+    lines = [(f"{fps:.0f} frames/s  {ms}", text.TEXT), (app.clock.status(), text.TEXT),
+             (f"camera {CAMERA_MODES[app.camera.mode]}", text.TEXT)]
+    if app.titlebar.error:
+        lines.append((f"reload failed: {app.titlebar.error}", text.ERROR))
+    lines.append(("", text.TEXT))
+    lines += [(line, text.TEXT) for line in OVERLAY_KEYS.splitlines()]
+    return lines
+
+
+class ScreenshotFolder:
+    """Where S saves: ``screenshot_<scene>_<NNN>.png``, NNN the first number not taken
+    there (screenshots of earlier runs are kept); ``saved`` lists this run's."""
+
+    def __init__(self, folder: Path | str) -> None:
+        self.folder = Path(folder).expanduser().resolve()
+        self.saved: list[Path] = []
+
+    def save(self, px: np.ndarray, scene_name: str) -> Path | None:
+        """Write (H, W, 4) uint8 ``px``; prints the path (or the one-line error)."""
+        from .api import write_png
+
+        stem = Path(scene_name).stem
+        n = len(self.saved) + 1
+        while (path := self.folder / f"screenshot_{stem}_{n:03d}.png").exists():
+            n += 1
+        try:
+            self.folder.mkdir(parents=True, exist_ok=True)
+            write_png(path, px)
+        except (EngineError, OSError) as exc:
+            print(f"vkengine: cannot save the screenshot: {exc}", file=sys.stderr, flush=True)
+            return None
+        self.saved.append(path)
+        print(f"vkengine: screenshot saved to {path}", flush=True)
+        return path
+
+
+def record_copy(ctx: Context, cmd: object, sc: Swapchain, image: int) -> object:
+    """Record a copy of swapchain image ``image`` (in PRESENT_SRC, left so) into a new
+    host buffer; returns the buffer (read it with ``read_copy`` once the frame is done)."""
+    buf = create_buffer(ctx, sc.width * sc.height * 4, vk.VK_BUFFER_USAGE_TRANSFER_DST_BIT)
+    img = sc.images[image]
+    T = vk.VK_PIPELINE_STAGE_TRANSFER_BIT
+    barrier(cmd, img, PRESENT_LAYOUT, vk.VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL,
+            vk.VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT, vk.VK_ACCESS_TRANSFER_READ_BIT,
+            vk.VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT, T)
+    copy_to_buffer(cmd, img, buf.handle, sc.width, sc.height)
+    barrier(cmd, img, vk.VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, PRESENT_LAYOUT,
+            vk.VK_ACCESS_TRANSFER_READ_BIT, 0, T, vk.VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT)
+    return buf
+
+
+def read_copy(buf: object, sc: Swapchain) -> np.ndarray:
+    """(H, W, 4) uint8 RGBA, opaque, from a ``record_copy`` buffer (then destroyed)."""
+    px = buf.view(np.uint8).reshape(sc.height, sc.width, 4).copy()
+    buf.destroy()
+    if sc.format == vk.VK_FORMAT_B8G8R8A8_UNORM:
+        px = px[..., [2, 1, 0, 3]]
+    px[..., 3] = 255
+    return px
+
+
 class WindowApp:
     """One window showing one scene; ``run()`` is the frame loop."""
 
@@ -624,12 +717,8 @@ class WindowApp:
         self.frames = 0
         self._capture: dict | None = None
         self._resized = False
-        self.screenshots: list[Path] = []
-        self.screenshot_dir = Path(s.screenshots).expanduser().resolve()
-        # The overlay: None shows it until overlay_until, then hides it; O sets True/False.
-        self.overlay_shown: bool | None = None
-        self.overlay_until = time.monotonic() + s.overlay_seconds
-        self._overlay_cache: tuple = ((), None)
+        self.shots = ScreenshotFolder(s.screenshots)
+        self.text = OverlayText(s.overlay_seconds)
         self.titlebar = TitleBar(self.glfw, self.window, self.scene.name)
         self.watcher = ReloadWatcher(scene_files(self.scene)) if s.watch else None
         self.input = Input(self)
@@ -704,29 +793,6 @@ class WindowApp:
 
     # -- frames -----------------------------------------------------------------------------
 
-    def overlay_visible(self) -> bool:
-        if self.overlay_shown is None:
-            return time.monotonic() < self.overlay_until
-        return self.overlay_shown
-
-    def overlay_lines(self) -> list[tuple[str, tuple]]:
-        """The overlay's text: (line, rgba) pairs."""
-        fps = self.titlebar.fps
-        ms = f"{1000.0 / fps:.2f} ms" if fps else "- ms"
-        lines = [(f"{fps:.0f} frames/s  {ms}", text.TEXT), (self.clock.status(), text.TEXT),
-                 (f"camera {CAMERA_MODES[self.camera.mode]}", text.TEXT)]
-        if self.titlebar.error:
-            lines.append((f"reload failed: {self.titlebar.error}", text.ERROR))
-        lines.append(("", text.TEXT))
-        lines += [(line, text.TEXT) for line in OVERLAY_KEYS.splitlines()]
-        return lines
-
-    def _overlay_vertices(self, width: int, height: int) -> np.ndarray:
-        key = (tuple(self.overlay_lines()), width, height)
-        if key != self._overlay_cache[0]:
-            self._overlay_cache = (key, text.layout_text(list(key[0]), width, height))
-        return self._overlay_cache[1]
-
     def draw_frame(self) -> bool:
         """Acquire, prepare, record, submit, present one frame; False if nothing was drawn."""
         if self._resized and not self._recreate():
@@ -746,12 +812,12 @@ class WindowApp:
         proj = self.renderer.camera_matrices(sc.width, sc.height)[1]
         self.renderer.prepare(i, self.clock.time, self.view_matrix(), proj)
         self.renderer.record(cmd, i, t.framebuffers[image], sc.width, sc.height)
-        if self.overlay_visible():
+        if self.text.visible():
             self.overlay.record(cmd, i, t.overlay_framebuffers[image], sc.width, sc.height,
-                                self._overlay_vertices(sc.width, sc.height))
+                                self.text.vertices(overlay_lines(self), sc.width, sc.height))
         capture = self._capture
         if capture is not None:
-            self._record_capture(cmd, sc, image, capture)
+            capture["buffer"] = record_copy(self.ctx, cmd, sc, image)
         submit = self.submits[i]
         submit.pSignalSemaphores = t.render_done_arrays[image]
         with self.presenter.lock:
@@ -761,57 +827,17 @@ class WindowApp:
             self._resized = True
         if capture is not None:
             self.loop.wait(i)
-            self._finish_capture(capture, sc)
+            self._capture = None
+            capture["pixels"] = read_copy(capture.pop("buffer"), sc)
+            if capture.get("save"):
+                self.shots.save(capture["pixels"], self.scene.name)
         self.slot = (i + 1) % SLOTS
         self.frames += 1
         return True
 
-    def _record_capture(self, cmd: object, sc: Swapchain, image: int, capture: dict) -> None:
-        buf = create_buffer(self.ctx, sc.width * sc.height * 4,
-                            vk.VK_BUFFER_USAGE_TRANSFER_DST_BIT)
-        capture["buffer"] = buf
-        img = sc.images[image]
-        T = vk.VK_PIPELINE_STAGE_TRANSFER_BIT
-        barrier(cmd, img, PRESENT_LAYOUT, vk.VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL,
-                vk.VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT, vk.VK_ACCESS_TRANSFER_READ_BIT,
-                vk.VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT, T)
-        copy_to_buffer(cmd, img, buf.handle, sc.width, sc.height)
-        barrier(cmd, img, vk.VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, PRESENT_LAYOUT,
-                vk.VK_ACCESS_TRANSFER_READ_BIT, 0, T, vk.VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT)
-
-    def _finish_capture(self, capture: dict, sc: Swapchain) -> None:
-        buf = capture.pop("buffer")
-        px = buf.view(np.uint8).reshape(sc.height, sc.width, 4).copy()
-        buf.destroy()
-        if sc.format == vk.VK_FORMAT_B8G8R8A8_UNORM:
-            px = px[..., [2, 1, 0, 3]]
-        px[..., 3] = 255
-        self._capture = None
-        capture["pixels"] = px
-        if capture.get("save"):
-            self._save_screenshot(px)
-
     def request_screenshot(self) -> None:
         """The next frame is also written to a PNG (the S key)."""
         self._capture = {"save": True}
-
-    def _save_screenshot(self, px: np.ndarray) -> None:
-        """``screenshot_<scene>_<NNN>.png`` in the screenshot folder, NNN the first number
-        not taken there (screenshots of earlier runs are kept)."""
-        from .api import write_png
-
-        stem = Path(self.scene.name).stem
-        n = len(self.screenshots) + 1
-        while (path := self.screenshot_dir / f"screenshot_{stem}_{n:03d}.png").exists():
-            n += 1
-        try:
-            self.screenshot_dir.mkdir(parents=True, exist_ok=True)
-            write_png(path, px)
-        except (EngineError, OSError) as exc:
-            print(f"vkengine: cannot save the screenshot: {exc}", file=sys.stderr, flush=True)
-            return
-        self.screenshots.append(path)
-        print(f"vkengine: screenshot saved to {path}", flush=True)
 
     def capture(self) -> np.ndarray:
         """Draw one frame and return its swapchain image as (H, W, 4) uint8 RGBA."""
@@ -919,7 +945,7 @@ def run_window(scene: Scene, options: RenderOptions, settings: WindowOptions) ->
     with WindowApp(scene, options, settings) as app:
         if settings.frames is None:
             print(f"vkengine: {scene.name} on {app.ctx.device_name}; H lists the keys; "
-                  f"screenshots go to {app.screenshot_dir}; editing {Path(scene.path).name} "
+                  f"screenshots go to {app.shots.folder}; editing {Path(scene.path).name} "
                   f"or its files reloads it\n{KEYS}", flush=True)
         s = app.run(settings.frames)
         if settings.frames is not None:
