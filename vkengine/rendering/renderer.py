@@ -15,6 +15,7 @@ copy. Both draw the same instances in the same order.
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -34,7 +35,7 @@ from .camera import perspective
 from .counting import ResourceCount
 from .culling import GpuCulling
 from .culling import supported as gpu_culling_supported
-from .resources import GpuMesh, MeshCache, ModelPrefetch, TextureCache
+from .resources import GpuMesh, MeshCache, ModelPrefetch, TextureCache, uv_warnings
 
 DEPTH_FORMAT = vk.VK_FORMAT_D32_SFLOAT
 # Below this many instances the CPU path costs less than building the compute pipeline
@@ -197,6 +198,8 @@ class SceneRenderer:
 
         # Meshes and textures, memoised by path; the white texture serves untextured draws.
         gpu_meshes = [read_named(scene, self.meshes.get, p) for p in scene.model_files]
+        for line in uv_warnings(scene, gpu_meshes):
+            print(f"vkengine: warning: {line}", file=sys.stderr)
         self.count.meshes(gpu_meshes)
         gpu_textures = [read_named(scene, self.textures.get, p)
                         for p in scene.program.texture_files]

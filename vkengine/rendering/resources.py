@@ -29,6 +29,7 @@ class GpuMesh:
     normals: np.ndarray
     centre: np.ndarray = None   # (3,) bounding-sphere centre (box centre) in model space
     radius: float = 0.0
+    has_uvs: bool = True  # False: the file had no texture coordinates (all zero)
 
     def destroy(self) -> None:
         self.indices.destroy()
@@ -127,7 +128,7 @@ class MeshCache:
         # The box's circumscribed sphere: a bound, cheap even for a million vertices.
         radius = float(np.linalg.norm(hi - lo)) / 2.0
         return GpuMesh(vbuf, ibuf, int(idx.size), int(m.positions.shape[0]), m.positions,
-                       m.normals, centre.astype(np.float64), radius)
+                       m.normals, centre.astype(np.float64), radius, m.has_uvs)
 
     def __len__(self) -> int:
         return len(self._meshes)
@@ -138,6 +139,23 @@ class MeshCache:
         for mesh in reversed(list(self._meshes.values())):
             mesh.destroy()
         self._meshes.clear()
+
+
+def uv_warnings(scene: object, meshes: list[GpuMesh]) -> list[str]:
+    """One line per model file without texture coordinates that the scene textures.
+
+    ``meshes`` parallels ``scene.model_files``. Such a model samples its texture at
+    s = t = 0 everywhere, so it shows one colour: worth telling the user.
+    """
+    textured: dict[int, Path] = {}
+    for mi, mat in zip(scene.instance_model.tolist(), scene.instance_material.tolist(),  # type: ignore[attr-defined]
+                       strict=True):
+        tex = scene.materials[mat].texture  # type: ignore[attr-defined]
+        if tex is not None and not meshes[mi].has_uvs:
+            textured.setdefault(mi, tex)
+    return [f"{scene.model_files[mi]}: the model has no texture coordinates, so its "  # type: ignore[attr-defined]
+            f"texture {Path(tex).name} shows as one colour (the texel at s = t = 0)"
+            for mi, tex in sorted(textured.items())]
 
 
 class TextureCache:
