@@ -99,3 +99,146 @@ def test_light_ambient_adds_to_the_global_ambient(tmp_path: Path) -> None:
     # ... but the sphere's rim, outside the 5 degree cone, has the global ambient only.
     rim = outside[48, 48 - 26, :3].astype(int)
     assert abs(rim[0] - 100) <= 1
+
+
+# ------------------------------------------------------------------ the other dialects
+
+def lines_of(scene: object) -> list[str]:
+    return list(scene.warnings)  # type: ignore[attr-defined]
+
+
+def test_light_type_spellings(tmp_path: Path) -> None:
+    pos = 'posx="0" posy="0" posz="5"'
+    spot = f'{pos} dirx="0" diry="0" dirz="-1" cutoff="40"'
+    lights = "".join(f'<light type="{t}" {args}/>' for t, args in (
+        ("Point", pos), ("POINTLIGHT", pos), ("pointLight", pos), ("directional", 'dirz="1" '
+         'dirx="0" diry="0"'), ("Spot", spot), ("spotlight", spot), ("SpotLight", spot),
+        (" spot ", spot)))
+    scene = load_scene(write_scene(tmp_path, lit_sphere(), lights))
+    assert [lt.kind for lt in scene.lights] == ["point"] * 3 + ["directional"] + ["spot"] * 4
+    assert lines_of(scene) == []
+    spotlight = centre(vkengine.render(write_scene(tmp_path, lit_sphere(),
+                                                   f'<light type="spotlight" {spot}/>')))
+    assert spotlight.min() > 150
+
+
+def test_negative_rotate_time_spins_the_other_way(tmp_path: Path) -> None:
+    def body(time: float) -> str:
+        return (f'<transform><rotate time="{time}" x="0" y="0" z="1"/>'
+                '<translate x="0.8" y="0" z="0"/><scale x="0.3" y="0.3" z="0.3"/>'
+                "</transform>" + lit_sphere())
+
+    back = load_scene(write_scene(tmp_path, body(-4)))
+    assert lines_of(back) == []
+    # a quarter period in: at -90 degrees, i.e. where the +4 s spin is at three quarters
+    np.testing.assert_allclose(back.evaluate(1.0).world[0][:3, 3], (0, -0.8, 0), atol=1e-6)
+    img_back = vkengine.render(write_scene(tmp_path, body(-4), f"<light {FRONT}/>"), time=1.0)
+    img_fwd = vkengine.render(write_scene(tmp_path, body(4), f"<light {FRONT}/>"), time=3.0)
+    np.testing.assert_array_equal(img_back, img_fwd)
+    rgb = img_back[..., :3]
+    assert rgb[:48].max() == 0 and rgb[48:].max() > 100  # below the centre
+
+
+def test_zero_rotation_axis_is_a_warning_and_no_rotation(tmp_path: Path) -> None:
+    plain = vkengine.render(write_scene(tmp_path, '<transform><translate x="0.5"/></transform>'
+                                        + lit_sphere(), f"<light {FRONT}/>"))
+    for rotate in ('<rotate time="3" x="0" y="0" z="0"/>', '<rotate angle="40"/>'):
+        path = write_scene(tmp_path, f'<transform><translate x="0.5"/>{rotate}</transform>'
+                           + lit_sphere(), f"<light {FRONT}/>")
+        scene = load_scene(path)
+        (warning,) = lines_of(scene)
+        assert warning == f"{path}:2: <rotate> axis (x, y, z) is zero: no rotation"
+        assert not scene.animated
+        np.testing.assert_array_equal(vkengine.render(path, time=1.0), plain)
+
+
+def test_empty_attribute_values_are_warnings_and_defaults(tmp_path: Path) -> None:
+    path = tmp_path / "empty.xml"
+    path.write_text('<world>\n<group>\n<transform><translate x="1" y="" z="2"/>'
+                    '<scale X=""/></transform>\n'
+                    '<models><model file="m.3d"><color><diffuse R="" G="10" B="20"/>'
+                    "</color></model></models>\n</group>\n</world>\n")
+    scene = load_scene(path, check_files=False)
+    w = lines_of(scene)
+    assert w == [f'{path}:3: <translate> y="" is empty (the default, 0, is used)',
+                 f'{path}:3: <scale> X="" is empty (the default, 1, is used)',
+                 f'{path}:4: <diffuse> R="" is empty (taken as not written)']
+    np.testing.assert_allclose(scene.evaluate(0).world[0][:3, 3], (1, 0, 2))
+    np.testing.assert_allclose(scene.materials[0].diffuse * 255, (200, 10, 20), rtol=1e-6)
+
+
+def test_texture_and_colour_after_a_self_closed_model(tmp_path: Path) -> None:
+    from PIL import Image
+
+    Image.new("RGB", (4, 4), (255, 0, 0)).save(tmp_path / "red.png")
+    colour = '<color><diffuse R="0" G="255" B="0"/></color>'
+    nested = write_scene(tmp_path, f'<models><model file="sphere.3d"><texture file="red.png"/>'
+                         f"{colour}</model></models>", f"<light {FRONT}/>")
+    want = vkengine.render(nested)
+    siblings = tmp_path / "siblings.xml"
+    siblings.write_text(nested.read_text().replace(
+        '<models><model file="sphere.3d"><texture file="red.png"/>' + colour + "</model>",
+        '<models>\n<model file="sphere.3d"/>\n<texture file="red.png"/>\n' + colour + "\n"))
+    scene = load_scene(siblings)
+    w = lines_of(scene)
+    assert len(w) == 2
+    assert w[0].startswith(f"{siblings}:4: <texture> after <model file=\"sphere.3d\"/> (line 3) "
+                           "is taken as that model's; write it inside: <model file=\"sphere.3d\">"
+                           "<texture .../></model>")
+    assert w[1].startswith(f"{siblings}:5: <color> after")
+    assert scene.materials[0].texture == (tmp_path / "red.png").resolve()
+    np.testing.assert_array_equal(vkengine.render(siblings), want)
+    # a red texture times a green diffuse: black; only the ambient (50) times red is left
+    assert centre(want).tolist() == [50, 0, 0]
+
+
+def test_colours_on_a_zero_to_one_scale_warn_and_render_as_written(tmp_path: Path) -> None:
+    path = tmp_path / "unit.xml"
+    path.write_text('<world>\n<lights><light type="directional" dirx="0" diry="0" dirz="1"\n'
+                    'R="1" G="0.9" B="0.5"/></lights>\n<group><models><model file="m.3d">\n'
+                    '<color><diffuse R="0.8" G="0.2" B="0.2"/><ambient R="0.1" G="0.1" B="0"/>'
+                    "</color>\n</model></models></group></world>\n")
+    scene = load_scene(path, check_files=False)
+    w = lines_of(scene)
+    assert len(w) == 2
+    assert w[0].startswith(f"{path}:2: the <light> components are all between 0 and 1")
+    assert w[1].startswith(f"{path}:5: the <color> components are all between 0 and 1")
+    assert "0..255 scale: drawn as written" in w[1] and "multiply by 255" in w[1]
+    np.testing.assert_allclose(scene.materials[0].diffuse, np.array([0.8, 0.2, 0.2]) / 255)
+    # the usual 0..255 colours, with a component of 1 or 0, give no warning
+    path.write_text('<world><group><models><model file="m.3d"><color><diffuse R="1" G="0" '
+                    'B="0"/><specular R="255" G="0" B="0"/></color></model></models></group>'
+                    "</world>")
+    assert lines_of(load_scene(path, check_files=False)) == []
+
+
+def test_declared_encoding_is_honoured(tmp_path: Path) -> None:
+    text = ('<?xml version="1.0" encoding="ISO-8859-1"?>\n<!-- Sistema solar: órbitas, '
+            'ação, café -->\n<world>\n<group><models><model file="m.3d"/></models></group>\n'
+            "</world>\n")
+    latin = tmp_path / "latin.xml"
+    latin.write_bytes(text.encode("latin-1"))
+    assert load_scene(latin, check_files=False).instance_count == 1
+    cp = tmp_path / "cp1252.xml"
+    cp.write_bytes(text.replace("ISO-8859-1", "windows-1252").replace("café", "café – ok")
+                   .encode("cp1252"))
+    assert load_scene(cp, check_files=False).instance_count == 1
+    utf16 = tmp_path / "utf16.xml"
+    utf16.write_bytes(text.replace("ISO-8859-1", "UTF-16").encode("utf-16"))
+    assert load_scene(utf16, check_files=False).instance_count == 1
+
+
+def test_several_transforms_unknown_names_are_warnings(tmp_path: Path) -> None:
+    path = write_scene(tmp_path, '<transform><translate x="0.5"/></transform>'
+                       '<transform><scale x="0.5" y="0.5" z="0.5"/></transform>'
+                       '<sound volume="3"/>' + lit_sphere().replace("<model ", '<model size="2" '),
+                       f'<light {FRONT} colour="red"/>')
+    scene = load_scene(path)
+    w = " | ".join(lines_of(scene))
+    assert "more than one <transform> in a group; they are applied in order" in w
+    assert "unknown element <sound> inside <group> (ignored)" in w
+    assert 'unknown attribute "size" on <model> (ignored)' in w
+    assert 'unknown attribute "colour" on <light> (ignored)' in w
+    np.testing.assert_allclose(scene.evaluate(0).world[0][0, :], (0.5, 0, 0, 0.5))
+    img = vkengine.render(path)[..., :3]
+    assert img[:, :44].max() == 0 and img[48, 60].min() > 150  # moved right, half size

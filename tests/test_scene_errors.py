@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import os
 import re
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -10,6 +13,7 @@ import pytest
 
 from vkengine.errors import EngineError, SceneError
 from vkengine.scene import load_scene
+from vkengine.scene.diagnostics import SHOWN_PER_KIND as SHOWN
 
 HEAD = """<world>
     <window width="512" height="512" />
@@ -135,6 +139,8 @@ CASES = [
      "must be positive"),
     ("fov-180", world("", HEAD.replace('fov="60"', 'fov="180"')), "<projection", "fov 180"),
     ("fov-0", world("", HEAD.replace('fov="60"', 'fov="0"')), "<projection", "fov 0"),
+    ("depth-ratio", world("", HEAD.replace('far="1000"', 'far="1e8"')), "<projection",
+     "far / near = 1e+08 is too large"),
     (
         "eye-is-target",
         world("", HEAD.replace('<position x="3" y="2" z="1" />', '<position x="0" y="0" z="0"/>')),
@@ -394,3 +400,120 @@ def test_messages_use_the_path_as_given(tmp_path: Path, monkeypatch: pytest.Monk
         load_scene("rel.xml")
     assert re.match(r"^rel\.xml:4: XML syntax error: mismatched tag: </group> does not close "
                     r"<oops>, opened at line 3, column 1$", str(info.value))
+
+
+# ------------------------------------------------------------------ hardening (issue 13)
+
+def run_engine(*args: str | Path, cwd: Path) -> subprocess.CompletedProcess[str]:
+    """``python -W error -m vkengine ARGS``: any numpy or Python warning is an error."""
+    env = dict(os.environ, PYTHONWARNINGS="error")
+    return subprocess.run([sys.executable, "-W", "error", "-m", "vkengine", *map(str, args)],
+                          capture_output=True, text=True, cwd=cwd, env=env, timeout=120)
+
+
+def test_a_huge_attribute_value_is_quoted_cut(tmp_path: Path) -> None:
+    huge = "7," * 25_000_000  # 50 MB
+    path = tmp_path / "huge.xml"
+    path.write_text(world(tr(f'<translate x="{huge}"/>')))
+    msg = expect_error(path, line_of(world(tr('<translate x="')), '<translate'), "not a number",
+                       "(50,000,000 characters)")
+    assert len(msg) < len(str(path)) + 200
+    # a huge unknown name too
+    path.write_text(world(f"<{'q' * 1_000_000} a='1'/>"))
+    scene = load_scene(path)
+    (warning,) = scene.warnings
+    assert len(warning) < len(str(path)) + 200 and "(1,000,000 characters)" in warning
+
+
+def test_two_hundred_thousand_unknown_attributes_give_a_handful_of_lines(
+        tmp_path: Path) -> None:
+    attrs = " ".join(f'u{i}="1"' for i in range(200_000))
+    path = tmp_path / "many.xml"
+    (tmp_path / "m.3d").write_text("")
+    path.write_text(world(f"<group {attrs}>\n<models><model file='m.3d'/></models>\n</group>"))
+    scene = load_scene(path, check_files=False)
+    assert len(scene.warnings) == SHOWN + 1
+    assert scene.warnings[-1] == (f'{path}: 199,990 more warnings like "unknown attribute" '
+                                  "(not shown)")
+    done = run_engine("check", "--no-files", path, cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert len(done.stdout) < 3000 and len(done.stdout.splitlines()) == SHOWN + 2
+    assert done.stdout.splitlines()[-1] == f"{path}: 0 errors, 200,000 warnings"
+    # and as many unknown elements
+    path.write_text(world("<group>" + "<x/>" * 200_000 + "</group>"))
+    assert len(load_scene(path).warnings) == SHOWN + 1
+
+
+@pytest.mark.parametrize(("body", "words"), [
+    (tr('<translate x="1e300"/>'), 'x="1e300" is too large'),
+    (tr('<scale x="1e12"/>') .replace("<transform>", "<transform><scale y='1e12'/>"),
+     "exceeds the engine's range"),
+    (group(group(group('<transform><scale x="1e7" y="1e7" z="1e7"/></transform>'))
+           .replace("<group>", '<group><transform><scale x="1e7"/></transform>', 1)
+           .replace("<group>", '<group><transform><scale x="1e7"/></transform>', 1)),
+     "exceeds the engine's range"),
+    (tr(f'<translate time="10">\n{PTS3}\n<point x="-1e300"/>\n</translate>'), "too large"),
+    (tr(f'<translate time="10">\n{PTS3}\n<point x="-1e18"/>\n</translate>\n'
+        '<scale x="10"/>'), "exceeds the engine's range"),
+    (tr('<rotate time="1e-300" y="1"/>'), "too short"),
+    (tr('<rotate angle="1e300" y="1"/>'), "too large"),
+])
+def test_extreme_values_are_one_line_and_no_numpy_warning(tmp_path: Path, body: str,
+                                                          words: str) -> None:
+    path = tmp_path / "extreme.xml"
+    path.write_text(world(body))
+    done = run_engine(path, "-o", tmp_path / "x.png", cwd=tmp_path)
+    assert done.returncode == 1
+    (line,) = done.stderr.splitlines()
+    assert line.startswith(f"vkengine: {path}:") and words in line, line
+    assert not (tmp_path / "x.png").exists()
+
+
+def test_extreme_camera_gets_the_right_diagnosis(tmp_path: Path) -> None:
+    path = tmp_path / "camera.xml"
+    path.write_text(world("", HEAD.replace('<position x="3" y="2" z="1" />',
+                                           '<position x="1e300" y="1e300" z="0"/>')))
+    done = run_engine(path, "-o", tmp_path / "x.png", cwd=tmp_path)
+    assert done.returncode == 1
+    assert done.stderr == f'vkengine: {path}:4: <position> x="1e300" is too large: the ' \
+                          "engine's range is +-1e+18 (the GPU computes in float32)\n"
+
+
+def test_large_values_within_the_range_render_without_warnings(tmp_path: Path) -> None:
+    from generator import sphere, write_model
+
+    write_model(tmp_path / "m.3d", sphere(1, 8, 4))
+    far = HEAD.replace('<position x="3" y="2" z="1" />', '<position x="1e17" y="0" z="3"/>')
+    far = far.replace('<lookAt x="0" y="0" z="0" />', '<lookAt x="1e17" y="0" z="0"/>')
+    far = far.replace('far="1000"', 'far="1e7"')
+    body = group('<transform><translate x="1e17"/>'
+                 f'<translate time="100">\n{PTS3}\n<point x="1e14"/></translate>'
+                 '<rotate time="1e18" y="1"/><scale x="1e3" y="1e-15" z="1e16"/></transform>')
+    path = tmp_path / "large.xml"
+    path.write_text(world('<lights><light type="point" posx="1e17" posy="1e17" posz="1e17"/>'
+                          f"</lights>\n{body}", far))
+    done = run_engine(path, "-o", tmp_path / "x.png", "--time", "1e9", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert "warning" not in done.stderr.lower(), done.stderr
+
+
+def test_file_names_the_system_rejects_are_one_line(tmp_path: Path) -> None:
+    long = "m" * 300 + ".3d"
+    doc = world(f"<group>\n<models>\n<model file='{long}'/>\n</models>\n</group>")
+    path = tmp_path / "long.xml"
+    path.write_text(doc)
+    msg = expect_error(path, line_of(doc, "<model file"), "cannot be used", "too long",
+                       check_files=True)
+    assert len(msg) < len(str(path)) + 200
+    doc = world(f"<group>\n<models>\n<model file='m.3d'>\n<texture file='{'t/' * 3000}x.png'/>"
+                "\n</model>\n</models>\n</group>")
+    path.write_text(doc)
+    (tmp_path / "m.3d").write_text("")
+    expect_error(path, line_of(doc, "<texture"), "texture file name", "too long",
+                 check_files=True)
+    with pytest.raises(SceneError, match="NUL byte"):
+        load_scene(str(tmp_path / "a\0b.xml"))
+    with pytest.raises(SceneError, match="too long"):
+        load_scene(tmp_path / ("s" * 300 + ".xml"))
+    done = run_engine(long, "-o", "x.png", cwd=tmp_path)
+    assert done.returncode == 1 and len(done.stderr.splitlines()) == 1, done.stderr

@@ -8,6 +8,7 @@ cannot drift apart. Names are matched case-insensitively; the table holds them l
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 
 NUMBER, INTEGER, BOOL, TEXT, FILE, CHOICE = (
@@ -30,7 +31,8 @@ MAGNITUDE_LIMIT = 1e18
 
 @dataclass(frozen=True)
 class Attr:
-    """One attribute: ``default`` None means required (or, where ``note`` says so, depends)."""
+    """One attribute; ``default`` None: no fixed default (required, or set by the context:
+    ``note`` says which)."""
 
     name: str
     kind: str
@@ -91,22 +93,21 @@ ELEMENTS: dict[str, Element] = {e.name: e for e in (
             '<up x="0" y="1" z="0"/>'),
     Element("projection", (Attr("fov", NUMBER, 60, "degrees", "vertical, 0 < fov < 180"),
                            Attr("near", NUMBER, 1, "scene units", "> 0"),
-                           Attr("far", NUMBER, 1000, "scene units", "> near")), (),
+                           Attr("far", NUMBER, 1000, "scene units",
+                                "> near; far / near <= 1e7 (float32 depth)")), (),
             "The perspective projection.", '<projection fov="60" near="1" far="1000"/>'),
     Element("lights", (), ("light",),
             "Any number of lights (up to 512 drawn). A scene with <lights> is drawn filled "
             "and lit; without, as white wireframe.", "<lights> ... </lights>"),
     Element("light", (
-        Attr("type", CHOICE, None, "", "point, directional or spot",
+        Attr("type", CHOICE, None, "", "required: point, directional or spot",
              tuple(LIGHT_TYPES)),
-        Attr("posx", NUMBER, None, "scene units", "point and spot lights"),
-        Attr("posy", NUMBER, None, "scene units", "point and spot lights"),
-        Attr("posz", NUMBER, None, "scene units", "point and spot lights"),
-        Attr("dirx", NUMBER, None, "", "directional: towards the light; spot: its axis"),
-        Attr("diry", NUMBER, None, "", "directional: towards the light; spot: its axis"),
-        Attr("dirz", NUMBER, None, "", "directional: towards the light; spot: its axis"),
-        Attr("cutoff", NUMBER, None, "degrees", "spot lights: the cone's half-angle, "
-             "0 < cutoff <= 180"),
+        *(Attr(f"pos{k}", NUMBER, None, "scene units", "required for point and spot lights")
+          for k in "xyz"),
+        *(Attr(f"dir{k}", NUMBER, None, "", "required for directional lights (towards the "
+               "light) and spot lights (the cone's axis); normalised") for k in "xyz"),
+        Attr("cutoff", NUMBER, None, "degrees", "required for spot lights: the cone's "
+             "half-angle, 0 < cutoff <= 180"),
         Attr("r", NUMBER, 255, "0..255", "the light's colour: diffuse and specular"),
         Attr("g", NUMBER, 255, "0..255", "the light's colour: diffuse and specular"),
         Attr("b", NUMBER, 255, "0..255", "the light's colour: diffuse and specular"),
@@ -142,7 +143,7 @@ ELEMENTS: dict[str, Element] = {e.name: e for e in (
     Element("point", _xyz((0, 0, 0), "scene units"), (),
             "A control point of a timed <translate>.", '<point x="5" y="0" z="0"/>'),
     Element("rotate", (
-        Attr("angle", NUMBER, None, "degrees", "a fixed rotation (angle or time is needed)"),
+        Attr("angle", NUMBER, None, "degrees", "a fixed rotation; angle or time is required"),
         Attr("time", NUMBER, None, "seconds", "a full turn every |time| seconds; negative "
              "spins the other way; not 0"),
         *_xyz((0, 0, 0), "", "the axis; a zero axis is a warning and no rotation"),
@@ -157,13 +158,15 @@ ELEMENTS: dict[str, Element] = {e.name: e for e in (
             "The models drawn with the group's transform. A <texture> or <color> written "
             "right after a <model .../> here belongs to that model (with a warning).",
             '<models>\n  <model file="sphere.3d"/>\n</models>'),
-    Element("model", (Attr("file", FILE, None, "", "relative to the scene file's folder"),),
+    Element("model", (Attr("file", FILE, None, "", "required; relative to the scene file's "
+                           "folder"),),
             ("texture", "color"),
             "A model file (the generator's .3d; other formats as the model reader accepts), "
             "with its texture and colour.",
             '<model file="sphere.3d">\n  <texture file="earth.jpg"/>\n'
             '  <color> ... </color>\n</model>'),
-    Element("texture", (Attr("file", FILE, None, "", "relative to the scene file's folder"),),
+    Element("texture", (Attr("file", FILE, None, "", "required; relative to the scene "
+                             "file's folder"),),
             (), "An image modulating the whole lit colour.", '<texture file="earth.jpg"/>'),
     Element("color", (), ("diffuse", "ambient", "specular", "emissive", "shininess"),
             "The model's material; every child may be left out.",
@@ -183,3 +186,37 @@ ELEMENTS: dict[str, Element] = {e.name: e for e in (
     Element("shininess", (Attr("value", NUMBER, 0, "0..128", "the Blinn exponent"),), (),
             "Specular exponent.", '<shininess value="64"/>'),
 )}
+
+
+# The course's spelling of names the table holds lower-case (for the documentation).
+SPELLING = {"lookat": "lookAt"}
+
+
+def _code(text: str) -> str:
+    """Element names in ``text`` as Markdown code (a bare <name> would be read as HTML)."""
+    return re.sub(r"<[A-Za-z][^<>]*>", lambda m: f"`{m.group(0)}`", text)
+
+
+def reference_markdown() -> str:
+    """The element reference of docs/scene-format.md, generated from the table (a test
+    checks the document holds exactly this text; to regenerate it print
+    ``vkengine.scene.schema.reference_markdown()``)."""
+    out: list[str] = []
+    for name, e in ELEMENTS.items():
+        out += [f"### `<{SPELLING.get(name, name)}>`", "", _code(e.note), ""]
+        if e.children:
+            kids = ", ".join(f"`<{SPELLING.get(c, c)}>`" for c in e.children)
+            out += [f"Children: {kids}.", ""]
+        if e.attrs:
+            out += ["| attribute | type | unit | default | notes |", "|---|---|---|---|---|"]
+            for a in e.attrs:
+                default = "—" if a.default is None else f"`{a.default}`"
+                notes = a.note
+                if a.values:
+                    notes += ("; " if notes else "") + "spellings: " + ", ".join(
+                        f"`{v}`" for v in a.values)
+                out.append(f"| `{a.name}` | {a.kind} | {a.unit or '—'} | {default} | "
+                           f"{_code(notes) or '—'} |")
+            out.append("")
+        out += ["```xml", e.example, "```", ""]
+    return "\n".join(out)
