@@ -310,3 +310,10 @@ def test_cli_mp4_with_real_ffmpeg(tmp_path: Path) -> None:
                    "--size", "33x21")
     assert done.returncode == 0, done.stderr
     assert out.read_bytes()[4:8] == b"ftyp"
+
+
+def test_write_image_under_a_file_is_one_line(tmp_path: Path) -> None:
+    (tmp_path / "f").write_text("not a folder")
+    with pytest.raises(EngineError) as err:
+        vkengine.write_image(tmp_path / "f" / "x.png", pixels((2, 2, 3)))
+    assert str(err.value) == f"{tmp_path / 'f' / 'x.png'}: {tmp_path / 'f'} is not a directory"

@@ -126,6 +126,9 @@ def test_batch_usage_errors(tmp_path: Path) -> None:
     assert "no file matches" in done.stderr and "no scenes to render" in done.stderr
     done = run_batch(str(tmp_path), "--out", str(tmp_path / "o"), "--time", "nan")
     assert done.returncode == 2 and "--time" in done.stderr
+    (tmp_path / "file").write_text("")
+    done = run_batch(str(tmp_path), "--out", str(tmp_path / "file"))
+    assert done.returncode == 2 and "--out" in done.stderr and "not a directory" in done.stderr
 
 
 @pytest.mark.parametrize("name", ["phase2/test_2_1", "phase4/test_4_3"])

@@ -194,6 +194,12 @@ def _save(path: Path, write: object) -> Path:
 
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
+    except FileExistsError:
+        raise EngineError(f"{path}: {path.parent} is not a directory") from None
+    except OSError as exc:
+        raise EngineError(f"{path}: cannot create {path.parent} ({exc.strerror or exc})"
+                          ) from None
+    try:
         with atomic_writer(path) as fh:
             write(fh)
     except OSError as exc:

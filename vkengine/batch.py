@@ -285,6 +285,9 @@ def main(argv: list[str]) -> int:
 
     args = build_parser().parse_args(argv)
     times = [t for group in (args.time or [[0.0]]) for t in group]
+    if Path(args.out).exists() and not Path(args.out).is_dir():
+        print(f"vkengine batch: --out {args.out}: not a directory", file=sys.stderr)
+        return 2
     scenes, problems = expand(args.inputs)
     for line in problems:
         print(f"vkengine batch: {line}", file=sys.stderr)
@@ -301,7 +304,11 @@ def main(argv: list[str]) -> int:
                "polygon": args.polygon, "samples": args.msaa}
     jobs = plan(scenes, Path(args.out), times, f".{args.format}", refdir)
     t0 = _time.perf_counter()
-    outcomes = run_jobs(jobs, options, args.device, args.size, args.jobs)
+    try:
+        outcomes = run_jobs(jobs, options, args.device, args.size, args.jobs)
+    except KeyboardInterrupt:
+        print("vkengine batch: interrupted", file=sys.stderr)
+        return 130
     wall = _time.perf_counter() - t0
     print("\n".join(table(jobs, outcomes)))
     failed = sum(o.error is not None for o in outcomes)

@@ -372,8 +372,10 @@ def run_compare(source: Path, reference: Path, *, time: float = 0.0,
     the scene's kind (an image against an image: the lit ones). Returns (result, the render
     (H, W, 3|4) uint8, the reference's client area (h, W, 3) uint8).
     """
-    from .api import Renderer
+    from .api import Renderer, image_format
 
+    if out is not None:
+        image_format(out)   # an unwritable --out fails before the render, not after
     ref_full = read_image(reference)
     own = renderer is None
     renderer = renderer or Renderer()
@@ -482,6 +484,9 @@ def main(argv: list[str]) -> int:
     except EngineError as exc:
         print(f"vkengine compare: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("vkengine compare: interrupted", file=sys.stderr)
+        return 130
     if args.json:
         print(json.dumps(asdict(result)))
     else:
