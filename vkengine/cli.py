@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 import time as _time
@@ -11,24 +12,60 @@ from pathlib import Path
 from .controls import KEYS
 from .errors import EngineError
 
+# --frames above this is a typo, not a request (a million frames is 9 hours at 30 fps).
+MAX_FRAMES = 1_000_000
+
+
+def _quote(text: str, limit: int = 40) -> str:
+    """``repr`` of a user's value, cut to ``limit`` characters: messages stay one line."""
+    return repr(text) if len(text) <= limit else repr(text[:limit]) + "..."
+
+
+class _Parser(argparse.ArgumentParser):
+    """Usage errors are one line on stderr and exit 2 (argparse prints its whole usage)."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        message = " ".join(message.split())   # one line, whatever the user typed
+        if len(message) > 300:
+            message = message[:300] + "..."
+        print(f"{self.prog}: error: {message} (see '{self.prog} --help')", file=sys.stderr)
+        sys.exit(2)
+
 
 def _size(text: str) -> tuple[int, int]:
+    """``WxH`` as two integers >= 1; the device's limits are checked once it is open
+    (``Context.check_target_size``), the same check as for the scene's <window>."""
+    parts = text.lower().split("x")
     try:
-        w, h = (int(v) for v in text.lower().split("x"))
+        w, h = (int(v) for v in parts)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"--size wants WIDTHxHEIGHT, got {text!r}") from None
-    if not (1 <= w <= 16384 and 1 <= h <= 16384):
-        raise argparse.ArgumentTypeError(f"--size {text}: each side must be 1..16384")
+        raise argparse.ArgumentTypeError(f"wants WIDTHxHEIGHT, got {_quote(text)}") from None
+    if w < 1 or h < 1:
+        raise argparse.ArgumentTypeError(f"each side must be at least 1, got {_quote(text)}")
     return w, h
 
 
-def _nonneg_float(text: str) -> float:
+def _number(text: str) -> float:
     try:
         v = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if v != v or v in (float("inf"), float("-inf")):
-        raise argparse.ArgumentTypeError(f"not a finite number: {text!r}")
+        raise argparse.ArgumentTypeError(f"not a number: {_quote(text)}") from None
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"not a finite number: {_quote(text)}")
+    return v
+
+
+def _nonneg_float(text: str) -> float:
+    v = _number(text)
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"must be 0 or more: {_quote(text)}")
+    return v
+
+
+def _positive_float(text: str) -> float:
+    v = _number(text)
+    if v <= 0:
+        raise argparse.ArgumentTypeError(f"must be more than 0: {_quote(text)}")
     return v
 
 
@@ -36,14 +73,21 @@ def _positive_int(text: str) -> int:
     try:
         v = int(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+        raise argparse.ArgumentTypeError(f"not an integer: {_quote(text)}") from None
     if v < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1: {text!r}")
+        raise argparse.ArgumentTypeError(f"must be at least 1: {_quote(text)}")
+    return v
+
+
+def _frame_count(text: str) -> int:
+    v = _positive_int(text)
+    if v > MAX_FRAMES:
+        raise argparse.ArgumentTypeError(f"at most {MAX_FRAMES}: {_quote(text)}")
     return v
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
+    p = _Parser(
         prog="vkengine", description="Draw a course XML scene with Vulkan: in a window, "
         "or offscreen to a PNG with --output.", epilog=KEYS,
         formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -63,20 +107,22 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--shading", choices=("phong", "gouraud"), default="phong",
                    help="per-fragment (phong, default) or per-vertex (gouraud) lighting")
     p.add_argument("--msaa", type=_positive_int, metavar="N",
-                   help="multisample count, clamped to the device's (default 4 on a GPU, "
-                   "1 = off on lavapipe, where MSAA costs 3-8x the frame time)")
+                   help="multisample count: the nearest the device supports, with a notice "
+                   "when it differs (lavapipe: 1 or 4; default 4 on a GPU, 1 = off on "
+                   "lavapipe, where MSAA costs 3-8x the frame time)")
     p.add_argument("--stats", action="store_true", help="print GPU resource and draw counts")
-    p.add_argument("--frames", type=_positive_int, metavar="N",
+    p.add_argument("--frames", type=_frame_count, metavar="N",
                    help="draw N frames and exit, printing timings")
-    p.add_argument("--fps", type=float, default=30.0, metavar="F",
+    p.add_argument("--fps", type=_positive_float, default=30.0, metavar="F",
                    help="scene frames per second for --output with --frames, and the "
                    "step of the window's [ and ] keys (default 30)")
     p.add_argument("--screenshots", metavar="DIR", default=".",
                    help="folder for the window's S screenshots (default: the current one)")
     p.add_argument("--present", choices=("fifo", "mailbox", "immediate"), default="fifo",
                    help="window present mode (default fifo)")
-    p.add_argument("--device", metavar="NAME", help="Vulkan device: index or part of its "
-                   "name (also VKENGINE_DEVICE); default a GPU, else lavapipe")
+    p.add_argument("--device", metavar="NAME", help="Vulkan device: its index in "
+                   "--list-devices or part of its name (also VKENGINE_DEVICE); default a "
+                   "GPU, else lavapipe")
     p.add_argument("--list-devices", action="store_true", help="list Vulkan devices and exit")
     return p
 

@@ -128,6 +128,11 @@ class Context:
     memory_types: list[tuple[int, int]]  # (propertyFlags, heapIndex) per memory type
     non_solid_fill: bool
     bresenham_lines: bool = False  # VK_EXT_line_rasterization: lines drawn like OpenGL's
+    # MSAA counts usable for colour and depth together, ascending, e.g. (1, 4) on lavapipe.
+    sample_counts: tuple[int, ...] = (1,)
+    # Largest 2D image (maxImageDimension2D) and framebuffer (maxFramebufferWidth/Height).
+    max_image_dimension: int = 4096
+    max_framebuffer: tuple[int, int] = (4096, 4096)
     command_pool: object = None
     messenger: object = None
     _destroy_messenger: Callable | None = None
@@ -136,6 +141,26 @@ class Context:
     @property
     def device_name(self) -> str:
         return self.info.name
+
+    @property
+    def max_target_size(self) -> tuple[int, int]:
+        """(width, height): the largest image this device renders into."""
+        return (min(self.max_image_dimension, self.max_framebuffer[0]),
+                min(self.max_image_dimension, self.max_framebuffer[1]))
+
+    def check_target_size(self, width: int, height: int, what: str) -> None:
+        """Raise ``DeviceError`` naming ``what`` (``scene.xml:3: <window>``, ``image size``)
+        unless a ``width`` x ``height`` render target fits this device's limits."""
+        max_w, max_h = self.max_target_size
+        if width < 1 or height < 1:
+            raise DeviceError(f"{what} {width}x{height}: each side must be at least 1")
+        if width > max_w or height > max_h:
+            raise DeviceError(f"{what} {width}x{height} is larger than {self.device_name} "
+                              f"renders into (at most {max_w}x{max_h})")
+
+    def nearest_samples(self, wanted: int) -> int:
+        """The supported MSAA count nearest ``wanted`` (the lower one on a tie)."""
+        return min(self.sample_counts, key=lambda n: (abs(n - wanted), n))
 
     def memory_type(self, type_bits: int, want: int, fallback: int = 0) -> int:
         """Index of a memory type allowed by ``type_bits`` with flags ``want``.
@@ -260,18 +285,32 @@ def list_devices(instance: object) -> list[DeviceInfo]:
 
 
 def choose_device(devices: list[DeviceInfo], wanted: str | None) -> DeviceInfo:
-    """The device named by ``wanted`` (index or case-insensitive substring), else the best."""
+    """The device named by ``wanted``, else the best.
+
+    ``wanted`` is an index (all digits: never matched against names, so ``5`` is not
+    "LLVM 15") or a case-insensitive part of a device's name.
+    """
     if not devices:
         raise DeviceError(NO_DRIVER)
+    wanted = (wanted or "").strip()
     if wanted:
-        if wanted.isdigit() and int(wanted) < len(devices):
-            return devices[int(wanted)]
+        names = ", ".join(f"{d.index}: {d.name}" for d in devices)
+        if wanted.isascii() and wanted.isdigit():
+            if int(wanted) < len(devices):
+                return devices[int(wanted)]
+            raise DeviceError(f"no Vulkan device with index {int(wanted)} "
+                              f"({len(devices)} found); available: {names}")
         matches = [d for d in devices if wanted.lower() in d.name.lower()]
         if not matches:
-            names = ", ".join(f"{d.index}: {d.name}" for d in devices)
-            raise DeviceError(f"no Vulkan device matches {wanted!r}; available: {names}")
+            raise DeviceError(f"no Vulkan device matches {_quote(wanted)}; "
+                              f"available: {names}")
         return matches[0]
     return min(devices, key=lambda d: (_TYPE_RANK.get(d.kind, 9), d.index))
+
+
+def _quote(text: str, limit: int = 60) -> str:
+    """``repr`` of ``text``, cut to ``limit`` characters (a message stays one short line)."""
+    return repr(text) if len(text) <= limit else repr(text[:limit]) + "..."
 
 
 def _graphics_family(phys: object, supports_present: Callable[[int], bool] | None) -> int:
@@ -332,7 +371,9 @@ def create_context(
         counts = (
             props.limits.framebufferColorSampleCounts & props.limits.framebufferDepthSampleCounts
         )
-        max_samples = max(s for s in (1, 2, 4, 8) if counts & s)
+        # VkSampleCountFlagBits: the bit's value is the count (1, 2, 4 ... 64).
+        sample_counts = tuple(1 << b for b in range(7) if counts & (1 << b)) or (1,)
+        max_samples = max(s for s in sample_counts if s <= 8)
         features = vk.vkGetPhysicalDeviceFeatures(phys)
         non_solid = bool(features.fillModeNonSolid)
         mem = vk.vkGetPhysicalDeviceMemoryProperties(phys)
@@ -370,6 +411,10 @@ def create_context(
             memory_types=memory_types,
             non_solid_fill=non_solid,
             bresenham_lines=line_features is not None,
+            sample_counts=sample_counts,
+            max_image_dimension=int(props.limits.maxImageDimension2D),
+            max_framebuffer=(int(props.limits.maxFramebufferWidth),
+                             int(props.limits.maxFramebufferHeight)),
             messenger=messenger,
             _destroy_messenger=destroy_messenger,
             _keep=keep,

@@ -64,10 +64,19 @@ def create_image(ctx: Context, width: int, height: int, fmt: int, usage: int,
         sharingMode=vk.VK_SHARING_MODE_EXCLUSIVE,
         initialLayout=vk.VK_IMAGE_LAYOUT_UNDEFINED,
     )
-    handle = vk.vkCreateImage(ctx.device, info, None)
-    memory = allocate(ctx, vk.vkGetImageMemoryRequirements(ctx.device, handle), DEVICE)
-    vk.vkBindImageMemory(ctx.device, handle, memory, 0)
-    view = create_view(ctx, handle, fmt, aspect, mip_levels)
+    dev = ctx.device
+    handle = vk.vkCreateImage(dev, info, None)
+    memory = None
+    try:
+        memory = allocate(ctx, vk.vkGetImageMemoryRequirements(dev, handle), DEVICE)
+        vk.vkBindImageMemory(dev, handle, memory, 0)
+        view = create_view(ctx, handle, fmt, aspect, mip_levels)
+    except BaseException:
+        # Out of memory, typically: nothing half-made may outlive the error.
+        vk.vkDestroyImage(dev, handle, None)
+        if memory is not None:
+            vk.vkFreeMemory(dev, memory, None)
+        raise
     return Image(ctx, handle, memory, view, fmt, width, height, mip_levels, samples, aspect)
 
 
@@ -115,6 +124,17 @@ def create_texture(ctx: Context, rgba: np.ndarray) -> Image:
     usage = (vk.VK_IMAGE_USAGE_SAMPLED_BIT | vk.VK_IMAGE_USAGE_TRANSFER_DST_BIT
              | vk.VK_IMAGE_USAGE_TRANSFER_SRC_BIT)
     tex = create_image(ctx, w, h, fmt, usage, mip_levels=mips)
+    try:
+        _upload(ctx, tex, rgba)
+    except BaseException:
+        tex.destroy()
+        raise
+    return tex
+
+
+def _upload(ctx: Context, tex: Image, rgba: np.ndarray) -> None:
+    """Copy ``rgba`` into mip 0 of ``tex`` and build the other levels from it."""
+    w, h, mips = tex.width, tex.height, tex.mip_levels
     T = vk.VK_PIPELINE_STAGE_TRANSFER_BIT
     with create_buffer(ctx, rgba.nbytes, vk.VK_BUFFER_USAGE_TRANSFER_SRC_BIT) as staging:
         staging.write(rgba)
@@ -135,7 +155,6 @@ def create_texture(ctx: Context, rgba: np.ndarray) -> Image:
             _record_mipmaps(cmd, tex)
 
         ctx.submit_once(record)
-    return tex
 
 
 def _record_mipmaps(cmd: object, tex: Image) -> None:

@@ -45,7 +45,8 @@ class Buffer:
             vk.vkUnmapMemory(dev, self.memory)
             self.mapped = None
         vk.vkDestroyBuffer(dev, self.handle, None)
-        vk.vkFreeMemory(dev, self.memory, None)
+        if self.memory is not None:
+            vk.vkFreeMemory(dev, self.memory, None)
         self.handle = None
 
     def __enter__(self) -> Buffer:
@@ -72,11 +73,15 @@ def create_buffer(ctx: Context, size: int, usage: int, host: bool = True) -> Buf
     req = vk.vkGetBufferMemoryRequirements(ctx.device, handle)
     # Host buffers prefer memory that is also device-local (UMA, lavapipe, ReBAR).
     want, fallback = (HOST | DEVICE, HOST) if host else (DEVICE, 0)
-    memory = allocate(ctx, req, want, fallback)
-    vk.vkBindBufferMemory(ctx.device, handle, memory, 0)
-    buf = Buffer(ctx, handle, memory, size)
-    if host:
-        buf.mapped = vk.vkMapMemory(ctx.device, memory, 0, size, 0)
+    buf = Buffer(ctx, handle, None, size)
+    try:
+        buf.memory = allocate(ctx, req, want, fallback)
+        vk.vkBindBufferMemory(ctx.device, handle, buf.memory, 0)
+        if host:
+            buf.mapped = vk.vkMapMemory(ctx.device, buf.memory, 0, size, 0)
+    except BaseException:
+        buf.destroy()   # out of memory, typically: no half-made buffer outlives the error
+        raise
     return buf
 
 
@@ -92,11 +97,15 @@ def upload_buffer(ctx: Context, data: np.ndarray, usage: int) -> Buffer:
         buf.write(raw)
         return buf
     dst = create_buffer(ctx, raw.size, usage | vk.VK_BUFFER_USAGE_TRANSFER_DST_BIT, host=False)
-    with create_buffer(ctx, raw.size, vk.VK_BUFFER_USAGE_TRANSFER_SRC_BIT) as staging:
-        staging.write(raw)
-        region = vk.VkBufferCopy(srcOffset=0, dstOffset=0, size=raw.size)
-        ctx.submit_once(lambda cmd: vk.vkCmdCopyBuffer(cmd, staging.handle, dst.handle, 1,
-                                                       [region]))
+    try:
+        with create_buffer(ctx, raw.size, vk.VK_BUFFER_USAGE_TRANSFER_SRC_BIT) as staging:
+            staging.write(raw)
+            region = vk.VkBufferCopy(srcOffset=0, dstOffset=0, size=raw.size)
+            ctx.submit_once(lambda cmd: vk.vkCmdCopyBuffer(cmd, staging.handle, dst.handle, 1,
+                                                           [region]))
+    except BaseException:
+        dst.destroy()
+        raise
     return dst
 
 

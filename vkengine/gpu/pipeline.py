@@ -77,8 +77,9 @@ def create_pipeline(ctx: Context, desc: PipelineDesc, layout: object, render_pas
                     samples: int) -> object:
     """A graphics pipeline with dynamic viewport and scissor (resizes need no rebuild)."""
     vert = load_shader(ctx, desc.vert)
-    frag = load_shader(ctx, desc.frag)
+    frag = None
     try:
+        frag = load_shader(ctx, desc.frag)
         spec = None
         if desc.constants:
             data = np.array(desc.constants, dtype=np.uint32)
@@ -140,7 +141,8 @@ def create_pipeline(ctx: Context, desc: PipelineDesc, layout: object, render_pas
         return vk.vkCreateGraphicsPipelines(ctx.device, None, 1, [info], None)[0]
     finally:
         vk.vkDestroyShaderModule(ctx.device, vert, None)
-        vk.vkDestroyShaderModule(ctx.device, frag, None)
+        if frag is not None:
+            vk.vkDestroyShaderModule(ctx.device, frag, None)
 
 
 def create_render_pass(ctx: Context, color_format: int, depth_format: int, samples: int,

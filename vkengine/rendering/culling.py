@@ -105,10 +105,15 @@ def instance_table(program: SceneProgram, order: np.ndarray, batch_of: np.ndarra
 
 class _Slot:
     def __init__(self, ctx: Context, phases: int, batches: int, count: ResourceCount) -> None:
+        self.far = self.visible = None
         self.input = count.buffer(
             create_buffer(ctx, L.CULL_HEADER.itemsize + 4 * max(phases, 1), _STORAGE))
-        self.visible = count.buffer(create_buffer(ctx, 4 * max(batches, 1), _STORAGE))
-        self.far = count.buffer(create_buffer(ctx, 4 * max(batches, 1), _STORAGE))
+        try:
+            self.visible = count.buffer(create_buffer(ctx, 4 * max(batches, 1), _STORAGE))
+            self.far = count.buffer(create_buffer(ctx, 4 * max(batches, 1), _STORAGE))
+        except BaseException:
+            self.destroy()   # out of memory, typically: the buffers made so far go too
+            raise
         self.header = self.input.view(L.CULL_HEADER, 1)
         self.phases = np.frombuffer(self.input.mapped, dtype=np.float32, count=phases,
                                     offset=L.CULL_HEADER.itemsize)
@@ -119,7 +124,8 @@ class _Slot:
 
     def destroy(self) -> None:
         for b in (self.far, self.visible, self.input):
-            b.destroy()
+            if b is not None:
+                b.destroy()
 
 
 class GpuCulling:

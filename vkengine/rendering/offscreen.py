@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import EngineError
 from ..gpu.context import Context
 from ..gpu.image import DEPTH, barrier, copy_to_buffer, create_image
 from ..gpu.memory import create_buffer
@@ -15,6 +16,15 @@ COLOR_FORMAT = vk.VK_FORMAT_R8G8B8A8_UNORM
 FENCE_TIMEOUT_NS = 60 * 10**9
 
 
+def _size_origin(scene: Scene, width: int, height: int) -> str:
+    """Where a render size came from, for messages: the scene's <window> line, or the
+    caller's size (``--size``, ``render(size=...)``)."""
+    if (width, height) != (scene.width, scene.height):
+        return "image size"
+    line = getattr(scene, "window_line", None)
+    return f"{scene.path}:{line}: <window>" if line else f"{scene.path}: <window>"
+
+
 class FrameLoop:
     """Command buffers, fences and prebuilt submit infos for frames in flight."""
 
@@ -23,8 +33,17 @@ class FrameLoop:
         self.cmds = list(vk.vkAllocateCommandBuffers(ctx.device, vk.VkCommandBufferAllocateInfo(
             commandPool=ctx.command_pool, level=vk.VK_COMMAND_BUFFER_LEVEL_PRIMARY,
             commandBufferCount=slots)))
-        self.fences = [vk.vkCreateFence(ctx.device, vk.VkFenceCreateInfo(
-            flags=vk.VK_FENCE_CREATE_SIGNALED_BIT), None) for _ in range(slots)]
+        self.fences = []
+        try:
+            for _ in range(slots):
+                self.fences.append(vk.vkCreateFence(ctx.device, vk.VkFenceCreateInfo(
+                    flags=vk.VK_FENCE_CREATE_SIGNALED_BIT), None))
+        except BaseException:
+            # Nothing was submitted yet: no fence to wait for.
+            for f in self.fences:
+                vk.vkDestroyFence(ctx.device, f, None)
+            vk.vkFreeCommandBuffers(ctx.device, ctx.command_pool, slots, self.cmds)
+            raise
         self.fence_arrays = [ffi.new("VkFence[1]", [f]) for f in self.fences]
         self.cmd_arrays = [ffi.new("VkCommandBuffer[1]", [c]) for c in self.cmds]
         self.begin = ffi.new("VkCommandBufferBeginInfo*")
@@ -43,9 +62,12 @@ class FrameLoop:
                             FENCE_TIMEOUT_NS)
 
     def start(self, i: int) -> object:
-        """Wait for slot ``i``'s previous frame, then begin its command buffer."""
+        """Wait for slot ``i``'s previous frame, then begin its command buffer.
+
+        The fence is reset only in ``submit``: a frame that fails while it is recorded
+        leaves it signalled, so nothing ever waits for a submission that never happened.
+        """
         self.wait(i)
-        lib.vkResetFences(self.ctx.device, 1, self.fence_arrays[i])
         cmd = self.cmds[i]
         lib.vkResetCommandBuffer(cmd, 0)
         lib.vkBeginCommandBuffer(cmd, self.begin)
@@ -53,9 +75,16 @@ class FrameLoop:
 
     def submit(self, i: int, submit: object = None) -> None:
         lib.vkEndCommandBuffer(self.cmds[i])
+        lib.vkResetFences(self.ctx.device, 1, self.fence_arrays[i])
         result = lib.vkQueueSubmit(self.ctx.queue, 1, submit or self.submits[i],
                                    self.fences[i])
         if result != vk.VK_SUCCESS:
+            # Nothing will signal the reset fence: a fresh, signalled one replaces it.
+            dev = self.ctx.device
+            vk.vkDestroyFence(dev, self.fences[i], None)
+            self.fences[i] = vk.vkCreateFence(dev, vk.VkFenceCreateInfo(
+                flags=vk.VK_FENCE_CREATE_SIGNALED_BIT), None)
+            self.fence_arrays[i][0] = self.fences[i]
             raise vk.exception_codes[result]
 
     def wait_all(self) -> None:
@@ -83,6 +112,9 @@ class OffscreenRenderer:
         self.ctx = ctx
         self.width, self.height = width, height
         self._owned: list = []
+        # Before any Vulkan object exists: an impossible size fails with nothing to undo.
+        self.size_origin = _size_origin(scene, width, height)
+        ctx.check_target_size(width, height, self.size_origin)
         try:
             self.renderer = SceneRenderer(ctx, scene, COLOR_FORMAT,
                                           vk.VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, options,
@@ -95,6 +127,17 @@ class OffscreenRenderer:
             raise
 
     def _build(self) -> None:
+        try:
+            self._build_targets()
+        except Exception as exc:
+            if not type(exc).__module__.startswith("vulkan"):
+                raise
+            # Out of (device or host) memory, typically: name the size and where it came from.
+            raise EngineError(f"{self.size_origin} {self.width}x{self.height}: cannot create "
+                              f"the render target on {self.ctx.device_name} "
+                              f"({type(exc).__name__})") from None
+
+    def _build_targets(self) -> None:
         ctx, w, h = self.ctx, self.width, self.height
         samples = self.renderer.samples
         att = vk.VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT

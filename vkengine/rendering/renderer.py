@@ -114,6 +114,7 @@ class Stats:
     instances: int = 0
     culled: int = 0     # instances outside the view frustum in the last frame
     meshes: int = 0
+    samples: int = 1    # MSAA count used
 
     def lines(self) -> list[str]:
         return [f"{k.replace('_', ' ')}: {v}" for k, v in self.__dict__.items()]
@@ -144,7 +145,7 @@ class SceneRenderer:
         self.color_format = color_format
         # Multisampled lines resolve to partial coverage, dimming the aliased one-pixel
         # wireframe the course draws; so MSAA is for filled scenes only.
-        self.samples = _pick_samples(ctx, self.options.samples) if self.polygon == "fill" else 1
+        self.samples = _pick_samples(ctx, self.options.samples, self.polygon)
         self._destroyers: list = []
         self._pipelines: dict[tuple[str, str, bool], object] = {}
         self.count = ResourceCount()   # what this renderer holds, for --stats
@@ -619,6 +620,7 @@ class SceneRenderer:
                           for b, c in zip(self.batches, counts, strict=True))
         s.instances = self.scene.instance_count
         s.culled = self.scene.instance_count - sum(counts)
+        s.samples = self.samples
         return s
 
     def destroy(self) -> None:
@@ -648,15 +650,24 @@ def _frustum_planes(clip: np.ndarray) -> np.ndarray:
     return planes / np.linalg.norm(planes[:, :3], axis=1, keepdims=True)
 
 
-def _pick_samples(ctx: Context, wanted: int | None) -> int:
-    """The MSAA sample count: ``wanted`` clamped to the device's maximum.
+def _pick_samples(ctx: Context, wanted: int | None, polygon: str = "fill") -> int:
+    """The MSAA sample count: the one the device supports nearest ``wanted``.
 
     By default 4 on a GPU and 1 on a CPU rasteriser such as lavapipe, where 4x MSAA
-    measured 3 to 8 times the frame time (benchmarks/bench_render.py).
+    measured 3 to 8 times the frame time (benchmarks/bench_render.py). A count the
+    device lacks (lavapipe has 1 and 4) gets a one-line notice of the count used, as
+    does one asked of a wireframe or point drawing, which is never multisampled.
     """
+    if polygon != "fill":
+        if wanted not in (None, 1):
+            print(f"vkengine: MSAA {wanted}: {polygon} drawing is not multisampled (the "
+                  "course's aliased lines); using 1", file=sys.stderr)
+        return 1
     if wanted is None:
-        wanted = 1 if ctx.info.kind == vk.VK_PHYSICAL_DEVICE_TYPE_CPU else 4
-    n = 1
-    while n * 2 <= min(max(wanted, 1), ctx.max_samples):
-        n *= 2
+        return ctx.nearest_samples(1 if ctx.info.kind == vk.VK_PHYSICAL_DEVICE_TYPE_CPU else 4)
+    n = ctx.nearest_samples(wanted)
+    if n != wanted:
+        counts = ", ".join(map(str, ctx.sample_counts))
+        print(f"vkengine: MSAA {wanted}: {ctx.device_name} supports {counts}; using {n}",
+              file=sys.stderr)
     return n
