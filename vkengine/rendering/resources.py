@@ -6,6 +6,9 @@ index buffer (or one texture) for it: the seed's ``VertexBuffers`` map.
 
 from __future__ import annotations
 
+import re
+import sys
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -45,23 +48,73 @@ class GpuTexture:
         self.image.destroy()
 
 
-def read_image(path: Path) -> np.ndarray:
-    """(H, W, 4) uint8 RGBA pixels of an image file, with a one-line error if unreadable."""
+def read_image(path: Path, max_side: int | None = None,
+               warn: Callable[[str], None] | None = None) -> np.ndarray:
+    """(H, W, 4) uint8 RGBA pixels of an image file, row 0 at the top.
+
+    An image with a side over ``max_side`` (the device's maximum image dimension) is
+    downscaled to fit, keeping its aspect, and ``warn(line)`` is told. Every failure is
+    an ``EngineError`` of one line naming ``path``: missing, unreadable, corrupt or
+    truncated, or over Pillow's decompression-bomb limit (``Image.MAX_IMAGE_PIXELS``:
+    checked from the header, before any pixel is decoded).
+    """
+    import warnings
+
     from PIL import Image as PILImage
     from PIL import UnidentifiedImageError
 
+    limit = PILImage.MAX_IMAGE_PIXELS
     try:
-        with PILImage.open(path) as im:
-            im.load()
-            rgba = im.convert("RGBA")
+        with warnings.catch_warnings():
+            # Between one and two times the limit Pillow only warns: refused below instead.
+            warnings.simplefilter("ignore", PILImage.DecompressionBombWarning)
+            with PILImage.open(path) as im:
+                w, h = im.size
+                if limit is not None and w * h > limit:
+                    raise EngineError(_bomb(path, f"{w}x{h} ({w * h:,} pixels)", limit))
+                target = _fit(w, h, max_side)
+                if target != (w, h):
+                    im.draft("RGB", target)   # JPEG: decode at 1/2, 1/4, 1/8 scale
+                im.load()
+                rgba = im.convert("RGBA")
+                if rgba.size != target:
+                    rgba = rgba.resize(target, PILImage.Resampling.LANCZOS)
     except FileNotFoundError:
         raise EngineError(f"{path}: texture file not found") from None
-    except (OSError, UnidentifiedImageError, ValueError) as exc:
-        raise EngineError(f"{path}: cannot read texture image ({exc})") from None
+    except PILImage.DecompressionBombError as exc:
+        # Over twice the limit Pillow refuses in open(), before the size is ours to read.
+        claimed = re.search(r"\((\d+) pixels\)", str(exc))
+        size = f"{int(claimed.group(1)):,} pixels" if claimed else "too many pixels"
+        raise EngineError(_bomb(path, size, limit)) from None
+    except UnidentifiedImageError:
+        raise EngineError(f"{path}: cannot read texture image (not an image format Pillow "
+                          "reads, or a corrupt file)") from None
+    except MemoryError:
+        raise EngineError(f"{path}: not enough memory to decode the texture image") from None
+    except (OSError, SyntaxError, ValueError, EOFError) as exc:
+        # Pillow reports broken files with all of these; strerror avoids repeating the path.
+        reason = " ".join(str(getattr(exc, "strerror", None) or exc).split())[:200]
+        raise EngineError(f"{path}: cannot read texture image ({reason})") from None
+    if target != (w, h) and warn is not None:
+        warn(f"{path}: texture image {w}x{h} is larger than the device's maximum image "
+             f"side {max_side}; downscaled to {target[0]}x{target[1]}")
     arr = np.asarray(rgba, dtype=np.uint8)
     if arr.shape[0] < 1 or arr.shape[1] < 1:
         raise EngineError(f"{path}: texture image is empty")
     return np.ascontiguousarray(arr)
+
+
+def _bomb(path: Path, size: str, limit: int) -> str:
+    return (f"{path}: texture image is {size}, over the limit of {limit:,} pixels "
+            "(Pillow's guard against decompression bombs); use a smaller image")
+
+
+def _fit(width: int, height: int, max_side: int | None) -> tuple[int, int]:
+    """(width, height) scaled down, aspect kept, so that neither side exceeds ``max_side``."""
+    if max_side is None or max(width, height) <= max_side:
+        return width, height
+    k = max_side / max(width, height)
+    return (min(max_side, max(1, round(width * k))), min(max_side, max(1, round(height * k))))
 
 
 class ModelPrefetch:
@@ -158,18 +211,28 @@ def uv_warnings(scene: object, meshes: list[GpuMesh]) -> list[str]:
             for mi, tex in sorted(textured.items())]
 
 
-class TextureCache:
-    """One ``GpuTexture`` per distinct image file; ``None`` maps to a 1x1 white texture."""
+def _warn(line: str) -> None:
+    print(f"vkengine: warning: {line}", file=sys.stderr)
 
-    def __init__(self, ctx: Context) -> None:
+
+class TextureCache:
+    """One ``GpuTexture`` per distinct image file; ``None`` maps to a 1x1 white texture.
+
+    Images larger than the device's ``maxImageDimension2D`` are downscaled to it, with
+    a ``warn(line)`` (default: a ``vkengine: warning:`` line on stderr).
+    """
+
+    def __init__(self, ctx: Context, warn: Callable[[str], None] = _warn) -> None:
         self.ctx = ctx
+        self.warn = warn
         self._textures: dict[Path | None, GpuTexture] = {}
 
     def get(self, path: Path | None) -> GpuTexture:
         key = None if path is None else Path(path).resolve()
         tex = self._textures.get(key)
         if tex is None:
-            rgba = np.full((1, 1, 4), 255, dtype=np.uint8) if key is None else read_image(key)
+            rgba = (np.full((1, 1, 4), 255, dtype=np.uint8) if key is None
+                    else read_image(key, self.ctx.max_image_dimension, self.warn))
             translucent = bool((rgba[..., 3] < 255).any())
             tex = self._textures[key] = GpuTexture(create_texture(self.ctx, rgba), translucent)
         return tex
