@@ -242,7 +242,7 @@ def test_edit_break_and_fix_the_scene_while_the_window_runs(engine: Callable,
     e.key("bracketright")
     t = float(wait_for("a frame step", lambda: re.findall(r"time ([\d.]+) s \(paused\)",
                                                           e.stdout()))[-1])
-    assert 1.5 < t < 1.5 + 120 and abs(t * 30 - round(t * 30)) < 1e-3
+    assert 1.5 < t < 1.5 + 120 and abs(t * 30 - round(t * 30)) < 0.01   # printed to 0.1 ms
     e.key("bracketright")
     e.key("bracketleft")
     e.key("bracketleft")

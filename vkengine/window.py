@@ -568,9 +568,9 @@ class OverlayText:
 
 def overlay_lines(app: WindowApp) -> list[tuple[str, tuple]]:
     """The overlay's text, (line, rgba) pairs: rate, clock, camera, error, short key list."""
-    fps = app.titlebar.fps
-    ms = f"{1000.0 / fps:.2f} ms" if fps else "- ms"
-    lines = [(f"{fps:.0f} frames/s  {ms}", text.TEXT), (app.clock.status(), text.TEXT),
+    fps = app.titlebar.fps   # measured over half a second: none in the first one
+    rate = f"{fps:.0f} frames/s  {1000.0 / fps:.2f} ms" if fps else "measuring frames/s"
+    lines = [(rate, text.TEXT), (app.clock.status(), text.TEXT),
              (f"camera {CAMERA_MODES[app.camera.mode]}", text.TEXT)]
     if app.titlebar.error:
         lines.append((f"reload failed: {app.titlebar.error}", text.ERROR))
