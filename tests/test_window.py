@@ -554,3 +554,20 @@ def test_lost_display_exits_with_one_line(lit_scene: Path, tmp_path: Path) -> No
     assert proc.wait(timeout=60) == 1
     err = (tmp_path / "err.txt").read_text()
     assert err == f"vkengine: lost the connection to the X display {display}; exiting\n"
+
+
+def test_screenshot_that_cannot_be_written_is_one_line(open_app: Callable, lit_scene: Path,
+                                                       tmp_path: Path,
+                                                       capsys: pytest.CaptureFixture) -> None:
+    taken = tmp_path / "a_file"
+    taken.write_text("not a folder")
+    app = open_app(lit_scene, screenshots=str(taken))
+    xdotool("windowfocus", "--sync", window_id(app))
+    xdotool("key", "s")
+    printed: list[str] = []
+    pump(app, lambda: printed.append(capsys.readouterr().err) or "screenshot" in "".join(
+        printed))
+    err = "".join(printed)
+    assert err.startswith("vkengine: cannot save the screenshot: ") and err.count("\n") == 1
+    assert f"{taken} is not a folder" in err and not app.shots.saved
+    assert app.draw_frame()   # the window goes on

@@ -596,9 +596,15 @@ class ScreenshotFolder:
         while (path := self.folder / f"screenshot_{stem}_{n:03d}.png").exists():
             n += 1
         try:
+            if self.folder.exists() and not self.folder.is_dir():
+                raise EngineError(f"{self.folder} is not a folder (--screenshots DIR)")
             self.folder.mkdir(parents=True, exist_ok=True)
             write_png(path, px)
-        except (EngineError, OSError) as exc:
+        except OSError as exc:   # the folder cannot be made
+            why = f"{exc.filename or self.folder}: {exc.strerror or exc}"
+            print(f"vkengine: cannot save the screenshot: {why}", file=sys.stderr, flush=True)
+            return None
+        except EngineError as exc:
             print(f"vkengine: cannot save the screenshot: {exc}", file=sys.stderr, flush=True)
             return None
         self.saved.append(path)
@@ -657,7 +663,10 @@ class WindowApp:
             if not self.window:
                 raise EngineError("cannot create a window on this display")
             if glfw.get_platform() == glfw.PLATFORM_X11:
-                self.xguard = XDisplayGuard(glfw.get_x11_window(self.window))
+                try:
+                    self.xguard = XDisplayGuard(glfw.get_x11_window(self.window))
+                except (OSError, AttributeError):   # no loadable libX11: Xlib's defaults
+                    self.xguard = None
             exts = list(glfw.get_required_instance_extensions() or [])
             self.ctx, self.surface = create_context(device=self.settings.device,
                                                     instance_extensions=exts,
