@@ -297,9 +297,10 @@ class Input:
         if self.captured:
             self.app.camera.drag("look", dx, dy)
             return
-        held = [self.button_names.get(b) for b, down in self.buttons.items() if down]
+        # Left before right before middle, as listed in button_names.
+        held = [name for b, name in self.button_names.items() if self.buttons.get(b)]
         if held:
-            self.app.camera.drag(held[0] or "left", dx, dy)
+            self.app.camera.drag(held[0], dx, dy)
 
     def on_key(self, window: object, key: int, scancode: int, action: int, mods: int) -> None:
         if action != self.glfw.PRESS:
