@@ -395,6 +395,56 @@ def _ascii_face_error(name: str, lines: list[bytes], n: int, own: bool) -> None:
         raise _General
 
 
+def _check_ascii_lists(name: str, header: _Header, data: bytes) -> None:
+    """Check an ascii file's face records before the general reader sees them.
+
+    trimesh reads list counts and indices through floats: a count or an index beyond
+    2^53 (or 2^64) would be misread silently. Here every face record's values are
+    Python integers, of any size: a count must fit its type and match the values
+    that follow, an index must be in 0..N-1. Records are one per non-blank line, as
+    every PLY writer puts them.
+    """
+    names = [e[0] for e in header.elements]
+    n = header.elements[names.index("vertex")][1]
+    lines = (ln for ln in data[header.body :].split(b"\n") if ln.strip())
+    for ename, count, props in header.elements:
+        if ename != "face":
+            for _ in range(count):
+                next(lines, None)
+            continue
+        for no in range(count):
+            line = next(lines, b"")
+            words = line.split()
+            at = 0
+            try:
+                for prop in props:
+                    if prop[0] == "scalar":
+                        at += 1
+                        continue
+                    k = int(words[at])
+                    if not 0 <= k <= _COUNT_MAX[prop[1]]:
+                        raise ModelError(f"{name}: face {no}: list count {_num(abs(k))} is out "
+                                         f"of range for its type")
+                    values = [int(w) for w in words[at + 1 : at + 1 + k]]
+                    if len(values) != k:
+                        raise ModelError(f"{name}: face {no}: the count {k} does not match "
+                                         f"its {len(values)} values")
+                    if prop[3] in ("vertex_indices", "vertex_index"):
+                        bad = [v for v in values if not 0 <= v < n]
+                        if bad:
+                            what = "a negative vertex index" if bad[0] < 0 else (
+                                f"vertex {_num(bad[0])}, out of range (the file has {n})")
+                            raise ModelError(f"{name}: face {no} refers to {what}")
+                    at += 1 + k
+            except (ValueError, IndexError):
+                raise ModelError(f"{name}: face {no}: malformed face line "
+                                 f"{quote(line.decode('ascii', 'replace'))}") from None
+            if at != len(words):
+                raise ModelError(f"{name}: face {no}: {len(words)} values, its properties "
+                                 f"take {at}")
+        return
+
+
 def read_ply(path: str | os.PathLike[str]) -> Mesh:
     """Read a PLY/.3d model (ascii or binary) into a validated Mesh.
 
@@ -423,7 +473,7 @@ def read_ply(path: str | os.PathLike[str]) -> Mesh:
             size = os.fstat(f.fileno()).st_size - header.body
             _check_size(name, header, size)
             lay = _layout(name, header)
-            if lay is None:
+            if lay is None and header.fmt != "ascii":
                 body = None
             elif header.fmt == "ascii":
                 f.seek(0)
@@ -446,6 +496,8 @@ def read_ply(path: str | os.PathLike[str]) -> Mesh:
             return _read_ascii(name, body, header, lay)  # type: ignore[arg-type]
         return _read_binary(name, body, header, lay)  # type: ignore[arg-type]
     except _General:
+        if header.fmt == "ascii":
+            _check_ascii_lists(name, header, body)  # type: ignore[arg-type]
         return read_foreign(name, ".ply")
 
 

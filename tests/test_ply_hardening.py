@@ -189,3 +189,25 @@ def test_empty_model_is_an_error(tmp_path: Path, fmt: str) -> None:
     if fmt != "ascii":
         path.write_bytes(path.read_bytes() + np.zeros(9, "<f4").tobytes())
     assert "holds no triangles (3 vertices, no faces)" in _error(path)
+
+
+@pytest.mark.parametrize("face, expected", [
+    ("3 0 1 18446744073709551616", "face 0 refers to vertex about 10^19, out of range"),
+    ("18446744073709551616 0 1 2", "list count about 10^19 is out of range"),
+    ("3 0 1 -5", "negative vertex index"),
+    ("3 0 1 2 5", "5 values, its properties take 4"),
+    ("4 0 1 2 " + "9" * 300, "face 0 refers to vertex about 10^299"),
+    ("3 0 1 x", "malformed face line"),
+])
+def test_foreign_ascii_lists_checked_as_integers(tmp_path: Path, face: str,
+                                                 expected: str) -> None:
+    # An extra element sends the file to the general reader (trimesh), which reads lists
+    # through floats: the integers are checked exactly before it sees them.
+    body = TRI + face + "\n" + "7" * 30 + "\n"
+    path = tmp_path / "x.ply"
+    path.write_text(HEAD.format(fmt="ascii", n=3, m=1, itype="int")
+                    .replace("end_header", "element extra 1\nproperty int v\nend_header")
+                    + body)
+    assert expected in _error(path)
+    path.write_text(path.read_text().replace(face, "4 0 1 2 0"))
+    assert read_model(path).triangle_count == 2
