@@ -152,3 +152,24 @@ def test_missing_scene_file_and_usage(tmp_path: Path) -> None:
     assert done.returncode == 1
     assert done.stdout.splitlines()[0] == f"{tmp_path / 'none.xml'}: error: scene file not found"
     assert run_check().returncode == 2
+
+
+def test_corrupt_texture_is_reported_at_its_scene_line(tmp_path: Path) -> None:
+    write_model(tmp_path / "m.3d", sphere(1, 8, 4))
+    (tmp_path / "bad.png").write_bytes(b"\x89PNG\r\n\x1a\n" + b"\0" * 40)
+    scene = tmp_path / "s.xml"
+    scene.write_text('<world>\n<lights><light type="point" posx="0" posy="0" posz="5"/>'
+                     '</lights>\n<group><models>\n<model file="m.3d">\n'
+                     '  <texture file="bad.png"/>\n</model>\n</models></group>\n</world>\n')
+    done = run_check(scene)
+    assert done.returncode == 1
+    first = done.stdout.splitlines()[0]
+    assert first.startswith(f"{scene}:5:3: error: cannot use the texture file: "
+                            f"{tmp_path / 'bad.png'}: "), first
+    env = dict(os.environ, PYTHONWARNINGS="error")
+    done = subprocess.run([sys.executable, "-m", "vkengine", str(scene), "-o",
+                           str(tmp_path / "x.png")], capture_output=True, text=True, cwd=ROOT,
+                          env=env, timeout=120)
+    assert done.returncode == 1
+    (line,) = done.stderr.splitlines()
+    assert line.startswith(f"vkengine: {scene.resolve()}:5: {tmp_path / 'bad.png'}: "), line
