@@ -61,6 +61,24 @@ def test_renderer_shares_meshes_between_scenes(tmp_path: Path) -> None:
     assert second[16, 40, 0] > 150 and second[16, 40, 1] < 20
 
 
+def test_renderer_shares_textures_between_scenes(tmp_path: Path) -> None:
+    tex = np.zeros((4, 4, 3), np.uint8)
+    tex[..., 0] = 255
+    Image.fromarray(tex).save(tmp_path / "red.png")
+    a = lit_scene(tmp_path, "a.xml", model("sphere.3d", colour(diffuse="255 255 255"),
+                                           texture="red.png"))
+    b = lit_scene(tmp_path, "b.xml", model("box.3d", colour(diffuse="255 255 255"),
+                                           texture="red.png"))
+    with vkengine.Renderer() as r:
+        r.render(a)
+        img = r.render(b)
+        info = r.cache_info()
+    # The 1x1 white texture and red.png, each uploaded once for both scenes.
+    assert (info.textures, info.texture_uploads) == (2, 2)
+    assert (info.meshes, info.mesh_uploads) == (2, 2)
+    assert img[64, 64, 0] > 150 and img[64, 64, 1] < 10
+
+
 def test_renderer_reloads_a_model_changed_on_disk(tmp_path: Path) -> None:
     from generator import box, write_model
 
