@@ -15,7 +15,6 @@ import stat
 import subprocess
 import sys
 import threading
-import time
 from pathlib import Path
 
 import pytest
@@ -26,16 +25,47 @@ from generator._atomic import atomic_writer
 ROOT = Path(__file__).resolve().parent.parent
 ENV = {**os.environ, "PYTHONPATH": str(ROOT), "PYTHONWARNINGS": "error"}
 GENERATOR = [sys.executable, "-W", "error", "-m", "generator"]
-# A model whose --ascii write takes most of a second (35 MB of formatted text), so a
-# signal sent once its temporary file exists lands in the middle of the write.
-SLOW = ["sphere", "1", "500", "500"]
+# The real command line, with the model writer's file made to stall after its first
+# write (it prints "writing" and sleeps), so a signal lands in the middle of a write
+# however loaded the machine is.
+SLOW_DRIVER = """
+import sys, time
+import generator.obj, generator.ply
+from generator._atomic import atomic_writer
+
+class Stalling:
+    def __init__(self, f):
+        self.f = f
+    def write(self, data):
+        self.f.write(data)
+        self.f.flush()
+        print("writing", flush=True)
+        time.sleep(600)
+
+class StallingWriter:
+    def __init__(self, path):
+        self.real = atomic_writer(path)
+    def __enter__(self):
+        return Stalling(self.real.__enter__())
+    def __exit__(self, *exc):
+        return self.real.__exit__(*exc)
+
+generator.ply.atomic_writer = generator.obj.atomic_writer = StallingWriter
+from generator.cli import main
+sys.exit(main(sys.argv[1:]))
+"""
 
 
-def start(args: list[str], **kw: object) -> subprocess.Popen[str]:
-    return subprocess.Popen(
-        [*GENERATOR, *args], env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-        text=True, **kw,  # type: ignore[call-overload]
+def start_stalled(args: list[str]) -> subprocess.Popen[str]:
+    """Run the command line with a write that stalls; return once it is writing."""
+    proc = subprocess.Popen(
+        [sys.executable, "-W", "error", "-c", SLOW_DRIVER, *args], env=ENV,
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )
+    assert proc.stdout is not None
+    line = proc.stdout.readline()
+    assert line == "writing\n", (line, proc.communicate())
+    return proc
 
 
 def generate(args: list[str], **kw: object) -> subprocess.CompletedProcess[str]:
@@ -49,18 +79,6 @@ def temp_files(directory: Path) -> list[str]:
     return sorted(n for n in os.listdir(directory) if n.endswith(".tmp"))
 
 
-def wait_for_temp_file(directory: Path, proc: subprocess.Popen[str]) -> str:
-    """Block until the writer's temporary file exists (the write has begun)."""
-    deadline = time.monotonic() + 60
-    while time.monotonic() < deadline:
-        found = temp_files(directory)
-        if found:
-            return found[0]
-        assert proc.poll() is None, f"generator ended before writing: {proc.communicate()}"
-        time.sleep(0.002)
-    raise AssertionError("no temporary file appeared")
-
-
 def old_model(path: Path) -> bytes:
     assert subprocess.run([*GENERATOR, "plane", "1", "1", str(path)], env=ENV).returncode == 0
     return path.read_bytes()
@@ -70,8 +88,8 @@ def old_model(path: Path) -> bytes:
 def test_signal_during_write_removes_temp_file(tmp_path: Path, signum: int) -> None:
     out = tmp_path / "big.3d"
     before = old_model(out)
-    proc = start([*SLOW, str(out), "--ascii"])
-    wait_for_temp_file(tmp_path, proc)
+    proc = start_stalled(["sphere", "1", "8", "4", str(out)])
+    assert len(temp_files(tmp_path)) == 1
     proc.send_signal(signum)
     _, err = proc.communicate(timeout=60)
     assert os.listdir(tmp_path) == ["big.3d"], "the temporary file was left behind"
@@ -84,11 +102,12 @@ def test_signal_during_write_removes_temp_file(tmp_path: Path, signum: int) -> N
 
 def test_sigkill_leftover_is_removed_by_next_write(tmp_path: Path) -> None:
     out = tmp_path / "big.3d"
-    proc = start([*SLOW, str(out), "--ascii"])
-    leftover = wait_for_temp_file(tmp_path, proc)
+    proc = start_stalled(["sphere", "1", "8", "4", str(out)])
     proc.kill()
     proc.communicate(timeout=60)
-    assert temp_files(tmp_path) == [leftover]  # SIGKILL cannot be caught
+    found = temp_files(tmp_path)  # SIGKILL cannot be caught
+    assert len(found) == 1 and os.path.getsize(tmp_path / found[0]) > 0
+    leftover = found[0]
     match = re.fullmatch(r"\.big\.3d\.~([0-9a-f]{4})\.(\d+)\.[0-9a-f]{8}\.tmp", leftover)
     assert match, leftover
     host = match.group(1)
