@@ -630,7 +630,10 @@ def test_reader_accepts_foreign_layouts(tmp_path: Path) -> None:
     mesh = g.read_model(path)
     np.testing.assert_array_equal(mesh.positions, pts.astype(np.float32))
     np.testing.assert_array_equal(mesh.indices, [[0, 1, 2]])
-    assert (mesh.normals == 0).all() and (mesh.uvs == 0).all()
+    # Normals the file lacks are computed (the triangle faces +Z); texture coordinates
+    # it lacks are zero, and the mesh says so.
+    np.testing.assert_allclose(mesh.normals, [[0, 0, 1]] * 3)
+    assert (mesh.uvs == 0).all() and not mesh.has_uvs
 
 
 @pytest.mark.parametrize("count, radius", [(1, 1.0), (7, 10.0), (500, 1400.0)])
