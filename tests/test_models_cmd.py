@@ -186,3 +186,18 @@ def test_course_reference_scene(tmp_path: Path, capsys: pytest.CaptureFixture[st
     assert code == 0, err
     assert "5 made" in out
     assert g.read_model(tmp_path / "bezier_10.3d").vertex_count == 32 * 11 * 11
+
+
+def test_table_of_commands_in_a_comment(tmp_path: Path,
+                                        capsys: pytest.CaptureFixture[str]) -> None:
+    # This project's scenes list their models in one header comment.
+    scene = write_scene(tmp_path, '<model file="models/moon.3d"/>\n'
+                        '<model file="models/ring.3d"/> <!-- generator ring 1 2 12 r.3d -->\n')
+    scene.write_text("<!-- models:\n  models/moon.3d  generator sphere 1 12 8 models/moon.3d\n"
+                     "  models/ring.3d  generator ring 1 3 40 models/ring.3d\n-->\n"
+                     + scene.read_text())
+    code, out, err = run(scene, capsys)
+    assert code == 0, err
+    assert "running: generator sphere 1 12 8 models/moon.3d  (missing; from scene.xml:2)" in out
+    # The comment on the model's own line wins over the table.
+    assert "running: generator ring 1 2 12 models/ring.3d" in out

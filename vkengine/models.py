@@ -5,8 +5,10 @@
 Which command makes a model: the ``<!-- generator ... -->`` comment written on the line of
 its ``<model>`` element (the course's habit: ``<model file="box_2_3.3d"/> <!-- generator
 box 2 3 box_2_3.3d -->``; a comment without the shape name, ``generator 2 3 box_2_3.3d``,
-takes the shape from the file name), or else the file name itself (``sphere_1_10_10.3d``,
-``generator.infer_command``). Paths in a comment are relative to the scene's folder.
+takes the shape from the file name), else a ``FILE generator ARGS`` row of a table in
+any comment (this project's scenes/solar_system.xml), else the file name itself
+(``sphere_1_10_10.3d``, ``generator.infer_command``). Paths in a comment are relative to
+the scene's folder.
 
 A model is made when it is missing, cannot be read, or records (in its ``comment
 generator ...`` header line) another command than the one wanted. The generator runs
@@ -33,6 +35,8 @@ PROG = "vkengine models"
 
 #: A generator command in a comment: "generator ARGS", the program maybe given as a path.
 _COMMENT = re.compile(r"^\s*(?:\S*/)?generator(?:\.exe|\.py)?\s+(.+?)\s*$", re.DOTALL)
+#: A row of a table of models in a comment: "models/moon.3d  generator sphere 1 12 8 ...".
+_TABLE_ROW = re.compile(r"^\s*(\S+\.(?:3d|ply|obj))\s+generator\s+(.+?)\s*$")
 
 
 @dataclass(frozen=True)
@@ -51,11 +55,12 @@ class Wanted:
 
 
 def scene_comments(path: Path) -> dict[Path, tuple[int, str]]:
-    """``<!-- generator ... -->`` comments on the line of a ``<model>`` element.
+    """``<!-- generator ... -->`` comments on the line of a ``<model>`` element, and
+    ``FILE generator ARGS`` rows of tables in other comments.
 
-    Returns {resolved model path: (line, the comment's command after "generator")}.
-    A separate expat pass over the file (the scene loader keeps no comments): only
-    whitespace may stand between the element and its comment, on the same line.
+    Returns {resolved model path: (line, the command after "generator")}. A separate
+    expat pass over the file (the scene loader keeps no comments): only whitespace may
+    stand between an element and its comment, on the same line.
     """
     found: dict[Path, tuple[int, str]] = {}
     parser = xml.parsers.expat.ParserCreate()
@@ -77,7 +82,16 @@ def scene_comments(path: Path) -> dict[Path, tuple[int, str]]:
             match = _COMMENT.match(data)
             if match:
                 file, line = pending[0]
-                found.setdefault((path.parent / file).resolve(), (line, match.group(1)))
+                found[(path.parent / file).resolve()] = (line, match.group(1))
+        else:
+            # A table of "FILE  generator ARGS" lines (this project's scenes): weaker than
+            # a comment on the model's own line, so never replaces one.
+            first = parser.CurrentLineNumber
+            for i, row in enumerate(data.split("\n")):
+                match = _TABLE_ROW.match(row)
+                if match:
+                    found.setdefault((path.parent / match.group(1)).resolve(),
+                                     (first + i, match.group(2)))
         pending[0] = None
 
     parser.StartElementHandler = start
