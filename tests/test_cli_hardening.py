@@ -9,7 +9,9 @@ destroys everything (the validation layer reports leaks at ``vkDestroyDevice``).
 from __future__ import annotations
 
 import dataclasses
+import os
 import subprocess
+import sys
 import traceback
 from pathlib import Path
 
@@ -22,13 +24,19 @@ from vkengine.errors import DeviceError, EngineError
 from vkengine.gpu.context import DeviceInfo, choose_device
 from vkengine.gpu.vk import ffi, vk
 
-VKENGINE = str(ROOT / ".venv" / "bin" / "vkengine")
+# The installed command as a user runs it; when the tests run under another tree's
+# interpreter (a fresh clone tested with this venv), this tree's module. Python warnings
+# are errors: none may reach a user.
+VKENGINE = ([str(ROOT / ".venv" / "bin" / "vkengine")]
+            if Path(sys.prefix).resolve() == (ROOT / ".venv").resolve()
+            else [sys.executable, "-m", "vkengine"])
+ENV = {**os.environ, "PYTHONPATH": str(ROOT), "PYTHONWARNINGS": "error"}
 LIGHT = '<light type="directional" dirx="0" diry="0" dirz="1"/>'
 
 
 def vkengine(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
-    return subprocess.run([VKENGINE, *args], capture_output=True, text=True, timeout=120,
-                          cwd=cwd)
+    return subprocess.run([*VKENGINE, *args], capture_output=True, text=True, timeout=120,
+                          cwd=cwd, env=ENV)
 
 
 def one_line(proc: subprocess.CompletedProcess, code: int) -> str:

@@ -11,14 +11,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import ROOT
 from PIL import Image
+from test_cli_hardening import ENV, VKENGINE
 from test_render import colour, model, scene_file
 
 from vkengine.errors import EngineError
 from vkengine.rendering.resources import read_image
 
-VKENGINE = str(ROOT / ".venv" / "bin" / "vkengine")
 LIGHT = '<light type="directional" dirx="0" diry="0" dirz="1"/>'
 
 
@@ -120,9 +119,9 @@ def test_broken_image_files_get_one_line(tmp_path: Path, damage: str) -> None:
 # -- through the engine ---------------------------------------------------------------------
 
 def run_engine(scene: Path, *args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([VKENGINE, str(scene), "-o", str(scene.with_suffix(".png")),
+    return subprocess.run([*VKENGINE, str(scene), "-o", str(scene.with_suffix(".png")),
                            "--size", "48x48", *args], capture_output=True, text=True,
-                          timeout=120)
+                          timeout=120, env=ENV)
 
 
 def test_texture_wider_than_the_device_renders_downscaled(tmp_path: Path, gpu) -> None:
