@@ -49,28 +49,37 @@ def layout_text(lines: list[tuple[str, tuple[float, float, float, float]]], widt
     longest = max((len(t) for t, _ in shown), default=0)
     cw, ch = font.CELL_W * s, font.CELL_H * s
     sx, sy = font.cell_origin(font.SOLID)
+    # All lines at once: character codes, their row and column, one quad per non-space.
+    lengths = np.array([len(t) for t, _ in shown], dtype=np.int64)
+    joined = "".join(t for t, _ in shown).encode("ascii", "replace")
+    codes = np.frombuffer(joined, dtype=np.uint8).astype(np.int64)
+    codes[(codes < 32) | (codes > 126)] = ord("?")
+    rows = np.repeat(np.arange(len(shown)), lengths)
+    cols = np.arange(codes.size) - np.repeat(np.cumsum(lengths) - lengths, lengths)
+    ink = codes != ord(" ")
+    codes, rows, cols = codes[ink] - font.FIRST, rows[ink], cols[ink]
     # Per quad: x0, y0 (pixels), size w, h (pixels), u0, v0, du, dv (texels); and colour.
     # The panel comes first and samples the middle of the solid cell (full ink).
-    quads = [(0, 0, 2 * MARGIN * s + longest * cw, 2 * MARGIN * s + len(shown) * ch,
-              sx + 2, sy + 2, 0, 0)]
-    colours = [PANEL]
-    for row, (text, colour) in enumerate(shown):
-        y = MARGIN * s + row * ch
-        for col, char in enumerate(text):
-            if char == " ":
-                continue
-            u, v = font.cell_origin(ord(char) if 32 <= ord(char) <= 126 else ord("?"))
-            quads.append((MARGIN * s + col * cw, y, cw, ch, u, v, font.CELL_W, font.CELL_H))
-            colours.append(colour)
-    q = np.array(quads, dtype=np.float32)[:, None, :]                 # (Q, 1, 8)
+    quads = np.empty((1 + codes.size, 8), dtype=np.float32)
+    quads[0] = (0, 0, 2 * MARGIN * s + longest * cw, 2 * MARGIN * s + len(shown) * ch,
+                sx + 2, sy + 2, 0, 0)
+    quads[1:, 0] = MARGIN * s + cols * cw
+    quads[1:, 1] = MARGIN * s + rows * ch
+    quads[1:, 2:4] = (cw, ch)
+    quads[1:, 4] = (codes % font.COLUMNS) * font.CELL_W
+    quads[1:, 5] = (codes // font.COLUMNS) * font.CELL_H
+    quads[1:, 6:8] = (font.CELL_W, font.CELL_H)
+    palette = np.array([PANEL] + [c for _, c in shown], dtype=np.float32).reshape(-1, 4)
+    colours = palette[np.concatenate([[0], rows + 1])]
+    q = quads[:, None, :]                                              # (Q, 1, 8)
     corners = np.array([(0, 0), (1, 0), (1, 1), (0, 0), (1, 1), (0, 1)],
                        dtype=np.float32)[None]                        # (1, 6, 2)
-    out = np.empty((len(quads), 6, 8), dtype=np.float32)
+    out = np.empty((len(q), 6, 8), dtype=np.float32)
     # Vulkan clip space: x right, y down, -1..1 across the window.
     out[..., 0:2] = (q[..., 0:2] + corners * q[..., 2:4]) * (2.0 / np.array(
         [width, height], dtype=np.float32)) - 1.0
     out[..., 2:4] = q[..., 4:6] + corners * q[..., 6:8]
-    out[..., 4:8] = np.array(colours, dtype=np.float32)[:, None, :]
+    out[..., 4:8] = colours[:, None, :]
     return out.reshape(-1, 8)
 
 
