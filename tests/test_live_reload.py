@@ -307,3 +307,22 @@ def test_a_broken_model_keeps_the_picture_until_it_is_fixed(
     run_until(app, lambda: app.renderer is not old)
     assert app.titlebar.error is None and "ERROR" not in app.title
     assert_same_picture(app.capture(), good)
+
+
+def test_an_edited_texture_is_reloaded(open_app: Callable, tmp_path: Path) -> None:  # noqa: F811
+    texture = tmp_path / "skin.png"
+    Image.fromarray(np.full((8, 8, 3), (230, 40, 40), np.uint8)).save(texture)
+    path = scene_file(tmp_path, model("plane.3d", colour(diffuse="255 255 255"),
+                                      texture="skin.png"), LIGHT, size=96,
+                      camera='<camera><position x="0" y="3" z="0.01"/><lookAt x="0" y="0" '
+                      'z="0"/><up x="0" y="1" z="0"/><projection fov="60" near="0.5" '
+                      'far="100"/></camera>')
+    app = open_app(path)
+    red = app.capture()
+    assert red[48, 48, 0] > 2 * red[48, 48, 1]
+    old = app.renderer
+    Image.fromarray(np.full((8, 8, 3), (40, 200, 40), np.uint8)).save(texture)
+    run_until(app, lambda: app.renderer is not old)
+    green = app.capture()
+    assert green[48, 48, 1] > 2 * green[48, 48, 0]
+    assert_same_picture(green, vkengine.render(path))
