@@ -5,7 +5,10 @@
 
 Runs ``vkengine SCENE --frames N --present MODE --msaa 1`` for each scene (a fresh process
 each, at the scene's window size, no validation layer) and prints frames/s, mean and p99
-frame time and Python CPU ms per frame from the engine's summary line. A scene named
+frame time and Python CPU ms per frame from the engine's summary line, and "CPU ms": the
+CPU time per frame of the engine process (all threads) plus Xvfb's, less that of a 20-frame
+run of the same scene and driver (start-up) in the same round; it is steadier than frames/s
+when the machine is busy. A scene named
 ``empty:WxH`` is an empty window of that size: its frame time is the present's own cost.
 
 ``--driver both`` compares the private Mesa that ``make`` fetched (``private``) with the
@@ -28,6 +31,7 @@ import argparse
 import itertools
 import os
 import re
+import resource
 import statistics
 import subprocess
 import sys
@@ -41,6 +45,7 @@ from xvfb import start_xvfb, stop_xvfb  # noqa: E402
 
 SCENES = ("test_4_1", "test_4_2", "test_4_3", "test_4_4", "test_4_6")
 TARGET = ("test_4_6", 250.0)
+BASE_FRAMES = 20  # the short run whose CPU time stands for start-up
 SUMMARY = re.compile(r"(\d+) frames, ([\d.]+) frames/s, mean ([\d.]+) ms, p99 ([\d.]+) ms, "
                      r"Python CPU ([\d.]+) ms/frame \((.*), (\d+x\d+)\)")
 # The C++/GLUT course engine's frames/s (issue 15), by (scene, shading).
@@ -105,18 +110,37 @@ def scene_file(name: str, tmp: Path) -> Path:
     return prepare_scene(REFERENCE / "phase4" / f"{name}.xml", tmp / name)
 
 
+def cpu_seconds(pid: int) -> float:
+    """User + system CPU time of process ``pid``, all its threads, from /proc."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def children_cpu() -> float:
+    """User + system CPU time of this process's finished children."""
+    use = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return use.ru_utime + use.ru_stime
+
+
 def run_once(xml: Path, args: argparse.Namespace, shading: str, present: str,
-             env: dict[str, str]) -> re.Match:
-    cmd = [sys.executable, "-m", "vkengine", str(xml), "--frames", str(args.frames),
+             env: dict[str, str], xvfb_pid: int, frames: int) -> tuple[re.Match, float]:
+    """The engine's summary line, and the CPU seconds of the engine (all threads) and Xvfb
+    together over the whole run."""
+    cmd = [sys.executable, "-m", "vkengine", str(xml), "--frames", str(frames),
            "--present", present, "--msaa", args.msaa]
     if shading:
         cmd += ["--shading", shading]
+    size = re.fullmatch(r"empty_(\d+x\d+)\.xml", xml.name)
+    if size:  # exactly that size: the engine would shrink a window the screen barely holds
+        cmd += ["--size", size[1]]
+    cpu0 = children_cpu() + cpu_seconds(xvfb_pid)
     done = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=600)
+    cpu = children_cpu() + cpu_seconds(xvfb_pid) - cpu0
     m = SUMMARY.search(done.stdout)
     if done.returncode != 0 or m is None:
         raise SystemExit(f"bench_window: {xml.name} failed (exit {done.returncode})\n"
                          f"{done.stdout}{done.stderr}")
-    return m
+    return m, cpu
 
 
 def main() -> int:
@@ -134,6 +158,8 @@ def main() -> int:
     ap.add_argument("--rounds", type=int, default=1)
     ap.add_argument("scenes", nargs="*", default=list(SCENES))
     args = ap.parse_args()
+    if args.frames <= 2 * BASE_FRAMES:
+        ap.error(f"--frames must be over {2 * BASE_FRAMES}")
     drivers = ["private", "system"] if args.driver == "both" else [args.driver]
     if "private" in drivers:
         check_private()
@@ -142,7 +168,7 @@ def main() -> int:
     base = {k: v for k, v in os.environ.items() if k not in ("WAYLAND_DISPLAY",
                                                              "VKENGINE_VALIDATION")}
     base["DISPLAY"] = display
-    runs: dict[tuple, list[re.Match]] = {}
+    runs: dict[tuple, list[tuple[re.Match, float]]] = {}
     try:
         with tempfile.TemporaryDirectory(prefix="bench_window_") as tmp:
             files = {name: scene_file(name, Path(tmp)) for name in args.scenes}
@@ -154,13 +180,24 @@ def main() -> int:
                                             drivers)
             lines = {d: driver_line(driver_env(base, d)) for d in drivers}
             for _ in range(max(args.rounds, 1)):
+                # The CPU of start-up and a few frames, once per scene and driver in each
+                # round: taken off each run's CPU, the rest is the frames' own.
+                start = {}
+                for name, shading, _p, _i, drv in combos:
+                    if (name, shading, drv) not in start:
+                        start[name, shading, drv] = run_once(
+                            files[name], args, shading, "immediate", driver_env(base, drv),
+                            xvfb.pid, BASE_FRAMES)[1]
                 for combo in combos:
                     name, shading, present, images, drv = combo
                     env = driver_env(base, drv)
                     if images:
                         env["VKENGINE_SWAPCHAIN_IMAGES"] = str(images)
-                    runs.setdefault(combo, []).append(
-                        run_once(files[name], args, shading, present, env))
+                    m, cpu = run_once(files[name], args, shading, present, env, xvfb.pid,
+                                      args.frames)
+                    per_frame = (cpu - start[name, shading, drv]) * 1000.0 / (
+                        args.frames - BASE_FRAMES)
+                    runs.setdefault(combo, []).append((m, per_frame))
     finally:
         stop_xvfb(xvfb)
 
@@ -169,18 +206,21 @@ def main() -> int:
     for d in drivers:
         print(f"  driver {d}: {lines[d]}")
     print(f"{'scene':<22} {'present':>9} {'img':>3} {'driver':>7} {'size':>9} {'frames/s':>9} "
-          f"{'ms/frame':>8} {'p99 ms':>7} {'py ms':>6} {'C++/GL':>7}  runs (frames/s)")
+          f"{'ms/frame':>8} {'p99 ms':>7} {'py ms':>6} {'CPU ms':>6} {'C++/GL':>7}  "
+          "runs (frames/s)")
     medians: dict[tuple, float] = {}
-    for combo, ms in runs.items():
+    for combo, results in runs.items():
         name, shading, present, images, drv = combo
+        ms = [m for m, _ in results]
         fps = statistics.median(float(m[2]) for m in ms)
         medians[combo] = fps
         p99 = statistics.median(float(m[4]) for m in ms)
         cpu = statistics.median(float(m[5]) for m in ms)
+        total = statistics.median(c for _, c in results)
         cpp = CPP.get((name, shading))
         label = f"{name} {shading}".strip()
         print(f"{label:<22} {present:>9} {images or 'def':>3} {drv:>7} {ms[0][7]:>9} "
-              f"{fps:9.1f} {1000 / fps:8.3f} {p99:7.2f} {cpu:6.3f} "
+              f"{fps:9.1f} {1000 / fps:8.3f} {p99:7.2f} {cpu:6.3f} {total:6.2f} "
               f"{f'{cpp:.0f}' if cpp else '':>7}  {' '.join(f'{float(m[2]):.0f}' for m in ms)}")
     if len(drivers) == 2:
         for combo, fps in medians.items():
