@@ -132,6 +132,16 @@ def test_size_over_the_device_limit_names_size_and_limit(scene: Path, gpu,
         assert not out.exists()
 
 
+def test_window_size_over_the_device_limit_is_refused_before_a_window_opens(
+        scene: Path, gpu, monkeypatch: pytest.MonkeyPatch) -> None:
+    # No X server answers on this display: the size is refused before one is needed.
+    monkeypatch.setitem(ENV, "DISPLAY", ":31999")
+    max_w, max_h = gpu.max_target_size
+    line = one_line(vkengine(str(scene), "--size", f"{max_w + 1}x{max_h}", "--frames", "1"), 1)
+    assert line == (f"vkengine: window size {max_w + 1}x{max_h} is larger than "
+                    f"{gpu.device_name} renders into (at most {max_w}x{max_h})")
+
+
 def test_window_over_the_device_limit_names_the_scene(gpu, tmp_path: Path) -> None:
     max_w, _ = gpu.max_target_size
     scene = scene_file(tmp_path, model("sphere.3d"), LIGHT, size=32)

@@ -195,6 +195,11 @@ def _run(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
               f"--output OUT.png, e.g. 'vkengine {args.scene} --output out.png'",
               file=sys.stderr)
         return 2
+    if args.size:
+        # The offscreen path checks in OffscreenRenderer; a window needs its size first.
+        from .gpu.context import check_size_before_opening
+
+        check_size_before_opening(*args.size, "window size", args.device)
     from .window import WindowOptions, run_window
 
     return run_window(scene, opts, WindowOptions(

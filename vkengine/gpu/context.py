@@ -151,12 +151,7 @@ class Context:
     def check_target_size(self, width: int, height: int, what: str) -> None:
         """Raise ``DeviceError`` naming ``what`` (``scene.xml:3: <window>``, ``image size``)
         unless a ``width`` x ``height`` render target fits this device's limits."""
-        max_w, max_h = self.max_target_size
-        if width < 1 or height < 1:
-            raise DeviceError(f"{what} {width}x{height}: each side must be at least 1")
-        if width > max_w or height > max_h:
-            raise DeviceError(f"{what} {width}x{height} is larger than {self.device_name} "
-                              f"renders into (at most {max_w}x{max_h})")
+        _check_size(width, height, what, self.device_name, self.max_target_size)
 
     def nearest_samples(self, wanted: int) -> int:
         """The supported MSAA count nearest ``wanted`` (the lower one on a tie)."""
@@ -269,6 +264,31 @@ def _create_instance(validation: bool, extensions: Sequence[str]) -> tuple[objec
             "install 'mesa-vulkan-drivers' (and a display for windowed mode)"
         ) from None
     return instance, keep
+
+
+def _check_size(width: int, height: int, what: str, device_name: str,
+                limit: tuple[int, int]) -> None:
+    if width < 1 or height < 1:
+        raise DeviceError(f"{what} {width}x{height}: each side must be at least 1")
+    if width > limit[0] or height > limit[1]:
+        raise DeviceError(f"{what} {width}x{height} is larger than {device_name} "
+                          f"renders into (at most {limit[0]}x{limit[1]})")
+
+
+def check_size_before_opening(width: int, height: int, what: str,
+                              device: str | None = None) -> None:
+    """``Context.check_target_size`` for the device ``create_context(device)`` would pick,
+    read from a bare instance (for a window, whose context comes after its size)."""
+    instance, _keep = _create_instance(False, [])
+    try:
+        chosen = choose_device(list_devices(instance),
+                               device or os.environ.get("VKENGINE_DEVICE") or None)
+        lim = vk.vkGetPhysicalDeviceProperties(chosen.handle).limits
+        limit = (min(lim.maxImageDimension2D, lim.maxFramebufferWidth),
+                 min(lim.maxImageDimension2D, lim.maxFramebufferHeight))
+    finally:
+        vk.vkDestroyInstance(instance, None)
+    _check_size(width, height, what, chosen.name, limit)
 
 
 def list_devices(instance: object) -> list[DeviceInfo]:
