@@ -117,8 +117,13 @@ def vertex_normals(positions: np.ndarray, indices: np.ndarray) -> np.ndarray:
     idx = np.asarray(indices).astype(np.intp, copy=False)
     n = pos.shape[0]
     with np.errstate(all="ignore"):
-        a, b, c = pos[idx[:, 0]], pos[idx[:, 1]], pos[idx[:, 2]]
-        face = np.cross(b - a, c - a)
+        a = pos[idx[:, 0]]
+        u, v = pos[idx[:, 1]] - a, pos[idx[:, 2]] - a
+        # The cross product by components: np.cross is several times slower on (M, 3).
+        face = np.empty_like(u)
+        face[:, 0] = u[:, 1] * v[:, 2] - u[:, 2] * v[:, 1]
+        face[:, 1] = u[:, 2] * v[:, 0] - u[:, 0] * v[:, 2]
+        face[:, 2] = u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]
         flat = idx.reshape(-1)
         acc = np.stack(
             [np.bincount(flat, weights=np.repeat(face[:, k], 3), minlength=n) for k in range(3)],

@@ -21,6 +21,7 @@ either encoding; everything else is reported as ModelError("path: ...").
 from __future__ import annotations
 
 import os
+import struct
 
 import numpy as np
 
@@ -327,6 +328,147 @@ def _read_binary(name: str, data: np.ndarray, header: _Header, lay: _Layout) -> 
     return _to_mesh(name, {p: verts[p] for p, _ in vprops}, idx)
 
 
+_STRUCT = {"i1": "b", "u1": "B", "i2": "h", "u2": "H", "i4": "i", "u4": "I"}
+
+_List = tuple[np.ndarray, np.ndarray]
+"""A list property of an element: counts (count,) int64 and all values, flat."""
+
+
+def _binary_element(name: str, data: np.ndarray, start: int, element: tuple, end: str
+                    ) -> tuple[dict[str, np.ndarray | _List], int]:
+    """Decode one element of a binary body from byte ``start``; return its properties
+    (scalars: (count,) arrays; lists: ``_List``) and the offset after it.
+
+    Lists of one length throughout (all triangles, all quads) are read as one strided
+    record array (after checking that every count is that length); mixed lengths are
+    walked record by record, reading only the counts, then gathered in one go.
+    """
+    ename, count, props = element
+    sizes = [np.dtype(p[1]).itemsize for p in props]
+    if all(p[0] == "scalar" for p in props):
+        dt = np.dtype([(p[2], end + p[1]) for p in props])
+        if start + count * dt.itemsize > len(data):
+            raise ModelError(f"{name}: truncated in element '{ename}'")
+        rec = np.frombuffer(data, dt, count, start)
+        return {p[2]: rec[p[2]] for p in props}, start + count * dt.itemsize
+    fields: list[tuple] = []
+    pos = start
+    firsts = []
+    for p, size in zip(props, sizes, strict=True):
+        if p[0] == "scalar":
+            fields.append((p[-1], end + p[1]))
+            pos += size
+            continue
+        if pos + size > len(data):
+            raise ModelError(f"{name}: truncated in element '{ename}'")
+        k = int(np.frombuffer(data, end + p[1], 1, pos)[0]) if count else 0
+        firsts.append(k)
+        fields += [(p[-1] + "#n", end + p[1]), (p[-1], end + p[2], (max(k, 0),))]
+        pos += size + max(k, 0) * np.dtype(p[2]).itemsize
+    dt = np.dtype(fields)
+    if min(firsts) >= 0 and start + count * dt.itemsize <= len(data):
+        rec = np.frombuffer(data, dt, count, start)
+        lists = [p for p in props if p[0] == "list"]
+        if all((rec[p[-1] + "#n"] == k).all() for p, k in zip(lists, firsts, strict=True)):
+            out: dict[str, np.ndarray | _List] = {}
+            for p, k in zip(lists, firsts, strict=True):
+                out[p[-1]] = (np.full(count, k, np.int64), rec[p[-1]].reshape(-1))
+            for p in props:
+                if p[0] == "scalar":
+                    out[p[-1]] = rec[p[-1]]
+            return out, start + count * dt.itemsize
+    return _binary_element_walk(name, data, start, element, end)
+
+
+def _binary_element_walk(name: str, data: np.ndarray, start: int, element: tuple, end: str
+                         ) -> tuple[dict[str, np.ndarray | _List], int]:
+    """``_binary_element`` for lists of mixed lengths: one pass reading only the counts
+    (a face element: one read per face), then every value gathered at once."""
+    ename, count, props = element
+    sizes = [np.dtype(p[1]).itemsize for p in props]
+    # Per list: the fixed bytes before it (scalars since the previous list), its count
+    # reader, count size and value size; then the fixed bytes after the last list.
+    lists, fixed = [], 0
+    for p, size in zip(props, sizes, strict=True):
+        if p[0] == "scalar":
+            fixed += size
+            continue
+        # struct reads one count several times faster than numpy does (the loop's cost).
+        lists.append((fixed, struct.Struct(end + _STRUCT[p[1]]).unpack_from, size,
+                      np.dtype(p[2]).itemsize, []))
+        fixed = 0
+    tail = fixed
+    starts: list[int] = []
+    buf = data.data
+    pos = start
+    try:
+        for _ in range(count):
+            starts.append(pos)
+            for before, unpack, csize, isize, ks in lists:
+                pos += before
+                k = unpack(buf, pos)[0]
+                ks.append(k)
+                pos += csize + k * isize
+            pos += tail
+    except struct.error:
+        pos = len(data) + 1
+    if pos > len(data):
+        raise ModelError(f"{name}: truncated: element '{ename}' {len(starts) - 1} runs past "
+                         "the end")
+    out: dict[str, np.ndarray | _List] = {}
+    cur = np.asarray(starts, np.int64)
+    counts = iter(np.asarray(ks, np.int64) for *_, ks in lists)
+    for p, size in zip(props, sizes, strict=True):
+        dt = np.dtype(end + p[1])
+        if p[0] == "scalar":
+            out[p[-1]] = data[cur[:, None] + np.arange(size)].view(dt).reshape(-1)
+            cur = cur + size
+            continue
+        k = next(counts)
+        if k.size and k.min() < 0:
+            raise ModelError(f"{name}: {ename} {int(np.argmax(k < 0))} has a negative list "
+                             "count")
+        vdt = np.dtype(end + p[2])
+        first = cur + size
+        # Byte offset of every value: its record's first value plus its rank times size.
+        rank = np.arange(int(k.sum())) - np.repeat(np.cumsum(k) - k, k)
+        at = (np.repeat(first, k) + rank * vdt.itemsize)[:, None] + np.arange(vdt.itemsize)
+        out[p[-1]] = (k, data[at].view(vdt).reshape(-1))
+        cur = first + k * vdt.itemsize
+    return out, pos
+
+
+def _fan(counts: np.ndarray, flat: np.ndarray) -> np.ndarray:
+    """(T, 3) int64 triangles of polygons given as counts (F,) and their indices, flat:
+    each polygon of k >= 3 corners becomes the fan (v0, v[j], v[j+1]), keeping its
+    winding; polygons of fewer corners give none."""
+    starts = np.cumsum(counts) - counts
+    tris = np.maximum(counts - 2, 0)
+    first = np.repeat(starts, tris)
+    j = np.arange(int(tris.sum())) - np.repeat(np.cumsum(tris) - tris, tris) + 1
+    flat = flat.astype(np.int64)
+    return np.stack([flat[first], flat[first + j], flat[first + j + 1]], axis=1)
+
+
+def _read_binary_general(name: str, data: np.ndarray, header: _Header) -> Mesh:
+    """Any binary PLY with vertex and face elements: every element decoded (the others
+    skipped), the faces' polygons triangulated as fans."""
+    end = "<" if header.fmt == "binary_little_endian" else ">"
+    decoded: dict[str, dict[str, np.ndarray | _List]] = {}
+    pos = 0
+    for element in header.elements:
+        decoded[element[0]], pos = _binary_element(name, data, pos, element, end)
+    if pos != len(data):
+        raise ModelError(f"{name}: {len(data) - pos} unexpected bytes after the last element")
+    verts = {k: v for k, v in decoded["vertex"].items() if isinstance(v, np.ndarray)}
+    face = decoded["face"]
+    key = "vertex_indices" if "vertex_indices" in face else "vertex_index"
+    counts, flat = face[key]  # type: ignore[misc]
+    if flat.size and flat.dtype.kind == "i" and flat.min() < 0:
+        raise ModelError(f"{name}: a face has a negative vertex index")
+    return _to_mesh(name, verts, _fan(counts, flat))
+
+
 def _read_ascii(name: str, data: bytes, header: _Header, lay: _Layout) -> Mesh:
     n, vprops, m = lay.n, lay.vprops, lay.m
     body = data[header.body :].replace(b"\r\n", b"\n").split(b"\n")
@@ -473,15 +615,12 @@ def read_ply(path: str | os.PathLike[str]) -> Mesh:
             size = os.fstat(f.fileno()).st_size - header.body
             _check_size(name, header, size)
             lay = _layout(name, header)
-            if lay is None and header.fmt != "ascii":
-                body = None
-            elif header.fmt == "ascii":
-                f.seek(0)
-                body = f.read()
+            f.seek(0 if header.fmt == "ascii" else header.body)
+            if header.fmt == "ascii":
+                text = f.read()
             else:
                 # Read the body straight into a numpy buffer: one copy, no bytes object
                 # (whose fresh pages cost as much again as the read itself).
-                f.seek(header.body)
                 body = np.empty(max(size, 0), dtype=np.uint8)
                 if f.readinto(body) != body.size:
                     raise ModelError(f"{name}: file changed size while being read")
@@ -493,11 +632,13 @@ def read_ply(path: str | os.PathLike[str]) -> Mesh:
         if lay is None:
             raise _General
         if header.fmt == "ascii":
-            return _read_ascii(name, body, header, lay)  # type: ignore[arg-type]
-        return _read_binary(name, body, header, lay)  # type: ignore[arg-type]
+            return _read_ascii(name, text, header, lay)
+        return _read_binary(name, body, header, lay)
     except _General:
-        if header.fmt == "ascii":
-            _check_ascii_lists(name, header, body)  # type: ignore[arg-type]
+        if header.fmt != "ascii":
+            # Decoded here: trimesh reads binary lists only when all have one length.
+            return _read_binary_general(name, body, header)
+        _check_ascii_lists(name, header, text)
         return read_foreign(name, ".ply")
 
 

@@ -189,6 +189,37 @@ def test_foreign_ply_polygons_are_triangulated(tmp_path: Path, binary: bool) -> 
     assert np.isclose(0.5 * np.linalg.norm(wind, axis=1).sum(), 2.0)
 
 
+@pytest.mark.parametrize("binary", [False, True], ids=["ascii", "binary"])
+def test_foreign_ply_mixed_polygons(tmp_path: Path, binary: bool) -> None:
+    # A triangle and a pentagon in one face element (what Blender writes for n-gons):
+    # trimesh's binary reader takes lists of one length only; ours walks the counts.
+    head = ("ply\nformat " + ("binary_little_endian" if binary else "ascii") + " 1.0\n"
+            "element vertex 6\nproperty float x\nproperty float y\nproperty float z\n"
+            "element face 2\nproperty list uchar int vertex_indices\nproperty uchar flags\n"
+            "end_header\n")
+    pts = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [2, 0, 0], [2, 1, 0]], "<f4")
+    faces = [[0, 1, 2], [1, 4, 5, 2, 3]]
+    if binary:
+        body = pts.tobytes() + b"".join(bytes([len(f)]) + np.array(f, "<i4").tobytes()
+                                        + b"\x07" for f in faces)
+    else:
+        body = "".join(f"{x} {y} {z}\n" for x, y, z in pts.tolist()).encode()
+        body += "".join(f"{len(f)} {' '.join(map(str, f))} 7\n" for f in faces).encode()
+    path = tmp_path / "mixed.ply"
+    path.write_bytes(head.encode() + body)
+    mesh = read_model(path)
+    assert mesh.triangle_count == 1 + 3
+    tri = mesh.positions[mesh.indices].astype(np.float64)
+    wind = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    assert (wind[:, 2] > 0).all()
+    assert np.isclose(0.5 * np.linalg.norm(wind, axis=1).sum(), 0.5 + 1.5)
+    if binary:
+        np.testing.assert_array_equal(mesh.indices, [[0, 1, 2], [1, 4, 5], [1, 5, 2],
+                                                     [1, 2, 3]])
+        path.write_bytes(head.encode() + body[:-4])
+        assert "truncated" in _error(path)
+
+
 def test_own_layout_with_a_quad_is_still_an_error(tmp_path: Path) -> None:
     # The generator's own layout only ever holds triangles: another count is corruption.
     path = tmp_path / "p.3d"
