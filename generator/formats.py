@@ -1,8 +1,8 @@
 """Model files in other tools' formats (through trimesh), and which generator command
 makes a model file of a given name.
 
-``read_foreign`` reads .obj, .stl, .off, .glb/.gltf and PLY layouts the project's own
-reader does not take (polygons, extra elements or face properties) into a ``Mesh``:
+``read_foreign`` reads .obj, .stl, .off, .glb/.gltf and ascii PLY layouts the project's
+own reader does not take (polygons, extra elements or face properties) into a ``Mesh``:
 every mesh of a scene file with its node transform applied, concatenated; missing
 normals computed (smooth, area-weighted), missing texture coordinates zero with
 ``Mesh.has_uvs`` False. Every failure is ``ModelError("path: what is wrong")``.

@@ -13,9 +13,13 @@ Layout written (binary_little_endian by default, ascii on request)::
 
 followed by N records of 8 float32 and M records of (uchar 3, 3 x uint32).
 The reader accepts any PLY 1.0 file with a vertex element holding scalar x, y,
-z (normals nx ny nz and texture s t / u v / texture_u texture_v optional,
-zero when absent) and a face element holding one list of triangle indices, in
-either encoding; everything else is reported as ModelError("path: ...").
+z (normals nx ny nz and texture s t / u v / texture_u texture_v optional: normals
+computed, texture coordinates zero when absent) and a face element holding a list
+vertex_indices, in either encoding. One vertex and one triangle face element are
+decoded by the fast path; other layouts (polygons, extra elements and properties)
+binary by ``_read_binary_general``, ascii through trimesh once its face lists are
+checked as exact integers. The file's size is checked against the header before
+anything is read. Every failure is ModelError("path: ...").
 """
 
 from __future__ import annotations
@@ -594,10 +598,10 @@ def read_ply(path: str | os.PathLike[str]) -> Mesh:
     against the header (before reading the data), the record counts against the
     data, that every index is < N and that all values are finite. The project's own
     layout (and any PLY of one vertex and one triangle face element) is decoded
-    here; other PLY (polygons, extra elements, face properties) goes to trimesh,
-    which triangulates. Absent normals are computed, absent texture coordinates are
-    zero (``Mesh.has_uvs`` False). Any problem raises ModelError("path: what is
-    wrong") with a one-line message.
+    by the fast path; other PLY (polygons, extra elements, face properties) by the
+    general decoder (binary) or trimesh (ascii), polygons triangulated. Absent
+    normals are computed, absent texture coordinates are zero (``Mesh.has_uvs``
+    False). Any problem raises ModelError("path: what is wrong"), one line.
     """
     name = os.fspath(path)
     try:
