@@ -10,12 +10,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import ROOT
+from conftest import REFERENCE
 
 import generator as g
 from vkengine import models as cmd
 
-TEAPOT = ROOT.parent / "shared" / "reference" / "teapot.patch"
+TEAPOT = REFERENCE / "teapot.patch"
 PATCH = """1
 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15
 16
@@ -176,7 +176,7 @@ def test_bad_scene_is_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str
     assert code == 1 and len(err.splitlines()) == 1 and "bad.xml:1" in err
 
 
-@pytest.mark.skipif(not TEAPOT.is_file(), reason=f"no {TEAPOT} (the course's reference files)")
+@pytest.mark.usefixtures("reference")   # skipped, or failed in CI, without ../shared
 def test_course_reference_scene(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     # test_4_6.xml names all five course models, with their comments.
     ref = TEAPOT.parent / "phase4" / "test_4_6.xml"
