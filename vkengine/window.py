@@ -29,18 +29,23 @@ import numpy as np
 from .controls import CAMERA_MODES, KEYS, OVERLAY_KEYS, CameraRig, SceneClock
 from .errors import EngineError
 from .gpu.context import Context, create_context
-from .gpu.image import DEPTH, Image, barrier, copy_to_buffer, create_image
+from .gpu.framebuffer import Framebuffer
+from .gpu.image import DEPTH, barrier, copy_to_buffer, create_image
+from .gpu.lifetime import DeletionQueue
 from .gpu.memory import create_buffer
 from .gpu.swapchain import Swapchain, SwapchainFns, create_swapchain, surface_format
-from .gpu.vk import ffi, vk
+from .gpu.sync import Semaphore
+from .gpu.vk import check, ffi, vk
 from .rendering import overlay as text
-from .rendering.offscreen import FrameLoop
+from .rendering.frame import FRAMES_IN_FLIGHT, FrameData, FrameLoop
 from .rendering.overlay import Overlay
 from .rendering.renderer import DEPTH_FORMAT, POLYGON_MODES, RenderOptions, SceneRenderer
 from .scene import Scene, load_scene
 
-SLOTS = 2
 PRESENT_LAYOUT = vk.VK_IMAGE_LAYOUT_PRESENT_SRC_KHR
+# Results of acquire and present that are no error: an out-of-date or suboptimal
+# swapchain is rebuilt.
+PRESENT_OK = (vk.VK_SUCCESS, vk.VK_SUBOPTIMAL_KHR, vk.VK_ERROR_OUT_OF_DATE_KHR)
 # run() records the resident memory after these frames (a leak check for --frames).
 RSS_FRAMES = (100, 600)
 # In first-person mode these keys move the camera, so their toggles (A axes, S screenshot)
@@ -418,44 +423,34 @@ class Targets:
     def __init__(self, ctx: Context, renderer: SceneRenderer, overlay: Overlay,
                  swapchain: Swapchain) -> None:
         self.ctx, self.renderer, self.swapchain = ctx, renderer, swapchain
+        self.deletions = q = DeletionQueue()   # the swapchain is not in it (see destroy)
         w, h = swapchain.width, swapchain.height
         s = renderer.samples
-        self.images: list[Image] = [create_image(
-            ctx, w, h, DEPTH_FORMAT, vk.VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT,
-            aspect=DEPTH, samples=s)]
-        depth = self.images[0]
-        msaa = None
-        if s > 1:
-            msaa = create_image(ctx, w, h, swapchain.format,
-                                vk.VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT
-                                | vk.VK_IMAGE_USAGE_TRANSIENT_ATTACHMENT_BIT, samples=s)
-            self.images.append(msaa)
-        self.framebuffers = []
-        for view in swapchain.views:
-            views = [msaa.view, depth.view, view] if msaa else [view, depth.view]
-            self.framebuffers.append(vk.vkCreateFramebuffer(ctx.device, vk.VkFramebufferCreateInfo(
-                renderPass=renderer.render_pass, attachmentCount=len(views), pAttachments=views,
-                width=w, height=h, layers=1), None))
-        self.overlay_framebuffers = [overlay.framebuffer(v, w, h) for v in swapchain.views]
-        self.render_done = [vk.vkCreateSemaphore(ctx.device, vk.VkSemaphoreCreateInfo(), None)
-                            for _ in swapchain.images]
-        self.render_done_arrays = [ffi.new("VkSemaphore[1]", [x]) for x in self.render_done]
+        with q.guard():
+            depth = q.adopt(create_image(
+                ctx, w, h, DEPTH_FORMAT, vk.VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT,
+                aspect=DEPTH, samples=s))
+            msaa = None
+            if s > 1:
+                msaa = q.adopt(create_image(ctx, w, h, swapchain.format,
+                                            vk.VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT
+                                            | vk.VK_IMAGE_USAGE_TRANSIENT_ATTACHMENT_BIT,
+                                            samples=s))
+            self.framebuffers: list[Framebuffer] = []
+            for view in swapchain.views:
+                views = [msaa.view, depth.view, view] if msaa else [view, depth.view]
+                fb = q.adopt(Framebuffer.create(ctx, renderer.render_pass, views, w, h))
+                q.push(lambda fb=fb: renderer.forget_framebuffer(fb.handle))
+                self.framebuffers.append(fb)
+            self.overlay_framebuffers = [q.adopt(Framebuffer(ctx, overlay.framebuffer(v, w, h),
+                                                             w, h)) for v in swapchain.views]
+            # Per swapchain image (not per frame): signalled when its frame is drawn.
+            self.render_done = [q.adopt(Semaphore.create(ctx)) for _ in swapchain.images]
 
     def destroy(self, keep_swapchain: bool = False) -> None:
-        dev = self.ctx.device
-        for sem in self.render_done:
-            vk.vkDestroySemaphore(dev, sem, None)
-        self.render_done = []
-        for fb in self.framebuffers:
-            self.renderer.forget_framebuffer(fb)
-            vk.vkDestroyFramebuffer(dev, fb, None)
-        self.framebuffers = []
-        for fb in self.overlay_framebuffers:
-            vk.vkDestroyFramebuffer(dev, fb, None)
-        self.overlay_framebuffers = []
-        for img in reversed(self.images):
-            img.destroy()
-        self.images = []
+        """Destroy what is sized to the swapchain, and it too unless ``keep_swapchain``
+        (a resize hands it to its successor first)."""
+        self.deletions.flush()
         if not keep_swapchain:
             self.swapchain.destroy()
 
@@ -485,13 +480,13 @@ class Presenter:
     def _run(self) -> None:
         app = self.app
         while True:
-            slot = self._jobs.get()
+            frame = self._jobs.get()
             try:
-                if slot is None:
+                if frame is None:
                     return
-                app.loop.wait(slot)
+                app.loop.wait(frame)
                 with self.lock:
-                    self._result = app.fns.present(app.ctx.queue, app.present_infos[slot])
+                    self._result = app.fns.present(app.ctx.queue, frame.present)
             except BaseException as exc:   # handed to the main thread by present()
                 self._error = exc
             finally:
@@ -505,13 +500,12 @@ class Presenter:
             raise error
         return self._result
 
-    def present(self, slot: int) -> int:
-        """Queue slot ``slot``'s frame for presenting; the previous present's VkResult."""
+    def present(self, frame: FrameData) -> int:
+        """Queue ``frame`` for presenting; the previous present's VkResult."""
         result = self.drain()
-        if result not in (vk.VK_SUCCESS, vk.VK_SUBOPTIMAL_KHR, vk.VK_ERROR_OUT_OF_DATE_KHR):
-            raise EngineError(f"vkQueuePresentKHR failed (VkResult {result})")
+        check(result, "vkQueuePresentKHR", PRESENT_OK)
         self._result = vk.VK_SUCCESS
-        self._jobs.put(slot)
+        self._jobs.put(frame)
         return result
 
     def acquire(self, swapchain: object, semaphore: object, index: object) -> int:
@@ -656,13 +650,20 @@ class WindowApp:
                               "(is DISPLAY right?); use --output OUT.png to render to a file")
         self.window = None
         self.xguard: XDisplayGuard | None = None
-        try:
+        self._said_gone = False
+        # close() runs these in reverse: the X guard goes last, after glfw.terminate
+        # (XCloseDisplay), where errors of the last requests arrive.
+        self.deletions = q = DeletionQueue()
+        q.push(lambda: self.xguard is not None and self.xguard.release())
+        q.push(glfw.terminate)
+        with q.guard():
             glfw.window_hint(glfw.CLIENT_API, glfw.NO_API)
             glfw.window_hint(glfw.VISIBLE, glfw.TRUE if self.settings.visible else glfw.FALSE)
             w, h = self.settings.size or _fit_screen(glfw, scene.width, scene.height)
             self.window = glfw.create_window(w, h, f"{scene.name} - vkengine", None, None)
             if not self.window:
                 raise EngineError("cannot create a window on this display")
+            q.push(self._destroy_window)
             if glfw.get_platform() == glfw.PLATFORM_X11:
                 try:
                     self.xguard = XDisplayGuard(glfw.get_x11_window(self.window))
@@ -672,10 +673,9 @@ class WindowApp:
             self.ctx, self.surface = create_context(device=self.settings.device,
                                                     instance_extensions=exts,
                                                     surface_factory=self._make_surface)
+            q.push(self.ctx.destroy)
+            q.push(self._destroy_surface)
             self._setup()
-        except BaseException:
-            self.close()
-            raise
 
     def _make_surface(self, instance: object) -> object:
         out = ffi.new("VkSurfaceKHR*")
@@ -684,46 +684,23 @@ class WindowApp:
         return out[0]
 
     def _setup(self) -> None:
-        ctx, s = self.ctx, self.settings
+        ctx, s, q = self.ctx, self.settings, self.deletions
         self.format = surface_format(ctx, self.surface)
         self.renderer = SceneRenderer(ctx, self.scene, self.format, PRESENT_LAYOUT,
-                                      self.options, slots=SLOTS)
-        self.overlay = Overlay(ctx, self.format, PRESENT_LAYOUT, SLOTS)
+                                      self.options)
+        q.push(lambda: self.renderer.destroy())   # the one drawing then (reload replaces it)
+        self.overlay = q.adopt(Overlay(ctx, self.format, PRESENT_LAYOUT, FRAMES_IN_FLIGHT))
         self.fns = SwapchainFns.load(ctx)
-        self.loop = FrameLoop(ctx, SLOTS)
-        self.acquired = [vk.vkCreateSemaphore(ctx.device, vk.VkSemaphoreCreateInfo(), None)
-                         for _ in range(SLOTS)]
-        # cffi frees an array with the object ffi.new returned: these keep them alive.
-        self.acquired_arrays = [ffi.new("VkSemaphore[1]", [x]) for x in self.acquired]
-        self.wait_stage = ffi.new("VkPipelineStageFlags[1]",
-                                  [vk.VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT])
-        self.submits, self.present_infos = [], []
         self.swapchain_array = ffi.new("VkSwapchainKHR[1]")
-        # Per slot: the acquired image's index and the present info that shows it.
-        self.image_indices = [ffi.new("uint32_t*") for _ in range(SLOTS)]
-        for i in range(SLOTS):
-            sub = ffi.new("VkSubmitInfo*")
-            sub.sType = vk.VK_STRUCTURE_TYPE_SUBMIT_INFO
-            sub.waitSemaphoreCount = 1
-            sub.pWaitSemaphores = self.acquired_arrays[i]
-            sub.pWaitDstStageMask = self.wait_stage
-            sub.commandBufferCount = 1
-            sub.pCommandBuffers = self.loop.cmd_arrays[i]
-            sub.signalSemaphoreCount = 1
-            self.submits.append(sub)
-            info = ffi.new("VkPresentInfoKHR*")
-            info.sType = vk.VK_STRUCTURE_TYPE_PRESENT_INFO_KHR
-            info.waitSemaphoreCount = 1
-            info.swapchainCount = 1
-            info.pSwapchains = self.swapchain_array
-            info.pImageIndices = self.image_indices[i]
-            self.present_infos.append(info)
-        self.presenter = Presenter(self)
+        self.loop = q.adopt(FrameLoop(ctx, present=True, swapchain=self.swapchain_array))
         self.targets: Targets | None = None
+        q.push(lambda: self.targets is not None and self.targets.destroy())
+        q.push(ctx.wait_idle)
+        self.presenter = Presenter(self)
+        q.push(self.presenter.stop)   # first of all: it presents from the objects above
         self._recreate()
         self.camera = CameraRig(self.scene.camera)
         self.clock = SceneClock(s.time, s.fps)
-        self.slot = 0
         self.frames = 0
         self._capture: dict | None = None
         self._resized = False
@@ -776,7 +753,7 @@ class WindowApp:
             self.presenter.drain()   # the new renderer uploads through the queue
             self.ctx.wait_idle()
             renderer = SceneRenderer(self.ctx, scene, self.format, PRESENT_LAYOUT,
-                                     self.options, slots=SLOTS)
+                                     self.options)
         except EngineError as exc:
             if self.watcher is not None:   # a scene that loaded names the files to fix
                 self.watcher.watch(scene_files(scene or self.scene))
@@ -808,40 +785,41 @@ class WindowApp:
         if self._resized and not self._recreate():
             return False
         t = self.targets
-        i = self.slot
-        self.loop.wait(i)
-        res = self.presenter.acquire(t.swapchain.handle, self.acquired[i], self.image_indices[i])
+        frame = self.loop.current
+        self.loop.wait(frame)
+        res = self.presenter.acquire(t.swapchain.handle, frame.image_ready.handle,
+                                     frame.image_index)
         if res == vk.VK_ERROR_OUT_OF_DATE_KHR:
             self._recreate()
             return False
-        if res not in (vk.VK_SUCCESS, vk.VK_SUBOPTIMAL_KHR):
-            raise EngineError(f"vkAcquireNextImageKHR failed (VkResult {res})")
-        image = self.image_indices[i][0]
-        cmd = self.loop.start(i)
+        check(res, "vkAcquireNextImageKHR", (vk.VK_SUCCESS, vk.VK_SUBOPTIMAL_KHR))
+        image = frame.image_index[0]
+        cmd = self.loop.start(frame)
         sc = t.swapchain
         proj = self.renderer.camera_matrices(sc.width, sc.height)[1]
-        self.renderer.prepare(i, self.clock.time, self.view_matrix(), proj)
-        self.renderer.record(cmd, i, t.framebuffers[image], sc.width, sc.height)
+        self.renderer.prepare(frame, self.clock.time, self.view_matrix(), proj)
+        self.renderer.record(frame, t.framebuffers[image].handle, sc.width, sc.height)
         if self.text.visible():
-            self.overlay.record(cmd, i, t.overlay_framebuffers[image], sc.width, sc.height,
+            self.overlay.record(cmd, frame.index, t.overlay_framebuffers[image].handle,
+                                sc.width, sc.height,
                                 self.text.vertices(overlay_lines(self), sc.width, sc.height))
         capture = self._capture
         if capture is not None:
             capture["buffer"] = record_copy(self.ctx, cmd, sc, image)
-        submit = self.submits[i]
-        submit.pSignalSemaphores = t.render_done_arrays[image]
+        done = t.render_done[image].array
+        frame.submit.pSignalSemaphores = done
         with self.presenter.lock:
-            self.loop.submit(i, submit)
-        self.present_infos[i].pWaitSemaphores = t.render_done_arrays[image]
-        if self.presenter.present(i) in (vk.VK_ERROR_OUT_OF_DATE_KHR, vk.VK_SUBOPTIMAL_KHR):
+            self.loop.submit(frame)
+        frame.present.pWaitSemaphores = done
+        if self.presenter.present(frame) in (vk.VK_ERROR_OUT_OF_DATE_KHR, vk.VK_SUBOPTIMAL_KHR):
             self._resized = True
         if capture is not None:
-            self.loop.wait(i)
+            self.loop.wait(frame)
             self._capture = None
             capture["pixels"] = read_copy(capture.pop("buffer"), sc)
             if capture.get("save"):
                 self.shots.save(capture["pixels"], self.scene.name)
-        self.slot = (i + 1) % SLOTS
+        self.loop.advance()
         self.frames += 1
         return True
 
@@ -868,7 +846,7 @@ class WindowApp:
         if probe:
             self.xguard.probe(self.glfw.get_x11_display())
         gone = self.xguard.window_gone
-        if gone and not getattr(self, "_said_gone", False):
+        if gone and not self._said_gone:
             self._said_gone = True
             print("vkengine: the window was closed from outside", flush=True)
         return gone
@@ -906,32 +884,17 @@ class WindowApp:
 
     def close(self) -> None:
         """Destroy everything in reverse order of creation (idempotent)."""
-        ctx = getattr(self, "ctx", None)
-        if getattr(self, "presenter", None) is not None:
-            self.presenter.stop()
-            self.presenter = None
-        if ctx is not None and ctx.device is not None:
-            ctx.wait_idle()
-            if getattr(self, "loop", None) is not None:
-                self.loop.destroy()
-            for s in getattr(self, "acquired", []):
-                vk.vkDestroySemaphore(ctx.device, s, None)
-            self.acquired = []
-            for name in ("targets", "overlay", "renderer"):
-                if getattr(self, name, None) is not None:
-                    getattr(self, name).destroy()
-                    setattr(self, name, None)
-            if getattr(self, "surface", None) is not None:
-                vk.vkGetInstanceProcAddr(ctx.instance, "vkDestroySurfaceKHR")(
-                    ctx.instance, self.surface, None)
-                self.surface = None
-            ctx.destroy()
-        if self.window is not None:
-            self.glfw.destroy_window(self.window)
-            self.window = None
-        self.glfw.terminate()   # XCloseDisplay: errors of the last requests arrive here
-        if self.xguard is not None:
-            self.xguard.release()
+        self.deletions.flush()
+
+    def _destroy_window(self) -> None:
+        self.glfw.destroy_window(self.window)
+        self.window = None
+
+    def _destroy_surface(self) -> None:
+        ctx = self.ctx
+        vk.vkGetInstanceProcAddr(ctx.instance, "vkDestroySurfaceKHR")(ctx.instance,
+                                                                       self.surface, None)
+        self.surface = None
 
     def __enter__(self) -> WindowApp:
         return self

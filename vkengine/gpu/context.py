@@ -13,7 +13,10 @@ from dataclasses import dataclass, field
 
 from ..errors import DeviceError
 from . import driver
-from .vk import ffi, lib, vk
+from .commands import CommandBuffer, CommandPool
+from .lifetime import DeletionQueue
+from .sync import Fence
+from .vk import check, ffi, lib, vk
 
 # At import, not at instance creation: GLFW asks the loader for instance extensions before
 # the window's context exists, and that first scan already loads a driver.
@@ -133,10 +136,11 @@ class Context:
     # Largest 2D image (maxImageDimension2D) and framebuffer (maxFramebufferWidth/Height).
     max_image_dimension: int = 4096
     max_framebuffer: tuple[int, int] = (4096, 4096)
-    command_pool: object = None
+    command_pool: CommandPool | None = None
     messenger: object = None
-    _destroy_messenger: Callable | None = None
     _keep: list = field(default_factory=list)
+    # Instance, messenger, surface, device and pool, destroyed in reverse by destroy().
+    deletions: DeletionQueue = field(default_factory=DeletionQueue)
 
     @property
     def device_name(self) -> str:
@@ -170,50 +174,31 @@ class Context:
 
     def submit_once(self, record: Callable[[object], None]) -> None:
         """Record commands with ``record(cmd)``, submit them and wait for completion."""
-        cmd = vk.vkAllocateCommandBuffers(
-            self.device,
-            vk.VkCommandBufferAllocateInfo(
-                commandPool=self.command_pool,
-                level=vk.VK_COMMAND_BUFFER_LEVEL_PRIMARY,
-                commandBufferCount=1,
-            ),
-        )[0]
-        vk.vkBeginCommandBuffer(
-            cmd,
-            vk.VkCommandBufferBeginInfo(flags=vk.VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT),
-        )
-        record(cmd)
-        vk.vkEndCommandBuffer(cmd)
-        fence = vk.vkCreateFence(self.device, vk.VkFenceCreateInfo(), None)
-        try:
-            vk.vkQueueSubmit(
-                self.queue, 1, [vk.VkSubmitInfo(commandBufferCount=1, pCommandBuffers=[cmd])],
-                fence,
-            )
-            vk.vkWaitForFences(self.device, 1, [fence], vk.VK_TRUE, 10**10)
-        finally:
-            vk.vkDestroyFence(self.device, fence, None)
-            vk.vkFreeCommandBuffers(self.device, self.command_pool, 1, [cmd])
+        with DeletionQueue() as q:
+            cmd = q.adopt(CommandBuffer(self))
+            record(cmd.begin())
+            cmd.end()
+            fence = q.adopt(Fence.create(self))
+            submit = ffi.new("VkSubmitInfo*")
+            submit.sType = vk.VK_STRUCTURE_TYPE_SUBMIT_INFO
+            submit.commandBufferCount = 1
+            submit.pCommandBuffers = cmd.array
+            check(lib.vkQueueSubmit(self.queue, 1, submit, fence.handle), "vkQueueSubmit")
+            fence.wait("vkWaitForFences (a one-time upload)")
 
     def wait_idle(self) -> None:
         if self.device is not None:
             vk.vkDeviceWaitIdle(self.device)
 
     def destroy(self) -> None:
-        """Destroy pool, device, messenger and instance, in that order (idempotent)."""
+        """Destroy pool, device, surface, messenger and instance, in that order
+        (idempotent)."""
         if self.device is not None:
             vk.vkDeviceWaitIdle(self.device)
-            if self.command_pool is not None:
-                vk.vkDestroyCommandPool(self.device, self.command_pool, None)
-                self.command_pool = None
-            vk.vkDestroyDevice(self.device, None)
-            self.device = None
-        if self.messenger is not None and self._destroy_messenger is not None:
-            self._destroy_messenger(self.instance, self.messenger, None)
-            self.messenger = None
-        if self.instance is not None:
-            vk.vkDestroyInstance(self.instance, None)
-            self.instance = None
+        try:
+            self.deletions.flush()
+        finally:
+            self.device = self.instance = self.command_pool = self.messenger = None
 
     def __enter__(self) -> Context:
         return self
@@ -361,11 +346,13 @@ def create_context(
         validation = validation_requested()
     wanted = device or os.environ.get("VKENGINE_DEVICE") or None
     instance, keep = _create_instance(validation, instance_extensions)
-    ctx: Context | None = None
+    deletions = DeletionQueue()   # the context's, once it exists
     surface = None
     messenger = None
-    destroy_messenger = None
-    try:
+    # The surface is the caller's on success; only a failure here destroys it.
+    surface_guard = DeletionQueue()
+    with deletions.guard(), surface_guard.guard():
+        deletions.push(lambda: vk.vkDestroyInstance(instance, None))
         if validation:
             create = vk.vkGetInstanceProcAddr(instance, "vkCreateDebugUtilsMessengerEXT")
             destroy_messenger = vk.vkGetInstanceProcAddr(
@@ -374,11 +361,13 @@ def create_context(
             minfo = _messenger_info()
             keep.append(minfo)
             messenger = create(instance, minfo, None)
+            deletions.push(lambda: destroy_messenger(instance, messenger, None))
         chosen = choose_device(list_devices(instance), wanted)
         phys = chosen.handle
         supports_present = None
         if surface_factory is not None:
             surface = surface_factory(instance)
+            surface_guard.push(lambda: _destroy_surface(instance, surface))
             get_support = vk.vkGetInstanceProcAddr(
                 instance, "vkGetPhysicalDeviceSurfaceSupportKHR"
             )
@@ -419,6 +408,7 @@ def create_context(
             pEnabledFeatures=enabled,
         )
         dev = vk.vkCreateDevice(phys, dinfo, None)
+        deletions.push(lambda: vk.vkDestroyDevice(dev, None))
         ctx = Context(
             instance=instance,
             physical_device=phys,
@@ -436,29 +426,10 @@ def create_context(
             max_framebuffer=(int(props.limits.maxFramebufferWidth),
                              int(props.limits.maxFramebufferHeight)),
             messenger=messenger,
-            _destroy_messenger=destroy_messenger,
             _keep=keep,
+            deletions=deletions,
         )
-        ctx.command_pool = vk.vkCreateCommandPool(
-            dev,
-            vk.VkCommandPoolCreateInfo(
-                flags=vk.VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT,
-                queueFamilyIndex=family,
-            ),
-            None,
-        )
-    except BaseException:
-        if ctx is not None:
-            if surface is not None:
-                _destroy_surface(instance, surface)
-            ctx.destroy()
-        else:
-            if surface is not None:
-                _destroy_surface(instance, surface)
-            if messenger is not None:
-                destroy_messenger(instance, messenger, None)
-            vk.vkDestroyInstance(instance, None)
-        raise
+        ctx.command_pool = deletions.adopt(CommandPool.create(ctx, family))
     return ctx, surface
 
 

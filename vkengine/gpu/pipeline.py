@@ -9,6 +9,7 @@ import numpy as np
 
 from ..errors import EngineError
 from .context import Context
+from .lifetime import DeviceHandle
 from .vk import ffi, vk
 
 SHADER_DIR = Path(__file__).resolve().parents[2] / "shaders"
@@ -25,6 +26,18 @@ def load_shader(ctx: Context, name: str) -> object:
     return vk.vkCreateShaderModule(
         ctx.device, vk.VkShaderModuleCreateInfo(codeSize=len(code), pCode=code), None
     )
+
+
+class PipelineLayout(DeviceHandle):
+    """A ``VkPipelineLayout`` over descriptor set layouts (no push constants)."""
+
+    DESTROY = "vkDestroyPipelineLayout"
+
+    @classmethod
+    def create(cls, ctx: Context, set_layouts: list[object]) -> PipelineLayout:
+        info = vk.VkPipelineLayoutCreateInfo(setLayoutCount=len(set_layouts),
+                                             pSetLayouts=set_layouts)
+        return cls(ctx, vk.vkCreatePipelineLayout(ctx.device, info, None))
 
 
 @dataclass
@@ -212,5 +225,5 @@ def create_render_pass(ctx: Context, color_format: int, depth_format: int, sampl
     return vk.vkCreateRenderPass(ctx.device, info, None)
 
 
-__all__ = ["LINE_FORMAT", "MESH_FORMAT", "PipelineDesc", "VertexFormat", "create_pipeline",
-           "create_render_pass", "load_shader"]
+__all__ = ["LINE_FORMAT", "MESH_FORMAT", "PipelineDesc", "PipelineLayout", "VertexFormat",
+           "create_pipeline", "create_render_pass", "load_shader"]

@@ -1,8 +1,13 @@
-"""Loads the Vulkan binding once, turning a missing loader into a one-line error."""
+"""Loads the Vulkan binding once, turning a missing loader into a one-line error.
+
+``check(result, what)`` is the one place where a raw ``lib.*`` call's ``VkResult`` becomes
+an error (the ``vk.*`` wrappers raise their own exceptions; the raw calls of the frame loop
+return the code and would otherwise be ignored).
+"""
 
 from __future__ import annotations
 
-from ..errors import DeviceError
+from ..errors import DeviceError, EngineError
 
 try:
     import vulkan as vk
@@ -15,4 +20,37 @@ except Exception as exc:  # the binding raises a bare OSError-like error when dl
 
 lib = vk.lib
 
-__all__ = ["ffi", "lib", "vk"]
+# VkResult value -> its name, from the binding's own enum (cffi knows every member).
+RESULT_NAMES: dict[int, str] = dict(ffi.typeof("VkResult").elements)
+_HINTS = {
+    vk.VK_TIMEOUT: "the GPU did not finish in time",
+    vk.VK_ERROR_DEVICE_LOST: "the GPU device was lost (a driver crash or reset)",
+    vk.VK_ERROR_OUT_OF_DEVICE_MEMORY: "out of GPU memory",
+    vk.VK_ERROR_OUT_OF_HOST_MEMORY: "out of memory",
+}
+
+
+class VulkanError(EngineError):
+    """A Vulkan call that failed; ``result`` is its VkResult, the message one line."""
+
+    def __init__(self, result: int, what: str) -> None:
+        self.result = result
+        name = result_name(result)
+        hint = _HINTS.get(result)
+        super().__init__(f"{what} failed: {name}" + (f" ({hint})" if hint else ""))
+
+
+def result_name(result: int) -> str:
+    """``VK_ERROR_DEVICE_LOST`` for -4; ``VkResult 12345`` for a code the binding lacks."""
+    return RESULT_NAMES.get(result, f"VkResult {result}")
+
+
+def check(result: int, what: str, ok: tuple[int, ...] = (vk.VK_SUCCESS,)) -> int:
+    """``result`` if it is one of ``ok``, else raise ``VulkanError`` naming ``what``
+    (the call, and where useful its object: ``vkWaitForFences (frame 1)``)."""
+    if result not in ok:
+        raise VulkanError(result, what)
+    return result
+
+
+__all__ = ["RESULT_NAMES", "VulkanError", "check", "ffi", "lib", "result_name", "vk"]

@@ -1,7 +1,7 @@
 """Scene animation and frustum culling as one compute pass (shaders/cull.comp).
 
 Why: with the scene evaluated in numpy (scene.py) and culled and packed in numpy
-(``SceneRenderer._write_draws``), the solar-system demo spent about 1 ms of Python a frame on
+(``cull_on_cpu``), the solar-system demo spent about 1 ms of Python a frame on
 its 2,024 instances, 10 to 15 % of a frame. Here the CPU uploads, once, everything about the
 scene that does not change (each instance's node, constant matrix, bounding sphere, material
 and batch; each animated node's parent, constant matrix, rotation axis and curve segments) and
@@ -34,12 +34,14 @@ import numpy as np
 
 from ..gpu import descriptors as ds
 from ..gpu.context import Context
-from ..gpu.memory import Buffer, create_buffer, upload_buffer
-from ..gpu.pipeline import load_shader
+from ..gpu.lifetime import DeletionQueue
+from ..gpu.memory import create_buffer, upload_buffer
+from ..gpu.pipeline import PipelineLayout, load_shader
 from ..gpu.vk import ffi, lib, vk
 from ..scene import Scene, SceneProgram
 from . import layouts as L
 from .counting import ResourceCount
+from .frame import CullFrame, SceneFrame
 
 MAX_DEPTH = 32
 NONE = 0xFFFFFFFF
@@ -103,100 +105,108 @@ def instance_table(program: SceneProgram, order: np.ndarray, batch_of: np.ndarra
     return out
 
 
-class _Slot:
-    def __init__(self, ctx: Context, phases: int, batches: int, count: ResourceCount) -> None:
-        self.far = self.visible = None
-        self.input = count.buffer(
-            create_buffer(ctx, L.CULL_HEADER.itemsize + 4 * max(phases, 1), _STORAGE))
-        try:
-            self.visible = count.buffer(create_buffer(ctx, 4 * max(batches, 1), _STORAGE))
-            self.far = count.buffer(create_buffer(ctx, 4 * max(batches, 1), _STORAGE))
-        except BaseException:
-            self.destroy()   # out of memory, typically: the buffers made so far go too
-            raise
-        self.header = self.input.view(L.CULL_HEADER, 1)
-        self.phases = np.frombuffer(self.input.mapped, dtype=np.float32, count=phases,
-                                    offset=L.CULL_HEADER.itemsize)
-        self.visible_view = self.visible.view(np.uint32, batches)
-        self.far_view = self.far.view(np.float32, batches)
-        self.set_array = None
-        self.has_result = False   # a frame of this slot has run: far and visible are valid
+def eye_position(view: np.ndarray) -> np.ndarray:
+    """(3,) world-space eye position of a view matrix (rotation and translation only)."""
+    return -view[:3, :3].T @ view[:3, 3]
 
-    def destroy(self) -> None:
-        for b in (self.far, self.visible, self.input):
-            if b is not None:
-                b.destroy()
+
+def frustum_planes(clip: np.ndarray) -> np.ndarray:
+    """(6, 4) planes (a, b, c, d), normalised, of Vulkan's clip volume in world space.
+
+    Inside is ``a x + b y + c z + d >= 0`` for -w <= x, y <= w and 0 <= z <= w.
+    """
+    m = clip.astype(np.float64)
+    planes = np.stack([m[3] + m[0], m[3] - m[0], m[3] + m[1], m[3] - m[1], m[2], m[3] - m[2]])
+    return planes / np.linalg.norm(planes[:, :3], axis=1, keepdims=True)
+
+
+def cull_on_cpu(world: np.ndarray, centre: np.ndarray, radius: np.ndarray,
+                planes: np.ndarray, order: np.ndarray, batch_of: np.ndarray,
+                batches: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The CPU twin of the compute pass, with whole-array numpy.
+
+    ``world`` (N, 4, 4) in scene order, ``centre`` (N, 3) and ``radius`` (N,) each
+    instance's mesh bounding sphere in model space, ``planes`` (6, 4) from
+    ``frustum_planes``, ``order`` (N,) scene index per draw position, ``batch_of`` (N,)
+    batch per draw position. Returns the visible instances' scene indices in draw order,
+    batch by batch; per batch (B,) how many; and per instance (N,) the world-space
+    bounding-sphere centres (3 columns) and radii, for the batch distances.
+    """
+    c = centre
+    wc = (world[:, :3, 3] + world[:, :3, 0] * c[:, 0:1] + world[:, :3, 1] * c[:, 1:2]
+          + world[:, :3, 2] * c[:, 2:3])
+    # Elementwise over (N,) columns: numpy's reductions over tiny axes cost ~5x more.
+    sq = world[:, :3, :3] ** 2
+    cols = sq[:, 0, :] + sq[:, 1, :] + sq[:, 2, :]          # squared axis lengths
+    scale = np.sqrt(np.maximum(np.maximum(cols[:, 0], cols[:, 1]), cols[:, 2]))
+    r = scale * radius
+    dist = planes[:, :3] @ wc.T + planes[:, 3:4]            # (6, N) signed distances
+    nearest = dist[0]
+    for row in dist[1:]:
+        nearest = np.minimum(nearest, row)
+    inside = (nearest >= -r)[order]
+    counts = np.bincount(batch_of[inside], minlength=batches)
+    return order[inside], counts, wc, r
 
 
 class GpuCulling:
     """The compute pass for one ``SceneRenderer`` (module docs).
 
-    ``draws`` are the renderer's per-slot draw buffers, which the pass fills; ``count``
-    counts what the pass creates (the renderer's, for ``--stats``).
+    ``frames`` are the renderer's per-frame parts: each gets its ``CullFrame`` here and its
+    draw buffer is what the pass fills; ``count`` counts what the pass creates (the
+    renderer's, for ``--stats``).
     """
 
     def __init__(self, ctx: Context, scene: Scene, order: np.ndarray, batch_of: np.ndarray,
-                 centre: np.ndarray, radius: np.ndarray, draws: list[Buffer],
+                 centre: np.ndarray, radius: np.ndarray, frames: list[SceneFrame],
                  count: ResourceCount | None = None) -> None:
         self.ctx = ctx
         self.count = count if count is not None else ResourceCount()
-        self._destroyers: list = []   # undone in reverse order, as in SceneRenderer
+        self.deletions = DeletionQueue()
         self.batch_count = int(batch_of.max()) + 1 if batch_of.size else 0
         self.instance_count = scene.instance_count
         self.groups = -(-self.instance_count // WORKGROUP)
-        try:
-            self._build(scene, order, batch_of, centre, radius, draws)
-        except BaseException:
-            self.destroy()
-            raise
+        with self.deletions.guard():
+            self._build(scene, order, batch_of, centre, radius, frames)
 
     def _build(self, scene: Scene, order: np.ndarray, batch_of: np.ndarray,
-               centre: np.ndarray, radius: np.ndarray, draws: list[Buffer]) -> None:
-        ctx, dev = self.ctx, self.ctx.device
+               centre: np.ndarray, radius: np.ndarray, frames: list[SceneFrame]) -> None:
+        ctx, dev, q = self.ctx, self.ctx.device, self.deletions
         program = scene.program
         static = [
             instance_table(program, order, batch_of, centre, radius),
             node_table(program),
             program.segments.astype(np.float32),
         ]
-        self._static = []
-        for data in static:
-            buf = self.count.buffer(upload_buffer(ctx, data, _STORAGE) if data.size
-                                    else create_buffer(ctx, 16, _STORAGE))
-            self._destroyers.append(buf.destroy)
-            self._static.append(buf)
+        self._static = [q.adopt(self.count.buffer(upload_buffer(ctx, data, _STORAGE)
+                                                  if data.size
+                                                  else create_buffer(ctx, 16, _STORAGE)))
+                        for data in static]
         self._freq = phase_frequencies(program)
         self.phase_count = int(self._freq.shape[0])
         self._turns = np.empty_like(self._freq)
-        self.slots = []
-        for _ in draws:
-            slot = _Slot(ctx, self.phase_count, self.batch_count, self.count)
-            self._destroyers.append(slot.destroy)
-            self.slots.append(slot)
         self.set_layout = ds.create_layout(ctx, [ds.SSBO] * 7, vk.VK_SHADER_STAGE_COMPUTE_BIT)
-        self._destroyers.append(
-            lambda: vk.vkDestroyDescriptorSetLayout(dev, self.set_layout, None))
-        self.pool = ds.create_pool(ctx, len(draws), {ds.SSBO: 7 * len(draws)})
-        self._destroyers.append(lambda: vk.vkDestroyDescriptorPool(dev, self.pool, None))
-        sets = self.count.sets(ds.allocate_sets(ctx, self.pool, self.set_layout, len(draws)))
-        for slot, dset, draw in zip(self.slots, sets, draws, strict=True):
+        q.push(lambda: vk.vkDestroyDescriptorSetLayout(dev, self.set_layout, None))
+        self.pool = ds.create_pool(ctx, len(frames), {ds.SSBO: 7 * len(frames)})
+        q.push(lambda: vk.vkDestroyDescriptorPool(dev, self.pool, None))
+        sets = self.count.sets(ds.allocate_sets(ctx, self.pool, self.set_layout, len(frames)))
+        for frame, dset in zip(frames, sets, strict=True):
+            cull = CullFrame.create(ctx, self.phase_count, self.batch_count, self.count, q)
             ds.write_buffers(ctx, dset, [(ds.SSBO, b.handle, b.size) for b in (
-                *self._static, slot.input, draw, slot.visible, slot.far)])
-            slot.set_array = ffi.new("VkDescriptorSet[1]", [dset])
-        self.layout = vk.vkCreatePipelineLayout(dev, vk.VkPipelineLayoutCreateInfo(
-            setLayoutCount=1, pSetLayouts=[self.set_layout]), None)
-        self._destroyers.append(lambda: vk.vkDestroyPipelineLayout(dev, self.layout, None))
+                *self._static, cull.input, frame.draws, cull.visible, cull.far)])
+            cull.set_array = ffi.new("VkDescriptorSet[1]", [dset])
+            cull.header["instance_count"] = self.instance_count
+            frame.cull = cull
+        self.layout = q.adopt(PipelineLayout.create(ctx, [self.set_layout]))
         module = load_shader(ctx, "cull.comp.spv")
         try:
             stage = vk.VkPipelineShaderStageCreateInfo(stage=vk.VK_SHADER_STAGE_COMPUTE_BIT,
                                                        module=module, pName="main")
-            info = vk.VkComputePipelineCreateInfo(stage=stage, layout=self.layout)
+            info = vk.VkComputePipelineCreateInfo(stage=stage, layout=self.layout.handle)
             self.pipeline = vk.vkCreateComputePipelines(dev, None, 1, [info], None)[0]
         finally:
             vk.vkDestroyShaderModule(dev, module, None)
-        self._destroyers.append(lambda: vk.vkDestroyPipeline(dev, self.pipeline, None))
-        for slot in self.slots:
-            slot.header["instance_count"] = self.instance_count
+        q.push(lambda: vk.vkDestroyPipeline(dev, self.pipeline, None))
         # Compute writes -> vertex shader reads, and host reads (statistics, batch order).
         self._barrier = ffi.new("VkMemoryBarrier*")
         self._barrier.sType = vk.VK_STRUCTURE_TYPE_MEMORY_BARRIER
@@ -205,49 +215,49 @@ class GpuCulling:
         self._dst_stages = (vk.VK_PIPELINE_STAGE_VERTEX_SHADER_BIT
                             | vk.VK_PIPELINE_STAGE_HOST_BIT)
 
-    def set_camera(self, slot_index: int, planes: np.ndarray, eye: np.ndarray,
+    @staticmethod
+    def set_camera(cull: CullFrame, planes: np.ndarray, eye: np.ndarray,
                    back: np.ndarray) -> None:
-        """Slot ``slot_index``'s camera (its previous frame is done): ``planes`` (6, 4)
-        frustum planes, ``eye`` (3,) the eye and ``back`` (3,) the unit direction behind it,
-        all world space."""
-        h = self.slots[slot_index].header
+        """A frame's camera (its previous submission is done): ``planes`` (6, 4) frustum
+        planes, ``eye`` (3,) the eye and ``back`` (3,) the unit direction behind it, all
+        world space."""
+        h = cull.header
         h["planes"][0] = planes
         h["eye"][0, :3] = eye
         h["hidden"][0, :3] = eye + back
 
-    def prepare(self, slot_index: int, t: float) -> None:
-        """Write slot ``slot_index``'s phases for time ``t`` (its previous frame is done)."""
-        slot = self.slots[slot_index]
+    def prepare(self, cull: CullFrame, t: float) -> None:
+        """Write a frame's phases for time ``t`` (its previous submission is done)."""
         if self.phase_count:
             # fract(t / period) in float64, then float32 (module docs).
             turns = np.multiply(self._freq, t, out=self._turns)
-            np.subtract(turns, np.floor(turns), out=slot.phases, casting="same_kind")
+            np.subtract(turns, np.floor(turns), out=cull.phases, casting="same_kind")
 
-    def record(self, cmd: object, slot_index: int) -> None:
+    def record(self, cmd: object, cull: CullFrame) -> None:
         """The compute pass and its barrier (outside any render pass)."""
-        slot = self.slots[slot_index]
         lib.vkCmdBindPipeline(cmd, vk.VK_PIPELINE_BIND_POINT_COMPUTE, self.pipeline)
-        lib.vkCmdBindDescriptorSets(cmd, vk.VK_PIPELINE_BIND_POINT_COMPUTE, self.layout, 0, 1,
-                                    slot.set_array, 0, ffi.NULL)
+        lib.vkCmdBindDescriptorSets(cmd, vk.VK_PIPELINE_BIND_POINT_COMPUTE,
+                                    self.layout.handle, 0, 1, cull.set_array, 0, ffi.NULL)
         lib.vkCmdDispatch(cmd, self.groups, 1, 1)
         lib.vkCmdPipelineBarrier(cmd, vk.VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
                                  self._dst_stages, 0, 1, self._barrier, 0, ffi.NULL, 0,
                                  ffi.NULL)
-        slot.has_result = True
+        cull.has_result = True
 
-    def visible(self, slot_index: int) -> np.ndarray:
-        """(B,) visible instances per batch in the slot's last finished frame."""
-        return self.slots[slot_index].visible_view.copy()
+    @staticmethod
+    def visible(cull: CullFrame) -> np.ndarray:
+        """(B,) visible instances per batch in the frame's last finished submission."""
+        return cull.visible_view.copy()
 
-    def take_far(self, slot_index: int) -> np.ndarray | None:
-        """(B,) batch distances from the slot's last finished frame (None before one), and
-        zero the slot's outputs for its next frame."""
-        slot = self.slots[slot_index]
-        far = slot.far_view.copy() if slot.has_result else None
-        slot.far_view[:] = 0.0
-        slot.visible_view[:] = 0
+    @staticmethod
+    def take_far(cull: CullFrame) -> np.ndarray | None:
+        """(B,) batch distances from the frame's last finished submission (None before one),
+        and zero its outputs for the next."""
+        far = cull.far_view.copy() if cull.has_result else None
+        cull.far_view[:] = 0.0
+        cull.visible_view[:] = 0
         return far
 
     def destroy(self) -> None:
-        while self._destroyers:
-            self._destroyers.pop()()
+        """Destroy in reverse order of creation (idempotent)."""
+        self.deletions.flush()

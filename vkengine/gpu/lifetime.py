@@ -1,0 +1,125 @@
+"""One idiom for lifetimes: a deletion queue per owner.
+
+Every owner of GPU objects (a renderer, a frame loop, a window) keeps one ``DeletionQueue``
+and pushes each object's destroy call right after creating it. ``flush`` runs the calls in
+reverse order of their pushes (children before the parents they were made from) and empties
+the queue, so a second flush does nothing. Building inside ``guard()`` flushes the queue when
+construction fails half-way: whatever was made before the error is destroyed, and the
+validation layer (which reports leaked objects at ``vkDestroyDevice``) stays silent.
+
+    queue = DeletionQueue()
+    with queue.guard():
+        pool = queue.adopt(CommandPool.create(ctx, family))
+        fence = queue.adopt(Fence.create(ctx))
+    ...
+    queue.flush()   # fence, then pool
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from typing import TYPE_CHECKING, ClassVar, Protocol, TypeVar
+
+from .vk import ffi, vk
+
+if TYPE_CHECKING:
+    from .context import Context
+
+
+class Destroyable(Protocol):
+    def destroy(self) -> None: ...
+
+
+D = TypeVar("D", bound=Destroyable)
+
+
+class DeletionQueue:
+    """Destroy callables, run last-pushed first by ``flush`` (idempotent).
+
+    Also a context manager: ``with DeletionQueue() as q:`` flushes on leaving the block.
+    """
+
+    def __init__(self) -> None:
+        self._calls: list[Callable[[], object]] = []
+
+    def push(self, destroy: Callable[[], object]) -> None:
+        """Run ``destroy()`` at the next flush, before everything pushed earlier."""
+        self._calls.append(destroy)
+
+    def adopt(self, obj: D) -> D:
+        """Push ``obj.destroy`` and return ``obj`` (for ``x = q.adopt(create(...))``)."""
+        self._calls.append(obj.destroy)
+        return obj
+
+    def flush(self) -> None:
+        """Run every pushed call in reverse order and forget them.
+
+        A call that raises does not stop the others (a failed destroy must not leak the
+        rest); the first exception is raised once all have run.
+        """
+        first: BaseException | None = None
+        while self._calls:
+            call = self._calls.pop()
+            try:
+                call()
+            except BaseException as exc:  # re-raised below, after the rest are destroyed
+                first = first or exc
+        if first is not None:
+            raise first
+
+    @contextmanager
+    def guard(self) -> Iterator[DeletionQueue]:
+        """Flush if the block raises (construction failed half-way), then re-raise."""
+        try:
+            yield self
+        except BaseException as exc:
+            try:
+                self.flush()
+            except BaseException as cleanup:   # the first error is the one to report
+                exc.add_note(f"while destroying what was built: {cleanup!r}")
+            raise
+
+    def __len__(self) -> int:
+        return len(self._calls)
+
+    def __enter__(self) -> DeletionQueue:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.flush()
+
+
+class DeviceHandle:
+    """A Vulkan handle created from ``ctx.device``; ``destroy()`` frees it once.
+
+    Subclasses name their ``vkDestroy*`` function in ``DESTROY`` (looked up when called,
+    so a test can wrap the binding's function) and, for handles that raw calls take by
+    pointer, the cffi type of ``array``, a one-element array of the handle, in ``ARRAY``.
+    """
+
+    DESTROY: ClassVar[str]
+    ARRAY: ClassVar[str | None] = None
+
+    def __init__(self, ctx: Context, handle: object) -> None:
+        self.ctx = ctx
+        self.handle = handle
+        if self.ARRAY is not None:
+            self.array = ffi.new(self.ARRAY, [handle])
+
+    def destroy(self) -> None:
+        if self.handle is not None and self.ctx.device is not None:
+            getattr(vk, self.DESTROY)(self.ctx.device, self.handle, None)
+        self.handle = None
+
+    def __enter__(self: D) -> D:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.destroy()
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({'destroyed' if self.handle is None else self.handle})"
+
+
+__all__ = ["DeletionQueue", "Destroyable", "DeviceHandle"]

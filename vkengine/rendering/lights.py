@@ -1,0 +1,55 @@
+"""The scene's lights as the shaders' light block: sorted by kind, in eye space."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from ..errors import EngineError
+from ..gpu.context import Context
+from ..gpu.vk import vk
+from . import layouts as L
+from .pipelines import LightCounts
+
+KINDS = ("directional", "point", "spot")
+# The lights' uniform block (shaders/layouts.glsl): 512 coloured lights take 40 KB, within
+# the 64 KB lavapipe and desktop GPUs offer; a device offering less gets fewer.
+MAX_LIGHTS = 512
+
+
+class LightTable:
+    """The scene's lights in the order the shaders read them (by kind, counts as
+    specialization constants); ``eye_space(view)`` packs them for one frame."""
+
+    def __init__(self, ctx: Context, lights: Sequence[object], scene_path: object) -> None:
+        limits = vk.vkGetPhysicalDeviceProperties(ctx.physical_device).limits
+        most = min(MAX_LIGHTS, limits.maxUniformBufferRange // L.LIGHT.itemsize)
+        if len(lights) > most:
+            raise EngineError(f"{scene_path}: {len(lights)} lights; the engine draws at "
+                              f"most {most}")
+        self.lights = sorted(lights, key=lambda lt: KINDS.index(lt.kind))
+        directional, point, spot = (sum(lt.kind == k for lt in lights) for k in KINDS)
+        self.counts = LightCounts(directional, point, spot, max(len(lights), 1))
+
+    def eye_space(self, view: np.ndarray) -> np.ndarray:
+        """(L,) ``layouts.LIGHT`` records for the (4, 4) ``view`` matrix."""
+        out = np.zeros(len(self.lights), dtype=L.LIGHT)
+        rot = view[:3, :3]
+        for i, light in enumerate(self.lights):
+            if light.kind == "directional":
+                d = rot @ light.direction
+                out[i]["position"] = (*(d / np.linalg.norm(d)), 0.0)
+            else:
+                out[i]["position"] = (*(view @ np.append(light.position, 1.0))[:3], 1.0)
+            if light.kind == "spot":
+                d = rot @ light.direction
+                out[i]["direction"] = (*(d / np.linalg.norm(d)),
+                                       np.cos(np.radians(light.cutoff)))
+            out[i]["diffuse"][:3] = light.diffuse
+            out[i]["specular"][:3] = light.specular
+            out[i]["ambient"][:3] = light.ambient
+        return out
+
+
+__all__ = ["KINDS", "MAX_LIGHTS", "LightTable"]

@@ -1,0 +1,137 @@
+"""The record step: the scene's render pass into a command buffer, with raw ``lib`` calls.
+
+Everything ``record`` passes to Vulkan is built before the first frame: viewport, scissor,
+clear values, one begin info per framebuffer and size, and per polygon mode a draw plan
+(per batch: pipeline, texture set, vertex and index buffer, index count). A frame binds a
+pipeline or texture set only when it changes between consecutive batches.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from ..gpu.vk import ffi, lib, vk
+from .frame import SceneFrame
+from .pipelines import LINES, PipelineCache, PipelineKind
+
+GRAPHICS = vk.VK_PIPELINE_BIND_POINT_GRAPHICS
+
+
+@dataclass
+class Batch:
+    """Instances ``first .. first+count`` of the sorted draw buffer, all of one mesh."""
+
+    mesh: object                    # resources.GpuMesh
+    texture_set: object
+    first: int
+    count: int
+    translucent: bool
+    unlit: bool = False             # material has no diffuse or specular colour
+    textured: bool = True           # False: the white texture, so nothing to sample
+    vertex_buffers: object = None   # prebuilt cffi array for the raw bind call
+
+
+@dataclass
+class _Structs:
+    """cffi structures reused by every ``record`` call."""
+
+    viewport: object = field(default_factory=lambda: ffi.new("VkViewport*"))
+    scissor: object = field(default_factory=lambda: ffi.new("VkRect2D*"))
+    clears: object = field(default_factory=lambda: ffi.new("VkClearValue[3]"))
+    zero: object = field(default_factory=lambda: ffi.new("VkDeviceSize[1]"))
+    line_buffer: object = field(default_factory=lambda: ffi.new("VkBuffer[1]"))
+
+
+class PassRecorder:
+    """Records one renderer's render pass (module docs)."""
+
+    def __init__(self, render_pass: object, layout: object, samples: int,
+                 background: tuple[float, float, float, float], batches: list[Batch],
+                 pipelines: PipelineCache, lit_scene: bool) -> None:
+        self.render_pass, self.layout, self.samples = render_pass, layout, samples
+        self.batches, self.pipelines, self.lit_scene = batches, pipelines, lit_scene
+        self._s = _Structs()
+        for i in range(4):
+            self._s.clears[0].color.float32[i] = background[i]
+        self._s.clears[1].depthStencil.depth = 1.0
+        self._plans: dict[str, list[tuple]] = {}
+        self._begin: dict[tuple[int, int, int], object] = {}
+
+    def record(self, cmd: object, frame: SceneFrame, counts: list[int], firsts: list[int],
+               draw_order: list[int], polygon: str, framebuffer: object, width: int,
+               height: int) -> None:
+        """The pass drawing ``counts[i]`` instances of batch ``i`` from ``firsts[i]``, in
+        ``draw_order``, after ``frame``'s overlay lines."""
+        s = self._s
+        lib.vkCmdBeginRenderPass(cmd, self._begin_info(framebuffer, width, height),
+                                 vk.VK_SUBPASS_CONTENTS_INLINE)
+        vp = s.viewport
+        vp.x, vp.y, vp.width, vp.height, vp.minDepth, vp.maxDepth = 0, 0, width, height, 0, 1
+        s.scissor.extent.width, s.scissor.extent.height = width, height
+        lib.vkCmdSetViewport(cmd, 0, 1, vp)
+        lib.vkCmdSetScissor(cmd, 0, 1, s.scissor)
+        lib.vkCmdBindDescriptorSets(cmd, GRAPHICS, self.layout, 0, 1, frame.set0_array, 0,
+                                    ffi.NULL)
+        # Overlay lines first, like the course engine draws its axes: where a mesh edge
+        # lies exactly on an axis the axis stays visible (depth test LESS).
+        if frame.line_count:
+            lib.vkCmdBindPipeline(cmd, GRAPHICS, self.pipelines.get(LINES))
+            s.line_buffer[0] = frame.lines.handle
+            lib.vkCmdBindVertexBuffers(cmd, 0, 1, s.line_buffer, s.zero)
+            lib.vkCmdDraw(cmd, frame.line_count, 1, 0, 0)
+        plan = self._plans.get(polygon) or self._plan(polygon)
+        bound_pipe = bound_set = None
+        layout, zero, uint32 = self.layout, s.zero, vk.VK_INDEX_TYPE_UINT32
+        for i in draw_order:
+            count = counts[i]
+            if not count:
+                continue
+            pipe, tex_set, vertex_buffers, indices, index_count = plan[i]
+            if pipe is not bound_pipe:
+                lib.vkCmdBindPipeline(cmd, GRAPHICS, pipe)
+                bound_pipe = pipe
+            if tex_set is not bound_set:
+                lib.vkCmdBindDescriptorSets(cmd, GRAPHICS, layout, 1, 1, tex_set, 0, ffi.NULL)
+                bound_set = tex_set
+            lib.vkCmdBindVertexBuffers(cmd, 0, 1, vertex_buffers, zero)
+            lib.vkCmdBindIndexBuffer(cmd, indices, 0, uint32)
+            lib.vkCmdDrawIndexed(cmd, index_count, count, 0, 0, firsts[i])
+        lib.vkCmdEndRenderPass(cmd)
+
+    def _plan(self, polygon: str) -> list[tuple]:
+        """Per batch, what ``record`` binds and draws in polygon mode ``polygon``."""
+        plan = []
+        tex_arrays: dict[int, object] = {}
+        for b in self.batches:
+            kind = PipelineKind.for_batch(self.lit_scene, b.unlit, b.translucent, b.textured,
+                                          polygon)
+            key = int(ffi.cast("uintptr_t", b.texture_set))
+            tex = tex_arrays.setdefault(key, ffi.new("VkDescriptorSet[1]", [b.texture_set]))
+            plan.append((self.pipelines.get(kind), tex, b.vertex_buffers,
+                         b.mesh.indices.handle, b.mesh.index_count))
+        self._plans[polygon] = plan
+        return plan
+
+    def _begin_info(self, framebuffer: object, width: int, height: int) -> object:
+        key = (int(ffi.cast("uintptr_t", framebuffer)), width, height)
+        info = self._begin.get(key)
+        if info is None:
+            info = ffi.new("VkRenderPassBeginInfo*")
+            info.sType = vk.VK_STRUCTURE_TYPE_RENDER_PASS_BEGIN_INFO
+            info.renderPass = self.render_pass
+            info.framebuffer = framebuffer
+            info.renderArea.extent.width = width
+            info.renderArea.extent.height = height
+            info.clearValueCount = 3 if self.samples > 1 else 2
+            info.pClearValues = self._s.clears
+            self._begin[key] = info
+        return info
+
+    def forget_framebuffer(self, framebuffer: object) -> None:
+        """Drop cached begin infos of a framebuffer that is being destroyed."""
+        addr = int(ffi.cast("uintptr_t", framebuffer))
+        for key in [k for k in self._begin if k[0] == addr]:
+            del self._begin[key]
+
+
+__all__ = ["Batch", "PassRecorder"]
