@@ -59,9 +59,10 @@ class PassRecorder:
 
     def record(self, cmd: object, frame: SceneFrame, counts: list[int], firsts: list[int],
                draw_order: list[int], polygon: str, framebuffer: object, width: int,
-               height: int) -> None:
+               height: int, lod: dict[int, tuple[object, int, int]] | None = None) -> None:
         """The pass drawing ``counts[i]`` instances of batch ``i`` from ``firsts[i]``, in
-        ``draw_order``, after ``frame``'s overlay lines."""
+        ``draw_order``, after ``frame``'s overlay lines. ``lod``: batches drawn from a
+        coarser level, batch -> (index buffer, first index, index count) (lod.draws)."""
         s = self._s
         lib.vkCmdBeginRenderPass(cmd, self._begin_info(framebuffer, width, height),
                                  vk.VK_SUBPASS_CONTENTS_INLINE)
@@ -94,8 +95,13 @@ class PassRecorder:
                 lib.vkCmdBindDescriptorSets(cmd, GRAPHICS, layout, 1, 1, tex_set, 0, ffi.NULL)
                 bound_set = tex_set
             lib.vkCmdBindVertexBuffers(cmd, 0, 1, vertex_buffers, zero)
-            lib.vkCmdBindIndexBuffer(cmd, indices, 0, uint32)
-            lib.vkCmdDrawIndexed(cmd, index_count, count, 0, 0, firsts[i])
+            level = lod.get(i) if lod else None
+            if level is None:
+                lib.vkCmdBindIndexBuffer(cmd, indices, 0, uint32)
+                lib.vkCmdDrawIndexed(cmd, index_count, count, 0, 0, firsts[i])
+            else:
+                lib.vkCmdBindIndexBuffer(cmd, level[0], 0, uint32)
+                lib.vkCmdDrawIndexed(cmd, level[2], count, level[1], 0, firsts[i])
         lib.vkCmdEndRenderPass(cmd)
 
     def _plan(self, polygon: str) -> list[tuple]:

@@ -32,7 +32,7 @@ from ..gpu.vk import ffi, vk
 from ..scene import Scene
 from ..scene.loader import read_named
 from . import layouts as L
-from . import lines
+from . import lines, lod
 from .batching import draw_order, plan_batches
 from .camera import perspective
 from .counting import ResourceCount
@@ -64,6 +64,9 @@ class RenderOptions:
     # Animate and cull on the GPU (culling.py): None for scenes of GPU_CULLING_MIN_INSTANCES
     # or more instances, True for any scene (if its tree is not too deep), False never.
     gpu_culling: bool | None = None
+    # Level of detail (lod.py): instances far enough away are drawn from coarser index
+    # buffers of their model, within a screen error budget; False: always the full mesh.
+    lod: bool = True
 
 
 @dataclass
@@ -196,6 +199,11 @@ class SceneRenderer:
                                      self.options.background, self.batches, self.pipelines,
                                      scene.has_lights)
         self._last_slot = 0
+        # The batches whose model has levels (built once per model, on a worker thread).
+        self._lods = ([(i, m) for i, b in enumerate(self.batches)
+                       if (m := lod.start(b.mesh)) is not None] if self.options.lod else [])
+        self._lod_sizes: list[np.ndarray | None] = [None] * frames
+        self._lod_draws: dict[int, tuple[object, int, int]] = {}
 
     def _build_batches(self, gpu_meshes: list[GpuMesh], gpu_textures: list,
                        tex_sets: list) -> None:
@@ -302,6 +310,10 @@ class SceneRenderer:
         d["material"][:k] = self._instance_material[idx]
         sf.batch_count = counts.tolist()
         sf.batch_first = (np.cumsum(counts) - counts).tolist()
+        if self._lods:   # per batch, its visible instances' largest screen scale
+            scale = radius / np.maximum(self._bound_radius, 1e-30)
+            self._lod_sizes[sf.index] = lod.batch_max(
+                lod.screen_sizes(centre[idx], radius[idx], scale[idx], view, proj), counts)
         if len(self.batches) > 1:
             far = np.sqrt(((centre - eye_position(view)) ** 2).sum(axis=1)) + radius
             self._order_batches(np.maximum.reduceat(far[self.order], self._batch_starts))
@@ -332,8 +344,11 @@ class SceneRenderer:
             counts, firsts = self._batch_counts, self._batch_firsts
         else:
             counts, firsts = sf.batch_count, sf.batch_first
+        sizes = self._lod_sizes[sf.index] if self.culling is None else None
+        self._lod_draws = ({} if sizes is None
+                           else lod.draws(self.ctx, self._lods, sizes, height))
         self.recorder.record(cmd, sf, counts, firsts, self.draw_order, self.polygon,
-                             framebuffer, width, height)
+                             framebuffer, width, height, self._lod_draws)
 
     def forget_framebuffer(self, framebuffer: object) -> None:
         """Drop cached begin-infos of a framebuffer that is being destroyed."""
@@ -349,8 +364,9 @@ class SceneRenderer:
         counts = (last.batch_count if self.culling is None
                   else self.culling.visible(last.cull).tolist())
         s.draws = sum(1 for c in counts if c) + (1 if last.line_count else 0)
-        s.triangles = sum(b.mesh.index_count // 3 * c
-                          for b, c in zip(self.batches, counts, strict=True))
+        drawn = self._lod_draws
+        s.triangles = sum((drawn[i][2] if i in drawn else b.mesh.index_count) // 3 * c
+                          for i, (b, c) in enumerate(zip(self.batches, counts, strict=True)))
         s.instances = self.scene.instance_count
         s.culled = self.scene.instance_count - sum(counts)
         s.samples = self.samples

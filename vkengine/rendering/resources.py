@@ -33,8 +33,14 @@ class GpuMesh:
     centre: np.ndarray = None   # (3,) bounding-sphere centre (box centre) in model space
     radius: float = 0.0
     has_uvs: bool = True  # False: the file had no texture coordinates (all zero)
+    # Level of detail (lod.py): the model as read, until its levels are asked for, then
+    # the levels (a lod.MeshLod, None for models too small to simplify).
+    source: object = None
+    lod: object = None
 
     def destroy(self) -> None:
+        if self.lod is not None:
+            self.lod.destroy()
         self.indices.destroy()
         self.vertices.destroy()
 
@@ -181,7 +187,7 @@ class MeshCache:
         # The box's circumscribed sphere: a bound, cheap even for a million vertices.
         radius = float(np.linalg.norm(hi - lo)) / 2.0
         return GpuMesh(vbuf, ibuf, int(idx.size), int(m.positions.shape[0]), m.positions,
-                       m.normals, centre.astype(np.float64), radius, m.has_uvs)
+                       m.normals, centre.astype(np.float64), radius, m.has_uvs, m)
 
     def __len__(self) -> int:
         return len(self._meshes)

@@ -1,0 +1,321 @@
+"""Level of detail: coarser index buffers over a model's own vertices, picked by screen size.
+
+Why: a million-vertex sphere drawn 400 pixels wide is two million mostly sub-pixel triangles,
+and lavapipe bins every one of them on a single thread. Far fewer triangles give the same
+pixels once each is a few pixels wide.
+
+How a level is made: vertex clustering. The model's bounding box is cut into cubic cells; in
+each cell the vertices that also share a coarse normal direction and texture-coordinate tile
+(so that creases and texture seams survive) become one, the cell's vertex nearest their mean;
+triangles whose corners fall into fewer than three cells vanish. Every level is therefore an
+index buffer over the *same* vertices: the levels share the model's vertex buffer and sit one
+after another in one index buffer (``LodChain``). Each level records its error: the farthest
+any vertex of the model moved (model units), so its screen error is that times the instance's
+scale times pixels per unit at the instance's nearest point.
+
+Quadric simplifiers (meshoptimizer's ``simplify``, fast-simplification) give fewer triangles
+for the same error but took 18 to 36 s on the million-vertex sphere on this machine (the first
+frame takes 1.2 s); clustering in numpy takes a fraction of a second and needs no compiled
+dependency (meshoptimizer's PyPI releases are alpha source archives that build C++ on install).
+
+Which level an instance gets (``pick_levels``): the coarsest whose screen error is at most
+``PIXEL_ERROR`` pixels. The budget is the conformance tests' measure: blurred MAE < 0.5
+(0..255) against the full mesh at that size (tests/test_lod.py renders both and compares).
+"""
+
+from __future__ import annotations
+
+import threading
+from dataclasses import dataclass
+
+import numpy as np
+
+# Screen error a level may have where it is drawn: the farthest any vertex moved, in pixels.
+# It is a loose bound (most vertices move along the surface): measured at 512x512, levels
+# at up to 7 px stayed under MAE 0.25 against the full mesh on a sphere, a torus and a box
+# (Phong and Gouraud, textured or not; the budget is 0.5; tests/test_lod.py checks it).
+PIXEL_ERROR = 6.0
+# Models with fewer triangles get no levels: their draw costs less than choosing would save.
+MIN_TRIANGLES = 256
+# A level is kept only if it has at most this fraction of the previous level's triangles.
+MIN_REDUCTION = 0.5
+# No level coarser than this many triangles (a few-pixel blob needs no fewer).
+MIN_LEVEL_TRIANGLES = 32
+# Per normal component, how many direction bins split a cell: 4 keeps a cube's corners (three
+# normals 90 degrees apart) apart, so creases stay sharp.
+NORMAL_BINS = 4
+# Texture coordinates are split into tiles of this many per unit: a seam's two sides (u near
+# 0 and near 1) stay apart.
+UV_TILES = 4
+# Models up to this many triangles are simplified at once (milliseconds), so that every
+# frame, the first included, is drawn the same; bigger ones on a worker thread.
+SYNC_TRIANGLES = 32768
+MAX_GRID = 1 << 10        # cells along the box's longest side (10 bits of the cluster key)
+
+
+@dataclass(frozen=True)
+class LodChain:
+    """A model's levels: ``indices`` (T,) uint32, every level's triangles one after another,
+    level 0 the model's own; ``first``, ``count`` (L,) int64, each level's first index and
+    index count in it; ``error`` (L,) float64 ascending, each level's farthest vertex move in
+    model units (0 for level 0)."""
+
+    indices: np.ndarray
+    first: np.ndarray
+    count: np.ndarray
+    error: np.ndarray
+
+    @property
+    def levels(self) -> int:
+        return int(self.error.shape[0])
+
+
+def single_level(indices: np.ndarray) -> LodChain:
+    """The chain of a model drawn only as it is: (M, 3) or (3M,) uint32 ``indices``."""
+    idx = np.ascontiguousarray(indices, dtype=np.uint32).reshape(-1)
+    return LodChain(idx, np.zeros(1, np.int64), np.array([idx.size], np.int64),
+                    np.zeros(1, np.float64))
+
+
+def multiplicity(positions: np.ndarray) -> np.ndarray:
+    """(N,) int64: how many vertices share each vertex's exact position (1 for most; 2 on a
+    texture seam or a crease, 3 at a box corner); ``positions`` (N, 3) float32."""
+    bits = np.ascontiguousarray(positions, dtype=np.float32).view(np.uint32).astype(np.uint64)
+    # One 64-bit hash per position, sorted once (a lexsort of three columns costs 3x more);
+    # a collision would only miscount a duplicate, which steers a choice, nothing more.
+    h = (bits[:, 0] * np.uint64(0x9E3779B97F4A7C15) ^ bits[:, 1] * np.uint64(0xC2B2AE3D27D4EB4F)
+         ^ bits[:, 2] * np.uint64(0x165667B19E3779F9))
+    order = np.argsort(h)
+    b = h[order]
+    starts = np.concatenate(([0], np.flatnonzero(b[1:] != b[:-1]) + 1))
+    sizes = np.diff(np.append(starts, b.shape[0]))
+    out = np.empty(positions.shape[0], dtype=np.int64)
+    out[order] = np.repeat(sizes, sizes)
+    return out
+
+
+def _heads(values: np.ndarray, starts: np.ndarray, group: np.ndarray) -> np.ndarray:
+    """Per group of a sorted array, the first position holding the group's smallest of
+    ``values`` (K,); ``starts`` (G,) where each group begins, ``group`` (K,) of each."""
+    at_min = np.flatnonzero(values == np.minimum.reduceat(values, starts)[group])
+    return at_min[np.concatenate(([True], group[at_min[1:]] != group[at_min[:-1]]))]
+
+
+def cluster(positions: np.ndarray, normals: np.ndarray, uvs: np.ndarray, grid: int,
+            mult: np.ndarray, active: np.ndarray | None = None) -> np.ndarray:
+    """(N,) int64: for each vertex, the vertex that replaces it at ``grid`` cells along the
+    bounding box's longest side; ``positions`` and ``normals`` (N, 3), ``uvs`` (N, 2) float32,
+    ``mult`` (N,) from ``multiplicity``.
+
+    Only vertices where ``active`` (N,) bool is set take part (default all); the others map
+    to themselves. Each cell gets one target point: of its vertices shared by the most
+    duplicates (a corner, then a crease or seam), the one nearest their mean. The cell's
+    vertices with the same normal bin and texture tile are replaced by their vertex nearest
+    that point, so that both sides of a crease or seam move to the same place (no cracks).
+    """
+    n = positions.shape[0]
+    ids = np.arange(n, dtype=np.int64) if active is None else np.flatnonzero(active)
+    rep = np.arange(n, dtype=np.int64)
+    if ids.size == 0:
+        return rep
+    p = np.ascontiguousarray(positions[ids], dtype=np.float32)
+    lo = p.min(axis=0)
+    side = float((p.max(axis=0) - lo).max())
+    scale = np.float32(grid / side if side > 0 else 1.0)
+    q = np.minimum((p - lo) * scale, np.float32(grid - 1)).astype(np.int64)
+    nb = np.clip(((normals[ids] + 1.0) * (NORMAL_BINS / 2)).astype(np.int64), 0,
+                 NORMAL_BINS - 1)
+    ub = np.floor(uvs[ids] * UV_TILES).astype(np.int64) & 15
+    cell = (q[:, 0] << 10 | q[:, 1]) << 10 | q[:, 2]
+    key = (cell << 6 | (nb[:, 0] << 4 | nb[:, 1] << 2 | nb[:, 2])) << 8 | (ub[:, 0] << 4
+                                                                          | ub[:, 1])
+    order = np.argsort(key)   # by cell first (its high bits), then by cluster
+    ks, cs, ps, ms = key[order], cell[order], p[order], mult[ids][order]
+    c_starts = np.concatenate(([0], np.flatnonzero(cs[1:] != cs[:-1]) + 1))
+    c_group = np.repeat(np.arange(c_starts.size), np.diff(np.append(c_starts, cs.size)))
+    # The cell's target: among its most duplicated vertices, the one nearest their mean.
+    cand = ms == np.maximum.reduceat(ms, c_starts)[c_group]
+    w = cand.astype(np.float64)
+    mean = (np.add.reduceat(ps * w[:, None], c_starts, axis=0)
+            / np.add.reduceat(w, c_starts)[:, None])
+    d = np.where(cand, ((ps - mean[c_group]) ** 2).sum(axis=1), np.inf)
+    target = ps[_heads(d, c_starts, c_group)]
+    k_starts = np.concatenate(([0], np.flatnonzero(ks[1:] != ks[:-1]) + 1))
+    k_group = np.repeat(np.arange(k_starts.size), np.diff(np.append(k_starts, ks.size)))
+    d = ((ps - target[c_group]) ** 2).sum(axis=1)
+    heads = _heads(d, k_starts, k_group)
+    rep[ids[order]] = ids[order[heads]][k_group]
+    return rep
+
+
+def build_levels(positions: np.ndarray, normals: np.ndarray, uvs: np.ndarray,
+                 indices: np.ndarray) -> LodChain:
+    """The levels of a model: ``positions``, ``normals`` (N, 3), ``uvs`` (N, 2) float32,
+    ``indices`` (M, 3) uint32 (module docs). Each level clusters the previous one's vertices
+    on a grid half as fine, so only the first pass sees every vertex; a level's error is
+    bounded by the previous one's plus the farthest move of this pass (triangle inequality)."""
+    tri = np.ascontiguousarray(indices, dtype=np.uint32).reshape(-1, 3)
+    if tri.shape[0] < MIN_TRIANGLES or positions.shape[0] == 0:
+        return single_level(tri)
+    pos = np.asarray(positions, dtype=np.float32)
+    # A surface of N vertices spans ~sqrt(N) of them along a side: start where a cell holds
+    # a few dozen, the first grid that removes at least half the triangles.
+    grid = min(MAX_GRID, 1 << max(2, int(np.ceil(np.log2(np.sqrt(pos.shape[0]) / 4)))))
+    parts, errors = [tri.reshape(-1)], [0.0]
+    current = tri.astype(np.int64)
+    mult = multiplicity(pos)
+    while grid >= 2 and current.shape[0] > MIN_LEVEL_TRIANGLES:
+        active = np.zeros(pos.shape[0], dtype=bool)
+        active[current.reshape(-1)] = True
+        step = cluster(pos, normals, uvs, grid, mult, active)
+        grid //= 2
+        moved = step[current]
+        keep = ((moved[:, 0] != moved[:, 1]) & (moved[:, 1] != moved[:, 2])
+                & (moved[:, 0] != moved[:, 2]))
+        coarse = moved[keep]
+        if coarse.shape[0] > MIN_REDUCTION * parts[-1].size / 3:
+            continue   # too little gained at this grid: try a coarser one
+        if coarse.shape[0] < MIN_LEVEL_TRIANGLES:
+            break
+        ids = np.flatnonzero(active)
+        shift = float(np.sqrt(((pos[ids] - pos[step[ids]]) ** 2).sum(axis=1).max()))
+        parts.append(coarse.astype(np.uint32).reshape(-1))
+        errors.append(errors[-1] + shift)
+        current = coarse
+    count = np.array([p.size for p in parts], dtype=np.int64)
+    first = np.concatenate(([0], np.cumsum(count)[:-1])).astype(np.int64)
+    return LodChain(np.concatenate(parts), first, count, np.array(errors, dtype=np.float64))
+
+
+def pixels_per_unit(proj: np.ndarray, height: int, depth: np.ndarray) -> np.ndarray:
+    """(K,) float64 pixels per world unit at eye-space distances ``depth`` (K,) in front of
+    the eye (positive), for projection ``proj`` (4, 4) into a ``height``-pixel image; infinite
+    at or behind the eye. Works for perspective (w = depth) and orthographic (w = 1)."""
+    w = -proj[3, 2] * np.asarray(depth, dtype=np.float64) + proj[3, 3]
+    f = abs(float(proj[1, 1])) * height / 2.0
+    with np.errstate(divide="ignore"):
+        return np.where(w > 1e-9, f / np.maximum(w, 1e-9), np.inf)
+
+
+def pick_levels(error: np.ndarray, world_error: np.ndarray,
+                pixel_error: float = PIXEL_ERROR) -> np.ndarray:
+    """(K,) int64: per instance the coarsest level whose screen error is within
+    ``pixel_error`` pixels; ``error`` (L,) a chain's ascending level errors (model units),
+    ``world_error`` (K,) model units per pixel where the instance is nearest the eye (its
+    scale times pixels per unit, inverted: 0 where it touches the eye)."""
+    budget = pixel_error * np.asarray(world_error, dtype=np.float64)
+    return np.maximum(np.searchsorted(error, budget, side="right") - 1, 0)
+
+
+class MeshLod:
+    """One model's levels, built once on a daemon thread (a million vertices take about a
+    second) and uploaded on the renderer's thread when done; until then, and for models
+    without levels, only the model's own index buffer is drawn.
+
+    ``source`` is the model (``generator.Mesh``); ``chain`` is None until built. ``indices``
+    is the buffer of levels 1.. (level 0 stays in the model's buffer); ``first`` and
+    ``count`` (L,) index it (level 0: the model's buffer from 0).
+    """
+
+    def __init__(self, source: object) -> None:
+        self.chain: LodChain | None = None
+        self.failed = False
+        self.indices = None           # gpu.memory.Buffer, once uploaded
+        self.first: list[int] = [0]
+        self.count: list[int] = [int(source.indices.size)]  # type: ignore[attr-defined]
+        self.error = np.zeros(1, np.float64)
+        self._done = threading.Event()
+        if source.indices.shape[0] <= SYNC_TRIANGLES:  # type: ignore[attr-defined]
+            self._run(source)   # a few milliseconds: the first frame already has them
+            return
+        # A daemon thread: closing the window while a big model is still being simplified
+        # must not wait for it.
+        threading.Thread(target=self._run, args=(source,), name="vkengine-lod",
+                         daemon=True).start()
+
+    def _run(self, source: object) -> None:
+        try:
+            self.chain = build_levels(source.positions, source.normals,  # type: ignore[attr-defined]
+                                      source.uvs, source.indices)  # type: ignore[attr-defined]
+        except MemoryError:   # no levels then: the model is drawn as it is
+            self.failed = True
+        finally:
+            self._done.set()
+
+    def wait(self, timeout: float | None = None) -> bool:
+        """Wait until the levels are built (tests and benchmarks); whether they are."""
+        return self._done.wait(timeout)
+
+    def ready(self, ctx: object) -> bool:
+        """Whether levels beyond the first can be drawn, uploading them the first time
+        the build is seen finished (call on the thread that records)."""
+        if self.indices is not None:
+            return True
+        chain = self.chain
+        if chain is None or not self._done.is_set() or chain.levels < 2:
+            return False
+        from ..gpu.memory import upload_buffer
+        from ..gpu.vk import vk
+
+        base = int(chain.first[1])
+        self.indices = upload_buffer(ctx, chain.indices[base:],  # type: ignore[arg-type]
+                                     vk.VK_BUFFER_USAGE_INDEX_BUFFER_BIT)
+        self.first = [0, *(int(f) - base for f in chain.first[1:])]
+        self.count = [int(c) for c in chain.count]
+        self.error = chain.error
+        return True
+
+    def destroy(self) -> None:
+        if self.indices is not None:
+            self.indices.destroy()
+            self.indices = None
+
+
+def start(mesh: object) -> MeshLod | None:
+    """``mesh.lod`` (a ``resources.GpuMesh``), its build started on first call; None for a
+    model with fewer than ``MIN_TRIANGLES`` triangles. Shared by every renderer of the
+    mesh cache, so a model is simplified once."""
+    if mesh.lod is None and mesh.source is not None:  # type: ignore[attr-defined]
+        src = mesh.source  # type: ignore[attr-defined]
+        mesh.source = None  # type: ignore[attr-defined]
+        if src.indices.shape[0] >= MIN_TRIANGLES:
+            mesh.lod = MeshLod(src)  # type: ignore[attr-defined]
+    return mesh.lod  # type: ignore[attr-defined]
+
+
+def screen_sizes(world_centre: np.ndarray, world_radius: np.ndarray, scale: np.ndarray,
+                 view: np.ndarray, proj: np.ndarray) -> np.ndarray:
+    """(K,) float64: per instance, screen pixels per model unit per pixel of image height at
+    its bounding sphere's nearest point (times the image height: pixels per model unit);
+    infinite where the sphere reaches the eye. ``world_centre`` (K, 3), ``world_radius`` and
+    ``scale`` (K,) (its world matrix's largest axis length)."""
+    depth = -(world_centre @ view[2, :3] + view[2, 3]) - world_radius
+    return pixels_per_unit(proj, 1, depth) * np.asarray(scale, dtype=np.float64)
+
+
+def batch_max(values: np.ndarray, counts: np.ndarray) -> np.ndarray:
+    """(B,) the largest of ``values`` (K,) per batch, the batches' ``counts`` (B,) summing to
+    K in order; 0 for empty batches."""
+    counts = np.asarray(counts)
+    out = np.zeros(counts.shape[0], dtype=np.float64)
+    full = counts > 0
+    if full.any():
+        starts = (np.cumsum(counts) - counts)[full]
+        out[full] = np.maximum.reduceat(np.asarray(values, dtype=np.float64), starts)
+    return out
+
+
+def draws(ctx: object, lods: list[tuple[int, MeshLod]], sizes: np.ndarray, height: int,
+          pixel_error: float = PIXEL_ERROR) -> dict[int, tuple[object, int, int]]:
+    """Per batch drawn coarser than its model: batch -> (index buffer handle, first index,
+    index count). ``lods``: (batch, its mesh's levels); ``sizes`` (B,) from ``batch_max``
+    over ``screen_sizes``; ``height`` the image's in pixels."""
+    out = {}
+    for b, lod in lods:
+        size = float(sizes[b]) * height
+        if size <= 0 or not lod.ready(ctx):
+            continue
+        level = int(pick_levels(lod.error, np.array([1.0 / size]), pixel_error)[0])
+        if level:
+            out[b] = (lod.indices.handle, lod.first[level], lod.count[level])
+    return out
