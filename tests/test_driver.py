@@ -208,3 +208,42 @@ def test_list_devices_with_opt_out_shows_the_system_mesa() -> None:
     version = json.loads((driver.MESA_DIR / driver.MANIFEST).read_text())["version"]
     assert "Mesa " in out.splitlines()[0] and f"Mesa {version}" not in out, out
     assert "driver: system drivers (VKENGINE_SYSTEM_MESA=1 is set)" in out
+
+
+def _no_apt(*args: object) -> None:
+    raise AssertionError("apt must not run here")
+
+
+def test_debian_13_fetches_nothing_and_drops_a_stale_folder(monkeypatch, tmp_path: Path,
+                                                            capsys) -> None:
+    """Debian 13 ships Mesa 25.0.7-2: the installed version decides, apt never runs."""
+    monkeypatch.setattr(fetch_mesa, "installed_version",
+                        {"mesa-vulkan-drivers": "25.0.7-2"}.get)
+    monkeypatch.setattr(fetch_mesa, "os_release",
+                        lambda: {"ID": "debian", "VERSION_CODENAME": "trixie"})
+    monkeypatch.setattr(fetch_mesa, "PrivateApt", _no_apt)
+    fetch_mesa.fetch(tmp_path / "absent")
+    assert not (tmp_path / "absent").exists() and capsys.readouterr().out == ""
+    (tmp_path / "stale").mkdir()
+    stale, _ = _folder(tmp_path / "stale")
+    fetch_mesa.fetch(stale)
+    assert not stale.exists() and "new enough" in capsys.readouterr().out
+
+
+def test_not_debian_fetches_nothing(monkeypatch, tmp_path: Path, capsys) -> None:
+    monkeypatch.setattr(fetch_mesa, "installed_version", lambda name: None)
+    monkeypatch.setattr(fetch_mesa, "os_release", lambda: {"ID": "fedora"})
+    monkeypatch.setattr(fetch_mesa, "PrivateApt", _no_apt)
+    fetch_mesa.fetch(tmp_path / "mesa")
+    assert not (tmp_path / "mesa").exists() and "not Debian" in capsys.readouterr().out
+
+
+def test_a_complete_folder_is_not_fetched_again(monkeypatch, tmp_path: Path) -> None:
+    monkeypatch.setattr(fetch_mesa, "installed_version",
+                        {"mesa-vulkan-drivers": "22.3.6-1+deb12u2"}.get)
+    monkeypatch.setattr(fetch_mesa, "os_release",
+                        lambda: {"ID": "debian", "VERSION_CODENAME": "bookworm"})
+    monkeypatch.setattr(fetch_mesa, "PrivateApt", _no_apt)
+    folder, _ = _folder(tmp_path)
+    fetch_mesa.fetch(folder)
+    assert (folder / "driver.json").is_file()

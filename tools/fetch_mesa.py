@@ -67,10 +67,13 @@ def run(cmd: list[str], **kw: object) -> str:
 
 def installed_version(package: str) -> str | None:
     """The installed version of ``package``, or None when it is not installed."""
-    out = subprocess.run(
-        ["dpkg-query", "-W", "-f=${Status}|${Version}", package],
-        capture_output=True, text=True, check=False,
-    )
+    try:
+        out = subprocess.run(
+            ["dpkg-query", "-W", "-f=${Status}|${Version}", package],
+            capture_output=True, text=True, check=False,
+        )
+    except OSError:  # no dpkg: not Debian, nothing to compare
+        return None
     status, _, version = out.stdout.partition("|")
     return version if out.returncode == 0 and status.endswith(" installed") else None
 
