@@ -211,7 +211,7 @@ class Region:
     mask: np.ndarray
 
 
-def _id_colour(k: int) -> tuple[int, int, int]:
+def _id_color(k: int) -> tuple[int, int, int]:
     """Colour number ``k`` (1..215) of a 6-level-per-channel cube (black is 0)."""
     return (k // 36 % 6 * 51, k // 6 % 6 * 51, k % 6 * 51)
 
@@ -256,7 +256,7 @@ def _models(el: object) -> list[object]:
 
 
 def id_scene(scene_path: Path) -> tuple[str, list[str]]:
-    """The scene's XML with every model of region k in flat colour ``_id_colour(k)`` (lit
+    """The scene's XML with every model of region k in flat colour ``_id_color(k)`` (lit
     by nothing: emissive only; textures removed; model paths absolute), and the labels."""
     from .scene._xml import parse_xml
 
@@ -272,7 +272,7 @@ def id_scene(scene_path: Path) -> tuple[str, list[str]]:
         more = f" +{len(names) - 3}" if len(names) > 3 else ""
         own = " (own models)" if elements[0] is not group else ""
         labels.append(f"group at line {group.line}{own}: {shown or 'no models'}{more}")
-        r, g, b = _id_colour(k)
+        r, g, b = _id_color(k)
         for m in models:
             name, file = m.attrs.get("file", ("file", ""))
             m.attrs["file"] = (name, str((scene_path.parent / file).resolve()))

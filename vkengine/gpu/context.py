@@ -187,14 +187,19 @@ class Context:
             fence.wait("vkWaitForFences (a one-time upload)")
 
     def wait_idle(self) -> None:
+        """Wait until the device has nothing left to do.
+
+        A lost device counts as idle: its work ends without finishing, and objects may
+        then be destroyed; the loss itself is reported where a frame found it.
+        """
         if self.device is not None:
-            vk.vkDeviceWaitIdle(self.device)
+            check(lib.vkDeviceWaitIdle(self.device), "vkDeviceWaitIdle",
+                  (vk.VK_SUCCESS, vk.VK_ERROR_DEVICE_LOST))
 
     def destroy(self) -> None:
         """Destroy pool, device, surface, messenger and instance, in that order
         (idempotent)."""
-        if self.device is not None:
-            vk.vkDeviceWaitIdle(self.device)
+        self.wait_idle()
         try:
             self.deletions.flush()
         finally:

@@ -33,8 +33,17 @@ from . import layouts as L
 from .counting import ResourceCount
 
 FRAMES_IN_FLIGHT = 2
+# Render targets up to this many pixels get the plain fence timeout; larger ones more, in
+# proportion (a 16384 x 16384 frame on lavapipe takes seconds, not milliseconds).
+TIMEOUT_PIXELS = 4096 * 4096
 _STORAGE = vk.VK_BUFFER_USAGE_STORAGE_BUFFER_BIT
 _UNIFORM = vk.VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT
+
+
+def fence_timeout(width: int, height: int) -> int:
+    """Nanoseconds to wait for one frame of ``width`` x ``height`` before calling the GPU
+    hung: ``FENCE_TIMEOUT_NS``, scaled up for targets over ``TIMEOUT_PIXELS``."""
+    return int(FENCE_TIMEOUT_NS * max(1.0, width * height / TIMEOUT_PIXELS))
 
 
 @dataclass(eq=False)
@@ -130,6 +139,11 @@ class FrameData:
     in_flight: bool = False
     what: str = ""                       # "frame 0 of 2", for messages
 
+    def __post_init__(self) -> None:
+        # Built once: the frame loop names its calls in every check, error or not.
+        self.waiting = f"vkWaitForFences ({self.what})"
+        self.submitting = f"vkQueueSubmit ({self.what})"
+
 
 class FrameLoop:
     """The ``FrameData`` of every frame in flight, and the steps around each frame.
@@ -196,7 +210,7 @@ class FrameLoop:
         """Wait until ``frame``'s last submission has finished (at once if none is out)."""
         if frame.in_flight:
             try:
-                frame.fence.wait(f"vkWaitForFences ({frame.what})", self.timeout_ns)
+                frame.fence.wait(frame.waiting, self.timeout_ns)
             finally:   # after an error too: nothing waits for this submission again
                 frame.in_flight = False
 
@@ -213,7 +227,7 @@ class FrameLoop:
         frame.commands.end()
         frame.fence.reset()
         check(lib.vkQueueSubmit(self.ctx.queue, 1, frame.submit, frame.fence.handle),
-              f"vkQueueSubmit ({frame.what})")
+              frame.submitting)
         frame.in_flight = True
 
     def wait_all(self) -> None:
@@ -236,4 +250,4 @@ class FrameLoop:
         self.destroy()
 
 
-__all__ = ["FRAMES_IN_FLIGHT", "CullFrame", "FrameData", "FrameLoop", "SceneFrame"]
+__all__ = ["FRAMES_IN_FLIGHT", "CullFrame", "FrameData", "FrameLoop", "SceneFrame", "fence_timeout"]

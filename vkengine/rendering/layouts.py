@@ -27,7 +27,7 @@ LIGHT = np.dtype([("position", "<f4", (4,)), ("direction", "<f4", (4,)),
 FRAME = np.dtype([("view", "<f4", (4, 4)), ("proj", "<f4", (4, 4)),
                   ("global_ambient", "<f4", (4,)), ("point_size", "<f4"),
                   ("pad", "<u4", (3,))])
-LINE_VERTEX = np.dtype([("position", "<f4", (3,)), ("colour", "<f4", (3,))])
+LINE_VERTEX = np.dtype([("position", "<f4", (3,)), ("color", "<f4", (3,))])
 
 # The GPU animation and culling pass (rendering/culling.py, shaders/cull.comp).
 CULL_INSTANCE = np.dtype([("rel", "<f4", (4, 4)), ("bound", "<f4", (4,)), ("node", "<u4"),

@@ -20,7 +20,7 @@ def axes() -> np.ndarray:
     v = np.zeros(6, dtype=L.LINE_VERTEX)
     for k in range(3):
         v["position"][2 * k, k], v["position"][2 * k + 1, k] = -AXIS_LENGTH, AXIS_LENGTH
-        v["colour"][2 * k: 2 * k + 2, k] = 1.0
+        v["color"][2 * k: 2 * k + 2, k] = 1.0
     return v
 
 
@@ -35,7 +35,7 @@ def paths(curves: Sequence[object], t: float) -> list[np.ndarray]:
         seg = np.zeros(2 * len(world), dtype=L.LINE_VERTEX)
         seg["position"][0::2] = world
         seg["position"][1::2] = np.roll(world, -1, axis=0)
-        seg["colour"] = (1.0, 1.0, 0.3)
+        seg["color"] = (1.0, 1.0, 0.3)
         out.append(seg)
     return out
 
@@ -59,7 +59,7 @@ def normals(batches: Sequence[object], order: np.ndarray, frame: object,
         seg = np.zeros((len(idx), len(p), 2), dtype=L.LINE_VERTEX)
         seg["position"][..., 0, :] = wp
         seg["position"][..., 1, :] = wp + NORMAL_LENGTH * wn
-        seg["colour"] = (0.2, 0.8, 1.0)
+        seg["color"] = (0.2, 0.8, 1.0)
         out.append(seg.reshape(-1))
         total += len(idx) * len(p)
     return np.concatenate(out) if out else np.zeros(0, dtype=L.LINE_VERTEX)

@@ -12,7 +12,7 @@ from ..gpu.lifetime import DeletionQueue
 from ..gpu.memory import create_buffer
 from ..gpu.vk import vk
 from ..scene import Scene
-from .frame import FrameLoop
+from .frame import FrameLoop, fence_timeout
 from .renderer import DEPTH_FORMAT, RenderOptions, SceneRenderer
 
 COLOR_FORMAT = vk.VK_FORMAT_R8G8B8A8_UNORM
@@ -77,7 +77,7 @@ class OffscreenRenderer:
         self.readback = q.adopt(create_buffer(ctx, w * h * 4,
                                               vk.VK_BUFFER_USAGE_TRANSFER_DST_BIT))
         # Destroyed first: waits for the frames in flight before anything they use goes.
-        self.loop = q.adopt(FrameLoop(ctx))
+        self.loop = q.adopt(FrameLoop(ctx, timeout_ns=fence_timeout(w, h)))
         self.view, self.proj = self.renderer.camera_matrices(w, h)
         self.frames = 0
 

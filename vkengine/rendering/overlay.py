@@ -16,8 +16,9 @@ from ..assets import make_font as font
 from ..gpu import descriptors as ds
 from ..gpu.context import Context
 from ..gpu.image import create_sampler, create_texture
+from ..gpu.lifetime import DeletionQueue
 from ..gpu.memory import Buffer, create_buffer
-from ..gpu.pipeline import PipelineDesc, VertexFormat, create_pipeline
+from ..gpu.pipeline import PipelineDesc, PipelineLayout, VertexFormat, create_pipeline
 from ..gpu.vk import ffi, lib, vk
 from .resources import read_image
 
@@ -45,7 +46,7 @@ def layout_text(lines: list[tuple[str, tuple[float, float, float, float]]], widt
     """
     s = text_scale(width) if scale is None else scale
     cols = max((width - 2 * MARGIN * s) // (font.CELL_W * s), 0)
-    shown = [(text[:cols], colour) for text, colour in lines]
+    shown = [(text[:cols], color) for text, color in lines]
     longest = max((len(t) for t, _ in shown), default=0)
     cw, ch = font.CELL_W * s, font.CELL_H * s
     sx, sy = font.cell_origin(font.SOLID)
@@ -70,7 +71,7 @@ def layout_text(lines: list[tuple[str, tuple[float, float, float, float]]], widt
     quads[1:, 5] = (codes // font.COLUMNS) * font.CELL_H
     quads[1:, 6:8] = (font.CELL_W, font.CELL_H)
     palette = np.array([PANEL] + [c for _, c in shown], dtype=np.float32).reshape(-1, 4)
-    colours = palette[np.concatenate([[0], rows + 1])]
+    colors = palette[np.concatenate([[0], rows + 1])]
     q = quads[:, None, :]                                              # (Q, 1, 8)
     corners = np.array([(0, 0), (1, 0), (1, 1), (0, 0), (1, 1), (0, 1)],
                        dtype=np.float32)[None]                        # (1, 6, 2)
@@ -79,7 +80,7 @@ def layout_text(lines: list[tuple[str, tuple[float, float, float, float]]], widt
     out[..., 0:2] = (q[..., 0:2] + corners * q[..., 2:4]) * (2.0 / np.array(
         [width, height], dtype=np.float32)) - 1.0
     out[..., 2:4] = q[..., 4:6] + corners * q[..., 6:8]
-    out[..., 4:8] = colours[:, None, :]
+    out[..., 4:8] = colors[:, None, :]
     return out.reshape(-1, 8)
 
 
@@ -88,42 +89,37 @@ class Overlay:
 
     def __init__(self, ctx: Context, color_format: int, layout: int, slots: int) -> None:
         self.ctx = ctx
-        self._destroyers: list = []
-        try:
+        self.deletions = DeletionQueue()
+        with self.deletions.guard():
             self._build(color_format, layout, slots)
-        except BaseException:
-            self.destroy()
-            raise
 
     def _build(self, color_format: int, layout: int, slots: int) -> None:
         ctx = self.ctx
         dev = ctx.device
         self.render_pass = _load_pass(ctx, color_format, layout)
-        self._destroyers.append(lambda: vk.vkDestroyRenderPass(dev, self.render_pass, None))
+        self.deletions.push(lambda: vk.vkDestroyRenderPass(dev, self.render_pass, None))
         self.atlas = create_texture(ctx, read_image(font.ATLAS))
-        self._destroyers.append(self.atlas.destroy)
+        self.deletions.push(self.atlas.destroy)
         self.sampler = create_sampler(ctx, 0)   # unused by texelFetch, required by the type
-        self._destroyers.append(lambda: vk.vkDestroySampler(dev, self.sampler, None))
+        self.deletions.push(lambda: vk.vkDestroySampler(dev, self.sampler, None))
         self.set_layout = ds.create_layout(ctx, [ds.SAMPLER], vk.VK_SHADER_STAGE_FRAGMENT_BIT,
                                            immutable_sampler=self.sampler)
-        self._destroyers.append(
+        self.deletions.push(
             lambda: vk.vkDestroyDescriptorSetLayout(dev, self.set_layout, None))
         self.pool = ds.create_pool(ctx, 1, {ds.SAMPLER: 1})
-        self._destroyers.append(lambda: vk.vkDestroyDescriptorPool(dev, self.pool, None))
+        self.deletions.push(lambda: vk.vkDestroyDescriptorPool(dev, self.pool, None))
         dset = ds.allocate_sets(ctx, self.pool, self.set_layout, 1)[0]
         ds.write_image(ctx, dset, self.atlas.view, self.sampler)
         self.set_array = ffi.new("VkDescriptorSet[1]", [dset])
-        self.layout = vk.vkCreatePipelineLayout(dev, vk.VkPipelineLayoutCreateInfo(
-            setLayoutCount=1, pSetLayouts=[self.set_layout]), None)
-        self._destroyers.append(lambda: vk.vkDestroyPipelineLayout(dev, self.layout, None))
+        self.layout = self.deletions.adopt(PipelineLayout.create(ctx, [self.set_layout]))
         desc = PipelineDesc("overlay.vert.spv", "overlay.frag.spv",
                             vertex_format=OVERLAY_FORMAT, cull=vk.VK_CULL_MODE_NONE,
                             depth_write=False, blend=True)
-        self.pipeline = create_pipeline(ctx, desc, self.layout, self.render_pass, 1)
-        self._destroyers.append(lambda: vk.vkDestroyPipeline(dev, self.pipeline, None))
+        self.pipeline = create_pipeline(ctx, desc, self.layout.handle, self.render_pass, 1)
+        self.deletions.push(lambda: vk.vkDestroyPipeline(dev, self.pipeline, None))
         # Per frame in flight: a vertex buffer (the other slot's may still be drawing).
         self._buffers: list[Buffer | None] = [None] * slots
-        self._destroyers.append(self._destroy_buffers)
+        self.deletions.push(self._destroy_buffers)
         self._drawn: list[bytes] = [b""] * slots
         self._counts = [0] * slots
         self._vertex_array = ffi.new("VkBuffer[1]")
@@ -167,7 +163,7 @@ class Overlay:
         lib.vkCmdSetViewport(cmd, 0, 1, vp)
         lib.vkCmdSetScissor(cmd, 0, 1, self._scissor)
         lib.vkCmdBindPipeline(cmd, GRAPHICS, self.pipeline)
-        lib.vkCmdBindDescriptorSets(cmd, GRAPHICS, self.layout, 0, 1, self.set_array, 0,
+        lib.vkCmdBindDescriptorSets(cmd, GRAPHICS, self.layout.handle, 0, 1, self.set_array, 0,
                                     ffi.NULL)
         self._vertex_array[0] = buf.handle
         lib.vkCmdBindVertexBuffers(cmd, 0, 1, self._vertex_array, self._zero)
@@ -182,10 +178,9 @@ class Overlay:
 
     def destroy(self) -> None:
         """Destroy everything in reverse order of creation (idempotent)."""
-        if self._destroyers:
+        if len(self.deletions):
             self.ctx.wait_idle()
-        while self._destroyers:
-            self._destroyers.pop()()
+        self.deletions.flush()
 
 
 def _load_pass(ctx: Context, color_format: int, layout: int) -> object:

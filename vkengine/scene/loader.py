@@ -552,15 +552,15 @@ class _Loader:
             if not 0.0 < cutoff <= 180.0:
                 self.error(el, f"spot cutoff {cutoff:g} must be in (0, 180] degrees", "cutoff")
                 cutoff = 180.0
-        colours = dict(_LIGHT_COLOR)
+        colors = dict(_LIGHT_COLOR)
         written_rgb: list[float] = []
         if any(k in values for k in "rgb"):
-            rgb = self.rgb(el, values, colours["diffuse"], written_rgb)
-            colours["diffuse"] = colours["specular"] = rgb
-        self.colour_children(el, colours, written_rgb)
+            rgb = self.rgb(el, values, colors["diffuse"], written_rgb)
+            colors["diffuse"] = colors["specular"] = rgb
+        self.color_children(el, colors, written_rgb)
         self.small_scale(el, written_rgb, "light")
         return Light(kind=kind, position=position, direction=direction, cutoff=cutoff,
-                     **{k: np.array(v) / 255.0 for k, v in colours.items()})
+                     **{k: np.array(v) / 255.0 for k, v in colors.items()})
 
     # ----------------------------------------------------------------- groups
 
@@ -794,7 +794,7 @@ class _Loader:
                 seen.add(child.name)
                 self.attrs(child)
                 written: list[float] = []
-                shininess = self.colour_children(child, colors, written)
+                shininess = self.color_children(child, colors, written)
                 self.small_scale(child, written, "color")
             else:
                 self.unknown(child, model)
@@ -821,7 +821,7 @@ class _Loader:
                     self.error(el, f"<{el.tag}> value {v:g} is outside 0..255", key)
         return tuple(min(max(v, 0.0), 255.0) for v in rgb)
 
-    def colour_children(self, el: XmlElement, colors: dict[str, tuple[float, ...]],
+    def color_children(self, el: XmlElement, colors: dict[str, tuple[float, ...]],
                         written: list[float]) -> float:
         """Fill ``colors`` from ``el``'s colour children; returns the shininess."""
         shininess = 0.0
