@@ -99,6 +99,9 @@ class SceneFrame:
     batch_first: list[int] = field(default_factory=list)
     batch_count: list[int] = field(default_factory=list)
     camera: bytes = b""   # view and projection last written to this frame
+    # CPU path with levels of detail (lod.py): per batch, its visible instances' largest
+    # screen size this frame.
+    lod_sizes: np.ndarray | None = None
 
     @classmethod
     def create(cls, ctx: Context, index: int, instances: int, lights: int,

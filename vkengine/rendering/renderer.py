@@ -202,7 +202,6 @@ class SceneRenderer:
         # The batches whose model has levels (built once per model, on a worker thread).
         self._lods = ([(i, m) for i, b in enumerate(self.batches)
                        if (m := lod.start(b.mesh)) is not None] if self.options.lod else [])
-        self._lod_sizes: list[np.ndarray | None] = [None] * frames
         self._lod_draws: dict[int, tuple[object, int, int]] = {}
 
     def _build_batches(self, gpu_meshes: list[GpuMesh], gpu_textures: list,
@@ -312,7 +311,7 @@ class SceneRenderer:
         sf.batch_first = (np.cumsum(counts) - counts).tolist()
         if self._lods:   # per batch, its visible instances' largest screen scale
             scale = radius / np.maximum(self._bound_radius, 1e-30)
-            self._lod_sizes[sf.index] = lod.batch_max(
+            sf.lod_sizes = lod.batch_max(
                 lod.screen_sizes(centre[idx], radius[idx], scale[idx], view, proj), counts)
         if len(self.batches) > 1:
             far = np.sqrt(((centre - eye_position(view)) ** 2).sum(axis=1)) + radius
@@ -344,7 +343,7 @@ class SceneRenderer:
             counts, firsts = self._batch_counts, self._batch_firsts
         else:
             counts, firsts = sf.batch_count, sf.batch_first
-        sizes = self._lod_sizes[sf.index] if self.culling is None else None
+        sizes = sf.lod_sizes if self.culling is None else None
         self._lod_draws = ({} if sizes is None
                            else lod.draws(self.ctx, self._lods, sizes, height))
         self.recorder.record(cmd, sf, counts, firsts, self.draw_order, self.polygon,
