@@ -77,21 +77,29 @@ def single_level(indices: np.ndarray) -> LodChain:
                     np.zeros(1, np.float64))
 
 
-def multiplicity(positions: np.ndarray) -> np.ndarray:
-    """(N,) int64: how many vertices share each vertex's exact position (1 for most; 2 on a
-    texture seam or a crease, 3 at a box corner); ``positions`` (N, 3) float32."""
+def position_groups(positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per vertex of ``positions`` (N, 3) float32, (N,) int64 each: a number shared by the
+    vertices at exactly its position, and how many they are (1 for most; 2 on a texture
+    seam or a crease, 3 at a box corner)."""
     bits = np.ascontiguousarray(positions, dtype=np.float32).view(np.uint32).astype(np.uint64)
     # One 64-bit hash per position, sorted once (a lexsort of three columns costs 3x more);
-    # a collision would only miscount a duplicate, which steers a choice, nothing more.
+    # a collision would only merge two groups, which steers a choice, nothing more.
     h = (bits[:, 0] * np.uint64(0x9E3779B97F4A7C15) ^ bits[:, 1] * np.uint64(0xC2B2AE3D27D4EB4F)
          ^ bits[:, 2] * np.uint64(0x165667B19E3779F9))
     order = np.argsort(h)
     b = h[order]
     starts = np.concatenate(([0], np.flatnonzero(b[1:] != b[:-1]) + 1))
     sizes = np.diff(np.append(starts, b.shape[0]))
-    out = np.empty(positions.shape[0], dtype=np.int64)
-    out[order] = np.repeat(sizes, sizes)
-    return out
+    group = np.empty(positions.shape[0], dtype=np.int64)
+    size = np.empty(positions.shape[0], dtype=np.int64)
+    group[order] = np.repeat(np.arange(starts.size), sizes)
+    size[order] = np.repeat(sizes, sizes)
+    return group, size
+
+
+def multiplicity(positions: np.ndarray) -> np.ndarray:
+    """(N,) int64: how many vertices share each vertex's exact position."""
+    return position_groups(positions)[1]
 
 
 def _heads(values: np.ndarray, starts: np.ndarray, group: np.ndarray) -> np.ndarray:
@@ -101,35 +109,45 @@ def _heads(values: np.ndarray, starts: np.ndarray, group: np.ndarray) -> np.ndar
     return at_min[np.concatenate(([True], group[at_min[1:]] != group[at_min[:-1]]))]
 
 
-def cluster(positions: np.ndarray, normals: np.ndarray, uvs: np.ndarray, grid: int,
-            mult: np.ndarray, active: np.ndarray | None = None) -> np.ndarray:
+def attribute_keys(normals: np.ndarray, uvs: np.ndarray) -> np.ndarray:
+    """(N,) int64 per vertex: its normal bin and texture tile (14 bits), the part of the
+    cluster key that does not depend on the grid; ``normals`` (N, 3), ``uvs`` (N, 2)."""
+    nb = np.clip(((normals + 1.0) * (NORMAL_BINS / 2)).astype(np.int64), 0, NORMAL_BINS - 1)
+    # A whole number u > 0 belongs to the tile below it: u = 1 (a seam's far side) shares
+    # its tile with u = 0.99, where copies of a pole are too (else a seam cracks there).
+    ut = uvs * np.float32(UV_TILES)
+    ub = (np.floor(ut) - ((ut > 0) & (ut % UV_TILES == 0))).astype(np.int64) & 15
+    return (nb[:, 0] << 4 | nb[:, 1] << 2 | nb[:, 2]) << 8 | (ub[:, 0] << 4 | ub[:, 1])
+
+
+def cluster(positions: np.ndarray, attributes: np.ndarray, grid: int,
+            groups: tuple[np.ndarray, np.ndarray],
+            active: np.ndarray | None = None) -> np.ndarray:
     """(N,) int64: for each vertex, the vertex that replaces it at ``grid`` cells along the
-    bounding box's longest side; ``positions`` and ``normals`` (N, 3), ``uvs`` (N, 2) float32,
-    ``mult`` (N,) from ``multiplicity``.
+    bounding box's longest side; ``positions`` (N, 3) float32, ``attributes`` (N,) from
+    ``attribute_keys``, ``groups`` from ``position_groups``.
 
     Only vertices where ``active`` (N,) bool is set take part (default all); the others map
     to themselves. Each cell gets one target point: of its vertices shared by the most
     duplicates (a corner, then a crease or seam), the one nearest their mean. The cell's
     vertices with the same normal bin and texture tile are replaced by their vertex nearest
-    that point, so that both sides of a crease or seam move to the same place (no cracks).
+    that point, so that both sides of a crease or seam move to the same place. Where they
+    still would not (a side's cluster lacks that point), those duplicates stay: no cracks.
     """
     n = positions.shape[0]
     ids = np.arange(n, dtype=np.int64) if active is None else np.flatnonzero(active)
     rep = np.arange(n, dtype=np.int64)
     if ids.size == 0:
         return rep
-    p = np.ascontiguousarray(positions[ids], dtype=np.float32)
+    p = positions if active is None else positions[ids]
     lo = p.min(axis=0)
     side = float((p.max(axis=0) - lo).max())
     scale = np.float32(grid / side if side > 0 else 1.0)
     q = np.minimum((p - lo) * scale, np.float32(grid - 1)).astype(np.int64)
-    nb = np.clip(((normals[ids] + 1.0) * (NORMAL_BINS / 2)).astype(np.int64), 0,
-                 NORMAL_BINS - 1)
-    ub = np.floor(uvs[ids] * UV_TILES).astype(np.int64) & 15
     cell = (q[:, 0] << 10 | q[:, 1]) << 10 | q[:, 2]
-    key = (cell << 6 | (nb[:, 0] << 4 | nb[:, 1] << 2 | nb[:, 2])) << 8 | (ub[:, 0] << 4
-                                                                          | ub[:, 1])
+    key = cell << 14 | attributes[ids]
     order = np.argsort(key)   # by cell first (its high bits), then by cluster
+    pos_group, mult = groups
     ks, cs, ps, ms = key[order], cell[order], p[order], mult[ids][order]
     c_starts = np.concatenate(([0], np.flatnonzero(cs[1:] != cs[:-1]) + 1))
     c_group = np.repeat(np.arange(c_starts.size), np.diff(np.append(c_starts, cs.size)))
@@ -145,6 +163,18 @@ def cluster(positions: np.ndarray, normals: np.ndarray, uvs: np.ndarray, grid: i
     d = ((ps - target[c_group]) ** 2).sum(axis=1)
     heads = _heads(d, k_starts, k_group)
     rep[ids[order]] = ids[order[heads]][k_group]
+    # Duplicates of one position must land on one position, or the surface opens there.
+    dup = ids[mult[ids] > 1]
+    if dup.size:
+        g = pos_group[dup]
+        o = np.argsort(g, kind="stable")
+        g, dup = g[o], dup[o]
+        starts = np.concatenate(([0], np.flatnonzero(g[1:] != g[:-1]) + 1))
+        at = positions[rep[dup]]
+        split = (np.maximum.reduceat(at, starts) != np.minimum.reduceat(at, starts)).any(axis=1)
+        sizes = np.diff(np.append(starts, g.size))
+        stay = dup[np.repeat(split, sizes)]
+        rep[stay] = stay
     return rep
 
 
@@ -157,31 +187,36 @@ def build_levels(positions: np.ndarray, normals: np.ndarray, uvs: np.ndarray,
     tri = np.ascontiguousarray(indices, dtype=np.uint32).reshape(-1, 3)
     if tri.shape[0] < MIN_TRIANGLES or positions.shape[0] == 0:
         return single_level(tri)
-    pos = np.asarray(positions, dtype=np.float32)
+    pos = np.ascontiguousarray(positions, dtype=np.float32)
     # A surface of N vertices spans ~sqrt(N) of them along a side: start where a cell holds
     # a few dozen, the first grid that removes at least half the triangles.
     grid = min(MAX_GRID, 1 << max(2, int(np.ceil(np.log2(np.sqrt(pos.shape[0]) / 4)))))
     parts, errors = [tri.reshape(-1)], [0.0]
-    current = tri.astype(np.int64)
-    mult = multiplicity(pos)
-    while grid >= 2 and current.shape[0] > MIN_LEVEL_TRIANGLES:
-        active = np.zeros(pos.shape[0], dtype=bool)
-        active[current.reshape(-1)] = True
-        step = cluster(pos, normals, uvs, grid, mult, active)
+    used = np.zeros(pos.shape[0], dtype=bool)
+    used[tri.reshape(-1)] = True
+    used = np.flatnonzero(used)
+    groups = position_groups(pos)
+    attributes = attribute_keys(normals, uvs)
+    while grid >= 2:
+        step = cluster(pos, attributes, grid, groups)
         grid //= 2
-        moved = step[current]
-        keep = ((moved[:, 0] != moved[:, 1]) & (moved[:, 1] != moved[:, 2])
-                & (moved[:, 0] != moved[:, 2]))
-        coarse = moved[keep]
+        moved = step[tri]
+        moved = moved[(moved[:, 0] != moved[:, 1]) & (moved[:, 1] != moved[:, 2])
+                      & (moved[:, 0] != moved[:, 2])]
+        # Also degenerate: no area (two corners at one position, duplicates of a seam
+        # vertex, or three corners on one line, as along a box's edge).
+        at = pos[moved].astype(np.float64)
+        e1, e2 = at[:, 1] - at[:, 0], at[:, 2] - at[:, 0]
+        area2 = (np.cross(e1, e2) ** 2).sum(axis=1)
+        longest = np.maximum((e1 ** 2).sum(axis=1), (e2 ** 2).sum(axis=1))
+        coarse = moved[area2 > 1e-12 * longest ** 2]
         if coarse.shape[0] > MIN_REDUCTION * parts[-1].size / 3:
             continue   # too little gained at this grid: try a coarser one
         if coarse.shape[0] < MIN_LEVEL_TRIANGLES:
             break
-        ids = np.flatnonzero(active)
-        shift = float(np.sqrt(((pos[ids] - pos[step[ids]]) ** 2).sum(axis=1).max()))
+        shift = float(np.sqrt(((pos[used] - pos[step[used]]) ** 2).sum(axis=1).max()))
         parts.append(coarse.astype(np.uint32).reshape(-1))
-        errors.append(errors[-1] + shift)
-        current = coarse
+        errors.append(max(shift, errors[-1]))
     count = np.array([p.size for p in parts], dtype=np.int64)
     first = np.concatenate(([0], np.cumsum(count)[:-1])).astype(np.int64)
     return LodChain(np.concatenate(parts), first, count, np.array(errors, dtype=np.float64))
