@@ -37,10 +37,10 @@ $(STAMP): pyproject.toml
 	@$(PY) -m pip install -q -e '.[test]'
 	@touch $@
 
-# Mesa 25's lavapipe (1.5x faster windows than Debian 12's 22.3) unpacked from the backports
-# suite into $(MESA), without changing the system's packages or sources; nothing is fetched
-# where the system Mesa is new enough (Debian 13) or VKENGINE_SYSTEM_MESA=1 is set. Any
-# failure leaves the system driver in use. Milliseconds once done.
+# Mesa 25's lavapipe (windows 1.4-2.4x faster than with Debian 12's 22.3) unpacked from
+# the backports suite into $(MESA), without changing the system's packages or sources;
+# nothing is fetched where the system Mesa is new enough (Debian 13) or VKENGINE_SYSTEM_MESA=1
+# is set. Any failure leaves the system driver in use. Milliseconds once done.
 mesa: debs $(STAMP)
 	@$(PY) tools/fetch_mesa.py $(MESA)
 

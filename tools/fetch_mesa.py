@@ -1,16 +1,16 @@
 #!/usr/bin/env python3
 """Fetch a newer lavapipe (Mesa's software Vulkan driver) into a private folder.
 
-Run by ``make`` (standard library only). Debian 12 ships Mesa 22.3; its ``bookworm-backports``
-suite has Mesa 25, whose lavapipe renders this engine's windows 1.5x faster. The system's
-package sources and installed packages are left alone: apt reads a private sources list
-(the Debian archive key checks the signatures as usual) with private lists and cache
-folders, ``apt-get download`` fetches the ``.deb`` files, and ``dpkg-deb -x`` unpacks them
-into a staging folder. Kept from them: the lavapipe library, an ICD manifest with an
-absolute ``library_path``, the libraries of the dependencies the system has too old or
-lacks (for Mesa 25.0 on Debian 12: libdrm 2.4.123), and ``driver.json``, which tells the
-engine what to preload and which ICD to point the Vulkan loader at
-(:mod:`vkengine.gpu.driver`).
+Run by ``make`` (standard library only). Debian 12 ships Mesa 22.3; its
+``bookworm-backports`` suite has Mesa 25, whose lavapipe runs this engine's windows 1.4-2.4x
+faster (README, "Speed"). The system's package sources and installed packages are left
+alone: apt reads a private sources list (the Debian archive key checks the signatures as
+usual) with private lists and cache folders, ``apt-get download`` fetches the ``.deb``
+files, and ``dpkg-deb -x`` unpacks them into a staging folder. Kept from them: the lavapipe
+library, an ICD manifest with an absolute ``library_path``, the libraries of the
+dependencies the system has too old or lacks (for Mesa 25.0 on Debian 12: libdrm 2.4.123),
+and ``driver.json``, which tells the engine what to preload and which ICD to point the
+Vulkan loader at (:mod:`vkengine.gpu.driver`).
 
 Nothing is fetched where the installed ``mesa-vulkan-drivers`` is already new enough
 (Debian 13 has Mesa 25), where ``VKENGINE_SYSTEM_MESA=1`` is set, or where the system
