@@ -40,10 +40,9 @@ class XmlElement:
     attrs: dict[str, tuple[str, str]]
     """Lower-case attribute name -> (name as written, value)."""
     line: int
-    col: int
-    """1-based column of the ``<``."""
     offset: int
-    """Byte offset of the ``<`` in the file (to find an attribute's position on demand)."""
+    """Byte offset of the ``<`` in the file: its column and its attributes' positions are
+    found from it when a message needs them (``XmlDocument.position``)."""
     children: list[XmlElement] = field(default_factory=list)
     text_line: int = 0
     """Line of the first non-blank character data inside the element, 0 if none."""
@@ -58,28 +57,31 @@ class XmlDocument:
         self.data = data
         self.encoding = encoding
 
-    def attr_position(self, el: XmlElement, written: str) -> tuple[int, int]:
-        """(line, column) of attribute ``written`` (its name as written) of ``el``.
+    def column(self, offset: int) -> int:
+        """1-based column (in bytes) of byte ``offset``."""
+        return offset - self.data.rfind(b"\n", 0, offset)
 
-        Found by scanning the start tag's bytes, only when a message needs it; falls back to
-        the element's own position (e.g. in UTF-16 files)."""
+    def position(self, el: XmlElement, written: str | None = None) -> tuple[int, int]:
+        """(line, column) of ``el``, or of its attribute ``written`` (its name as written).
+
+        The attribute is found by scanning the start tag's bytes, only when a message needs
+        it; the element's own position serves where it is not found (UTF-16 files)."""
+        start = (el.line, self.column(el.offset))
+        if written is None:
+            return start
         try:
             name = written.encode(self.encoding)
         except (LookupError, UnicodeError):
-            return el.line, el.col
+            return start
         end = self.data.find(b">", el.offset)
         end = len(self.data) if end < 0 else end
         found = re.compile(rb"\s(" + re.escape(name) + rb")\s*=").search(
             self.data, el.offset, end
         )
         if found is None:
-            return el.line, el.col
+            return start
         pos = found.start(1)
-        head = self.data[el.offset : pos]
-        newlines = head.count(b"\n")
-        if not newlines:
-            return el.line, el.col + (pos - el.offset)
-        return el.line + newlines, pos - self.data.rfind(b"\n", 0, pos)
+        return el.line + self.data.count(b"\n", el.offset, pos), self.column(pos)
 
 
 class _Refused(Exception):
@@ -118,10 +120,8 @@ def parse_xml(data: bytes, source: str) -> XmlDocument:
                     "(names are case-insensitive)"
                 )
             attrs[low] = (key, value)
-        element = XmlElement(
-            tag, tag.lower(), attrs, parser.CurrentLineNumber,
-            parser.CurrentColumnNumber + 1, parser.CurrentByteIndex,
-        )  # fmt: skip
+        element = XmlElement(tag, tag.lower(), attrs, parser.CurrentLineNumber,
+                             parser.CurrentByteIndex)
         if stack:
             stack[-1].children.append(element)
         else:
@@ -193,13 +193,13 @@ def _syntax_error(
         found = f"</{quote(closing)}> " if closing else "the end tag "
         message = (
             f"mismatched tag: {found}does not close <{quote(opened.tag)}>, "
-            f"opened at line {opened.line}, column {opened.col}"
+            f"opened at line {opened.line}, column {_column(data, opened.offset)}"
         )
     elif err.code == expat.errors.codes[expat.errors.XML_ERROR_NO_ELEMENTS] and stack:
         opened = stack[-1]
         message = (
             f"{message}: the file ends inside <{quote(opened.tag)}>, opened at line "
-            f"{opened.line}, column {opened.col}"
+            f"{opened.line}, column {_column(data, opened.offset)}"
         )
     elif err.code == expat.errors.codes[expat.errors.XML_ERROR_INVALID_TOKEN] and (
         encoding.replace("-", "").replace("_", "") in ("utf8", "")
@@ -213,9 +213,13 @@ def _syntax_error(
             )  # fmt: skip
             return _located(
                 f"{source}:{line}: not UTF-8 text (byte 0x{data[bad]:02x}){hint}",
-                bad - data.rfind(b"\n", 0, bad),
+                _column(data, bad),
             )
     return _located(f"{where}: XML syntax error: {message}", column)
+
+
+def _column(data: bytes, offset: int) -> int:
+    return offset - data.rfind(b"\n", 0, offset)
 
 
 def _closing_name(data: bytes, err: expat.ExpatError) -> str:

@@ -196,9 +196,8 @@ class _Loader:
     # ----------------------------------------------------------------- messages
 
     def at(self, el: XmlElement, attr: str | None) -> tuple[int, int]:
-        if attr is None or attr not in el.attrs:
-            return el.line, el.col
-        return self.doc.attr_position(el, el.attrs[attr][0])
+        item = el.attrs.get(attr) if attr is not None else None
+        return self.doc.position(el, item[0] if item is not None else None)
 
     def error(self, el: XmlElement, message: str, attr: str | None = None,
               kind: str = "") -> None:
@@ -272,9 +271,15 @@ class _Loader:
                           kind="empty attribute value")
                 continue
             if a.kind == NUMBER or a.kind == INTEGER:
-                number = self.number(el, low, written, value)
-                if number is not None:
+                try:  # the fast path; NaN fails the range test and goes the slow one
+                    number = float(value)
+                    ok = -MAGNITUDE_LIMIT <= number <= MAGNITUDE_LIMIT
+                except ValueError:
+                    ok = False
+                if ok:
                     out[low] = number
+                else:
+                    self.number(el, low, written, value)  # reports why
             elif a.kind == BOOL:
                 word = BOOLEANS.get(value.lower())
                 if word is None:
@@ -304,6 +309,7 @@ class _Loader:
                   f"(ignored){tip}", low, kind)
 
     def number(self, el: XmlElement, low: str, written: str, value: str) -> float | None:
+        """``value`` as a usable number, or None after reporting why it is not."""
         try:
             number = float(value)
         except ValueError:
@@ -337,9 +343,11 @@ class _Loader:
         return float(value)  # type: ignore[arg-type]
 
     @staticmethod
-    def vec(values: dict[str, object], keys: tuple[str, ...],
-            default: tuple[float, ...]) -> tuple[float, ...]:
-        return tuple(float(values.get(k, d)) for k, d in zip(keys, default, strict=True))  # type: ignore[arg-type]
+    def vec(values: dict[str, object], keys: tuple[str, str, str],
+            default: tuple[float, ...]) -> tuple[float, float, float]:
+        get = values.get
+        return (float(get(keys[0], default[0])), float(get(keys[1], default[1])),  # type: ignore[arg-type]
+                float(get(keys[2], default[2])))  # type: ignore[arg-type]
 
     def file_path(self, el: XmlElement, values: dict[str, object], what: str) -> Path | None:
         raw = values.get("file")
@@ -370,7 +378,7 @@ class _Loader:
         self.files[raw] = resolved
         if resolved is not None:
             self.file_lines.setdefault(resolved, el.line)
-            self.file_kind.setdefault(resolved, (what, el.col))
+            self.file_kind.setdefault(resolved, (what, self.doc.column(el.offset)))
         return resolved
 
     def open_files(self) -> None:
