@@ -170,17 +170,19 @@ B="255" /><emissive R="0" G="0" B="0" /><shininess value="40" /></color></model>
 
 def render_pair(ctx, path: Path, size: tuple[int, int] | None = None,
                 **options: object) -> tuple[np.ndarray, np.ndarray, int, int]:
-    """(with levels, without, triangles drawn with, without): each drawn once, then again
-    once the levels are built (models over lod.SYNC_TRIANGLES are simplified on a thread)."""
+    """(with levels, without, triangles drawn with, without), once the levels asked for are
+    built (models over lod.SYNC_TRIANGLES get theirs on a thread, when a frame asks: a level
+    found to remove too little makes the next frame ask for a coarser one)."""
     scene = load_scene(path)
     w, h = size or (scene.width, scene.height)
     out = []
     for on in (True, False):
         with OffscreenRenderer(ctx, scene, w, h, RenderOptions(lod=on, **options)) as off:
-            off.draw(0.0, read=True)
-            for b in off.renderer.batches:
-                if b.mesh.lod is not None:
-                    assert b.mesh.lod.wait(120)
+            for _ in range(3):
+                off.draw(0.0, read=True)
+                for b in off.renderer.batches:
+                    if b.mesh.lod is not None:
+                        assert b.mesh.lod.wait(120)
             img = off.draw(0.0, read=True)
             out.append((img, off.renderer.stats().triangles))
     (a, ta), (b, tb) = out

@@ -106,6 +106,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="polygon mode (default: fill for lit scenes, line for unlit ones)")
     p.add_argument("--shading", choices=("phong", "gouraud"), default="phong",
                    help="per-fragment (phong, default) or per-vertex (gouraud) lighting")
+    p.add_argument("--lod", choices=("on", "off"), default="on",
+                   help="level of detail: far or small objects drawn from simplified "
+                   "meshes, within a screen error budget (default on; off: full meshes)")
     p.add_argument("--msaa", type=_positive_int, metavar="N",
                    help="multisample count: the nearest the device supports, with a notice "
                    "when it differs (lavapipe: 1 or 4; default 4 on a GPU, 1 = off on "
@@ -187,7 +190,8 @@ def _run(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
     for w in scene.warnings:
         print(f"vkengine: warning: {w}", file=sys.stderr)
     opts = RenderOptions(shading=args.shading, axes=args.axes, paths=args.paths,
-                         normals=args.normals, polygon=args.polygon, samples=args.msaa)
+                         normals=args.normals, polygon=args.polygon, samples=args.msaa,
+                         lod=args.lod == "on")
     if args.output:
         return _offscreen(scene, args, opts, t0)
     if not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):

@@ -6,21 +6,29 @@ pixels once each is a few pixels wide.
 
 How a level is made: vertex clustering. The model's bounding box is cut into cubic cells; in
 each cell the vertices that also share a coarse normal direction and texture-coordinate tile
-(so that creases and texture seams survive) become one, the cell's vertex nearest their mean;
-triangles whose corners fall into fewer than three cells vanish. Every level is therefore an
-index buffer over the *same* vertices: the levels share the model's vertex buffer and sit one
-after another in one index buffer (``LodChain``). Each level records its error: the farthest
-any vertex of the model moved (model units), so its screen error is that times the instance's
-scale times pixels per unit at the instance's nearest point.
+(so that creases and texture seams survive) become one, their vertex nearest the cell's target
+point (both sides of a seam or crease aim at the same point, so the surface does not open);
+triangles left without area vanish. Every level is therefore an index buffer over the *same*
+vertices: the levels share the model's vertex buffer. Each level records its error: the
+farthest any vertex of the model moved (model units), so its screen error is that times the
+instance's scale times pixels per unit at its bounding sphere's nearest point.
+
+When: models under ``MIN_TRIANGLES`` get none; up to ``SYNC_TRIANGLES`` all levels are built
+when the model is first drawn (milliseconds); bigger models get one level per grid a frame
+asks for, on a daemon thread (``MeshLod``), drawn in full until it is there.
 
 Quadric simplifiers (meshoptimizer's ``simplify``, fast-simplification) give fewer triangles
 for the same error but took 18 to 36 s on the million-vertex sphere on this machine (the first
-frame takes 1.2 s); clustering in numpy takes a fraction of a second and needs no compiled
-dependency (meshoptimizer's PyPI releases are alpha source archives that build C++ on install).
+frame takes 1.2 s); a clustering pass in numpy takes about a second there under load, and
+needs no compiled dependency (meshoptimizer's PyPI releases are alpha source archives that
+build C++ on install; its fast ``simplify_sloppy`` is clustering too).
 
-Which level an instance gets (``pick_levels``): the coarsest whose screen error is at most
-``PIXEL_ERROR`` pixels. The budget is the conformance tests' measure: blurred MAE < 0.5
-(0..255) against the full mesh at that size (tests/test_lod.py renders both and compares).
+Which level a batch gets (``draws``): the coarsest whose screen error is at most
+``PIXEL_ERROR`` pixels at its nearest visible instance. The budget is the conformance tests'
+measure: blurred MAE < 0.5 (0..255) against the full mesh (tests/test_lod.py renders scenes
+both ways and compares). Only the CPU path (scenes under 64 instances, or
+``gpu_culling=False``) picks levels: the GPU culling pass knows the instances' sizes only on
+the GPU, so its scenes are drawn in full.
 """
 
 from __future__ import annotations
@@ -178,29 +186,36 @@ def cluster(positions: np.ndarray, attributes: np.ndarray, grid: int,
     return rep
 
 
-def build_levels(positions: np.ndarray, normals: np.ndarray, uvs: np.ndarray,
-                 indices: np.ndarray) -> LodChain:
-    """The levels of a model: ``positions``, ``normals`` (N, 3), ``uvs`` (N, 2) float32,
-    ``indices`` (M, 3) uint32 (module docs). Each level clusters the previous one's vertices
-    on a grid half as fine, so only the first pass sees every vertex; a level's error is
-    bounded by the previous one's plus the farthest move of this pass (triangle inequality)."""
-    tri = np.ascontiguousarray(indices, dtype=np.uint32).reshape(-1, 3)
-    if tri.shape[0] < MIN_TRIANGLES or positions.shape[0] == 0:
-        return single_level(tri)
-    pos = np.ascontiguousarray(positions, dtype=np.float32)
-    # A surface of N vertices spans ~sqrt(N) of them along a side: start where a cell holds
-    # a few dozen, the first grid that removes at least half the triangles.
-    grid = min(MAX_GRID, 1 << max(2, int(np.ceil(np.log2(np.sqrt(pos.shape[0]) / 4)))))
-    parts, errors = [tri.reshape(-1)], [0.0]
-    used = np.zeros(pos.shape[0], dtype=bool)
-    used[tri.reshape(-1)] = True
-    used = np.flatnonzero(used)
-    groups = position_groups(pos)
-    attributes = attribute_keys(normals, uvs)
-    while grid >= 2:
-        step = cluster(pos, attributes, grid, groups)
-        grid //= 2
-        moved = step[tri]
+def first_grid(vertices: int) -> int:
+    """A surface of N vertices spans ~sqrt(N) of them along a side: the grid where a cell
+    holds a few dozen, about the first that removes half the triangles."""
+    return min(MAX_GRID, 1 << max(2, int(np.ceil(np.log2(np.sqrt(max(vertices, 1)) / 4)))))
+
+
+class Simplifier:
+    """What clustering needs of one model, computed once: ``positions``, ``normals``
+    (N, 3), ``uvs`` (N, 2) float32, ``indices`` (M, 3) uint32. ``level(grid)`` is one
+    level, clustered from the full mesh (a level made from the previous one leaves
+    T-junctions on creases that open into gaps a level further down)."""
+
+    def __init__(self, positions: np.ndarray, normals: np.ndarray, uvs: np.ndarray,
+                 indices: np.ndarray) -> None:
+        self.tri = np.ascontiguousarray(indices, dtype=np.uint32).reshape(-1, 3)
+        self.pos = np.ascontiguousarray(positions, dtype=np.float32)
+        used = np.zeros(self.pos.shape[0], dtype=bool)
+        used[self.tri.reshape(-1)] = True
+        self.used = np.flatnonzero(used)
+        p = self.pos[self.used]
+        self.side = float((p.max(axis=0) - p.min(axis=0)).max()) if p.size else 0.0
+        self.groups = position_groups(self.pos)
+        self.attributes = attribute_keys(normals, uvs)
+
+    def level(self, grid: int) -> tuple[np.ndarray, float]:
+        """(K, 3) uint32 triangles at ``grid`` cells along the longest side, and the
+        farthest any vertex moved (model units)."""
+        pos = self.pos
+        step = cluster(pos, self.attributes, grid, self.groups)
+        moved = step[self.tri]
         moved = moved[(moved[:, 0] != moved[:, 1]) & (moved[:, 1] != moved[:, 2])
                       & (moved[:, 0] != moved[:, 2])]
         # Also degenerate: no area (two corners at one position, duplicates of a seam
@@ -209,13 +224,37 @@ def build_levels(positions: np.ndarray, normals: np.ndarray, uvs: np.ndarray,
         e1, e2 = at[:, 1] - at[:, 0], at[:, 2] - at[:, 0]
         area2 = (np.cross(e1, e2) ** 2).sum(axis=1)
         longest = np.maximum((e1 ** 2).sum(axis=1), (e2 ** 2).sum(axis=1))
-        coarse = moved[area2 > 1e-12 * longest ** 2]
+        coarse = moved[area2 > 1e-12 * longest ** 2].astype(np.uint32)
+        u = self.used
+        shift = float(np.sqrt(((pos[u] - pos[step[u]]) ** 2).sum(axis=1).max())) if u.size \
+            else 0.0
+        return coarse, shift
+
+    def first_grid(self) -> int:
+        return first_grid(self.pos.shape[0])
+
+
+def build_levels(positions: np.ndarray, normals: np.ndarray, uvs: np.ndarray,
+                 indices: np.ndarray) -> LodChain:
+    """Every level of a model at once: ``positions``, ``normals`` (N, 3), ``uvs`` (N, 2)
+    float32, ``indices`` (M, 3) uint32 (module docs); grids halving from
+    ``Simplifier.first_grid``, a level kept where it has at most ``MIN_REDUCTION`` of the
+    previous one's triangles. (Big models get theirs one at a time, as asked: ``MeshLod``.)
+    """
+    tri = np.ascontiguousarray(indices, dtype=np.uint32).reshape(-1, 3)
+    if tri.shape[0] < MIN_TRIANGLES or positions.shape[0] == 0:
+        return single_level(tri)
+    simp = Simplifier(positions, normals, uvs, tri)
+    parts, errors = [tri.reshape(-1)], [0.0]
+    grid = simp.first_grid()
+    while grid >= 2:
+        coarse, shift = simp.level(grid)
+        grid //= 2
         if coarse.shape[0] > MIN_REDUCTION * parts[-1].size / 3:
             continue   # too little gained at this grid: try a coarser one
         if coarse.shape[0] < MIN_LEVEL_TRIANGLES:
             break
-        shift = float(np.sqrt(((pos[used] - pos[step[used]]) ** 2).sum(axis=1).max()))
-        parts.append(coarse.astype(np.uint32).reshape(-1))
+        parts.append(coarse.reshape(-1))
         errors.append(max(shift, errors[-1]))
     count = np.array([p.size for p in parts], dtype=np.int64)
     first = np.concatenate(([0], np.cumsum(count)[:-1])).astype(np.int64)
@@ -242,68 +281,138 @@ def pick_levels(error: np.ndarray, world_error: np.ndarray,
     return np.maximum(np.searchsorted(error, budget, side="right") - 1, 0)
 
 
-class MeshLod:
-    """One model's levels, built once on a daemon thread (a million vertices take about a
-    second) and uploaded on the renderer's thread when done; until then, and for models
-    without levels, only the model's own index buffer is drawn.
+@dataclass
+class _Level:
+    grid: int
+    error: float          # farthest vertex move, model units
+    count: int            # indices
+    indices: object       # gpu.memory.Buffer
 
-    ``source`` is the model (``generator.Mesh``); ``chain`` is None until built. ``indices``
-    is the buffer of levels 1.. (level 0 stays in the model's buffer); ``first`` and
-    ``count`` (L,) index it (level 0: the model's buffer from 0).
+
+class MeshLod:
+    """One model's levels on the GPU, shared by every renderer of its mesh cache.
+
+    A model of up to ``SYNC_TRIANGLES`` triangles gets all its levels at once (milliseconds,
+    so every frame, the first included, is drawn the same). A bigger one gets a level when a
+    frame first asks for it (``choose``): the grid whose bound (a cell's diagonal) meets the
+    budget is built on a daemon thread, about a second for a million vertices, while the
+    frames go on with what is there (the full mesh at first); a camera that stays put costs
+    one pass over the model, not one per level.
     """
 
     def __init__(self, source: object) -> None:
-        self.chain: LodChain | None = None
-        self.failed = False
-        self.indices = None           # gpu.memory.Buffer, once uploaded
-        self.first: list[int] = [0]
-        self.count: list[int] = [int(source.indices.size)]  # type: ignore[attr-defined]
-        self.error = np.zeros(1, np.float64)
-        self._done = threading.Event()
-        if source.indices.shape[0] <= SYNC_TRIANGLES:  # type: ignore[attr-defined]
-            self._run(source)   # a few milliseconds: the first frame already has them
-            return
-        # A daemon thread: closing the window while a big model is still being simplified
-        # must not wait for it.
-        threading.Thread(target=self._run, args=(source,), name="vkengine-lod",
-                         daemon=True).start()
+        self._source = source
+        self._simp: Simplifier | None = None
+        self._levels: list[_Level] = []                 # uploaded, any order
+        self._built: list[tuple[int, np.ndarray, float]] = []   # from the worker
+        self._asked: set[int] = set()
+        self._useless: set[int] = set()    # grids that removed too little
+        self._lock = threading.Lock()
+        self._idle = threading.Event()
+        self._idle.set()
+        self._worker: threading.Thread | None = None
+        self.triangles = int(source.indices.shape[0])  # type: ignore[attr-defined]
+        # The box's longest side over all vertices: at least the one clustering uses.
+        self.side = float(np.ptp(source.positions, axis=0).max())  # type: ignore[attr-defined]
+        self._first_grid = first_grid(source.positions.shape[0])  # type: ignore[attr-defined]
+        if self.triangles <= SYNC_TRIANGLES:
+            chain = build_levels(source.positions, source.normals,  # type: ignore[attr-defined]
+                                 source.uvs, source.indices)  # type: ignore[attr-defined]
+            for k in range(1, chain.levels):
+                tri = chain.indices[chain.first[k]:chain.first[k] + chain.count[k]]
+                self._built.append((-k, tri, float(chain.error[k])))
+            self._source = None
+            self.complete = True   # nothing more to build
+        else:
+            self.complete = False
 
-    def _run(self, source: object) -> None:
-        try:
-            self.chain = build_levels(source.positions, source.normals,  # type: ignore[attr-defined]
-                                      source.uvs, source.indices)  # type: ignore[attr-defined]
-        except MemoryError:   # no levels then: the model is drawn as it is
-            self.failed = True
-        finally:
-            self._done.set()
+    # -- the worker --------------------------------------------------------------------------
+
+    def _ask(self, grid: int) -> None:
+        with self._lock:
+            if grid in self._asked:
+                return
+            self._asked.add(grid)
+            self._idle.clear()
+            if self._worker is None:
+                self._worker = threading.Thread(target=self._work, name="vkengine-lod",
+                                                daemon=True)
+                self._worker.start()
+
+    def _work(self) -> None:
+        done: set[int] = set()
+        while True:
+            with self._lock:
+                todo = sorted(self._asked - done)
+                if not todo:
+                    self._worker = None
+                    self._idle.set()
+                    return
+            grid = todo[0]
+            done.add(grid)
+            try:
+                if self._simp is None:
+                    src = self._source
+                    self._simp = Simplifier(src.positions, src.normals,  # type: ignore[attr-defined]
+                                            src.uvs, src.indices)  # type: ignore[attr-defined]
+                    self._source = None
+                tri, error = self._simp.level(grid)
+            except MemoryError:   # no level then: the model is drawn as it is
+                continue
+            with self._lock:
+                self._built.append((grid, tri, error))
 
     def wait(self, timeout: float | None = None) -> bool:
-        """Wait until the levels are built (tests and benchmarks); whether they are."""
-        return self._done.wait(timeout)
+        """Wait until every level asked for is built (tests and benchmarks); whether so."""
+        return self._idle.wait(timeout)
 
-    def ready(self, ctx: object) -> bool:
-        """Whether levels beyond the first can be drawn, uploading them the first time
-        the build is seen finished (call on the thread that records)."""
-        if self.indices is not None:
-            return True
-        chain = self.chain
-        if chain is None or not self._done.is_set() or chain.levels < 2:
-            return False
+    # -- per frame -----------------------------------------------------------------------
+
+    def _upload(self, ctx: object) -> None:
         from ..gpu.memory import upload_buffer
         from ..gpu.vk import vk
 
-        base = int(chain.first[1])
-        self.indices = upload_buffer(ctx, chain.indices[base:],  # type: ignore[arg-type]
-                                     vk.VK_BUFFER_USAGE_INDEX_BUFFER_BIT)
-        self.first = [0, *(int(f) - base for f in chain.first[1:])]
-        self.count = [int(c) for c in chain.count]
-        self.error = chain.error
-        return True
+        with self._lock:
+            built, self._built = self._built, []
+        for grid, tri, error in built:
+            if tri.shape[0] > MIN_REDUCTION * self.triangles or tri.shape[0] == 0:
+                self._useless.add(grid)
+                continue
+            buf = upload_buffer(ctx, tri.reshape(-1), vk.VK_BUFFER_USAGE_INDEX_BUFFER_BIT)
+            self._levels.append(_Level(grid, error, int(tri.size), buf))
+
+    def choose(self, ctx: object, size: float,
+               pixel_error: float = PIXEL_ERROR) -> tuple[object, int] | None:
+        """(index buffer, index count) of the coarsest level within ``pixel_error`` pixels
+        at ``size`` pixels per model unit, or None for the full mesh; asks for the level
+        that would serve if none built does."""
+        if self._built:
+            self._upload(ctx)
+        if not size > 0:
+            return None
+        budget = pixel_error / size
+        best = None
+        for lv in self._levels:
+            if lv.error <= budget and (best is None or lv.count < best.count):
+                best = lv
+        if not self.complete:
+            # The bound: no vertex moves farther than a cell's diagonal.
+            grid = 1 << max(2, int(np.ceil(np.log2(max(np.sqrt(3.0) * self.side / budget,
+                                                       1.0)))))
+            # Finer grids remove too little (and one that did, the next coarser): their
+            # vertices mostly move less than the bound, and a level is used only if so.
+            grid = min(grid, self._first_grid)
+            while grid in self._useless and grid > 4:
+                grid //= 2
+            if grid <= MAX_GRID and grid not in self._useless and (
+                    best is None or best.grid > grid):
+                self._ask(grid)
+        return None if best is None else (best.indices.handle, best.count)
 
     def destroy(self) -> None:
-        if self.indices is not None:
-            self.indices.destroy()
-            self.indices = None
+        for lv in self._levels:
+            lv.indices.destroy()
+        self._levels.clear()
 
 
 def start(mesh: object) -> MeshLod | None:
@@ -347,10 +456,7 @@ def draws(ctx: object, lods: list[tuple[int, MeshLod]], sizes: np.ndarray, heigh
     over ``screen_sizes``; ``height`` the image's in pixels."""
     out = {}
     for b, lod in lods:
-        size = float(sizes[b]) * height
-        if size <= 0 or not lod.ready(ctx):
-            continue
-        level = int(pick_levels(lod.error, np.array([1.0 / size]), pixel_error)[0])
-        if level:
-            out[b] = (lod.indices.handle, lod.first[level], lod.count[level])
+        level = lod.choose(ctx, float(sizes[b]) * height, pixel_error)
+        if level is not None:
+            out[b] = (level[0], 0, level[1])
     return out
