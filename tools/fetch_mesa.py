@@ -66,16 +66,24 @@ def run(cmd: list[str], **kw: object) -> str:
 
 
 def installed_version(package: str) -> str | None:
-    """The installed version of ``package``, or None when it is not installed."""
+    """The installed version of ``package`` for this machine's architecture, or None."""
     try:
-        out = subprocess.run(
-            ["dpkg-query", "-W", "-f=${Status}|${Version}", package],
-            capture_output=True, text=True, check=False,
-        )
+        arch = subprocess.run(["dpkg", "--print-architecture"], capture_output=True,
+                              text=True, check=False).stdout.strip()
+        # Qualified: with multiarch (amd64 and i386) an unqualified query lists both.
+        name = f"{package}:{arch}" if arch and ":" not in package else package
+        out = subprocess.run(["dpkg-query", "-W", "-f=${Status}|${Version}\n", name],
+                             capture_output=True, text=True, check=False)
+        if out.returncode != 0 and name != package:  # an architecture-independent package
+            out = subprocess.run(["dpkg-query", "-W", "-f=${Status}|${Version}\n", package],
+                                 capture_output=True, text=True, check=False)
     except OSError:  # no dpkg: not Debian, nothing to compare
         return None
-    status, _, version = out.stdout.partition("|")
-    return version if out.returncode == 0 and status.endswith(" installed") else None
+    for line in out.stdout.splitlines() if out.returncode == 0 else []:
+        status, _, version = line.partition("|")
+        if status.endswith(" installed"):
+            return version
+    return None
 
 
 def satisfied(relation: str, version: str, wanted: str) -> bool:
