@@ -40,7 +40,7 @@ $(STAMP): pyproject.toml
 # Mesa 25's lavapipe (windows 1.4-2.4x faster than with Debian 12's 22.3) unpacked from
 # the backports suite into $(MESA), without changing the system's packages or sources;
 # nothing is fetched where the system Mesa is new enough (Debian 13) or VKENGINE_SYSTEM_MESA=1
-# is set. Any failure leaves the system driver in use. Milliseconds once done.
+# is set. Any failure leaves the system driver in use. Under a second once done.
 mesa: debs $(STAMP)
 	@$(PY) tools/fetch_mesa.py $(MESA)
 
