@@ -37,7 +37,7 @@ from .gpu.swapchain import Swapchain, SwapchainFns, create_swapchain, surface_fo
 from .gpu.sync import Semaphore
 from .gpu.vk import check, ffi, vk
 from .rendering import overlay as text
-from .rendering.frame import FRAMES_IN_FLIGHT, FrameData, FrameLoop
+from .rendering.frame import FrameData, FrameLoop
 from .rendering.overlay import Overlay
 from .rendering.renderer import DEPTH_FORMAT, POLYGON_MODES, RenderOptions, SceneRenderer
 from .scene import Scene, load_scene
@@ -689,7 +689,7 @@ class WindowApp:
         self.renderer = SceneRenderer(ctx, self.scene, self.format, PRESENT_LAYOUT,
                                       self.options)
         q.push(lambda: self.renderer.destroy())   # the one drawing then (reload replaces it)
-        self.overlay = q.adopt(Overlay(ctx, self.format, PRESENT_LAYOUT, FRAMES_IN_FLIGHT))
+        self.overlay = q.adopt(Overlay(ctx, self.format, PRESENT_LAYOUT))
         self.fns = SwapchainFns.load(ctx)
         self.swapchain_array = ffi.new("VkSwapchainKHR[1]")
         self.loop = q.adopt(FrameLoop(ctx, present=True, swapchain=self.swapchain_array))
@@ -800,7 +800,7 @@ class WindowApp:
         self.renderer.prepare(frame, self.clock.time, self.view_matrix(), proj)
         self.renderer.record(frame, t.framebuffers[image].handle, sc.width, sc.height)
         if self.text.visible():
-            self.overlay.record(cmd, frame.index, t.overlay_framebuffers[image].handle,
+            self.overlay.record(frame, t.overlay_framebuffers[image].handle,
                                 sc.width, sc.height,
                                 self.text.vertices(overlay_lines(self), sc.width, sc.height))
         capture = self._capture

@@ -10,7 +10,9 @@ waits on exists ``FRAMES_IN_FLIGHT`` times. A frame's state, whoever made it:
   replaces): the uniform, draw, light and line buffers, descriptor set 0 and what the CPU
   path wrote this frame;
 * ``SceneFrame.cull``, a ``CullFrame`` (made by ``culling.GpuCulling``): the compute pass's
-  phases, visible counts and batch distances.
+  phases, visible counts and batch distances;
+* ``FrameData.overlay``, an ``OverlayFrame`` (made by the window's ``overlay.Overlay``): the
+  on-screen text's vertex buffer.
 
 A new per-frame resource is a field and one line in the ``create`` of the part that uses it;
 its ``DeletionQueue`` destroys it. ``FRAMES_IN_FLIGHT`` is the one definition of how many
@@ -128,6 +130,20 @@ class SceneFrame:
 
 
 @dataclass(eq=False)
+class OverlayFrame:
+    """The window overlay's vertex buffer for one frame (``overlay.py``; it grows) and the
+    vertex bytes last written to it."""
+
+    buffer: Buffer | None = None
+    drawn: bytes = b""
+
+    def destroy(self) -> None:
+        if self.buffer is not None:
+            self.buffer.destroy()
+            self.buffer = None
+
+
+@dataclass(eq=False)
 class FrameData:
     """One frame in flight (module docs). ``in_flight``: submitted and not yet waited for."""
 
@@ -139,6 +155,7 @@ class FrameData:
     image_index: object = None           # window: uint32_t*, the acquired image
     present: object = None               # window: VkPresentInfoKHR*
     scene: SceneFrame | None = None      # set by SceneRenderer.prepare
+    overlay: OverlayFrame | None = None  # made by the window's Overlay when first drawn
     in_flight: bool = False
     what: str = ""                       # "frame 0 of 2", for messages
 
@@ -253,4 +270,5 @@ class FrameLoop:
         self.destroy()
 
 
-__all__ = ["FRAMES_IN_FLIGHT", "CullFrame", "FrameData", "FrameLoop", "SceneFrame", "fence_timeout"]
+__all__ = ["FRAMES_IN_FLIGHT", "CullFrame", "FrameData", "FrameLoop", "OverlayFrame", "SceneFrame",
+           "fence_timeout"]

@@ -17,9 +17,10 @@ from ..gpu import descriptors as ds
 from ..gpu.context import Context
 from ..gpu.image import create_sampler, create_texture
 from ..gpu.lifetime import DeletionQueue
-from ..gpu.memory import Buffer, create_buffer
+from ..gpu.memory import create_buffer
 from ..gpu.pipeline import PipelineDesc, PipelineLayout, VertexFormat, create_pipeline
 from ..gpu.vk import ffi, lib, vk
+from .frame import FrameData, OverlayFrame
 from .resources import read_image
 
 # Per vertex: clip-space x, y; atlas texel u, v; colour r, g, b, a (float32 each).
@@ -87,13 +88,13 @@ def layout_text(lines: list[tuple[str, tuple[float, float, float, float]]], widt
 class Overlay:
     """GPU side of the overlay for one colour format; ``record`` draws one text block."""
 
-    def __init__(self, ctx: Context, color_format: int, layout: int, slots: int) -> None:
+    def __init__(self, ctx: Context, color_format: int, layout: int) -> None:
         self.ctx = ctx
         self.deletions = DeletionQueue()
         with self.deletions.guard():
-            self._build(color_format, layout, slots)
+            self._build(color_format, layout)
 
-    def _build(self, color_format: int, layout: int, slots: int) -> None:
+    def _build(self, color_format: int, layout: int) -> None:
         ctx = self.ctx
         dev = ctx.device
         self.render_pass = _load_pass(ctx, color_format, layout)
@@ -117,11 +118,6 @@ class Overlay:
                             depth_write=False, blend=True)
         self.pipeline = create_pipeline(ctx, desc, self.layout.handle, self.render_pass, 1)
         self.deletions.push(lambda: vk.vkDestroyPipeline(dev, self.pipeline, None))
-        # Per frame in flight: a vertex buffer (the other slot's may still be drawing).
-        self._buffers: list[Buffer | None] = [None] * slots
-        self.deletions.push(self._destroy_buffers)
-        self._drawn: list[bytes] = [b""] * slots
-        self._counts = [0] * slots
         self._vertex_array = ffi.new("VkBuffer[1]")
         self._zero = ffi.new("VkDeviceSize[1]")
         self._viewport = ffi.new("VkViewport*")
@@ -136,23 +132,26 @@ class Overlay:
             renderPass=self.render_pass, attachmentCount=1, pAttachments=[view],
             width=width, height=height, layers=1), None)
 
-    def record(self, cmd: object, slot: int, framebuffer: object, width: int, height: int,
+    def record(self, frame: FrameData, framebuffer: object, width: int, height: int,
                vertices: np.ndarray) -> None:
-        """Draw ``vertices`` (from ``layout_text``) over the frame in ``framebuffer``.
-
-        Slot ``slot``'s previous frame must have finished (its buffer is rewritten).
+        """Draw ``vertices`` (from ``layout_text``) over the frame in ``framebuffer``, into
+        ``frame``'s command buffer, from its own vertex buffer (``frame.overlay``; the other
+        frame's may still be drawing). Its previous submission must have finished.
         """
+        cmd = frame.commands.handle
+        part = frame.overlay
+        if part is None:
+            part = frame.overlay = self.deletions.adopt(OverlayFrame())
         raw = vertices.tobytes()
-        buf = self._buffers[slot]
+        buf = part.buffer
         if buf is None or buf.size < len(raw):
-            if buf is not None:
-                buf.destroy()
-            buf = self._buffers[slot] = create_buffer(
-                self.ctx, 2 * len(raw), vk.VK_BUFFER_USAGE_VERTEX_BUFFER_BIT)
-            self._drawn[slot] = b""
-        if raw != self._drawn[slot]:
+            part.destroy()
+            buf = part.buffer = create_buffer(self.ctx, 2 * len(raw),
+                                              vk.VK_BUFFER_USAGE_VERTEX_BUFFER_BIT)
+            part.drawn = b""
+        if raw != part.drawn:
             buf.write(vertices)
-            self._drawn[slot] = raw
+            part.drawn = raw
         b = self._begin
         b.framebuffer = framebuffer
         b.renderArea.extent.width, b.renderArea.extent.height = width, height
@@ -169,12 +168,6 @@ class Overlay:
         lib.vkCmdBindVertexBuffers(cmd, 0, 1, self._vertex_array, self._zero)
         lib.vkCmdDraw(cmd, len(vertices), 1, 0, 0)
         lib.vkCmdEndRenderPass(cmd)
-
-    def _destroy_buffers(self) -> None:
-        for buf in self._buffers:
-            if buf is not None:
-                buf.destroy()
-        self._buffers = [None] * len(self._buffers)
 
     def destroy(self) -> None:
         """Destroy everything in reverse order of creation (idempotent)."""
