@@ -442,8 +442,8 @@ class Targets:
                 fb = q.adopt(Framebuffer.create(ctx, renderer.render_pass, views, w, h))
                 q.push(lambda fb=fb: renderer.forget_framebuffer(fb.handle))
                 self.framebuffers.append(fb)
-            self.overlay_framebuffers = [q.adopt(Framebuffer(ctx, overlay.framebuffer(v, w, h),
-                                                             w, h)) for v in swapchain.views]
+            self.overlay_framebuffers = [q.adopt(overlay.framebuffer(v, w, h))
+                                         for v in swapchain.views]
             # Per swapchain image (not per frame): signalled when its frame is drawn.
             self.render_done = [q.adopt(Semaphore.create(ctx)) for _ in swapchain.images]
 

@@ -15,6 +15,7 @@ import numpy as np
 from ..assets import make_font as font
 from ..gpu import descriptors as ds
 from ..gpu.context import Context
+from ..gpu.framebuffer import Framebuffer
 from ..gpu.image import create_sampler, create_texture
 from ..gpu.lifetime import DeletionQueue
 from ..gpu.memory import create_buffer
@@ -126,11 +127,9 @@ class Overlay:
         self._begin.sType = vk.VK_STRUCTURE_TYPE_RENDER_PASS_BEGIN_INFO
         self._begin.renderPass = self.render_pass
 
-    def framebuffer(self, view: object, width: int, height: int) -> object:
+    def framebuffer(self, view: object, width: int, height: int) -> Framebuffer:
         """A framebuffer over a swapchain image view for this pass (caller destroys it)."""
-        return vk.vkCreateFramebuffer(self.ctx.device, vk.VkFramebufferCreateInfo(
-            renderPass=self.render_pass, attachmentCount=1, pAttachments=[view],
-            width=width, height=height, layers=1), None)
+        return Framebuffer.create(self.ctx, self.render_pass, [view], width, height)
 
     def record(self, frame: FrameData, framebuffer: object, width: int, height: int,
                vertices: np.ndarray) -> None:
