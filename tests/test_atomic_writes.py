@@ -129,12 +129,26 @@ def test_sigkill_leftover_is_removed_by_next_write(tmp_path: Path) -> None:
     assert g.read_model(out).vertex_count == 9
 
 
-def test_device_and_fifo_targets_are_written_not_replaced(tmp_path: Path) -> None:
+def _null_device(folder: Path) -> Path:
+    """A character device that discards writes. As root, a private node in ``folder`` (a
+    writer that regressed to replacing devices then breaks only that node, never the
+    machine's /dev/null); otherwise /dev/null itself, which a non-root writer cannot replace.
+    """
+    if os.geteuid() != 0:
+        return Path(os.devnull)
+    node = folder / "null"
+    os.mknod(node, 0o666 | stat.S_IFCHR, os.makedev(1, 3))
+    return node
+
+
+def test_device_and_fifo_targets_are_written_not_replaced(tmp_path: Path,
+                                                          tmp_path_factory) -> None:
+    device = _null_device(tmp_path_factory.mktemp("dev"))
     null_link = tmp_path / "null.3d"
-    null_link.symlink_to(os.devnull)
+    null_link.symlink_to(device)
     result = generate(["sphere", "1", "8", "4", str(null_link)])
     assert (result.returncode, result.stderr) == (0, "")
-    assert null_link.is_symlink() and stat.S_ISCHR(os.stat(os.devnull).st_mode)
+    assert null_link.is_symlink() and stat.S_ISCHR(os.stat(device).st_mode)
 
     fifo = tmp_path / "pipe.3d"
     os.mkfifo(fifo)
@@ -152,10 +166,11 @@ def test_device_and_fifo_targets_are_written_not_replaced(tmp_path: Path) -> Non
     assert sorted(os.listdir(tmp_path)) == ["null.3d", "pipe.3d", "regular.3d"]
 
 
-def test_library_writer_on_a_device() -> None:
-    with atomic_writer(os.devnull) as f:
+def test_library_writer_on_a_device(tmp_path: Path) -> None:
+    device = _null_device(tmp_path)
+    with atomic_writer(device) as f:
         f.write(b"discarded")
-    assert stat.S_ISCHR(os.stat(os.devnull).st_mode)
+    assert stat.S_ISCHR(os.stat(device).st_mode)
 
 
 def test_symlink_is_followed_and_kept(tmp_path: Path) -> None:
