@@ -139,8 +139,6 @@ CASES = [
      "must be positive"),
     ("fov-180", world("", HEAD.replace('fov="60"', 'fov="180"')), "<projection", "fov 180"),
     ("fov-0", world("", HEAD.replace('fov="60"', 'fov="0"')), "<projection", "fov 0"),
-    ("depth-ratio", world("", HEAD.replace('far="1000"', 'far="1e8"')), "<projection",
-     "far / near = 1e+08 is too large"),
     (
         "eye-is-target",
         world("", HEAD.replace('<position x="3" y="2" z="1" />', '<position x="0" y="0" z="0"/>')),
@@ -517,3 +515,17 @@ def test_file_names_the_system_rejects_are_one_line(tmp_path: Path) -> None:
         load_scene(tmp_path / ("s" * 300 + ".xml"))
     done = run_engine(long, "-o", "x.png", cwd=tmp_path)
     assert done.returncode == 1 and len(done.stderr.splitlines()) == 1, done.stderr
+
+
+def test_a_deep_depth_range_renders_with_one_warning(tmp_path: Path) -> None:
+    """far / near beyond float32's comfortable depth range (OpenGL engines draw it) is a
+    warning, not a refusal, and the frustum's far plane does not divide by zero."""
+    from generator import sphere, write_model
+
+    write_model(tmp_path / "m.3d", sphere(1, 8, 4))
+    path = tmp_path / "deep.xml"
+    path.write_text(world(group(""), HEAD.replace('far="1000"', 'far="1e9"')))
+    done = run_engine(path, "-o", tmp_path / "x.png", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and "far / near = 1e+09" in lines[0], done.stderr

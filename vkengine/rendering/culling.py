@@ -117,7 +117,13 @@ def frustum_planes(clip: np.ndarray) -> np.ndarray:
     """
     m = clip.astype(np.float64)
     planes = np.stack([m[3] + m[0], m[3] - m[0], m[3] + m[1], m[3] - m[1], m[2], m[3] - m[2]])
-    return planes / np.linalg.norm(planes[:, :3], axis=1, keepdims=True)
+    norms = np.linalg.norm(planes[:, :3], axis=1, keepdims=True)
+    # A far plane too far for float32 (far / near beyond ~1e7) comes out as (0, 0, 0, d):
+    # no plane at all, so nothing is culled by it.
+    flat = norms[:, 0] == 0.0
+    planes[flat] = (0.0, 0.0, 0.0, 1.0)
+    norms[flat] = 1.0
+    return planes / norms
 
 
 def cull_on_cpu(world: np.ndarray, centre: np.ndarray, radius: np.ndarray,

@@ -80,7 +80,8 @@ _LIGHT_NEEDS = {
 }  # the attributes each light type needs
 # Shorter periods make t / period overflow for times a window reaches in days.
 _MIN_PERIOD = 1e-3
-# Beyond this far / near ratio float32 cannot tell the far plane from the near one.
+# Beyond this far / near ratio a float32 depth buffer loses most of its precision (the far
+# plane itself lands on depth 1.0): a warning, since OpenGL engines draw such scenes too.
 _DEPTH_RATIO = 1e7
 # Catmull-Rom weights sum to at most 1.25 in absolute value: |curve(t)| <= 1.25 max |p|.
 _CR_OVERSHOOT = 1.25
@@ -506,8 +507,8 @@ class _Loader:
         elif near >= far:
             self.error(projection, f"near {near:g} must be less than far {far:g}", "far")
         elif far / near > _DEPTH_RATIO:
-            self.error(projection, f"far / near = {far / near:.3g} is too large: a float32 "
-                       f"depth range holds at most {_DEPTH_RATIO:g} (raise near)", "far")
+            self.warn(projection, f"far / near = {far / near:.3g} is over {_DEPTH_RATIO:g}: "
+                      "distant surfaces may fight in the depth buffer (raise near)", "far")
         position, look_at, up = (np.array(vectors[k]) for k in ("position", "lookat", "up"))
         forward = look_at - position
         fl = float(np.linalg.norm(forward))

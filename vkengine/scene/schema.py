@@ -94,7 +94,7 @@ ELEMENTS: dict[str, Element] = {e.name: e for e in (
     Element("projection", (Attr("fov", NUMBER, 60, "degrees", "vertical, 0 < fov < 180"),
                            Attr("near", NUMBER, 1, "scene units", "> 0"),
                            Attr("far", NUMBER, 1000, "scene units",
-                                "> near; far / near <= 1e7 (float32 depth)")), (),
+                                "> near; far / near over 1e7 is a warning (depth precision)")), (),
             "The perspective projection.", '<projection fov="60" near="1" far="1000"/>'),
     Element("lights", (), ("light",),
             "Any number of lights (up to 512 drawn). A scene with <lights> is drawn filled "
