@@ -147,7 +147,9 @@ def test_window_over_the_device_limit_names_the_scene(gpu, tmp_path: Path) -> No
     scene = scene_file(tmp_path, model("sphere.3d"), LIGHT, size=32)
     scene.write_text(scene.read_text().replace('width="32"', f'width="{max_w + 1}"'))
     line = one_line(vkengine(str(scene), "-o", str(tmp_path / "o.png")), 1)
-    assert line.startswith(f"vkengine: {scene}:") and "<window>" in line, line
+    window_line = next(i for i, text in enumerate(scene.read_text().splitlines(), 1)
+                       if "<window" in text)
+    assert line.startswith(f"vkengine: {scene}:{window_line}: <window>"), line
     assert f"{max_w + 1}x32" in line and f"at most {max_w}x" in line, line
     # --size overrides the window: then the scene renders.
     assert vkengine(str(scene), "-o", str(tmp_path / "o.png"), "--size", "8x8").returncode == 0

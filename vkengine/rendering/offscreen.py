@@ -23,7 +23,7 @@ def _size_origin(scene: Scene, width: int, height: int) -> str:
     caller's size (``--size``, ``render(size=...)``)."""
     if (width, height) != (scene.width, scene.height):
         return "image size"
-    line = getattr(scene, "window_line", None)
+    line = scene.window_line
     return f"{scene.path}:{line}: <window>" if line else f"{scene.path}: <window>"
 
 

@@ -414,6 +414,7 @@ class _Loader:
         camera = Camera()
         lights: list[Light] = []
         seen: set[str] = set()
+        window_line = 0
         for child in root.children:
             if child.name in ("window", "camera"):
                 if child.name in seen:
@@ -422,6 +423,7 @@ class _Loader:
                 seen.add(child.name)
                 if child.name == "window":
                     width, height = self.window(child)
+                    window_line = child.line
                 else:
                     camera = self.camera(child)
             elif child.name == "lights":
@@ -456,6 +458,7 @@ class _Loader:
             _instances=self.instances,
         )
         scene.file_lines = self.file_lines
+        scene.window_line = window_line
         return scene
 
     def window(self, el: XmlElement) -> tuple[int, int]:

@@ -314,6 +314,8 @@ class Scene:
     warnings: list[str] = field(default_factory=list)
     file_lines: dict[Path, int] = field(default_factory=dict)
     """Model or texture file -> the first scene line naming it (for messages)."""
+    window_line: int = 0
+    """The line of the ``<window>`` element, 0 if the scene has none (for messages)."""
     program: SceneProgram = field(init=False, repr=False)
     """The scene as tables (program.py): what the evaluators read."""
     _nodes: list[NodeSpec] = field(default_factory=list, repr=False)
