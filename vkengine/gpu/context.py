@@ -137,6 +137,9 @@ class Context:
     max_image_dimension: int = 4096
     max_framebuffer: tuple[int, int] = (4096, 4096)
     command_pool: CommandPool | None = None
+    # One VkPipelineCache for every pipeline built on this device: a Renderer drawing many
+    # scenes (batch, compare) builds the same shader combinations again and again.
+    pipeline_cache: object = None
     messenger: object = None
     _keep: list = field(default_factory=list)
     # Instance, messenger, surface, device and pool, destroyed in reverse by destroy().
@@ -435,6 +438,9 @@ def create_context(
             deletions=deletions,
         )
         ctx.command_pool = deletions.adopt(CommandPool.create(ctx, family))
+        cache = vk.vkCreatePipelineCache(dev, vk.VkPipelineCacheCreateInfo(), None)
+        deletions.push(lambda: vk.vkDestroyPipelineCache(dev, cache, None))
+        ctx.pipeline_cache = cache
     return ctx, surface
 
 

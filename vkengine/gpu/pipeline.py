@@ -151,7 +151,7 @@ def create_pipeline(ctx: Context, desc: PipelineDesc, layout: object, render_pas
             pRasterizationState=raster, pMultisampleState=multisample,
             pDepthStencilState=depth, pColorBlendState=blend, pDynamicState=dynamic,
             layout=layout, renderPass=render_pass, subpass=0)
-        return vk.vkCreateGraphicsPipelines(ctx.device, None, 1, [info], None)[0]
+        return vk.vkCreateGraphicsPipelines(ctx.device, ctx.pipeline_cache, 1, [info], None)[0]
     finally:
         vk.vkDestroyShaderModule(ctx.device, vert, None)
         if frag is not None:

@@ -209,7 +209,8 @@ class GpuCulling:
             stage = vk.VkPipelineShaderStageCreateInfo(stage=vk.VK_SHADER_STAGE_COMPUTE_BIT,
                                                        module=module, pName="main")
             info = vk.VkComputePipelineCreateInfo(stage=stage, layout=self.layout.handle)
-            self.pipeline = vk.vkCreateComputePipelines(dev, None, 1, [info], None)[0]
+            self.pipeline = vk.vkCreateComputePipelines(dev, ctx.pipeline_cache, 1, [info],
+                                                        None)[0]
         finally:
             vk.vkDestroyShaderModule(dev, module, None)
         q.push(lambda: vk.vkDestroyPipeline(dev, self.pipeline, None))
