@@ -31,6 +31,14 @@ MESA_DIR = Path(sys.prefix) / "mesa"
 MANIFEST = "driver.json"
 # Where the loader looks for ICD manifests when no variable names them (Debian's paths).
 SYSTEM_ICD_DIRS = ("/etc/vulkan/icd.d", "/usr/local/share/vulkan/icd.d", "/usr/share/vulkan/icd.d")
+# Mesa's software rasterisers (lavapipe, llvmpipe) read their sampling switches from this
+# variable when the driver starts. "brilinear" blends two mip levels only near the middle
+# between them (one bilinear lookup elsewhere); "rho_approx" estimates the level of detail
+# the cheaper way the Vulkan spec allows. Measured on test_4_6 (Gouraud, 512x512): ~8-10 %
+# less CPU per frame, the picture within 0.6 (mean, 0..255) of exact trilinear. Other
+# drivers ignore it; a user's own value (even empty: exact trilinear) is kept.
+SAMPLING_VAR = "GALLIVM_PERF"
+SAMPLING = "brilinear,rho_approx"
 
 
 @dataclass(frozen=True)
@@ -101,10 +109,17 @@ def choose(env: MutableMapping[str, str], mesa_dir: Path,
     return DriverChoice(icd, version, f"fetched by make into {mesa_dir}")
 
 
+def tune_sampling(env: MutableMapping[str, str]) -> None:
+    """Ask Mesa's software rasterisers for the faster texture filtering (``SAMPLING``),
+    unless ``env`` already has ``SAMPLING_VAR``."""
+    env.setdefault(SAMPLING_VAR, SAMPLING)
+
+
 def select() -> DriverChoice:
     """Choose the driver for this process once, before the loader first scans for drivers."""
     global _choice
     if _choice is None:
+        tune_sampling(os.environ)
         _choice = choose(os.environ, MESA_DIR)
     return _choice
 
