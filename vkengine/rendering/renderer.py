@@ -257,7 +257,8 @@ class SceneRenderer:
         self._last_slot = frame.index
         # What depends on the camera only is rewritten when the camera moved.
         camera = view.tobytes() + proj.tobytes()
-        if camera != sf.camera:
+        moved = camera != sf.camera
+        if moved:
             sf.camera = camera
             self._write_camera(sf, view, proj)
         state = None
@@ -269,7 +270,9 @@ class SceneRenderer:
             else:  # the frame's first submission: the batch order from the CPU
                 state = self.scene.evaluate(t)
                 self._write_draws(sf, state, view, proj)
-        elif self.scene.instance_count:
+        elif self.scene.instance_count and (moved or self.scene.animated):
+            # A still scene seen from where this frame last saw it draws what it drew: its
+            # draws, their culling and order stay (test_4_6: 0.2 ms of Python a frame).
             state = self.scene.evaluate(t)
             self._write_draws(sf, state, view, proj)
         self._write_lines(sf, t, state)
