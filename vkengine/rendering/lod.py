@@ -294,8 +294,8 @@ class MeshLod:
 
     A model of up to ``SYNC_TRIANGLES`` triangles gets all its levels at once (milliseconds,
     so every frame, the first included, is drawn the same). A bigger one gets a level when a
-    frame first asks for it (``choose``): the grid whose bound (a cell's diagonal) meets the
-    budget is built on a daemon thread, about a second for a million vertices, while the
+    frame after the first asks for it (``choose``): the grid whose bound (a cell's diagonal)
+    meets the budget is built on a daemon thread, about a second for a million vertices, while the
     frames go on with what is there (the full mesh at first); a camera that stays put costs
     one pass over the model, not one per level.
     """
@@ -306,14 +306,14 @@ class MeshLod:
         self._levels: list[_Level] = []                 # uploaded, any order
         self._built: list[tuple[int, np.ndarray, float]] = []   # from the worker
         self._asked: set[int] = set()
+        self._asks = 0                     # choose() calls so far
         self._useless: set[int] = set()    # grids that removed too little
         self._lock = threading.Lock()
         self._idle = threading.Event()
         self._idle.set()
         self._worker: threading.Thread | None = None
         self.triangles = int(source.indices.shape[0])  # type: ignore[attr-defined]
-        # The box's longest side over all vertices: at least the one clustering uses.
-        self.side = float(np.ptp(source.positions, axis=0).max())  # type: ignore[attr-defined]
+        self.side = 0.0   # the box's longest side over all vertices, when first needed
         self._first_grid = first_grid(source.positions.shape[0])  # type: ignore[attr-defined]
         if self.triangles <= SYNC_TRIANGLES:
             chain = build_levels(source.positions, source.normals,  # type: ignore[attr-defined]
@@ -395,7 +395,12 @@ class MeshLod:
         for lv in self._levels:
             if lv.error <= budget and (best is None or lv.count < best.count):
                 best = lv
-        if not self.complete:
+        self._asks += 1
+        # Not for a first frame: a one-frame render would pay the build and gain nothing.
+        if not self.complete and self._asks > 1:
+            if not self.side and self._source is not None:
+                # Over all vertices: at least the side that clustering uses.
+                self.side = float(np.ptp(self._source.positions, axis=0).max())  # type: ignore[attr-defined]
             # The bound: no vertex moves farther than a cell's diagonal.
             grid = 1 << max(2, int(np.ceil(np.log2(max(np.sqrt(3.0) * self.side / budget,
                                                        1.0)))))
