@@ -36,6 +36,8 @@ layout(std430, row_major, set = 0, binding = 4) writeonly buffer Draws { DrawDat
 // Per batch, zeroed by the CPU before the frame: its visible instances, and the farthest
 // point of its instances' bounding spheres from the eye (as float bits: non-negative
 // floats order like their bits), for the statistics and the next frames' batch order.
+// Far's second half: per batch the largest scale / depth of the nearest point of a visible
+// instance's bounding sphere, for the level of detail (rendering/lod.py).
 layout(std430, set = 0, binding = 5) buffer Visible { uint visible_count[]; };
 layout(std430, set = 0, binding = 6) buffer Far { uint far_bits[]; };
 
@@ -113,6 +115,11 @@ void main() {
     atomicMax(far_bits[inst.batch], floatBitsToUint(max(far, 0.0)));
     if (nearest >= -radius) {
         atomicAdd(visible_count[inst.batch], 1u);
+        // hidden = eye + the unit vector behind it: depth is along the view direction.
+        vec3 back = frame_in.header.hidden.xyz - frame_in.header.eye.xyz;
+        float depth = dot(frame_in.header.eye.xyz - centre, back) - radius;
+        float size = depth > 1e-6 ? sqrt(max(max(sq.x, sq.y), sq.z)) / depth : 3.0e38;
+        atomicMax(far_bits[uint(far_bits.length()) / 2u + inst.batch], floatBitsToUint(size));
     } else {
         world = mat4(vec4(0.0), vec4(0.0), vec4(0.0), vec4(frame_in.header.hidden.xyz, 1.0));
     }

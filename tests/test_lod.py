@@ -266,3 +266,34 @@ def test_solar_system_within_budget(ctx) -> None:
     save_pair(ARTIFACTS, "solar_system", a, b)
     assert ta <= tb
     assert mae < BUDGET, f"MAE {mae:.3f}"
+
+
+@pytest.mark.vulkan
+def test_gpu_culling_path_picks_the_same_levels(ctx, tmp_path: Path) -> None:
+    """Scenes of 64 instances or more: the culling pass's per-batch sizes equal the CPU
+    path's, and the picture is within the budget with fewer triangles."""
+    write_model(tmp_path / "s.3d", sphere(1.0, 160, 120))
+    write_model(tmp_path / "t.3d", torus(0.8, 0.3, 200, 100))
+    groups = "".join(MODEL.format(tx=3 * (k % 10), tex="", file="s.3d" if k % 3 else "t.3d")
+                     .replace('z="0"', f'z="{-3 * (k // 10)}"', 1) for k in range(70))
+    (tmp_path / "scene.xml").write_text(SPHERE_SCENE.format(x=-6, y=8, z=12, groups=groups))
+    scene = load_scene(tmp_path / "scene.xml")
+    sizes, pics, tris = {}, {}, {}
+    for gpu in (True, False):
+        with OffscreenRenderer(ctx, scene, 640, 360, RenderOptions(gpu_culling=gpu)) as off:
+            assert (off.renderer.culling is not None) == gpu
+            for _ in range(4):
+                off.draw(0.0, read=True)
+                for b in off.renderer.batches:
+                    assert b.mesh.lod is None or b.mesh.lod.wait(120)
+            pics[gpu] = off.draw(0.0, read=True)
+            sizes[gpu] = off.renderer.slots[off.renderer._last_slot].lod_sizes
+            tris[gpu] = off.renderer.stats().triangles
+    np.testing.assert_allclose(sizes[True], sizes[False], rtol=1e-4)
+    assert tris[True] == tris[False]
+    a, b, ta, tb = render_pair(ctx, tmp_path / "scene.xml", (640, 360))
+    mae, _ = compare(a, b)
+    save_pair(ARTIFACTS, "gpu_path", a, b)
+    assert ta == tris[True] and ta < tb // 2
+    assert mae < BUDGET, f"MAE {mae:.3f}"
+    assert compare(pics[True], a)[0] < 0.01   # the GPU path draws what the CPU path does

@@ -53,7 +53,8 @@ class CullFrame:
     """The GPU culling pass's buffers for one frame (``culling.py``).
 
     ``input`` holds a ``layouts.CULL_HEADER`` then P float32 phases; ``visible`` (B,)
-    uint32 and ``far`` (B,) float32 are written by the shader, per batch.
+    uint32 and ``far`` (2B,) float32 are written by the shader, per batch (``far``'s
+    second half: the level of detail's screen scales, ``GpuCulling.take_sizes``).
     """
 
     input: Buffer
@@ -74,7 +75,7 @@ class CullFrame:
 
         inp = storage(L.CULL_HEADER.itemsize + 4 * max(phases, 1))
         visible = storage(4 * max(batches, 1))
-        far = storage(4 * max(batches, 1))
+        far = storage(8 * max(batches, 1))
         return cls(inp, visible, far, inp.view(L.CULL_HEADER, 1),
                    np.frombuffer(inp.mapped, dtype=np.float32, count=phases,
                                  offset=L.CULL_HEADER.itemsize),

@@ -26,9 +26,11 @@ build C++ on install; its fast ``simplify_sloppy`` is clustering too).
 Which level a batch gets (``draws``): the coarsest whose screen error is at most
 ``PIXEL_ERROR`` pixels at its nearest visible instance. The budget is the conformance tests'
 measure: blurred MAE < 0.5 (0..255) against the full mesh (tests/test_lod.py renders scenes
-both ways and compares). Only the CPU path (scenes under 64 instances, or
-``gpu_culling=False``) picks levels: the GPU culling pass knows the instances' sizes only on
-the GPU, so its scenes are drawn in full.
+both ways and compares). On the CPU path (scenes under 64 instances, or
+``gpu_culling=False``) the sizes come from the frame's own culling; on the GPU path the
+culling pass writes each batch's largest scale / depth (shaders/cull.comp) and the frame uses
+those of its previous submission, two frames old (a camera rushing towards a model gets its
+finer level two frames late).
 """
 
 from __future__ import annotations
@@ -440,6 +442,15 @@ def screen_sizes(world_centre: np.ndarray, world_radius: np.ndarray, scale: np.n
     ``scale`` (K,) (its world matrix's largest axis length)."""
     depth = -(world_centre @ view[2, :3] + view[2, 3]) - world_radius
     return pixels_per_unit(proj, 1, depth) * np.asarray(scale, dtype=np.float64)
+
+
+def from_gpu(sizes: np.ndarray, proj: np.ndarray) -> np.ndarray | None:
+    """What ``batch_max(screen_sizes(...))`` gives, from the culling pass's per-batch
+    scale / depth ``sizes`` (B,) (``GpuCulling.take_sizes``), for a perspective ``proj``
+    (None for any other: the pass knows depth, not w)."""
+    if proj[3, 3] != 0 or proj[3, 2] != -1:
+        return None
+    return sizes * (abs(float(proj[1, 1])) / 2.0)
 
 
 def batch_max(values: np.ndarray, counts: np.ndarray) -> np.ndarray:

@@ -264,6 +264,10 @@ class SceneRenderer:
         state = None
         if self.culling is not None:
             self.culling.prepare(sf.cull, t)
+            if self._lods:
+                sizes = GpuCulling.take_sizes(sf.cull, len(self.batches))
+                if sizes is not None:
+                    sf.lod_sizes = lod.from_gpu(sizes, proj)
             far = self.culling.take_far(sf.cull)
             if far is not None:
                 self._order_batches(far)
@@ -346,7 +350,7 @@ class SceneRenderer:
             counts, firsts = self._batch_counts, self._batch_firsts
         else:
             counts, firsts = sf.batch_count, sf.batch_first
-        sizes = sf.lod_sizes if self.culling is None else None
+        sizes = sf.lod_sizes
         self._lod_draws = ({} if sizes is None
                            else lod.draws(self.ctx, self._lods, sizes, height))
         self.recorder.record(cmd, sf, counts, firsts, self.draw_order, self.polygon,
