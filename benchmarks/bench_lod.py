@@ -14,8 +14,8 @@ slow phase of this shared machine hits both alike); figures are medians over the
   ``vkengine --frames N --present immediate --msaa 1 --lod on|off`` per run; the level is
   built on a worker thread during the run, so its first frames are full meshes (the C++/GL
   engine's figure for this scene is 9.4 frames/s, issue 15).
-* ``demo offscreen``: the solar system at 1920x1080, default settings (the GPU culling path,
-  which does not pick levels) and with ``gpu_culling=False`` (the CPU path, which does).
+* ``demo offscreen``: the solar system at 1920x1080, default settings (the GPU culling path)
+  and with ``gpu_culling=False`` (the CPU path).
 """
 
 from __future__ import annotations
