@@ -122,6 +122,7 @@ def test_renderer_close_is_idempotent_and_reopens(tmp_path: Path) -> None:
     ({"shading": "flat"}, "shading 'flat': expected one of phong, gouraud"),
     ({"polygon": "wire"}, "polygon 'wire': expected one of fill, line, point"),
     ({"samples": 0}, "samples 0"),
+    ({"lod": "no"}, "lod 'no': expected True or False"),
     ({"time": float("nan")}, "time must be a finite number"),
     ({"time": float("inf")}, "time must be a finite number"),
 ])
@@ -133,6 +134,18 @@ def test_render_refuses_bad_arguments_in_one_line(tmp_path: Path, kwargs: dict,
     assert message in str(err.value) and "\n" not in str(err.value)
     with vkengine.Renderer() as r, pytest.raises(EngineError):
         r.render(path, **kwargs)
+
+
+def test_render_takes_the_lod_switch(tmp_path: Path) -> None:
+    """``lod`` becomes the renderer's option; this scene's model is too small for levels,
+    so both pictures are the same."""
+    from vkengine.api import render_options
+
+    assert render_options(lod=False).lod is False and render_options().lod is True
+    path = lit_scene(tmp_path)
+    with vkengine.Renderer() as r:
+        on, off = r.render(path, lod=True), r.render(path, lod=False)
+    assert on.shape == off.shape and np.array_equal(on, off)
 
 
 def test_render_zero_size_does_not_crash_the_process(tmp_path: Path) -> None:

@@ -245,7 +245,7 @@ def check_time(t: object) -> float:
 
 def render_options(axes: bool = False, paths: bool = False, normals: bool = False,
                    shading: str = "phong", polygon: str | None = None,
-                   samples: int | None = None) -> object:
+                   samples: int | None = None, lod: bool = True) -> object:
     """A checked ``RenderOptions``; unknown values are one-line ``EngineError``s."""
     from .rendering.renderer import RenderOptions
 
@@ -257,9 +257,11 @@ def render_options(axes: bool = False, paths: bool = False, normals: bool = Fals
     if samples is not None and (not isinstance(samples, numbers.Integral)
                                 or isinstance(samples, bool) or samples < 1):
         raise EngineError(f"samples {samples!r}: expected a positive integer or None")
+    if not isinstance(lod, bool):
+        raise EngineError(f"lod {lod!r}: expected True or False")
     return RenderOptions(shading=shading, axes=bool(axes), paths=bool(paths),
                          normals=bool(normals), polygon=polygon,
-                         samples=None if samples is None else int(samples))
+                         samples=None if samples is None else int(samples), lod=lod)
 
 
 # -- the persistent renderer ----------------------------------------------------------------
@@ -427,14 +429,16 @@ class Renderer:
     def render(self, scene: str | os.PathLike | object, time: float = 0.0,
                size: tuple[int, int] | None = None, *, axes: bool = False,
                paths: bool = False, normals: bool = False, shading: str = "phong",
-               polygon: str | None = None, samples: int | None = None) -> np.ndarray:
+               polygon: str | None = None, samples: int | None = None,
+               lod: bool = True) -> np.ndarray:
         """Render ``scene`` (path or ``Scene``) at scene time ``time`` (seconds).
 
-        ``size`` is (width, height), default the scene's window. Returns (H, W, 4) uint8
-        RGBA. Raises ``EngineError`` (one line) for bad arguments, scenes, models, devices.
+        ``size`` is (width, height), default the scene's window; ``lod`` False draws every
+        model in full (see ``--lod``). Returns (H, W, 4) uint8 RGBA. Raises ``EngineError``
+        (one line) for bad arguments, scenes, models, devices.
         """
         frames = self.frames(scene, [time], size, axes=axes, paths=paths, normals=normals,
-                             shading=shading, polygon=polygon, samples=samples)
+                             shading=shading, polygon=polygon, samples=samples, lod=lod)
         try:
             return next(frames)
         finally:
@@ -471,7 +475,7 @@ def _vulkan_errors(scene: object, size: tuple[int, int]) -> Iterator[None]:
 def render(path: str | os.PathLike, time: float = 0.0, size: tuple[int, int] | None = None,
            *, axes: bool = False, paths: bool = False, normals: bool = False,
            shading: str = "phong", polygon: str | None = None, samples: int | None = None,
-           device: str | int | None = None) -> np.ndarray:
+           lod: bool = True, device: str | int | None = None) -> np.ndarray:
     """Render the scene file at ``path`` for scene time ``time`` (seconds), once.
 
     ``size`` is (width, height); default the scene's window. ``samples`` is the MSAA count
@@ -482,8 +486,8 @@ def render(path: str | os.PathLike, time: float = 0.0, size: tuple[int, int] | N
     # Arguments and the scene are checked before Vulkan: a mistake costs no context.
     check_time(time)
     check_size(size)
-    render_options(axes, paths, normals, shading, polygon, samples)
+    render_options(axes, paths, normals, shading, polygon, samples, lod)
     scene = Renderer.load(path)
     with Renderer(device) as r:
         return r.render(scene, time, size, axes=axes, paths=paths, normals=normals,
-                        shading=shading, polygon=polygon, samples=samples)
+                        shading=shading, polygon=polygon, samples=samples, lod=lod)
