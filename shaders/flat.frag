@@ -1,6 +1,6 @@
 #version 450
-layout(location = 0) out vec4 out_colour;
+layout(location = 0) out vec4 out_color;
 
 void main() {
-    out_colour = vec4(1.0);
+    out_color = vec4(1.0);
 }

@@ -15,14 +15,14 @@ layout(constant_id = 0) const uint DIRECTIONAL_COUNT = 0u;
 layout(constant_id = 1) const uint POINT_COUNT = 0u;
 layout(constant_id = 2) const uint SPOT_COUNT = 0u;
 
-void add_light(inout vec3 colour, vec3 N, vec3 L, Light light, vec3 diffuse, vec3 specular,
+void add_light(inout vec3 color, vec3 N, vec3 L, Light light, vec3 diffuse, vec3 specular,
                float shininess, bool shiny) {
     float nl = dot(N, L);
     if (nl > 0.0) {
-        colour += nl * light.diffuse.rgb * diffuse;
+        color += nl * light.diffuse.rgb * diffuse;
         if (shiny) {
             float nh = max(dot(N, normalize(L + vec3(0.0, 0.0, 1.0))), 0.0);
-            colour += (shininess > 0.0 ? pow(nh, shininess) : 1.0) * light.specular.rgb
+            color += (shininess > 0.0 ? pow(nh, shininess) : 1.0) * light.specular.rgb
                       * specular;
         }
     }
@@ -31,26 +31,26 @@ void add_light(inout vec3 colour, vec3 N, vec3 L, Light light, vec3 diffuse, vec
 // ``ambient`` is the material's: a spot light's own ambient reaches only inside its cone.
 vec3 shade(vec3 P, vec3 N, vec3 base, vec3 ambient, vec3 diffuse, vec3 specular,
            float shininess) {
-    vec3 colour = base;
+    vec3 color = base;
     bool shiny = any(greaterThan(specular, vec3(0.0)));
     uint i = 0u;
     for (uint k = 0u; k < DIRECTIONAL_COUNT; ++k, ++i) {
-        add_light(colour, N, lights[i].position.xyz, lights[i], diffuse, specular, shininess,
+        add_light(color, N, lights[i].position.xyz, lights[i], diffuse, specular, shininess,
                   shiny);
     }
     for (uint k = 0u; k < POINT_COUNT; ++k, ++i) {
-        add_light(colour, N, normalize(lights[i].position.xyz - P), lights[i], diffuse,
+        add_light(color, N, normalize(lights[i].position.xyz - P), lights[i], diffuse,
                   specular, shininess, shiny);
     }
     for (uint k = 0u; k < SPOT_COUNT; ++k, ++i) {
         vec3 L = normalize(lights[i].position.xyz - P);
         // Outside the cone nothing: a hard edge, as with exponent 0.
         if (dot(-L, lights[i].direction.xyz) >= lights[i].direction.w) {
-            colour += lights[i].ambient.rgb * ambient;
-            add_light(colour, N, L, lights[i], diffuse, specular, shininess, shiny);
+            color += lights[i].ambient.rgb * ambient;
+            add_light(color, N, L, lights[i], diffuse, specular, shininess, shiny);
         }
     }
-    return colour;
+    return color;
 }
 
 // Directional and point lights shine everywhere alike (no attenuation), so their ambient

@@ -4,10 +4,10 @@
 #include "layouts.glsl"
 
 layout(location = 0) in vec3 in_position;
-layout(location = 1) in vec3 in_colour;
-layout(location = 0) out vec3 out_colour;
+layout(location = 1) in vec3 in_color;
+layout(location = 0) out vec3 out_color;
 
 void main() {
-    out_colour = in_colour;
+    out_color = in_color;
     gl_Position = frame.proj * (frame.view * vec4(in_position, 1.0));
 }

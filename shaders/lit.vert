@@ -13,7 +13,7 @@ layout(location = 2) in vec2 in_uv;
 layout(location = 0) out vec3 out_eye;
 layout(location = 1) out vec3 out_normal;
 layout(location = 2) out vec2 out_uv;
-layout(location = 3) out vec4 out_colour;          // Gouraud: the lit colour
+layout(location = 3) out vec4 out_color;          // Gouraud: the lit colour
 layout(location = 4) flat out vec4 out_base;       // Phong: unlit part, alpha
 layout(location = 5) flat out vec3 out_diffuse;
 layout(location = 6) flat out vec4 out_specular;   // rgb, shininess
@@ -37,10 +37,10 @@ void main() {
     // Texture t = 0 is the image's bottom row, as the course's OpenGL engine loads it.
     out_uv = vec2(in_uv.x, 1.0 - in_uv.y);
 #ifdef GOURAUD
-    out_colour = vec4(clamp(shade(eye.xyz, n, unlit_part(m), m.ambient.rgb, m.diffuse.rgb,
+    out_color = vec4(clamp(shade(eye.xyz, n, unlit_part(m), m.ambient.rgb, m.diffuse.rgb,
                                   m.specular.rgb, m.shininess), 0.0, 1.0), m.diffuse.a);
 #else
-    out_colour = vec4(1.0);
+    out_color = vec4(1.0);
 #endif
     out_base = vec4(unlit_part(m), m.diffuse.a);
     out_diffuse = m.diffuse.rgb;
