@@ -10,6 +10,7 @@ from __future__ import annotations
 import ctypes
 import importlib.util
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -64,7 +65,7 @@ def test_private_driver_is_chosen_and_its_libraries_preloaded_first(tmp_path: Pa
     folder, icd = _folder(tmp_path)
     env: dict[str, str] = {}
     load = FakeLoad()
-    choice = driver.choose(env, folder, load)
+    choice = driver.choose(env, folder, load, system_dirs=())
     assert choice.icd == icd and choice.version == "25.0.7-2~bpo12+1"
     assert env == {"VK_DRIVER_FILES": icd, "VK_ICD_FILENAMES": icd}
     # libdrm before the library needing it, both global; the driver last, local.
@@ -72,6 +73,24 @@ def test_private_driver_is_chosen_and_its_libraries_preloaded_first(tmp_path: Pa
                           ("libdrm_amdgpu.so.1", ctypes.RTLD_GLOBAL),
                           ("libvulkan_lvp.so", ctypes.DEFAULT_MODE)]
     assert "private Mesa 25.0.7" in choice.line(env) and icd in choice.line(env)
+
+
+def test_the_systems_gpu_drivers_stay_visible_beside_the_private_lavapipe(
+        tmp_path: Path) -> None:
+    """Only the system's own lavapipe is replaced: a machine with a GPU keeps its driver."""
+    (tmp_path / "mesa").mkdir()
+    folder, icd = _folder(tmp_path / "mesa")
+    system = tmp_path / "icd.d"
+    system.mkdir()
+    for name in ("lvp_icd.x86_64.json", "nvidia_icd.json", "radeon_icd.x86_64.json"):
+        (system / name).write_text("{}")
+    env: dict[str, str] = {}
+    assert driver.choose(env, folder, FakeLoad(), system_dirs=(str(system),)).icd == icd
+    want = os.pathsep.join([icd, str(system / "nvidia_icd.json"),
+                            str(system / "radeon_icd.x86_64.json")])
+    assert env == {"VK_DRIVER_FILES": want, "VK_ICD_FILENAMES": want}
+    # a subprocess inheriting that list redoes the choice (it is the engine's, not the user's)
+    assert driver.choose(env, folder, FakeLoad(), system_dirs=(str(system),)).icd == icd
 
 
 @pytest.mark.parametrize("var", driver.LOADER_VARS)

@@ -72,12 +72,21 @@ def _truthy(value: str | None) -> bool:
     return (value or "").lower() in ("1", "true", "yes", "on")
 
 
-def choose(env: MutableMapping[str, str], mesa_dir: Path,
-           load: type[ctypes.CDLL] = ctypes.CDLL) -> DriverChoice:
-    """Decide on the driver, and for the private one preload its libraries and set ``env``.
+def other_drivers(system_dirs: tuple[str, ...] = SYSTEM_ICD_DIRS) -> list[str]:
+    """The system's ICD manifests except its own lavapipe (``lvp_icd*.json``): a real GPU's
+    driver stays visible next to the private lavapipe, which only replaces the old one."""
+    return sorted(str(p) for d in system_dirs for p in Path(d).glob("*.json")
+                  if not p.name.startswith("lvp_icd"))
 
-    A loader variable equal to the private manifest counts as this engine's own choice
-    (inherited by a subprocess), not the user's.
+
+def choose(env: MutableMapping[str, str], mesa_dir: Path,
+           load: type[ctypes.CDLL] = ctypes.CDLL,
+           system_dirs: tuple[str, ...] = SYSTEM_ICD_DIRS) -> DriverChoice:
+    """Decide on the driver, and for the private one preload its libraries and set ``env``
+    (the private lavapipe first, then the system's other drivers, see ``other_drivers``).
+
+    A loader variable whose first manifest is the private one counts as this engine's own
+    choice (inherited by a subprocess), not the user's.
     """
     try:
         manifest = json.loads((mesa_dir / MANIFEST).read_text())
@@ -88,7 +97,8 @@ def choose(env: MutableMapping[str, str], mesa_dir: Path,
     except (OSError, ValueError, KeyError, TypeError):
         manifest = None
     chosen = [v for v in LOADER_VARS if env.get(v)]
-    if chosen and (manifest is None or any(env[v] != icd for v in chosen)):
+    if chosen and (manifest is None
+                   or any(env[v].split(os.pathsep)[0] != icd for v in chosen)):
         return DriverChoice(None, None, f"{chosen[0]} is set")
     for var in chosen:  # this engine's own, inherited: decided afresh below
         del env[var]
@@ -105,7 +115,8 @@ def choose(env: MutableMapping[str, str], mesa_dir: Path,
     except OSError as exc:
         return DriverChoice(None, None, f"the private Mesa in {mesa_dir} does not load: {exc}")
     _loaded.extend(handles)
-    env["VK_DRIVER_FILES"] = env["VK_ICD_FILENAMES"] = icd
+    env["VK_DRIVER_FILES"] = env["VK_ICD_FILENAMES"] = os.pathsep.join(
+        [icd, *other_drivers(system_dirs)])
     return DriverChoice(icd, version, f"fetched by make into {mesa_dir}")
 
 
