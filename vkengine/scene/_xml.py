@@ -59,7 +59,7 @@ class XmlDocument:
 
     def column(self, offset: int) -> int:
         """1-based column (in bytes) of byte ``offset``."""
-        return offset - self.data.rfind(b"\n", 0, offset)
+        return _column(self.data, offset)
 
     def position(self, el: XmlElement, written: str | None = None) -> tuple[int, int]:
         """(line, column) of ``el``, or of its attribute ``written`` (its name as written).
@@ -219,6 +219,7 @@ def _syntax_error(
 
 
 def _column(data: bytes, offset: int) -> int:
+    """1-based column (in bytes) of byte ``offset`` of ``data``."""
     return offset - data.rfind(b"\n", 0, offset)
 
 
