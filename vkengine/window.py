@@ -26,6 +26,7 @@ from typing import ClassVar
 
 import numpy as np
 
+from .api import _signature
 from .controls import CAMERA_MODES, KEYS, OVERLAY_KEYS, CameraRig, SceneClock
 from .errors import EngineError
 from .gpu.context import Context, create_context
@@ -106,26 +107,19 @@ class ReloadWatcher:
         self._next = 0.0
         self.watch(paths)
 
-    @staticmethod
-    def _stamp(path: Path) -> tuple[int, int] | None:
-        try:
-            st = path.stat()
-        except OSError:
-            return None   # missing (an editor replacing it) or unreadable: a change too
-        return st.st_mtime_ns, st.st_size
-
     def watch(self, paths: list[Path]) -> None:
         """Watch ``paths`` from now on; files already watched keep the state last loaded."""
         known = dict(zip(self.paths, self._loaded, strict=True))
         self.paths = list(dict.fromkeys(Path(p) for p in paths))
-        self._loaded = tuple(known[p] if p in known else self._stamp(p) for p in self.paths)
+        self._loaded = tuple(known[p] if p in known else _signature(p) for p in self.paths)
         self._seen = self._loaded
 
     def poll(self, now: float) -> bool:
         if now < self._next:
             return False
         self._next = now + self.interval
-        stamps = tuple(self._stamp(p) for p in self.paths)
+        # (mtime, size); None for a file missing (an editor replacing it) or unreadable.
+        stamps = tuple(_signature(p) for p in self.paths)
         settled = stamps == self._seen
         self._seen = stamps
         if stamps == self._loaded or not settled:
