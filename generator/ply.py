@@ -512,6 +512,16 @@ def _read_ascii(name: str, data: bytes, header: _Header, lay: _Layout) -> Mesh:
     return _to_mesh(name, {p: verts[:, c] for c, (p, _) in enumerate(vprops)}, faces[:, 1:])
 
 
+def _check_indices(name: str, no: int, index: list[int], n: int) -> None:
+    """Raise ModelError naming face ``no`` if one of its vertex indices (Python integers,
+    any size) is outside 0..n-1."""
+    bad = [i for i in index if not 0 <= i < n]
+    if bad:
+        what = "a negative vertex index" if bad[0] < 0 else (
+            f"vertex {_num(bad[0])}, out of range (the file has {n})")
+        raise ModelError(f"{name}: face {no} refers to {what}")
+
+
 def _ascii_face_error(name: str, lines: list[bytes], n: int, own: bool) -> None:
     """Find and raise the first bad face line (Python integers: any size is named, not
     overflowed); raise _General for polygons in another tool's layout."""
@@ -527,11 +537,7 @@ def _ascii_face_error(name: str, lines: list[bytes], n: int, own: bool) -> None:
                 f"{name}: face {no}: the count {_num(abs(count))} does not match its "
                 f"{len(index)} indices"
             )
-        bad = [i for i in index if not 0 <= i < n]
-        if bad:
-            what = "a negative vertex index" if bad[0] < 0 else (
-                f"vertex {_num(bad[0])}, out of range (the file has {n})")
-            raise ModelError(f"{name}: face {no} refers to {what}")
+        _check_indices(name, no, index, n)
         if count != 3:
             if own:
                 raise ModelError(
@@ -576,11 +582,7 @@ def _check_ascii_lists(name: str, header: _Header, data: bytes) -> None:
                         raise ModelError(f"{name}: face {no}: the count {k} does not match "
                                          f"its {len(values)} values")
                     if prop[3] in ("vertex_indices", "vertex_index"):
-                        bad = [v for v in values if not 0 <= v < n]
-                        if bad:
-                            what = "a negative vertex index" if bad[0] < 0 else (
-                                f"vertex {_num(bad[0])}, out of range (the file has {n})")
-                            raise ModelError(f"{name}: face {no} refers to {what}")
+                        _check_indices(name, no, values, n)
                     at += 1 + k
             except (ValueError, IndexError):
                 raise ModelError(f"{name}: face {no}: malformed face line "
