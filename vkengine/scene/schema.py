@@ -52,12 +52,6 @@ class Element:
     note: str
     example: str
 
-    def attr(self, low: str) -> Attr | None:
-        for a in self.attrs:
-            if a.name == low:
-                return a
-        return None
-
 
 def _xyz(defaults: tuple[float, float, float], unit: str = "", note: str = "") -> tuple[Attr, ...]:
     return tuple(Attr(k, NUMBER, d, unit, note) for k, d in zip("xyz", defaults, strict=True))
