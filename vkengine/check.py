@@ -34,5 +34,4 @@ def main(argv: list[str] | None = None) -> int:
             failed = failed or diag.errors > 0
     except BrokenPipeError:  # `vkengine check x.xml | head`
         sys.stderr.close()
-        return 1 if failed else 0
     return 1 if failed else 0
