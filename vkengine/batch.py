@@ -168,14 +168,12 @@ def run_job(job: Job, options: dict, device: str | None, size: tuple[int, int] |
 
 
 def _compare(job: Job, scene: object, pixels: object, result: Outcome) -> None:
-    from .compare import client_area, measure, read_image, side_by_side, thresholds_for
+    from .compare import client_area, measure, passes, read_image, side_by_side, thresholds_for
 
     ref, _ = client_area(read_image(job.reference), pixels.shape[1], pixels.shape[0])
     m = measure(pixels, ref)
     result.mae, result.iou = m.mae(), m.iou()
-    max_mae, min_iou = thresholds_for(scene)
-    result.passed = ((max_mae is None or result.mae <= max_mae)
-                     and (min_iou is None or result.iou >= min_iou))
+    result.passed = passes(result.mae, result.iou, *thresholds_for(scene))
     if not result.passed:
         side_by_side(job.diff, pixels, ref, ("render", f"reference {job.reference.name}",
                                              f"difference (MAE {result.mae:.2f}, IoU "

@@ -341,6 +341,11 @@ class Result:
         return out
 
 
+def passes(mae: float, iou: float, max_mae: float | None, min_iou: float | None) -> bool:
+    """The verdict: MAE at most ``max_mae`` and IoU at least ``min_iou`` (None: unchecked)."""
+    return (max_mae is None or mae <= max_mae) and (min_iou is None or iou >= min_iou)
+
+
 def thresholds_for(scene: object) -> tuple[float | None, float]:
     """The conformance tests' (max MAE, min IoU) for a scene of this kind."""
     if not scene.has_lights:
@@ -407,7 +412,7 @@ def run_compare(source: Path, reference: Path, *, time: float = 0.0,
         min_iou = limits[1] if min_iou == DEFAULT else min_iou
         m = measure(img, ref)
         mae, iou = m.mae(), m.iou()
-        passed = (max_mae is None or mae <= max_mae) and (min_iou is None or iou >= min_iou)
+        passed = passes(mae, iou, max_mae, min_iou)
         result = Result(label, str(reference), area, (width, height), round(mae, 4),
                         round(iou, 5), max_mae, min_iou, passed)
         if objects:
