@@ -16,7 +16,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from . import primitives
+from . import MODEL_EXTENSIONS, primitives
 from ._grid import check_count, check_length
 from .errors import ModelError, UsageError, quote
 from .mesh import Mesh
@@ -39,7 +39,7 @@ class _Parser(argparse.ArgumentParser):
 
 def _out(text: str) -> str:
     ext = os.path.splitext(text)[1].lower()
-    if ext not in (".3d", ".ply", ".obj"):
+    if ext not in MODEL_EXTENSIONS:
         raise UsageError(f"OUT must end in .3d, .ply or .obj (got {quote(text, 4096)})")
     if os.path.isdir(text):
         raise UsageError(f"OUT {quote(text, 4096)} is a directory")

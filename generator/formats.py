@@ -251,11 +251,12 @@ def infer_command(path: str | os.PathLike[str]) -> Inference:
     PATCHFILE being the one .patch file in the model's folder (teapot.patch preferred
     for a ``teapot_`` name); with none or several, ``argv`` is None and ``note`` says so.
     """
+    from . import MODEL_EXTENSIONS
     from .cli import SHAPES  # the CLI's own table: the same arguments, in the same order
 
     out = os.fspath(path)
     stem, ext = os.path.splitext(os.path.basename(out))
-    if ext.lower() not in (".3d", ".ply", ".obj"):
+    if ext.lower() not in MODEL_EXTENSIONS:
         return Inference(None, None, f"the generator does not write {ext or 'extensionless'} "
                          "files")
     words = re.split(r"[_-]", stem)
