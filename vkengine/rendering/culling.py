@@ -257,16 +257,13 @@ class GpuCulling:
         return cull.visible_view.copy()
 
     @staticmethod
-    def take_sizes(cull: CullFrame, batches: int) -> np.ndarray | None:
+    def take_sizes(cull: CullFrame) -> np.ndarray | None:
         """(B,) per batch, the largest world scale / depth of its visible instances'
         bounding spheres' nearest points from the frame's last finished submission (None
         before one; large where one reaches the eye): ``lod.screen_sizes`` times ``w``, and
         zero them for the next. Call before ``take_far``."""
-        half = max(batches, 1)
-        view = np.frombuffer(cull.far.mapped, dtype=np.float32, count=batches,
-                             offset=4 * half)
-        sizes = view.astype(np.float64) if cull.has_result else None
-        view[:] = 0.0
+        sizes = cull.size_view.astype(np.float64) if cull.has_result else None
+        cull.size_view[:] = 0.0
         return sizes
 
     @staticmethod

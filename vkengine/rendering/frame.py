@@ -63,7 +63,8 @@ class CullFrame:
     header: np.ndarray          # (1,) CULL_HEADER view of ``input``
     phases: np.ndarray          # (P,) float32 view of ``input``
     visible_view: np.ndarray    # (B,) uint32
-    far_view: np.ndarray        # (B,) float32
+    far_view: np.ndarray        # (B,) float32, ``far``'s first half
+    size_view: np.ndarray       # (B,) float32, ``far``'s second half
     set_array: object = None    # VkDescriptorSet[1] of the pass's set for this frame
     has_result: bool = False    # a frame has run: far and visible are valid
 
@@ -79,7 +80,9 @@ class CullFrame:
         return cls(inp, visible, far, inp.view(L.CULL_HEADER, 1),
                    np.frombuffer(inp.mapped, dtype=np.float32, count=phases,
                                  offset=L.CULL_HEADER.itemsize),
-                   visible.view(np.uint32, batches), far.view(np.float32, batches))
+                   visible.view(np.uint32, batches), far.view(np.float32, batches),
+                   np.frombuffer(far.mapped, dtype=np.float32, count=batches,
+                                 offset=4 * max(batches, 1)))
 
 
 @dataclass(eq=False)

@@ -265,7 +265,7 @@ class SceneRenderer:
         if self.culling is not None:
             self.culling.prepare(sf.cull, t)
             if self._lods:
-                sizes = GpuCulling.take_sizes(sf.cull, len(self.batches))
+                sizes = GpuCulling.take_sizes(sf.cull)
                 if sizes is not None:
                     sf.lod_sizes = lod.from_gpu(sizes, proj)
             far = self.culling.take_far(sf.cull)
