@@ -315,15 +315,12 @@ def choose_device(devices: list[DeviceInfo], wanted: str | None) -> DeviceInfo:
                               f"({len(devices)} found); available: {names}")
         matches = [d for d in devices if wanted.lower() in d.name.lower()]
         if not matches:
-            raise DeviceError(f"no Vulkan device matches {_quote(wanted)}; "
+            from generator.errors import quote  # only on this error path
+
+            raise DeviceError(f"no Vulkan device matches {quote(wanted)}; "
                               f"available: {names}")
         return matches[0]
     return min(devices, key=lambda d: (_TYPE_RANK.get(d.kind, 9), d.index))
-
-
-def _quote(text: str, limit: int = 60) -> str:
-    """``repr`` of ``text``, cut to ``limit`` characters (a message stays one short line)."""
-    return repr(text) if len(text) <= limit else repr(text[:limit]) + "..."
 
 
 def _graphics_family(phys: object, supports_present: Callable[[int], bool] | None) -> int:
