@@ -454,10 +454,8 @@ class Renderer:
         opts = render_options(**options)
         scene = self.load(scene)
         with self.target(scene, size, opts) as off:
-            for t in times:
-                with _vulkan_errors(scene, (off.width, off.height)):
-                    pixels = off.draw(t, read=True)
-                yield pixels
+            for t in times:   # target() makes a Vulkan error here one line too
+                yield off.draw(t, read=True)
 
 
 @contextmanager
@@ -483,11 +481,8 @@ def render(path: str | os.PathLike, time: float = 0.0, size: tuple[int, int] | N
     ``EngineError`` (one-line message) for bad arguments, scenes, models or devices.
     Rendering many pictures? ``Renderer`` keeps the context and the models between them.
     """
-    # Arguments and the scene are checked before Vulkan: a mistake costs no context.
-    check_time(time)
-    check_size(size)
-    render_options(axes, paths, normals, shading, polygon, samples, lod)
-    scene = Renderer.load(path)
+    # Renderer.frames checks the arguments and loads the scene before it creates the
+    # context: a mistake costs no Vulkan.
     with Renderer(device) as r:
-        return r.render(scene, time, size, axes=axes, paths=paths, normals=normals,
+        return r.render(path, time, size, axes=axes, paths=paths, normals=normals,
                         shading=shading, polygon=polygon, samples=samples, lod=lod)
