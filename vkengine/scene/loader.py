@@ -441,7 +441,7 @@ class _Loader:
                 self.unknown(child, root)
         if self.diag.errors:
             return None
-        scene = Scene(
+        return Scene(
             path=self.path,
             name=self.path.name,
             width=width,
@@ -454,12 +454,11 @@ class _Loader:
             instance_material=np.array([i.material for i in self.instances], dtype=np.int32),
             paths=self.paths,
             warnings=self.diag.warning_lines(),
+            file_lines=self.file_lines,
+            window_line=window_line,
             _nodes=self.nodes,
             _instances=self.instances,
         )
-        scene.file_lines = self.file_lines
-        scene.window_line = window_line
-        return scene
 
     def window(self, el: XmlElement) -> tuple[int, int]:
         values = self.attrs(el)
