@@ -55,10 +55,13 @@ def _has_magic(text: str) -> bool:
 def expand(args: list[str]) -> tuple[list[Path], list[str]]:
     """Scene files named by ``args`` (in order, each once) and one-line problems."""
     found: list[Path] = []
+    seen: set[Path] = set()   # resolved: one scene named two ways renders once
     problems: list[str] = []
 
     def add(p: Path) -> None:
-        if p.resolve() not in {f.resolve() for f in found}:
+        key = p.resolve()
+        if key not in seen:
+            seen.add(key)
             found.append(p)
 
     for arg in args:
