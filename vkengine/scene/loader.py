@@ -73,11 +73,9 @@ _LIGHT_COLOR = {
     "specular": (255.0, 255.0, 255.0),
     "ambient": (0.0, 0.0, 0.0),
 }
-_LIGHT_NEEDS = {
-    "point": ("posx", "posy", "posz"),
-    "directional": ("dirx", "diry", "dirz"),
-    "spot": ("posx", "posy", "posz", "dirx", "diry", "dirz", "cutoff"),
-}  # the attributes each light type needs
+_POS, _DIR = ("posx", "posy", "posz"), ("dirx", "diry", "dirz")
+# The attributes each light type needs.
+_LIGHT_NEEDS = {"point": _POS, "directional": _DIR, "spot": (*_POS, *_DIR, "cutoff")}
 # Shorter periods make t / period overflow for times a window reaches in days.
 _MIN_PERIOD = 1e-3
 # Beyond this far / near ratio a float32 depth buffer loses most of its precision (the far
@@ -87,7 +85,6 @@ _DEPTH_RATIO = 1e7
 _CR_OVERSHOOT = 1.25
 T = TypeVar("T")
 _ATTRS = {name: {a.name: a for a in el.attrs} for name, el in ELEMENTS.items()}
-_POS, _DIR = ("posx", "posy", "posz"), ("dirx", "diry", "dirz")
 
 
 def load_scene(path: str | Path, check_files: bool = True) -> Scene:
