@@ -317,9 +317,10 @@ class SceneRenderer:
         sf.batch_count = counts.tolist()
         sf.batch_first = (np.cumsum(counts) - counts).tolist()
         if self._lods:   # per batch, its visible instances' largest screen scale
-            scale = radius / np.maximum(self._bound_radius, 1e-30)
-            sf.lod_sizes = lod.batch_max(
-                lod.screen_sizes(centre[idx], radius[idx], scale[idx], view, proj), counts)
+            r = radius[idx]
+            scale = r / np.maximum(self._bound_radius[idx], 1e-30)
+            sf.lod_sizes = lod.batch_max(lod.screen_sizes(centre[idx], r, scale, view, proj),
+                                         counts)
         if len(self.batches) > 1:
             far = np.sqrt(((centre - eye_position(view)) ** 2).sum(axis=1)) + radius
             self._order_batches(np.maximum.reduceat(far[self.order], self._batch_starts))
