@@ -293,11 +293,7 @@ def _read_binary(name: str, data: np.ndarray, header: _Header, lay: _Layout) -> 
     start = 0
     fstart = start + n * vdtype.itemsize
     expected = fstart + m * fdtype.itemsize
-    if len(data) < fstart:
-        raise ModelError(
-            f"{name}: truncated: {n} vertices need {n * vdtype.itemsize} bytes, "
-            f"the file has {len(data) - start}"
-        )
+    # Every vertex record is there: read_ply's _check_size refused a shorter body.
     # A face with another vertex count shifts all later records: look at the
     # counts first so that case is named rather than reported as truncation.
     avail = min(m, (len(data) - fstart) // fdtype.itemsize)
