@@ -31,10 +31,18 @@ class LightTable:
         self.lights = sorted(lights, key=lambda lt: KINDS.index(lt.kind))
         directional, point, spot = (sum(lt.kind == k for lt in lights) for k in KINDS)
         self.counts = LightCounts(directional, point, spot, max(len(lights), 1))
+        # What no camera changes, filled once: colours and spot cut-offs.
+        self._fixed = np.zeros(len(self.lights), dtype=L.LIGHT)
+        for rec, light in zip(self._fixed, self.lights, strict=True):
+            rec["diffuse"][:3] = light.diffuse
+            rec["specular"][:3] = light.specular
+            rec["ambient"][:3] = light.ambient
+            if light.kind == "spot":
+                rec["direction"][3] = np.cos(np.radians(light.cutoff))
 
     def eye_space(self, view: np.ndarray) -> np.ndarray:
         """(L,) ``layouts.LIGHT`` records for the (4, 4) ``view`` matrix."""
-        out = np.zeros(len(self.lights), dtype=L.LIGHT)
+        out = self._fixed.copy()
         rot = view[:3, :3]
         for i, light in enumerate(self.lights):
             if light.kind == "directional":
@@ -44,11 +52,7 @@ class LightTable:
                 out[i]["position"] = (*(view @ np.append(light.position, 1.0))[:3], 1.0)
             if light.kind == "spot":
                 d = rot @ light.direction
-                out[i]["direction"] = (*(d / np.linalg.norm(d)),
-                                       np.cos(np.radians(light.cutoff)))
-            out[i]["diffuse"][:3] = light.diffuse
-            out[i]["specular"][:3] = light.specular
-            out[i]["ambient"][:3] = light.ambient
+                out[i]["direction"][:3] = d / np.linalg.norm(d)
         return out
 
 
