@@ -242,3 +242,24 @@ def test_several_transforms_unknown_names_are_warnings(tmp_path: Path) -> None:
     np.testing.assert_allclose(scene.evaluate(0).world[0][0, :], (0.5, 0, 0, 0.5))
     img = vkengine.render(path)[..., :3]
     assert img[:, :44].max() == 0 and img[48, 60].min() > 150  # moved right, half size
+
+
+def test_a_second_element_of_a_kind_is_a_warning_and_the_first_is_used(tmp_path: Path) -> None:
+    path = tmp_path / "twice.xml"
+    path.write_text('<world>\n<window width="100" height="80"/>\n<window width="10"/>\n'
+                    '<camera><position x="1" y="2" z="9"/><position x="0"/></camera>\n'
+                    "<camera/>\n<group><models><model file=\"m.3d\">\n"
+                    '<color><diffuse R="100"/><diffuse R="5"/><shininess value="9"/>'
+                    '<shininess value="10"/></color>\n<color/></model></models></group>\n'
+                    "</world>\n")
+    scene = load_scene(path, check_files=False)
+    assert lines_of(scene) == [f"{path}:3: a second <window> (ignored)",
+                               f"{path}:4: a second <position> (ignored)",
+                               f"{path}:5: a second <camera> (ignored)",
+                               f"{path}:7: a second <diffuse> (ignored)",
+                               f"{path}:7: a second <shininess> (ignored)",
+                               f"{path}:8: a second <color> (ignored)"]
+    assert (scene.width, scene.height) == (100, 80)
+    np.testing.assert_array_equal(scene.camera.position, (1, 2, 9))
+    np.testing.assert_allclose(scene.materials[0].diffuse[0] * 255, 100, rtol=1e-6)
+    assert scene.materials[0].shininess == 9

@@ -240,6 +240,15 @@ class _Loader:
                 known = child.name in ELEMENTS
                 stack.append((child, child.name if known else None))
 
+    def first(self, child: XmlElement, seen: set[str]) -> bool:
+        """Whether ``child`` is the first of its name (recorded in ``seen``); a later one
+        is warned about and ignored."""
+        if child.name in seen:
+            self.warn(child, f"a second <{child.tag}> (ignored)")
+            return False
+        seen.add(child.name)
+        return True
+
     def no_children(self, el: XmlElement) -> None:
         for child in el.children:
             self.unknown(child, el)
@@ -414,10 +423,8 @@ class _Loader:
         window_line = 0
         for child in root.children:
             if child.name in ("window", "camera"):
-                if child.name in seen:
-                    self.warn(child, f"a second <{child.tag}> (ignored)")
+                if not self.first(child, seen):
                     continue
-                seen.add(child.name)
                 if child.name == "window":
                     width, height = self.window(child)
                     window_line = child.line
@@ -485,10 +492,8 @@ class _Loader:
             if child.name not in ("position", "lookat", "up", "projection"):
                 self.unknown(child, el)
                 continue
-            if child.name in seen:
-                self.warn(child, f"a second <{child.tag}> (ignored)")
+            if not self.first(child, seen):
                 continue
-            seen.add(child.name)
             values = self.attrs(child)
             self.no_children(child)
             if child.name == "projection":
@@ -789,23 +794,20 @@ class _Loader:
         seen: set[str] = set()
         ok = True
         for child in children:
-            if child.name in seen:
-                self.warn(child, f"a second <{child.tag}> (ignored)")
+            if child.name not in ("texture", "color"):
+                self.unknown(child, model)
+            elif not self.first(child, seen):
                 continue
-            if child.name == "texture":
-                seen.add(child.name)
+            elif child.name == "texture":
                 values = self.attrs(child)
                 self.no_children(child)
                 texture = self.file_path(child, values, "texture")
                 ok = ok and texture is not None
-            elif child.name == "color":
-                seen.add(child.name)
+            else:
                 self.attrs(child)
                 written: list[float] = []
                 shininess = self.color_children(child, colors, written)
                 self.small_scale(child, written, "color")
-            else:
-                self.unknown(child, model)
         if not ok:
             return None
         return Material(
@@ -835,24 +837,22 @@ class _Loader:
         shininess = 0.0
         seen: set[str] = set()
         for child in el.children:
-            if child.name in seen:
-                self.warn(child, f"a second <{child.tag}> (ignored)")
+            shine = child.name == "shininess" and el.name == "color"
+            if child.name not in colors and not shine:
+                self.unknown(child, el)
+            elif not self.first(child, seen):
                 continue
-            if child.name in colors:
-                seen.add(child.name)
+            elif child.name in colors:
                 values = self.attrs(child)
                 self.no_children(child)
                 colors[child.name] = self.rgb(child, values, colors[child.name], written)
-            elif child.name == "shininess" and el.name == "color":
-                seen.add(child.name)
+            else:
                 values = self.attrs(child)
                 self.no_children(child)
                 shininess = float(values.get("value", 0.0))  # type: ignore[arg-type]
                 if not 0.0 <= shininess <= 128.0:
                     self.error(child, f"shininess {shininess:g} is outside 0..128", "value")
                     shininess = 0.0
-            else:
-                self.unknown(child, el)
         return shininess
 
     def small_scale(self, el: XmlElement, written: list[float], what: str) -> None:
