@@ -38,10 +38,14 @@ FIVE = """<world>
 """
 
 
-def run_check(*args: str | Path) -> subprocess.CompletedProcess[str]:
+def run_vkengine(*args: str | Path) -> subprocess.CompletedProcess[str]:
     env = dict(os.environ, PYTHONWARNINGS="error")
-    return subprocess.run([sys.executable, "-m", "vkengine", "check", *map(str, args)],
+    return subprocess.run([sys.executable, "-m", "vkengine", *map(str, args)],
                           capture_output=True, text=True, cwd=ROOT, env=env, timeout=120)
+
+
+def run_check(*args: str | Path) -> subprocess.CompletedProcess[str]:
+    return run_vkengine("check", *args)
 
 
 def col_of(text: str, line: int, needle: str) -> int:
@@ -108,10 +112,7 @@ def test_corrupt_model_when_rendering_names_the_scene_line(tmp_path: Path) -> No
     scene.write_text('<world>\n<lights><light type="point" posx="0" posy="0" posz="5"/>'
                      '</lights>\n<group><models>\n<model file="corrupt.3d"/>\n</models></group>'
                      "\n</world>\n")
-    env = dict(os.environ, PYTHONWARNINGS="error")
-    done = subprocess.run([sys.executable, "-m", "vkengine", str(scene), "-o",
-                           str(tmp_path / "x.png")], capture_output=True, text=True, cwd=ROOT,
-                          env=env, timeout=120)
+    done = run_vkengine(scene, "-o", tmp_path / "x.png")
     assert done.returncode == 1
     lines = done.stderr.splitlines()
     assert len(lines) == 1, done.stderr
@@ -166,10 +167,7 @@ def test_corrupt_texture_is_reported_at_its_scene_line(tmp_path: Path) -> None:
     first = done.stdout.splitlines()[0]
     assert first.startswith(f"{scene}:5:3: error: cannot use the texture file: "
                             f"{tmp_path / 'bad.png'}: "), first
-    env = dict(os.environ, PYTHONWARNINGS="error")
-    done = subprocess.run([sys.executable, "-m", "vkengine", str(scene), "-o",
-                           str(tmp_path / "x.png")], capture_output=True, text=True, cwd=ROOT,
-                          env=env, timeout=120)
+    done = run_vkengine(scene, "-o", tmp_path / "x.png")
     assert done.returncode == 1
     (line,) = done.stderr.splitlines()
     assert line.startswith(f"vkengine: {scene.resolve()}:5: {tmp_path / 'bad.png'}: "), line
