@@ -24,6 +24,7 @@ anything is read. Every failure is ModelError("path: ...").
 
 from __future__ import annotations
 
+import math
 import os
 import struct
 
@@ -144,7 +145,7 @@ def _parse_header(name: str, data: bytes) -> _Header:
                 raise ModelError(f"{name}: header line {no}: element before the format line")
             if len(words) != 3 or not words[2].isdigit():
                 raise ModelError(f"{name}: header line {no}: bad element line {raw.strip()!r}")
-            elements.append((words[1], int(words[2]), []))
+            elements.append((words[1], _int(words[2]), []))
         elif key == "property":
             if not elements:
                 raise ModelError(f"{name}: header line {no}: property before any element")
@@ -174,10 +175,28 @@ _COUNT_MAX = {"u1": 255, "i1": 127, "u2": 65535, "i2": 32767, "u4": 2**32 - 1, "
 _ASCII_VALUE_MAX = 64
 
 
+# Python refuses to convert integer text longer than this (sys.get_int_max_str_digits);
+# longer numbers are far beyond any count or index, so only their size matters.
+_INT_DIGITS_MAX = 30
+
+
+def _int(word: str | bytes) -> int:
+    """``int(word)`` for a (signed) decimal integer of any length: one too long to convert
+    is replaced by a number of the same sign and number of digits (its order of magnitude,
+    which is all that range checks and ``_num`` look at)."""
+    digits = len(word.lstrip(b"+-" if isinstance(word, bytes) else "+-"))
+    if digits <= _INT_DIGITS_MAX:
+        return int(word)
+    int(word[:_INT_DIGITS_MAX + 1])  # a ValueError for text that is not a number
+    negative = word[:1] in (b"-", "-")
+    return -(10 ** (digits - 1)) if negative else 10 ** (digits - 1)
+
+
 def _num(value: int) -> str:
     """A count for a message: exact when readable, else its order of magnitude, so a
     header with a thousand-digit count still gives a short line."""
-    return f"{value:,}" if value < 10**15 else f"about 10^{len(str(value)) - 1}"
+    # log10, not len(str()): Python will not turn an integer of 4,300+ digits into text.
+    return f"{value:,}" if value < 10**15 else f"about 10^{math.floor(math.log10(value))}"
 
 
 def _check_size(name: str, header: _Header, body: int) -> None:
@@ -527,7 +546,7 @@ def _ascii_face_error(name: str, lines: list[bytes], n: int, own: bool) -> None:
         if not words or not all(w.lstrip(b"-").isdigit() for w in words):
             text = quote(line.decode("ascii", "replace"))
             raise ModelError(f"{name}: face {no}: malformed face line {text}")
-        count, *index = (int(w) for w in words)
+        count, *index = (_int(w) for w in words)
         if count != len(index):
             raise ModelError(
                 f"{name}: face {no}: the count {_num(abs(count))} does not match its "
@@ -569,11 +588,11 @@ def _check_ascii_lists(name: str, header: _Header, data: bytes) -> None:
                     if prop[0] == "scalar":
                         at += 1
                         continue
-                    k = int(words[at])
+                    k = _int(words[at])
                     if not 0 <= k <= _COUNT_MAX[prop[1]]:
                         raise ModelError(f"{name}: face {no}: list count {_num(abs(k))} is out "
                                          f"of range for its type")
-                    values = [int(w) for w in words[at + 1 : at + 1 + k]]
+                    values = [_int(w) for w in words[at + 1 : at + 1 + k]]
                     if len(values) != k:
                         raise ModelError(f"{name}: face {no}: the count {k} does not match "
                                          f"its {len(values)} values")

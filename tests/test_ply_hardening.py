@@ -39,14 +39,16 @@ TRI = "0 0 0\n1 0 0\n0 1 0\n"
 
 
 @pytest.mark.parametrize("index", ["9223372036854775808", "18446744073709551616",
-                                   "1" + "0" * 400, "-9223372036854775809", "4294967296"])
+                                   "1" + "0" * 400, "-9223372036854775809", "4294967296",
+                                   # beyond Python's 4,300-digit limit on int() of text
+                                   "9" * 5000, "-" + "9" * 5000])
 def test_ascii_face_index_of_any_size(tmp_path: Path, index: str) -> None:
     text = _error(_ascii(tmp_path, 3, 1, TRI + f"3 0 1 {index}\n"))
     assert "face 0 refers to" in text
     assert ("negative" in text) if index.startswith("-") else ("out of range" in text)
 
 
-@pytest.mark.parametrize("count", ["18446744073709551619", "1" + "0" * 400])
+@pytest.mark.parametrize("count", ["18446744073709551619", "1" + "0" * 400, "9" * 5000])
 def test_ascii_face_count_of_any_size(tmp_path: Path, count: str) -> None:
     assert "does not match" in _error(_ascii(tmp_path, 3, 1, TRI + f"{count} 0 1 2\n"))
 
@@ -58,7 +60,7 @@ def test_ascii_coordinates_beyond_float32(tmp_path: Path, value: str) -> None:
 
 
 @pytest.mark.parametrize("n, m", [(10**30, 1), (3, 10**30), (10**1000, 10**1000),
-                                  (2**64, 0)])
+                                  (2**64, 0), ("9" * 5000, 1)])
 def test_huge_counts_are_refused_before_allocating(tmp_path: Path, n: int, m: int) -> None:
     for fmt in ("ascii", "binary_little_endian"):
         path = tmp_path / f"{fmt}.ply"
