@@ -104,7 +104,8 @@ void main() {
     vec3 centre = (world * vec4(inst.bound.xyz, 1.0)).xyz;
     vec3 sq = vec3(dot(world[0].xyz, world[0].xyz), dot(world[1].xyz, world[1].xyz),
                    dot(world[2].xyz, world[2].xyz));
-    float radius = sqrt(max(max(sq.x, sq.y), sq.z)) * inst.bound.w;
+    float scale = sqrt(max(max(sq.x, sq.y), sq.z));   // the largest axis length
+    float radius = scale * inst.bound.w;
     vec4 first = frame_in.header.planes[0];
     float nearest = dot(first.xyz, centre) + first.w;
     for (int p = 1; p < 6; ++p) {
@@ -118,7 +119,7 @@ void main() {
         // hidden = eye + the unit vector behind it: depth is along the view direction.
         vec3 back = frame_in.header.hidden.xyz - frame_in.header.eye.xyz;
         float depth = dot(frame_in.header.eye.xyz - centre, back) - radius;
-        float size = depth > 1e-6 ? sqrt(max(max(sq.x, sq.y), sq.z)) / depth : 3.0e38;
+        float size = depth > 1e-6 ? scale / depth : 3.0e38;
         atomicMax(far_bits[uint(far_bits.length()) / 2u + inst.batch], floatBitsToUint(size));
     } else {
         world = mat4(vec4(0.0), vec4(0.0), vec4(0.0), vec4(frame_in.header.hidden.xyz, 1.0));
