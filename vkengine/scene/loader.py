@@ -111,7 +111,6 @@ def check_scene(path: str | Path, open_files: bool = True) -> Diagnostics:
     try:
         loader = _read(path, diag, True, keep_loader=True)
     except SceneError as err:  # the file cannot be parsed at all: one error
-        diag.collect = True
         line, col, text = _split_located(err, str(path))
         diag.error(line, col, text)
         return diag
