@@ -54,6 +54,15 @@ class CommandBuffer:
     def end(self) -> None:
         check(lib.vkEndCommandBuffer(self.handle), "vkEndCommandBuffer")
 
+    def submit_info(self) -> object:
+        """A new ``VkSubmitInfo*`` submitting this buffer (no semaphores: the caller adds
+        any), for raw ``vkQueueSubmit`` calls."""
+        info = ffi.new("VkSubmitInfo*")
+        info.sType = vk.VK_STRUCTURE_TYPE_SUBMIT_INFO
+        info.commandBufferCount = 1
+        info.pCommandBuffers = self.array
+        return info
+
     def destroy(self) -> None:
         if self.handle is not None and self.ctx.device is not None:
             vk.vkFreeCommandBuffers(self.ctx.device, self.pool, 1, [self.handle])

@@ -182,11 +182,8 @@ class Context:
             record(cmd.begin())
             cmd.end()
             fence = q.adopt(Fence.create(self))
-            submit = ffi.new("VkSubmitInfo*")
-            submit.sType = vk.VK_STRUCTURE_TYPE_SUBMIT_INFO
-            submit.commandBufferCount = 1
-            submit.pCommandBuffers = cmd.array
-            check(lib.vkQueueSubmit(self.queue, 1, submit, fence.handle), "vkQueueSubmit")
+            check(lib.vkQueueSubmit(self.queue, 1, cmd.submit_info(), fence.handle),
+                  "vkQueueSubmit")
             fence.wait("vkWaitForFences (a one-time upload)")
 
     def wait_idle(self) -> None:

@@ -198,10 +198,7 @@ class FrameLoop:
         commands = q.adopt(CommandBuffer(ctx))
         # Nothing is in flight yet: ``in_flight`` says when to wait, so no signalled start.
         fence = q.adopt(Fence.create(ctx))
-        submit = ffi.new("VkSubmitInfo*")
-        submit.sType = vk.VK_STRUCTURE_TYPE_SUBMIT_INFO
-        submit.commandBufferCount = 1
-        submit.pCommandBuffers = commands.array
+        submit = commands.submit_info()
         frame = FrameData(i, fence, commands, submit, what=f"frame {i} of {frames}")
         if present:
             frame.image_ready = q.adopt(Semaphore.create(ctx))
