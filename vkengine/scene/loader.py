@@ -173,7 +173,6 @@ def _os_reason(err: OSError, name: str) -> str:
 class _Loader:
     def __init__(self, doc: XmlDocument, path: Path, diag: Diagnostics, check_files: bool) -> None:
         self.doc = doc
-        self.source = diag.source
         self.path = path
         self.base = path.parent
         self.diag = diag
