@@ -76,7 +76,7 @@ def _text(value: object) -> str:
 
 def validation_requested() -> bool:
     """True when ``VKENGINE_VALIDATION`` asks for the Khronos validation layer."""
-    return os.environ.get("VKENGINE_VALIDATION", "").lower() in ("1", "true", "yes", "on")
+    return driver.truthy(os.environ.get("VKENGINE_VALIDATION"))
 
 
 def _layer_available(name: str) -> bool:

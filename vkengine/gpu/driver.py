@@ -68,7 +68,8 @@ _choice: DriverChoice | None = None
 _loaded: list[ctypes.CDLL] = []
 
 
-def _truthy(value: str | None) -> bool:
+def truthy(value: str | None) -> bool:
+    """Whether an environment variable's value says yes (1, true, yes, on; any case)."""
     return (value or "").lower() in ("1", "true", "yes", "on")
 
 
@@ -102,7 +103,7 @@ def choose(env: MutableMapping[str, str], mesa_dir: Path,
         return DriverChoice(None, None, f"{chosen[0]} is set")
     for var in chosen:  # this engine's own, inherited: decided afresh below
         del env[var]
-    if _truthy(env.get(OPT_OUT)):
+    if truthy(env.get(OPT_OUT)):
         return DriverChoice(None, None, f"{OPT_OUT}={env[OPT_OUT]} is set")
     if manifest is None:
         return DriverChoice(None, None, f"no private Mesa in {mesa_dir}")
