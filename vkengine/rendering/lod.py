@@ -207,8 +207,6 @@ class Simplifier:
         used = np.zeros(self.pos.shape[0], dtype=bool)
         used[self.tri.reshape(-1)] = True
         self.used = np.flatnonzero(used)
-        p = self.pos[self.used]
-        self.side = float((p.max(axis=0) - p.min(axis=0)).max()) if p.size else 0.0
         self.groups = position_groups(self.pos)
         self.attributes = attribute_keys(normals, uvs)
 
