@@ -36,13 +36,14 @@ void main() {
     out_normal = n;
     // Texture t = 0 is the image's bottom row, as the course's OpenGL engine loads it.
     out_uv = vec2(in_uv.x, 1.0 - in_uv.y);
+    vec3 base = unlit_part(m);   // a loop over the lights: once, for both uses
 #ifdef GOURAUD
-    out_color = vec4(clamp(shade(eye.xyz, n, unlit_part(m), m.ambient.rgb, m.diffuse.rgb,
+    out_color = vec4(clamp(shade(eye.xyz, n, base, m.ambient.rgb, m.diffuse.rgb,
                                   m.specular.rgb, m.shininess), 0.0, 1.0), m.diffuse.a);
 #else
     out_color = vec4(1.0);
 #endif
-    out_base = vec4(unlit_part(m), m.diffuse.a);
+    out_base = vec4(base, m.diffuse.a);
     out_diffuse = m.diffuse.rgb;
     out_specular = vec4(m.specular.rgb, m.shininess);
     out_ambient = m.ambient.rgb;
