@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import EngineError
+from .errors import EngineError, is_vulkan_error
 
 # Extension -> Pillow format name. JPEG and BMP have no alpha channel (it is dropped: the
 # engine's renders are opaque anyway); GIF gets a 256-colour palette.
@@ -464,7 +464,7 @@ def _vulkan_errors(scene: object, size: tuple[int, int]) -> Iterator[None]:
     try:
         yield
     except Exception as exc:
-        if not type(exc).__module__.startswith("vulkan"):
+        if not is_vulkan_error(exc):
             raise
         raise EngineError(f"{scene.path}: Vulkan error {type(exc).__name__} rendering "
                           f"{size[0]}x{size[1]}") from None

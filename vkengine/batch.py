@@ -20,7 +20,7 @@ import time as _time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .errors import EngineError
+from .errors import EngineError, is_vulkan_error
 
 
 @dataclass
@@ -161,7 +161,7 @@ def run_job(job: Job, options: dict, device: str | None, size: tuple[int, int] |
     except EngineError as exc:
         result.error = str(exc)
     except Exception as exc:
-        if not type(exc).__module__.startswith("vulkan"):
+        if not is_vulkan_error(exc):
             raise
         result.error = f"{job.scene}: Vulkan error {type(exc).__name__}"
     log = _validation_log()

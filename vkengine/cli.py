@@ -10,7 +10,7 @@ import time as _time
 from pathlib import Path
 
 from .controls import KEYS
-from .errors import EngineError
+from .errors import EngineError, is_vulkan_error
 
 # --frames above this is a typo, not a request (a million frames is 9 hours at 30 fps).
 MAX_FRAMES = 1_000_000
@@ -159,7 +159,7 @@ def main(argv: list[str] | None = None) -> int:
     except Exception as exc:
         # The Vulkan binding raises one class per VkResult (out of memory, device lost...):
         # the user gets its name and the request, not a traceback.
-        if not type(exc).__module__.startswith("vulkan"):
+        if not is_vulkan_error(exc):
             raise
         print(f"vkengine: Vulkan error {type(exc).__name__} "
               f"({args.scene}, {args.size or 'scene size'})", file=sys.stderr)

@@ -11,3 +11,9 @@ class SceneError(EngineError):
 
 class DeviceError(EngineError):
     """No usable Vulkan driver or device."""
+
+
+def is_vulkan_error(exc: BaseException) -> bool:
+    """Whether ``exc`` is one of the binding's exceptions (one class per VkResult: out of
+    memory, device lost...), which callers turn into one line naming their request."""
+    return type(exc).__module__.startswith("vulkan")

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import EngineError
+from ..errors import EngineError, is_vulkan_error
 from ..gpu.context import Context
 from ..gpu.framebuffer import Framebuffer
 from ..gpu.image import DEPTH, barrier, copy_to_buffer, create_image
@@ -50,7 +50,7 @@ class OffscreenRenderer:
         try:
             self._build_targets()
         except Exception as exc:
-            if not type(exc).__module__.startswith("vulkan"):
+            if not is_vulkan_error(exc):
                 raise
             # Out of (device or host) memory, typically: name the size and where it came from.
             raise EngineError(f"{self.size_origin} {self.width}x{self.height}: cannot create "
