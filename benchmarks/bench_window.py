@@ -1,7 +1,8 @@
 """Windowed frame rate on the phase-4 reference scenes and empty windows, under a private Xvfb.
 
     .venv/bin/python benchmarks/bench_window.py [--frames N] [--present MODE ...]
-        [--images N ...] [--driver default|private|system|both] [--rounds R] [SCENE ...]
+        [--images N ...] [--path auto|wsi|shm ...] [--driver default|private|system|both]
+        [--rounds R] [SCENE ...]
 
 Runs ``vkengine SCENE --frames N --present MODE --msaa 1`` for each scene (a fresh process
 each, at the scene's window size, no validation layer) and prints frames/s, mean and p99
@@ -13,11 +14,14 @@ when the machine is busy. A scene named
 
 ``--driver both`` compares the private Mesa that ``make`` fetched (``private``) with the
 system's (``system``, via ``VKENGINE_SYSTEM_MESA=1``); ``--images`` sets the swapchain's
-image count (``VKENGINE_SWAPCHAIN_IMAGES``). Every combination runs once per round, the
+image count (``VKENGINE_SWAPCHAIN_IMAGES``); ``--path`` how frames reach the X server
+(``VKENGINE_PRESENT``: ``shm`` shared memory, ``wsi`` the Vulkan swapchain, ``auto`` what
+the engine picks). Every combination runs once per round, the
 rounds one after another, so that a slow phase of this shared machine hits all of them
 alike; the figures are medians over the rounds, every run is listed.
 
     bench_window.py test_4_6 empty:512x512 empty:1900x900 --driver both --rounds 5
+    bench_window.py test_4_1 test_4_6 empty:512x512 empty:1900x900 --path shm wsi --rounds 3
     bench_window.py empty:512x512 empty:1900x900 --present fifo mailbox immediate \\
         --images 3 4 --shading phong --rounds 5
 
@@ -150,6 +154,8 @@ def main() -> int:
                     choices=("immediate", "mailbox", "fifo"))
     ap.add_argument("--images", nargs="+", type=int, default=[0],
                     help="swapchain image counts to try (0: the engine's default)")
+    ap.add_argument("--path", nargs="+", default=["auto"], choices=("auto", "wsi", "shm"),
+                    help="how frames reach the X server (VKENGINE_PRESENT)")
     ap.add_argument("--msaa", default="1")
     ap.add_argument("--shading", nargs="+", default=["phong", "gouraud"],
                     help="phong is the engine's default; gouraud is per-vertex lighting, "
@@ -177,25 +183,27 @@ def main() -> int:
                 # An empty window has no lighting to choose.
                 shadings = [""] if name.startswith("empty:") else args.shading
                 combos += itertools.product([name], shadings, args.present, args.images,
-                                            drivers)
+                                            drivers, args.path)
             lines = {d: driver_line(driver_env(base, d)) for d in drivers}
             for _ in range(max(args.rounds, 1)):
                 # The CPU of start-up and a few frames, once per scene and driver in each
                 # round: taken off each run's CPU, the rest is the frames' own.
                 start = {}
-                for name, shading, _p, _i, drv in combos:
-                    if (name, shading, drv) not in start:
-                        start[name, shading, drv] = run_once(
-                            files[name], args, shading, "immediate", driver_env(base, drv),
-                            xvfb.pid, BASE_FRAMES)[1]
+                for name, shading, _p, _i, drv, path in combos:
+                    if (name, shading, drv, path) not in start:
+                        env = {**driver_env(base, drv), "VKENGINE_PRESENT": path}
+                        start[name, shading, drv, path] = run_once(
+                            files[name], args, shading, "immediate", env, xvfb.pid,
+                            BASE_FRAMES)[1]
                 for combo in combos:
-                    name, shading, present, images, drv = combo
+                    name, shading, present, images, drv, path = combo
                     env = driver_env(base, drv)
+                    env["VKENGINE_PRESENT"] = path
                     if images:
                         env["VKENGINE_SWAPCHAIN_IMAGES"] = str(images)
                     m, cpu = run_once(files[name], args, shading, present, env, xvfb.pid,
                                       args.frames)
-                    per_frame = (cpu - start[name, shading, drv]) * 1000.0 / (
+                    per_frame = (cpu - start[name, shading, drv, path]) * 1000.0 / (
                         args.frames - BASE_FRAMES)
                     runs.setdefault(combo, []).append((m, per_frame))
     finally:
@@ -205,12 +213,13 @@ def main() -> int:
           f"{max(args.rounds, 1)} interleaved round(s), medians")
     for d in drivers:
         print(f"  driver {d}: {lines[d]}")
-    print(f"{'scene':<22} {'present':>9} {'img':>3} {'driver':>7} {'size':>9} {'frames/s':>9} "
+    print(f"{'scene':<22} {'present':>9} {'img':>3} {'driver':>7} {'path':>4} {'size':>9} "
+          f"{'frames/s':>9} "
           f"{'ms/frame':>8} {'p99 ms':>7} {'py ms':>6} {'CPU ms':>6} {'C++/GL':>7}  "
           "runs (frames/s)")
     medians: dict[tuple, float] = {}
     for combo, results in runs.items():
-        name, shading, present, images, drv = combo
+        name, shading, present, images, drv, path = combo
         ms = [m for m, _ in results]
         fps = statistics.median(float(m[2]) for m in ms)
         medians[combo] = fps
@@ -219,13 +228,13 @@ def main() -> int:
         total = statistics.median(c for _, c in results)
         cpp = CPP.get((name, shading))
         label = f"{name} {shading}".strip()
-        print(f"{label:<22} {present:>9} {images or 'def':>3} {drv:>7} {ms[0][7]:>9} "
+        print(f"{label:<22} {present:>9} {images or 'def':>3} {drv:>7} {path:>4} {ms[0][7]:>9} "
               f"{fps:9.1f} {1000 / fps:8.3f} {p99:7.2f} {cpu:6.3f} {total:6.2f} "
               f"{f'{cpp:.0f}' if cpp else '':>7}  {' '.join(f'{float(m[2]):.0f}' for m in ms)}")
     if len(drivers) == 2:
         for combo, fps in medians.items():
             if combo[4] == "private":
-                other = medians[(*combo[:4], "system")]
+                other = medians[(*combo[:4], "system", combo[5])]
                 label = f"{combo[0]} {combo[1]}".strip()
                 print(f"private / system: {label} {combo[2]}: {fps / other:.2f}x")
     for combo, fps in medians.items():

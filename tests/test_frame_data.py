@@ -141,9 +141,12 @@ def test_a_lost_device_at_submit_is_one_line(ctx, tmp_path: Path, monkeypatch) -
         assert off.draw(0.0, read=True).any()
 
 
-def test_a_window_frame_holds_all_its_parts(tmp_path: Path, xdisplay: str, monkeypatch) -> None:
-    # The window's frames: fence, command buffer, image semaphore, present info, and once
-    # drawn the renderer's, the culling pass's and the overlay's buffers, each its own.
+@pytest.mark.parametrize("path", ["wsi", "shm"])
+def test_a_window_frame_holds_all_its_parts(tmp_path: Path, xdisplay: str, monkeypatch,
+                                            path: str) -> None:
+    # The window's frames: fence, command buffer, with the Vulkan swapchain an image
+    # semaphore and present info, and once drawn the renderer's, the culling pass's and
+    # the overlay's buffers, each its own.
     from vkengine.rendering.frame import FRAMES_IN_FLIGHT
     from vkengine.rendering.renderer import RenderOptions
     from vkengine.scene import load_scene
@@ -151,6 +154,7 @@ def test_a_window_frame_holds_all_its_parts(tmp_path: Path, xdisplay: str, monke
 
     monkeypatch.setenv("DISPLAY", xdisplay)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    monkeypatch.setenv("VKENGINE_PRESENT", path)
     scene = load_scene(animated_scene(tmp_path))
     with WindowApp(scene, RenderOptions(gpu_culling=True),
                    WindowOptions(size=(96, 96), present="immediate", overlay_seconds=60.0,
@@ -162,7 +166,11 @@ def test_a_window_frame_holds_all_its_parts(tmp_path: Path, xdisplay: str, monke
         assert len(frames) == FRAMES_IN_FLIGHT
         assert [f.scene for f in frames] == app.renderer.slots
         handles = [h for f in frames for h in (
-            f.fence.handle, f.commands.handle, f.image_ready.handle, f.scene.draws.handle,
+            f.fence.handle, f.commands.handle, f.scene.draws.handle,
             f.scene.cull.input.handle, f.overlay.buffer.handle)]
+        if path == "wsi":
+            handles += [f.image_ready.handle for f in frames]
+            assert len({id(f.present) for f in frames}) == FRAMES_IN_FLIGHT
+        else:   # shared memory: no semaphores, nothing for vkQueuePresentKHR
+            assert all(f.image_ready is None and f.present is None for f in frames)
         assert len({int(vk.ffi.cast("uintptr_t", h)) for h in handles}) == len(handles)
-        assert len({id(f.present) for f in frames}) == FRAMES_IN_FLIGHT

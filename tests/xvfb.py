@@ -13,9 +13,10 @@ class XvfbError(RuntimeError):
     pass
 
 
-def start_xvfb(screen: str = "2048x1536x24", timeout: float = 20.0
-               ) -> tuple[subprocess.Popen, str]:
-    """Start Xvfb on a free display (the server picks it: -displayfd).
+def start_xvfb(screen: str = "2048x1536x24", timeout: float = 20.0,
+               extra: tuple[str, ...] = ()) -> tuple[subprocess.Popen, str]:
+    """Start Xvfb on a free display (the server picks it: -displayfd); ``extra``: more
+    arguments (``("-extension", "MIT-SHM")`` leaves that extension out).
 
     Returns (process, DISPLAY string such as ":5"); stop it with ``stop_xvfb``.
     """
@@ -24,7 +25,7 @@ def start_xvfb(screen: str = "2048x1536x24", timeout: float = 20.0
         raise XvfbError("Xvfb is not installed (Debian package 'xvfb'); run 'make test'")
     read_fd, write_fd = os.pipe()
     proc = subprocess.Popen([exe, "-displayfd", str(write_fd), "-screen", "0", screen,
-                             "-nolisten", "tcp"], pass_fds=(write_fd,),
+                             "-nolisten", "tcp", *extra], pass_fds=(write_fd,),
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     os.close(write_fd)
     number = b""

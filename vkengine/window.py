@@ -2,13 +2,14 @@
 
 The same ``SceneRenderer`` that draws offscreen draws here, into swapchain images, with
 two frames in flight. The swapchain is recreated on resize and survives minimising. The
-pieces: ``Targets`` (what is sized to the swapchain), ``Presenter`` (presents on its own
-thread), ``Input`` (GLFW callbacks to camera, clock and toggles), ``ReloadWatcher``
-(live editing: the scene's files polled, the scene reloaded when they change),
-``TitleBar`` (frames/s and errors in the title), ``OverlayText`` (when the overlay is shown,
-its vertices), ``ScreenshotFolder`` (where S saves), ``XDisplayGuard`` (a window or display
-taken away from outside ends the program with one line), ``LoopStats`` (``--frames``
-timings), and ``WindowApp``, which owns the Vulkan objects and runs the frame loop.
+pieces: ``Targets`` (what is sized to the swapchain), a presenter (``presenting.py``:
+through the Vulkan swapchain or X shared memory, from a thread of its own), ``Input``
+(GLFW callbacks to camera, clock and toggles), ``ReloadWatcher`` (live editing: the
+scene's files polled, the scene reloaded when they change), ``TitleBar`` (frames/s and
+errors in the title), ``OverlayText`` (when the overlay is shown, its vertices),
+``ScreenshotFolder`` (where S saves), ``XDisplayGuard`` (a window or display taken away
+from outside ends the program with one line), ``LoopStats`` (``--frames`` timings), and
+``WindowApp``, which owns the Vulkan objects and runs the frame loop.
 """
 
 from __future__ import annotations
@@ -16,9 +17,7 @@ from __future__ import annotations
 import ctypes
 import ctypes.util
 import os
-import queue
 import sys
-import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -34,19 +33,16 @@ from .gpu.framebuffer import Framebuffer
 from .gpu.image import DEPTH, barrier, copy_to_buffer, create_image
 from .gpu.lifetime import DeletionQueue
 from .gpu.memory import create_buffer
-from .gpu.swapchain import Swapchain, SwapchainFns, create_swapchain, surface_format
+from .gpu.swapchain import Swapchain
 from .gpu.sync import Semaphore
-from .gpu.vk import check, ffi, vk
+from .gpu.vk import ffi, vk
+from .presenting import OPTIONAL_EXTENSIONS, choose_presenter
 from .rendering import overlay as text
-from .rendering.frame import FrameData, FrameLoop
+from .rendering.frame import FrameLoop
 from .rendering.overlay import Overlay
 from .rendering.renderer import DEPTH_FORMAT, POLYGON_MODES, RenderOptions, SceneRenderer
 from .scene import Scene, load_scene
 
-PRESENT_LAYOUT = vk.VK_IMAGE_LAYOUT_PRESENT_SRC_KHR
-# Results of acquire and present that are no error: an out-of-date or suboptimal
-# swapchain is rebuilt.
-PRESENT_OK = (vk.VK_SUCCESS, vk.VK_SUBOPTIMAL_KHR, vk.VK_ERROR_OUT_OF_DATE_KHR)
 # run() records the resident memory after these frames (a leak check for --frames).
 RSS_FRAMES = (100, 600)
 # In first-person mode these keys move the camera, so their toggles (A axes, S screenshot)
@@ -415,7 +411,7 @@ class Targets:
     """Swapchain plus the depth / multisample images and framebuffers sized to it."""
 
     def __init__(self, ctx: Context, renderer: SceneRenderer, overlay: Overlay,
-                 swapchain: Swapchain) -> None:
+                 swapchain: Swapchain, semaphores: bool = True) -> None:
         self.ctx, self.renderer, self.swapchain = ctx, renderer, swapchain
         self.deletions = q = DeletionQueue()   # the swapchain is not in it (see destroy)
         w, h = swapchain.width, swapchain.height
@@ -439,7 +435,8 @@ class Targets:
             self.overlay_framebuffers = [q.adopt(overlay.framebuffer(v, w, h))
                                          for v in swapchain.views]
             # Per swapchain image (not per frame): signalled when its frame is drawn.
-            self.render_done = [q.adopt(Semaphore.create(ctx)) for _ in swapchain.images]
+            self.render_done = [q.adopt(Semaphore.create(ctx)) for _ in swapchain.images
+                                ] if semaphores else []
 
     def destroy(self, keep_swapchain: bool = False) -> None:
         """Destroy what is sized to the swapchain, and it too unless ``keep_swapchain``
@@ -447,84 +444,6 @@ class Targets:
         self.deletions.flush()
         if not keep_swapchain:
             self.swapchain.destroy()
-
-
-class Presenter:
-    """Presents frames from a thread of its own.
-
-    On lavapipe, vkQueuePresentKHR waits for the frame to be rendered and then copies it
-    to the X server; presenting on this thread lets the main thread prepare the next
-    frame meanwhile (test_4_6: 4.2 ms a frame when presenting inline, of which 3.0 ms
-    waiting). The thread first waits for the frame's fence, outside any lock, then
-    presents holding ``lock``, which also guards submits and acquires (the queue and the
-    swapchain need external synchronisation). At most one present is outstanding.
-    """
-
-    def __init__(self, app: WindowApp) -> None:
-
-        self.app = app
-        self.lock = threading.Lock()
-        self._jobs: queue.Queue = queue.Queue()
-        self._result = vk.VK_SUCCESS
-        self._error: BaseException | None = None
-        self._thread = threading.Thread(target=self._run, name="vkengine-present",
-                                        daemon=True)
-        self._thread.start()
-
-    def _run(self) -> None:
-        app = self.app
-        while True:
-            frame = self._jobs.get()
-            try:
-                if frame is None:
-                    return
-                app.loop.wait(frame)
-                with self.lock:
-                    self._result = app.fns.present(app.ctx.queue, frame.present)
-            except BaseException as exc:   # handed to the main thread by present()
-                self._error = exc
-            finally:
-                self._jobs.task_done()
-
-    def drain(self) -> int:
-        """Wait until no present is outstanding; the last one's VkResult."""
-        self._jobs.join()
-        if self._error is not None:
-            error, self._error = self._error, None
-            raise error
-        return self._result
-
-    def present(self, frame: FrameData) -> int:
-        """Queue ``frame`` for presenting; the previous present's VkResult."""
-        result = self.drain()
-        check(result, "vkQueuePresentKHR", PRESENT_OK)
-        self._result = vk.VK_SUCCESS
-        self._jobs.put(frame)
-        return result
-
-    def acquire(self, swapchain: object, semaphore: object, index: object) -> int:
-        """vkAcquireNextImageKHR without holding the lock while an image is not free.
-
-        Polls with a zero timeout (a blocking acquire under the lock would keep the present
-        that frees an image from running); between polls it waits for that present.
-        """
-        deadline = time.monotonic() + 10.0
-        while True:
-            with self.lock:
-                res = self.app.fns.acquire(self.app.ctx.device, swapchain, 0, semaphore,
-                                           ffi.NULL, index)
-            if res not in (vk.VK_NOT_READY, vk.VK_TIMEOUT) or time.monotonic() > deadline:
-                return res
-            if self._jobs.unfinished_tasks:
-                self._jobs.join()   # the present in flight frees an image: wait, do not poll
-            else:
-                time.sleep(0.0002)
-
-    def stop(self) -> None:
-        if self._thread.is_alive():
-            self._jobs.join()
-            self._jobs.put(None)
-            self._thread.join()
 
 
 class OverlayText:
@@ -601,17 +520,17 @@ class ScreenshotFolder:
         return path
 
 
-def record_copy(ctx: Context, cmd: object, sc: Swapchain, image: int) -> object:
-    """Record a copy of swapchain image ``image`` (in PRESENT_SRC, left so) into a new
+def record_copy(ctx: Context, cmd: object, sc: Swapchain, image: int, layout: int) -> object:
+    """Record a copy of swapchain image ``image`` (in ``layout``, left so) into a new
     host buffer; returns the buffer (read it with ``read_copy`` once the frame is done)."""
     buf = create_buffer(ctx, sc.width * sc.height * 4, vk.VK_BUFFER_USAGE_TRANSFER_DST_BIT)
     img = sc.images[image]
     T = vk.VK_PIPELINE_STAGE_TRANSFER_BIT
-    barrier(cmd, img, PRESENT_LAYOUT, vk.VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL,
+    barrier(cmd, img, layout, vk.VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL,
             vk.VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT, vk.VK_ACCESS_TRANSFER_READ_BIT,
             vk.VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT, T)
     copy_to_buffer(cmd, img, buf.handle, sc.width, sc.height)
-    barrier(cmd, img, vk.VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, PRESENT_LAYOUT,
+    barrier(cmd, img, vk.VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, layout,
             vk.VK_ACCESS_TRANSFER_READ_BIT, 0, T, vk.VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT)
     return buf
 
@@ -666,7 +585,8 @@ class WindowApp:
             exts = list(glfw.get_required_instance_extensions() or [])
             self.ctx, self.surface = create_context(device=self.settings.device,
                                                     instance_extensions=exts,
-                                                    surface_factory=self._make_surface)
+                                                    surface_factory=self._make_surface,
+                                                    optional_extensions=OPTIONAL_EXTENSIONS)
             q.push(self.ctx.destroy)
             q.push(self._destroy_surface)
             self._setup()
@@ -679,18 +599,20 @@ class WindowApp:
 
     def _setup(self) -> None:
         ctx, s, q = self.ctx, self.settings, self.deletions
-        self.format = surface_format(ctx, self.surface)
-        self.renderer = SceneRenderer(ctx, self.scene, self.format, PRESENT_LAYOUT,
+        # The present thread waits for frames of the loop made just below.
+        self.presenter = choose_presenter(ctx, self.glfw, self.window, self.surface,
+                                          s.present, lambda frame: self.loop.wait(frame))
+        q.push(self.presenter.close)
+        self.format = self.presenter.format
+        self.renderer = SceneRenderer(ctx, self.scene, self.format, self.layout,
                                       self.options)
         q.push(lambda: self.renderer.destroy())   # the one drawing then (reload replaces it)
-        self.overlay = q.adopt(Overlay(ctx, self.format, PRESENT_LAYOUT))
-        self.fns = SwapchainFns.load(ctx)
-        self.swapchain_array = ffi.new("VkSwapchainKHR[1]")
-        self.loop = q.adopt(FrameLoop(ctx, present=True, swapchain=self.swapchain_array))
+        self.overlay = q.adopt(Overlay(ctx, self.format, self.layout))
+        self.loop = q.adopt(FrameLoop(ctx, present=self.presenter.semaphores,
+                                      swapchain=self.presenter.swapchain_array))
         self.targets: Targets | None = None
         q.push(lambda: self.targets is not None and self.targets.destroy())
         q.push(ctx.wait_idle)
-        self.presenter = Presenter(self)
         q.push(self.presenter.stop)   # first of all: it presents from the objects above
         self._recreate()
         self.camera = CameraRig(self.scene.camera)
@@ -703,6 +625,11 @@ class WindowApp:
         self.titlebar = TitleBar(self.glfw, self.window, self.scene.name)
         self.watcher = ReloadWatcher(scene_files(self.scene)) if s.watch else None
         self.input = Input(self)
+
+    @property
+    def layout(self) -> int:
+        """The layout render passes leave the window's images in."""
+        return self.presenter.final_layout
 
     @property
     def title(self) -> str:
@@ -726,12 +653,8 @@ class WindowApp:
         old = self.targets
         if old is not None:
             old.destroy(keep_swapchain=True)
-        sc = create_swapchain(self.ctx, self.fns, self.surface, self.format, w, h,
-                              self.settings.present, old.swapchain if old else None)
-        if old is not None:
-            old.swapchain.destroy()
-        self.targets = Targets(self.ctx, self.renderer, self.overlay, sc)
-        self.swapchain_array[0] = sc.handle
+        sc = self.presenter.swapchain(w, h, old.swapchain if old else None)
+        self.targets = self._targets(self.renderer, sc)
         self._resized = False
         return True
 
@@ -746,7 +669,7 @@ class WindowApp:
             scene = load_scene(self.scene.path)
             self.presenter.drain()   # the new renderer uploads through the queue
             self.ctx.wait_idle()
-            renderer = SceneRenderer(self.ctx, scene, self.format, PRESENT_LAYOUT,
+            renderer = SceneRenderer(self.ctx, scene, self.format, self.layout,
                                      self.options)
         except EngineError as exc:
             if self.watcher is not None:   # a scene that loaded names the files to fix
@@ -761,7 +684,7 @@ class WindowApp:
         self.targets.destroy(keep_swapchain=True)   # framebuffers of the old render pass
         self.renderer.destroy()
         self.renderer, self.scene = renderer, scene
-        self.targets = Targets(self.ctx, renderer, self.overlay, sc)
+        self.targets = self._targets(renderer, sc)
         self.camera.adopt(scene.camera)
         if self.watcher is not None:
             self.watcher.watch(scene_files(scene))
@@ -772,6 +695,9 @@ class WindowApp:
               f"({(time.perf_counter() - t0) * 1000:.0f} ms)", flush=True)
         return True
 
+    def _targets(self, renderer: SceneRenderer, sc: Swapchain) -> Targets:
+        return Targets(self.ctx, renderer, self.overlay, sc, self.presenter.semaphores)
+
     # -- frames -----------------------------------------------------------------------------
 
     def draw_frame(self) -> bool:
@@ -781,13 +707,10 @@ class WindowApp:
         t = self.targets
         frame = self.loop.current
         self.loop.wait(frame)
-        res = self.presenter.acquire(t.swapchain.handle, frame.image_ready.handle,
-                                     frame.image_index)
-        if res == vk.VK_ERROR_OUT_OF_DATE_KHR:
+        image = self.presenter.acquire(frame, t.swapchain)
+        if image is None:   # out of date
             self._recreate()
             return False
-        check(res, "vkAcquireNextImageKHR", (vk.VK_SUCCESS, vk.VK_SUBOPTIMAL_KHR))
-        image = frame.image_index[0]
         cmd = self.loop.start(frame)
         sc = t.swapchain
         proj = self.renderer.camera_matrices(sc.width, sc.height)[1]
@@ -799,13 +722,11 @@ class WindowApp:
                                 self.text.vertices(overlay_lines(self), sc.width, sc.height))
         capture = self._capture
         if capture is not None:
-            capture["buffer"] = record_copy(self.ctx, cmd, sc, image)
-        done = t.render_done[image].array
-        frame.submit.pSignalSemaphores = done
-        with self.presenter.lock:
-            self.loop.submit(frame)
-        frame.present.pWaitSemaphores = done
-        if self.presenter.present(frame) in (vk.VK_ERROR_OUT_OF_DATE_KHR, vk.VK_SUBOPTIMAL_KHR):
+            capture["buffer"] = record_copy(self.ctx, cmd, sc, image, self.layout)
+        self.presenter.record_end(cmd, sc, image)
+        self.presenter.submit(self.loop, frame, t.render_done[image].array
+                              if t.render_done else None)
+        if self.presenter.present(frame, image):
             self._resized = True
         if capture is not None:
             self.loop.wait(frame)
@@ -873,6 +794,7 @@ class WindowApp:
             self.titlebar.frame(now)
             if stats.add(time.perf_counter() - now) == frames:
                 break
+        self.presenter.drain()   # the last frame shown too
         self.loop.wait_all()
         return stats.summary()
 
@@ -919,7 +841,8 @@ def run_window(scene: Scene, options: RenderOptions, settings: WindowOptions) ->
             print(f"vkengine: {s['frames']} frames, {s['fps']:.1f} frames/s, mean "
                   f"{s['mean_ms']:.2f} ms, p99 {s['p99_ms']:.2f} ms, Python CPU "
                   f"{s['cpu_ms']:.3f} ms/frame ({app.ctx.device_name}, "
-                  f"{app.targets.swapchain.width}x{app.targets.swapchain.height})")
+                  f"{app.targets.swapchain.width}x{app.targets.swapchain.height})\n"
+                  f"vkengine: presented through {app.presenter.description}")
             rss = s["rss_mb_at"]
             if len(rss) == len(RSS_FRAMES):
                 print("vkengine: RSS " + ", ".join(f"frame {k}: {v:.1f} MB"

@@ -141,6 +141,7 @@ class Context:
     # scenes (batch, compare) builds the same shader combinations again and again.
     pipeline_cache: object = None
     messenger: object = None
+    extensions: frozenset[str] = frozenset()   # the device extensions enabled
     _keep: list = field(default_factory=list)
     # Instance, messenger, surface, device and pool, destroyed in reverse by destroy().
     deletions: DeletionQueue = field(default_factory=DeletionQueue)
@@ -335,6 +336,7 @@ def create_context(
     validation: bool | None = None,
     instance_extensions: Sequence[str] = (),
     surface_factory: Callable[[object], object] | None = None,
+    optional_extensions: Sequence[str] = (),
 ) -> tuple[Context, object]:
     """Create the context.
 
@@ -343,6 +345,8 @@ def create_context(
     ``validation_log``. With ``surface_factory(instance) -> VkSurfaceKHR`` the queue must
     present to that surface and the swapchain extension is enabled; the surface is
     returned (else ``None``) and its owner destroys it before the context.
+    ``optional_extensions``: device extensions enabled where the device has them
+    (``Context.extensions`` lists what was enabled).
     """
     if validation is None:
         validation = validation_requested()
@@ -393,7 +397,9 @@ def create_context(
             for i in range(mem.memoryTypeCount)
         ]
         device_exts = ["VK_KHR_swapchain"] if surface_factory is not None else []
-        line_features = _bresenham_features(phys)
+        have = _device_extensions(phys)
+        device_exts += [e for e in optional_extensions if e in have]
+        line_features = _bresenham_features(phys, have)
         if line_features is not None:
             device_exts.append(LINE_RASTERIZATION)
             keep.append(line_features)
@@ -428,6 +434,7 @@ def create_context(
             max_framebuffer=(int(props.limits.maxFramebufferWidth),
                              int(props.limits.maxFramebufferHeight)),
             messenger=messenger,
+            extensions=frozenset(device_exts),
             _keep=keep,
             deletions=deletions,
         )
@@ -438,14 +445,17 @@ def create_context(
     return ctx, surface
 
 
-def _bresenham_features(phys: object) -> object | None:
+def _device_extensions(phys: object) -> set[str]:
+    return {_text(e.extensionName) for e in
+            vk.vkEnumerateDeviceExtensionProperties(phys, None)}
+
+
+def _bresenham_features(phys: object, names: set[str]) -> object | None:
     """Feature struct enabling Bresenham lines, or None where the device lacks them.
 
     OpenGL draws aliased lines one pixel per major-axis step (the course's axes and
     wireframes); Vulkan's default parallelogram lines differ by a pixel here and there.
     """
-    names = {_text(e.extensionName) for e in
-             vk.vkEnumerateDeviceExtensionProperties(phys, None)}
     if LINE_RASTERIZATION not in names:
         return None
     query = vk.VkPhysicalDeviceLineRasterizationFeaturesEXT()

@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 from ..errors import EngineError
 from .context import Context
 from .image import COLOR, create_view
-from .vk import ffi, lib, vk
+from .vk import check, ffi, lib, vk
 
 PRESENT_MODES = {
     "fifo": vk.VK_PRESENT_MODE_FIFO_KHR,
@@ -125,3 +125,120 @@ def create_swapchain(ctx: Context, fns: SwapchainFns, surface: object, fmt: int,
     images = [arr[i] for i in range(n[0])]
     views = [create_view(ctx, img, fmt, COLOR) for img in images]
     return Swapchain(ctx, fns, handle, fmt, width, height, images, views, present)
+
+
+HOST_MEMORY = "VK_EXT_external_memory_host"
+_HOST_ALLOCATION = vk.VK_EXTERNAL_MEMORY_HANDLE_TYPE_HOST_ALLOCATION_BIT_EXT
+# What the X server reads: 32-bit pixels, little-endian 0x00RRGGBB (xshm.XShm checks it).
+SHM_FORMAT = vk.VK_FORMAT_B8G8R8A8_UNORM
+
+
+@dataclass
+class ShmImage:
+    """A linear image whose memory is a shared-memory segment the X server reads."""
+
+    handle: object
+    memory: object
+    segment: object      # xshm.Segment
+    offset: int          # byte of the first pixel in the segment
+    stride_px: int       # pixels from one row to the next
+
+
+@dataclass
+class ShmSwapchain:
+    """Swapchain-like images for ``xshm.XShm``: the frame is rendered into memory the X
+    server maps, so presenting is one small request (``Swapchain``'s fields, for
+    ``Targets``; ``handle`` is None: there is no VkSwapchainKHR)."""
+
+    ctx: Context
+    format: int
+    width: int
+    height: int
+    images: list = field(default_factory=list)
+    views: list = field(default_factory=list)
+    shm: list = field(default_factory=list)     # ShmImage per image
+    handle: object = None
+    present_mode: int = vk.VK_PRESENT_MODE_IMMEDIATE_KHR
+
+    def destroy(self) -> None:
+        dev = self.ctx.device
+        for v in self.views:
+            vk.vkDestroyImageView(dev, v, None)
+        for img in self.shm:
+            vk.vkDestroyImage(dev, img.handle, None)
+            if img.memory is not None:
+                vk.vkFreeMemory(dev, img.memory, None)
+            img.segment.close()
+        self.views, self.shm, self.images = [], [], []
+
+
+def host_memory_supported(ctx: Context) -> bool:
+    """Whether ``ctx`` can render into shared memory: VK_EXT_external_memory_host enabled
+    and linear BGRA colour attachments."""
+    if HOST_MEMORY not in ctx.extensions:
+        return False
+    props = vk.vkGetPhysicalDeviceFormatProperties(ctx.physical_device, SHM_FORMAT)
+    return bool(props.linearTilingFeatures & vk.VK_FORMAT_FEATURE_COLOR_ATTACHMENT_BIT)
+
+
+def _host_alignment(ctx: Context) -> int:
+    props = vk.VkPhysicalDeviceExternalMemoryHostPropertiesEXT()
+    vk.vkGetPhysicalDeviceProperties2(ctx.physical_device,
+                                      vk.VkPhysicalDeviceProperties2(pNext=props))
+    return max(int(props.minImportedHostPointerAlignment), 1)
+
+
+def create_shm_swapchain(ctx: Context, xshm: object, width: int, height: int,
+                         count: int = 3) -> ShmSwapchain:
+    """``count`` images of ``width`` x ``height`` in shared memory attached to ``xshm``'s
+    server. Raises ``xshm.XShmUnavailable`` when the memory cannot be shared."""
+    sc = ShmSwapchain(ctx, SHM_FORMAT, width, height)
+    try:
+        for _ in range(count):
+            _add_image(ctx, xshm, sc)
+    except BaseException:
+        sc.destroy()
+        raise
+    return sc
+
+
+def _add_image(ctx: Context, xshm: object, sc: ShmSwapchain) -> None:
+    dev = ctx.device
+    external = vk.VkExternalMemoryImageCreateInfo(handleTypes=_HOST_ALLOCATION)
+    info = vk.VkImageCreateInfo(
+        pNext=external, imageType=vk.VK_IMAGE_TYPE_2D, format=sc.format,
+        extent=vk.VkExtent3D(width=sc.width, height=sc.height, depth=1), mipLevels=1,
+        arrayLayers=1, samples=vk.VK_SAMPLE_COUNT_1_BIT, tiling=vk.VK_IMAGE_TILING_LINEAR,
+        usage=vk.VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | vk.VK_IMAGE_USAGE_TRANSFER_SRC_BIT,
+        sharingMode=vk.VK_SHARING_MODE_EXCLUSIVE, initialLayout=vk.VK_IMAGE_LAYOUT_UNDEFINED)
+    handle = vk.vkCreateImage(dev, info, None)
+    req = vk.vkGetImageMemoryRequirements(dev, handle)
+    layout = vk.vkGetImageSubresourceLayout(
+        dev, handle, vk.VkImageSubresource(aspectMask=COLOR, mipLevel=0, arrayLayer=0))
+    align = max(_host_alignment(ctx), int(req.alignment))
+    size = -(-int(req.size) // align) * align
+    try:
+        segment = xshm.segment(size)
+    except BaseException:
+        vk.vkDestroyImage(dev, handle, None)
+        raise
+    img = ShmImage(handle, None, segment, int(layout.offset), int(layout.rowPitch) // 4)
+    sc.shm.append(img)   # destroyed with the swapchain from here on
+    if layout.rowPitch % 4 or img.stride_px > 0xFFFF:
+        raise EngineError(f"unusable linear image layout (row pitch {layout.rowPitch})")
+    # Raw: the binding's wrapper leaves the output struct's sType unset.
+    get_props = _device_fn(ctx, "vkGetMemoryHostPointerPropertiesEXT")
+    pointer = ffi.cast("void*", segment.address)
+    props = ffi.new("VkMemoryHostPointerPropertiesEXT*")
+    props.sType = vk.VK_STRUCTURE_TYPE_MEMORY_HOST_POINTER_PROPERTIES_EXT
+    check(get_props(dev, _HOST_ALLOCATION, pointer, props),
+          "vkGetMemoryHostPointerPropertiesEXT")
+    index = ctx.memory_type(req.memoryTypeBits & props.memoryTypeBits,
+                            vk.VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT)
+    imported = vk.VkImportMemoryHostPointerInfoEXT(handleType=_HOST_ALLOCATION,
+                                                   pHostPointer=pointer)
+    img.memory = vk.vkAllocateMemory(dev, vk.VkMemoryAllocateInfo(
+        pNext=imported, allocationSize=size, memoryTypeIndex=index), None)
+    vk.vkBindImageMemory(dev, handle, img.memory, 0)
+    sc.images.append(handle)
+    sc.views.append(create_view(ctx, handle, sc.format, COLOR))

@@ -1,0 +1,162 @@
+"""How frames reach the X server (``vkengine/presenting.py``), checked on the screen itself.
+
+Both paths, X shared memory (``shm``, what the engine picks on Xvfb with lavapipe) and the
+Vulkan swapchain (``wsi``), must put the offscreen renderer's picture into the window:
+the tests read the X server's own pixels back (``PIL.ImageGrab``), not the image the
+engine rendered. An X server without MIT-SHM, a forced path that cannot be had and a
+misspelt ``VKENGINE_PRESENT`` are each checked too.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import time
+from collections.abc import Callable, Iterator
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import ROOT
+from PIL import ImageGrab
+from test_render import colour, model, scene_file
+from test_window import LIGHT, SUMMARY, assert_same_picture, pump
+
+import vkengine
+from vkengine.rendering.renderer import RenderOptions
+from vkengine.scene import load_scene
+
+SHM = "X shared memory (MIT-SHM)"
+BODY = ('<group><transform><rotate time="4" x="0" y="1" z="0"/></transform>'
+        + model("box.3d", colour(diffuse="200 90 40", specular="255 255 255", shininess=30))
+        + '</group><group><transform><translate x="0.8" y="0.2" z="0"/></transform>'
+        + model("sphere.3d", colour(diffuse="40 120 220")) + "</group>")
+
+
+@pytest.fixture
+def scene(tmp_path: Path) -> Path:
+    return scene_file(tmp_path, BODY, LIGHT, size=180)
+
+
+@pytest.fixture(params=["shm", "wsi"])
+def path(request: pytest.FixtureRequest, xdisplay: str,
+         monkeypatch: pytest.MonkeyPatch) -> str:
+    monkeypatch.setenv("DISPLAY", xdisplay)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    monkeypatch.setenv("VKENGINE_PRESENT", request.param)
+    return request.param
+
+
+@pytest.fixture
+def open_app(path: str) -> Iterator[Callable]:
+    from vkengine.window import WindowApp, WindowOptions
+
+    apps = []
+
+    def make(scene: Path, **kw: object) -> WindowApp:
+        app = WindowApp(load_scene(scene), RenderOptions(),
+                        WindowOptions(present="fifo", overlay_seconds=0.0, **kw))
+        apps.append(app)
+        app.clock.paused = True
+        return app
+
+    yield make
+    for app in apps:
+        app.close()
+
+
+def on_screen(app: object, display: str) -> np.ndarray:
+    """The window's pixels as the X server holds them, (H, W, 3) uint8."""
+    app.presenter.drain()
+    app.loop.wait_all()
+    glfw = app.glfw
+    x, y = glfw.get_window_pos(app.window)
+    w, h = glfw.get_framebuffer_size(app.window)
+    deadline = time.monotonic() + 5
+    while True:   # the server copies the last put before it answers the grab
+        shot = np.asarray(ImageGrab.grab(bbox=(x, y, x + w, y + h), xdisplay=display)
+                          .convert("RGBA"))
+        if shot[..., :3].max() > 0 or time.monotonic() > deadline:
+            return shot
+
+
+def test_the_x_screen_shows_the_rendered_frame(open_app: Callable, scene: Path, path: str,
+                                               xdisplay: str) -> None:
+    app = open_app(scene)
+    assert (app.presenter.description == SHM) == (path == "shm")
+    for t in (0.0, 1.5):
+        app.clock.time = t
+        pump(app, frames=3)
+        shot = on_screen(app, xdisplay)
+        assert shot.shape == (180, 180, 4)
+        ref = vkengine.render(scene, time=t)
+        assert_same_picture(shot, ref)
+        assert shot[..., :3].max() > 100
+
+
+def test_after_resizes_the_x_screen_shows_the_frame(open_app: Callable, scene: Path,
+                                                    path: str, xdisplay: str) -> None:
+    app = open_app(scene)
+    glfw = app.glfw
+    for w, h in [(97, 243), (400, 120), (263, 171)]:
+        glfw.set_window_size(app.window, w, h)
+        pump(app, lambda w=w, h=h: (app.targets.swapchain.width,
+                                    app.targets.swapchain.height) == (w, h), timeout=5)
+    app.clock.time = 0.7
+    pump(app, frames=3)
+    assert_same_picture(on_screen(app, xdisplay),
+                        vkengine.render(scene, time=0.7, size=(263, 171)))
+
+
+def run_engine(scene: Path, display: str, present: str | None) -> subprocess.CompletedProcess:
+    env = {**os.environ, "DISPLAY": display}
+    env.pop("WAYLAND_DISPLAY", None)
+    env.pop("VKENGINE_PRESENT", None)
+    if present is not None:
+        env["VKENGINE_PRESENT"] = present
+    return subprocess.run([sys.executable, "-m", "vkengine", str(scene), "--frames", "30"],
+                          capture_output=True, text=True, timeout=120, env=env, cwd=ROOT)
+
+
+def presented_through(done: subprocess.CompletedProcess) -> str:
+    assert done.returncode == 0, done.stderr
+    assert done.stderr == "", done.stderr   # no validation message, no warning
+    assert SUMMARY.search(done.stdout)[1] == "30"
+    line = [x for x in done.stdout.splitlines() if x.startswith("vkengine: presented")]
+    assert len(line) == 1, done.stdout
+    return line[0].removeprefix("vkengine: presented through ")
+
+
+@pytest.mark.parametrize("present, expected", [
+    (None, SHM), ("auto", SHM), ("shm", SHM),
+    ("wsi", "the Vulkan swapchain (VKENGINE_PRESENT=wsi)")])
+def test_the_path_is_said(scene: Path, xdisplay: str, present: str | None,
+                          expected: str) -> None:
+    assert presented_through(run_engine(scene, xdisplay, present)) == expected
+
+
+@pytest.fixture(scope="module")
+def no_shm_display() -> Iterator[str]:
+    """An Xvfb of its own without the MIT-SHM extension."""
+    from xvfb import start_xvfb, stop_xvfb
+
+    server, display = start_xvfb(extra=("-extension", "MIT-SHM"))
+    try:
+        yield display
+    finally:
+        stop_xvfb(server)
+
+
+@pytest.mark.parametrize("present", [None, "shm"])
+def test_without_mit_shm_the_swapchain_presents(scene: Path, no_shm_display: str,
+                                                present: str | None) -> None:
+    said = presented_through(run_engine(scene, no_shm_display, present))
+    assert said == "the Vulkan swapchain (the X server has no MIT-SHM extension)"
+
+
+def test_a_misspelt_path_is_one_line(scene: Path, xdisplay: str) -> None:
+    done = run_engine(scene, xdisplay, "fast")
+    assert done.returncode == 1
+    assert done.stderr == ("vkengine: VKENGINE_PRESENT='fast': use one of auto, wsi, "
+                           "shm\n"), done.stderr
