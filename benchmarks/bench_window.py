@@ -10,7 +10,8 @@ frame time and Python CPU ms per frame from the engine's summary line, and "CPU 
 CPU time per frame of the engine process (all threads) plus Xvfb's, less that of a 20-frame
 run of the same scene and driver (start-up) in the same round; it is steadier than frames/s
 when the machine is busy. A scene named
-``empty:WxH`` is an empty window of that size: its frame time is the present's own cost.
+``empty:WxH`` is an empty window of that size: its frame time is the present's own cost;
+a name ending in ``.xml`` is that scene file (its models made, e.g. by ``vkengine models``).
 
 ``--driver both`` compares the private Mesa that ``make`` fetched (``private``) with the
 system's (``system``, via ``VKENGINE_SYSTEM_MESA=1``); ``--images`` sets the swapchain's
@@ -100,7 +101,12 @@ def check_private() -> None:
 
 
 def scene_file(name: str, tmp: Path) -> Path:
-    """The XML to run for ``name``: a prepared phase-4 reference scene or an empty window."""
+    """The XML to run for ``name``: a prepared phase-4 reference scene, an empty window,
+    or a scene file of its own (``path/to/scene.xml``, its models already made)."""
+    if name.endswith(".xml"):
+        if not Path(name).is_file():
+            raise SystemExit(f"bench_window: {name}: no such scene file")
+        return Path(name).resolve()
     if name.startswith("empty:"):
         m = re.fullmatch(r"empty:(\d+)x(\d+)", name)
         if m is None:
@@ -112,6 +118,14 @@ def scene_file(name: str, tmp: Path) -> Path:
     from test_conformance import prepare_scene
 
     return prepare_scene(REFERENCE / "phase4" / f"{name}.xml", tmp / name)
+
+
+def window_size(xml: Path) -> str:
+    """``WxH`` of the scene's <window>."""
+    from vkengine.scene import load_scene
+
+    scene = load_scene(xml)
+    return f"{scene.width}x{scene.height}"
 
 
 def cpu_seconds(pid: int) -> float:
@@ -134,9 +148,8 @@ def run_once(xml: Path, args: argparse.Namespace, shading: str, present: str,
            "--present", present, "--msaa", args.msaa]
     if shading:
         cmd += ["--shading", shading]
-    size = re.fullmatch(r"empty_(\d+x\d+)\.xml", xml.name)
-    if size:  # exactly that size: the engine would shrink a window the screen barely holds
-        cmd += ["--size", size[1]]
+    # Exactly the scene's size: the engine would shrink a window the screen barely holds.
+    cmd += ["--size", window_size(xml)]
     cpu0 = children_cpu() + cpu_seconds(xvfb_pid)
     done = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=600)
     cpu = children_cpu() + cpu_seconds(xvfb_pid) - cpu0

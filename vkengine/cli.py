@@ -122,7 +122,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--screenshots", metavar="DIR", default=".",
                    help="folder for the window's S screenshots (default: the current one)")
     p.add_argument("--present", choices=("fifo", "mailbox", "immediate"), default="fifo",
-                   help="window present mode (default fifo)")
+                   help="window present mode (default fifo; with X shared memory, see "
+                   "VKENGINE_PRESENT in the README, each frame is shown at once)")
     p.add_argument("--device", metavar="NAME", help="Vulkan device: its index in "
                    "--list-devices or part of its name (also VKENGINE_DEVICE); default a "
                    "GPU, else lavapipe")
