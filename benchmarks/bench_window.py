@@ -240,7 +240,7 @@ def main() -> int:
         cpu = statistics.median(float(m[5]) for m in ms)
         total = statistics.median(c for _, c in results)
         cpp = CPP.get((name, shading))
-        label = f"{name} {shading}".strip()
+        label = f"{Path(name).name if name.endswith('.xml') else name} {shading}".strip()
         print(f"{label:<22} {present:>9} {images or 'def':>3} {drv:>7} {path:>4} {ms[0][7]:>9} "
               f"{fps:9.1f} {1000 / fps:8.3f} {p99:7.2f} {cpu:6.3f} {total:6.2f} "
               f"{f'{cpp:.0f}' if cpp else '':>7}  {' '.join(f'{float(m[2]):.0f}' for m in ms)}")
