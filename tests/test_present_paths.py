@@ -21,13 +21,12 @@ import pytest
 from conftest import ROOT
 from PIL import ImageGrab
 from test_render import colour, model, scene_file
-from test_window import LIGHT, SUMMARY, assert_same_picture, pump
+from test_window import LIGHT, SUMMARY, assert_same_picture, display, open_app, pump
 
 import vkengine
-from vkengine.rendering.renderer import RenderOptions
-from vkengine.scene import load_scene
 
 SHM = "X shared memory (MIT-SHM)"
+__all__ = ["display", "open_app"]   # test_window's fixtures, used here
 BODY = ('<group><transform><rotate time="4" x="0" y="1" z="0"/></transform>'
         + model("box.3d", colour(diffuse="200 90 40", specular="255 255 255", shininess=30))
         + '</group><group><transform><translate x="0.8" y="0.2" z="0"/></transform>'
@@ -46,24 +45,6 @@ def path(request: pytest.FixtureRequest, xdisplay: str,
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     monkeypatch.setenv("VKENGINE_PRESENT", request.param)
     return request.param
-
-
-@pytest.fixture
-def open_app(path: str) -> Iterator[Callable]:
-    from vkengine.window import WindowApp, WindowOptions
-
-    apps = []
-
-    def make(scene: Path, **kw: object) -> WindowApp:
-        app = WindowApp(load_scene(scene), RenderOptions(),
-                        WindowOptions(present="fifo", overlay_seconds=0.0, **kw))
-        apps.append(app)
-        app.clock.paused = True
-        return app
-
-    yield make
-    for app in apps:
-        app.close()
 
 
 def on_screen(app: object, display: str) -> np.ndarray:
