@@ -141,3 +141,25 @@ def test_a_misspelt_path_is_one_line(scene: Path, xdisplay: str) -> None:
     assert done.returncode == 1
     assert done.stderr == ("vkengine: VKENGINE_PRESENT='fast': use one of auto, wsi, "
                            "shm\n"), done.stderr
+
+
+@pytest.mark.parametrize("wanted, count", [("", 3), ("5", 5), ("1", 2), ("99", 8), ("x", 3)])
+def test_shared_memory_image_count(wanted: str, count: int,
+                                   monkeypatch: pytest.MonkeyPatch) -> None:
+    from vkengine.presenting import shm_image_count
+
+    monkeypatch.setenv("VKENGINE_SWAPCHAIN_IMAGES", wanted)
+    assert shm_image_count() == count
+
+
+def test_two_shared_memory_images_show_the_frame(open_app: Callable, scene: Path,
+                                                 xdisplay: str,
+                                                 monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("VKENGINE_PRESENT", "shm")
+    monkeypatch.setenv("VKENGINE_SWAPCHAIN_IMAGES", "2")
+    app = open_app(scene)
+    assert len(app.targets.swapchain.images) == 2
+    for t in (0.3, 0.9, 2.1):   # each image in turn, and back to the first
+        app.clock.time = t
+        pump(app, frames=1)
+        assert_same_picture(on_screen(app, xdisplay), vkengine.render(scene, time=t))

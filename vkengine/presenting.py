@@ -30,6 +30,7 @@ from .errors import EngineError
 from .gpu.context import Context
 from .gpu.swapchain import (
     HOST_MEMORY,
+    IMAGES_VAR,
     SHM_FORMAT,
     Swapchain,
     SwapchainFns,
@@ -47,7 +48,7 @@ PRESENT_LAYOUT = vk.VK_IMAGE_LAYOUT_PRESENT_SRC_KHR
 PRESENT_OK = (vk.VK_SUCCESS, vk.VK_SUBOPTIMAL_KHR, vk.VK_ERROR_OUT_OF_DATE_KHR)
 PATH_VAR = "VKENGINE_PRESENT"
 PATHS = ("auto", "wsi", "shm")
-SHM_IMAGES = 3
+SHM_IMAGES = 3   # one drawn, one waiting for the X server's copy, one spare
 # Device extensions a window asks for where the device has them.
 OPTIONAL_EXTENSIONS = (HOST_MEMORY,)
 
@@ -211,7 +212,7 @@ class ShmPresenter:
         if old is not None:
             old.destroy()
         try:
-            sc = create_shm_swapchain(self.ctx, self.xshm, width, height, SHM_IMAGES)
+            sc = create_shm_swapchain(self.ctx, self.xshm, width, height, shm_image_count())
         except XShmUnavailable as exc:
             raise EngineError(f"cannot share a {width}x{height} frame with the X server: "
                               f"{exc} (set {PATH_VAR}=wsi)") from None
@@ -275,6 +276,13 @@ class ShmPresenter:
         with contextlib.suppress(EngineError):   # the window is gone: nothing is shown
             self._wait_all()
         self.xshm.close()
+
+
+def shm_image_count() -> int:
+    """``SHM_IMAGES``, or ``VKENGINE_SWAPCHAIN_IMAGES`` (2 to 8), the measuring knob the
+    swapchain also takes (benchmarks/bench_window.py --images)."""
+    wanted = os.environ.get(IMAGES_VAR, "")
+    return min(max(int(wanted), 2), 8) if wanted.isdigit() else SHM_IMAGES
 
 
 def host_read_barrier(image: object, layout: int) -> object:
