@@ -571,3 +571,32 @@ def test_screenshot_that_cannot_be_written_is_one_line(open_app: Callable, lit_s
     assert err.startswith("vkengine: cannot save the screenshot: ") and err.count("\n") == 1
     assert f"{taken} is not a folder" in err and not app.shots.saved
     assert app.draw_frame()   # the window goes on
+
+
+def test_an_unexpected_x_error_is_one_line(xdisplay: str, lit_scene: Path,
+                                           tmp_path: Path) -> None:
+    # An X error about no window of ours (here a pixmap that does not exist; Mesa's
+    # swapchain on a 16-bit display sends one now and then) would get Xlib's five lines.
+    script = tmp_path / "x_error.py"
+    script.write_text(
+        "import ctypes, sys\n"
+        "from vkengine.rendering.renderer import RenderOptions\n"
+        "from vkengine.scene import load_scene\n"
+        "from vkengine.window import WindowApp, WindowOptions\n"
+        "app = WindowApp(load_scene(sys.argv[1]), RenderOptions(), WindowOptions())\n"
+        "app.draw_frame()\n"
+        "x11 = ctypes.CDLL('libX11.so.6')\n"
+        "x11.XFreePixmap.argtypes = [ctypes.c_void_p, ctypes.c_ulong]\n"
+        "x11.XSync.argtypes = [ctypes.c_void_p, ctypes.c_int]\n"
+        "display = app.glfw.get_x11_display()\n"
+        "x11.XFreePixmap(display, 0x7777)\n"
+        "x11.XSync(display, 0)\n"
+        "print('not reached')\n")
+    env = {**os.environ, "DISPLAY": xdisplay}
+    env.pop("WAYLAND_DISPLAY", None)
+    done = subprocess.run([sys.executable, str(script), str(lit_scene)], capture_output=True,
+                          text=True, timeout=120, env=env, cwd=ROOT)
+    assert done.returncode == 1
+    assert "not reached" not in done.stdout
+    assert done.stderr == (f"vkengine: the X display {xdisplay} refused a request (X error 4 "
+                           "BadPixmap, request 54.0); exiting\n"), done.stderr

@@ -48,6 +48,11 @@ RSS_FRAMES = (100, 600)
 # In first-person mode these keys move the camera, so their toggles (A axes, S screenshot)
 # are not taken from them there.
 MOVEMENT_KEYS = ("KEY_W", "KEY_A", "KEY_S", "KEY_D")
+# The core protocol's error codes, for the one line an unexpected X error gets.
+X_ERRORS = dict(enumerate(("Success", "BadRequest", "BadValue", "BadWindow", "BadPixmap",
+                           "BadAtom", "BadCursor", "BadFont", "BadMatch", "BadDrawable",
+                           "BadAccess", "BadAlloc", "BadColor", "BadGC", "BadIDChoice",
+                           "BadName", "BadLength", "BadImplementation")))
 # Live editing: the scene's files are looked at this often; a change is reloaded once the
 # files have stayed the same for one more look (an editor may write a file in pieces).
 WATCH_INTERVAL = 0.25
@@ -167,7 +172,10 @@ class XDisplayGuard:
 
     * errors about one of our windows mark it ``gone`` and are otherwise ignored; the
       frame loop then ends like a closed window (one line, exit 0, everything freed);
-      other X errors go to the handler that was there before (Xlib's or GLFW's);
+      other X errors go to the handler that was there before if the program set one;
+      where that is Xlib's default (which prints five lines and exits) they are one
+      line naming the error and the request, and exit status 1 (Mesa's swapchain on a
+      16-bit display, for one, fails so now and then);
     * a lost connection prints one line and ends the process at once with exit status 1.
       Xlib gives no way back from this handler (if it returns, Xlib exits), and no Vulkan
       or X call can be made any more, so ``os._exit`` is the one clean way out; 1 is the
@@ -225,9 +233,14 @@ class XDisplayGuard:
             if e.resourceid in cls._windows:
                 cls.gone.add(int(e.resourceid))
                 return 0
-            if previous and previous[0]:
+            if previous[0] and previous[0] != previous[1]:
                 return cls._ERROR(previous[0])(display, event)
-            return 0
+            where = os.environ.get("DISPLAY", "")
+            name = X_ERRORS.get(e.error_code, "an extension's")
+            print(f"vkengine: the X display {where} refused a request (X error "
+                  f"{e.error_code} {name}, request {e.request_code}.{e.minor_code}); exiting",
+                  file=sys.stderr, flush=True)
+            os._exit(1)
 
         def on_io_error(display: int) -> int:
             where = os.environ.get("DISPLAY", "")
@@ -236,6 +249,9 @@ class XDisplayGuard:
             os._exit(1)
 
         error_cb, io_cb = cls._ERROR(on_error), cls._IO_ERROR(on_io_error)
+        previous.append(x11.XSetErrorHandler(ctypes.cast(error_cb, ctypes.c_void_p)))
+        # Xlib's default handler: what setting None installs (its address is not exported).
+        x11.XSetErrorHandler(None)
         previous.append(x11.XSetErrorHandler(ctypes.cast(error_cb, ctypes.c_void_p)))
         old_io = x11.XSetIOErrorHandler(ctypes.cast(io_cb, ctypes.c_void_p))
         cls._installed = (x11, previous[0], old_io, error_cb, io_cb)
