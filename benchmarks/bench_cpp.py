@@ -1,0 +1,131 @@
+"""This engine beside another engine's program, in one private Xvfb, interleaved.
+
+    .venv/bin/python benchmarks/bench_cpp.py --engine PATH [--cwd DIR]
+        [--title REGEX] [--seconds S] [--rounds R] [--gouraud] NAME=OURS.xml:THEIRS.xml ...
+
+For a same-machine, same-moment comparison with a course engine built elsewhere (issue
+15 compares with hhtomaswt11/CG-24_25's Fase4 engine, built with cmake in a scratch
+folder: this project ships none of it). Each round runs, for every scene, the other
+engine (``PATH THEIRS.xml`` from ``--cwd``, its frames/s read from its window title with
+``--title``, the median of the readings after the first 3 s of ``--seconds``), then
+this engine on the system's Mesa (``VKENGINE_SYSTEM_MESA=1``) and on the one ``make``
+fetched, each ``--frames`` frames at the scene's window size, default settings (and with
+``--gouraud`` once more with per-vertex lighting, the fixed-function look). Figures are
+medians over the rounds; every run is listed. Each engine reads models in its own format,
+so each scene is named twice: ``OURS.xml`` with this project's models, ``THEIRS.xml``
+(relative to ``--cwd``) with the other's.
+
+    bench_cpp.py --engine ~/cg/Fase4/build/engine --cwd ~/cg/test_files_phase_4 \\
+        test_4_6=/tmp/t46/test_4_6.xml:test_4_6.xml --rounds 3 --gouraud
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "tests"))
+
+from bench_window import SUMMARY, driver_env, window_size  # noqa: E402
+from xvfb import start_xvfb, stop_xvfb  # noqa: E402
+
+WARM_UP = 3.0   # seconds of the other engine's title readings left out
+
+
+def theirs(args: argparse.Namespace, xml: str, env: dict[str, str]) -> float:
+    """The other engine's median frames/s from its window title."""
+    proc = subprocess.Popen([args.engine, xml], cwd=args.cwd, env=env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    title = re.compile(args.title)
+    readings, t0 = [], time.monotonic()
+    try:
+        while time.monotonic() - t0 < args.seconds:
+            time.sleep(0.5)
+            # Every window's title (the other engine is the server's only client now).
+            names = subprocess.run(["xdotool", "search", "--name", ".", "getwindowname",
+                                    "%@"], env=env, capture_output=True, text=True,
+                                   timeout=30).stdout
+            found = title.findall(names)
+            if found and time.monotonic() - t0 > WARM_UP:
+                readings.append(float(found[-1]))
+    finally:
+        proc.kill()
+        proc.wait()
+    if not readings:
+        raise SystemExit(f"bench_cpp: no frames/s in {args.engine}'s window title "
+                         f"(--title {args.title!r}) for {xml}")
+    return statistics.median(readings)
+
+
+def ours(xml: str, frames: int, env: dict[str, str], extra: tuple[str, ...] = ()) -> float:
+    cmd = [sys.executable, "-m", "vkengine", xml, "--frames", str(frames),
+           "--size", window_size(Path(xml)), *extra]
+    done = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=600)
+    m = SUMMARY.search(done.stdout)
+    if done.returncode != 0 or m is None:
+        raise SystemExit(f"bench_cpp: {xml} failed (exit {done.returncode})\n{done.stderr}")
+    return float(m[2])
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--engine", required=True, help="the other engine's program")
+    ap.add_argument("--cwd", default=".", help="where it runs (its scenes' folder)")
+    ap.add_argument("--title", default=r"FPS: ([\d.]+)",
+                    help="regex whose group is frames/s in its window title")
+    ap.add_argument("--seconds", type=float, default=9.0)
+    ap.add_argument("--frames", type=int, default=1500)
+    ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--gouraud", action="store_true")
+    ap.add_argument("scenes", nargs="+", metavar="NAME=OURS.xml:THEIRS.xml")
+    args = ap.parse_args()
+    pairs = []
+    for spec in args.scenes:
+        m = re.fullmatch(r"([^=]+)=([^:]+):(.+)", spec)
+        if m is None:
+            ap.error(f"{spec!r}: write NAME=OURS.xml:THEIRS.xml")
+        pairs.append(m.groups())
+    xvfb, display = start_xvfb("2048x1536x24")
+    base = {k: v for k, v in os.environ.items() if k not in ("WAYLAND_DISPLAY",
+                                                             "VKENGINE_VALIDATION")}
+    base["DISPLAY"] = display
+    runs: dict[tuple[str, str], list[float]] = {}
+    columns = ["other", "system", "private"] + (["private gouraud"] if args.gouraud else [])
+    try:
+        for _ in range(args.rounds):
+            for name, mine, other in pairs:
+                runs.setdefault((name, "other"), []).append(theirs(args, other, base))
+                for drv in ("system", "private"):
+                    runs.setdefault((name, drv), []).append(
+                        ours(mine, args.frames, driver_env(base, drv)))
+                if args.gouraud:
+                    runs.setdefault((name, "private gouraud"), []).append(
+                        ours(mine, args.frames, driver_env(base, "private"),
+                             ("--shading", "gouraud")))
+    finally:
+        stop_xvfb(xvfb)
+    print(f"frames/s, medians of {args.rounds} interleaved round(s), Xvfb {display}; "
+          f"other: {args.engine}; system / private: this engine on the system's Mesa / "
+          "the one make fetched (ratio to other)")
+    for name, _, _ in pairs:
+        other = statistics.median(runs[name, "other"])
+        cells = [f"{name:<14} other {other:8.1f}"]
+        for col in columns[1:]:
+            v = statistics.median(runs[name, col])
+            cells.append(f"{col} {v:8.1f} ({v / other:.2f}x)")
+        print("  ".join(cells))
+        print("    runs: " + "; ".join(f"{c} " + " ".join(f"{v:.0f}" for v in runs[name, c])
+                                       for c in columns))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
