@@ -1,7 +1,8 @@
 """This engine beside another engine's program, in one private Xvfb, interleaved.
 
     .venv/bin/python benchmarks/bench_cpp.py --engine PATH [--cwd DIR]
-        [--title REGEX] [--seconds S] [--rounds R] [--gouraud] NAME=OURS.xml:THEIRS.xml ...
+        [--title REGEX] [--seconds S] [--rounds R] [--gouraud]
+        [--other-env LABEL:VAR=V,VAR=V] NAME=OURS.xml:THEIRS.xml ...
 
 For a same-machine, same-moment comparison with a course engine built elsewhere (issue
 15 compares with hhtomaswt11/CG-24_25's Fase4 engine, built with cmake in a scratch
@@ -10,8 +11,11 @@ engine (``PATH THEIRS.xml`` from ``--cwd``, its frames/s read from its window ti
 ``--title``, the median of the readings after the first 3 s of ``--seconds``), then
 this engine on the system's Mesa (``VKENGINE_SYSTEM_MESA=1``) and on the one ``make``
 fetched, each ``--frames`` frames at the scene's window size, default settings (and with
-``--gouraud`` once more with per-vertex lighting, the fixed-function look). Figures are
-medians over the rounds; every run is listed. Each engine reads models in its own format,
+``--gouraud`` once more with per-vertex lighting, the fixed-function look).
+``--other-env`` runs the other engine once more per round with those variables (another
+OpenGL driver, say: Mesa 25's unpacked into a folder, ``LD_LIBRARY_PATH`` and
+``LIBGL_DRIVERS_PATH`` pointing at it). Figures are medians over the rounds; every run is
+listed. Each engine reads models in its own format,
 so each scene is named twice: ``OURS.xml`` with this project's models, ``THEIRS.xml``
 (relative to ``--cwd``) with the other's.
 
@@ -38,6 +42,15 @@ from bench_window import SUMMARY, driver_env, window_size  # noqa: E402
 from xvfb import start_xvfb, stop_xvfb  # noqa: E402
 
 WARM_UP = 3.0   # seconds of the other engine's title readings left out
+
+
+def labelled_env(spec: str) -> tuple[str, dict[str, str]]:
+    """``LABEL:VAR=V,VAR=V`` as (label, {VAR: V})."""
+    label, _, assignments = spec.partition(":")
+    pairs = dict(a.split("=", 1) for a in assignments.split(",") if "=" in a)
+    if not label or not pairs:
+        raise SystemExit(f"bench_cpp: --other-env {spec!r}: write LABEL:VAR=V,VAR=V")
+    return label, pairs
 
 
 def theirs(args: argparse.Namespace, xml: str, env: dict[str, str]) -> float:
@@ -85,6 +98,7 @@ def main() -> int:
     ap.add_argument("--frames", type=int, default=1500)
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--gouraud", action="store_true")
+    ap.add_argument("--other-env", metavar="LABEL:VAR=V,VAR=V")
     ap.add_argument("scenes", nargs="+", metavar="NAME=OURS.xml:THEIRS.xml")
     args = ap.parse_args()
     pairs = []
@@ -98,11 +112,16 @@ def main() -> int:
                                                              "VKENGINE_VALIDATION")}
     base["DISPLAY"] = display
     runs: dict[tuple[str, str], list[float]] = {}
-    columns = ["other", "system", "private"] + (["private gouraud"] if args.gouraud else [])
+    extra = labelled_env(args.other_env) if args.other_env else None
+    columns = (["other"] + ([f"other {extra[0]}"] if extra else []) + ["system", "private"]
+               + (["private gouraud"] if args.gouraud else []))
     try:
         for _ in range(args.rounds):
             for name, mine, other in pairs:
                 runs.setdefault((name, "other"), []).append(theirs(args, other, base))
+                if extra:
+                    runs.setdefault((name, f"other {extra[0]}"), []).append(
+                        theirs(args, other, {**base, **extra[1]}))
                 for drv in ("system", "private"):
                     runs.setdefault((name, drv), []).append(
                         ours(mine, args.frames, driver_env(base, drv)))
