@@ -8,7 +8,6 @@ file cannot be read or written. Errors are one line on stderr,
 from __future__ import annotations
 
 import argparse
-import contextlib
 import os
 import shlex
 import sys
@@ -18,7 +17,7 @@ import numpy as np
 
 from . import MODEL_EXTENSIONS, primitives
 from ._grid import check_count, check_length
-from .errors import ModelError, UsageError, quote
+from .errors import ModelError, UsageError, flush_stdout, quote
 from .mesh import Mesh
 
 PROG = "generator"
@@ -262,27 +261,13 @@ def _run(argv: list[str]) -> int:
     return 0
 
 
-def _flush_stdout() -> None:
-    """Flush stdout; a reader that has gone (``generator info x.3d | head -1``) is not an
-    error: the rest of the output is dropped quietly and the exit status stays."""
-    try:
-        sys.stdout.flush()
-    except BrokenPipeError:
-        # Point the descriptor at /dev/null, or Python's own flush at exit would
-        # report the broken pipe again ("Exception ignored ...").
-        with contextlib.suppress(OSError, ValueError):
-            devnull = os.open(os.devnull, os.O_WRONLY)
-            os.dup2(devnull, sys.stdout.fileno())
-            os.close(devnull)
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line with ``argv`` (default sys.argv[1:]); return the exit status."""
     args = list(sys.argv[1:] if argv is None else argv)
     try:
         return _main(args)
     finally:
-        _flush_stdout()
+        flush_stdout()
 
 
 def _main(args: list[str]) -> int:

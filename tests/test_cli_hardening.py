@@ -350,3 +350,20 @@ def test_msaa_on_a_wireframe_scene_says_it_is_not_used(tmp_path: Path) -> None:
     assert line == ("vkengine: MSAA 4: line drawing is not multisampled (the course's "
                     "aliased lines); using 1")
     assert "  samples: 1" in proc.stdout.splitlines()
+
+
+def test_a_reader_that_goes_away_is_no_error(tmp_path: Path) -> None:
+    # `vkengine scene.xml -o x.png | head -c 0`: stdout's reader is gone before the
+    # engine says what it wrote; the render is done and nothing else is wrong.
+    scene = tmp_path / "s.xml"
+    scene.write_text('<world><window width="32" height="32"/><camera><position x="0" '
+                     'y="0" z="5"/><lookAt x="0" y="0" z="0"/></camera><group></group>'
+                     '</world>')
+    out = tmp_path / "x.png"
+    proc = subprocess.Popen([sys.executable, "-m", "vkengine", str(scene), "-o", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=ROOT)
+    proc.stdout.close()
+    err = proc.stderr.read().decode()
+    assert proc.wait(timeout=120) == 0, err
+    assert "Traceback" not in err and "Exception ignored" not in err, err
+    assert out.is_file()

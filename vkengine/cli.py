@@ -142,6 +142,19 @@ SUBCOMMANDS = {
 
 
 def main(argv: list[str] | None = None) -> int:
+    from generator.errors import flush_stdout
+
+    try:
+        return _main(argv)
+    except BrokenPipeError as exc:
+        if exc.filename is not None:
+            raise
+        return 0   # stdout's reader went away (`vkengine s.xml --frames 99 | head -1`)
+    finally:
+        flush_stdout()
+
+
+def _main(argv: list[str] | None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     if argv and argv[0] in SUBCOMMANDS and not Path(argv[0]).is_file():
         import importlib
