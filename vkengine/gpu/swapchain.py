@@ -147,8 +147,8 @@ class ShmImage:
 @dataclass
 class ShmSwapchain:
     """Swapchain-like images for ``xshm.XShm``: the frame is rendered into memory the X
-    server maps, so presenting is one small request (``Swapchain``'s fields, for
-    ``Targets``; ``handle`` is None: there is no VkSwapchainKHR)."""
+    server maps, so presenting is one small request (the fields of ``Swapchain`` that
+    ``Targets`` reads)."""
 
     ctx: Context
     format: int
@@ -157,8 +157,6 @@ class ShmSwapchain:
     images: list = field(default_factory=list)
     views: list = field(default_factory=list)
     shm: list = field(default_factory=list)     # ShmImage per image
-    handle: object = None
-    present_mode: int = vk.VK_PRESENT_MODE_IMMEDIATE_KHR
 
     def destroy(self) -> None:
         dev = self.ctx.device

@@ -102,8 +102,6 @@ _ffi.cdef(_CDEF)
 _IPC_PRIVATE, _IPC_CREAT, _IPC_RMID = 0, 0o1000, 0
 _Z_PIXMAP = 2
 _LSB_FIRST = 0
-# X errors that mean the window is no longer there (BadWindow, BadDrawable).
-WINDOW_GONE_ERRORS = (3, 9)
 _libs: tuple | None = None
 
 
@@ -118,10 +116,6 @@ class XShmError(Exception):
         super().__init__(f"X error {code} from {what}")
         self.code = code
 
-    @property
-    def window_gone(self) -> bool:
-        return self.code in WINDOW_GONE_ERRORS
-
 
 def _load() -> tuple:
     global _libs
@@ -135,12 +129,12 @@ def _load() -> tuple:
 
 
 class Segment:
-    """One shared-memory segment, mapped here and attached to the server; ``address`` is
-    the int address of its first byte, ``size`` its bytes."""
+    """One shared-memory segment of ``size`` bytes, mapped here and attached to the
+    server; ``address`` is the int address of its first byte."""
 
     def __init__(self, shm: XShm, size: int) -> None:
         xcb, xshm, libc = _load()
-        self.shm, self.size = shm, size
+        self.shm = shm
         self.seg = 0
         self._ptr = None
         shmid = libc.shmget(_IPC_PRIVATE, size, _IPC_CREAT | 0o600)
@@ -153,14 +147,12 @@ class Segment:
                 self._ptr = None
                 raise XShmUnavailable(f"shmat failed ({os.strerror(_ffi.errno)})")
             seg = xcb.xcb_generate_id(shm.conn)
-            error = xcb.xcb_request_check(shm.conn, xshm.xcb_shm_attach_checked(
-                shm.conn, seg, shmid, 1))
-            if error != _ffi.NULL:
-                code = error.error_code
-                libc.free(error)
+            try:
+                shm.checked(xshm.xcb_shm_attach_checked(shm.conn, seg, shmid, 1), "ShmAttach")
+            except XShmError as exc:
                 raise XShmUnavailable(f"the X server cannot attach this process's shared "
-                                      f"memory (X error {code}: it runs on another machine "
-                                      "or in another IPC namespace)")
+                                      f"memory (X error {exc.code}: it runs on another "
+                                      "machine or in another IPC namespace)") from None
             self.seg = seg
         except BaseException:
             self.close()
@@ -185,18 +177,18 @@ class Segment:
 class XShm:
     """A connection to the X server that puts shared-memory images into ``window``."""
 
-    def __init__(self, window: int, display: str | None = None) -> None:
+    def __init__(self, window: int) -> None:
         xcb, _, _ = _load()
         self.window = int(window)
         self.gc = 0
-        self.conn = xcb.xcb_connect(display.encode() if display else _ffi.NULL, _ffi.NULL)
+        self.conn = xcb.xcb_connect(_ffi.NULL, _ffi.NULL)   # $DISPLAY, as GLFW
         try:
             if xcb.xcb_connection_has_error(self.conn):
                 raise XShmUnavailable("cannot connect to the X display")
             self._check_server()
             self.depth = self._window_depth()
             self.gc = xcb.xcb_generate_id(self.conn)
-            self._checked(xcb.xcb_create_gc_checked(self.conn, self.gc, self.window, 0,
+            self.checked(xcb.xcb_create_gc_checked(self.conn, self.gc, self.window, 0,
                                                     _ffi.NULL), "CreateGC")
         except XShmError as exc:
             self.close()
@@ -244,7 +236,8 @@ class XShm:
                                   f"{self.bits.get(depth)}-bit words, not 24 in 32")
         return depth
 
-    def _checked(self, cookie: object, what: str) -> None:
+    def checked(self, cookie: object, what: str) -> None:
+        """Wait for the request of ``cookie``; ``XShmError`` if the server refused it."""
         xcb, _, libc = _load()
         error = xcb.xcb_request_check(self.conn, cookie)
         if error != _ffi.NULL:
@@ -273,14 +266,11 @@ class XShm:
 
     def wait(self, cookies: tuple) -> None:
         """Return once the server has done the ``put`` of ``cookies`` (the segment may be
-        written again); ``XShmError`` if it failed (``window_gone``: the window was
-        destroyed)."""
+        written again); ``XShmError`` if it failed (the window destroyed, say)."""
         xcb, _, libc = _load()
         put, done = cookies
-        reply = xcb.xcb_get_input_focus_reply(self.conn, done, _ffi.NULL)
-        if reply != _ffi.NULL:
-            libc.free(reply)
-        self._checked(put, "ShmPutImage")   # answered at once: a later reply has come
+        self._reply(xcb.xcb_get_input_focus_reply(self.conn, done, _ffi.NULL))
+        self.checked(put, "ShmPutImage")   # answered at once: a later reply has come
         while (event := xcb.xcb_poll_for_event(self.conn)) != _ffi.NULL:
             libc.free(event)   # none are asked for; this keeps the queue empty
 
