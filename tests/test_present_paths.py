@@ -90,14 +90,16 @@ def test_after_resizes_the_x_screen_shows_the_frame(open_app: Callable, scene: P
                         vkengine.render(scene, time=0.7, size=(263, 171)))
 
 
-def run_engine(scene: Path, display: str, present: str | None) -> subprocess.CompletedProcess:
+def run_engine(scene: Path, display: str, present: str | None,
+               wrapper: tuple[str, ...] = ()) -> subprocess.CompletedProcess:
     env = {**os.environ, "DISPLAY": display}
     env.pop("WAYLAND_DISPLAY", None)
     env.pop("VKENGINE_PRESENT", None)
     if present is not None:
         env["VKENGINE_PRESENT"] = present
-    return subprocess.run([sys.executable, "-m", "vkengine", str(scene), "--frames", "30"],
-                          capture_output=True, text=True, timeout=120, env=env, cwd=ROOT)
+    return subprocess.run([*wrapper, sys.executable, "-m", "vkengine", str(scene), "--frames",
+                           "30"], capture_output=True, text=True, timeout=120, env=env,
+                          cwd=ROOT)
 
 
 def presented_through(done: subprocess.CompletedProcess) -> str:
@@ -136,6 +138,20 @@ def test_without_mit_shm_the_swapchain_presents(scene: Path, no_shm_display: str
     assert said == "the Vulkan swapchain (the X server has no MIT-SHM extension)"
 
 
+def test_memory_the_server_cannot_attach_falls_back(scene: Path, xdisplay: str) -> None:
+    # The engine in an IPC namespace of its own: its segments are invisible to the X
+    # server, as on a server in another container (or another machine).
+    unshare = ("unshare", "--ipc")
+    probe = subprocess.run([*unshare, "true"], capture_output=True)
+    if probe.returncode != 0:
+        pytest.skip("needs 'unshare --ipc' (root or user namespaces): "
+                    + probe.stderr.decode().strip())
+    said = presented_through(run_engine(scene, xdisplay, None, unshare))
+    assert said == ("the Vulkan swapchain (the X server cannot attach this process's shared "
+                    "memory (X error 10: it runs on another machine or in another IPC "
+                    "namespace))")
+
+
 def test_a_misspelt_path_is_one_line(scene: Path, xdisplay: str) -> None:
     done = run_engine(scene, xdisplay, "fast")
     assert done.returncode == 1
@@ -143,7 +159,9 @@ def test_a_misspelt_path_is_one_line(scene: Path, xdisplay: str) -> None:
                            "shm\n"), done.stderr
 
 
-@pytest.mark.parametrize("wanted, count", [("", 3), ("5", 5), ("1", 2), ("99", 8), ("x", 3)])
+@pytest.mark.parametrize("wanted, count", [("", 3), ("5", 5), ("1", 2), ("99", 8), ("x", 3),
+                                           ("\u00b2", 3), ("9" * 5000, 8)],
+                         ids=["unset", "5", "1", "99", "x", "superscript", "5000-digits"])
 def test_shared_memory_image_count(wanted: str, count: int,
                                    monkeypatch: pytest.MonkeyPatch) -> None:
     from vkengine.presenting import shm_image_count

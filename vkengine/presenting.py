@@ -30,13 +30,13 @@ from .errors import EngineError
 from .gpu.context import Context
 from .gpu.swapchain import (
     HOST_MEMORY,
-    IMAGES_VAR,
     SHM_FORMAT,
     Swapchain,
     SwapchainFns,
     create_shm_swapchain,
     create_swapchain,
     host_memory_supported,
+    image_count,
     surface_format,
 )
 from .gpu.vk import check, ffi, lib, vk
@@ -279,10 +279,8 @@ class ShmPresenter:
 
 
 def shm_image_count() -> int:
-    """``SHM_IMAGES``, or ``VKENGINE_SWAPCHAIN_IMAGES`` (2 to 8), the measuring knob the
-    swapchain also takes (benchmarks/bench_window.py --images)."""
-    wanted = os.environ.get(IMAGES_VAR, "")
-    return min(max(int(wanted), 2), 8) if wanted.isdigit() else SHM_IMAGES
+    """``SHM_IMAGES``, or ``VKENGINE_SWAPCHAIN_IMAGES`` (2 to 8) as for the swapchain."""
+    return image_count(SHM_IMAGES, 2, 8)
 
 
 def host_read_barrier(image: object, layout: int) -> object:

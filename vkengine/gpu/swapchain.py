@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 from ..errors import EngineError
 from .context import Context
 from .image import COLOR, create_view
-from .vk import check, ffi, lib, vk
+from .vk import check, ffi, lib, result_name, vk
 
 PRESENT_MODES = {
     "fifo": vk.VK_PRESENT_MODE_FIFO_KHR,
@@ -84,6 +84,19 @@ def surface_extent(ctx: Context, surface: object) -> tuple[object, int, int]:
     return caps, caps.currentExtent.width, caps.currentExtent.height
 
 
+def image_count(default: int, low: int, high: int | None) -> int:
+    """``default`` images, or ``VKENGINE_SWAPCHAIN_IMAGES`` where set (a measuring knob:
+    benchmarks/bench_window.py --images), kept within ``low`` .. ``high`` (None: no
+    upper bound). Anything but ASCII digits is not a count; a longer one than 9 digits is
+    taken as 999,999,999 (int() refuses some digits, "²", and over 4,300 of them)."""
+    wanted = os.environ.get(IMAGES_VAR, "")
+    if wanted.isascii() and wanted.isdigit():
+        count = max(int(wanted) if len(wanted) <= 9 else 999_999_999, low)
+    else:
+        count = default
+    return count if high is None else min(count, high)
+
+
 def create_swapchain(ctx: Context, fns: SwapchainFns, surface: object, fmt: int, width: int,
                      height: int, mode: str, old: Swapchain | None = None) -> Swapchain:
     caps, cw, ch = surface_extent(ctx, surface)
@@ -96,12 +109,8 @@ def create_swapchain(ctx: Context, fns: SwapchainFns, surface: object, fmt: int,
     modes = list(get_modes(ctx.physical_device, surface))
     present = PRESENT_MODES[mode] if PRESENT_MODES[mode] in modes else \
         vk.VK_PRESENT_MODE_FIFO_KHR
-    count = caps.minImageCount + 1
-    wanted = os.environ.get(IMAGES_VAR, "")
-    if wanted.isdigit():  # a measuring knob (benchmarks/bench_window.py --images)
-        count = max(int(wanted), caps.minImageCount)
-    if caps.maxImageCount:
-        count = min(count, caps.maxImageCount)
+    count = image_count(caps.minImageCount + 1, caps.minImageCount,
+                        caps.maxImageCount or None)
     usage = vk.VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT
     if caps.supportedUsageFlags & vk.VK_IMAGE_USAGE_TRANSFER_SRC_BIT:
         usage |= vk.VK_IMAGE_USAGE_TRANSFER_SRC_BIT   # screenshots read the image back
@@ -116,7 +125,8 @@ def create_swapchain(ctx: Context, fns: SwapchainFns, surface: object, fmt: int,
     out = ffi.new("VkSwapchainKHR*")
     result = fns.create(ctx.device, ffi.addressof(info), ffi.NULL, out)
     if result != vk.VK_SUCCESS:
-        raise EngineError(f"cannot create the swapchain (VkResult {result})")
+        raise EngineError(f"cannot create the swapchain with {count} images "
+                          f"({result_name(result)})")
     handle = out[0]
     n = ffi.new("uint32_t*")
     fns.get_images(ctx.device, handle, n, ffi.NULL)
