@@ -3,7 +3,7 @@
 The same ``SceneRenderer`` that draws offscreen draws here, into swapchain images, with
 two frames in flight. The swapchain is recreated on resize and survives minimising. The
 pieces: ``Targets`` (what is sized to the swapchain), a presenter (``presenting.py``:
-through the Vulkan swapchain or X shared memory, from a thread of its own), ``Input``
+through the Vulkan swapchain or X shared memory, overlapping the next frame), ``Input``
 (GLFW callbacks to camera, clock and toggles), ``ReloadWatcher`` (live editing: the
 scene's files polled, the scene reloaded when they change), ``TitleBar`` (frames/s and
 errors in the title), ``OverlayText`` (when the overlay is shown, its vertices),
