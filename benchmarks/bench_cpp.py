@@ -38,19 +38,11 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tests"))
 
+from bench_frame import parse_env  # noqa: E402
 from bench_window import SUMMARY, driver_env, window_size  # noqa: E402
 from xvfb import start_xvfb, stop_xvfb  # noqa: E402
 
 WARM_UP = 3.0   # seconds of the other engine's title readings left out
-
-
-def labelled_env(spec: str) -> tuple[str, dict[str, str]]:
-    """``LABEL:VAR=V,VAR=V`` as (label, {VAR: V})."""
-    label, _, assignments = spec.partition(":")
-    pairs = dict(a.split("=", 1) for a in assignments.split(",") if "=" in a)
-    if not label or not pairs:
-        raise SystemExit(f"bench_cpp: --other-env {spec!r}: write LABEL:VAR=V,VAR=V")
-    return label, pairs
 
 
 def theirs(args: argparse.Namespace, xml: str, env: dict[str, str]) -> float:
@@ -107,12 +99,12 @@ def main() -> int:
         if m is None:
             ap.error(f"{spec!r}: write NAME=OURS.xml:THEIRS.xml")
         pairs.append(m.groups())
+    extra = parse_env(args.other_env, "bench_cpp: --other-env") if args.other_env else None
     xvfb, display = start_xvfb("2048x1536x24")
     base = {k: v for k, v in os.environ.items() if k not in ("WAYLAND_DISPLAY",
                                                              "VKENGINE_VALIDATION")}
     base["DISPLAY"] = display
     runs: dict[tuple[str, str], list[float]] = {}
-    extra = labelled_env(args.other_env) if args.other_env else None
     columns = (["other"] + ([f"other {extra[0]}"] if extra else []) + ["system", "private"]
                + (["private gouraud"] if args.gouraud else []))
     try:

@@ -94,15 +94,17 @@ def child(args: argparse.Namespace) -> None:
     print(json.dumps({"wall": wall * 1000 / args.frames, "threads": per}))
 
 
-def parse_env(spec: str) -> tuple[str, dict[str, str]]:
+def parse_env(spec: str, where: str = "bench_frame: --env") -> tuple[str, dict[str, str]]:
+    """``LABEL:VAR=VALUE,VAR=VALUE`` as (label, {VAR: VALUE}); ``where`` names the option
+    in the one-line error (bench_cpp.py's --other-env takes the same form)."""
     label, sep, assigns = spec.partition(":")
     if not sep or not label:
-        raise SystemExit(f"bench_frame: --env {spec!r}: expected LABEL:VAR=VALUE[,VAR=VALUE]")
+        raise SystemExit(f"{where} {spec!r}: expected LABEL:VAR=VALUE[,VAR=VALUE]")
     env = {}
     for item in filter(None, assigns.split(",")):
         var, eq, value = item.partition("=")
         if not eq or not var:
-            raise SystemExit(f"bench_frame: --env {spec!r}: {item!r} is not VAR=VALUE")
+            raise SystemExit(f"{where} {spec!r}: {item!r} is not VAR=VALUE")
         env[var] = value
     return label, env
 
