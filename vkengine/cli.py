@@ -142,8 +142,6 @@ SUBCOMMANDS = {
 
 
 def main(argv: list[str] | None = None) -> int:
-    from generator.errors import flush_stdout
-
     try:
         return _main(argv)
     except BrokenPipeError as exc:
@@ -151,7 +149,13 @@ def main(argv: list[str] | None = None) -> int:
             raise
         return 0   # stdout's reader went away (`vkengine s.xml --frames 99 | head -1`)
     finally:
-        flush_stdout()
+        try:
+            sys.stdout.flush()
+        except BrokenPipeError:
+            # Only then: importing the generator package costs --help 25 ms.
+            from generator.errors import flush_stdout
+
+            flush_stdout()   # stdout to /dev/null, so Python's exit flush stays quiet
 
 
 def _main(argv: list[str] | None) -> int:

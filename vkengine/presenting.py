@@ -26,8 +26,6 @@ import queue
 import threading
 import time
 
-from generator.errors import quote
-
 from .errors import EngineError
 from .gpu.context import Context
 from .gpu.swapchain import (
@@ -306,6 +304,8 @@ def choose_presenter(ctx: Context, glfw: object, window: object, surface: object
     """The presenter for this window (module docs); ``VKENGINE_PRESENT`` decides first."""
     want = os.environ.get(PATH_VAR, "").strip().lower() or "auto"
     if want not in PATHS:
+        from generator.errors import quote  # the generator package only for this message
+
         raise EngineError(f"{PATH_VAR}={quote(want)}: use one of {', '.join(PATHS)}")
     why = _shm_refusal(ctx, glfw, want)
     if why is None:
