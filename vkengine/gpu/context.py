@@ -142,6 +142,8 @@ class Context:
     pipeline_cache: object = None
     messenger: object = None
     extensions: frozenset[str] = frozenset()   # the device extensions enabled
+    # The queue family's timestampValidBits: 0 where vkCmdWriteTimestamp is not allowed.
+    timestamp_bits: int = 0
     _keep: list = field(default_factory=list)
     # Instance, messenger, surface, device and pool, destroyed in reverse by destroy().
     deletions: DeletionQueue = field(default_factory=DeletionQueue)
@@ -435,6 +437,8 @@ def create_context(
                              int(props.limits.maxFramebufferHeight)),
             messenger=messenger,
             extensions=frozenset(device_exts),
+            timestamp_bits=int(vk.vkGetPhysicalDeviceQueueFamilyProperties(phys)[family]
+                               .timestampValidBits),
             _keep=keep,
             deletions=deletions,
         )

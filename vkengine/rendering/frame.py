@@ -108,10 +108,14 @@ class SceneFrame:
     # CPU path with levels of detail (lod.py): per batch, its visible instances' largest
     # screen size this frame.
     lod_sizes: np.ndarray | None = None
+    # Timestamp queries whose writes hand the binned part of the render pass to lavapipe's
+    # rasteriser threads mid-pass (record.py, HAND_OVER_QUERIES of them); None: not used.
+    hand_over: object = None
 
     @classmethod
     def create(cls, ctx: Context, index: int, instances: int, lights: int,
-               count: ResourceCount, deletions: DeletionQueue) -> SceneFrame:
+               count: ResourceCount, deletions: DeletionQueue,
+               hand_over_queries: int = 0) -> SceneFrame:
         def buffer(size: int, usage: int) -> Buffer:
             return deletions.adopt(count.buffer(create_buffer(ctx, size, usage)))
 
@@ -123,6 +127,11 @@ class SceneFrame:
                                            vk.VK_BUFFER_USAGE_VERTEX_BUFFER_BIT))
         frame = cls(index, uniforms, draws, lights_buf, lines, draws.view(L.DRAW, instances))
         deletions.push(lambda: frame.lines.destroy())   # the one there then (it grows)
+        if hand_over_queries:
+            info = vk.VkQueryPoolCreateInfo(queryType=vk.VK_QUERY_TYPE_TIMESTAMP,
+                                            queryCount=hand_over_queries)
+            pool = frame.hand_over = vk.vkCreateQueryPool(ctx.device, info, None)
+            deletions.push(lambda: vk.vkDestroyQueryPool(ctx.device, pool, None))
         return frame
 
     def grow_lines(self, ctx: Context, nbytes: int, count: ResourceCount) -> None:

@@ -4,17 +4,49 @@ Everything ``record`` passes to Vulkan is built before the first frame: viewport
 clear values, one begin info per framebuffer and size, and per polygon mode a draw plan
 (per batch: pipeline, texture set, vertex and index buffer, index count). A frame binds a
 pipeline or texture set only when it changes between consecutive batches.
+
+Handing over mid-pass (lavapipe). lavapipe executes a command buffer on its queue thread,
+which shades vertices and bins triangles for the whole render pass, and only then do
+llvmpipe's rasteriser threads start; the command buffer ends waiting for them. Binning and
+rasterising of one frame thus take turns: measured, the demo's queue thread slept while
+the rasterisers ran and the other way round. A timestamp written inside the render pass
+makes lavapipe flush what it has binned so far (without waiting) and bin the rest into a
+new scene while the rasterisers draw the first part. So on a CPU device the pass is cut
+into about ``parts`` pieces of equal triangle counts (an instanced draw is split at
+instance boundaries), each ended by a timestamp nobody reads. The draws, their order and
+so the pictures are the same; other devices get no timestamps.
 """
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
 
+from ..gpu.context import Context
 from ..gpu.vk import ffi, lib, vk
 from .frame import SceneFrame
 from .pipelines import LINES, PipelineCache, PipelineKind
 
 GRAPHICS = vk.VK_PIPELINE_BIND_POINT_GRAPHICS
+# Timestamp queries per frame for the hand-overs (module docs), so at most this many parts.
+HAND_OVER_QUERIES = 32
+# No part smaller than this many triangles: a hand-over costs lavapipe a scene of its own.
+MIN_PART_TRIANGLES = 2000
+DEFAULT_PARTS = 8
+PARTS_VAR = "VKENGINE_PASS_PARTS"
+
+
+def pass_parts(ctx: Context) -> int:
+    """How many pieces to hand a render pass over in (module docs): ``DEFAULT_PARTS`` on a
+    CPU device whose queue writes timestamps, else 1. ``VKENGINE_PASS_PARTS`` overrides
+    it where it is ASCII digits (a measuring knob: 1 turns hand-overs off)."""
+    wanted = os.environ.get(PARTS_VAR, "")
+    if not ctx.timestamp_bits:
+        return 1
+    if wanted.isascii() and wanted.isdigit():   # int() of 5,000 digits would raise
+        most = HAND_OVER_QUERIES + 1
+        return max(1, min(int(wanted), most) if len(wanted) <= 3 else most)
+    return DEFAULT_PARTS if ctx.info.kind == vk.VK_PHYSICAL_DEVICE_TYPE_CPU else 1
 
 
 @dataclass
@@ -47,8 +79,12 @@ class PassRecorder:
 
     def __init__(self, render_pass: object, layout: object, samples: int,
                  background: tuple[float, float, float, float], batches: list[Batch],
-                 pipelines: PipelineCache, lit_scene: bool) -> None:
+                 pipelines: PipelineCache, lit_scene: bool, parts: int = 0) -> None:
+        """``parts``: how many pieces to hand a pass to the rasteriser in (module docs);
+        0 or 1: the pass in one piece, no timestamps."""
         self.render_pass, self.layout, self.samples = render_pass, layout, samples
+        self.parts = min(parts, HAND_OVER_QUERIES + 1)
+        self.hand_overs = 0   # timestamps the last record() wrote
         self.batches, self.pipelines, self.lit_scene = batches, pipelines, lit_scene
         self._s = _Structs()
         for i in range(4):
@@ -64,6 +100,17 @@ class PassRecorder:
         ``draw_order``, after ``frame``'s overlay lines. ``lod``: batches drawn from a
         coarser level, batch -> (index buffer, first index, index count) (lod.draws)."""
         s = self._s
+        plan = self._plans.get(polygon) or self._plan(polygon)
+        pool = frame.hand_over if self.parts > 1 else None
+        part = 0
+        if pool is not None:
+            total = sum(counts[i] * (lod[i][2] if lod and i in lod else plan[i][4])
+                        for i in draw_order) // 3
+            part = max(MIN_PART_TRIANGLES, -(-total // self.parts))
+            if total <= part:
+                pool = None
+            else:   # outside the pass: a query is reset before it is written
+                lib.vkCmdResetQueryPool(cmd, pool, 0, HAND_OVER_QUERIES)
         lib.vkCmdBeginRenderPass(cmd, self._begin_info(framebuffer, width, height),
                                  vk.VK_SUBPASS_CONTENTS_INLINE)
         vp = s.viewport
@@ -80,9 +127,10 @@ class PassRecorder:
             s.line_buffer[0] = frame.lines.handle
             lib.vkCmdBindVertexBuffers(cmd, 0, 1, s.line_buffer, s.zero)
             lib.vkCmdDraw(cmd, frame.line_count, 1, 0, 0)
-        plan = self._plans.get(polygon) or self._plan(polygon)
         bound_pipe = bound_set = None
         layout, zero, uint32 = self.layout, s.zero, vk.VK_INDEX_TYPE_UINT32
+        binned = written = 0   # triangles since the last hand-over; timestamps written
+        left = total if pool is not None else 0   # triangles not yet drawn
         for i in draw_order:
             count = counts[i]
             if not count:
@@ -96,13 +144,27 @@ class PassRecorder:
                 bound_set = tex_set
             lib.vkCmdBindVertexBuffers(cmd, 0, 1, vertex_buffers, zero)
             level = lod.get(i) if lod else None
-            if level is None:
-                lib.vkCmdBindIndexBuffer(cmd, indices, 0, uint32)
-                lib.vkCmdDrawIndexed(cmd, index_count, count, 0, 0, firsts[i])
-            else:
-                lib.vkCmdBindIndexBuffer(cmd, level[0], 0, uint32)
-                lib.vkCmdDrawIndexed(cmd, level[2], count, level[1], 0, firsts[i])
+            first_index = 0
+            if level is not None:
+                indices, first_index, index_count = level
+            lib.vkCmdBindIndexBuffer(cmd, indices, 0, uint32)
+            if pool is None:
+                lib.vkCmdDrawIndexed(cmd, index_count, count, first_index, 0, firsts[i])
+                continue
+            triangles, done = max(index_count // 3, 1), 0
+            while done < count:
+                n = min(count - done, max(1, -(-(part - binned) // triangles)))
+                lib.vkCmdDrawIndexed(cmd, index_count, n, first_index, 0, firsts[i] + done)
+                done += n
+                binned += n * triangles
+                left -= n * triangles
+                if binned >= part and left > 0 and written < HAND_OVER_QUERIES:
+                    lib.vkCmdWriteTimestamp(cmd, vk.VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT,
+                                            pool, written)
+                    written += 1
+                    binned = 0
         lib.vkCmdEndRenderPass(cmd)
+        self.hand_overs = written
 
     def _plan(self, polygon: str) -> list[tuple]:
         """Per batch, what ``record`` binds and draws in polygon mode ``polygon``."""

@@ -41,7 +41,7 @@ from .culling import supported as gpu_culling_supported
 from .frame import FRAMES_IN_FLIGHT, FrameData, SceneFrame
 from .lights import MAX_LIGHTS, LightTable
 from .pipelines import POLYGON_MODES, PipelineCache, PipelineKind
-from .record import Batch, PassRecorder
+from .record import HAND_OVER_QUERIES, Batch, PassRecorder, pass_parts
 from .resources import GpuMesh, MeshCache, ModelPrefetch, TextureCache, uv_warnings
 
 DEPTH_FORMAT = vk.VK_FORMAT_D32_SFLOAT
@@ -174,8 +174,10 @@ class SceneRenderer:
         self.materials.write(mats)
 
         self._build_batches(gpu_meshes, gpu_textures, tex_sets)
+        parts = pass_parts(ctx)
+        queries = HAND_OVER_QUERIES if parts > 1 else 0
         self.slots = [SceneFrame.create(ctx, i, scene.instance_count, len(scene.lights),
-                                        self.count, q) for i in range(frames)]
+                                        self.count, q, queries) for i in range(frames)]
         for sf in self.slots:
             sf.batch_first = list(self._batch_firsts)
             sf.batch_count = list(self._batch_counts)
@@ -197,7 +199,7 @@ class SceneRenderer:
             ])
         self.recorder = PassRecorder(self.render_pass, self.layout.handle, self.samples,
                                      self.options.background, self.batches, self.pipelines,
-                                     scene.has_lights)
+                                     scene.has_lights, parts)
         self._last_slot = 0
         # The batches whose model has levels (built once per model, on a worker thread).
         self._lods = ([(i, m) for i, b in enumerate(self.batches)

@@ -1,0 +1,113 @@
+"""Handing a render pass to lavapipe's rasterisers in parts (vkengine/rendering/record.py).
+
+On a CPU device the recorder writes timestamps inside the render pass, every ~1/8 of the
+frame's triangles, splitting an instanced draw at instance boundaries where it must: each
+one makes lavapipe rasterise what it has binned while it bins the rest. The draws, their
+order and so the pictures stay the same; the speed is measured by benchmarks/bench_frame.py
+(``--env off:VKENGINE_PASS_PARTS=1``), not here.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image as PILImage
+
+from generator import plane, sphere, write_model
+from vkengine.gpu.vk import vk
+from vkengine.rendering.record import (
+    DEFAULT_PARTS,
+    HAND_OVER_QUERIES,
+    MIN_PART_TRIANGLES,
+    PARTS_VAR,
+    pass_parts,
+)
+
+
+@pytest.fixture(scope="module")
+def ctx():
+    from vkengine.gpu.context import create_context
+
+    c, _ = create_context(validation=True)
+    yield c
+    c.destroy()
+
+
+def crowd_scene(tmp_path: Path, count: int, animated: bool) -> Path:
+    """A textured plane and ``count`` spheres of 800 triangles (one batch), lit."""
+    write_model(tmp_path / "s.3d", sphere(1.0, 20, 20))
+    write_model(tmp_path / "p.3d", plane(40.0, 4))
+    rgb = np.random.default_rng(3).integers(0, 255, (64, 64, 3), dtype=np.uint8)
+    PILImage.fromarray(rgb).save(tmp_path / "t.png")
+    spin = "<rotate time='7' x='0' y='1' z='0'/>" if animated else ""
+    spheres = "".join(
+        f"<group><transform><translate x='{(i % 10) * 3 - 13.5}' y='1' "
+        f"z='{(i // 10) * 3 - 13.5}'/>{spin}</transform><models><model file='s.3d'>"
+        f"<texture file='t.png'/></model></models></group>" for i in range(count))
+    path = tmp_path / "scene.xml"
+    path.write_text(
+        "<world><window width='160' height='120'/><camera><position x='0' y='12' z='18'/>"
+        "<lookAt x='0' y='0' z='0'/></camera><lights><light type='point' posx='0' posy='9' "
+        "posz='9'/></lights><group><models><model file='p.3d'><texture file='t.png'/>"
+        f"</model></models></group>{spheres}</world>")
+    return path
+
+
+def render(ctx, xml: Path, parts: str, monkeypatch, gpu_culling: bool,
+           t: float = 1.5) -> tuple[np.ndarray, int]:
+    """The picture at ``t`` with ``VKENGINE_PASS_PARTS=parts``, and how many timestamps
+    the last frame's pass wrote."""
+    from vkengine.rendering.offscreen import OffscreenRenderer
+    from vkengine.rendering.renderer import RenderOptions
+    from vkengine.scene import load_scene
+
+    monkeypatch.setenv(PARTS_VAR, parts)
+    scene = load_scene(xml)
+    opts = RenderOptions(gpu_culling=gpu_culling, samples=1)
+    with OffscreenRenderer(ctx, scene, scene.width, scene.height, opts) as off:
+        off.draw(0.0)
+        image = off.draw(t, read=True)
+        return image, off.renderer.recorder.hand_overs
+
+
+@pytest.mark.parametrize("gpu_culling", [False, True], ids=["cpu-path", "gpu-culling"])
+def test_the_parts_draw_the_same_picture(ctx, tmp_path: Path, monkeypatch,
+                                         gpu_culling: bool) -> None:
+    xml = crowd_scene(tmp_path, 100, animated=gpu_culling)
+    whole, none = render(ctx, xml, "1", monkeypatch, gpu_culling)
+    parted, written = render(ctx, xml, "8", monkeypatch, gpu_culling)
+    assert none == 0
+    # 80,000 triangles in 8 parts: 7 hand-overs, one of them inside the spheres' draw.
+    assert written == 7
+    assert np.array_equal(whole, parted)
+    assert (whole[..., :3].max(axis=-1) > 0).mean() > 0.5   # the plane and spheres drawn
+    many, written = render(ctx, xml, "999", monkeypatch, gpu_culling)   # the most: 33
+    assert 7 < written <= HAND_OVER_QUERIES and np.array_equal(whole, many)
+
+
+def test_a_small_scene_is_one_part(ctx, tmp_path: Path, monkeypatch) -> None:
+    xml = crowd_scene(tmp_path, 2, animated=False)   # 1,632 triangles
+    assert MIN_PART_TRIANGLES >= 1632
+    _, written = render(ctx, xml, "8", monkeypatch, gpu_culling=False)
+    assert written == 0
+
+
+def test_how_many_parts(ctx, monkeypatch) -> None:
+    monkeypatch.delenv(PARTS_VAR, raising=False)
+    cpu = ctx.info.kind == vk.VK_PHYSICAL_DEVICE_TYPE_CPU
+    assert pass_parts(ctx) == (DEFAULT_PARTS if cpu and ctx.timestamp_bits else 1)
+    gpu = dataclasses.replace(ctx, info=dataclasses.replace(
+        ctx.info, kind=vk.VK_PHYSICAL_DEVICE_TYPE_DISCRETE_GPU))
+    assert pass_parts(gpu) == 1   # a GPU has no use for it
+    stamps = dataclasses.replace(ctx, timestamp_bits=64)
+    default = DEFAULT_PARTS if cpu else 1
+    for value, want in (("1", 1), ("0", 1), ("5", 5), ("99999", HAND_OVER_QUERIES + 1),
+                        ("9" * 5000, HAND_OVER_QUERIES + 1), ("", default), ("x", default),
+                        ("²", default), ("-3", default), (" 4", default)):
+        monkeypatch.setenv(PARTS_VAR, value)
+        assert pass_parts(stamps) == want, value
+        # A queue that cannot write timestamps never gets them, whatever the knob says.
+        assert pass_parts(dataclasses.replace(ctx, timestamp_bits=0)) == 1
