@@ -7,8 +7,8 @@ waits on exists ``FRAMES_IN_FLIGHT`` times. A frame's state, whoever made it:
   window): its fence, command buffer and prebuilt submit info; in a window also the
   semaphore that says its swapchain image is free, that image's index and the present info;
 * ``FrameData.scene``, a ``SceneFrame`` (made by ``SceneRenderer``, which a live reload
-  replaces): the uniform, draw, light and line buffers, descriptor set 0 and what the CPU
-  path wrote this frame;
+  replaces): the uniform, draw, light and line buffers, descriptor set 0, what the CPU
+  path wrote this frame and, on lavapipe, the timestamp queries of the pass's hand-overs;
 * ``SceneFrame.cull``, a ``CullFrame`` (made by ``culling.GpuCulling``): the compute pass's
   phases, visible counts and batch distances;
 * ``FrameData.overlay``, an ``OverlayFrame`` (made by the window's ``overlay.Overlay``): the
