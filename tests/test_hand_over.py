@@ -1,10 +1,11 @@
 """Handing a render pass to lavapipe's rasterisers in parts (vkengine/rendering/record.py).
 
-On a CPU device the recorder writes timestamps inside the render pass, every ~1/8 of the
+Offscreen on a CPU device the recorder writes timestamps inside the render pass, every ~1/8 of the
 frame's triangles, splitting an instanced draw at instance boundaries where it must: each
 one makes lavapipe rasterise what it has binned while it bins the rest. The draws, their
 order and so the pictures stay the same; the speed is measured by benchmarks/bench_frame.py
-(``--env off:VKENGINE_PASS_PARTS=1``), not here.
+(``--env off:VKENGINE_PASS_PARTS=1``), not here. A window does not hand over (measured
+slower there) unless ``VKENGINE_PASS_PARTS`` asks.
 """
 
 from __future__ import annotations
@@ -84,6 +85,9 @@ def test_the_parts_draw_the_same_picture(ctx, tmp_path: Path, monkeypatch,
     assert written == 7
     assert np.array_equal(whole, parted)
     assert (whole[..., :3].max(axis=-1) > 0).mean() > 0.5   # the plane and spheres drawn
+    default, written = render(ctx, xml, "", monkeypatch, gpu_culling)   # offscreen: 8 parts
+    cpu = ctx.info.kind == vk.VK_PHYSICAL_DEVICE_TYPE_CPU
+    assert written == (7 if cpu else 0) and np.array_equal(whole, default)
     many, written = render(ctx, xml, "999", monkeypatch, gpu_culling)   # the most: 33
     assert 7 < written <= HAND_OVER_QUERIES and np.array_equal(whole, many)
 
@@ -99,6 +103,7 @@ def test_how_many_parts(ctx, monkeypatch) -> None:
     monkeypatch.delenv(PARTS_VAR, raising=False)
     cpu = ctx.info.kind == vk.VK_PHYSICAL_DEVICE_TYPE_CPU
     assert pass_parts(ctx) == (DEFAULT_PARTS if cpu and ctx.timestamp_bits else 1)
+    assert pass_parts(ctx, wanted=False) == 1   # a window
     gpu = dataclasses.replace(ctx, info=dataclasses.replace(
         ctx.info, kind=vk.VK_PHYSICAL_DEVICE_TYPE_DISCRETE_GPU))
     assert pass_parts(gpu) == 1   # a GPU has no use for it
@@ -109,5 +114,25 @@ def test_how_many_parts(ctx, monkeypatch) -> None:
                         ("²", default), ("-3", default), (" 4", default)):
         monkeypatch.setenv(PARTS_VAR, value)
         assert pass_parts(stamps) == want, value
+        assert pass_parts(stamps, wanted=False) == (1 if want == default else want), value
         # A queue that cannot write timestamps never gets them, whatever the knob says.
         assert pass_parts(dataclasses.replace(ctx, timestamp_bits=0)) == 1
+
+
+def test_a_window_hands_over_only_when_asked(tmp_path: Path, xdisplay: str,
+                                             monkeypatch) -> None:
+    from vkengine.rendering.renderer import RenderOptions
+    from vkengine.scene import load_scene
+    from vkengine.window import WindowApp, WindowOptions
+
+    monkeypatch.setenv("DISPLAY", xdisplay)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    scene = load_scene(crowd_scene(tmp_path, 100, animated=False))
+    for knob, written in (("", 0), ("8", 7)):
+        monkeypatch.setenv(PARTS_VAR, knob)
+        with WindowApp(scene, RenderOptions(),
+                       WindowOptions(size=(160, 120), present="immediate",
+                                     visible=False)) as app:
+            assert app.draw_frame() and app.draw_frame()
+            app.loop.wait_all()
+            assert app.renderer.recorder.hand_overs == written, knob

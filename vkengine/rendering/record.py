@@ -11,10 +11,12 @@ llvmpipe's rasteriser threads start; the command buffer ends waiting for them. B
 rasterising of one frame thus take turns: measured, the demo's queue thread slept while
 the rasterisers ran and the other way round. A timestamp written inside the render pass
 makes lavapipe flush what it has binned so far (without waiting) and bin the rest into a
-new scene while the rasterisers draw the first part. So on a CPU device the pass is cut
-into about ``parts`` pieces of equal triangle counts (an instanced draw is split at
+new scene while the rasterisers draw the first part. So offscreen on a CPU device the pass
+is cut into about ``parts`` pieces of equal triangle counts (an instanced draw is split at
 instance boundaries), each ended by a timestamp nobody reads. The draws, their order and
-so the pictures are the same; other devices get no timestamps.
+so the pictures are the same; GPUs get no timestamps. A window gets none either: under
+Xvfb on two cores the X server's copy needs the time the serial frame leaves idle, and
+hand-overs made windowed frames slower (README "Speed").
 """
 
 from __future__ import annotations
@@ -36,17 +38,19 @@ DEFAULT_PARTS = 8
 PARTS_VAR = "VKENGINE_PASS_PARTS"
 
 
-def pass_parts(ctx: Context) -> int:
-    """How many pieces to hand a render pass over in (module docs): ``DEFAULT_PARTS`` on a
-    CPU device whose queue writes timestamps, else 1. ``VKENGINE_PASS_PARTS`` overrides
-    it where it is ASCII digits (a measuring knob: 1 turns hand-overs off)."""
-    wanted = os.environ.get(PARTS_VAR, "")
+def pass_parts(ctx: Context, wanted: bool = True) -> int:
+    """How many pieces to hand a render pass over in (module docs): ``DEFAULT_PARTS`` where
+    ``wanted`` (offscreen) on a CPU device whose queue writes timestamps, else 1.
+    ``VKENGINE_PASS_PARTS`` overrides it where it is ASCII digits, windows included (a
+    measuring knob: 1 turns hand-overs off)."""
+    knob = os.environ.get(PARTS_VAR, "")
     if not ctx.timestamp_bits:
         return 1
-    if wanted.isascii() and wanted.isdigit():   # int() of 5,000 digits would raise
+    if knob.isascii() and knob.isdigit():   # int() of 5,000 digits would raise
         most = HAND_OVER_QUERIES + 1
-        return max(1, min(int(wanted), most) if len(wanted) <= 3 else most)
-    return DEFAULT_PARTS if ctx.info.kind == vk.VK_PHYSICAL_DEVICE_TYPE_CPU else 1
+        return max(1, min(int(knob), most) if len(knob) <= 3 else most)
+    cpu = ctx.info.kind == vk.VK_PHYSICAL_DEVICE_TYPE_CPU
+    return DEFAULT_PARTS if wanted and cpu else 1
 
 
 @dataclass

@@ -89,13 +89,16 @@ class SceneRenderer:
     """GPU state for one scene and one colour format; see the module docstring.
 
     ``frames``: how many frames may be in flight (each gets a ``SceneFrame``).
+    ``hand_over``: cut the render pass into parts on lavapipe (record.py; the offscreen
+    renderer asks for it, a window does not).
     """
 
     def __init__(self, ctx: Context, scene: Scene, color_format: int, final_layout: int,
                  options: RenderOptions | None = None, frames: int = FRAMES_IN_FLIGHT,
                  prefetch: ModelPrefetch | None = None, meshes: MeshCache | None = None,
-                 textures: TextureCache | None = None) -> None:
+                 textures: TextureCache | None = None, hand_over: bool = False) -> None:
         self.ctx = ctx
+        self.hand_over = hand_over
         self.scene = scene
         self.options = options or RenderOptions()
         self.color_format = color_format
@@ -174,7 +177,7 @@ class SceneRenderer:
         self.materials.write(mats)
 
         self._build_batches(gpu_meshes, gpu_textures, tex_sets)
-        parts = pass_parts(ctx)
+        parts = pass_parts(ctx, self.hand_over)
         queries = HAND_OVER_QUERIES if parts > 1 else 0
         self.slots = [SceneFrame.create(ctx, i, scene.instance_count, len(scene.lights),
                                         self.count, q, queries) for i in range(frames)]
