@@ -1,11 +1,11 @@
 """Handing a render pass to lavapipe's rasterisers in parts (vkengine/rendering/record.py).
 
-Offscreen on a CPU device the recorder writes timestamps inside the render pass, every ~1/8 of the
+On a CPU device the recorder writes timestamps inside the render pass, every ~1/8 of the
 frame's triangles, splitting an instanced draw at instance boundaries where it must: each
 one makes lavapipe rasterise what it has binned while it bins the rest. The draws, their
 order and so the pictures stay the same; the speed is measured by benchmarks/bench_frame.py
-(``--env off:VKENGINE_PASS_PARTS=1``), not here. A window does not hand over (measured
-slower there) unless ``VKENGINE_PASS_PARTS`` asks.
+(``--env off:VKENGINE_PASS_PARTS=1``), not here. A window hands over only a dense pass
+(``WINDOW_DENSITY`` triangles per pixel; sparse ones measured slower there).
 """
 
 from __future__ import annotations
@@ -24,6 +24,7 @@ from vkengine.rendering.record import (
     HAND_OVER_QUERIES,
     MIN_PART_TRIANGLES,
     PARTS_VAR,
+    WINDOW_DENSITY,
     pass_parts,
 )
 
@@ -39,6 +40,7 @@ def ctx():
 
 def crowd_scene(tmp_path: Path, count: int, animated: bool) -> Path:
     """A textured plane and ``count`` spheres of 800 triangles (one batch), lit."""
+    tmp_path.mkdir(parents=True, exist_ok=True)
     write_model(tmp_path / "s.3d", sphere(1.0, 20, 20))
     write_model(tmp_path / "p.3d", plane(40.0, 4))
     rgb = np.random.default_rng(3).integers(0, 255, (64, 64, 3), dtype=np.uint8)
@@ -92,6 +94,22 @@ def test_the_parts_draw_the_same_picture(ctx, tmp_path: Path, monkeypatch,
     assert 7 < written <= HAND_OVER_QUERIES and np.array_equal(whole, many)
 
 
+def test_offscreen_a_sparse_pass_is_handed_over_too(ctx, tmp_path: Path,
+                                                    monkeypatch) -> None:
+    # 3,232 triangles at 320x240: a window draws it whole (WINDOW_DENSITY), offscreen it
+    # is two parts.
+    from vkengine.rendering.offscreen import OffscreenRenderer
+    from vkengine.rendering.renderer import RenderOptions
+    from vkengine.scene import load_scene
+
+    monkeypatch.delenv(PARTS_VAR, raising=False)
+    scene = load_scene(crowd_scene(tmp_path, 4, animated=False))
+    with OffscreenRenderer(ctx, scene, 320, 240, RenderOptions(samples=1)) as off:
+        off.draw(0.0, read=True)
+        cpu = ctx.info.kind == vk.VK_PHYSICAL_DEVICE_TYPE_CPU
+        assert off.renderer.recorder.hand_overs == (1 if cpu else 0)
+
+
 def test_a_small_scene_is_one_part(ctx, tmp_path: Path, monkeypatch) -> None:
     xml = crowd_scene(tmp_path, 2, animated=False)   # 1,632 triangles
     assert MIN_PART_TRIANGLES >= 1632
@@ -103,7 +121,6 @@ def test_how_many_parts(ctx, monkeypatch) -> None:
     monkeypatch.delenv(PARTS_VAR, raising=False)
     cpu = ctx.info.kind == vk.VK_PHYSICAL_DEVICE_TYPE_CPU
     assert pass_parts(ctx) == (DEFAULT_PARTS if cpu and ctx.timestamp_bits else 1)
-    assert pass_parts(ctx, wanted=False) == 1   # a window
     gpu = dataclasses.replace(ctx, info=dataclasses.replace(
         ctx.info, kind=vk.VK_PHYSICAL_DEVICE_TYPE_DISCRETE_GPU))
     assert pass_parts(gpu) == 1   # a GPU has no use for it
@@ -114,12 +131,11 @@ def test_how_many_parts(ctx, monkeypatch) -> None:
                         ("²", default), ("-3", default), (" 4", default)):
         monkeypatch.setenv(PARTS_VAR, value)
         assert pass_parts(stamps) == want, value
-        assert pass_parts(stamps, wanted=False) == (1 if want == default else want), value
         # A queue that cannot write timestamps never gets them, whatever the knob says.
         assert pass_parts(dataclasses.replace(ctx, timestamp_bits=0)) == 1
 
 
-def test_a_window_hands_over_only_when_asked(tmp_path: Path, xdisplay: str,
+def test_a_window_hands_over_only_a_dense_pass(tmp_path: Path, xdisplay: str,
                                              monkeypatch) -> None:
     from vkengine.rendering.renderer import RenderOptions
     from vkengine.scene import load_scene
@@ -127,12 +143,16 @@ def test_a_window_hands_over_only_when_asked(tmp_path: Path, xdisplay: str,
 
     monkeypatch.setenv("DISPLAY", xdisplay)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
-    scene = load_scene(crowd_scene(tmp_path, 100, animated=False))
-    for knob, written in (("", 0), ("8", 7)):
-        monkeypatch.setenv(PARTS_VAR, knob)
+    monkeypatch.delenv(PARTS_VAR, raising=False)
+    dense = load_scene(crowd_scene(tmp_path / "dense", 100, animated=False))
+    sparse = load_scene(crowd_scene(tmp_path / "sparse", 4, animated=False))
+    # 80,032 triangles in 160x120 is dense, 3,232 in 320x240 (0.04 a pixel) is not, though
+    # offscreen it is handed over once.
+    assert 3232 < WINDOW_DENSITY * 320 * 240 < 80032
+    for scene, size, written in ((dense, (160, 120), 7), (sparse, (320, 240), 0)):
         with WindowApp(scene, RenderOptions(),
-                       WindowOptions(size=(160, 120), present="immediate",
-                                     visible=False)) as app:
+                       WindowOptions(size=size, present="immediate", visible=False)) as app:
             assert app.draw_frame() and app.draw_frame()
             app.loop.wait_all()
-            assert app.renderer.recorder.hand_overs == written, knob
+            cpu = app.ctx.info.kind == vk.VK_PHYSICAL_DEVICE_TYPE_CPU
+            assert app.renderer.recorder.hand_overs == (written if cpu else 0), size

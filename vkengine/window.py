@@ -40,6 +40,7 @@ from .presenting import OPTIONAL_EXTENSIONS, choose_presenter
 from .rendering import overlay as text
 from .rendering.frame import FrameLoop
 from .rendering.overlay import Overlay
+from .rendering.record import WINDOW_DENSITY
 from .rendering.renderer import DEPTH_FORMAT, POLYGON_MODES, RenderOptions, SceneRenderer
 from .scene import Scene, load_scene
 
@@ -621,7 +622,7 @@ class WindowApp:
         q.push(self.presenter.close)
         self.format = self.presenter.format
         self.renderer = SceneRenderer(ctx, self.scene, self.format, self.layout,
-                                      self.options)
+                                      self.options, hand_over_density=WINDOW_DENSITY)
         q.push(lambda: self.renderer.destroy())   # the one drawing then (reload replaces it)
         self.overlay = q.adopt(Overlay(ctx, self.format, self.layout))
         self.loop = q.adopt(FrameLoop(ctx, present=self.presenter.semaphores,
@@ -686,7 +687,7 @@ class WindowApp:
             self.presenter.drain()   # the new renderer uploads through the queue
             self.ctx.wait_idle()
             renderer = SceneRenderer(self.ctx, scene, self.format, self.layout,
-                                     self.options)
+                                     self.options, hand_over_density=WINDOW_DENSITY)
         except EngineError as exc:
             if self.watcher is not None:   # a scene that loaded names the files to fix
                 self.watcher.watch(scene_files(scene or self.scene))

@@ -43,7 +43,7 @@ class OffscreenRenderer:
         with self.deletions.guard():
             self.renderer = self.deletions.adopt(SceneRenderer(
                 ctx, scene, COLOR_FORMAT, vk.VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, options,
-                prefetch=prefetch, meshes=meshes, textures=textures, hand_over=True))
+                prefetch=prefetch, meshes=meshes, textures=textures))
             self._build()
 
     def _build(self) -> None:

@@ -11,12 +11,15 @@ llvmpipe's rasteriser threads start; the command buffer ends waiting for them. B
 rasterising of one frame thus take turns: measured, the demo's queue thread slept while
 the rasterisers ran and the other way round. A timestamp written inside the render pass
 makes lavapipe flush what it has binned so far (without waiting) and bin the rest into a
-new scene while the rasterisers draw the first part. So offscreen on a CPU device the pass
-is cut into about ``parts`` pieces of equal triangle counts (an instanced draw is split at
+new scene while the rasterisers draw the first part. So on a CPU device the pass is cut
+into about ``parts`` pieces of equal triangle counts (an instanced draw is split at
 instance boundaries), each ended by a timestamp nobody reads. The draws, their order and
-so the pictures are the same; GPUs get no timestamps. A window gets none either: under
-Xvfb on two cores the X server's copy needs the time the serial frame leaves idle, and
-hand-overs made windowed frames slower (README "Speed").
+so the pictures are the same; GPUs get no timestamps. In a window the X server's copy of
+each frame needs the time a serial frame leaves idle: measured under Xvfb on two cores,
+hand-overs made sparse passes slower (test_4_6, the solar systems at 1900x900: fewer than
+0.03 triangles a pixel) and dense ones much faster (1,000 to 10,000 instances at 512x512:
+0.12 to 1.2 triangles a pixel), so a window hands over only a pass with at least
+``WINDOW_DENSITY`` triangles per pixel (README "Speed" has the figures).
 """
 
 from __future__ import annotations
@@ -36,21 +39,21 @@ HAND_OVER_QUERIES = 32
 MIN_PART_TRIANGLES = 2000
 DEFAULT_PARTS = 8
 PARTS_VAR = "VKENGINE_PASS_PARTS"
+# A window hands over only a pass of at least this many triangles per pixel (module docs).
+WINDOW_DENSITY = 0.05
 
 
-def pass_parts(ctx: Context, wanted: bool = True) -> int:
-    """How many pieces to hand a render pass over in (module docs): ``DEFAULT_PARTS`` where
-    ``wanted`` (offscreen) on a CPU device whose queue writes timestamps, else 1.
-    ``VKENGINE_PASS_PARTS`` overrides it where it is ASCII digits, windows included (a
-    measuring knob: 1 turns hand-overs off)."""
+def pass_parts(ctx: Context) -> int:
+    """How many pieces to hand a render pass over in (module docs): ``DEFAULT_PARTS`` on a
+    CPU device whose queue writes timestamps, else 1. ``VKENGINE_PASS_PARTS`` overrides it
+    where it is ASCII digits (a measuring knob: 1 turns hand-overs off)."""
     knob = os.environ.get(PARTS_VAR, "")
     if not ctx.timestamp_bits:
         return 1
     if knob.isascii() and knob.isdigit():   # int() of 5,000 digits would raise
         most = HAND_OVER_QUERIES + 1
         return max(1, min(int(knob), most) if len(knob) <= 3 else most)
-    cpu = ctx.info.kind == vk.VK_PHYSICAL_DEVICE_TYPE_CPU
-    return DEFAULT_PARTS if wanted and cpu else 1
+    return DEFAULT_PARTS if ctx.info.kind == vk.VK_PHYSICAL_DEVICE_TYPE_CPU else 1
 
 
 @dataclass
@@ -83,11 +86,14 @@ class PassRecorder:
 
     def __init__(self, render_pass: object, layout: object, samples: int,
                  background: tuple[float, float, float, float], batches: list[Batch],
-                 pipelines: PipelineCache, lit_scene: bool, parts: int = 0) -> None:
+                 pipelines: PipelineCache, lit_scene: bool, parts: int = 0,
+                 min_density: float = 0.0) -> None:
         """``parts``: how many pieces to hand a pass to the rasteriser in (module docs);
-        0 or 1: the pass in one piece, no timestamps."""
+        0 or 1: the pass in one piece, no timestamps. ``min_density``: no hand-overs in a
+        pass of fewer triangles per pixel (a window's ``WINDOW_DENSITY``)."""
         self.render_pass, self.layout, self.samples = render_pass, layout, samples
         self.parts = min(parts, HAND_OVER_QUERIES + 1)
+        self.min_density = min_density
         self.hand_overs = 0   # timestamps the last record() wrote
         self.batches, self.pipelines, self.lit_scene = batches, pipelines, lit_scene
         self._s = _Structs()
@@ -111,7 +117,7 @@ class PassRecorder:
             total = sum(counts[i] * (lod[i][2] if lod and i in lod else plan[i][4])
                         for i in draw_order) // 3
             part = max(MIN_PART_TRIANGLES, -(-total // self.parts))
-            if total <= part:
+            if total <= part or total < self.min_density * width * height:
                 pool = None
             else:   # outside the pass: a query is reset before it is written
                 lib.vkCmdResetQueryPool(cmd, pool, 0, HAND_OVER_QUERIES)

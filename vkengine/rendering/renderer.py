@@ -89,16 +89,17 @@ class SceneRenderer:
     """GPU state for one scene and one colour format; see the module docstring.
 
     ``frames``: how many frames may be in flight (each gets a ``SceneFrame``).
-    ``hand_over``: cut the render pass into parts on lavapipe (record.py; the offscreen
-    renderer asks for it, a window does not).
+    ``hand_over_density``: the fewest triangles per pixel a pass is handed to lavapipe's
+    rasterisers in parts at (record.py; a window passes ``WINDOW_DENSITY``).
     """
 
     def __init__(self, ctx: Context, scene: Scene, color_format: int, final_layout: int,
                  options: RenderOptions | None = None, frames: int = FRAMES_IN_FLIGHT,
                  prefetch: ModelPrefetch | None = None, meshes: MeshCache | None = None,
-                 textures: TextureCache | None = None, hand_over: bool = False) -> None:
+                 textures: TextureCache | None = None,
+                 hand_over_density: float = 0.0) -> None:
         self.ctx = ctx
-        self.hand_over = hand_over
+        self.hand_over_density = hand_over_density
         self.scene = scene
         self.options = options or RenderOptions()
         self.color_format = color_format
@@ -177,7 +178,7 @@ class SceneRenderer:
         self.materials.write(mats)
 
         self._build_batches(gpu_meshes, gpu_textures, tex_sets)
-        parts = pass_parts(ctx, self.hand_over)
+        parts = pass_parts(ctx)
         queries = HAND_OVER_QUERIES if parts > 1 else 0
         self.slots = [SceneFrame.create(ctx, i, scene.instance_count, len(scene.lights),
                                         self.count, q, queries) for i in range(frames)]
@@ -202,7 +203,7 @@ class SceneRenderer:
             ])
         self.recorder = PassRecorder(self.render_pass, self.layout.handle, self.samples,
                                      self.options.background, self.batches, self.pipelines,
-                                     scene.has_lights, parts)
+                                     scene.has_lights, parts, self.hand_over_density)
         self._last_slot = 0
         # The batches whose model has levels (built once per model, on a worker thread).
         self._lods = ([(i, m) for i, b in enumerate(self.batches)
