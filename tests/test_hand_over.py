@@ -73,7 +73,9 @@ def render(ctx, xml: Path, parts: str, monkeypatch, gpu_culling: bool,
     with OffscreenRenderer(ctx, scene, scene.width, scene.height, opts) as off:
         off.draw(0.0)
         image = off.draw(t, read=True)
-        return image, off.renderer.recorder.hand_overs
+        written = off.renderer.recorder.hand_overs
+        assert off.renderer.stats().hand_overs == written   # what --stats prints
+        return image, written
 
 
 @pytest.mark.parametrize("gpu_culling", [False, True], ids=["cpu-path", "gpu-culling"])

@@ -80,6 +80,7 @@ class Stats:
     culled: int = 0     # instances outside the view frustum in the last frame
     meshes: int = 0
     samples: int = 1    # MSAA count used
+    hand_overs: int = 0  # lavapipe: timestamps that cut the last pass into parts (record.py)
 
     def lines(self) -> list[str]:
         return [f"{k.replace('_', ' ')}: {v}" for k, v in self.__dict__.items()]
@@ -378,6 +379,7 @@ class SceneRenderer:
                   else self.culling.visible(last.cull).tolist())
         s.draws = sum(1 for c in counts if c) + (1 if last.line_count else 0)
         drawn = self._lod_draws
+        s.hand_overs = self.recorder.hand_overs
         s.triangles = sum((drawn[i][2] if i in drawn else b.mesh.index_count) // 3 * c
                           for i, (b, c) in enumerate(zip(self.batches, counts, strict=True)))
         s.instances = self.scene.instance_count
