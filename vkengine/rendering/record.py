@@ -112,7 +112,7 @@ class PassRecorder:
         s = self._s
         plan = self._plans.get(polygon) or self._plan(polygon)
         pool = frame.hand_over if self.parts > 1 else None
-        part = 0
+        part = total = 0
         if pool is not None:
             total = sum(counts[i] * (lod[i][2] if lod and i in lod else plan[i][4])
                         for i in draw_order) // 3
@@ -140,7 +140,7 @@ class PassRecorder:
         bound_pipe = bound_set = None
         layout, zero, uint32 = self.layout, s.zero, vk.VK_INDEX_TYPE_UINT32
         binned = written = 0   # triangles since the last hand-over; timestamps written
-        left = total if pool is not None else 0   # triangles not yet drawn
+        left = total   # triangles not yet drawn (counted only when handing over)
         for i in draw_order:
             count = counts[i]
             if not count:
