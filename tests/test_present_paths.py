@@ -181,3 +181,92 @@ def test_two_shared_memory_images_show_the_frame(open_app: Callable, scene: Path
         app.clock.time = t
         pump(app, frames=1)
         assert_same_picture(on_screen(app, xdisplay), vkengine.render(scene, time=t))
+
+
+_XCB_GRAB = """
+typedef struct xcb_connection_t xcb_connection_t;
+typedef struct { unsigned int sequence; } xcb_get_image_cookie_t;
+typedef struct { uint8_t response_type; uint8_t depth; uint16_t sequence; uint32_t length;
+                 uint32_t visual; uint8_t pad0[20]; } xcb_get_image_reply_t;
+xcb_connection_t *xcb_connect(const char *displayname, int *screenp);
+void xcb_disconnect(xcb_connection_t *c);
+xcb_get_image_cookie_t xcb_get_image(xcb_connection_t *c, uint8_t format, uint32_t drawable,
+    int16_t x, int16_t y, uint16_t width, uint16_t height, uint32_t plane_mask);
+xcb_get_image_reply_t *xcb_get_image_reply(xcb_connection_t *c,
+    xcb_get_image_cookie_t cookie, void **e);
+uint8_t *xcb_get_image_data(const xcb_get_image_reply_t *R);
+int xcb_get_image_data_length(const xcb_get_image_reply_t *R);
+void free(void *ptr);
+"""
+
+
+def grab_565(display: str, window: int, width: int, height: int) -> np.ndarray:
+    """A 16-bit window's pixels as the X server holds them, (H, W, 3) uint8 (Pillow's
+    ImageGrab refuses 16-bit displays)."""
+    import cffi
+
+    ffi = cffi.FFI()
+    ffi.cdef(_XCB_GRAB)
+    xcb, libc = ffi.dlopen("libxcb.so.1"), ffi.dlopen(None)
+    conn = xcb.xcb_connect(display.encode(), ffi.NULL)
+    try:
+        reply = xcb.xcb_get_image_reply(
+            conn, xcb.xcb_get_image(conn, 2, window, 0, 0, width, height, 0xFFFFFFFF),
+            ffi.NULL)
+        assert reply != ffi.NULL and reply.depth == 16
+        data = bytes(ffi.buffer(xcb.xcb_get_image_data(reply),
+                                xcb.xcb_get_image_data_length(reply)))
+        libc.free(reply)
+    finally:
+        xcb.xcb_disconnect(conn)
+    words = np.frombuffer(data, "<u2").reshape(height, -1)[:, :width].astype(np.uint32)
+    return np.stack([((words >> shift & top) * 255 + top // 2) // top
+                     for shift, top in ((11, 31), (5, 63), (0, 31))], axis=-1).astype(np.uint8)
+
+
+@pytest.fixture(scope="module")
+def display_16() -> Iterator[str]:
+    """An Xvfb of its own whose screen is 16 bits deep (5-6-5), as some VNC servers are."""
+    from xvfb import start_xvfb, stop_xvfb
+
+    server, display = start_xvfb(screen="1024x768x16")
+    try:
+        yield display
+    finally:
+        stop_xvfb(server)
+
+
+def test_a_16_bit_display_shows_the_frame(scene: Path, display_16: str,
+                                          monkeypatch: pytest.MonkeyPatch) -> None:
+    # Mesa's swapchain failed on such a screen in about one run of two (BadLength on
+    # X_PutImage); shared memory in the window's own 5-6-5 pixels does not.
+    from vkengine.rendering.renderer import RenderOptions
+    from vkengine.scene import load_scene
+    from vkengine.window import WindowApp, WindowOptions
+
+    monkeypatch.setenv("DISPLAY", display_16)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    monkeypatch.delenv("VKENGINE_PRESENT", raising=False)
+    app = WindowApp(load_scene(scene), RenderOptions(),
+                    WindowOptions(present="immediate", overlay_seconds=0.0))
+    try:
+        app.clock.paused = True
+        assert app.presenter.description == SHM
+        pump(app, frames=3)
+        app.presenter.drain()
+        app.loop.wait_all()
+        w, h = app.glfw.get_framebuffer_size(app.window)
+        ref = vkengine.render(scene, time=0.0)[..., :3].astype(int)
+        deadline = time.monotonic() + 5
+        while True:
+            shot = grab_565(display_16, app.glfw.get_x11_window(app.window), w, h)
+            if shot.max() > 0 or time.monotonic() > deadline:
+                break
+        assert shot.shape == (180, 180, 3) and shot.max() > 100
+        # 5-6-5 holds each channel to 1/31 or 1/63: within one such step of the render
+        # (255/31 = 8.2), and off by half a step on average at most.
+        for pixels in (shot, app.capture()[..., :3]):   # the screen, the screenshot path
+            d = np.abs(pixels.astype(int) - ref)
+            assert d.max() <= 9 and d.mean() < 3, (d.mean(), d.max())
+    finally:
+        app.close()

@@ -30,13 +30,13 @@ from .errors import EngineError
 from .gpu.context import Context
 from .gpu.swapchain import (
     HOST_MEMORY,
-    SHM_FORMAT,
     Swapchain,
     SwapchainFns,
     create_shm_swapchain,
     create_swapchain,
     host_memory_supported,
     image_count,
+    shm_format,
     surface_format,
 )
 from .gpu.vk import check, ffi, lib, vk
@@ -193,12 +193,12 @@ class ShmPresenter:
 
     final_layout = vk.VK_IMAGE_LAYOUT_GENERAL
     semaphores = False
-    format = SHM_FORMAT
     swapchain_array = None
     description = "X shared memory (MIT-SHM)"
 
     def __init__(self, ctx: Context, xshm: XShm, wait_frame: object) -> None:
         self.ctx, self.xshm = ctx, xshm
+        self.format = shm_format(ctx, xshm)   # the window's pixels (_probe checked it)
         self._wait_frame = wait_frame
         self._pending: dict[int, tuple] = {}    # image -> cookies of its last put
         self._sc = None                         # the current ShmSwapchain
@@ -314,7 +314,7 @@ def choose_presenter(ctx: Context, glfw: object, window: object, surface: object
         except XShmUnavailable as exc:
             why = str(exc)
         else:
-            why = _probe(xshm, want)
+            why = _probe(ctx, xshm, want)
             if why is None:
                 return ShmPresenter(ctx, xshm, wait_frame)
             xshm.close()
@@ -334,11 +334,12 @@ def _shm_refusal(ctx: Context, glfw: object, want: str) -> str | None:
     return None
 
 
-def _probe(xshm: XShm, want: str) -> str | None:
+def _probe(ctx: Context, xshm: XShm, want: str) -> str | None:
     """Why ``xshm`` is not used after all; None once a segment was shared."""
     if want == "auto" and xshm.has_extension("DRI3"):
         return "the X server has DRI3: the driver shares memory with it itself"
     try:
+        shm_format(ctx, xshm)
         xshm.segment(4096).close()
     except XShmUnavailable as exc:
         return str(exc)

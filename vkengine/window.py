@@ -176,7 +176,7 @@ class XDisplayGuard:
       other X errors go to the handler that was there before if the program set one;
       where that is Xlib's default (which prints five lines and exits) they are one
       line naming the error and the request, and exit status 1 (Mesa's swapchain on a
-      16-bit display, for one, fails so now and then);
+      16-bit display, for one, fails so now and then; shared memory presents there);
     * a lost connection prints one line and ends the process at once with exit status 1.
       Xlib gives no way back from this handler (if it returns, Xlib exits), and no Vulkan
       or X call can be made any more, so ``os._exit`` is the one clean way out; 1 is the
@@ -554,10 +554,16 @@ def record_copy(ctx: Context, cmd: object, sc: Swapchain, image: int, layout: in
 
 def read_copy(buf: object, sc: Swapchain) -> np.ndarray:
     """(H, W, 4) uint8 RGBA, opaque, from a ``record_copy`` buffer (then destroyed)."""
-    px = buf.view(np.uint8).reshape(sc.height, sc.width, 4).copy()
+    if sc.format == vk.VK_FORMAT_R5G6B5_UNORM_PACK16:   # a 16-bit X display's pixels
+        words = buf.view(np.uint16)[:sc.height * sc.width].reshape(sc.height, sc.width)
+        px = np.empty((sc.height, sc.width, 4), np.uint8)
+        for i, (shift, top) in enumerate(((11, 31), (5, 63), (0, 31))):
+            px[..., i] = ((words >> shift & top).astype(np.uint32) * 255 + top // 2) // top
+    else:
+        px = buf.view(np.uint8).reshape(sc.height, sc.width, 4).copy()
+        if sc.format == vk.VK_FORMAT_B8G8R8A8_UNORM:
+            px = px[..., [2, 1, 0, 3]]
     buf.destroy()
-    if sc.format == vk.VK_FORMAT_B8G8R8A8_UNORM:
-        px = px[..., [2, 1, 0, 3]]
     px[..., 3] = 255
     return px
 

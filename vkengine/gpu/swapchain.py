@@ -139,8 +139,24 @@ def create_swapchain(ctx: Context, fns: SwapchainFns, surface: object, fmt: int,
 
 HOST_MEMORY = "VK_EXT_external_memory_host"
 _HOST_ALLOCATION = vk.VK_EXTERNAL_MEMORY_HANDLE_TYPE_HOST_ALLOCATION_BIT_EXT
-# What the X server reads: 32-bit pixels, little-endian 0x00RRGGBB (xshm.XShm checks it).
-SHM_FORMAT = vk.VK_FORMAT_B8G8R8A8_UNORM
+# What the X server reads, per (depth, bits per pixel) of the window (xshm.PIXEL_LAYOUTS,
+# little-endian): 0x00RRGGBB words, or 16-bit 5-6-5 words, red in the top bits.
+SHM_FORMATS = {(24, 32): vk.VK_FORMAT_B8G8R8A8_UNORM,
+               (16, 16): vk.VK_FORMAT_R5G6B5_UNORM_PACK16}
+SHM_FORMAT = SHM_FORMATS[24, 32]
+
+
+def shm_format(ctx: Context, xshm: object) -> int:
+    """The image format for ``xshm``'s window; ``XShmUnavailable`` where the device cannot
+    render it into linear images."""
+    from .xshm import XShmUnavailable
+
+    fmt = SHM_FORMATS[xshm.depth, xshm.bits_per_pixel]
+    props = vk.vkGetPhysicalDeviceFormatProperties(ctx.physical_device, fmt)
+    if not props.linearTilingFeatures & vk.VK_FORMAT_FEATURE_COLOR_ATTACHMENT_BIT:
+        raise XShmUnavailable(f"the device cannot render the window's {xshm.depth}-bit "
+                              "pixels into linear images")
+    return fmt
 
 
 @dataclass
@@ -200,7 +216,7 @@ def create_shm_swapchain(ctx: Context, xshm: object, width: int, height: int,
                          count: int = 3) -> ShmSwapchain:
     """``count`` images of ``width`` x ``height`` in shared memory attached to ``xshm``'s
     server. Raises ``xshm.XShmUnavailable`` when the memory cannot be shared."""
-    sc = ShmSwapchain(ctx, SHM_FORMAT, width, height)
+    sc = ShmSwapchain(ctx, shm_format(ctx, xshm), width, height)
     try:
         for _ in range(count):
             _add_image(ctx, xshm, sc)
@@ -230,9 +246,11 @@ def _add_image(ctx: Context, xshm: object, sc: ShmSwapchain) -> None:
     except BaseException:
         vk.vkDestroyImage(dev, handle, None)
         raise
-    img = ShmImage(handle, None, segment, int(layout.offset), int(layout.rowPitch) // 4)
+    size_px = xshm.bits_per_pixel // 8
+    img = ShmImage(handle, None, segment, int(layout.offset),
+                   int(layout.rowPitch) // size_px)
     sc.shm.append(img)   # destroyed with the swapchain from here on
-    if layout.rowPitch % 4 or img.stride_px > 0xFFFF:
+    if layout.rowPitch % size_px or img.stride_px > 0xFFFF:
         raise EngineError(f"unusable linear image layout (row pitch {layout.rowPitch})")
     # Raw: the binding's wrapper leaves the output struct's sType unset.
     get_props = _device_fn(ctx, "vkGetMemoryHostPointerPropertiesEXT")

@@ -12,7 +12,8 @@ to copy one into the window.
 A connection of its own (not GLFW's Xlib one), so the present thread may use it freely.
 Every failure while setting up raises ``XShmUnavailable`` with the reason, and the caller
 presents through the WSI instead: no MIT-SHM, a server on another machine (the attach is
-refused), a private IPC namespace, a window whose pixels are not 32-bit BGRX.
+refused), a private IPC namespace, a window whose pixels are neither 32-bit BGRX nor
+16-bit RGB 5-6-5.
 """
 
 from __future__ import annotations
@@ -102,6 +103,10 @@ _ffi.cdef(_CDEF)
 _IPC_PRIVATE, _IPC_CREAT, _IPC_RMID = 0, 0o1000, 0
 _Z_PIXMAP = 2
 _LSB_FIRST = 0
+# (depth, bits per pixel) of the windows whose pixels frames can be put in: 0x00RRGGBB in
+# 32-bit words, and 16-bit RRRRRGGGGGGBBBBB (every X server's depth 16 is 5-6-5; 15 is
+# 5-5-5), both little-endian (checked in _check_server).
+PIXEL_LAYOUTS = ((24, 32), (16, 16))
 _libs: tuple | None = None
 
 
@@ -231,9 +236,11 @@ class XShm:
         if geometry is None:
             raise XShmUnavailable("the window is not on this X server")
         depth = int(geometry.depth)
-        if depth != 24 or self.bits.get(depth) != 32:
+        if (depth, self.bits.get(depth)) not in PIXEL_LAYOUTS:
             raise XShmUnavailable(f"the window's pixels are {depth}-bit in "
-                                  f"{self.bits.get(depth)}-bit words, not 24 in 32")
+                                  f"{self.bits.get(depth)}-bit words, not 24 in 32 or "
+                                  "16 in 16")
+        self.bits_per_pixel = self.bits[depth]
         return depth
 
     def checked(self, cookie: object, what: str) -> None:
@@ -285,4 +292,4 @@ class XShm:
         self.conn = None
 
 
-__all__ = ["Segment", "XShm", "XShmError", "XShmUnavailable"]
+__all__ = ["PIXEL_LAYOUTS", "Segment", "XShm", "XShmError", "XShmUnavailable"]
