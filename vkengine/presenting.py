@@ -212,7 +212,8 @@ class ShmPresenter:
         if old is not None:
             old.destroy()
         try:
-            sc = create_shm_swapchain(self.ctx, self.xshm, width, height, shm_image_count())
+            sc = create_shm_swapchain(self.ctx, self.xshm, self.format, width, height,
+                                      shm_image_count())
         except XShmUnavailable as exc:
             raise EngineError(f"cannot share a {width}x{height} frame with the X server: "
                               f"{exc} (set {PATH_VAR}=wsi)") from None

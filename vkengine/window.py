@@ -627,8 +627,7 @@ class WindowApp:
                                           s.present, lambda frame: self.loop.wait(frame))
         q.push(self.presenter.close)
         self.format = self.presenter.format
-        self.renderer = SceneRenderer(ctx, self.scene, self.format, self.layout,
-                                      self.options, hand_over_density=WINDOW_DENSITY)
+        self.renderer = self._new_renderer(self.scene)
         q.push(lambda: self.renderer.destroy())   # the one drawing then (reload replaces it)
         self.overlay = q.adopt(Overlay(ctx, self.format, self.layout))
         self.loop = q.adopt(FrameLoop(ctx, present=self.presenter.semaphores,
@@ -692,8 +691,7 @@ class WindowApp:
             scene = load_scene(self.scene.path)
             self.presenter.drain()   # the new renderer uploads through the queue
             self.ctx.wait_idle()
-            renderer = SceneRenderer(self.ctx, scene, self.format, self.layout,
-                                     self.options, hand_over_density=WINDOW_DENSITY)
+            renderer = self._new_renderer(scene)
         except EngineError as exc:
             if self.watcher is not None:   # a scene that loaded names the files to fix
                 self.watcher.watch(scene_files(scene or self.scene))
@@ -717,6 +715,10 @@ class WindowApp:
         print(f"vkengine: reloaded {scene.path} "
               f"({(time.perf_counter() - t0) * 1000:.0f} ms)", flush=True)
         return True
+
+    def _new_renderer(self, scene: Scene) -> SceneRenderer:
+        return SceneRenderer(self.ctx, scene, self.format, self.layout, self.options,
+                             hand_over_density=WINDOW_DENSITY)
 
     def _targets(self, renderer: SceneRenderer, sc: Swapchain) -> Targets:
         return Targets(self.ctx, renderer, self.overlay, sc, self.presenter.semaphores)

@@ -152,8 +152,7 @@ def shm_format(ctx: Context, xshm: object) -> int:
     from .xshm import XShmUnavailable
 
     fmt = SHM_FORMATS[xshm.depth, xshm.bits_per_pixel]
-    props = vk.vkGetPhysicalDeviceFormatProperties(ctx.physical_device, fmt)
-    if not props.linearTilingFeatures & vk.VK_FORMAT_FEATURE_COLOR_ATTACHMENT_BIT:
+    if not _renders_linear(ctx, fmt):
         raise XShmUnavailable(f"the device cannot render the window's {xshm.depth}-bit "
                               "pixels into linear images")
     return fmt
@@ -199,9 +198,12 @@ class ShmSwapchain:
 def host_memory_supported(ctx: Context) -> bool:
     """Whether ``ctx`` can render into shared memory: VK_EXT_external_memory_host enabled
     and linear BGRA colour attachments."""
-    if HOST_MEMORY not in ctx.extensions:
-        return False
-    props = vk.vkGetPhysicalDeviceFormatProperties(ctx.physical_device, SHM_FORMAT)
+    return HOST_MEMORY in ctx.extensions and _renders_linear(ctx, SHM_FORMAT)
+
+
+def _renders_linear(ctx: Context, fmt: int) -> bool:
+    """Whether ``ctx`` renders into linear images of format ``fmt``."""
+    props = vk.vkGetPhysicalDeviceFormatProperties(ctx.physical_device, fmt)
     return bool(props.linearTilingFeatures & vk.VK_FORMAT_FEATURE_COLOR_ATTACHMENT_BIT)
 
 
@@ -212,11 +214,12 @@ def _host_alignment(ctx: Context) -> int:
     return max(int(props.minImportedHostPointerAlignment), 1)
 
 
-def create_shm_swapchain(ctx: Context, xshm: object, width: int, height: int,
+def create_shm_swapchain(ctx: Context, xshm: object, fmt: int, width: int, height: int,
                          count: int = 3) -> ShmSwapchain:
-    """``count`` images of ``width`` x ``height`` in shared memory attached to ``xshm``'s
-    server. Raises ``xshm.XShmUnavailable`` when the memory cannot be shared."""
-    sc = ShmSwapchain(ctx, shm_format(ctx, xshm), width, height)
+    """``count`` images of ``width`` x ``height`` in format ``fmt`` (``shm_format``) in
+    shared memory attached to ``xshm``'s server. Raises ``xshm.XShmUnavailable`` when the
+    memory cannot be shared."""
+    sc = ShmSwapchain(ctx, fmt, width, height)
     try:
         for _ in range(count):
             _add_image(ctx, xshm, sc)
