@@ -44,7 +44,9 @@ from .counting import ResourceCount
 from .frame import CullFrame, SceneFrame
 
 MAX_DEPTH = 32
-NONE = 0xFFFFFFFF
+# "No parent / no animated node" in the records' uint32 fields. A numpy scalar of the
+# fields' own type: numpy 2.5 refuses a Python int that does not fit an int32 operand.
+NONE = np.uint32(0xFFFFFFFF)
 ROTATE, CURVE, ALIGN, SPIN = 1, 2, 4, 8
 WORKGROUP = 64
 
@@ -72,7 +74,7 @@ def node_table(program: SceneProgram) -> np.ndarray:
         return nodes
     rotations, curves = program.rotations, program.curves
     nodes["pre"] = src["pre"]
-    nodes["parent"] = np.where(src["parent"] >= 0, src["parent"], NONE)
+    nodes["parent"] = np.where(src["parent"] >= 0, src["parent"].astype(np.uint32), NONE)
     for field, flag in (("rotation", ROTATE), ("spin", SPIN)):
         has = np.flatnonzero(src[field] >= 0)
         rows = src[field][has]
@@ -99,7 +101,7 @@ def instance_table(program: SceneProgram, order: np.ndarray, batch_of: np.ndarra
     out["rel"] = src["rel"]
     out["bound"][:, :3] = centre[order]
     out["bound"][:, 3] = radius[order]
-    out["node"] = np.where(src["node"] >= 0, src["node"], NONE)
+    out["node"] = np.where(src["node"] >= 0, src["node"].astype(np.uint32), NONE)
     out["material"] = src["material"]
     out["batch"] = batch_of
     return out
