@@ -73,7 +73,8 @@ def test_missing_models_are_made_from_comments_and_names(tmp_path: Path,
     assert code == 0, err
     assert err == ""
     lines = out.splitlines()
-    assert "running: generator box 2 3 scene/box_2_3.3d  (missing; from scene.xml:6)" in lines
+    assert ("running: generator box 2 3 scene/box_2_3.3d  (missing; from the comment at "
+            "scene.xml:6)") in lines
     assert any(ln.startswith("running: generator patch scene/teapot.patch 4 scene/bezier_4.3d")
                for ln in lines)
     assert any("generator plane 2 3 scene/plane_2_3.3d" in ln and "names no shape" in ln
@@ -142,9 +143,14 @@ def test_a_generator_error_leaves_no_file(tmp_path: Path,
                         '<model file="t.3d"/> <!-- generator patch none.patch 3 t.3d -->\n')
     code, _, err = run(scene, capsys)
     assert code == 1
-    assert "generator: error: SLICES must be an integer >= 3" in err
-    assert "none.patch" in err
-    assert "vkengine models: s.3d: not made" in err and "Traceback" not in err
+    # Refused before the generator runs, naming the argument and what to run instead.
+    s_line, t_line = err.splitlines()
+    assert s_line.startswith("vkengine models: s.3d: missing; cannot tell how to make it: the "
+                             "comment at scene.xml:6 ('generator sphere 1 2 10 s.3d') is "
+                             "refused by this generator: SLICES must be an integer >= 3")
+    assert s_line.endswith("; run instead: generator sphere 1 3 10 s.3d")
+    assert "names none.patch is in none of the usual places" in t_line
+    assert "Traceback" not in err
     assert sorted(os.listdir(tmp_path)) == ["scene.xml"]
 
 
@@ -161,13 +167,18 @@ def test_latin1_scene_and_the_cli(tmp_path: Path) -> None:
                         encoding="ISO-8859-1")
     done = subprocess.run([sys.executable, "-m", "vkengine", "models", str(scene)],
                           capture_output=True, text=True, timeout=120)
-    assert done.returncode == 1  # "é" is an extra argument: the generator refuses it
-    assert "generator: error:" in done.stderr and "Traceback" not in done.stderr
+    # "é" is an extra argument the generator refuses: the file name, which says box 2 3,
+    # is taken instead, and the output says so.
+    assert done.returncode == 0, done.stderr
+    assert "the comment at scene.xml:8 says 'generator box 2 3 box_2_3.3d \xe9', but the " \
+           "file name says box 2 3: made as the name says" in done.stdout
+    assert "Traceback" not in done.stderr
+    assert g.read_model(tmp_path / "box_2_3.3d").triangle_count == g.box(2, 3).triangle_count
     scene.write_bytes(scene.read_bytes().replace(" \xe9 -->".encode("latin-1"), b" -->"))
     done = subprocess.run([sys.executable, "-m", "vkengine", "models", str(scene)],
                           capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
-    assert g.read_model(tmp_path / "box_2_3.3d").triangle_count == g.box(2, 3).triangle_count
+    assert "1 present" in done.stdout  # made by the same command the comment now says
 
 
 def test_bad_scene_is_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -198,6 +209,186 @@ def test_table_of_commands_in_a_comment(tmp_path: Path,
                      + scene.read_text())
     code, out, err = run(scene, capsys)
     assert code == 0, err
-    assert "running: generator sphere 1 12 8 models/moon.3d  (missing; from scene.xml:2)" in out
+    assert ("running: generator sphere 1 12 8 models/moon.3d  (missing; from the comment at "
+            "scene.xml:2)") in out
     # The comment on the model's own line wins over the table.
     assert "running: generator ring 1 2 12 models/ring.3d" in out
+
+
+# ------------------------------------------------------------------ issue 21: other groups' scenes
+
+def made_as(path: Path, mesh: g.Mesh) -> None:
+    """The model file holds exactly ``mesh``."""
+    got = g.read_model(path)
+    np.testing.assert_array_equal(got.positions, mesh.positions)
+    np.testing.assert_array_equal(got.indices, mesh.indices)
+
+
+def test_a_stale_comment_gives_way_to_the_file_name(tmp_path: Path,
+                                                    capsys: pytest.CaptureFixture[str]) -> None:
+    (tmp_path / "teapot.patch").write_text(PATCH)
+    scene = write_scene(tmp_path, "".join([
+        '<model file="sphere_1_8_8.3d"/> <!-- generator sphere 3 14 14 sphere_1_8_8.3d -->\n',
+        '<model file="teapot.3d"/> <!-- generator cone 1 2 4 3 teapot.3d -->\n',
+        '<model file="cometa.3d"/> <!-- generator box 2 3 cometa.3d -->\n',
+    ]))
+    code, out, err = run(scene, capsys)
+    assert code == 0, err
+    lines = out.splitlines()
+    assert lines[0] == ("running: generator sphere 1 8 8 sphere_1_8_8.3d  (missing; from its file "
+                        "name; the comment at scene.xml:6 says 'generator sphere 3 14 14 "
+                        "sphere_1_8_8.3d', but the file name says sphere 1 8 8: made as the name "
+                        "says)")
+    assert lines[1].startswith("running: generator patch teapot.patch 10 teapot.3d  (missing; "
+                               "from the course's usual parameters (default); the comment at "
+                               "scene.xml:7 says 'generator cone 1 2 4 3 teapot.3d', but the "
+                               "file name says patch teapot.patch 10: made as the name says; "
+                               "teapot.3d names no parameters")
+    assert lines[2].startswith("running: generator patch teapot.patch 10 cometa.3d")
+    assert "the comment at scene.xml:8 says 'generator box 2 3 cometa.3d'" in lines[2]
+    made_as(tmp_path / "sphere_1_8_8.3d", g.sphere(1, 8, 8))
+    made_as(tmp_path / "teapot.3d", g.patch(str(tmp_path / "teapot.patch"), 10))
+    made_as(tmp_path / "cometa.3d", g.patch(str(tmp_path / "teapot.patch"), 10))
+    # without the teapot's patch file anywhere: nothing is made, and one line says why
+    (tmp_path / "teapot.patch").unlink()
+    (tmp_path / "teapot.3d").unlink()
+    code, out, err = run(scene, capsys)
+    assert code == 1
+    (line,) = err.splitlines()
+    assert line.startswith("vkengine models: teapot.3d: missing; cannot tell how to make it: the "
+                           "comment at scene.xml:7 says 'generator cone 1 2 4 3 teapot.3d', but "
+                           "the file name says a patch (teapot.3d is the course's Bezier teapot")
+    assert line.endswith("made nothing, fix the comment or the name")
+    assert not (tmp_path / "teapot.3d").exists()
+
+
+def test_other_groups_and_years_command_forms(tmp_path: Path,
+                                              capsys: pytest.CaptureFixture[str]) -> None:
+    scene = write_scene(tmp_path, "".join([
+        '<model file="c.3d"/> <!-- generator cylinder 1 2 10 c.3d -->\n',
+        '<model file="s.3d"/> <!-- generator sphere 8 8 1 s.3d -->\n',
+        '<model file="p.3d"/> <!-- generator plane 3 p.3d -->\n',
+        '<model file="t.3d"/> <!-- generator torus 1 0.5 10 2 t.3d -->\n',
+        '<model file="k.3d"/> <!-- generator cone 1 2 k.3d -->\n',
+    ]))
+    code, out, err = run(scene, capsys)
+    assert code == 1
+    lines = out.splitlines()
+    assert lines[0] == ("running: generator cylinder 1 2 10 1 c.3d  (missing; from the comment "
+                        "at scene.xml:6; cylinder RADIUS HEIGHT SLICES (another group's form): "
+                        "STACKS 1 added)")
+    assert lines[1] == ("running: generator sphere 1 8 8 s.3d  (missing; from the comment at "
+                        "scene.xml:7; read as the 2021/22 sphere SLICES STACKS RADIUS: sphere 1 8 "
+                        "8)")
+    assert lines[2] == ("running: generator plane 3 1 p.3d  (missing; from the comment at "
+                        "scene.xml:8; read as the 2021/22 plane SIZE (two triangles): DIVISIONS 1 "
+                        "added)")
+    t_line, k_line = err.splitlines()
+    assert t_line == ("vkengine models: t.3d: missing; cannot tell how to make it: the comment at "
+                      "scene.xml:9 ('generator torus 1 0.5 10 2 t.3d') is refused by this "
+                      "generator: STACKS must be an integer >= 3 (got '2'); run instead: generator "
+                      "torus 1 0.5 10 3 t.3d")
+    assert k_line.endswith("is refused by this generator: cone takes 4 arguments, RADIUS HEIGHT "
+                           "SLICES STACKS (got 2: 1 2)")
+    made_as(tmp_path / "c.3d", g.cylinder(1, 2, 10, 1))
+    made_as(tmp_path / "s.3d", g.sphere(1, 8, 8))
+    made_as(tmp_path / "p.3d", g.plane(3, 1))
+    assert not (tmp_path / "t.3d").exists() and not (tmp_path / "k.3d").exists()
+    # the form as this generator writes it is stale-checked against what it records
+    code, out, _ = run(scene, capsys)
+    assert "3 present" in out and "running" not in out
+
+
+@pytest.mark.parametrize("place", [".", "..", "models", "patches"])
+def test_a_patch_file_is_found_in_the_usual_places(tmp_path: Path, place: str,
+                                                   capsys: pytest.CaptureFixture[str]) -> None:
+    folder = tmp_path / "scenes" / "phase3"
+    (folder / place).mkdir(parents=True, exist_ok=True)
+    (folder / place / "teapot.patch").write_text(PATCH)
+    scene = write_scene(folder, '<model file="b.3d"/> <!-- generator patch teapot.patch 4 b.3d '
+                        '-->\n<model file="bezier_3.3d"/>\n')
+    code, out, err = run(scene, capsys)
+    assert code == 0, err
+    shown = os.path.normpath(os.path.join("scenes/phase3", place, "teapot.patch"))
+    lines = out.splitlines()
+    assert lines[0].startswith(f"running: generator patch {shown} 4 scenes/phase3/b.3d  "
+                               "(missing; from the comment at scene.xml:6")
+    if place != ".":
+        label = f"{place}/"
+        assert lines[0].endswith(f"teapot.patch is not in the scene's folder: the one in {label} "
+                                 f"({shown}) is used)")
+    assert lines[1].startswith(f"running: generator patch {shown} 3 scenes/phase3/bezier_3.3d")
+    made_as(folder / "b.3d", g.patch(str(folder / place / "teapot.patch"), 4))
+    made_as(folder / "bezier_3.3d", g.patch(str(folder / place / "teapot.patch"), 3))
+
+
+def test_bare_course_names_take_the_usual_parameters(tmp_path: Path,
+                                                     capsys: pytest.CaptureFixture[str]) -> None:
+    (tmp_path / "teapot.patch").write_text(PATCH)
+    folder = tmp_path / "phase4"
+    scene = write_scene(folder, '<model file="sphere.3d"/>\n<model file="teapot.3d"/>\n'
+                        '<model file="bezier_10.3d"/>\n<model file="comet.3d"/>\n'
+                        '<model file="box_1_2.3d"/>\n<model file="sphere.3d"/> <!-- generator '
+                        "sphere 1 20 20 sphere.3d -->\n")
+    # --dry-run: every command with where it came from (comment, file name, default)
+    code, out, err = run(scene, capsys, "--dry-run")
+    assert code == 1 and err == ""
+    assert out.splitlines() == [
+        "would run: generator sphere 1 20 20 phase4/sphere.3d  (missing; from the comment at "
+        "scene.xml:11)",
+        "would run: generator patch teapot.patch 10 phase4/teapot.3d  (missing; from the "
+        "course's usual parameters (default); teapot.3d names no parameters: the course's usual "
+        "patch teapot.patch 10)",
+        "would run: generator patch teapot.patch 10 phase4/bezier_10.3d  (missing; from its "
+        "file name; PATCHFILE: teapot.patch, the course's teapot)",
+        "would run: generator patch teapot.patch 10 phase4/comet.3d  (missing; from the course's "
+        "usual parameters (default); comet.3d names no parameters: the course's usual patch "
+        "teapot.patch 10)",
+        "would run: generator box 1 2 phase4/box_1_2.3d  (missing; from its file name)",
+        f"vkengine models: {scene}: 5 models, 0 present, 5 to make, 0 cannot be made",
+    ]
+    assert sorted(os.listdir(folder)) == ["scene.xml"]
+    # without a comment, sphere.3d is the course's sphere 1 10 10
+    scene.write_text(scene.read_text().replace(" <!-- generator sphere 1 20 20 sphere.3d -->", ""))
+    code, out, err = run(scene, capsys)
+    assert code == 0, err
+    assert ("running: generator sphere 1 10 10 phase4/sphere.3d  (missing; from the course's "
+            "usual parameters (default); sphere.3d names no parameters: the course's usual "
+            "sphere 1 10 10)") in out
+    made_as(folder / "sphere.3d", g.sphere(1, 10, 10))
+    made_as(folder / "comet.3d", g.patch(str(tmp_path / "teapot.patch"), 10))
+
+
+@pytest.mark.usefixtures("reference")
+def test_every_course_scene(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """The course's scenes in a copy of their folders: every model made as the comment
+    beside it says, except test_1_6's cylinder.3d, which one line names."""
+    import re
+    import shutil
+
+    root = tmp_path / "reference"
+    shutil.copytree(TEAPOT.parent, root)
+    for xml in sorted(root.glob("phase*/*.xml")):
+        code, _, err = run(xml, capsys)
+        if xml.name == "test_1_6.xml":
+            assert code == 1
+            (line,) = err.splitlines()
+            assert line.startswith("vkengine models: reference/phase1/cylinder.3d: missing; "
+                                   "cannot tell how to make it: no '<!-- generator ... -->' "
+                                   "comment beside its <model> and the name 'cylinder' is not "
+                                   "cylinder_RADIUS_HEIGHT_SLICES_STACKS.3d")
+            continue
+        assert code == 0 and err == "", (xml, err)
+        found = re.findall(r'<model file="([^"]+)" ?/?> <!-- generator (.*?) -->',
+                           xml.read_text())
+        assert found, xml
+        for model, command in found:
+            argv = command.split()[:-1]
+            if argv[0][0].isdigit():     # "generator 2 3 box_2_3.3d": the box
+                argv = ["box", *argv]
+            if argv[0] == "patch":
+                mesh = g.patch(str(TEAPOT), int(argv[2]))
+            else:
+                mesh = getattr(g, argv[0])(*(float(a) if "." in a else int(a)
+                                              for a in argv[1:]))
+            made_as(xml.parent / model, mesh)

@@ -122,8 +122,9 @@ CASES = [
     ),
     (
         "point-bad-number",
-        world(tr(f'<translate time="2">\n{PTS3}\n<point x="1,5"/>\n</translate>')),
-        'x="1,5"',
+        # no leading number: "1,5" is 1 as C's atof reads it (tests/test_dialect_round2.py)
+        world(tr(f'<translate time="2">\n{PTS3}\n<point x=",5"/>\n</translate>')),
+        'x=",5"',
         "not a number",
     ),
     ("model-no-file", world("<group>\n<models>\n<model/>\n</models>\n</group>"), "<model/>",
@@ -151,20 +152,14 @@ CASES = [
         "<camera>",
         "parallel",
     ),
-    (
-        "color-range",
-        world(
-            "<group>\n<models>\n<model file='m.3d'>\n<color>\n"
-            '<diffuse R="300" G="0" B="0"/>\n</color>\n</model>\n</models>\n</group>'
-        ),
-        "<diffuse",
-        "outside 0..255",
-    ),
+    # A colour outside 0..255 and a shininess above 128 are drawn as written, with a
+    # warning, as OpenGL accepts them or an engine can draw them (tests/test_dialect_round2.py);
+    # a negative shininess cannot be drawn.
     (
         "shininess-range",
         world(
             "<group>\n<models>\n<model file='m.3d'>\n<color>\n"
-            '<shininess value="129"/>\n</color>\n</model>\n</models>\n</group>'
+            '<shininess value="-1"/>\n</color>\n</model>\n</models>\n</group>'
         ),
         "<shininess",
         "outside 0..128",
@@ -410,7 +405,7 @@ def run_engine(*args: str | Path, cwd: Path) -> subprocess.CompletedProcess[str]
 
 
 def test_a_huge_attribute_value_is_quoted_cut(tmp_path: Path) -> None:
-    huge = "7," * 25_000_000  # 50 MB
+    huge = ",7" * 25_000_000  # 50 MB, no leading number (atof would read 0)
     path = tmp_path / "huge.xml"
     path.write_text(world(tr(f'<translate x="{huge}"/>')))
     msg = expect_error(path, line_of(world(tr('<translate x="')), '<translate'), "not a number",
@@ -462,8 +457,10 @@ def test_extreme_values_are_one_line_and_no_numpy_warning(tmp_path: Path, body: 
     path.write_text(world(body))
     done = run_engine(path, "-o", tmp_path / "x.png", cwd=tmp_path)
     assert done.returncode == 1
-    (line,) = done.stderr.splitlines()
+    # The first error, then (the scene has more: its model is missing) where to see them all.
+    line, hint = done.stderr.splitlines()
     assert line.startswith(f"vkengine: {path}:") and words in line, line
+    assert hint.startswith("vkengine: (the scene has ") and f"vkengine check {path}" in hint
     assert not (tmp_path / "x.png").exists()
 
 
@@ -473,8 +470,10 @@ def test_extreme_camera_gets_the_right_diagnosis(tmp_path: Path) -> None:
                                            '<position x="1e300" y="1e300" z="0"/>')))
     done = run_engine(path, "-o", tmp_path / "x.png", cwd=tmp_path)
     assert done.returncode == 1
-    assert done.stderr == f'vkengine: {path}:4: <position> x="1e300" is too large: the ' \
-                          "engine's range is +-1e+18 (the GPU computes in float32)\n"
+    assert done.stderr == (f'vkengine: {path}:4: <position> x="1e300" is too large: the '
+                           "engine's range is +-1e+18 (the GPU computes in float32)\n"
+                           f"vkengine: (the scene has 2 more problems: run 'vkengine check "
+                           f"{path}' to list every problem in the scene)\n")
 
 
 def test_large_values_within_the_range_render_without_warnings(tmp_path: Path) -> None:

@@ -7,8 +7,20 @@ its ``<model>`` element (the course's habit: ``<model file="box_2_3.3d"/> <!-- g
 box 2 3 box_2_3.3d -->``; a comment without the shape name, ``generator 2 3 box_2_3.3d``,
 takes the shape from the file name), else a ``FILE generator ARGS`` row of a table in
 any comment (this project's scenes/solar_system.xml), else the file name itself
-(``sphere_1_10_10.3d``, ``generator.infer_command``). Paths in a comment are relative to
-the scene's folder.
+(``sphere_1_10_10.3d``, ``generator.infer_command``), or for a bare course name
+(``sphere.3d``, ``teapot.3d``, ``comet.3d``) the course's usual parameters (sphere 1 10 10,
+the teapot patch at tessellation 10, ...), said so. Paths in a comment are relative to the
+scene's folder; a patch file not there is looked for in the usual places (the model's
+folder, ../, models/, patches/).
+
+Scenes from other groups and years: a comment whose command the file name contradicts
+(``sphere 3 14 14`` beside ``sphere_1_8_8.3d``, a cone beside ``teapot.3d``) is stale: the
+name is taken, with a remark, or nothing is made and one line says why. Forms this
+generator refuses as written are read where their meaning is clear (the 2021/22 ``sphere
+SLICES STACKS RADIUS`` and ``plane SIZE``, another group's ``cylinder RADIUS HEIGHT
+SLICES``); otherwise the line names the argument that is wrong and, where raising a count
+to its minimum makes a valid one, the command to run instead. ``--dry-run`` prints every
+command it would run and where it came from (the comment, the file name, the default).
 
 A model is made when it is missing, cannot be read, or records (in its ``comment
 generator ...`` header line) another command than the one wanted. The generator runs
@@ -150,46 +162,251 @@ def _shown_path(path: Path) -> str:
     return rel if not rel.startswith(os.pardir + os.sep + os.pardir) else str(path)
 
 
+# Bare model names the course uses, with the parameters of its own test scenes: the sphere
+# of test_1_3/test_1_5, the box of test_1_4, the cone of test_1_1, the plane of test_1_5,
+# and the Bezier teapot of test_3_x at tessellation 10 (also the solar system's comet).
+_USUAL: dict[str, list[str]] = {
+    "sphere": ["sphere", "1", "10", "10"],
+    "box": ["box", "2", "3"],
+    "cone": ["cone", "1", "2", "4", "3"],
+    "plane": ["plane", "2", "3"],
+    "teapot": ["patch", "teapot.patch", "10"],
+    "bezier": ["patch", "teapot.patch", "10"],
+    "patch": ["patch", "teapot.patch", "10"],
+    "comet": ["patch", "teapot.patch", "10"],
+    "cometa": ["patch", "teapot.patch", "10"],
+}
+#: Patch files a comet is made from before the teapot's.
+_COMET_PATCHES = ("comet.patch", "cometa.patch")
+#: Folders, relative to the scene's, where a patch file named in a comment is looked for.
+_PLACES = (".", "..", "models", "patches")
+
+
+@dataclass(frozen=True)
+class _Named:
+    """What a model's file name says: ``argv`` (None: no complete command, ``why``),
+    ``shape`` the generator command it names ("" none), ``specific`` whether the name
+    carries the parameters (``sphere_1_8_8``) rather than taking the course's usual ones,
+    and where the command came from (``source``) with a remark (``note``)."""
+
+    argv: list[str] | None
+    shape: str
+    specific: bool
+    source: str = ""
+    note: str = ""
+    why: str = ""
+
+
+def _find(name: str, scene: Path, model: Path) -> tuple[Path | None, str]:
+    """A file named in a comment (relative to the scene's folder), else the same name in
+    the usual places: the model's folder, the scene's folder, ../, models/, patches/.
+    Returns (the path, "" or a remark on where it was found)."""
+    folder = scene.parent
+    first = (folder / name).resolve()
+    if first.is_file():
+        return first, ""
+    base = os.path.basename(name)
+    for place, label in ((model.parent, "the model's folder"),
+                         *((folder / p, p + "/") for p in _PLACES)):
+        found = (place / base).resolve()
+        if found.is_file():
+            return found, (f"{name} is not in the scene's folder: the one in {label} "
+                           f"({_shown_path(found)}) is used")
+    return None, (f"{name} is in none of the usual places (the scene's folder, ../, models/, "
+                  "patches/ and the model's folder)")
+
+
+def _patch_for(stem: str, scene: Path, model: Path, found: Path | None) -> Path | None:
+    """The patch file a patch model named ``stem`` is made from: ``found`` by the
+    generator beside the model, else comet.patch for a comet, else teapot.patch, looked
+    for in the usual places."""
+    if found is not None:
+        return found
+    names = (*(_COMET_PATCHES if stem in ("comet", "cometa") else ()), "teapot.patch")
+    for name in names:
+        path, _ = _find(name, scene, model)
+        if path is not None:
+            return path
+    return None
+
+
+def _from_name(model: Path, scene: Path) -> _Named:
+    """The command ``model``'s file name says: its parameters (``sphere_1_8_8.3d``,
+    ``bezier_10.3d``) or, for a bare course name (``sphere.3d``, ``teapot.3d``,
+    ``comet.3d``), the course's usual ones."""
+    from generator import infer_command
+
+    out = _shown_path(model)
+    inferred = infer_command(out)
+    stem = os.path.splitext(model.name)[0].lower()
+    words = re.split(r"[_-]", stem)
+    head = words[0]
+    if inferred.argv is not None:
+        argv = list(inferred.argv)
+        if argv[0] == "patch":
+            argv[1] = _shown_path(Path(argv[1]).resolve())
+        return _Named(argv, argv[0], True, "its file name")
+    if head in ("bezier", "patch", "teapot") and len(words) == 2 and words[1].isdigit():
+        # bezier_10.3d without a .patch beside it: the teapot in the usual places
+        patch = _patch_for(head, scene, model, None)
+        if patch is None:
+            return _Named(None, "patch", True, why=f"its name says {inferred.shown}, but "
+                          f"{inferred.note}, nor a teapot.patch in ../, models/ or patches/")
+        argv = ["patch", _shown_path(patch), words[1], out]
+        return _Named(argv, "patch", True, "its file name",
+                      f"PATCHFILE: {_shown_path(patch)}, the course's teapot")
+    usual = _USUAL.get(stem)
+    if usual is None:
+        from generator.cli import SHAPES
+
+        shape = head if head in SHAPES else ""
+        why = inferred.note
+        if inferred.shown is not None:
+            why = f"its name says {inferred.shown}, but {inferred.note}"
+        return _Named(None, shape, False, why=why)
+    if usual[0] == "patch":
+        patch = _patch_for(stem, scene, model, None)
+        if patch is None:
+            return _Named(None, "patch", False, why=(
+                f"{model.name} is the course's Bezier {'comet' if 'comet' in stem else 'teapot'}"
+                " (generator patch teapot.patch 10), but no teapot.patch is in the model's "
+                "folder, the scene's, ../, models/ or patches/"))
+        argv = ["patch", _shown_path(patch), *usual[2:], out]
+    else:
+        argv = [*usual, out]
+    shown = " ".join(usual)
+    return _Named(argv, argv[0], False, "the course's usual parameters (default)",
+                  f"{model.name} names no parameters: the course's usual {shown}")
+
+
+def _problem(argv: list[str]) -> tuple[str, list[str] | None]:
+    """Why the generator would refuse ``argv`` (shape, parameters, OUT): "" if it would
+    not; with the command to run instead where raising a count to its minimum makes one."""
+    from generator._grid import check_count, check_length
+    from generator.cli import SHAPES
+    from generator.errors import UsageError
+
+    shape, params = argv[0], argv[1:-1]
+    spec = SHAPES[shape][1]
+    if len(params) != len(spec):
+        names = " ".join(name for name, _, _ in spec)
+        return (f"{shape} takes {len(spec)} arguments, {names} (got {len(params)}: "
+                f"{' '.join(params) or 'none'})"), None
+    for i, ((name, kind, _), text) in enumerate(zip(spec, params, strict=True)):
+        try:
+            if kind == "len":
+                check_length(name, text)
+            elif kind != "path":
+                check_count(name, text, int(kind))  # type: ignore[call-overload]
+        except UsageError as exc:
+            instead = None
+            if kind not in ("len", "path"):
+                try:
+                    low = float(text) < int(kind)  # type: ignore[call-overload]
+                except ValueError:
+                    low = False
+                if low:
+                    instead = [*argv[:1 + i], str(kind), *argv[2 + i:]]
+                    if _problem(instead)[0]:
+                        instead = None
+            return str(exc), instead
+    return "", None
+
+
+def _read_form(argv: list[str]) -> tuple[list[str], str]:
+    """``argv`` in this generator's form: other groups' and years' forms that it refuses
+    as written are rewritten (with a remark), the rest left as they are."""
+    if not _problem(argv)[0]:
+        return argv, ""
+    shape, params, out = argv[0], argv[1:-1], argv[-1]
+    if shape == "sphere" and len(params) == 3:
+        # 2021/22: sphere SLICES STACKS RADIUS
+        turned = ["sphere", params[2], params[0], params[1], out]
+        if not _problem(turned)[0]:
+            return turned, (f"read as the 2021/22 sphere SLICES STACKS RADIUS: sphere "
+                            f"{params[2]} {params[0]} {params[1]}")
+    if shape in ("cylinder", "cone") and len(params) == 3:
+        # another group's RADIUS HEIGHT SLICES: one stack
+        longer = [shape, *params, "1", out]
+        if not _problem(longer)[0]:
+            return longer, f"{shape} RADIUS HEIGHT SLICES (another group's form): STACKS 1 added"
+    if shape == "plane" and len(params) == 1:
+        # 2021/22: plane SIZE, two triangles
+        longer = ["plane", params[0], "1", out]
+        if not _problem(longer)[0]:
+            return longer, "read as the 2021/22 plane SIZE (two triangles): DIVISIONS 1 added"
+    return argv, ""
+
+
 def wanted_command(model: Path, comment: tuple[int, str] | None, scene: Path
                    ) -> tuple[Wanted | None, str]:
     """The command that makes ``model`` (resolved path), or None and why not."""
-    from generator import MODEL_EXTENSIONS, infer_command
+    from generator import MODEL_EXTENSIONS
     from generator.cli import SHAPES
 
     out = _shown_path(model)
-    by_name = infer_command(out)
-    if comment is not None:
-        line, text = comment
-        where = f"{scene.name}:{line}"
-        try:
-            args = shlex.split(text)
-        except ValueError:
-            args = []
-        note = ""
-        if args and args[0] not in SHAPES and by_name.argv is not None:
-            # "generator 2 3 box_2_3.3d": the course's comments sometimes drop the shape.
-            args = [by_name.argv[0], *args]
-            note = f"the comment names no shape: {args[0]} from the file name"
-        if args and args[0] in SHAPES:
-            # The model's own path replaces the comment's output name (often the same).
-            last = args[-1] if len(args) > 1 else ""
-            params = args[1:-1] if os.path.splitext(last)[1].lower() in MODEL_EXTENSIONS \
-                else args[1:]
-            kinds = [k for _, k, _ in SHAPES[args[0]][1]]
-            fixed = [args[0]]
-            for i, value in enumerate(params):
-                # A file argument is relative to the scene's folder, like the model.
-                is_path = i < len(kinds) and kinds[i] == "path"
-                fixed.append(_shown_path((scene.parent / value).resolve()) if is_path
-                             else value)
-            return Wanted([*fixed, out], where, note), ""
+    named = _from_name(model, scene)
+    if comment is None:
+        if named.argv is not None:
+            return Wanted(named.argv, named.source, named.note), ""
+        return None, (f"no '<!-- generator ... -->' comment beside its <model> and "
+                      f"{named.why}")
+    line, text = comment
+    where = f"{scene.name}:{line}"
+    try:
+        args = shlex.split(text)
+    except ValueError:
+        args = []
+    notes: list[str] = []
+    if args and args[0] not in SHAPES and named.shape:
+        # "generator 2 3 box_2_3.3d": the course's comments sometimes drop the shape.
+        args = [named.shape, *args]
+        notes.append(f"the comment names no shape: {args[0]} from the file name")
+    if not args or args[0] not in SHAPES:
+        if named.argv is not None:
+            return Wanted(named.argv, named.source, f"the comment at {where} is not a generator "
+                          f"command ({text!r}); {named.note or 'made as its name says'}"), ""
         return None, f"the comment at {where} is not a generator command: {text!r}"
-    if by_name.argv is not None:
-        return Wanted(by_name.argv, "its file name"), ""
-    if by_name.shown is not None:
-        return None, f"its name says {by_name.shown}, but {by_name.note}"
-    return None, (f"no '<!-- generator ... -->' comment beside its <model> and "
-                  f"{by_name.note}")
+    written = "generator " + " ".join(text.split())
+    # The model's own path replaces the comment's output name (often the same).
+    last = args[-1] if len(args) > 1 else ""
+    params = args[1:-1] if os.path.splitext(last)[1].lower() in MODEL_EXTENSIONS else args[1:]
+    argv, form = _read_form([args[0], *params, out])
+    if form:
+        notes.append(form)
+    kinds = [k for _, k, _ in SHAPES[argv[0]][1]]
+    missing_file = ""
+    for i, value in enumerate(argv[1:-1]):
+        if i < len(kinds) and kinds[i] == "path":
+            # A file argument is relative to the scene's folder, like the model.
+            path, remark = _find(value, scene, model)
+            if path is None:
+                missing_file = f"the comment at {where} ('{written}') names {remark}"
+            else:
+                argv[1 + i] = _shown_path(path)
+                if remark:
+                    notes.append(remark)
+    disagree = named.argv is not None and (
+        named.shape != argv[0] or (named.specific and not same_command(argv, named.argv)))
+    if disagree:
+        assert named.argv is not None
+        said = " ".join(named.argv[:-1])
+        notes = [f"the comment at {where} says '{written}', but the file name "
+                 f"says {said}: made as the name says"]
+        if named.note:
+            notes.append(named.note)
+        return Wanted(named.argv, named.source, "; ".join(notes)), ""
+    if named.argv is None and named.shape and named.shape != argv[0]:
+        return None, (f"the comment at {where} says '{written}', but the file name says a "
+                      f"{named.shape} ({named.why}): made nothing, fix the comment or the name")
+    if missing_file:
+        return None, missing_file
+    problem, instead = _problem(argv)
+    if problem:
+        run = f"; run instead: generator {shlex.join(instead)}" if instead else ""
+        return None, (f"the comment at {where} ('{written}') is refused by this generator: "
+                      f"{problem}{run}")
+    return Wanted(argv, f"the comment at {where}", "; ".join(notes)), ""
 
 
 def _state(model: Path) -> tuple[str, str]:
@@ -213,7 +430,7 @@ def run(scene_path: Path, dry_run: bool = False) -> int:
 
     scene = load_scene(scene_path, check_files=False)
     comments = scene_comments(scene.path)
-    made = kept = failed = 0
+    made = kept = failed = to_make = 0
     for model in scene.model_files:
         model = Path(model).resolve()
         shown = _shown_path(model)
@@ -236,7 +453,7 @@ def run(scene_path: Path, dry_run: bool = False) -> int:
         note = f"; {wanted.note}" if wanted.note else ""
         if dry_run:
             print(f"would run: {wanted.shown}  ({reason}; from {wanted.source}{note})")
-            failed += 1  # still missing or stale
+            to_make += 1  # still missing or stale
             continue
         print(f"running: {wanted.shown}  ({reason}; from {wanted.source}{note})")
         try:
@@ -252,10 +469,13 @@ def run(scene_path: Path, dry_run: bool = False) -> int:
             failed += 1
             continue
         made += 1
-    verb = "to make" if dry_run else "could not be made"
-    print(f"{PROG}: {scene_path}: {len(scene.model_files)} models, {made} made, "
-          f"{kept} present, {failed} {verb}")
-    return 1 if failed else 0
+    if dry_run:
+        print(f"{PROG}: {scene_path}: {len(scene.model_files)} models, {kept} present, "
+              f"{to_make} to make, {failed} cannot be made")
+    else:
+        print(f"{PROG}: {scene_path}: {len(scene.model_files)} models, {made} made, "
+              f"{kept} present, {failed} could not be made")
+    return 1 if failed or to_make else 0
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -1,8 +1,8 @@
 """Which instances go into which draw, and in which order: pure functions, no GPU.
 
 A batch is one instanced draw: consecutive instances of the sorted draw buffer that share a
-mesh, a texture and a pipeline. Instances are sorted by (translucent, unlit, texture, mesh):
-opaque before translucent (blending needs what lies behind drawn first), then grouped so
+mesh, a texture and a pipeline. Instances are sorted by (translucent, unlit, texture, flat,
+mesh): opaque before translucent (blending needs what lies behind drawn first), then grouped so
 that a pipeline or texture is bound only when it changes. Per frame the batches are drawn
 opaque near to far, then translucent far to near (``draw_order``).
 """
@@ -22,6 +22,7 @@ BATCH = np.dtype([
     ("texture", "<i4"),      # index into SceneProgram.texture_files (0: none)
     ("translucent", "?"),    # its texture has a texel with alpha < 255: drawn blended
     ("unlit", "?"),          # its material has no diffuse and no specular colour
+    ("flat", "?"),           # its material is a glColor's flat colour (Material.flat)
 ])
 
 
@@ -57,16 +58,17 @@ def plan_batches(program: SceneProgram, translucent_textures: np.ndarray) -> Bat
     texture = program.materials["texture"][material].astype(np.int64)
     translucent = np.asarray(translucent_textures, dtype=bool)[texture]
     unlit = unlit_materials(program)[material]
+    flat = program.materials["flat"][material]
     model = inst["model"].astype(np.int64)
-    order = np.lexsort((model, texture, unlit, translucent))
-    keys = np.stack([translucent, unlit, texture, model], axis=1)[order]
+    order = np.lexsort((model, texture, flat, unlit, translucent))
+    keys = np.stack([translucent, unlit, texture, model, flat], axis=1)[order]
     first = np.concatenate(([0], np.flatnonzero((np.diff(keys, axis=0) != 0).any(axis=1)) + 1))
     batches = np.zeros(first.shape[0], dtype=BATCH)
     batches["first"] = first
     batches["count"] = np.diff(np.append(first, n))
     head = keys[first]
     batches["translucent"], batches["unlit"] = head[:, 0], head[:, 1]
-    batches["texture"], batches["model"] = head[:, 2], head[:, 3]
+    batches["texture"], batches["model"], batches["flat"] = head[:, 2], head[:, 3], head[:, 4]
     batch_of = np.repeat(np.arange(first.shape[0]), batches["count"])
     return BatchPlan(order, batches, batch_of)
 

@@ -43,9 +43,10 @@ class PipelineKind:
 
     @classmethod
     def for_batch(cls, lit_scene: bool, unlit: bool, translucent: bool, textured: bool,
-                  polygon: str) -> PipelineKind:
-        """The kind that draws a batch: lit scenes by material, unlit scenes flat."""
-        if not lit_scene:
+                  polygon: str, flat: bool = False) -> PipelineKind:
+        """The kind that draws a batch: lit scenes by material, unlit scenes white, except
+        ``flat`` materials (a glColor: emissive only), which the unlit program draws."""
+        if not lit_scene and not flat:
             return cls(Program.FLAT, polygon, textured=textured)
         return cls(Program.UNLIT if unlit else Program.LIT, polygon, translucent, textured)
 

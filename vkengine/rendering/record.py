@@ -67,6 +67,7 @@ class Batch:
     translucent: bool
     unlit: bool = False             # material has no diffuse or specular colour
     textured: bool = True           # False: the white texture, so nothing to sample
+    flat: bool = False              # a glColor's flat colour: coloured also without lights
     vertex_buffers: object = None   # prebuilt cffi array for the raw bind call
 
 
@@ -182,7 +183,7 @@ class PassRecorder:
         tex_arrays: dict[int, object] = {}
         for b in self.batches:
             kind = PipelineKind.for_batch(self.lit_scene, b.unlit, b.translucent, b.textured,
-                                          polygon)
+                                          polygon, b.flat)
             key = int(ffi.cast("uintptr_t", b.texture_set))
             tex = tex_arrays.setdefault(key, ffi.new("VkDescriptorSet[1]", [b.texture_set]))
             plan.append((self.pipelines.get(kind), tex, b.vertex_buffers,

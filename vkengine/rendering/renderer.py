@@ -218,10 +218,10 @@ class SceneRenderer:
                             np.array([t.translucent for t in gpu_textures], dtype=bool))
         self.order = plan.order
         self.batches: list[Batch] = []
-        for first, count, model, tex, translucent, unlit in plan.batches.tolist():
+        for first, count, model, tex, translucent, unlit, flat in plan.batches.tolist():
             mesh = gpu_meshes[model]
             b = Batch(mesh, tex_sets[tex], first, count, translucent, unlit=unlit,
-                      textured=tex != 0)
+                      textured=tex != 0, flat=flat)
             b.vertex_buffers = ffi.new("VkBuffer[1]", [mesh.vertices.handle])
             self.batches.append(b)
         # Per instance: its mesh's bounding sphere, for culling and ordering batches.

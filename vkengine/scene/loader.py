@@ -15,21 +15,35 @@ Conventions the loader settles (the course leaves them open):
   component the default colour's (diffuse 200, ambient 50, specular and emissive 0; lights
   diffuse and specular 255, ambient 0), shininess 0. An empty value (``y=""``) is a warning
   and the default.
-* Light directions are normalised; a spot light needs ``cutoff`` in (0, 180]. A light's
+* Light directions are normalised; a spot light needs ``cutoff`` in [0, 180] (0, which
+  lights only the axis, and 90..180, which OpenGL refuses, with a warning). A light's
   ``r g b`` set its diffuse and specular colour; ``<diffuse>``, ``<specular>`` and
-  ``<ambient>`` children set one each.
+  ``<ambient>`` children set one each. Colours outside 0..255 and a shininess above 128 are
+  drawn as written, with a warning (OpenGL does not clamp colours); a negative shininess is
+  an error.
 * A timed rotate with a negative time spins the other way (period |time|). A zero rotation
   axis is a warning and no rotation.
 * Several root ``<group>``s are all drawn, in order; a world without one is an empty scene.
-  Several ``<transform>``s in one group apply in the order written (with a warning).
+* A group's transforms apply to all of it, wherever they stand (one written after models is
+  a warning), several in the order written (with a warning), except in a group with
+  ``<models>`` both before and after a ``<transform>``: that group is read in document
+  order, as the students' sequential OpenGL engines drew it (the models and groups before a
+  transform keep the matrix in force before it; a warning). A ``<color>`` outside a
+  ``<model>`` (in the group, a ``<transform>`` or ``<models>``) is the current
+  colour, glColor, of the models after it, inherited by nested groups and ended with its
+  group; a model's own ``<color>`` wins. Without lights such models (and those with a
+  ``<color r g b/>``) are drawn in that flat colour (``Material.flat``).
 * Instances are the ``<model>`` elements in document order. A ``<texture>`` or ``<color>``
-  written after a ``<model .../>`` as its sibling belongs to that model (with a warning).
+  written after a ``<model .../>`` as its sibling belongs to that model (with a warning),
+  except a glColor ``<color r g b/>``.
 * Colours are on the course's 0..255 scale; a ``<color>`` (or a light) whose components are
   all <= 1 (some > 0) is drawn as written, with a warning that 0..1 was probably meant.
 * Unknown elements, unknown attributes and stray text are warnings (with their line and a
   suggestion for a misspelt name), never errors, and what is inside an unknown element is
-  still checked (as warnings). Values that cannot be meant (non-numbers, NaN/inf, numbers
-  beyond +-1e18, a zero time, near >= far, ...) are errors.
+  still checked (as warnings); a known element in the wrong place says where it belongs.
+  A number followed by more (``1/1.39``) is its leading number, as C's atof reads it, with a
+  warning. Values that cannot be meant (non-numbers, NaN/inf, numbers beyond +-1e18, a zero
+  time, near >= far, ...) are errors.
 """
 
 from __future__ import annotations
@@ -37,7 +51,9 @@ from __future__ import annotations
 import difflib
 import errno
 import math
+import re
 from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -58,6 +74,7 @@ from vkengine.scene.schema import (
     LIGHT_TYPES,
     MAGNITUDE_LIMIT,
     NUMBER,
+    SPELLING,
     Attr,
 )
 from vkengine.scene.types import Camera, Light, Material
@@ -83,8 +100,86 @@ _MIN_PERIOD = 1e-3
 _DEPTH_RATIO = 1e7
 # Catmull-Rom weights sum to at most 1.25 in absolute value: |curve(t)| <= 1.25 max |p|.
 _CR_OVERSHOOT = 1.25
+# A warning about a <color> outside a model names this many of the models that took it.
+_NAMED = 5
 T = TypeVar("T")
 _ATTRS = {name: {a.name: a for a in el.attrs} for name, el in ELEMENTS.items()}
+
+
+@dataclass(eq=False)
+class _Colour:
+    """A ``<color>``: ``colors`` (0..255, over the default material) and ``shininess`` for
+    lit scenes; ``flat`` (0..255) the colour a model is drawn in without lights, where the
+    ``<color>`` is a glColor (None: drawn as the course draws unlit scenes, white);
+    ``outside`` a ``<model>``: then ``took`` lists the models that took it."""
+
+    el: XmlElement
+    colors: dict[str, tuple[float, ...]]
+    shininess: float
+    flat: tuple[float, ...] | None
+    outside: bool
+    took: list[str] = field(default_factory=list)
+
+
+@dataclass(eq=False)
+class _Group:
+    """A group being walked, in document order: ``state`` (node, rel, lin, tr) is what
+    its next model or group is drawn with: the nearest animated node above (-1: none),
+    the constant (4, 4) product since then, and bounds on the world matrix's 3x3 part
+    (spectral norm) and translation (length), to refuse transforms the GPU's float32
+    cannot hold before they overflow anywhere. ``colour``: the current glColor;
+    ``sequential``: its transforms are applied where they stand (``_sequential``); ``spin``:
+    the curve node a timed rotate may still be fused into (-1: none); ``drawn``: the line
+    of its first models or group (0: none yet); ``transforms``: how many it has had."""
+
+    el: XmlElement
+    children: Iterator[XmlElement]
+    state: tuple
+    colour: _Colour | None
+    sequential: bool = False
+    spin: int = -1
+    drawn: int = 0
+    transforms: int = 0
+
+    def drew(self, el: XmlElement) -> None:
+        """Models or a group drawn with the state as it is: no curve can take a spin now."""
+        self.drawn = self.drawn or el.line
+        self.spin = -1
+
+
+def _has_models(el: XmlElement) -> bool:
+    return el.name == "models" and any(c.name == "model" for c in el.children)
+
+
+def _sequential(group: XmlElement) -> bool:
+    """Whether ``group`` has ``<models>`` both before and after a ``<transform>``: only a
+    sequential engine draws such a group as meant (some models moved, some not)."""
+    models_before = transform_after = False
+    for child in group.children:
+        if _has_models(child):
+            if transform_after:
+                return True
+            models_before = True
+        elif child.name == "transform" and models_before:
+            transform_after = True
+    return False
+
+
+def _glcolor(el: XmlElement) -> bool:
+    """A ``<color>`` in the glColor form: r, g or b written on it."""
+    return el.name == "color" and any(k in el.attrs for k in "rgb")
+
+
+def _material(colour: _Colour | None, texture: Path | None) -> Material:
+    colors = colour.colors if colour is not None else _DEFAULT_COLOR
+    return Material(
+        diffuse=np.array(colors["diffuse"]) / 255.0,
+        ambient=np.array(colors["ambient"]) / 255.0,
+        specular=np.array(colors["specular"]) / 255.0,
+        emissive=np.array(colors["emissive"]) / 255.0,
+        shininess=colour.shininess if colour is not None else 0.0,
+        texture=texture,
+    )
 
 
 def load_scene(path: str | Path, check_files: bool = True) -> Scene:
@@ -188,6 +283,10 @@ class _Loader:
         self.file_lines: dict[Path, int] = {}
         self.file_kind: dict[Path, tuple[str, int]] = {}
         """File -> (model or texture, column of the element first naming it)."""
+        self.pending: list[tuple[int, _Colour, Path | None]] = []
+        """Instances whose material is a glColor's: (instance, colour, texture)."""
+        self.outside: list[_Colour] = []
+        """The ``<color>``s outside a ``<model>``, in document order."""
 
     # ----------------------------------------------------------------- messages
 
@@ -212,15 +311,25 @@ class _Loader:
         self.diag.warning(line, col, message, kind)
 
     def unknown(self, el: XmlElement, parent: XmlElement, hint: str = "") -> None:
-        """Warn about an unknown element (suggesting a known one) and check inside it."""
+        """Warn about an unknown element (suggesting a known one) or a known one in the
+        wrong place (saying where it belongs), and check inside it."""
         allowed = ELEMENTS[parent.name].children if parent.name in ELEMENTS else ()
-        guess = _closest(el.name, allowed) or _closest(el.name, tuple(ELEMENTS))
-        if self.diag.wants("warning", "unknown element"):
-            tip = f"; did you mean <{guess}>?" if guess else ""
-            self.warn(el, f"unknown element <{quote(el.tag)}> inside <{quote(parent.tag)}> "
-                      f"(ignored){tip}{hint}", kind="unknown element")
+        if el.name in ELEMENTS:  # known, in the wrong place: never "did you mean" itself
+            guess: str | None = el.name
+            kind = "misplaced element"
+            text = (f"<{quote(el.tag)}> does not belong inside <{quote(parent.tag)}> "
+                    f"(ignored); {_belongs(el.name)}")
         else:
-            self.diag.count("warning", "unknown element")
+            guess = _closest(el.name, allowed) or _closest(el.name, tuple(ELEMENTS))
+            kind = "unknown element"
+            tip = f"; did you mean <{guess}>?" if guess else ""
+            if guess and guess not in allowed:
+                tip += f" ({_belongs(guess)})"
+            text = f"unknown element <{quote(el.tag)}> inside <{quote(parent.tag)}> (ignored){tip}"
+        if self.diag.wants("warning", kind):
+            self.warn(el, text + hint, kind=kind)
+        else:
+            self.diag.count("warning", kind)
         self.ignoring.append(el.tag)
         try:
             self.walk_ignored(el, guess)
@@ -278,13 +387,15 @@ class _Loader:
             if a.kind == NUMBER or a.kind == INTEGER:
                 try:  # the fast path; NaN fails the range test and goes the slow one
                     number = float(value)
-                    ok = -MAGNITUDE_LIMIT <= number <= MAGNITUDE_LIMIT
+                    ok = -MAGNITUDE_LIMIT <= number <= MAGNITUDE_LIMIT and _plain(value)
                 except ValueError:
                     ok = False
                 if ok:
                     out[low] = number
                 else:
-                    self.number(el, low, written, value)  # reports why
+                    slow = self.number(el, low, written, value)  # reports why
+                    if slow is not None:
+                        out[low] = slow
             elif a.kind == BOOL:
                 word = BOOLEANS.get(value.lower())
                 if word is None:
@@ -314,12 +425,25 @@ class _Loader:
                   f"(ignored){tip}", low, kind)
 
     def number(self, el: XmlElement, low: str, written: str, value: str) -> float | None:
-        """``value`` as a usable number, or None after reporting why it is not."""
+        """``value`` as a usable number, or None after reporting why it is not.
+
+        A value with a leading number and more after it (``1/1.39``, ``150'``, ``1,5``) is
+        that number, as C's atof reads it (the students' engines did), with a warning."""
         try:
+            if not _plain(value):
+                raise ValueError(value)
             number = float(value)
         except ValueError:
-            self.error(el, f'<{quote(el.tag)}> {written}="{quote(value)}" is not a number', low)
-            return None
+            lead = _leading_number(value)
+            if lead is None:
+                self.error(el, f'<{quote(el.tag)}> {written}="{quote(value)}" is not a number',
+                           low)
+                return None
+            text, number = lead
+            if text != value:  # else a whole number Python does not read (0x1p3)
+                self.warn(el, f"<{quote(el.tag)}> {written}: took {text} from "
+                          f"'{quote(value)}', as C's atof reads it (ignored: "
+                          f'"{quote(value[len(text):])}")', low, kind="leading number")
         if not math.isfinite(number):
             self.error(el, f'<{quote(el.tag)}> {written}="{quote(value)}" is not a finite '
                        "number", low)
@@ -441,6 +565,7 @@ class _Loader:
                 self.group_tree(child)
             else:
                 self.unknown(child, root)
+        self.resolve_colours(bool(lights))
         if self.diag.errors:
             return None
         return Scene(
@@ -560,9 +685,19 @@ class _Loader:
                 direction = direction / length
         if kind == "spot":
             cutoff = self.required(el, values, "cutoff", 180.0)
-            if not 0.0 < cutoff <= 180.0:
-                self.error(el, f"spot cutoff {cutoff:g} must be in (0, 180] degrees", "cutoff")
+            if not 0.0 <= cutoff <= 180.0:
+                self.error(el, f"spot cutoff {cutoff:g} must be in [0, 180] degrees (the "
+                           "cone's half-angle)", "cutoff")
                 cutoff = 180.0
+            elif cutoff == 0.0:
+                self.warn(el, "spot cutoff 0 lights only the exact axis of the spot, as in "
+                          "OpenGL: nothing this light lights will show", "cutoff",
+                          kind="spot cutoff")
+            elif 90.0 < cutoff < 180.0:
+                self.warn(el, f"spot cutoff {cutoff:g}: OpenGL refuses cutoffs between 90 "
+                          "and 180 (an OpenGL engine keeps 180 and lights all around); drawn "
+                          f"as a cone of {cutoff:g} degrees about the axis", "cutoff",
+                          kind="spot cutoff")
         colors = dict(_LIGHT_COLOR)
         written_rgb: list[float] = []
         if any(k in values for k in "rgb"):
@@ -578,98 +713,143 @@ class _Loader:
     def group_tree(self, top: XmlElement) -> None:
         """Walk one root group with an explicit stack (no recursion limit on nesting).
 
-        The state per group is (node, rel, lin, tr): the nearest animated node above (-1:
-        none), the constant (4, 4) product since then, and bounds on the world matrix's
-        3x3 part (spectral norm) and translation (length), to refuse transforms the GPU's
-        float32 cannot hold before they overflow anywhere.
+        A group's children are read in document order, as the students' sequential OpenGL
+        engines drew them: a ``<color>`` outside a ``<model>`` sets the colour of the models
+        after it, and in a group with models on both sides of a ``<transform>`` the transform
+        moves only the models and groups after it (``open_group``).
         """
-        stack: list[tuple[Iterator[XmlElement], XmlElement, tuple]] = []
-        state = self.enter_group(top, (-1, np.eye(4), 1.0, 0.0))
-        stack.append((iter(top.children), top, state))
+        stack = [self.open_group(top, (-1, np.eye(4), 1.0, 0.0), None)]
         while stack:
-            children, group, state = stack[-1]
-            child = next(children, None)
+            g = stack[-1]
+            child = next(g.children, None)
             if child is None:
                 stack.pop()
             elif child.name == "group":
-                c_state = self.enter_group(child, state)
-                stack.append((iter(child.children), child, c_state))
+                g.drew(child)
+                stack.append(self.open_group(child, g.state, g.colour))
             elif child.name == "models":
-                self.models(child, state[0], state[1])
-            elif child.name != "transform":  # transforms were applied on entry
-                self.unknown(child, group)
+                self.models(child, g)
+            elif child.name == "transform":
+                self.transform(child, g)
+            elif child.name == "color":
+                g.colour = self.outside_colour(child)
+            else:
+                self.unknown(child, g.el)
 
-    def enter_group(self, group: XmlElement, state: tuple) -> tuple:
-        """Apply the group's transforms to the inherited state and return the new one.
-
-        A static op multiplies ``rel`` on the right, an animated op becomes a new node
-        whose ``pre`` is ``rel`` and restarts ``rel`` at identity.
-        """
-        node, rel, lin, tr = state
+    def open_group(self, group: XmlElement, state: tuple, colour: _Colour | None) -> _Group:
+        """The group's walk state. A group with ``<models>`` both before and after a
+        ``<transform>`` is read in document order (``sequential``, as the students' engines
+        drew it); in any other its transforms apply to all of it, wherever they stand (the
+        course's reading), and are applied here."""
         self.attrs(group)
+        g = _Group(group, iter(group.children), state, colour, sequential=_sequential(group))
+        if g.sequential:
+            return g
         transforms = [c for c in group.children if c.name == "transform"]
         if len(transforms) > 1:
             self.warn(transforms[1], "more than one <transform> in a group; they are applied "
                       "in order", kind="several transforms")
+        drawn = 0
+        for child in group.children:
+            if child.name == "transform":
+                if drawn:
+                    self.warn(child, f"<{child.tag}> after models of its group (line {drawn}): "
+                              "applied to the whole group, as if written first (an engine "
+                              "that draws in document order would not move what comes before "
+                              "it; write the <transform> first)", kind="transform after models")
+                self.transform_ops(child, g)
+            elif not drawn and (child.name == "group" or _has_models(child)):
+                drawn = child.line
+        return g
+
+    def transform(self, transform: XmlElement, g: _Group) -> None:
+        """A ``<transform>`` met in the walk: its ops now in a sequential group (applied on
+        entry in any other), its ``<color>``s now in any group."""
+        if g.sequential:
+            g.transforms += 1
+            if g.transforms == 2:
+                self.warn(transform, "more than one <transform> in a group; they are applied "
+                          "in order", kind="several transforms")
+            if g.drawn:
+                self.warn(transform, f"<{transform.tag}> after models of its group (line "
+                          f"{g.drawn}): the picture depends on the order: as models follow it "
+                          "too, the group is read in document order, as the students' OpenGL "
+                          "engines drew it: the models and groups before it are drawn without "
+                          "it, those after it with it (write the <transform> first to move "
+                          "them all)", kind="transform after models")
+            self.transform_ops(transform, g)
+        for op in transform.children:
+            if op.name == "color":
+                g.colour = self.outside_colour(op)
+
+    def transform_ops(self, transform: XmlElement, g: _Group) -> None:
+        """Apply a ``<transform>``'s ops to the group's state (``_Group``).
+
+        A static op multiplies ``rel`` on the right, an animated op becomes a new node
+        whose ``pre`` is ``rel`` and restarts ``rel`` at identity.
+        """
+        node, rel, lin, tr = g.state
+        self.attrs(transform)
         # A curve node made by this group and followed at once by a timed rotate (nothing
         # static between, nothing else can use it yet) takes the rotate as its "spin": one
         # node instead of two, which halves the per-frame work of the course's usual
         # "orbit then spin" groups.
-        spin_target = -1
-        for transform in transforms:
-            self.attrs(transform)
-            for op in transform.children:
-                name = op.name
-                if name not in ("translate", "rotate", "scale"):
-                    self.unknown(op, transform)
+        spin_target = g.spin
+        for op in transform.children:
+            name = op.name
+            if name == "color":  # read where the walk meets the transform
+                continue
+            if name not in ("translate", "rotate", "scale"):
+                self.unknown(op, transform)
+                continue
+            fusable, spin_target = spin_target, -1
+            values = self.attrs(op)
+            if name == "translate" and not self.absent(op, "time"):
+                made = self.curve(op, values)
+                if made is None:
                     continue
-                fusable, spin_target = spin_target, -1
-                values = self.attrs(op)
-                if name == "translate" and not self.absent(op, "time"):
-                    made = self.curve(op, values)
-                    if made is None:
-                        continue
-                    curve, extent = made
-                    grown = tr + lin * extent
-                    if self.too_large(op, lin, grown):
-                        continue
+                curve, extent = made
+                grown = tr + lin * extent
+                if self.too_large(op, lin, grown):
+                    continue
+                tr = grown
+                self.nodes.append(NodeSpec(node, rel, curve=curve))
+                node, rel = len(self.nodes) - 1, np.eye(4)
+                spin_target = node
+                continue
+            if name == "translate":
+                if op.children:
+                    self.error(op, "<translate> with <point>s needs a time")
+                    continue
+                v = self.vec(values, ("x", "y", "z"), (0.0, 0.0, 0.0))
+                grown = tr + lin * math.hypot(*v)
+                if not self.too_large(op, lin, grown):
                     tr = grown
-                    self.nodes.append(NodeSpec(node, rel, curve=curve))
-                    node, rel = len(self.nodes) - 1, np.eye(4)
-                    spin_target = node
+                    rel = rel @ tf.translate(*v)
+            elif name == "scale":
+                self.no_children(op)
+                v = self.vec(values, ("x", "y", "z"), (1.0, 1.0, 1.0))
+                grown = lin * max(abs(v[0]), abs(v[1]), abs(v[2]))
+                if not self.too_large(op, grown, tr):
+                    lin = grown
+                    rel = rel @ tf.scale(*v)
+            else:
+                self.no_children(op)
+                made_rot = self.rotation(op, values)
+                if made_rot is None:
                     continue
-                if name == "translate":
-                    if op.children:
-                        self.error(op, "<translate> with <point>s needs a time")
-                        continue
-                    v = self.vec(values, ("x", "y", "z"), (0.0, 0.0, 0.0))
-                    grown = tr + lin * math.hypot(*v)
-                    if not self.too_large(op, lin, grown):
-                        tr = grown
-                        rel = rel @ tf.translate(*v)
-                elif name == "scale":
-                    self.no_children(op)
-                    v = self.vec(values, ("x", "y", "z"), (1.0, 1.0, 1.0))
-                    grown = lin * max(abs(v[0]), abs(v[1]), abs(v[2]))
-                    if not self.too_large(op, grown, tr):
-                        lin = grown
-                        rel = rel @ tf.scale(*v)
-                else:
-                    self.no_children(op)
-                    made_rot = self.rotation(op, values)
-                    if made_rot is None:
-                        continue
-                    axis, period, angle = made_rot
-                    if period is not None:
-                        rot = (axis, period)
-                        if fusable >= 0:
-                            self.nodes[fusable].spin = rot
-                        else:
-                            self.nodes.append(NodeSpec(node, rel, rotate=rot))
-                            node, rel = len(self.nodes) - 1, np.eye(4)
+                axis, period, angle = made_rot
+                if period is not None:
+                    rot = (axis, period)
+                    if fusable >= 0:
+                        self.nodes[fusable].spin = rot
                     else:
-                        rel = rel @ tf.rotate(angle, axis)
-        return node, rel, lin, tr
+                        self.nodes.append(NodeSpec(node, rel, rotate=rot))
+                        node, rel = len(self.nodes) - 1, np.eye(4)
+                else:
+                    rel = rel @ tf.rotate(angle, axis)
+        g.state = (node, rel, lin, tr)
+        g.spin = spin_target
 
     def too_large(self, op: XmlElement, lin: float, tr: float) -> bool:
         if max(lin, tr) <= MAGNITUDE_LIMIT:
@@ -751,23 +931,26 @@ class _Loader:
 
     # ----------------------------------------------------------------- models
 
-    def models(self, models: XmlElement, node: int, rel: np.ndarray) -> None:
+    def models(self, models: XmlElement, g: _Group) -> None:
         self.attrs(models)
         children = models.children
+        if _has_models(models):
+            g.drew(models)
         i = 0
         while i < len(children):
             model = children[i]
             i += 1
+            if model.name == "color":  # before the models, or a glColor between them
+                g.colour = self.outside_colour(model)
+                continue
             if model.name != "model":
-                hint = ""
-                if model.name in ("texture", "color"):
-                    hint = f"; a <{model.tag}> belongs inside a <model>"
-                self.unknown(model, models, hint)
+                self.unknown(model, models)
                 continue
             # <texture>/<color> written after a self-closed <model .../> as its siblings
-            # are meant for that model.
+            # are meant for that model; a <color r g b/> (glColor) is the current colour.
             extra: list[XmlElement] = []
-            while i < len(children) and children[i].name in ("texture", "color"):
+            while i < len(children) and children[i].name in ("texture", "color") \
+                    and not _glcolor(children[i]):
                 sib = children[i]
                 file = model.attrs.get("file", ("file", "..."))[1]
                 self.warn(sib, f"<{sib.tag}> after <{model.tag} file=\"{quote(file)}\"/> "
@@ -778,17 +961,27 @@ class _Loader:
                 i += 1
             values = self.attrs(model)
             file_path = self.file_path(model, values, "model")
-            material = self.material(model, model.children + extra)
-            if file_path is None or material is None:
+            texture, own, ok = self.material(model, model.children + extra)
+            colour = own if own is not None else g.colour
+            if colour is not None and colour.outside:
+                colour.took.append(f"{quote(str(values.get('file', '?')))} (line {model.line})")
+            if file_path is None or not ok:
                 continue
             m_index = self.model_index.setdefault(file_path, len(self.model_index))
-            t_index = self.material_index.setdefault(material, len(self.material_index))
+            node, rel = g.state[0], g.state[1]
+            if colour is None or (colour.flat is None and not colour.outside):
+                material = _material(colour, texture)
+                t_index = self.material_index.setdefault(material, len(self.material_index))
+            else:  # lit or flat: known once every light is read (load)
+                t_index = -1
+                self.pending.append((len(self.instances), colour, texture))
             self.instances.append(InstanceSpec(node, rel, m_index, t_index))
 
-    def material(self, model: XmlElement, children: list[XmlElement]) -> Material | None:
+    def material(self, model: XmlElement, children: list[XmlElement]
+                 ) -> tuple[Path | None, _Colour | None, bool]:
+        """A model's texture, its own ``<color>``, and whether its texture is usable."""
         texture: Path | None = None
-        colors = dict(_DEFAULT_COLOR)
-        shininess = 0.0
+        own: _Colour | None = None
         seen: set[str] = set()
         ok = True
         for child in children:
@@ -802,20 +995,79 @@ class _Loader:
                 texture = self.file_path(child, values, "texture")
                 ok = ok and texture is not None
             else:
-                self.attrs(child)
-                written: list[float] = []
-                shininess = self.color_children(child, colors, written)
-                self.small_scale(child, written, "color")
-        if not ok:
-            return None
-        return Material(
-            diffuse=np.array(colors["diffuse"]) / 255.0,
-            ambient=np.array(colors["ambient"]) / 255.0,
-            specular=np.array(colors["specular"]) / 255.0,
-            emissive=np.array(colors["emissive"]) / 255.0,
-            shininess=shininess,
-            texture=texture,
-        )
+                own = self.colour(child, outside=False)
+        return texture, own, ok
+
+    def colour(self, el: XmlElement, outside: bool) -> _Colour:
+        """A ``<color>``: its material over the default, and its flat colour (for scenes
+        without lights) where it is a glColor: r g b written, or outside a model."""
+        values = self.attrs(el)
+        colors = dict(_DEFAULT_COLOR)
+        flat: tuple[float, ...] | None = None
+        if any(k in values for k in "rgb"):
+            colors["diffuse"] = flat = self.glcolor_rgb(el, values)
+        written: list[float] = []
+        shininess = self.color_children(el, colors, written)
+        self.small_scale(el, written, "color")
+        if (flat is not None or outside) and any(c.name == "diffuse" for c in el.children):
+            flat = colors["diffuse"]
+        return _Colour(el, colors, shininess, flat, outside)
+
+    def outside_colour(self, el: XmlElement) -> _Colour:
+        """A ``<color>`` outside a ``<model>``: the current colour from here on."""
+        made = self.colour(el, outside=True)
+        self.outside.append(made)
+        return made
+
+    def glcolor_rgb(self, el: XmlElement, values: dict[str, object]) -> tuple[float, ...]:
+        """r g b attributes of a ``<color>`` (glColor): all <= 1 on the 0..1 scale
+        (glColor3f), else 0..255 (glColor3ub); a missing one 0; clamped, as glColor."""
+        rgb = [float(values.get(k, 0.0)) for k in "rgb"]  # type: ignore[arg-type]
+        scale = 255.0 if max(rgb) <= 1.0 else 1.0
+        out = []
+        for key, v in zip("rgb", rgb, strict=True):
+            top = 255.0 / scale
+            if not 0.0 <= v <= top and key in values:
+                self.warn(el, f"<{el.tag}> {el.attrs[key][0]}={v:g} is outside 0..{top:g}: "
+                          f"taken as {min(max(v, 0.0), top):g}, as glColor clamps it", key,
+                          kind="colour range")
+            out.append(min(max(v, 0.0), top) * scale)
+        return tuple(out)
+
+    def resolve_colours(self, lit: bool) -> None:
+        """The materials of the models that took a glColor, now that it is known whether
+        the scene is lit; and the warning of each ``<color>`` outside a model."""
+        for index, colour, texture in self.pending:
+            if lit or colour.flat is None:
+                material = _material(colour, texture)
+            else:  # unlit: the flat colour alone, as glColor drew without lighting
+                black = np.zeros(3)
+                material = Material(diffuse=black, ambient=black, specular=black,
+                                    emissive=np.array(colour.flat) / 255.0, texture=texture,
+                                    flat=True)
+            self.instances[index].material = self.material_index.setdefault(
+                material, len(self.material_index))
+        for colour in self.outside:
+            el = colour.el
+            if not colour.took:
+                self.warn(el, f"<{el.tag}> outside a <model> colours no model: none after it "
+                          "in its group takes it (a model's own <color> wins)",
+                          kind="colour outside a model")
+                continue
+            shown = ", ".join(colour.took[:_NAMED])
+            more = len(colour.took) - _NAMED
+            if more > 0:
+                shown += f" and {more:,} more"
+            if colour.flat is not None and not lit:
+                how = ("drawn in the flat colour (" + ", ".join(f"{v:g}" for v in colour.flat)
+                       + ") of 0..255, as glColor without lights")
+            elif _glcolor(el):
+                how = "as their diffuse colour"
+            else:
+                how = "as their material"
+            self.warn(el, f"<{el.tag}> outside a <model> is the current colour, as glColor: "
+                      f"the models after it take it ({how}): {shown}",
+                      kind="colour outside a model")
 
     def rgb(self, el: XmlElement, values: dict[str, object], default: tuple[float, ...],
             written: list[float]) -> tuple[float, ...]:
@@ -826,8 +1078,10 @@ class _Loader:
             if key in values:
                 written.append(v)
                 if not 0.0 <= v <= 255.0:
-                    self.error(el, f"<{el.tag}> value {v:g} is outside 0..255", key)
-        return tuple(min(max(v, 0.0), 255.0) for v in rgb)
+                    self.warn(el, f"<{el.tag}> value {v:g} is outside 0..255: drawn as "
+                              "written, as OpenGL does (it does not clamp material and light "
+                              "colours)", key, kind="colour range")
+        return tuple(rgb)
 
     def color_children(self, el: XmlElement, colors: dict[str, tuple[float, ...]],
                         written: list[float]) -> float:
@@ -848,9 +1102,14 @@ class _Loader:
                 values = self.attrs(child)
                 self.no_children(child)
                 shininess = float(values.get("value", 0.0))  # type: ignore[arg-type]
-                if not 0.0 <= shininess <= 128.0:
-                    self.error(child, f"shininess {shininess:g} is outside 0..128", "value")
+                if shininess < 0.0:
+                    self.error(child, f"shininess {shininess:g} is outside 0..128 (a "
+                               "negative exponent cannot be drawn)", "value")
                     shininess = 0.0
+                elif shininess > 128.0:
+                    self.warn(child, f"shininess {shininess:g} is outside 0..128, which "
+                              "OpenGL refuses (an OpenGL engine keeps its previous "
+                              "shininess): drawn as written", "value", kind="shininess range")
         return shininess
 
     def small_scale(self, el: XmlElement, written: list[float], what: str) -> None:
@@ -859,6 +1118,42 @@ class _Loader:
             self.warn(el, f"the <{el.tag}> components are all between 0 and 1, but colours "
                       "are on a 0..255 scale: drawn as written (nearly black); for a 0..1 "
                       "colour multiply by 255 (0.8 -> 204)", kind=f"0..1 {what}")
+
+
+def _plain(value: str) -> bool:
+    """Whether Python's float reads ``value`` as C's atof does: it also takes digit
+    separators (``1_000``) and other scripts' digits, which atof stops at."""
+    return value.isascii() and "_" not in value
+
+
+# What C's atof reads at the start of a string (after the blanks stripped already): a
+# hexadecimal or decimal floating-point number, or inf / infinity / nan.
+_LEADING = re.compile(
+    r"[+-]?(?:0x(?:[0-9a-f]+\.?[0-9a-f]*|\.[0-9a-f]+)(?:p[+-]?[0-9]+)?"
+    r"|(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:e[+-]?[0-9]+)?|inf(?:inity)?|nan)", re.IGNORECASE)
+
+
+def _leading_number(value: str) -> tuple[str, float] | None:
+    """(the text read, its value) of the number C's atof reads at the start of ``value``;
+    None when it reads none (atof would give 0 without saying so)."""
+    found = _LEADING.match(value)
+    if found is None:
+        return None
+    text = found.group(0)
+    try:
+        number = float.fromhex(text) if "x" in text.lower() else float(text)
+    except (ValueError, OverflowError):  # a hexadecimal beyond float: as atof, infinite
+        number = math.copysign(math.inf, -1.0 if text.startswith("-") else 1.0)
+    return text, number
+
+
+def _belongs(name: str) -> str:
+    """Where element ``name`` may stand, for a message."""
+    parents = [f"<{SPELLING.get(p, p)}>" for p, e in ELEMENTS.items() if name in e.children]
+    if not parents:
+        return f"<{name}> is the root element" if name == "world" else "it belongs nowhere"
+    where = parents[0] if len(parents) == 1 else ", ".join(parents[:-1]) + " or " + parents[-1]
+    return f"<{SPELLING.get(name, name)}> belongs inside {where}"
 
 
 def _closest(name: str, candidates: tuple[str, ...] | list[str]) -> str | None:

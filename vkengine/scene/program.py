@@ -88,6 +88,7 @@ MATERIAL = np.dtype([
     ("emissive", "<f4", (3,)),
     ("shininess", "<f4"),
     ("texture", "<i4"),      # index into texture_files; 0 is no texture
+    ("flat", "?"),           # drawn in its emissive colour also without lights (Material)
 ])
 
 
@@ -248,6 +249,7 @@ def build_program(nodes: list[NodeSpec], instances: list[InstanceSpec],
         row["specular"], row["emissive"] = m.specular, m.emissive
         row["shininess"] = m.shininess
         row["texture"] = textures.index(m.texture)
+        row["flat"] = m.flat
 
     program = SceneProgram(
         nodes=_frozen(table), rotations=_frozen(rotations), curves=_frozen(curves),

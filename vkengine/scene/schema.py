@@ -62,6 +62,9 @@ def _rgb(default: str) -> tuple[Attr, ...]:
 
 
 _MATERIAL_RGB = "default: diffuse 200, ambient 50, specular and emissive 0 (per component)"
+_GLCOLOR = ("the glColor form: all three <= 1 are read on the 0..1 scale, else 0..255 "
+            "(clamped); a missing one is 0. Sets the diffuse colour; in a scene without "
+            "lights the flat colour the model is drawn in")
 _LIGHT_RGB = "default: a light's diffuse and specular 255, its ambient 0 (per component)"
 
 ELEMENTS: dict[str, Element] = {e.name: e for e in (
@@ -101,7 +104,8 @@ ELEMENTS: dict[str, Element] = {e.name: e for e in (
         *(Attr(f"dir{k}", NUMBER, None, "", "required for directional lights (towards the "
                "light) and spot lights (the cone's axis); normalised") for k in "xyz"),
         Attr("cutoff", NUMBER, None, "degrees", "required for spot lights: the cone's "
-             "half-angle, 0 < cutoff <= 180"),
+             "half-angle, 0 <= cutoff <= 180 (0 lights only the exact axis; OpenGL refuses "
+             "90 < cutoff < 180: drawn as written, with a warning)"),
         Attr("r", NUMBER, 255, "0..255", "the light's colour: diffuse and specular"),
         Attr("g", NUMBER, 255, "0..255", "the light's colour: diffuse and specular"),
         Attr("b", NUMBER, 255, "0..255", "the light's colour: diffuse and specular"),
@@ -112,14 +116,20 @@ ELEMENTS: dict[str, Element] = {e.name: e for e in (
         '<light type="directional" dirX="1" dirY="1" dirZ="1" R="255" G="240" B="200"/>\n'
         '<light type="spotlight" posX="0" posY="5" posZ="0" dirX="0" dirY="-1" dirZ="0"\n'
         '       cutoff="30">\n  <diffuse R="255" G="0" B="0"/>\n</light>'),
-    Element("group", (), ("transform", "models", "group"),
+    Element("group", (), ("transform", "models", "group", "color"),
             "A node of the scene tree: its transform applies to its models and to the "
-            "groups inside it.", "<group>\n  <transform> ... </transform>\n"
+            "groups inside it, wherever it stands (one after models is a warning), except in "
+            "a group with <models> both before and after a <transform>: that group is read "
+            "in document order, as a sequential OpenGL engine draws it, and the transform "
+            "moves only the models and groups after it (a warning). A <color> outside a "
+            "<model> colours the models after it (a warning).",
+            "<group>\n  <transform> ... </transform>\n"
             "  <models> ... </models>\n  <group> ... </group>\n</group>"),
-    Element("transform", (), ("translate", "rotate", "scale"),
+    Element("transform", (), ("translate", "rotate", "scale", "color"),
             "The group's transformations, applied in the order written (OpenGL order: the "
             "last one written is applied to the model first). Several <transform>s in one "
-            "group are applied one after the other (with a warning).",
+            "group are applied one after the other (with a warning). A <color> here sets "
+            "the colour of the group's models after it.",
             '<transform>\n  <translate x="5" y="0" z="0"/>\n  <rotate angle="45" x="0" y="1" '
             'z="0"/>\n  <scale x="2" y="2" z="2"/>\n</transform>'),
     Element("translate", (
@@ -148,9 +158,11 @@ ELEMENTS: dict[str, Element] = {e.name: e for e in (
     Element("scale", _xyz((1, 1, 1)), (),
             "A scale; a negative factor mirrors the model (its inside then faces the "
             "camera).", '<scale x="2" y="2" z="2"/>'),
-    Element("models", (), ("model",),
+    Element("models", (), ("model", "color"),
             "The models drawn with the group's transform. A <texture> or <color> written "
-            "right after a <model .../> here belongs to that model (with a warning).",
+            "right after a <model .../> here belongs to that model (with a warning), except "
+            "a <color r g b/>, which, like a <color> before the models, colours the models "
+            "after it.",
             '<models>\n  <model file="sphere.3d"/>\n</models>'),
     Element("model", (Attr("file", FILE, None, "", "required; relative to the scene file's "
                            "folder"),),
@@ -162,8 +174,12 @@ ELEMENTS: dict[str, Element] = {e.name: e for e in (
     Element("texture", (Attr("file", FILE, None, "", "required; relative to the scene "
                              "file's folder"),),
             (), "An image modulating the whole lit colour.", '<texture file="earth.jpg"/>'),
-    Element("color", (), ("diffuse", "ambient", "specular", "emissive", "shininess"),
-            "The model's material; every child may be left out.",
+    Element("color", tuple(Attr(k, NUMBER, None, "0..1 or 0..255", _GLCOLOR) for k in "rgb"),
+            ("diffuse", "ambient", "specular", "emissive", "shininess"),
+            "The model's material; every child may be left out. Outside a <model> (in a "
+            "<group>, <transform> or <models>) it is the current colour, as glColor: the "
+            "models after it in document order take it, in that group and the groups inside "
+            "it, until another <color>; a model's own <color> wins.",
             '<color>\n  <diffuse R="200" G="200" B="200"/>\n  <ambient R="50" G="50" B="50"/>'
             '\n  <specular R="255" G="255" B="255"/>\n  <emissive R="0" G="0" B="0"/>\n'
             '  <shininess value="64"/>\n</color>'),
@@ -177,10 +193,55 @@ ELEMENTS: dict[str, Element] = {e.name: e for e in (
     Element("emissive", _rgb(_MATERIAL_RGB), (),
             "Emissive colour of a material (lit by no light).",
             '<emissive R="255" G="200" B="0"/>'),
-    Element("shininess", (Attr("value", NUMBER, 0, "0..128", "the Blinn exponent"),), (),
+    Element("shininess", (Attr("value", NUMBER, 0, "0..128", "the Blinn exponent, >= 0; "
+                               "above 128 (which OpenGL refuses) drawn as written, with a "
+                               "warning"),), (),
             "Specular exponent.", '<shininess value="64"/>'),
 )}
 
+
+# The variants of the format other groups and course years write, and how each is read:
+# (written, read as), Markdown. docs/scene-format.md's dialect table is generated from it.
+DIALECTS: tuple[tuple[str, str], ...] = (
+    ('`type="spotlight"`, `"SPOT"`, `"pointlight"`, `"PointLight"`, `"directionalLight"`',
+     "spot, point, directional lights (case-insensitive)"),
+    ('`<rotate time="-10" .../>`', "a turn every 10 s in the other direction (retrograde)"),
+    ('`<rotate x="0" y="0" z="0" .../>` (timed or not)', "a warning and no rotation"),
+    ('`y=""`, `R=""`', "a warning and the default"),
+    ('`x="1/1.39"`, `angle="150\'"`, `x="1,5"`',
+     "the leading number, as C's `atof` reads it (1, 150, 1), with a warning naming what was "
+     'ignored; a value with no leading number (`x="abc"`) is an error'),
+    ('`<model file="a.3d"/><texture file="a.png"/>` (siblings in `<models>`)',
+     "the texture (or `<color>`) of that model, with a warning saying how to nest it"),
+    ('`<color r="1" g="0.7" b="0"/>` (or `R G B` 0..255, or a `<color>` with `<diffuse>` ...) '
+     "in a `<group>`, in a `<transform>`, or in `<models>` before the models",
+     "the current colour, as glColor: the models after it in document order take it, in that "
+     "group and the groups inside it, until another `<color>`; it ends with its group; a "
+     "model's own `<color>` wins. r g b set the diffuse colour; in a scene without lights "
+     "the models are drawn in that flat colour (also a `<color r g b/>` inside a `<model>`). "
+     "A warning names the models that took it"),
+    ("`<models>` ... `<transform>` ... `<models>` in one group",
+     "in document order, as a sequential engine draws them: the models (and groups) before "
+     "the transform keep the matrix in force before it, those after it move; a warning says "
+     "the picture depends on the order. A `<transform>` after the group's only `<models>` "
+     "(or after its groups) still applies to the whole group, with a warning"),
+    ("several `<transform>`s in one group", "applied in order, with a warning"),
+    ('`cutoff="0"` on a spot light',
+     "accepted, as OpenGL does: it lights only the exact axis, so nothing of it shows "
+     "(a warning); 90 < cutoff < 180, which OpenGL refuses, is drawn as written with a "
+     "warning; below 0 or above 180 is an error"),
+    ('`<diffuse R="300" .../>`, `R="-20"` (materials and lights)',
+     "drawn as written, with a warning (OpenGL does not clamp material or light colours)"),
+    ('`<shininess value="200"/>`',
+     "drawn as written, with a warning (glMaterial refuses above 128); below 0 is an error"),
+    ('`<light ... R="255" G="200" B="150"/>`, `<light ...><diffuse R= G= B=/></light>`',
+     "the light's colours"),
+    ('`<diffuse R="0.8" G="0.2" B="0.2"/>`', "as written (0..255 scale), with a warning"),
+    ('`<?xml ... encoding="ISO-8859-1"?>` with accented comments', "decoded as declared"),
+    ("unknown elements and attributes",
+     "warnings (with suggestions), never fatal; a known element in the wrong place (a "
+     "`<color>` in `<world>`) is a warning saying where it belongs"),
+)
 
 # The course's spelling of names the table holds lower-case (for the documentation).
 SPELLING = {"lookat": "lookAt"}
@@ -193,8 +254,8 @@ def _code(text: str) -> str:
 
 def reference_markdown() -> str:
     """The element reference of docs/scene-format.md, generated from the table (a test
-    checks the document holds exactly this text; to regenerate it print
-    ``vkengine.scene.schema.reference_markdown()``)."""
+    checks the document holds exactly this text; to regenerate it run
+    ``python -m vkengine.scene.doc``)."""
     out: list[str] = []
     for name, e in ELEMENTS.items():
         out += [f"### `<{SPELLING.get(name, name)}>`", "", _code(e.note), ""]
@@ -214,3 +275,12 @@ def reference_markdown() -> str:
             out.append("")
         out += ["```xml", e.example, "```", ""]
     return "\n".join(out)
+
+
+def dialects_markdown() -> str:
+    """The dialect table of docs/scene-format.md, generated from ``DIALECTS`` (to
+    regenerate the document: ``python -m vkengine.scene.doc``)."""
+    rows = ["| written | read as |", "|---|---|"]
+    rows += [f"| {written} | {read} |" for written, read in DIALECTS]
+    return "\n".join(rows) + "\n\n"
+

@@ -84,9 +84,11 @@ class Material:
     """A model's ``<color>`` and ``<texture>``; hashable and compared by value.
 
     diffuse, ambient, specular, emissive: (3,) float32 in 0..1 (the XML's 0..255 / 255).
-    shininess: the XML value, 0..128. texture: absolute path or None.
+    shininess: the XML value, 0..128. texture: absolute path or None. flat: drawn in its
+    emissive colour alone also in a scene without lights (which draws other materials
+    white): the glColor of a ``<color r g b/>`` or a ``<color>`` outside a ``<model>``.
     Defaults: diffuse (200, 200, 200), ambient (50, 50, 50), specular and emissive black,
-    shininess 0, no texture.
+    shininess 0, no texture, not flat.
     """
 
     diffuse: np.ndarray = field(default_factory=lambda: np.full(3, 200 / 255))
@@ -95,11 +97,13 @@ class Material:
     emissive: np.ndarray = field(default_factory=lambda: np.zeros(3))
     shininess: float = 0.0
     texture: Path | None = None
+    flat: bool = False
 
     def __post_init__(self) -> None:
         for name in ("diffuse", "ambient", "specular", "emissive"):
             object.__setattr__(self, name, _rgb(getattr(self, name)))
         object.__setattr__(self, "shininess", float(self.shininess))
+        object.__setattr__(self, "flat", bool(self.flat))
 
     def _key(self) -> tuple[object, ...]:
         return (
@@ -109,6 +113,7 @@ class Material:
             self.emissive.tobytes(),
             self.shininess,
             self.texture,
+            self.flat,
         )
 
     def __eq__(self, other: object) -> bool:
