@@ -6,13 +6,19 @@ DEBS  := mesa-vulkan-drivers libvulkan1 glslang-tools vulkan-validationlayers xv
 STAMP := .venv/.installed
 MESA  := .venv/mesa
 
-.PHONY: demo test deps debs mesa shaders lint bench clean
+.PHONY: demo test test-matrix deps debs mesa shaders lint bench clean
 
 demo: deps
-	@$(PY) -m vkengine.demo
+	@$(PY) -m vkengine demo
 
 test: deps
 	@$(PY) -m pytest $(PYTEST_ARGS)
+
+# The suite on every supported Python present, and on the lowest and newest dependencies
+# (tools/test_matrix.py; one virtualenv a lane under .venv-matrix/). LANES=py3.12,lowest
+# runs only those; PYTEST_ARGS as for test.
+test-matrix: deps
+	@$(PY) tools/test_matrix.py $(if $(LANES),--lanes $(LANES)) -- $(or $(PYTEST_ARGS),-q)
 
 deps: debs $(STAMP) mesa
 
@@ -54,4 +60,4 @@ bench: deps
 	@for b in benchmarks/bench_*.py; do echo "== $$b"; $(PY) $$b || exit 1; done
 
 clean:
-	rm -rf .venv out
+	rm -rf .venv .venv-matrix out

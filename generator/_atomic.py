@@ -1,6 +1,6 @@
 """Safe file output: write to a temporary file beside the target, then rename over it.
 
-What a user can rely on (the README's generator section says the same):
+What a user can rely on (docs/generator.md says the same):
 
 * a failed or interrupted write leaves the old file as it was and no temporary
   file: on any exception, and on SIGTERM, SIGHUP and SIGINT, which are turned

@@ -33,7 +33,8 @@ def reference_missing() -> str | None:
     if (REFERENCE / "README.md").is_file():
         return None
     return (f"the course's reference scenes are missing: no {REFERENCE} (they live next to "
-            "the repository, not in it; see README, 'Conformance')")
+            "the repository, not in it; see docs/usage.md, 'Conformance with the course's "
+            "screenshots')")
 
 
 def require_reference() -> Path:

@@ -3,7 +3,7 @@
 
 Run by ``make`` (standard library only). Debian 12 ships Mesa 22.3; its
 ``bookworm-backports`` suite has Mesa 25, whose lavapipe runs this engine's windows 1.4-2.4x
-faster (README, "Speed"). The system's package sources and installed packages are left
+faster (docs/performance.md). The system's package sources and installed packages are left
 alone: apt reads a private sources list (the Debian archive key checks the signatures as
 usual) with private lists and cache folders, ``apt-get download`` fetches the ``.deb``
 files, and ``dpkg-deb -x`` unpacks them into a staging folder. Kept from them: the lavapipe

@@ -122,6 +122,50 @@ def check_output(path: str | Path) -> str:
     return "image"
 
 
+def check_output_file(path: str | Path, option: str) -> Path:
+    """The command line's rule for an output FILE (``-o``, ``demo --output``, ``compare
+    --out``): its folder must already exist; no folder is ever made for it (as for the
+    generator's OUT). A one-line ``EngineError`` naming ``option`` and the folder otherwise.
+    (The Python API's ``write_image`` still makes missing folders.)"""
+    path = Path(path)
+    folder = path.parent
+    if path.is_dir():
+        raise EngineError(f"{option} {path}: is a folder, not a file")
+    if not folder.is_dir():
+        if folder.exists():
+            raise EngineError(f"{option} {path}: {folder} is not a folder")
+        raise EngineError(f"{option} {path}: the folder {folder} does not exist (no folder "
+                          f"is made for {option}: create it first)")
+    return path
+
+
+def check_output_folder(folder: str | Path, option: str) -> Path:
+    """The command line's rule for an output FOLDER (``batch --out DIR``, the window's
+    ``--screenshots DIR``): like ``mkdir`` without ``-p``, a missing DIR is made (by
+    ``make_output_folder``, when something is written) but its parent must exist. A
+    one-line ``EngineError`` naming ``option`` otherwise."""
+    folder = Path(folder)
+    if folder.exists() and not folder.is_dir():
+        raise EngineError(f"{option} {folder}: not a directory")
+    parent = folder.absolute().parent
+    if not folder.exists() and not parent.is_dir():
+        what = "is not a folder" if parent.exists() else "does not exist"
+        raise EngineError(f"{option} {folder}: its parent folder {parent} {what} (only the "
+                          f"last folder of {option} DIR is made: create the parent first)")
+    return folder
+
+
+def make_output_folder(folder: str | Path, option: str) -> Path:
+    """``check_output_folder``, then make the folder if it is missing (never its parents)."""
+    folder = check_output_folder(folder, option)
+    try:
+        folder.mkdir(exist_ok=True)
+    except OSError as exc:
+        raise EngineError(f"{option} {folder}: cannot create it ({exc.strerror or exc})"
+                          ) from None
+    return folder
+
+
 def find_ffmpeg(path: str | Path) -> str:
     import shutil
 

@@ -9,6 +9,10 @@ Each argument is a scene file, a directory (its ``*.xml``, recursively), a glob 
 and models and textures uploaded once for all the scenes that name them. A scene that fails
 is reported in the summary table with its one-line error; the others still render, and the
 exit status is then 1 (also when a comparison fails).
+
+``--out DIR`` is an output folder: made when missing, as ``mkdir`` without ``-p`` would (its
+parent must exist: else one line naming the parent and exit 2, before any render), the
+rule of every output folder of the command line (see ``vkengine.cli``).
 """
 
 from __future__ import annotations
@@ -252,15 +256,16 @@ def _times(text: str) -> list[float]:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from .cli import _positive_int, _size
+    from .cli import _Parser, _positive_int, _size
 
-    p = argparse.ArgumentParser(
+    p = _Parser(
         prog="vkengine batch", description="Render many scenes (and time samples) with one "
         "renderer per worker process, and print a summary table. Exit 1 if any scene "
         "failed (or any comparison with --compare).")
     p.add_argument("inputs", nargs="+", metavar="LIST_OR_GLOB",
                    help="scene files, directories, quoted glob patterns or list files")
-    p.add_argument("--out", required=True, metavar="DIR", help="folder for the images")
+    p.add_argument("--out", required=True, metavar="DIR", help="folder for the images "
+                   "(made if missing, but its parent must exist)")
     p.add_argument("--time", type=_times, action="append", metavar="T[,T...]",
                    help="scene time(s) in seconds (repeatable; default 0)")
     p.add_argument("--jobs", type=_positive_int, default=1, metavar="N",
@@ -282,12 +287,15 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str]) -> int:
+    from .api import check_output_folder, make_output_folder
     from .cli import _validation_exit
 
     args = build_parser().parse_args(argv)
     times = [t for group in (args.time or [[0.0]]) for t in group]
-    if Path(args.out).exists() and not Path(args.out).is_dir():
-        print(f"vkengine batch: --out {args.out}: not a directory", file=sys.stderr)
+    try:
+        check_output_folder(args.out, "--out")
+    except EngineError as exc:
+        print(f"vkengine batch: {exc}", file=sys.stderr)
         return 2
     scenes, problems = expand(args.inputs)
     for line in problems:
@@ -304,6 +312,11 @@ def main(argv: list[str]) -> int:
                "shading": args.shading or ("gouraud" if course else "phong"),
                "polygon": args.polygon, "samples": args.msaa}
     jobs = plan(scenes, Path(args.out), times, f".{args.format}", refdir)
+    try:
+        make_output_folder(args.out, "--out")
+    except EngineError as exc:
+        print(f"vkengine batch: {exc}", file=sys.stderr)
+        return 2
     t0 = _time.perf_counter()
     try:
         outcomes = run_jobs(jobs, options, args.device, args.size, args.jobs)

@@ -14,16 +14,23 @@ import sys
 from vkengine.scene.loader import check_scene
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(
+def build_parser() -> argparse.ArgumentParser:
+    from vkengine.cli import _Parser
+
+    parser = _Parser(
         prog="vkengine check",
         description="Check scene files: list every error and warning (file:line:col), "
-        "models and textures included, without rendering.",
+        "models and textures included, without rendering. Exit 0 when no file has errors "
+        "(warnings are fine), 1 otherwise, 2 for a usage error.",
     )
     parser.add_argument("scenes", nargs="+", metavar="SCENE.xml", help="scene files to check")
     parser.add_argument("--no-files", action="store_true",
                         help="do not open the model and texture files (only check they exist)")
-    args = parser.parse_args(argv)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(sys.argv[1:] if argv is None else argv)
     failed = False
     try:
         for scene in args.scenes:

@@ -1,4 +1,17 @@
-"""``vkengine SCENE.xml``: a window when there is a display, or ``--output OUT.png``."""
+"""``vkengine SCENE.xml``: a window when there is a display, or ``--output OUT.png``;
+``vkengine COMMAND ...`` runs one of ``SUBCOMMANDS`` (``vkengine --help`` lists them).
+
+Output paths follow one rule in every command (and in the generator):
+
+* An output FILE (``vkengine -o``, ``vkengine demo --output``, ``vkengine compare --out``,
+  the generator's OUT) must be in a folder that exists: no folder is made for it. A missing
+  one is refused before anything is rendered, in one line naming the folder, with the
+  command's error status (1; ``compare``, whose 1 means a failed comparison, 2).
+* An output FOLDER (``vkengine batch --out DIR``, the window's ``--screenshots DIR``) is made
+  when missing, as ``mkdir`` without ``-p`` makes it: its parent must exist, else one line
+  naming the parent (``batch``: exit 2, before any render; the window: exit 1, before it
+  opens). The only folder made for a file is the demo's default ``out/``.
+"""
 
 from __future__ import annotations
 
@@ -9,8 +22,8 @@ import sys
 import time as _time
 from pathlib import Path
 
-from .controls import KEYS
-from .errors import EngineError, is_vulkan_error
+from .errors import EngineError, SceneError, is_vulkan_error
+from .keys import KEYS
 
 # --frames above this is a typo, not a request (a million frames is 9 hours at 30 fps).
 MAX_FRAMES = 1_000_000
@@ -86,13 +99,57 @@ def _frame_count(text: str) -> int:
     return v
 
 
+# Subcommands: ``vkengine NAME ...`` runs ``main(argv)`` of the module named here (each
+# module owns its own parser and --help); anything else is a scene file for the renderer.
+SUBCOMMANDS = {
+    "check": "vkengine.check",
+    "models": "vkengine.models",
+    "compare": "vkengine.compare",
+    "batch": "vkengine.batch",
+    "demo": "vkengine.demo",
+    "examples": "vkengine.examples",
+}
+
+# One line each for ``vkengine --help`` (written here: printing the help imports none of
+# the modules, whose imports take numpy, Pillow or the scene loader).
+SUBCOMMAND_HELP = {
+    "check": "list every error and warning of scene files (file:line:col), no rendering",
+    "models": "make the models a scene names that are missing or stale (the generator)",
+    "compare": "compare a scene's render or an image with a reference image (MAE, IoU)",
+    "batch": "render many scenes and time samples into a folder, with a summary table",
+    "demo": "the solar-system demo: a window, or out/solar_system.png offscreen",
+    "examples": "copy the example scenes into a folder, to render or edit them",
+}
+
+IMAGE_EXTENSIONS = ".png .jpg .bmp .tif .webp .gif"
+
+
+def _epilog() -> str:
+    width = max(map(len, SUBCOMMANDS))
+    commands = "\n".join(f"  {name:<{width}}  {SUBCOMMAND_HELP[name]}" for name in SUBCOMMANDS)
+    return f"""\
+commands (each has its own --help, e.g. 'vkengine check --help'):
+{commands}
+
+output formats (-o OUT.EXT, by the extension):
+  images {IMAGE_EXTENSIONS} (with --frames N: OUT_0000.EXT ...,
+  or one animated .gif), .mp4 a video through ffmpeg (when it is installed)
+output folders: the folder of -o OUT must exist (none is made); a --screenshots DIR
+  that is missing is made, but its parent must exist
+
+{KEYS}"""
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(
-        prog="vkengine", description="Draw a course XML scene with Vulkan: in a window, "
-        "or offscreen to a PNG with --output.", epilog=KEYS,
-        formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("scene", nargs="?", help="the scene's XML file")
-    p.add_argument("-o", "--output", metavar="OUT.png", help="render offscreen to this PNG")
+        prog="vkengine", usage="vkengine [options] SCENE.xml\n       vkengine COMMAND [...]",
+        description="Draw a course XML scene with Vulkan: in a window, or offscreen to an "
+        "image\nor video file with --output; or run one of the commands listed below.",
+        epilog=_epilog(), formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("scene", nargs="?", metavar="SCENE.xml", help="the scene's XML file")
+    p.add_argument("-o", "--output", metavar="OUT", help="render offscreen to this file: "
+                   f"an image ({IMAGE_EXTENSIONS}) or .mp4 (through ffmpeg), by its "
+                   "extension; its folder must exist")
     p.add_argument("--time", type=_nonneg_float, default=0.0, metavar="T",
                    help="scene time in seconds: of the --output image, or where the "
                    "window's clock starts (default 0)")
@@ -115,30 +172,22 @@ def build_parser() -> argparse.ArgumentParser:
                    "lavapipe, where MSAA costs 3-8x the frame time)")
     p.add_argument("--stats", action="store_true", help="print GPU resource and draw counts")
     p.add_argument("--frames", type=_frame_count, metavar="N",
-                   help="draw N frames and exit, printing timings")
+                   help="draw N frames and exit, printing timings; with --output, an image "
+                   "sequence OUT_0000.EXT ..., an animated .gif or an .mp4")
     p.add_argument("--fps", type=_positive_float, default=30.0, metavar="F",
                    help="scene frames per second for --output with --frames, and the "
                    "step of the window's [ and ] keys (default 30)")
     p.add_argument("--screenshots", metavar="DIR", default=".",
-                   help="folder for the window's S screenshots (default: the current one)")
+                   help="folder for the window's S screenshots (default: the current one; "
+                   "made if missing, but its parent must exist)")
     p.add_argument("--present", choices=("fifo", "mailbox", "immediate"), default="fifo",
                    help="window present mode (default fifo; with X shared memory, see "
-                   "VKENGINE_PRESENT in the README, each frame is shown at once)")
+                   "VKENGINE_PRESENT in docs/usage.md, each frame is shown at once)")
     p.add_argument("--device", metavar="NAME", help="Vulkan device: its index in "
                    "--list-devices or part of its name (also VKENGINE_DEVICE); default a "
                    "GPU, else lavapipe")
     p.add_argument("--list-devices", action="store_true", help="list Vulkan devices and exit")
     return p
-
-
-# Subcommands: ``vkengine NAME ...`` runs ``main(argv)`` of the module named here (each
-# module owns its own parser); anything else is a scene file for the renderer.
-SUBCOMMANDS = {
-    "check": "vkengine.check",
-    "models": "vkengine.models",
-    "compare": "vkengine.compare",
-    "batch": "vkengine.batch",
-}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -163,12 +212,28 @@ def _main(argv: list[str] | None) -> int:
     if argv and argv[0] in SUBCOMMANDS and not Path(argv[0]).is_file():
         import importlib
 
-        module = importlib.import_module(SUBCOMMANDS[argv[0]])
+        try:
+            module = importlib.import_module(SUBCOMMANDS[argv[0]])
+        except ModuleNotFoundError as exc:
+            if exc.name != SUBCOMMANDS[argv[0]]:
+                raise
+            print(f"vkengine: error: the command '{argv[0]}' is missing from this "
+                  "installation of vkengine (reinstall it)", file=sys.stderr)
+            return 2
         return module.main(argv[1:])
+    misspelt = _misspelt_command(argv[0]) if argv else None
+    if misspelt is not None:
+        print(f"vkengine: error: unknown command {_quote(argv[0])}: {misspelt} "
+              "(see 'vkengine --help')", file=sys.stderr)
+        return 2
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
         code = _run(parser, args)
+    except SceneError as exc:
+        print(f"vkengine: {exc}", file=sys.stderr)
+        _more_problems_hint(args.scene)
+        code = 1
     except EngineError as exc:
         print(f"vkengine: {exc}", file=sys.stderr)
         code = 1
@@ -183,6 +248,38 @@ def _main(argv: list[str] | None) -> int:
               f"({args.scene}, {args.size or 'scene size'})", file=sys.stderr)
         code = 1
     return _validation_exit(code)
+
+
+def _misspelt_command(first: str) -> str | None:
+    """"did you mean 'check'?" when ``first`` is close to a command's name and is no scene:
+    not an existing file or folder and not a name ending in .xml (None otherwise)."""
+    import difflib
+
+    if first.startswith("-") or first.lower().endswith(".xml") or os.path.exists(first):
+        return None
+    close = difflib.get_close_matches(first, list(SUBCOMMANDS), n=1, cutoff=0.6)
+    return f"did you mean {close[0]!r}?" if close else None
+
+
+def _more_problems_hint(scene: str | None) -> None:
+    """After the first error of a scene that cannot be rendered: one line saying that
+    ``vkengine check`` lists the rest, when the scene has more problems than that one
+    (the loader stops at the first error and its warnings die with it)."""
+    if not scene or not os.path.isfile(scene):
+        return
+    from .scene.loader import check_scene
+
+    try:
+        diag = check_scene(scene, open_files=False)
+    except (EngineError, OSError):
+        return
+    more = diag.errors + diag.warnings - (1 if diag.errors else 0)
+    if more > 0:
+        import shlex
+
+        print(f"vkengine: (the scene has {more} more problem{'s' if more > 1 else ''}: run "
+              f"'vkengine check {shlex.quote(scene)}' to list every problem in the scene)",
+              file=sys.stderr)
 
 
 def _validation_exit(code: int) -> int:
@@ -200,9 +297,14 @@ def _run(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
         return _list_devices()
     if not args.scene:
         parser.error("the scene's XML file is required")
+    from .api import check_output_file, check_output_folder
     from .rendering.renderer import RenderOptions
     from .scene import load_scene
 
+    if args.output:
+        check_output_file(args.output, "--output")
+    else:
+        check_output_folder(args.screenshots, "--screenshots")
     t0 = _time.perf_counter()
     scene = load_scene(args.scene)
     for w in scene.warnings:

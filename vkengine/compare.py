@@ -377,10 +377,11 @@ def run_compare(source: Path, reference: Path, *, time: float = 0.0,
     the scene's kind (an image against an image: the lit ones). Returns (result, the render
     (H, W, 3|4) uint8, the reference's client area (h, W, 3) uint8).
     """
-    from .api import Renderer, image_format
+    from .api import Renderer, check_output_file, image_format
 
     if out is not None:
         image_format(out)   # an unwritable --out fails before the render, not after
+        check_output_file(out, "--out")   # in a folder that exists (none is made)
     ref_full = read_image(reference)
     own = renderer is None
     renderer = renderer or Renderer()
@@ -446,9 +447,9 @@ def _limit(text: str) -> float | str | None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from .cli import _nonneg_float
+    from .cli import _nonneg_float, _Parser
 
-    p = argparse.ArgumentParser(
+    p = _Parser(
         prog="vkengine compare",
         description="Compare a scene's render (SCENE.xml) or an image (RENDER.png) with a "
         "reference image, as the conformance tests do: MAE of the blurred images and IoU "
@@ -459,7 +460,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--time", type=_nonneg_float, default=0.0, metavar="T",
                    help="scene time in seconds (default 0)")
     p.add_argument("--out", metavar="DIFF.png", help="write render | reference | "
-                   "difference heat map side by side to this image")
+                   "difference heat map side by side to this image (.png .jpg .bmp .tif "
+                   ".webp .gif; its folder must exist)")
     p.add_argument("--json", action="store_true", help="print the result as one JSON object")
     p.add_argument("--objects", action="store_true", help="also give the error within each "
                    "top-level group's screen region (SCENE.xml only)")

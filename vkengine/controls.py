@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .keys import KEYS, OVERLAY_KEYS  # noqa: F401  (the window's key lists live there)
 from .rendering.camera import look_at
 
 
@@ -88,26 +89,6 @@ class FlyCamera:
         self.position = self.position + distance * (forward * f + right * r
                                                     + up * np.array([0.0, 1.0, 0.0]))
 
-
-KEYS = """\
-keys (window):
-  left-drag rotate (orbit) | right-drag or wheel zoom | middle-drag pan
-  C switch orbit / first-person camera (WASD + mouse look, shift faster;
-    in first person W A S D move, so A and S act as below only in orbit mode;
-    the mouse looks without a button: Esc frees the cursor, a click takes it back)
-  R reset to the scene's camera     F fill / wireframe / points
-  A axes     P Catmull-Rom paths     N normals     O on-screen overlay
-  Space pause time     [ / ] one frame back / forward (pauses)     + / - time speed
-  S save a screenshot PNG (in --screenshots DIR)     H print this list
-  Esc or Q quit (in first person, Esc first frees the cursor)"""
-
-# The overlay's short form of KEYS (it must fit a small window).
-OVERLAY_KEYS = """\
-drag: left rotate, right zoom, middle pan
-C camera  R reset  F fill/wire/points
-A axes  P paths  N normals  O overlay
-Space pause  [ ] step  + - speed
-S screenshot  H keys  Esc/Q quit"""
 
 CAMERA_MODES = {"orbit": "orbit", "fly": "first person"}
 

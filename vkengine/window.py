@@ -523,7 +523,9 @@ class ScreenshotFolder:
         try:
             if self.folder.exists() and not self.folder.is_dir():
                 raise EngineError(f"{self.folder} is not a folder (--screenshots DIR)")
-            self.folder.mkdir(parents=True, exist_ok=True)
+            # Made if missing, its parent never (checked before the window opened):
+            # the rule for output folders, see vkengine.cli.
+            self.folder.mkdir(exist_ok=True)
             write_png(path, px)
         except OSError as exc:   # the folder cannot be made
             why = f"{exc.filename or self.folder}: {exc.strerror or exc}"
@@ -858,9 +860,10 @@ def run_window(scene: Scene, options: RenderOptions, settings: WindowOptions) ->
     """``vkengine SCENE.xml`` with a display: the interactive window."""
     with WindowApp(scene, options, settings) as app:
         if settings.frames is None:
+            # The key list itself only when H is pressed (and in --help).
             print(f"vkengine: {scene.name} on {app.ctx.device_name}; H lists the keys; "
                   f"screenshots go to {app.shots.folder}; editing {Path(scene.path).name} "
-                  f"or its files reloads it\n{KEYS}", flush=True)
+                  "or its files reloads it", flush=True)
         s = app.run(settings.frames)
         if settings.frames is not None:
             print(f"vkengine: {s['frames']} frames, {s['fps']:.1f} frames/s, mean "

@@ -3,26 +3,25 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
+from ..data import data_dir
 from ..errors import EngineError
 from .context import Context
 from .lifetime import DeviceHandle
 from .vk import ffi, vk
 
-SHADER_DIR = Path(__file__).resolve().parents[2] / "shaders"
-
 
 def load_shader(ctx: Context, name: str) -> object:
-    """A ``VkShaderModule`` from ``shaders/<name>`` (committed SPIR-V)."""
-    path = SHADER_DIR / name
+    """A ``VkShaderModule`` from the compiled SPIR-V ``name`` of the engine's shaders
+    (``shaders/`` in a checkout, where it is committed; package data once installed)."""
+    path = data_dir("shaders") / name
     try:
         code = path.read_bytes()
     except OSError as exc:
-        raise EngineError(f"{path}: cannot read compiled shader ({exc.strerror}); "
-                          "run 'python shaders/compile.py'") from None
+        raise EngineError(f"{path}: cannot read compiled shader ({exc.strerror}); reinstall "
+                          "vkengine (in a checkout: python shaders/compile.py)") from None
     return vk.vkCreateShaderModule(
         ctx.device, vk.VkShaderModuleCreateInfo(codeSize=len(code), pCode=code), None
     )
