@@ -2,7 +2,8 @@
 SHELL := /bin/bash
 PY    := .venv/bin/python
 DEBS  := mesa-vulkan-drivers libvulkan1 glslang-tools vulkan-validationlayers xvfb xdotool \
-         libx11-6 libx11-xcb1 libxcursor1 libxrandr2 libxinerama1 libxi6 libxext6
+         libx11-6 libx11-xcb1 libxcursor1 libxrandr2 libxinerama1 libxi6 libxext6 \
+         chromium chromium-driver
 STAMP := .venv/.installed
 MESA  := .venv/mesa
 

@@ -10,22 +10,53 @@ Quick use::
 
 from __future__ import annotations
 
+import importlib
 import os
+from typing import TYPE_CHECKING
 
-from ._atomic import atomic_writer
-from .errors import ModelError, UsageError
-from .formats import FOREIGN_EXTENSIONS, Inference, infer_command, read_foreign
-from .mesh import Mesh, vertex_normals
-from .obj import write_obj
-from .patch import bezier_patches, patch, read_patch_file
-from .ply import read_ply, write_ply
-from .primitives import box, cone, cylinder, plane, ring, sphere, stars, torus
+if TYPE_CHECKING:
+    from ._atomic import atomic_writer
+    from ._grid import check_count, check_length
+    from .errors import ModelError, UsageError
+    from .formats import Inference, infer_command, read_foreign
+    from .mesh import Mesh, vertex_normals
+    from .obj import write_obj
+    from .ply import read_ply, write_ply
+    from .primitives import box, cone, cylinder, plane, ring, sphere, stars, torus
 
 #: Model file extensions the generator writes.
 MODEL_EXTENSIONS = (".3d", ".ply", ".obj")
 
+#: Extensions read_model hands to trimesh (PLY goes through the project's reader first).
+FOREIGN_EXTENSIONS = (".obj", ".stl", ".off", ".glb", ".gltf")
+
 #: Model file extensions read_model reads.
 READ_EXTENSIONS = (".3d", ".ply", *FOREIGN_EXTENSIONS)
+
+# Imported at once: generator.patch is also the name of this submodule.
+from .patch import bezier_patches, patch, read_patch_file  # noqa: E402
+
+# The package's names are imported on first use (PEP 562), so that a module needing one
+# small part (generator.inputs, for the scene loader) does not load numpy's readers and
+# writers with it.
+_LAZY = {
+    "atomic_writer": "_atomic", "check_count": "_grid", "check_length": "_grid",
+    "ModelError": "errors", "UsageError": "errors",
+    "Inference": "formats", "infer_command": "formats", "read_foreign": "formats",
+    "Mesh": "mesh", "vertex_normals": "mesh", "write_obj": "obj",
+    "read_ply": "ply", "write_ply": "ply",
+    **{name: "primitives" for name in ("box", "cone", "cylinder", "plane", "ring", "sphere",
+                                       "stars", "torus")},
+}  # fmt: skip
+
+
+def __getattr__(name: str) -> object:
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value
+    return value
 
 
 def read_model(path: str | os.PathLike[str]) -> Mesh:
@@ -38,14 +69,21 @@ def read_model(path: str | os.PathLike[str]) -> Mesh:
     are zero and ``mesh.has_uvs`` is False. Every failure is one-line
     ``ModelError("path: what is wrong")``.
     """
+    from .errors import ModelError
+    from .formats import read_foreign
+    from .inputs import open_input
+    from .ply import read_ply
+
     name = os.fspath(path)
     ext = os.path.splitext(name)[1].lower()
     if ext in FOREIGN_EXTENSIONS:
         return read_foreign(name, ext)
     if ext not in (".3d", ".ply"):
         try:
-            with open(name, "rb") as f:
+            with open_input(name, "model") as f:
                 magic = f.read(3)
+        except FileNotFoundError:
+            raise ModelError(f"{name}: cannot read: no such file") from None
         except OSError as exc:
             raise ModelError(f"{name}: cannot read: {exc.strerror or exc}") from None
         if magic != b"ply":
@@ -64,6 +102,10 @@ def write_model(
     ``ascii`` applies to PLY only (OBJ is always text). Raises UsageError for
     any other extension. Atomic: on failure the old file (if any) is untouched.
     """
+    from .errors import UsageError
+    from .obj import write_obj
+    from .ply import write_ply
+
     ext = os.path.splitext(os.fspath(path))[1].lower()
     if ext in (".3d", ".ply"):
         write_ply(path, mesh, comment=comment, ascii=ascii)
@@ -84,6 +126,8 @@ __all__ = [
     "atomic_writer",
     "bezier_patches",
     "box",
+    "check_count",
+    "check_length",
     "cone",
     "cylinder",
     "infer_command",

@@ -18,6 +18,7 @@ import numpy as np
 from . import MODEL_EXTENSIONS, primitives
 from ._grid import check_count, check_length
 from .errors import ModelError, UsageError, flush_stdout, quote
+from .inputs import open_input
 from .mesh import Mesh
 
 PROG = "generator"
@@ -194,7 +195,7 @@ def _info(path: str) -> str:
     mesh = read_model(path)
     comments = []
     try:
-        with open(path, "rb") as f:
+        with open_input(path, "model") as f:
             head = f.read(4096)
         lines = head.split(b"end_header")[0].decode("ascii", "replace").splitlines()
         for line in lines if head.startswith(b"ply") else []:

@@ -15,6 +15,8 @@ and ``vkengine models`` both use it.
 from __future__ import annotations
 
 import contextlib
+import io
+import json
 import logging
 import math
 import os
@@ -23,14 +25,15 @@ import shlex
 import warnings
 from collections.abc import Iterator
 from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 
+from . import FOREIGN_EXTENSIONS  # noqa: F401 (read_model's list, named here as before)
 from .errors import ModelError
+from .inputs import InputError, read_input, resolve
 from .mesh import Mesh, vertex_normals
-
-#: Extensions read_model hands to trimesh (PLY goes through the project's reader first).
-FOREIGN_EXTENSIONS = (".obj", ".stl", ".off", ".glb", ".gltf")
 
 _KIND = {".obj": "OBJ", ".stl": "STL", ".off": "OFF", ".glb": "glTF", ".gltf": "glTF",
          ".ply": "PLY", ".3d": "PLY"}  # fmt: skip
@@ -69,43 +72,183 @@ def read_foreign(path: str | os.PathLike[str], ext: str | None = None) -> Mesh:
     mirroring matrix also flips the winding, so front faces stay front faces).
     Points, lines and empty meshes contribute nothing; a file with no triangle at all
     is an error. Raises ModelError("path: ...") on any failure, one line.
+
+    The file is read here (a regular file within ``inputs.LIMITS["model"]``) and handed
+    to trimesh as bytes, text formats as UTF-8 (a file that is not UTF-8 is read as
+    Latin-1); the files it refers to (an OBJ's material library, a glTF's buffers) are
+    read through ``_Folder``, with the same checks, from the model's folder only.
     """
     name = os.fspath(path)
     ext = (ext or os.path.splitext(name)[1]).lower()
     kind = _KIND.get(ext, ext.lstrip(".").upper())
-    if not os.path.isfile(name):
-        why = "no such file" if not os.path.exists(name) else "not a regular file"
-        raise ModelError(f"{name}: cannot read: {why}")
+    try:
+        data = read_input(name, "model")
+    except FileNotFoundError:
+        raise ModelError(f"{name}: cannot read: no such file") from None
+    except OSError as exc:
+        raise ModelError(f"{name}: cannot read: {exc.strerror or exc}") from None
+    except MemoryError:
+        raise ModelError(f"{name}: not enough memory to read it") from None
     try:
         import trimesh
     except ImportError:
         raise ModelError(
             f"{name}: reading {kind} files needs the 'trimesh' package (pip install trimesh)"
         ) from None
+    stl_binary = _stl_binary(data) if ext == ".stl" else None
+    if ext in _TEXT_FORMATS and not (stl_binary and stl_binary[0]):
+        data = _utf8(data)
+    folder = _folder_resolver(name, ext, data)
     with _quiet():
         try:
-            scene = trimesh.load_scene(name, file_type=ext.lstrip("."), process=False)
-            parts = list(_parts(scene))
+            scene = trimesh.load_scene(io.BytesIO(data), file_type=ext.lstrip("."),
+                                       resolver=folder, process=False)
+            parts = list(_parts(name, scene))
         except ModelError:
             raise
-        except ImportError as exc:
-            # trimesh falls back to optional modules on input it cannot parse otherwise
-            # (an STL that is neither valid binary nor plain ASCII, say).
-            raise ModelError(
-                f"{name}: cannot read as {kind}: malformed file (trimesh wanted the optional "
-                f"module {exc.name!r} to go on)"
-            ) from None
         except Exception as exc:  # trimesh raises every kind; none may reach the user
-            raise ModelError(f"{name}: cannot read as {kind}: {_reason(exc)}") from None
-        return _concatenate(name, kind, parts)
+            if folder.problems:
+                raise ModelError(folder.message(folder.problems[0])) from None
+            raise ModelError(f"{name}: cannot read as {kind}: "
+                             f"{_what_is_wrong(ext, data, stl_binary, exc)}") from None
+    serious = [p for p in folder.problems if not p[2]]
+    if serious:
+        raise ModelError(folder.message(serious[0]))
+    if not parts and stl_binary is not None and not stl_binary[0]:
+        raise ModelError(f"{name}: cannot read as STL: {_not_stl(data, stl_binary)}")
+    return _concatenate(name, kind, parts)
+
+
+#: Formats trimesh reads as text (STL and PLY only when they are not binary).
+_TEXT_FORMATS = (".obj", ".off", ".stl", ".ply")
+
+
+def _utf8(data: bytes) -> bytes:
+    """``data`` as UTF-8: as it is when it is UTF-8 (or ASCII), else read as Latin-1, the
+    usual encoding of older tools' comments and names (every byte is a Latin-1 character).
+    trimesh would otherwise guess the encoding with an optional module."""
+    try:
+        data.decode("utf-8")
+    except UnicodeDecodeError:
+        return data.decode("latin-1").encode("utf-8")
+    return data
+
+
+def _stl_binary(data: bytes) -> tuple[bool, str]:
+    """(whether ``data`` is binary STL: its size is what its triangle count makes, and a
+    description of that for a message)."""
+    if len(data) < 84:
+        return False, f"{len(data):,} bytes, shorter than binary STL's 84-byte header"
+    count = int.from_bytes(data[80:84], "little")
+    want = 84 + 50 * count
+    return len(data) == want, (f"{len(data):,} bytes, where the {count:,} triangles its "
+                               f"header counts take {want:,}")
+
+
+def _not_stl(data: bytes, binary: tuple[bool, str], reason: str = "") -> str:
+    if data.lstrip()[:5].lower() != b"solid":
+        text = "it does not start with 'solid'"
+    else:
+        text = reason or "no facet in it could be read"
+    return f"neither binary STL ({binary[1]}) nor ASCII STL ({text})"
+
+
+def _what_is_wrong(ext: str, data: bytes, stl_binary: tuple[bool, str] | None,
+                   exc: BaseException) -> str:
+    """What is wrong with a file trimesh failed on, in this project's words where the
+    format says (trimesh's own message, cut short, otherwise)."""
+    if ext == ".gltf":
+        problem = _gltf_problem(data)
+        if problem:
+            return problem
+    # trimesh falls back to optional modules on input it cannot parse otherwise.
+    reason = "malformed file" if isinstance(exc, ImportError) else _reason(exc)
+    if stl_binary is not None and not stl_binary[0]:
+        return _not_stl(data, stl_binary, reason)
+    return reason
+
+
+def _gltf_problem(data: bytes) -> str:
+    """Why ``data`` is not a .gltf file's JSON, "" when it is a JSON object."""
+    if not data.strip():
+        return "the file is empty" if not data else "the file holds only blanks"
+    try:
+        tree = json.loads(data)
+    except UnicodeDecodeError:
+        return "not JSON text (a .gltf file is JSON; binary glTF is .glb)"
+    except ValueError as exc:
+        return f"not JSON text (a .gltf file is JSON; {exc})"
+    if not isinstance(tree, dict):
+        return "its JSON is not an object, as a glTF file's is"
+    return ""
+
+
+_Problem = tuple[str, str, bool]
+"""A referred file that could not be read: (the name as written, why, whether missing)."""
+
+
+def _folder_resolver(name: str, ext: str, data: bytes) -> Any:
+    """A trimesh resolver for the files the model ``name`` refers to: only files in the
+    model's folder (or below), each checked as ``inputs.read_input`` checks; what it
+    could not read is kept in ``problems``, since trimesh swallows some of its errors
+    (a material library it cannot read is skipped)."""
+    from trimesh.resolvers import FilePathResolver
+
+    class _Folder(FilePathResolver):  # type: ignore[misc]
+        def __init__(self, source: str, root: Path | None = None,
+                     problems: list[_Problem] | None = None) -> None:
+            super().__init__(source)
+            self.root = root
+            self.problems: list[_Problem] = [] if problems is None else problems
+
+        def namespaced(self, namespace: str) -> _Folder:
+            return _Folder(os.path.join(self.parent, namespace), self.root, self.problems)
+
+        def message(self, problem: _Problem) -> str:
+            written, why, _ = problem
+            low = written.lower()
+            role = ("material" if low.endswith(".mtl") else
+                    "image" if low.endswith(_IMAGE_EXTENSIONS) else
+                    "buffer" if ext in (".gltf", ".glb") else "referenced")
+            return f"{name}: cannot read its {role} file {written}: {why}"
+
+        def get(self, key: str) -> bytes:
+            written = key.strip()
+            if written == "model.gltf" and ext == ".gltf":
+                # trimesh asks for this name when the file itself is not glTF JSON.
+                raise ModelError(f"{name}: cannot read as glTF: "
+                                 f"{_gltf_problem(data) or 'malformed file'}")
+            try:
+                if self.root is None:
+                    self.root = resolve(self.parent)
+                target = resolve(Path(self.parent) / written)
+                if not target.is_relative_to(self.root):
+                    raise InputError(0, "it is outside the model's folder", str(target))
+                return read_input(target, "model")
+            except FileNotFoundError:
+                self.problems.append((written, "no such file", True))
+                raise
+            except OSError as exc:
+                self.problems.append((written, exc.strerror or str(exc), False))
+                raise
+            except ValueError:  # a NUL byte in the name
+                self.problems.append((written, "the name contains a NUL byte", False))
+                raise OSError(written) from None
+
+    return _Folder(os.path.abspath(name))
+
+
+_IMAGE_EXTENSIONS = (".png", ".jpg", ".jpeg", ".bmp", ".tga", ".tif", ".tiff", ".gif",
+                     ".webp", ".ktx", ".ktx2")
 
 
 _Part = tuple[np.ndarray, np.ndarray | None, np.ndarray | None, np.ndarray]
 
 
-def _parts(scene: object) -> Iterator[_Part]:
+def _parts(name: str, scene: object) -> Iterator[_Part]:
     """(positions, normals or None, uvs or None, faces) of each triangle mesh in the
-    scene, in world space: float64 (n, 3), (n, 3), (n, 2) and int64 (m, 3)."""
+    scene, in world space: float64 (n, 3), (n, 3), (n, 2) and int64 (m, 3); positions
+    and faces of another shape (an OBJ's vertices of two coordinates) are a ModelError."""
     import trimesh
 
     for node in scene.graph.nodes_geometry:  # type: ignore[attr-defined]
@@ -115,6 +258,8 @@ def _parts(scene: object) -> Iterator[_Part]:
             continue
         pos = np.asarray(geom.vertices, dtype=np.float64)
         faces = np.asarray(geom.faces, dtype=np.int64)
+        check_shape(name, "positions", pos)
+        check_shape(name, "faces", faces)
         # Normals the file itself gave are in trimesh's cache; anything else it would
         # compute itself (angle-weighted): we compute ours (area-weighted) instead.
         nrm = None
@@ -162,6 +307,31 @@ def _concatenate(name: str, kind: str, parts: list[_Part]) -> Mesh:
     return checked_mesh(name, pos, nrm, uv, faces, has_uvs=has_uvs)
 
 
+#: What each array of a mesh holds, for messages: (width, what, its items).
+_SHAPES = {
+    "positions": (3, "vertex positions", "coordinates"),
+    "normals": (3, "vertex normals", "components"),
+    "uvs": (2, "texture coordinates", "components"),
+    "faces": (3, "faces", "corners"),
+}
+
+
+def check_shape(name: str, label: str, arr: np.ndarray, n: int | None = None) -> None:
+    """Raise ModelError unless ``arr``, the ``label`` array of a mesh read from ``name``
+    (a key of ``_SHAPES``), is (N, width) with N = ``n`` for a vertex attribute: what a
+    foreign reader returns is checked before anything indexes it."""
+    width, what, items = _SHAPES[label]
+    shape = np.shape(arr)
+    if len(shape) != 2:
+        raise ModelError(f"{name}: the {what} are not a table of {width} {items} each "
+                         f"(their shape is {shape})")
+    if shape[1] != width:
+        raise ModelError(f"{name}: {what} have {shape[1]} {items}, not {width}")
+    if n is not None and label in ("normals", "uvs") and shape[0] != n:
+        counted = "normals" if label == "normals" else "texture coordinates"
+        raise ModelError(f"{name}: {shape[0]} {counted} for {n} vertices")
+
+
 def checked_mesh(
     name: str,
     pos: np.ndarray,
@@ -180,6 +350,9 @@ def checked_mesh(
     there is a triangle at all.
     ``known_finite`` skips the finiteness scan when the caller did it already.
     """
+    for label, arr in (("positions", pos), ("normals", nrm), ("uvs", uv), ("faces", idx)):
+        if arr is not None:
+            check_shape(name, label, arr, int(pos.shape[0]) if pos.ndim else 0)
     n = int(pos.shape[0])
     if idx.shape[0] == 0:
         # Nothing to draw: surely not what the scene's author meant.

@@ -15,7 +15,6 @@ course's ``U M P M^T V^T`` with u along i and v along j.
 from __future__ import annotations
 
 import os
-from pathlib import Path
 
 import numpy as np
 
@@ -27,6 +26,7 @@ from ._grid import (
     grid_triangles,
 )
 from .errors import ModelError, UsageError, quote
+from .inputs import read_input
 from .mesh import Mesh
 
 #: Offsets tried, in order, when the tangents cross to zero at a vertex (a
@@ -47,7 +47,7 @@ def read_patch_file(path: str | os.PathLike[str]) -> np.ndarray:
     """
     name = os.fspath(path)
     try:
-        text = Path(name).read_text(encoding="utf-8")
+        text = read_input(name, "patch").decode("utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
         raise ModelError(f"{name}: cannot read patch file: {reason}") from None

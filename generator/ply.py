@@ -33,6 +33,7 @@ import numpy as np
 from ._atomic import atomic_writer
 from .errors import ModelError, quote
 from .formats import checked_mesh, not_ply_message, read_foreign
+from .inputs import open_input
 from .mesh import Mesh
 
 VERTEX_PROPERTIES = ("x", "y", "z", "nx", "ny", "nz", "s", "t")
@@ -622,7 +623,9 @@ def read_ply(path: str | os.PathLike[str]) -> Mesh:
     """
     name = os.fspath(path)
     try:
-        with open(name, "rb") as f:
+        # A regular file (no FIFO, no device); its size is bounded by its header's counts
+        # (_check_size), not by inputs.LIMITS.
+        with open_input(name) as f:
             head = f.read(_HEAD_CHUNK)
             if not head.startswith(b"ply"):
                 raise ModelError(not_ply_message(name, head))

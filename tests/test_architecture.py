@@ -88,3 +88,153 @@ def test_the_scan_finds_what_it_forbids() -> None:
             "class A:\n    def f(self):\n        return self._eval\n"
             "z = scene.program.nodes\n")
     assert violations(fine, here, private) == []
+
+
+# --- The layers, from a real import graph ------------------------------------------------
+#
+# Every import statement of the two packages (lazy ones inside functions included, type-only
+# ones too) is resolved to the module it names, relative imports included. The rules:
+#
+# * ``generator`` imports nothing of ``vkengine`` (the generator stands alone);
+# * ``vkengine.scene`` imports neither ``vkengine.gpu`` nor ``vkengine.rendering`` (a scene
+#   is read and checked without Vulkan), nor anything above them;
+# * ``vkengine.gpu`` does not import ``vkengine.rendering`` (nor anything above it);
+# * ``vkengine.rendering`` imports neither the window nor the commands;
+# * no module imports a private name (``_x``) of another module, and a private module is
+#   imported only from inside its own package.
+
+PACKAGES = ("vkengine", "generator")
+#: The presentation and command layers: the window and what the command line runs.
+TOP = ("vkengine.window", "vkengine.presenting", "vkengine.cli", "vkengine.batch",
+       "vkengine.compare", "vkengine.models", "vkengine.check", "vkengine.demo",
+       "vkengine.examples", "vkengine.report", "vkengine.commands", "vkengine.api",
+       "vkengine.io", "vkengine.__main__")
+
+
+def _within(module: str, package: str) -> bool:
+    return module == package or module.startswith(package + ".")
+
+
+def module_name(path: Path, root: Path = ROOT) -> str:
+    parts = list(path.relative_to(root).with_suffix("").parts)
+    if parts[-1] == "__init__":
+        parts.pop()
+    return ".".join(parts)
+
+
+def known_modules(root: Path = ROOT) -> set[str]:
+    return {module_name(p, root) for pkg in PACKAGES for p in (root / pkg).rglob("*.py")
+            if ".venv" not in p.parts}
+
+
+def imports(source: str, name: str, is_package: bool, modules: set[str]
+            ) -> list[tuple[int, str, str | None]]:
+    """(line, target module, imported name or None) for each import in ``source`` of the
+    module ``name``; ``from M import x`` where ``M.x`` is a module gives (``M.x``, None)."""
+    package = name if is_package else name.rpartition(".")[0]
+    found = []
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.Import):
+            found += [(node.lineno, a.name, None) for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split(".")
+                base = base[:len(base) - (node.level - 1)]
+                target = ".".join([*base, *([node.module] if node.module else [])])
+            else:
+                target = node.module or ""
+            for a in node.names:
+                sub = f"{target}.{a.name}"
+                found.append((node.lineno, sub, None) if sub in modules
+                             else (node.lineno, target, a.name))
+    return found
+
+
+def layer_violations(name: str, source: str, is_package: bool, modules: set[str]) -> list[str]:
+    """One line per import of module ``name`` that breaks a rule above."""
+    out = []
+    for line, target, attr in imports(source, name, is_package, modules):
+        where = f"{name}:{line}: imports {target}" + (f".{attr}" if attr else "")
+        if _within(name, "generator") and _within(target, "vkengine"):
+            out.append(f"{where} (generator imports nothing of vkengine)")
+        if _within(name, "vkengine.scene") and any(
+                _within(target, p) for p in ("vkengine.gpu", "vkengine.rendering", *TOP)):
+            out.append(f"{where} (the scene layer reaches no GPU, rendering or command code)")
+        if _within(name, "vkengine.gpu") and any(
+                _within(target, p) for p in ("vkengine.rendering", *TOP)):
+            out.append(f"{where} (the gpu layer does not import rendering)")
+        if _within(name, "vkengine.rendering") and any(_within(target, p) for p in TOP):
+            out.append(f"{where} (rendering imports neither the window nor the commands)")
+        if attr is not None and _is_private(attr) and target != name:
+            out.append(f"{where} (a private name of another module)")
+        private_pkg = [i for i, part in enumerate(target.split(".")) if _is_private(part)]
+        if private_pkg:
+            owner = ".".join(target.split(".")[:private_pkg[0]])
+            if not _within(name, owner):
+                out.append(f"{where} (a private module, used outside its package {owner})")
+    return out
+
+
+def test_the_layers_hold() -> None:
+    modules = known_modules()
+    found = []
+    for pkg in PACKAGES:
+        for path in sorted((ROOT / pkg).rglob("*.py")):
+            found += layer_violations(module_name(path), path.read_text(encoding="utf-8"),
+                                      path.name == "__init__.py", modules)
+    assert not found, "layering rules broken:\n" + "\n".join(found)
+
+
+SEEDED = {
+    "generator.mesh": ("from vkengine.scene import load_scene\n", "generator imports nothing"),
+    "vkengine.scene.loader": ("def f():\n    from ..rendering.resources import read_image\n",
+                              "the scene layer"),
+    "vkengine.scene.curves": ("from vkengine.gpu.vk import vk\n", "the scene layer"),
+    "vkengine.gpu.memory": ("from ..rendering import layouts\n", "the gpu layer"),
+    "vkengine.rendering.frame": ("from ..window import run_window\n", "rendering imports"),
+    "vkengine.rendering.lod": ("from .. import cli\n", "rendering imports"),
+    "vkengine.window": ("from .api import _signature\n", "a private name"),
+    "vkengine.batch": ("from .scene._xml import parse_xml\n", "a private module"),
+    "vkengine.compare": ("from vkengine.scene._xml import parse_xml\n", "a private module"),
+}
+
+
+def test_each_rule_catches_its_seeded_violation() -> None:
+    modules = known_modules()
+    for name, (source, rule) in SEEDED.items():
+        found = layer_violations(name, source, False, modules)
+        assert len(found) == 1 and rule in found[0], (name, found)
+    # What the rules allow: a package's own private module, public names across layers.
+    fine = {"vkengine.scene.loader": "from ._xml import parse_xml\nfrom .types import Scene\n",
+            "vkengine.rendering.renderer": "from ..scene import Scene\nfrom ..gpu import vk\n",
+            "vkengine.cli": "from .scene import load_scene\nfrom .rendering import offscreen\n"}
+    for name, source in fine.items():
+        assert layer_violations(name, source, False, modules) == [], name
+
+
+def test_scene_and_generator_load_no_vulkan() -> None:
+    import subprocess
+    import sys
+
+    code = ("import sys, vkengine.scene, generator, vkengine.check, vkengine.models\n"
+            "bad = sorted(m for m in sys.modules if m == 'vulkan' or m.startswith('vulkan.')"
+            " or m.startswith('vkengine.gpu') or m.startswith('vkengine.rendering'))\n"
+            "print(bad)")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          cwd=ROOT, timeout=60)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "[]", done.stdout
+
+
+def test_importing_the_gpu_layer_changes_no_environment() -> None:
+    """The driver is chosen when a context or window is made, not at import."""
+    import subprocess
+    import sys
+
+    code = ("import os; before = dict(os.environ); import vkengine.gpu.context, vkengine.api; "
+            "print(sorted(k for k in set(os.environ) | set(before) "
+            "if os.environ.get(k) != before.get(k)))")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          cwd=ROOT, timeout=60)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "[]", done.stdout

@@ -58,9 +58,13 @@ sys.exit(main(sys.argv[1:]))
 
 def start_stalled(args: list[str]) -> subprocess.Popen[str]:
     """Run the command line with a write that stalls; return once it is writing."""
+    # SIGINT as a terminal would deliver it, even when the suite itself was started in
+    # the background (a non-interactive shell's "cmd &" ignores SIGINT, and the child
+    # would inherit that).
     proc = subprocess.Popen(
         [sys.executable, "-W", "error", "-c", SLOW_DRIVER, *args], env=ENV,
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     assert proc.stdout is not None
     line = proc.stdout.readline()

@@ -266,3 +266,21 @@ def test_a_complete_folder_is_not_fetched_again(monkeypatch, tmp_path: Path) -> 
     folder, _ = _folder(tmp_path)
     fetch_mesa.fetch(folder)
     assert (folder / "driver.json").is_file()
+
+
+def test_a_file_size_limit_takes_the_systems_lavapipe_where_there_is_one(tmp_path: Path) -> None:
+    """Mesa 25's lavapipe keeps GPU memory in a memfd that ``ulimit -f`` cuts short (SIGBUS);
+    Debian 12's own Mesa 22.3 allocates with malloc."""
+    (tmp_path / "mesa").mkdir()
+    folder, icd = _folder(tmp_path / "mesa")
+    system = tmp_path / "icd.d"
+    system.mkdir()
+    env: dict[str, str] = {}
+    choice = driver.choose(env, folder, FakeLoad(), system_dirs=(str(system),),
+                           size_limited=True)
+    assert choice.icd == icd   # no system lavapipe to take instead
+    (system / "lvp_icd.x86_64.json").write_text("{}")
+    env = {}
+    choice = driver.choose(env, folder, FakeLoad(), system_dirs=(str(system),),
+                           size_limited=True)
+    assert choice.icd is None and "ulimit -f" in choice.reason and env == {}

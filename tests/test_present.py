@@ -26,8 +26,11 @@ def surface(xdisplay: str, monkeypatch: pytest.MonkeyPatch) -> Iterator[tuple]:
     """(context, surface) for a hidden 64x64 GLFW window on the private Xvfb."""
     import glfw
 
+    from vkengine.gpu import driver
+
     monkeypatch.setenv("DISPLAY", xdisplay)
-    assert glfw.init()
+    driver.select()   # as the window does, before GLFW's first loader scan
+    assert glfw.init(), f"glfw.init() failed on {xdisplay}: {glfw.get_error()}"
     glfw.window_hint(glfw.CLIENT_API, glfw.NO_API)
     glfw.window_hint(glfw.VISIBLE, glfw.FALSE)
     window = glfw.create_window(64, 64, "test_present", None, None)

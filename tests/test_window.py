@@ -600,3 +600,52 @@ def test_an_unexpected_x_error_is_one_line(xdisplay: str, lit_scene: Path,
     assert "not reached" not in done.stdout
     assert done.stderr == (f"vkengine: the X display {xdisplay} refused a request (X error 4 "
                            "BadPixmap, request 54.0); exiting\n"), done.stderr
+
+
+# -- hardening: frame rates and sizes the window cannot take -------------------------------
+
+def test_a_window_fps_whose_frame_time_is_infinite_is_refused(display: str,
+                                                              lit_scene: Path) -> None:
+    from vkengine.window import WindowApp, WindowOptions
+
+    with pytest.raises(vkengine.EngineError, match="frame time"):
+        WindowApp(load_scene(lit_scene), RenderOptions(), WindowOptions(fps=5e-324))
+
+
+def test_frame_steps_where_the_clock_cannot_step_keep_the_window_drawing(
+        open_app: Callable, lit_scene: Path, capsys: pytest.CaptureFixture) -> None:
+    app = open_app(lit_scene, fps=30.0)
+    glfw = app.glfw
+    for start in (1e308, -1e308, 5e15):
+        app.clock.time = start
+        app.input.actions[glfw.KEY_RIGHT_BRACKET]()
+        app.input.actions[glfw.KEY_LEFT_BRACKET]()
+        assert app.clock.time == start and app.clock.paused
+        assert app.draw_frame()
+    out = capsys.readouterr().out
+    assert out.count("no frame step") == 6 and "Traceback" not in out
+    app.clock.time = 1.0
+    app.input.actions[glfw.KEY_RIGHT_BRACKET]()
+    assert app.clock.time == pytest.approx(31 / 30)
+
+
+def test_a_window_resized_past_the_device_limit_is_kept_within_it(
+        open_app: Callable, lit_scene: Path, tmp_path: Path,
+        capsys: pytest.CaptureFixture) -> None:
+    app = open_app(lit_scene, screenshots=str(tmp_path))
+    limit = app.ctx.max_target_size
+    pump(app)
+    capsys.readouterr()
+    for _ in range(2):   # from outside, as a window manager or xdotool would
+        xdotool("windowsize", "--sync", window_id(app), str(limit[0] + 3616), "64")
+        pump(app, lambda: app.targets.swapchain.width == limit[0], frames=6)
+    sc = app.targets.swapchain
+    assert (sc.width, sc.height) == (limit[0], 64)
+    assert app.glfw.get_framebuffer_size(app.window) == (limit[0], 64)
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("vkengine: warning: the window was resized "
+                                                  f"to {limit[0] + 3616}x64"), err
+    app.request_screenshot()
+    pump(app, lambda: bool(app.shots.saved))
+    with Image.open(app.shots.saved[0]) as shot:
+        assert shot.size == (limit[0], 64)

@@ -5,8 +5,7 @@ argparse parsers (tests/test_cli_doc.py fails when the file differs from what th
     .venv/bin/python tools/make_cli_doc.py --check    # exit 1 if docs/cli.md is out of date
 
 The parsers are built, never run: each module's ``build_parser()`` (``generator.cli``:
-``_build_parser()``); a module without one (``vkengine.models``) has the parser its
-``main`` builds taken from it at ``parse_args``, before it does anything. The text is made
+``_build_parser()``). The text is made
 here from the parsers' actions, not by argparse's help formatter, so that it is the same
 on every Python version and terminal width.
 """
@@ -23,32 +22,6 @@ DOC = ROOT / "docs" / "cli.md"
 REGENERATE = ".venv/bin/python tools/make_cli_doc.py"
 
 
-class _Built(BaseException):
-    """Carries the parser a ``main`` built out of it (see ``_parser_of_main``)."""
-
-    def __init__(self, parser: argparse.ArgumentParser) -> None:
-        super().__init__(parser.prog)
-        self.parser = parser
-
-
-def _parser_of_main(main: object) -> argparse.ArgumentParser:
-    """The parser ``main(argv)`` builds, taken at its ``parse_args`` call (which raises
-    instead of parsing, so ``main`` goes no further)."""
-    real = argparse.ArgumentParser.parse_args
-
-    def take(self: argparse.ArgumentParser, *args: object, **kwargs: object) -> None:
-        raise _Built(self)
-
-    argparse.ArgumentParser.parse_args = take
-    try:
-        main(["--help"])
-    except _Built as built:
-        return built.parser
-    finally:
-        argparse.ArgumentParser.parse_args = real
-    raise RuntimeError(f"{main.__module__}.main never called parse_args")
-
-
 def _module_parser(name: str) -> argparse.ArgumentParser | None:
     """``name``'s parser; None when the module is not there (a command still being
     written is simply not documented yet)."""
@@ -61,7 +34,7 @@ def _module_parser(name: str) -> argparse.ArgumentParser | None:
     for builder in ("build_parser", "_build_parser"):
         if hasattr(module, builder):
             return getattr(module, builder)()
-    return _parser_of_main(module.main)
+    raise RuntimeError(f"{name} has no build_parser(): every command builds its parser there")
 
 
 def _commands() -> list[tuple[str, argparse.ArgumentParser]]:

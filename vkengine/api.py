@@ -9,10 +9,13 @@
 
 from __future__ import annotations
 
+import errno
 import math
 import numbers
 import os
 import sys
+import threading
+import weakref
 from collections.abc import Iterable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -31,6 +34,13 @@ _NO_ALPHA = ("JPEG", "BMP", "GIF")
 # default 6, for a file ~5 % larger (a batch of renders is otherwise half PNG encoding).
 _SAVE_OPTIONS = {"PNG": {"compress_level": 3}, "JPEG": {"quality": 95},
                  "WEBP": {"lossless": True}, "TIFF": {"compression": "tiff_deflate"}}
+# The largest side each format can hold (its header's fields, or its encoder's limit):
+# refused by ``check_image_size`` before anything is rendered or encoded.
+FORMAT_LIMITS = {"WEBP": ("WebP", 16383), "GIF": ("GIF", 65535), "JPEG": ("JPEG", 65500)}
+# --fps / a window's fps: its frame time 1/fps must be finite and at most this (one frame
+# an hour); a frame rate of more than a million frames/s is a typo too.
+MAX_FRAME_TIME = 3600.0
+MAX_FPS = 1e6
 SHADINGS = ("phong", "gouraud")
 POLYGONS = ("fill", "line", "point")
 
@@ -45,6 +55,17 @@ def image_format(path: str | Path) -> str:
         raise EngineError(f"{path}: {what} is not an image format the engine writes "
                           f"(supported: {', '.join(IMAGE_FORMATS)})")
     return fmt
+
+
+def check_image_size(output: str | Path, width: int, height: int) -> None:
+    """One-line ``EngineError`` unless an image of ``width`` x ``height`` fits the format of
+    ``output``'s extension (WebP: 16383 a side, GIF 65535, JPEG 65500; others unlimited
+    here). For before any rendering: ``vkengine -o``, ``write_image``, batch."""
+    fmt = IMAGE_FORMATS.get(Path(output).suffix.lower())
+    limit = FORMAT_LIMITS.get(fmt)
+    if limit is not None and (width > limit[1] or height > limit[1]):
+        raise EngineError(f"{output}: {limit[0]} images are at most {limit[1]} pixels a "
+                          f"side; {width}x{height} asked")
 
 
 def check_pixels(pixels: object, what: str = "pixels") -> np.ndarray:
@@ -71,6 +92,7 @@ def write_image(path: str | Path, pixels: np.ndarray) -> Path:
     names (see ``IMAGE_FORMATS``), atomically: never a half-written file."""
     fmt = image_format(path)
     pixels = check_pixels(pixels)
+    check_image_size(path, pixels.shape[1], pixels.shape[0])
     return _save(Path(path), lambda fh: _pil_image(pixels, fmt).save(
         fh, format=fmt, **_SAVE_OPTIONS.get(fmt, {})))
 
@@ -90,7 +112,12 @@ def write_gif(path: str | Path, frames: Iterable[np.ndarray], fps: float) -> tup
 
     Returns (path, frame count). Frames are palettised one by one as they come.
     """
-    images = [_pil_image(check_pixels(f, "frame"), "GIF").quantize(256) for f in frames]
+    images = []
+    for f in frames:
+        f = check_pixels(f, "frame")
+        if not images:
+            check_image_size(path, f.shape[1], f.shape[0])
+        images.append(_pil_image(f, "GIF").quantize(256))
     if not images:
         raise EngineError(f"{path}: no frames to write")
     durations = gif_durations(len(images), fps)
@@ -247,6 +274,9 @@ def _save(path: Path, write: object) -> Path:
         with atomic_writer(path) as fh:
             write(fh)
     except OSError as exc:
+        if exc.errno == errno.EFBIG:   # RLIMIT_FSIZE (Python ignores SIGXFSZ)
+            raise EngineError(f"{path}: the file size limit (ulimit -f) was reached"
+                              ) from None
         raise EngineError(f"{path}: cannot write image ({exc.strerror or exc})") from None
     return path
 
@@ -281,6 +311,24 @@ def check_size(size: object) -> tuple[int, int] | None:
     return w, h
 
 
+def check_fps(fps: object, what: str = "fps") -> float:
+    """``fps`` as a float whose frame time 1/fps is finite and at most ``MAX_FRAME_TIME``
+    (denormal rates make it infinite), and at most ``MAX_FPS``; one-line ``EngineError``."""
+    if not isinstance(fps, numbers.Real) or isinstance(fps, bool) or not math.isfinite(fps):
+        raise EngineError(f"{what} {fps!r}: expected a finite number of frames per second")
+    fps = float(fps)
+    if fps <= 0:
+        raise EngineError(f"{what} {fps:g}: must be more than 0")
+    frame_time = 1.0 / fps   # inf for a denormal fps such as 5e-324
+    if not frame_time <= MAX_FRAME_TIME:
+        raise EngineError(f"{what} {fps:g}: its frame time 1/{what} is {frame_time:g} s; "
+                          f"at most {MAX_FRAME_TIME:g} s (an {what} of at least "
+                          f"{1 / MAX_FRAME_TIME:.6g}) is allowed")
+    if fps > MAX_FPS:
+        raise EngineError(f"{what} {fps:g}: at most {MAX_FPS:g} frames per second")
+    return fps
+
+
 def check_time(t: object) -> float:
     if not isinstance(t, numbers.Real) or isinstance(t, bool) or not math.isfinite(t):
         raise EngineError(f"time must be a finite number of seconds, got {t!r}")
@@ -310,7 +358,9 @@ def render_options(axes: bool = False, paths: bool = False, normals: bool = Fals
 
 # -- the persistent renderer ----------------------------------------------------------------
 
-def _signature(path: Path) -> tuple[int, int] | None:
+def file_signature(path: Path) -> tuple[int, int] | None:
+    """(modification time in ns, size) of a file, or None when it cannot be stat()ed: what
+    the Renderer and the window compare to see that a file changed."""
     try:
         st = path.stat()
     except OSError:
@@ -329,7 +379,7 @@ def _shared_caches(ctx: object) -> tuple[object, object]:
             self.signatures: dict[Path, object] = {}
 
         def _load(self, path: Path) -> object:
-            self.signatures[path] = _signature(path)
+            self.signatures[path] = file_signature(path)
             mesh = super()._load(path)
             self.uploads += 1
             return mesh
@@ -339,7 +389,7 @@ def _shared_caches(ctx: object) -> tuple[object, object]:
             on a worker thread (no render may be using this cache)."""
             missing = []
             for p in {Path(p).resolve() for p in paths}:
-                if p in self._meshes and self.signatures.get(p) != _signature(p):
+                if p in self._meshes and self.signatures.get(p) != file_signature(p):
                     ctx.wait_idle()
                     self._meshes.pop(p).destroy()
                 if p not in self._meshes:
@@ -357,13 +407,13 @@ def _shared_caches(ctx: object) -> tuple[object, object]:
         def get(self, path: Path | None) -> object:
             key = None if path is None else Path(path).resolve()
             if key not in self._textures:
-                self.signatures[key] = None if key is None else _signature(key)
+                self.signatures[key] = None if key is None else file_signature(key)
                 self.uploads += 1
             return super().get(path)
 
         def refresh(self, paths: Iterable[Path | None]) -> None:
             for p in {Path(p).resolve() for p in paths if p is not None}:
-                if p in self._textures and self.signatures.get(p) != _signature(p):
+                if p in self._textures and self.signatures.get(p) != file_signature(p):
                     ctx.wait_idle()
                     self._textures.pop(p).destroy()
 
@@ -400,6 +450,11 @@ class Renderer:
         self._ctx = None
         self._meshes = self._textures = None
         self._live = 0
+        # The thread rule: every use of the context (render, each step of a frames()
+        # iterator, close, cache_info) holds this lock, so threads sharing one Renderer
+        # take turns; Vulkan's queue and pools must not be used by two threads at once.
+        self._lock = threading.RLock()
+        self._iterators: weakref.WeakSet[_Frames] = weakref.WeakSet()
 
     def __enter__(self) -> Renderer:
         return self
@@ -408,34 +463,44 @@ class Renderer:
         self.close()
 
     def close(self) -> None:
-        """Destroy the caches and the context (idempotent)."""
-        if self._ctx is None:
-            return
-        self._ctx.wait_idle()
-        self._textures.destroy()
-        self._meshes.destroy()
-        self._ctx.destroy()
-        self._ctx = self._meshes = self._textures = None
+        """End the open ``frames()`` iterators (their render targets destroyed; a later
+        ``next()`` raises ``EngineError``), then destroy the caches and the context
+        (idempotent; a later render creates a new context)."""
+        with self._lock:
+            for it in list(self._iterators):
+                it._end("the Renderer was closed while this frames() iterator was open")
+            if self._live:
+                raise EngineError("Renderer.close(): a target() block is still open; close "
+                                  "the Renderer after it")
+            if self._ctx is None:
+                return
+            self._ctx.wait_idle()
+            self._textures.destroy()
+            self._meshes.destroy()
+            self._ctx.destroy()
+            self._ctx = self._meshes = self._textures = None
 
     @property
     def context(self) -> object:
         """The ``vkengine.gpu.context.Context``, created on first use."""
-        if self._ctx is None:
-            from .gpu.context import create_context
+        with self._lock:
+            if self._ctx is None:
+                from .gpu.context import create_context
 
-            self._ctx, _ = create_context(device=self.device)
-            self._meshes, self._textures = _shared_caches(self._ctx)
-        return self._ctx
+                self._ctx, _ = create_context(device=self.device)
+                self._meshes, self._textures = _shared_caches(self._ctx)
+            return self._ctx
 
     @property
     def device_name(self) -> str:
         return self.context.device_name
 
     def cache_info(self) -> CacheInfo:
-        if self._ctx is None:
-            return CacheInfo(0, 0, 0, 0)
-        return CacheInfo(len(self._meshes), self._meshes.uploads, len(self._textures),
-                         self._textures.uploads)
+        with self._lock:
+            if self._ctx is None:
+                return CacheInfo(0, 0, 0, 0)
+            return CacheInfo(len(self._meshes), self._meshes.uploads, len(self._textures),
+                             self._textures.uploads)
 
     @staticmethod
     def load(scene: object) -> object:
@@ -457,18 +522,24 @@ class Renderer:
         from .rendering.offscreen import OffscreenRenderer
 
         size = check_size(size) or (scene.width, scene.height)
-        ctx = self.context   # OffscreenRenderer checks the size against the device
-        if self._live == 0:   # no draw in flight may still use a mesh being replaced
-            self._meshes.refresh(scene.model_files)
-            self._textures.refresh(m.texture for m in scene.materials)
-        self._live += 1
+        # Set-up and tear-down hold the lock, the block itself does not: the target
+        # belongs to the thread that made it (a frames() iterator takes the lock per step).
+        with self._lock:
+            ctx = self.context   # OffscreenRenderer checks the size against the device
+            if self._live == 0:   # no draw in flight may still use a mesh being replaced
+                self._meshes.refresh(scene.model_files)
+                self._textures.refresh(m.texture for m in scene.materials)
+            with _vulkan_errors(scene, size):
+                off = OffscreenRenderer(ctx, scene, *size, options, meshes=self._meshes,
+                                        textures=self._textures)
+            self._live += 1
         try:
-            with _vulkan_errors(scene, size), OffscreenRenderer(
-                    ctx, scene, *size, options, meshes=self._meshes,
-                    textures=self._textures) as off:
+            with _vulkan_errors(scene, size):
                 yield off
         finally:
-            self._live -= 1
+            with self._lock:
+                self._live -= 1
+                off.destroy()
 
     def render(self, scene: str | os.PathLike | object, time: float = 0.0,
                size: tuple[int, int] | None = None, *, axes: bool = False,
@@ -481,25 +552,74 @@ class Renderer:
         model in full (see ``--lod``). Returns (H, W, 4) uint8 RGBA. Raises ``EngineError``
         (one line) for bad arguments, scenes, models, devices.
         """
-        frames = self.frames(scene, [time], size, axes=axes, paths=paths, normals=normals,
-                             shading=shading, polygon=polygon, samples=samples, lod=lod)
-        try:
-            return next(frames)
-        finally:
-            frames.close()   # destroys the render target now, not when collected
+        with self._lock:
+            frames = self.frames(scene, [time], size, axes=axes, paths=paths,
+                                 normals=normals, shading=shading, polygon=polygon,
+                                 samples=samples, lod=lod)
+            try:
+                return next(frames)
+            finally:
+                frames.close()   # destroys the render target now, not when collected
 
     def frames(self, scene: str | os.PathLike | object, times: Iterable[float],
                size: tuple[int, int] | None = None, **options: object
                ) -> Iterator[np.ndarray]:
         """(H, W, 4) uint8 renders of ``scene`` at each of ``times``, one GPU set-up for
-        all; ``options`` as for ``render``."""
+        all; ``options`` as for ``render``. The arguments are checked and the scene loaded
+        now; the target is made at the first ``next()``. ``close()`` on the iterator, or
+        on the Renderer, destroys it; after the Renderer's, ``next()`` raises
+        ``EngineError``."""
         times = [check_time(t) for t in times]
         size = check_size(size)
         opts = render_options(**options)
         scene = self.load(scene)
+        it = _Frames(self._lock, self._frames(scene, times, size, opts))
+        with self._lock:
+            self._iterators.add(it)
+        return it
+
+    def _frames(self, scene: object, times: list[float], size: tuple[int, int] | None,
+                opts: object) -> Iterator[np.ndarray]:
         with self.target(scene, size, opts) as off:
             for t in times:   # target() makes a Vulkan error here one line too
                 yield off.draw(t, read=True)
+
+
+class _Frames:
+    """The iterator ``Renderer.frames`` returns: each step holds the Renderer's lock, and
+    ``Renderer.close()`` ends it (``_end``), its render target destroyed at once."""
+
+    def __init__(self, lock: threading.RLock, gen: Iterator[np.ndarray]) -> None:
+        self._lock, self._gen = lock, gen
+        self._ended: str | None = None
+        self._done = False
+
+    def __iter__(self) -> _Frames:
+        return self
+
+    def __next__(self) -> np.ndarray:
+        with self._lock:
+            if self._ended is not None:
+                raise EngineError(f"Renderer.frames(): {self._ended}")
+            try:
+                return next(self._gen)
+            except BaseException:
+                self._done = True   # exhausted or failed: the generator is finished
+                raise
+
+    def close(self) -> None:
+        """Destroy the render target now (the iterator then stops)."""
+        with self._lock:
+            self._done = True
+            self._gen.close()
+
+    def _end(self, why: str) -> None:
+        if not self._done:
+            self._ended = why
+        self.close()
+
+    def __del__(self) -> None:
+        self.close()   # under the lock: never beside another thread's render
 
 
 @contextmanager

@@ -18,7 +18,10 @@ rule of every output folder of the command line (see ``vkengine.cli``).
 from __future__ import annotations
 
 import argparse
+import errno
+import fnmatch
 import glob
+import os
 import sys
 import time as _time
 from dataclasses import dataclass, field
@@ -37,6 +40,8 @@ class Job:
     outputs: list[Path]
     reference: Path | None = None
     diff: Path | None = None
+    objects: bool = False   # also measure each top-level group's region (--objects)
+    report: bool = False    # make the report's pictures while the render is in memory
 
 
 @dataclass
@@ -50,14 +55,112 @@ class Outcome:
     iou: float | None = None
     passed: bool | None = None
     validation: int = 0   # messages the validation layer reported in the worker
+    warnings: list[str] = field(default_factory=list)   # the scene's, as file:LINE: what
+    max_mae: float | None = None   # the thresholds of the comparison
+    min_iou: float | None = None
+    objects: list[dict] = field(default_factory=list)   # per region, with --objects
+    regions: object = None   # (H, W) uint8: 1 + the index of the region drawn, 0 none
+    pictures: list[dict] = field(default_factory=list)   # per render, with --report
 
 
 def _has_magic(text: str) -> bool:
     return any(c in text for c in "*?[")
 
 
+NAME_MAX = 255   # bytes of one file name (Linux, macOS; Windows counts 255 characters)
+
+
+def _short(text: object, limit: int = 60) -> str:
+    """``text`` for a message, cut to about ``limit`` characters."""
+    text = str(text)
+    return text if len(text) <= limit else f"{text[:limit]}... ({len(text)} characters)"
+
+
+def _refusal(path: str | Path) -> str | None:
+    """Why the system would refuse ``path`` as a file name (a NUL, a name or path too
+    long), or None."""
+    text = os.fspath(path)
+    if "\0" in text:
+        return "a NUL character is in the name"
+    try:
+        encoded = os.fsencode(text)
+    except UnicodeError:
+        return "the name cannot be encoded for the file system"
+    longest = max((len(part) for part in encoded.split(b"/")), default=0)
+    if longest > NAME_MAX:
+        return f"a file name is too long ({longest} bytes, at most {NAME_MAX})"
+    try:
+        os.lstat(text)
+    except OSError as exc:
+        if exc.errno == errno.ENAMETOOLONG:
+            return f"the path is too long ({len(encoded)} bytes)"
+    except ValueError:
+        return "the name is not one the system takes"
+    return None
+
+
+def check_name(path: str | Path, where: str) -> None:
+    """One-line ``EngineError`` (``where``: the option or list line) for a name the system
+    refuses, before anything is read or written."""
+    why = _refusal(path)
+    if why is not None:
+        where = f"{where} " if where.startswith("-") else f"{where}: " if where else ""
+        raise EngineError(f"{where}{_short(path)}: {why}")
+
+
+def _match(parts: list[str], segments: list[str]) -> bool:
+    """Whether path ``parts`` match the glob ``segments`` as ``glob.glob(recursive=True)``
+    matches them (``**`` any number of folders; ``*`` and ``**`` skip hidden names)."""
+    def close(states: set[int]) -> set[int]:
+        done, todo = set(), list(states)
+        while todo:
+            i = todo.pop()
+            if i not in done:
+                done.add(i)
+                if i < len(segments) and segments[i] == "**":
+                    todo.append(i + 1)   # "**" may match no folder
+        return done
+
+    states = close({0})
+    for name in parts:
+        hidden = name.startswith(".")
+        step = set()
+        for i in states:
+            if i == len(segments):
+                continue
+            seg = segments[i]
+            if seg == "**":
+                if not hidden:
+                    step.add(i)
+            elif fnmatch.fnmatchcase(name, seg) and (not hidden or seg.startswith(".")):
+                step.add(i + 1)
+        states = close(step)
+        if not states:
+            return False
+    return len(segments) in states
+
+
+def _glob(pattern: str) -> list[Path]:
+    """The files ``pattern`` matches, sorted. A ``**`` pattern walks the folders without
+    following links to folders (a link to its own folder would make the walk endless)."""
+    parts = list(Path(pattern).parts)
+    if "**" not in parts:
+        return sorted(Path(m) for m in glob.glob(pattern))   # no recursion: finite
+    first = next(i for i, part in enumerate(parts) if _has_magic(part))
+    root, segments = Path(*parts[:first]) if first else Path(), parts[first:]
+    dotted = any(seg.startswith(".") for seg in segments)
+    found = []
+    for folder, dirs, files in os.walk(root, followlinks=False):
+        rel = Path(folder).relative_to(root).parts
+        if not dotted:
+            dirs[:] = [d for d in dirs if not d.startswith(".")]
+        found.extend(root / Path(*rel, f) for f in files if _match([*rel, f], segments))
+    return sorted(found)
+
+
 def expand(args: list[str]) -> tuple[list[Path], list[str]]:
-    """Scene files named by ``args`` (in order, each once) and one-line problems."""
+    """Scene files named by ``args`` (in order, each once) and one-line problems; an
+    ``EngineError`` for a name the system refuses (an argument, a list file's line)."""
     found: list[Path] = []
     seen: set[Path] = set()   # resolved: one scene named two ways renders once
     problems: list[str] = []
@@ -71,14 +174,14 @@ def expand(args: list[str]) -> tuple[list[Path], list[str]]:
     for arg in args:
         p = Path(arg)
         if _has_magic(arg):
-            matches = sorted(Path(m) for m in glob.glob(arg, recursive=True))
+            matches = _glob(arg)
             if not matches:
                 problems.append(f"{arg}: no file matches")
             for m in matches:
                 if m.is_file():
                     add(m)
-        elif p.is_dir():
-            scenes = sorted(p.rglob("*.xml"))
+        elif check_name(arg, "") or p.is_dir():
+            scenes = sorted(p.rglob("*.xml"))   # rglob does not follow links to folders
             if not scenes:
                 problems.append(f"{arg}: no .xml file in this directory")
             for m in scenes:
@@ -91,33 +194,129 @@ def expand(args: list[str]) -> tuple[list[Path], list[str]]:
             except (OSError, UnicodeDecodeError) as exc:
                 problems.append(f"{arg}: cannot read the list ({exc})")
                 continue
-            for line in lines:
+            for number, line in enumerate(lines, 1):
                 line = line.split("#", 1)[0].strip()
                 if line:
                     q = Path(line)
-                    add(q if q.is_absolute() else p.parent / q)
+                    q = q if q.is_absolute() else p.parent / q
+                    check_name(q, f"{arg}:{number}")
+                    add(q)
     return found, problems
 
 
 def plan(scenes: list[Path], out: Path, times: list[float], ext: str,
-         refdir: Path | None) -> list[Job]:
+         refdir: Path | None, size: tuple[int, int] | None = None) -> list[Job]:
     """A ``Job`` per scene: outputs named by the scene's stem (``_t<T>`` per time when
-    there are several; the parent folder's name is prefixed when two stems collide)."""
+    there are several; the parent folder's name is prefixed when two stems collide, more
+    folders where that is not enough, then a number: every output file's name is unique,
+    also to a file system that ignores case).
+
+    A one-line ``EngineError``, before anything is written, for an output that would land
+    on an input (a scene, a reference), an ``out`` that holds ``refdir``, a ``refdir``
+    where no reference is named like a scene, an output name the system refuses, and a
+    ``size`` the format cannot hold."""
+    from .api import check_image_size
+
     stems = [s.stem for s in scenes]
-    references: dict[str, Path] = {}
-    if refdir is not None:
-        for ref in sorted(refdir.rglob("*.png")):
-            references.setdefault(ref.stem, ref)
+    names = _names(scenes)
+    references = _references(refdir, out, scenes) if refdir is not None else {}
     jobs = []
-    for scene, stem in zip(scenes, stems, strict=True):
-        name = stem if stems.count(stem) == 1 else f"{scene.parent.name}_{stem}"
-        if len(times) == 1:
-            outputs = [out / f"{name}{ext}"]
-        else:
-            outputs = [out / f"{name}_t{t:g}{ext}" for t in times]
-        jobs.append(Job(scene, name, times, outputs, references.get(stem),
-                        out / f"{name}_diff.png"))
+    taken: set[str] = set()
+    for scene, stem, name in zip(scenes, stems, names, strict=True):
+        base, k = name, 1
+        while True:
+            if len(times) == 1:
+                outputs = [out / f"{name}{ext}"]
+            else:
+                outputs = [out / f"{name}_t{t:g}{ext}" for t in times]
+            diff = out / f"{name}_diff.png"
+            files = outputs + ([diff] if refdir is not None else [])
+            keys = {f.name.casefold() for f in files}
+            if not keys & taken:
+                break
+            k += 1
+            name = f"{base}_{k}"
+        taken |= keys
+        for f in files:
+            length = len(os.fsencode(f.name))
+            if length > NAME_MAX:
+                raise EngineError(f"{scene}: its output name {_short(f.name)} is too long "
+                                  f"for the system ({length} bytes, at most {NAME_MAX})")
+        jobs.append(Job(scene, name, times, outputs, references.get(stem), diff))
+    inputs = {key: path for path in [*scenes, *references.values()]
+              if (key := _file_key(path)) is not None}
+    for job in jobs:
+        for f in [*job.outputs, job.diff]:
+            key = _file_key(f)
+            if key in inputs:
+                raise EngineError(f"--out {out}: {f.name} would be written over the input "
+                                  f"{inputs[key]}: choose another folder")
+    if size is not None and jobs:
+        try:
+            check_image_size(jobs[0].outputs[0], *size)
+        except EngineError as exc:
+            raise EngineError(f"--size {size[0]}x{size[1]}: {exc}") from None
     return jobs
+
+
+def _file_key(path: Path) -> tuple[int, int] | None:
+    """(device, inode) of an existing file: the same key is the same file (``samefile``)."""
+    try:
+        st = os.stat(path)
+    except (OSError, ValueError):
+        return None
+    return st.st_dev, st.st_ino
+
+
+def _references(refdir: Path, out: Path, scenes: list[Path]) -> dict[str, Path]:
+    """Stem -> ``refdir/**/<stem>.png`` (the first in sorted order). An ``out`` that is
+    ``refdir`` or holds it is refused (the renders would replace the references and pass
+    against themselves); an ``out`` inside ``refdir`` is left out of the search. A
+    ``refdir`` where no reference is named like a scene is refused too (nothing would be
+    compared)."""
+    top, dest = refdir.resolve(), out.resolve()
+    if top == dest or top.is_relative_to(dest):
+        raise EngineError(f"--out {out}: holds the references of --compare {refdir} (the "
+                          "renders would replace them): choose another folder")
+    references: dict[str, Path] = {}
+    pngs = 0
+    for ref in sorted(refdir.rglob("*.png")):
+        if dest.is_relative_to(top) and ref.resolve().is_relative_to(dest):
+            continue   # earlier renders in --out are no references
+        pngs += 1
+        references.setdefault(ref.stem, ref)
+    if not pngs:
+        raise EngineError(f"--compare {refdir}: no .png reference in this folder (nothing "
+                          "would be compared)")
+    if not any(scene.stem in references for scene in scenes):
+        wanted = ", ".join(f"{s.stem}.png for {s}" for s in scenes[:2])
+        more = ", ..." if len(scenes) > 2 else ""
+        raise EngineError(f"--compare {refdir}: none of its {pngs} .png references is named "
+                          f"like a scene ({wanted}{more}): nothing would be compared")
+    return references
+
+
+def _names(scenes: list[Path]) -> list[str]:
+    """Output names: the stem; where stems collide, the parent folders' names before it, as
+    many as make it unique (submissions/g1/phase1/t.xml: g1_phase1_t); a number last where
+    the folders' names are the same too."""
+    from collections import Counter
+
+    parts = [s.absolute().parent.parts[1:] for s in scenes]
+    names = [s.stem for s in scenes]
+    for depth in range(1, 1 + max(len(p) for p in parts)):
+        count = Counter(names)
+        if len(count) == len(names):
+            return names
+        names = [n if count[n] == 1 else "_".join([*p[-depth:], s.stem])
+                 for n, p, s in zip(names, parts, scenes, strict=True)]
+    seen: Counter = Counter()
+    count = Counter(names)
+    for i, n in enumerate(names):
+        if count[n] > 1:
+            seen[n] += 1
+            names[i] = f"{n}_{seen[n]}"
+    return names
 
 
 # -- the worker side ----------------------------------------------------------------------
@@ -154,14 +353,21 @@ def run_job(job: Job, options: dict, device: str | None, size: tuple[int, int] |
     try:
         r = _worker_renderer(device)
         scene = r.load(job.scene)
+        result.warnings = list(scene.warnings)
+        _check_format(job, scene, size)
         t0 = _time.perf_counter()
         for t, out, pixels in zip(job.times, job.outputs,
                                   r.frames(scene, job.times, size, **options), strict=True):
             write_image(out, pixels)
             result.seconds.append(_time.perf_counter() - t0)
             t0 = _time.perf_counter()
+            ref = None
             if job.reference is not None and t == job.times[0]:
-                _compare(job, scene, pixels, result)
+                ref = _compare(job, scene, pixels, result)
+            if job.report:
+                from .report import worker_pictures
+
+                result.pictures.append(worker_pictures(pixels, ref))
     except EngineError as exc:
         result.error = str(exc)
     except Exception as exc:
@@ -174,17 +380,62 @@ def run_job(job: Job, options: dict, device: str | None, size: tuple[int, int] |
     return result
 
 
-def _compare(job: Job, scene: object, pixels: object, result: Outcome) -> None:
+def _check_format(job: Job, scene: object, size: tuple[int, int] | None) -> None:
+    """A one-line ``EngineError`` before rendering when the job's size (``size``, else the
+    scene's window) is more than its image format holds (WebP 16383 px a side, ...)."""
+    from .api import check_image_size
+
+    w, h = size or (scene.width, scene.height)
+    try:
+        check_image_size(job.outputs[0], w, h)
+    except EngineError as exc:
+        what = "--size" if size else "its window"
+        raise EngineError(f"{job.scene}: {what} {w}x{h}: {exc}") from None
+
+
+def _check_options(args: argparse.Namespace) -> None:
+    """The folders of the options: a one-line ``EngineError`` for a name the system
+    refuses (too long, a NUL)."""
+    for option in ("out", "compare", "report"):
+        value = getattr(args, option, None)
+        if value:
+            check_name(value, f"--{option}")
+
+
+def _compare(job: Job, scene: object, pixels: object, result: Outcome) -> object:
     from .compare import client_area, measure, passes, read_image, side_by_side, thresholds_for
 
     ref, _ = client_area(read_image(job.reference), pixels.shape[1], pixels.shape[0])
     m = measure(pixels, ref)
     result.mae, result.iou = m.mae(), m.iou()
-    result.passed = passes(result.mae, result.iou, *thresholds_for(scene))
+    result.max_mae, result.min_iou = thresholds_for(scene)
+    result.passed = passes(result.mae, result.iou, result.max_mae, result.min_iou)
+    if job.objects:
+        _objects(job, pixels, m, result)
     if not result.passed:
         side_by_side(job.diff, pixels, ref, ("render", f"reference {job.reference.name}",
                                              f"difference (MAE {result.mae:.2f}, IoU "
                                              f"{result.iou:.3f})"))
+    return ref
+
+
+def _objects(job: Job, pixels: object, m: object, result: Outcome) -> None:
+    import numpy as np
+
+    from .compare import object_regions
+
+    h, w = m.height, pixels.shape[1]
+    try:
+        regions = object_regions(job.scene, w, pixels.shape[0], job.times[0], _renderer)
+    except EngineError:
+        return   # the figures of the whole scene stand without the regions
+    labels = np.zeros((h, w), np.uint8)
+    for k, reg in reversed(list(enumerate(regions[:255], 1))):
+        mask = reg.mask[:h]
+        labels[mask] = k
+        result.objects.insert(0, {"label": reg.label, "pixels": int(mask.sum()),
+                                  "mae": round(m.mae(mask), 4), "iou": round(m.iou(mask), 5)})
+    result.regions = labels
 
 
 def _validation_log() -> object:
@@ -247,18 +498,18 @@ def table(jobs: list[Job], outcomes: list[Outcome]) -> list[str]:
 
 
 def _times(text: str) -> list[float]:
-    from .cli import _nonneg_float
+    from .commands import nonneg_float
 
     try:
-        return [_nonneg_float(t) for t in text.split(",") if t.strip()] or [0.0]
+        return [nonneg_float(t) for t in text.split(",") if t.strip()] or [0.0]
     except argparse.ArgumentTypeError as exc:
         raise argparse.ArgumentTypeError(f"--time {text!r}: {exc}") from None
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from .cli import _Parser, _positive_int, _size
+    from .commands import Parser, positive_int, window_size
 
-    p = _Parser(
+    p = Parser(
         prog="vkengine batch", description="Render many scenes (and time samples) with one "
         "renderer per worker process, and print a summary table. Exit 1 if any scene "
         "failed (or any comparison with --compare).")
@@ -268,36 +519,48 @@ def build_parser() -> argparse.ArgumentParser:
                    "(made if missing, but its parent must exist)")
     p.add_argument("--time", type=_times, action="append", metavar="T[,T...]",
                    help="scene time(s) in seconds (repeatable; default 0)")
-    p.add_argument("--jobs", type=_positive_int, default=1, metavar="N",
+    p.add_argument("--jobs", type=positive_int, default=1, metavar="N",
                    help="worker processes (default 1; lavapipe already draws on every core)")
     p.add_argument("--compare", metavar="REFDIR", help="compare each render with the "
                    "REFDIR/**/<scene stem>.png reference as 'vkengine compare' does")
+    p.add_argument("--objects", action="store_true", help="with --compare: also measure "
+                   "each top-level group's screen region (in --report and its results)")
+    p.add_argument("--report", metavar="DIR", help="write a grading report there: index.html "
+                   "(renders, references and differences by group, no network), results.csv "
+                   "and results.json (made if missing, but its parent must exist)")
     p.add_argument("--format", default="png", choices=("png", "jpg", "bmp", "tif", "webp"),
                    help="image format (default png)")
-    p.add_argument("--size", type=_size, metavar="WxH", help="image size (default: each "
+    p.add_argument("--size", type=window_size, metavar="WxH", help="image size (default: each "
                    "scene's window)")
     p.add_argument("--axes", action=argparse.BooleanOptionalAction, default=None,
                    help="draw the axes (default: off; on with --compare, as the course)")
     p.add_argument("--shading", choices=("phong", "gouraud"),
                    help="default phong; gouraud with --compare, as the course")
     p.add_argument("--polygon", choices=("fill", "line", "point"))
-    p.add_argument("--msaa", type=_positive_int, metavar="N")
+    p.add_argument("--msaa", type=positive_int, metavar="N")
     p.add_argument("--device", metavar="NAME", help="Vulkan device (as for vkengine)")
     return p
 
 
 def main(argv: list[str]) -> int:
     from .api import check_output_folder, make_output_folder
-    from .cli import _validation_exit
+    from .commands import validation_exit
 
     args = build_parser().parse_args(argv)
     times = [t for group in (args.time or [[0.0]]) for t in group]
     try:
+        _check_options(args)
         check_output_folder(args.out, "--out")
+        if args.report:
+            check_output_folder(args.report, "--report")
     except EngineError as exc:
         print(f"vkengine batch: {exc}", file=sys.stderr)
         return 2
-    scenes, problems = expand(args.inputs)
+    try:
+        scenes, problems = expand(args.inputs)
+    except EngineError as exc:
+        print(f"vkengine batch: {exc}", file=sys.stderr)
+        return 2
     for line in problems:
         print(f"vkengine batch: {line}", file=sys.stderr)
     if not scenes:
@@ -311,7 +574,13 @@ def main(argv: list[str]) -> int:
     options = {"axes": course if args.axes is None else args.axes,
                "shading": args.shading or ("gouraud" if course else "phong"),
                "polygon": args.polygon, "samples": args.msaa}
-    jobs = plan(scenes, Path(args.out), times, f".{args.format}", refdir)
+    try:
+        jobs = plan(scenes, Path(args.out), times, f".{args.format}", refdir, args.size)
+    except EngineError as exc:
+        print(f"vkengine batch: {exc}", file=sys.stderr)
+        return 2
+    for job in jobs:
+        job.objects, job.report = args.objects, bool(args.report)
     try:
         make_output_folder(args.out, "--out")
     except EngineError as exc:
@@ -330,9 +599,18 @@ def main(argv: list[str]) -> int:
     renders = sum(len(o.seconds) for o in outcomes)
     print(f"{len(jobs)} scenes, {renders} renders in {wall:.2f} s to {args.out}; "
           f"{failed} failed" + (f", {mismatched} did not match" if course else ""))
+    if args.report:
+        from .report import write_report
+
+        try:
+            index = write_report(Path(args.report), jobs, outcomes, args.inputs, refdir)
+        except EngineError as exc:
+            print(f"vkengine batch: {exc}", file=sys.stderr)
+            return 2
+        print(f"report: {index}")
     validation = sum(o.validation for o in outcomes)
     if validation:
         print(f"vkengine batch: the validation layer reported {validation} message(s) in "
               "the workers", file=sys.stderr)
         return 3
-    return _validation_exit(1 if failed or mismatched or problems else 0)
+    return validation_exit(1 if failed or mismatched or problems else 0)

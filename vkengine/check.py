@@ -15,9 +15,9 @@ from vkengine.scene.loader import check_scene
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from vkengine.cli import _Parser
+    from vkengine.commands import Parser
 
-    parser = _Parser(
+    parser = Parser(
         prog="vkengine check",
         description="Check scene files: list every error and warning (file:line:col), "
         "models and textures included, without rendering. Exit 0 when no file has errors "

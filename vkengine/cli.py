@@ -16,88 +16,24 @@ Output paths follow one rule in every command (and in the generator):
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import sys
 import time as _time
 from pathlib import Path
 
+from .commands import (
+    IMAGE_EXTENSIONS,
+    Parser,
+    frame_count,
+    frame_rate,
+    nonneg_float,
+    positive_int,
+    quote,
+    validation_exit,
+    window_size,
+)
 from .errors import EngineError, SceneError, is_vulkan_error
 from .keys import KEYS
-
-# --frames above this is a typo, not a request (a million frames is 9 hours at 30 fps).
-MAX_FRAMES = 1_000_000
-
-
-def _quote(text: str, limit: int = 40) -> str:
-    """``repr`` of a user's value, cut to ``limit`` characters: messages stay one line."""
-    return repr(text) if len(text) <= limit else repr(text[:limit]) + "..."
-
-
-class _Parser(argparse.ArgumentParser):
-    """Usage errors are one line on stderr and exit 2 (argparse prints its whole usage)."""
-
-    def error(self, message: str) -> None:  # type: ignore[override]
-        message = " ".join(message.split())   # one line, whatever the user typed
-        if len(message) > 300:
-            message = message[:300] + "..."
-        print(f"{self.prog}: error: {message} (see '{self.prog} --help')", file=sys.stderr)
-        sys.exit(2)
-
-
-def _size(text: str) -> tuple[int, int]:
-    """``WxH`` as two integers >= 1; the device's limits are checked once it is open
-    (``Context.check_target_size``), the same check as for the scene's <window>."""
-    parts = text.lower().split("x")
-    try:
-        w, h = (int(v) for v in parts)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"wants WIDTHxHEIGHT, got {_quote(text)}") from None
-    if w < 1 or h < 1:
-        raise argparse.ArgumentTypeError(f"each side must be at least 1, got {_quote(text)}")
-    return w, h
-
-
-def _number(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {_quote(text)}") from None
-    if not math.isfinite(v):
-        raise argparse.ArgumentTypeError(f"not a finite number: {_quote(text)}")
-    return v
-
-
-def _nonneg_float(text: str) -> float:
-    v = _number(text)
-    if v < 0:
-        raise argparse.ArgumentTypeError(f"must be 0 or more: {_quote(text)}")
-    return v
-
-
-def _positive_float(text: str) -> float:
-    v = _number(text)
-    if v <= 0:
-        raise argparse.ArgumentTypeError(f"must be more than 0: {_quote(text)}")
-    return v
-
-
-def _positive_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {_quote(text)}") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1: {_quote(text)}")
-    return v
-
-
-def _frame_count(text: str) -> int:
-    v = _positive_int(text)
-    if v > MAX_FRAMES:
-        raise argparse.ArgumentTypeError(f"at most {MAX_FRAMES}: {_quote(text)}")
-    return v
-
 
 # Subcommands: ``vkengine NAME ...`` runs ``main(argv)`` of the module named here (each
 # module owns its own parser and --help); anything else is a scene file for the renderer.
@@ -121,9 +57,6 @@ SUBCOMMAND_HELP = {
     "examples": "copy the example scenes into a folder, to render or edit them",
 }
 
-IMAGE_EXTENSIONS = ".png .jpg .bmp .tif .webp .gif"
-
-
 def _epilog() -> str:
     width = max(map(len, SUBCOMMANDS))
     commands = "\n".join(f"  {name:<{width}}  {SUBCOMMAND_HELP[name]}" for name in SUBCOMMANDS)
@@ -141,7 +74,7 @@ output folders: the folder of -o OUT must exist (none is made); a --screenshots 
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = _Parser(
+    p = Parser(
         prog="vkengine", usage="vkengine [options] SCENE.xml\n       vkengine COMMAND [...]",
         description="Draw a course XML scene with Vulkan: in a window, or offscreen to an "
         "image\nor video file with --output; or run one of the commands listed below.",
@@ -150,10 +83,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", metavar="OUT", help="render offscreen to this file: "
                    f"an image ({IMAGE_EXTENSIONS}) or .mp4 (through ffmpeg), by its "
                    "extension; its folder must exist")
-    p.add_argument("--time", type=_nonneg_float, default=0.0, metavar="T",
+    p.add_argument("--time", type=nonneg_float, default=0.0, metavar="T",
                    help="scene time in seconds: of the --output image, or where the "
                    "window's clock starts (default 0)")
-    p.add_argument("--size", type=_size, metavar="WxH", help="image or window size "
+    p.add_argument("--size", type=window_size, metavar="WxH", help="image or window size "
                    "(default: the scene's window)")
     p.add_argument("--axes", action="store_true", help="draw the X, Y, Z axes (red, green, "
                    "blue)")
@@ -166,15 +99,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--lod", choices=("on", "off"), default="on",
                    help="level of detail: far or small objects drawn from simplified "
                    "meshes, within a screen error budget (default on; off: full meshes)")
-    p.add_argument("--msaa", type=_positive_int, metavar="N",
+    p.add_argument("--msaa", type=positive_int, metavar="N",
                    help="multisample count: the nearest the device supports, with a notice "
                    "when it differs (lavapipe: 1 or 4; default 4 on a GPU, 1 = off on "
                    "lavapipe, where MSAA costs 3-8x the frame time)")
     p.add_argument("--stats", action="store_true", help="print GPU resource and draw counts")
-    p.add_argument("--frames", type=_frame_count, metavar="N",
+    p.add_argument("--frames", type=frame_count, metavar="N",
                    help="draw N frames and exit, printing timings; with --output, an image "
                    "sequence OUT_0000.EXT ..., an animated .gif or an .mp4")
-    p.add_argument("--fps", type=_positive_float, default=30.0, metavar="F",
+    p.add_argument("--fps", type=frame_rate, default=30.0, metavar="F",
                    help="scene frames per second for --output with --frames, and the "
                    "step of the window's [ and ] keys (default 30)")
     p.add_argument("--screenshots", metavar="DIR", default=".",
@@ -223,7 +156,7 @@ def _main(argv: list[str] | None) -> int:
         return module.main(argv[1:])
     misspelt = _misspelt_command(argv[0]) if argv else None
     if misspelt is not None:
-        print(f"vkengine: error: unknown command {_quote(argv[0])}: {misspelt} "
+        print(f"vkengine: error: unknown command {quote(argv[0])}: {misspelt} "
               "(see 'vkengine --help')", file=sys.stderr)
         return 2
     parser = build_parser()
@@ -247,7 +180,7 @@ def _main(argv: list[str] | None) -> int:
         print(f"vkengine: Vulkan error {type(exc).__name__} "
               f"({args.scene}, {args.size or 'scene size'})", file=sys.stderr)
         code = 1
-    return _validation_exit(code)
+    return validation_exit(code)
 
 
 def _misspelt_command(first: str) -> str | None:
@@ -280,16 +213,6 @@ def _more_problems_hint(scene: str | None) -> None:
         print(f"vkengine: (the scene has {more} more problem{'s' if more > 1 else ''}: run "
               f"'vkengine check {shlex.quote(scene)}' to list every problem in the scene)",
               file=sys.stderr)
-
-
-def _validation_exit(code: int) -> int:
-    """Exit 3 when the validation layer reported anything (tests rely on it)."""
-    mod = sys.modules.get("vkengine.gpu.context")
-    if mod is not None and mod.validation_log.messages and code == 0:
-        print(f"vkengine: the validation layer reported {len(mod.validation_log.messages)} "
-              "message(s)", file=sys.stderr)
-        return 3
-    return code
 
 
 def _run(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
@@ -334,10 +257,10 @@ def _run(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
 
 def _list_devices() -> int:
     from .gpu import driver
-    from .gpu.context import _create_instance, list_devices
+    from .gpu.context import create_instance, list_devices
     from .gpu.vk import ffi, vk
 
-    instance, _keep = _create_instance(False, [])
+    instance, _keep = create_instance(False, [])
     try:
         for d in list_devices(instance):
             print(f"{d.index}: {d.name} ({d.kind_name}): {driver.describe(vk, ffi, d.handle)}")
@@ -348,9 +271,10 @@ def _list_devices() -> int:
 
 
 def _offscreen(scene: object, args: argparse.Namespace, opts: object, t0: float) -> int:
-    from .api import Renderer, check_output, write_image
+    from .api import Renderer, check_image_size, check_output, write_image
 
     kind = check_output(args.output)   # an unwritable format fails before any rendering
+    check_image_size(args.output, *(args.size or (scene.width, scene.height)))
     with Renderer(args.device) as r, r.target(scene, args.size, opts) as off:
         frames = args.frames or 1
         if frames > 1 or kind != "image":

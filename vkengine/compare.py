@@ -20,6 +20,7 @@ import json
 import math
 import sys
 import tempfile
+from collections.abc import Iterator
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
@@ -45,25 +46,38 @@ DEFAULT = "default"   # a threshold not given: the conformance tests' value for 
 
 # -- image measures (numpy only) --------------------------------------------------------------
 
-def gaussian_blur(img: np.ndarray, sigma: float) -> np.ndarray:
-    """Separable Gaussian blur of an (H, W, C) array, edges clamped; float64 result."""
+def _kernel(sigma: float) -> tuple[np.ndarray, int]:
     radius = int(np.ceil(3 * sigma))
     x = np.arange(-radius, radius + 1)
     k = np.exp(-(x ** 2) / (2 * sigma ** 2))
     k /= k.sum()
-    out = img.astype(np.float64)
-    for axis in (0, 1):
-        pad = [(0, 0)] * out.ndim
-        pad[axis] = (radius, radius)
-        padded = np.pad(out, pad, mode="edge")
-        acc = np.zeros_like(out)
-        n = out.shape[axis]
-        window = [slice(None)] * out.ndim
-        for i, w in enumerate(k):
-            window[axis] = slice(i, i + n)   # a view: no copy per tap
-            acc += w * padded[tuple(window)]
-        out = acc
+    return k, radius
+
+
+def _blur_rows(img: np.ndarray, y0: int, y1: int, k: np.ndarray, radius: int) -> np.ndarray:
+    """Rows ``y0:y1`` of the separable Gaussian blur of an (H, W, C) array (edges clamped),
+    float64: the same sums in the same order as blurring the whole image, so a band is
+    bit for bit the whole image's rows."""
+    h = img.shape[0]
+    rows = np.clip(np.arange(y0 - radius, y1 + radius), 0, h - 1)
+    src = img[rows].astype(np.float64)   # the band and its clamped halo: a copy of a band
+    n = y1 - y0
+    acc = np.zeros((n, *img.shape[1:]), np.float64)
+    for i, w in enumerate(k):   # vertical
+        acc += w * src[i:i + n]
+    del src
+    padded = np.pad(acc, [(0, 0), (radius, radius)] + [(0, 0)] * (acc.ndim - 2), mode="edge")
+    out = np.zeros_like(acc)
+    n = acc.shape[1]
+    for i, w in enumerate(k):   # horizontal
+        out += w * padded[:, i:i + n]
     return out
+
+
+def gaussian_blur(img: np.ndarray, sigma: float) -> np.ndarray:
+    """Separable Gaussian blur of an (H, W, C) array, edges clamped; float64 result."""
+    k, radius = _kernel(sigma)
+    return _blur_rows(img, 0, img.shape[0], k, radius)
 
 
 def max_filter(mask: np.ndarray, size: int) -> np.ndarray:
@@ -114,20 +128,48 @@ def drawn_mask(blurred: np.ndarray) -> np.ndarray:
     return max_filter(blurred @ LUMA > DRAWN_LUMA, DILATE)
 
 
+# Rows are measured in bands of about this many pixels: the float64 work arrays of a band
+# stay a few MB whatever the image's size (a whole 4096x4096 image in float64 is 400 MB).
+BAND_PIXELS = 1 << 16
+
+
+def _bands(height: int, width: int) -> Iterator[tuple[int, int]]:
+    step = max(8, BAND_PIXELS // max(width, 1))
+    for y0 in range(0, height, step):
+        yield y0, min(height, y0 + step)
+
+
 @dataclass
 class Measures:
-    """Blurred images (H, W, 3) float64 and their drawn masks (H, W) bool, common height."""
+    """What the figures need, over the images' common height: the per-pixel mean absolute
+    RGB difference of the blurred images (H, W) float32, the drawn masks (H, W) bool, and
+    the whole image's MAE (summed in float64). About 6 bytes a pixel."""
 
-    a: np.ndarray
-    b: np.ndarray
+    diff: np.ndarray
     mask_a: np.ndarray
     mask_b: np.ndarray
+    total: float
+    sources: tuple[np.ndarray, np.ndarray] | None = field(default=None, repr=False)
+    sigma: float = SIGMA
+
+    @property
+    def height(self) -> int:
+        return self.diff.shape[0]
+
+    @property
+    def a(self) -> np.ndarray:
+        """The blurred render (H, W, 3) float64, made on demand (24 bytes a pixel)."""
+        return gaussian_blur(self.sources[0][:self.height, :, :3], self.sigma)
+
+    @property
+    def b(self) -> np.ndarray:
+        """The blurred reference (H, W, 3) float64, made on demand."""
+        return gaussian_blur(self.sources[1][:self.height, :, :3], self.sigma)
 
     def mae(self, region: np.ndarray | None = None) -> float:
-        diff = np.abs(self.a - self.b).mean(axis=2)
         if region is None:
-            return float(diff.mean())
-        return float(diff[region].mean()) if region.any() else 0.0
+            return self.total
+        return float(self.diff[region].mean(dtype=np.float64)) if region.any() else 0.0
 
     def iou(self, region: np.ndarray | None = None) -> float:
         inter, union = self.mask_a & self.mask_b, self.mask_a | self.mask_b
@@ -138,11 +180,31 @@ class Measures:
 
 
 def measure(render: np.ndarray, reference: np.ndarray, sigma: float = SIGMA) -> Measures:
-    """Blur both (H, W, 3|4) uint8 images (over their common height) and mask them."""
+    """Blur both (H, W, 3|4) uint8 images (over their common height) and mask them.
+
+    Band by band of rows: each band is blurred with its halo of rows, so the figures are
+    those of blurring the whole images, in a few MB of work arrays."""
     h = min(render.shape[0], reference.shape[0])
-    a = gaussian_blur(render[:h, :, :3], sigma)
-    b = gaussian_blur(reference[:h, :, :3], sigma)
-    return Measures(a, b, drawn_mask(a), drawn_mask(b))
+    w = render.shape[1]
+    if reference.shape[1] != w:
+        raise EngineError(f"the images differ in width: {w} and {reference.shape[1]} px")
+    k, radius = _kernel(sigma)
+    r = DILATE // 2
+    diff = np.empty((h, w), np.float32)
+    masks = np.empty((h, w), bool), np.empty((h, w), bool)
+    total = 0.0
+    for y0, y1 in _bands(h, w):
+        e0, e1 = max(0, y0 - r), min(h, y1 + r)   # the rows the dilation of the band reads
+        blurred = []
+        for img, mask in zip((render, reference), masks, strict=True):
+            b = _blur_rows(img[:h, :, :3], e0, e1, k, radius)
+            mask[y0:y1] = max_filter(b @ LUMA > DRAWN_LUMA, DILATE)[y0 - e0:y1 - e0]
+            blurred.append(b[y0 - e0:y1 - e0])
+        d = np.abs(blurred[0] - blurred[1]).mean(axis=2)
+        total += float(d.sum())
+        diff[y0:y1] = d
+    return Measures(diff, masks[0], masks[1], total / (h * w) if h * w else 0.0,
+                    (render, reference), sigma)
 
 
 def compare(render: np.ndarray, reference: np.ndarray, sigma: float = SIGMA
@@ -164,11 +226,16 @@ def heat_map(render: np.ndarray, reference: np.ndarray) -> np.ndarray:
     """(H, W, 3) uint8: the per-pixel mean absolute RGB difference (unblurred, so that every
     pixel that differs shows) through a black-blue-red-yellow-white scale."""
     h = min(render.shape[0], reference.shape[0])
-    d = np.abs(render[:h, :, :3].astype(np.int16) - reference[:h, :, :3].astype(np.int16))
-    x = np.clip(d.mean(axis=2) / HEAT_FULL_SCALE, 0.0, 1.0) * (len(_HEAT) - 1)
-    lo = np.minimum(x.astype(np.int64), len(_HEAT) - 2)
-    f = (x - lo)[..., None]
-    return ((1 - f) * _HEAT[lo] + f * _HEAT[lo + 1]).round().astype(np.uint8)
+    w = render.shape[1]
+    out = np.empty((h, w, 3), np.uint8)
+    for y0, y1 in _bands(h, w):   # band by band: the float64 steps stay a few MB
+        d = np.abs(render[y0:y1, :, :3].astype(np.int16)
+                   - reference[y0:y1, :, :3].astype(np.int16))
+        x = np.clip(d.mean(axis=2) / HEAT_FULL_SCALE, 0.0, 1.0) * (len(_HEAT) - 1)
+        lo = np.minimum(x.astype(np.int64), len(_HEAT) - 2)
+        f = (x - lo)[..., None]
+        out[y0:y1] = ((1 - f) * _HEAT[lo] + f * _HEAT[lo + 1]).round()
+    return out
 
 
 def side_by_side_image(render: np.ndarray, reference: np.ndarray,
@@ -182,15 +249,15 @@ def side_by_side_image(render: np.ndarray, reference: np.ndarray,
     labels = labels or ("render", "reference", "difference")
     title = 16
     out = np.full((h + title, 3 * w + 2 * gap, 3), 48, dtype=np.uint8)
-    panels = (render[:h, :, :3], reference[:h, :w, :3], heat_map(render, reference[:, :w]))
-    for i, panel in enumerate(panels):
-        x = i * (w + gap)
-        out[title:, x:x + panel.shape[1]] = panel
-    img = Image.fromarray(out, "RGB")
-    draw = ImageDraw.Draw(img)
+    out[title:, :w] = render[:h, :, :3]
+    out[title:, w + gap:w + gap + min(w, reference.shape[1])] = reference[:h, :w, :3]
+    out[title:, 2 * (w + gap):] = heat_map(render, reference[:, :w])
+    strip = Image.fromarray(out[:title], "RGB")   # the labels: drawn on the title strip only
+    draw = ImageDraw.Draw(strip)
     for i, text in enumerate(labels):
         draw.text((i * (w + gap) + 4, 2), text, fill=(235, 235, 235))
-    return np.asarray(img)
+    out[:title] = np.asarray(strip)
+    return out
 
 
 def side_by_side(path: Path, render: np.ndarray, reference: np.ndarray,
@@ -255,52 +322,95 @@ def _models(el: object) -> list[object]:
     return out
 
 
-def id_scene(scene_path: Path) -> tuple[str, list[str]]:
-    """The scene's XML with every model of region k in flat colour ``_id_color(k)`` (lit
-    by nothing: emissive only; textures removed; model paths absolute), and the labels."""
-    from .scene._xml import parse_xml
+def _id_color_xml(rgb: tuple[int, int, int]) -> str:
+    black = ' R="0" G="0" B="0"'
+    r, g, b = rgb
+    return (f"<color><diffuse{black}/><ambient{black}/><specular{black}/>"
+            f'<emissive R="{r}" G="{g}" B="{b}"/><shininess value="0"/></color>')
+
+
+def _strip_materials(el: object, base: Path) -> None:
+    """Every ``<texture>`` and ``<color>`` under ``el`` removed (those inside a model, those
+    written after it as siblings, a glColor), and every model's file made absolute."""
+    stack = [el]
+    while stack:
+        e = stack.pop()
+        if e.name == "model" and "file" in e.attrs:
+            name, file = e.attrs["file"]
+            e.attrs["file"] = (name, str((base / file).resolve()))
+        e.children = [c for c in e.children if c.name not in ("texture", "color")]
+        stack.extend(e.children)
+
+
+def id_scenes(scene_path: Path) -> tuple[list[str], list[str]]:
+    """The scene's XML, once per ``MAX_REGIONS`` regions, with every model of region k of
+    that pass in flat colour ``_id_color(k)`` and every other model black (lit by nothing:
+    emissive only; textures and colours removed; model paths absolute), and the labels of
+    all the regions."""
+    from .scene import parse_xml
 
     world = parse_xml(scene_path.read_bytes(), str(scene_path)).root
-    regions = _top_groups(world)[:MAX_REGIONS]
+    regions = _top_groups(world)
+    _strip_materials(world, scene_path.parent)
     labels: list[str] = []
-    inner: dict[int, str] = {}
-    black = ' R="0" G="0" B="0"'
-    for k, (group, elements) in enumerate(regions, start=1):
+    region_models: list[list[object]] = []
+    for group, elements in regions:
         models = [m for e in elements for m in _models(e)]
         names = [Path(m.attrs.get("file", ("", "?"))[1]).name for m in models]
         shown = ", ".join(dict.fromkeys(names[:3]))
         more = f" +{len(names) - 3}" if len(names) > 3 else ""
         own = " (own models)" if elements[0] is not group else ""
         labels.append(f"group at line {group.line}{own}: {shown or 'no models'}{more}")
-        r, g, b = _id_color(k)
-        for m in models:
-            name, file = m.attrs.get("file", ("file", ""))
-            m.attrs["file"] = (name, str((scene_path.parent / file).resolve()))
-            m.children = [c for c in m.children if c.name not in ("texture", "color")]
-            inner[id(m)] = (f"<color><diffuse{black}/><ambient{black}/><specular{black}/>"
-                            f'<emissive R="{r}" G="{g}" B="{b}"/><shininess value="0"/>'
-                            "</color>")
-    if not any(c.name == "lights" for c in world.children):
-        # A scene without lights is drawn white: one light makes the materials count.
-        inner[id(world)] = ('<lights><light type="directional" dirx="0" diry="0" dirz="1"/>'
-                            "</lights>")
-    return _xml(world, inner), labels
+        region_models.append(models)
+    all_models = _models(world)
+    texts = []
+    for first in range(0, max(len(regions), 1), MAX_REGIONS):
+        black = _id_color_xml((0, 0, 0))
+        inner = {id(m): black for m in all_models}   # occludes, but is no region
+        for k, models in enumerate(region_models[first:first + MAX_REGIONS], start=1):
+            colour = _id_color_xml(_id_color(k))
+            for m in models:
+                inner[id(m)] = colour
+        if not any(c.name == "lights" for c in world.children):
+            # A scene without lights is drawn white: one light makes the materials count.
+            inner[id(world)] = ('<lights><light type="directional" dirx="0" diry="0" '
+                                'dirz="1"/></lights>')
+        texts.append(_xml(world, inner))
+    return texts, labels
+
+
+def id_scene(scene_path: Path) -> tuple[str, list[str]]:
+    """The first of ``id_scenes``: the XML of the first ``MAX_REGIONS`` regions' colours, and
+    the labels of those regions."""
+    texts, labels = id_scenes(scene_path)
+    return texts[0], labels[:MAX_REGIONS]
 
 
 def object_regions(scene_path: Path, width: int, height: int, time: float,
                    renderer: object) -> list[Region]:
     """One ``Region`` per top-level group: where it is drawn (filled, in front of the
-    others) in a ``width`` x ``height`` render at ``time``, dilated like the masks."""
-    text, labels = id_scene(scene_path)
+    others) in a ``width`` x ``height`` render at ``time``, dilated like the masks. Over
+    ``MAX_REGIONS`` groups the scene is drawn once per ``MAX_REGIONS`` of them."""
+    texts, labels = id_scenes(scene_path)
+    out: list[Region] = []
     with tempfile.TemporaryDirectory(prefix="vkengine-compare-") as tmp:
-        xml = Path(tmp) / scene_path.name
-        xml.write_text(text, encoding="utf-8")
-        ids = renderer.render(xml, time, (width, height), polygon="fill", shading="gouraud",
-                              samples=1)[..., :3].astype(np.int64)
-    # Nearest level per channel (51 apart): exact colours survive the UNORM round trip.
-    level = (ids + 25) // 51
-    k = level[..., 0] * 36 + level[..., 1] * 6 + level[..., 2]
-    return [Region(label, max_filter(k == i, DILATE)) for i, label in enumerate(labels, 1)]
+        xml = Path(tmp) / "ids.xml"
+        for n, text in enumerate(texts):
+            xml.write_text(text, encoding="utf-8")
+            try:
+                ids = renderer.render(xml, time, (width, height), polygon="fill",
+                                      shading="gouraud", samples=1)[..., :3]
+            except EngineError as exc:   # the copy's path and lines mean nothing to the user
+                why = str(exc).replace(f"{xml}:", "").replace(str(xml), "").strip(" :")
+                raise EngineError(f"{scene_path}: cannot render its objects' regions "
+                                  f"({why})") from None
+            # Nearest level per channel (51 apart): exact colours survive the UNORM trip.
+            level = (ids.astype(np.int16) + 25) // 51
+            k = level[..., 0] * 36 + level[..., 1] * 6 + level[..., 2]
+            first = n * MAX_REGIONS
+            for i, label in enumerate(labels[first:first + MAX_REGIONS], 1):
+                out.append(Region(label, max_filter(k == i, DILATE)))
+    return out
 
 
 # -- the command ------------------------------------------------------------------------------
@@ -354,16 +464,42 @@ def thresholds_for(scene: object) -> tuple[float | None, float]:
 
 
 def read_image(path: Path) -> np.ndarray:
-    """(H, W, 3) uint8 RGB of an image file, or a one-line ``EngineError``."""
+    """(H, W, 3) uint8 RGB of an image file, or a one-line ``EngineError``: also for an
+    image over Pillow's decompression-bomb limit (``Image.MAX_IMAGE_PIXELS``, checked from
+    the header before any pixel is decoded) and one that does not fit in memory."""
+    import warnings
+
     from PIL import Image, UnidentifiedImageError
 
+    limit = Image.MAX_IMAGE_PIXELS
+    size = ""
     try:
-        with Image.open(path) as im:
-            return np.asarray(im.convert("RGB"))
+        with warnings.catch_warnings():
+            # Pillow only warns between one and two times its limit: refused below instead.
+            warnings.simplefilter("ignore", Image.DecompressionBombWarning)
+            with Image.open(path) as im:
+                w, h = im.size
+                size = f" {w}x{h}"
+                if limit is not None and w * h > limit:
+                    raise EngineError(f"{path}: the image is {w}x{h} ({w * h:,} pixels), "
+                                      f"over the limit of {limit:,} pixels")
+                return np.asarray(im.convert("RGB"))
     except FileNotFoundError:
         raise EngineError(f"{path}: file not found") from None
-    except (OSError, UnidentifiedImageError, ValueError, Image.DecompressionBombError) as exc:
+    except Image.DecompressionBombError:
+        raise EngineError(f"{path}: the image is over the limit of {limit:,} pixels"
+                          ) from None
+    except MemoryError:
+        raise EngineError(f"{path}: not enough memory to read this{size} image") from None
+    except (OSError, UnidentifiedImageError, ValueError, SyntaxError, EOFError) as exc:
         raise EngineError(f"{path}: cannot read image ({exc})") from None
+
+
+def _same_file(a: Path, b: Path) -> bool:
+    try:
+        return a.exists() and b.exists() and a.samefile(b)
+    except (OSError, ValueError):
+        return False
 
 
 def run_compare(source: Path, reference: Path, *, time: float = 0.0,
@@ -382,6 +518,10 @@ def run_compare(source: Path, reference: Path, *, time: float = 0.0,
     if out is not None:
         image_format(out)   # an unwritable --out fails before the render, not after
         check_output_file(out, "--out")   # in a folder that exists (none is made)
+        for what, path in (("the reference", reference), ("the render", source)):
+            if _same_file(out, path):
+                raise EngineError(f"--out {out}: is {what} {path} (the difference picture "
+                                  "would replace it): write it to another file")
     ref_full = read_image(reference)
     own = renderer is None
     renderer = renderer or Renderer()
@@ -417,12 +557,13 @@ def run_compare(source: Path, reference: Path, *, time: float = 0.0,
         result = Result(label, str(reference), area, (width, height), round(mae, 4),
                         round(iou, 5), max_mae, min_iou, passed)
         if objects:
-            h = m.a.shape[0]
+            h = m.height
             for reg in object_regions(source, width, height, time, renderer):
                 mask = reg.mask[:h]
                 result.objects.append({"label": reg.label, "pixels": int(mask.sum()),
                                        "mae": round(m.mae(mask), 4),
                                        "iou": round(m.iou(mask), 5)})
+        del m   # its arrays are not needed by the picture
         if out is not None:
             labels = ("render", "reference", f"difference (MAE {mae:.2f}, IoU {iou:.3f})")
             result.diff = str(side_by_side(out, img, ref, labels))
@@ -447,9 +588,9 @@ def _limit(text: str) -> float | str | None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from .cli import _nonneg_float, _Parser
+    from .commands import Parser, nonneg_float
 
-    p = _Parser(
+    p = Parser(
         prog="vkengine compare",
         description="Compare a scene's render (SCENE.xml) or an image (RENDER.png) with a "
         "reference image, as the conformance tests do: MAE of the blurred images and IoU "
@@ -457,7 +598,7 @@ def build_parser() -> argparse.ArgumentParser:
         "course's) is cropped to its client area. Exit 0 pass, 1 fail, 2 error.")
     p.add_argument("source", metavar="SCENE.xml|RENDER.png")
     p.add_argument("reference", metavar="REFERENCE.png")
-    p.add_argument("--time", type=_nonneg_float, default=0.0, metavar="T",
+    p.add_argument("--time", type=nonneg_float, default=0.0, metavar="T",
                    help="scene time in seconds (default 0)")
     p.add_argument("--out", metavar="DIFF.png", help="write render | reference | "
                    "difference heat map side by side to this image (.png .jpg .bmp .tif "
@@ -479,7 +620,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str]) -> int:
-    from .cli import _validation_exit
+    from .commands import validation_exit
 
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -494,8 +635,12 @@ def main(argv: list[str]) -> int:
     except KeyboardInterrupt:
         print("vkengine compare: interrupted", file=sys.stderr)
         return 130
+    except MemoryError:
+        print(f"vkengine compare: not enough memory to compare {args.source} with "
+              f"{args.reference}", file=sys.stderr)
+        return 2
     if args.json:
         print(json.dumps(asdict(result)))
     else:
         print("\n".join(result.lines()))
-    return _validation_exit(0 if result.passed else 1)
+    return validation_exit(0 if result.passed else 1)

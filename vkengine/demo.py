@@ -170,25 +170,32 @@ def prepare(scene: Path) -> tuple[Path, list[Path]]:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from .cli import IMAGE_EXTENSIONS, _frame_count, _nonneg_float, _Parser, _positive_float, _size
+    from .commands import (
+        IMAGE_EXTENSIONS,
+        Parser,
+        frame_count,
+        nonneg_float,
+        positive_float,
+        window_size,
+    )
 
-    p = _Parser(prog="vkengine demo", description="The solar-system demo: a window when "
+    p = Parser(prog="vkengine demo", description="The solar-system demo: a window when "
                 "there is a display, else rendered offscreen to out/solar_system.png in the "
                 "current folder. Its models are generated on first use (into "
                 "~/.cache/vkengine/demo when the engine's scenes folder is read-only).")
     p.add_argument("-o", "--output", metavar="OUT", help="offscreen: the file to write, an "
                    f"image ({IMAGE_EXTENSIONS}) or .mp4 (through ffmpeg); its folder must "
                    "exist (default: out/solar_system.png, out/ made in the current folder)")
-    p.add_argument("--frames", type=_frame_count, metavar="N",
+    p.add_argument("--frames", type=frame_count, metavar="N",
                    help="offscreen: N frames as OUT_0000.EXT ... (and an mp4 of them when "
                    "ffmpeg is installed), one animated .gif or one .mp4; in the window: draw "
                    "N frames and exit, printing timings")
-    p.add_argument("--fps", type=_positive_float, default=30.0, metavar="F",
+    p.add_argument("--fps", type=positive_float, default=30.0, metavar="F",
                    help="scene frames per second of --frames (default 30)")
-    p.add_argument("--time", type=_nonneg_float, metavar="T",
+    p.add_argument("--time", type=nonneg_float, metavar="T",
                    help=f"scene time in seconds of the (first) frame (default {DEFAULT_TIME:g} "
                    "offscreen, 0 in the window)")
-    p.add_argument("--size", type=_size, metavar="WxH",
+    p.add_argument("--size", type=window_size, metavar="WxH",
                    help="image or window size (default 1920x1080 offscreen, the scene's "
                    "window otherwise)")
     mode = p.add_mutually_exclusive_group()
@@ -260,7 +267,8 @@ def _window(scene: Path, args: argparse.Namespace) -> int:
 
 def _offscreen(scene_path: Path, out: Path, args: argparse.Namespace) -> int:
     from .api import Renderer, check_output, write_image
-    from .cli import _validation_exit, write_sequence
+    from .cli import write_sequence
+    from .commands import validation_exit
     from .rendering.renderer import RenderOptions
 
     t = DEFAULT_TIME if args.time is None else args.time
@@ -281,7 +289,7 @@ def _offscreen(scene_path: Path, out: Path, args: argparse.Namespace) -> int:
     print(f"vkengine demo: wrote {paths[0]}" + (f" .. {paths[-1]}" if len(paths) > 1 else ""))
     if kind == "image" and len(paths) > 1:
         _encode_video(out, args.fps)
-    return _validation_exit(0)
+    return validation_exit(0)
 
 
 def _encode_video(out: Path, fps: float) -> None:

@@ -110,19 +110,45 @@ def scene_comments(path: Path) -> dict[Path, tuple[int, str]]:
     parser.CharacterDataHandler = text
     parser.CommentHandler = comment
     # load_scene read the file already; on a late error what was parsed is kept.
+    from generator.inputs import read_input
+
     with contextlib.suppress(xml.parsers.expat.ExpatError, OSError, ValueError):
-        parser.Parse(path.read_bytes(), True)
+        parser.Parse(read_input(path, "scene"), True)
     return found
+
+
+#: The generator's options: how a model is written, not which model it is.
+_OPTIONS = ("--ascii",)
+
+
+def without_options(args: list[str]) -> tuple[list[str], bool]:
+    """(generator arguments without its options, whether ``--ascii`` was among them)."""
+    kept = [a for a in args if a not in _OPTIONS]
+    return kept, len(kept) != len(args)
+
+
+def is_ascii_ply(path: Path) -> bool:
+    """Whether ``path`` is a PLY file in the text encoding (``format ascii``)."""
+    head = _head(path)
+    return head.startswith(b"ply") and b"\nformat ascii " in head.split(b"end_header")[0]
+
+
+def _head(path: Path) -> bytes:
+    """The first 64 KiB of a model file; b"" when it cannot be read (or is no regular
+    file: a FIFO is not opened)."""
+    from generator.inputs import open_input
+
+    try:
+        with open_input(path, "model") as f:
+            return f.read(65536)
+    except (OSError, ValueError):
+        return b""
 
 
 def recorded_command(path: Path) -> list[str] | None:
     """The generator arguments a model file records: its PLY ``comment generator ...``
     header line or an OBJ's first ``# generator ...`` line; None if it records none."""
-    try:
-        with open(path, "rb") as f:
-            head = f.read(65536)
-    except OSError:
-        return None
+    head = _head(path)
     if head.startswith(b"ply"):
         lines = head.split(b"end_header")[0].split(b"\n")
         texts = [ln[len(b"comment "):] for ln in lines if ln.startswith(b"comment ")]
@@ -140,7 +166,9 @@ def recorded_command(path: Path) -> list[str] | None:
 
 def same_command(a: list[str], b: list[str]) -> bool:
     """Whether two generator argument lists make the same model: same shape, numbers
-    equal by value ("2" and "2.0"), files by name; the output path is not compared."""
+    equal by value ("2" and "2.0"), files by name; the output path and the options
+    (``--ascii``: how the file is written) are not compared."""
+    a, b = without_options(a)[0], without_options(b)[0]
     if len(a) != len(b) or not a or a[0] != b[0]:
         return False
     for x, y in zip(a[1:-1], b[1:-1], strict=True):
@@ -282,7 +310,7 @@ def _from_name(model: Path, scene: Path) -> _Named:
 def _problem(argv: list[str]) -> tuple[str, list[str] | None]:
     """Why the generator would refuse ``argv`` (shape, parameters, OUT): "" if it would
     not; with the command to run instead where raising a count to its minimum makes one."""
-    from generator._grid import check_count, check_length
+    from generator import check_count, check_length
     from generator.cli import SHAPES
     from generator.errors import UsageError
 
@@ -410,11 +438,24 @@ def wanted_command(model: Path, comment: tuple[int, str] | None, scene: Path
 
 
 def _state(model: Path) -> tuple[str, str]:
-    """("ok" | "missing" | "unreadable", detail) for a model file."""
-    from generator import ModelError, read_model
+    """("ok" | "missing" | "unreadable" | "refused", detail) for a model file; "refused":
+    something no model is written over (a FIFO, a device, a folder, a loop of symbolic
+    links: the generator would write into a FIFO or a device, and wait for a reader)."""
+    import errno
 
-    if not model.exists():
+    from generator import ModelError, read_model
+    from generator.inputs import InputError
+    from generator.inputs import check as check_input
+
+    try:
+        check_input(model)
+    except FileNotFoundError:
         return "missing", "missing"
+    except InputError as exc:
+        if exc.errno != errno.EFBIG:
+            return "refused", f"{model}: {exc.strerror}"
+    except OSError:
+        pass  # unreadable: read_model says why
     try:
         read_model(model)
     except ModelError as exc:
@@ -431,14 +472,21 @@ def run(scene_path: Path, dry_run: bool = False) -> int:
     scene = load_scene(scene_path, check_files=False)
     comments = scene_comments(scene.path)
     made = kept = failed = to_make = 0
+    from generator.inputs import resolve
+
     for model in scene.model_files:
-        model = Path(model).resolve()
+        model = resolve(model)
         shown = _shown_path(model)
         wanted, why = wanted_command(model, comments.get(model), scene.path)
         state, detail = _state(model)
         # The reader's message without the path (shown already) and its own hint.
         detail = detail.split(": ", 1)[-1].split("; make it with")[0]
         reason = {"missing": "missing", "unreadable": f"unreadable: {detail}"}.get(state, "")
+        if state == "refused":
+            print(f"{PROG}: {shown}: {detail}; not made (remove it, then run again)",
+                  file=sys.stderr)
+            failed += 1
+            continue
         if state == "ok":
             recorded = recorded_command(model)
             if wanted is None or recorded is None or same_command(recorded, wanted.argv):
@@ -450,6 +498,10 @@ def run(scene_path: Path, dry_run: bool = False) -> int:
                   file=sys.stderr)
             failed += 1
             continue
+        if (state != "missing" and "--ascii" not in wanted.argv
+                and is_ascii_ply(model)):
+            # An ascii model stays ascii when it is remade.
+            wanted = Wanted([*wanted.argv, "--ascii"], wanted.source, wanted.note)
         note = f"; {wanted.note}" if wanted.note else ""
         if dry_run:
             print(f"would run: {wanted.shown}  ({reason}; from {wanted.source}{note})")
@@ -478,9 +530,10 @@ def run(scene_path: Path, dry_run: bool = False) -> int:
     return 1 if failed or to_make else 0
 
 
-def main(argv: list[str] | None = None) -> int:
-    """``vkengine models SCENE.xml [--dry-run]``; returns the exit status."""
-    parser = argparse.ArgumentParser(
+def build_parser() -> argparse.ArgumentParser:
+    from .commands import Parser  # usage errors in one line, as every command's
+
+    parser = Parser(
         prog=PROG,
         description="Make every model a scene names that is missing or stale, from the "
         "'<!-- generator ... -->' comment beside its <model> or from its file name "
@@ -489,7 +542,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("scene", metavar="SCENE.xml", help="the scene file")
     parser.add_argument("-n", "--dry-run", action="store_true",
                         help="print the commands without running them")
-    args = parser.parse_args(sys.argv[1:] if argv is None else argv)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``vkengine models SCENE.xml [--dry-run]``; returns the exit status."""
+    args = build_parser().parse_args(sys.argv[1:] if argv is None else argv)
     try:
         return run(Path(args.scene), args.dry_run)
     except EngineError as exc:

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import ctypes
 import ctypes.util
+import math
 import os
 import sys
 import time
@@ -25,9 +26,10 @@ from typing import ClassVar
 
 import numpy as np
 
-from .api import _signature
+from .api import file_signature
 from .controls import CAMERA_MODES, KEYS, OVERLAY_KEYS, CameraRig, SceneClock
 from .errors import EngineError
+from .gpu import driver
 from .gpu.context import Context, create_context
 from .gpu.framebuffer import Framebuffer
 from .gpu.image import DEPTH, barrier, copy_to_buffer, create_image
@@ -57,6 +59,9 @@ X_ERRORS = dict(enumerate(("Success", "BadRequest", "BadValue", "BadWindow", "Ba
 # Live editing: the scene's files are looked at this often; a change is reloaded once the
 # files have stayed the same for one more look (an editor may write a file in pieces).
 WATCH_INTERVAL = 0.25
+# The [ and ] keys step the clock only within this many scene seconds of 0 (about 30,000
+# years): beyond, 1/fps steps are lost in the float's precision.
+MAX_CLOCK = 1e12
 
 
 @dataclass
@@ -113,7 +118,7 @@ class ReloadWatcher:
         """Watch ``paths`` from now on; files already watched keep the state last loaded."""
         known = dict(zip(self.paths, self._loaded, strict=True))
         self.paths = list(dict.fromkeys(Path(p) for p in paths))
-        self._loaded = tuple(known[p] if p in known else _signature(p) for p in self.paths)
+        self._loaded = tuple(known[p] if p in known else file_signature(p) for p in self.paths)
         self._seen = self._loaded
 
     def poll(self, now: float) -> bool:
@@ -121,7 +126,7 @@ class ReloadWatcher:
             return False
         self._next = now + self.interval
         # (mtime, size); None for a file missing (an editor replacing it) or unreadable.
-        stamps = tuple(_signature(p) for p in self.paths)
+        stamps = tuple(file_signature(p) for p in self.paths)
         settled = stamps == self._seen
         self._seen = stamps
         if stamps == self._loaded or not settled:
@@ -378,7 +383,18 @@ def _key_actions(app: WindowApp, inp: Input) -> dict[int, object]:
         return change
 
     def step(frames: int) -> object:
-        return lambda: say(f"time {clock.step(frames):.4f} s (paused)")
+        def go() -> None:
+            before = clock.time
+            t = clock.step(frames)
+            # Near the largest floats a step is no time at all, or infinite (then no frame
+            # could be drawn): the clock stays where it was.
+            if not math.isfinite(t) or t == before or abs(t) > MAX_CLOCK:
+                clock.time = before
+                say(f"time {before:.4g} s (paused): no frame step of 1/{clock.fps:g} s "
+                    "from here")
+                return
+            say(f"time {t:.4f} s (paused)")
+        return go
 
     def overlay() -> None:
         say(f"overlay {'on' if app.text.toggle() else 'off'}")
@@ -577,12 +593,16 @@ class WindowApp:
                  settings: WindowOptions | None = None) -> None:
         import glfw
 
+        from .api import check_fps
+
         self.glfw = glfw
         self.scene = scene
         self.options = options
         self.settings = settings or WindowOptions()
+        check_fps(self.settings.fps)   # before anything opens: [ and ] step by 1 / fps
         # GLFW's own warning would precede our one-line message: report through ours.
         glfw.ERROR_REPORTING = "ignore"
+        driver.select()   # before GLFW asks the Vulkan loader for its extensions
         if not glfw.init():
             raise EngineError("cannot open a window: GLFW could not connect to the display "
                               "(is DISPLAY right?); use --output OUT.png to render to a file")
@@ -638,12 +658,16 @@ class WindowApp:
         q.push(lambda: self.targets is not None and self.targets.destroy())
         q.push(ctx.wait_idle)
         q.push(self.presenter.stop)   # first of all: it presents from the objects above
-        self._recreate()
+        # A window manager keeps the window within what the device renders into; where
+        # none does (or a client resizes it past that), _recreate shrinks it back.
+        self.glfw.set_window_size_limits(self.window, self.glfw.DONT_CARE,
+                                         self.glfw.DONT_CARE, *ctx.max_target_size)
+        self._said_clamped = False
+        self._resized = not self._recreate()
         self.camera = CameraRig(self.scene.camera)
         self.clock = SceneClock(s.time, s.fps)
         self.frames = 0
         self._capture: dict | None = None
-        self._resized = False
         self.shots = ScreenshotFolder(s.screenshots)
         self.text = OverlayText(s.overlay_seconds)
         self.titlebar = TitleBar(self.glfw, self.window, self.scene.name)
@@ -672,6 +696,11 @@ class WindowApp:
         w, h = self.glfw.get_framebuffer_size(self.window)
         if w == 0 or h == 0:
             return False
+        limit = self.ctx.max_target_size
+        if w > limit[0] or h > limit[1]:
+            self._clamp_window(w, h, limit)
+            self._resized = True   # drawn again once the window has the smaller size
+            return False
         self.presenter.drain()
         self.ctx.wait_idle()
         old = self.targets
@@ -681,6 +710,17 @@ class WindowApp:
         self.targets = self._targets(self.renderer, sc)
         self._resized = False
         return True
+
+    def _clamp_window(self, width: int, height: int, limit: tuple[int, int]) -> None:
+        """Shrink a window resized past the device's largest image (16384 on lavapipe)
+        back to it; said once per window."""
+        size = (min(width, limit[0]), min(height, limit[1]))
+        if not self._said_clamped:
+            self._said_clamped = True
+            print(f"vkengine: warning: the window was resized to {width}x{height}; "
+                  f"{self.ctx.device_name} renders at most {limit[0]}x{limit[1]}, so it is "
+                  f"kept at {size[0]}x{size[1]}", file=sys.stderr, flush=True)
+        self.glfw.set_window_size(self.window, *size)
 
     def reload(self) -> bool:
         """Load the scene file again and draw it from now on, keeping the camera (unless it

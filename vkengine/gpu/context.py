@@ -11,16 +11,12 @@ import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
-from ..errors import DeviceError
+from ..errors import DeviceError, is_vulkan_error
 from . import driver
 from .commands import CommandBuffer, CommandPool
 from .lifetime import DeletionQueue
 from .sync import Fence
-from .vk import check, ffi, lib, vk
-
-# At import, not at instance creation: GLFW asks the loader for instance extensions before
-# the window's context exists, and that first scan already loads a driver.
-driver.select()
+from .vk import check, ffi, lib, result_name, vk
 
 VALIDATION_LAYER = "VK_LAYER_KHRONOS_validation"
 DEBUG_UTILS = "VK_EXT_debug_utils"
@@ -44,6 +40,30 @@ NO_DRIVER = (
     "no Vulkan device found: install a Vulkan driver, e.g. the Debian package "
     "'mesa-vulkan-drivers' (lavapipe, software rendering)"
 )
+
+
+def no_driver(call: str | None = None) -> str:
+    """The one line for "no driver could be loaded": where the loader looked, named by the
+    variable that told it (and what is wrong with what it points to), or the system's
+    folders with the package to install; ``call`` the failed call and its result."""
+    failed = f" ({call})" if call else ""
+    if driver.user_chose_drivers():
+        return (f"no Vulkan driver could be loaded from {driver.driver_setting()}{failed}: "
+                "point it at a driver's ICD manifest, or unset it to use the system's "
+                "drivers (Debian: 'mesa-vulkan-drivers')")
+    if call:
+        return (f"no Vulkan driver could be loaded from {driver.driver_setting()}{failed}: "
+                "install a Vulkan driver, e.g. the Debian package 'mesa-vulkan-drivers' "
+                "(lavapipe, software rendering)")
+    return NO_DRIVER
+
+
+def _failure(exc: BaseException) -> str:
+    """``VK_ERROR_INCOMPATIBLE_DRIVER`` for the binding's exception of that VkResult."""
+    for code, cls in vk.exception_codes.items():
+        if type(exc) is cls:
+            return result_name(code)
+    return type(exc).__name__
 
 
 class ValidationLog:
@@ -215,7 +235,10 @@ class Context:
         self.destroy()
 
 
-def _create_instance(validation: bool, extensions: Sequence[str]) -> tuple[object, list]:
+def create_instance(validation: bool, extensions: Sequence[str]) -> tuple[object, list]:
+    # The driver is chosen before the loader's first scan (which loads a driver library);
+    # a window chooses it earlier still, before GLFW's own scan (window.WindowApp).
+    driver.select()
     layers: list[str] = []
     exts = list(extensions)
     keep: list = []
@@ -247,15 +270,28 @@ def _create_instance(validation: bool, extensions: Sequence[str]) -> tuple[objec
         ppEnabledExtensionNames=exts or None,
     )
     keep += [app, info, layers, exts]
+    # What the loader says while it fails (a manifest it cannot parse...) is in the one
+    # line below, not echoed: held back until the instance exists.
+    seen, echo = len(validation_log.messages), validation_log.echo
+    validation_log.echo = False
     try:
         instance = vk.vkCreateInstance(info, None)
-    except (vk.VkErrorIncompatibleDriver, vk.VkErrorInitializationFailed):
-        raise DeviceError(NO_DRIVER) from None
     except vk.VkErrorExtensionNotPresent:
+        del validation_log.messages[seen:]
         raise DeviceError(
             f"the Vulkan loader lacks an instance extension among {exts}: "
             "install 'mesa-vulkan-drivers' (and a display for windowed mode)"
         ) from None
+    except Exception as exc:
+        if not is_vulkan_error(exc):
+            raise
+        del validation_log.messages[seen:]
+        raise DeviceError(no_driver(f"vkCreateInstance: {_failure(exc)}")) from None
+    finally:
+        validation_log.echo = echo
+    if echo:
+        for text in validation_log.messages[seen:]:
+            print(f"vkengine: validation: {text}", file=sys.stderr, flush=True)
     return instance, keep
 
 
@@ -272,7 +308,7 @@ def check_size_before_opening(width: int, height: int, what: str,
                               device: str | None = None) -> None:
     """``Context.check_target_size`` for the device ``create_context(device)`` would pick,
     read from a bare instance (for a window, whose context comes after its size)."""
-    instance, _keep = _create_instance(False, [])
+    instance, _keep = create_instance(False, [])
     try:
         chosen = choose_device(list_devices(instance),
                                device or os.environ.get("VKENGINE_DEVICE") or None)
@@ -304,7 +340,7 @@ def choose_device(devices: list[DeviceInfo], wanted: str | None) -> DeviceInfo:
     "LLVM 15") or a case-insensitive part of a device's name.
     """
     if not devices:
-        raise DeviceError(NO_DRIVER)
+        raise DeviceError(no_driver())
     wanted = (wanted or "").strip()
     if wanted:
         names = ", ".join(f"{d.index}: {d.name}" for d in devices)
@@ -353,7 +389,7 @@ def create_context(
     if validation is None:
         validation = validation_requested()
     wanted = device or os.environ.get("VKENGINE_DEVICE") or None
-    instance, keep = _create_instance(validation, instance_extensions)
+    instance, keep = create_instance(validation, instance_extensions)
     deletions = DeletionQueue()   # the context's, once it exists
     surface = None
     messenger = None
@@ -417,7 +453,14 @@ def create_context(
             ppEnabledExtensionNames=device_exts or None,
             pEnabledFeatures=enabled,
         )
-        dev = vk.vkCreateDevice(phys, dinfo, None)
+        try:
+            dev = vk.vkCreateDevice(phys, dinfo, None)
+        except Exception as exc:
+            if not is_vulkan_error(exc):
+                raise
+            raise DeviceError(f"{chosen.name}: cannot create the Vulkan device "
+                              f"(vkCreateDevice: {_failure(exc)}), driver from "
+                              f"{driver.driver_setting()}") from None
         deletions.push(lambda: vk.vkDestroyDevice(dev, None))
         ctx = Context(
             instance=instance,

@@ -10,8 +10,13 @@ process starts.
 
 The system driver is used instead, silently, where the user chose a driver
 (``VK_DRIVER_FILES``, ``VK_ICD_FILENAMES`` or ``VK_ADD_DRIVER_FILES`` set), where
-``VKENGINE_SYSTEM_MESA=1`` asks for it, or where the private folder is missing or does not
-load. ``vkengine --list-devices`` prints the choice.
+``VKENGINE_SYSTEM_MESA=1`` asks for it, where the private folder is missing or does not
+load, or where a file size limit (``ulimit -f``) is set and the system has a lavapipe of its
+own (``FSIZE_REASON``). ``vkengine --list-devices`` prints the choice.
+
+:func:`select` also decides on Mesa's shader disk cache (``tune_cache``), and
+:func:`driver_setting` names where the loader looks for drivers, for the one line a driver
+that cannot be loaded gets.
 """
 
 from __future__ import annotations
@@ -19,6 +24,7 @@ from __future__ import annotations
 import ctypes
 import json
 import os
+import resource
 import sys
 from collections.abc import MutableMapping
 from dataclasses import dataclass
@@ -39,6 +45,17 @@ SYSTEM_ICD_DIRS = ("/etc/vulkan/icd.d", "/usr/local/share/vulkan/icd.d", "/usr/s
 # drivers ignore it; a user's own value (even empty: exact trilinear) is kept.
 SAMPLING_VAR = "GALLIVM_PERF"
 SAMPLING = "brilinear,rho_approx"
+# Mesa's shader disk cache: set by the user (any of these), it is left alone. Otherwise the
+# engine turns it off where Mesa could not use it (HOME a file: Mesa prints two lines a run)
+# or where a file size limit (ulimit -f) could cut its files short.
+CACHE_VARS = ("MESA_SHADER_CACHE_DIR", "MESA_SHADER_CACHE_DISABLE", "MESA_GLSL_CACHE_DIR",
+              "MESA_GLSL_CACHE_DISABLE")
+CACHE_OFF = "MESA_SHADER_CACHE_DISABLE"
+# Mesa 24 and later's lavapipe keep all device memory in one memfd grown by ftruncate: past
+# RLIMIT_FSIZE the ftruncate fails, and the first write to the memory beyond it is SIGBUS
+# (exit 135, nothing printed). Mesa 22.3 (Debian 12's own) allocates with malloc.
+FSIZE_REASON = ("ulimit -f is set: the private Mesa keeps GPU memory in a file that the "
+                "limit would cut short")
 
 
 @dataclass(frozen=True)
@@ -80,14 +97,26 @@ def other_drivers(system_dirs: tuple[str, ...] = SYSTEM_ICD_DIRS) -> list[str]:
                   if not p.name.startswith("lvp_icd"))
 
 
+def file_size_limited() -> bool:
+    """Whether this process has a file size limit (``ulimit -f``, RLIMIT_FSIZE)."""
+    return resource.getrlimit(resource.RLIMIT_FSIZE)[0] != resource.RLIM_INFINITY
+
+
+def system_lavapipe(system_dirs: tuple[str, ...] = SYSTEM_ICD_DIRS) -> bool:
+    """Whether the system has a lavapipe ICD manifest of its own."""
+    return any(p.name.startswith("lvp_icd") for d in system_dirs for p in Path(d).glob("*.json"))
+
+
 def choose(env: MutableMapping[str, str], mesa_dir: Path,
            load: type[ctypes.CDLL] = ctypes.CDLL,
-           system_dirs: tuple[str, ...] = SYSTEM_ICD_DIRS) -> DriverChoice:
+           system_dirs: tuple[str, ...] = SYSTEM_ICD_DIRS,
+           size_limited: bool = False) -> DriverChoice:
     """Decide on the driver, and for the private one preload its libraries and set ``env``
     (the private lavapipe first, then the system's other drivers, see ``other_drivers``).
 
     A loader variable whose first manifest is the private one counts as this engine's own
-    choice (inherited by a subprocess), not the user's.
+    choice (inherited by a subprocess), not the user's. ``size_limited`` (a file size
+    limit, see ``FSIZE_REASON``) takes the system's lavapipe where there is one.
     """
     try:
         manifest = json.loads((mesa_dir / MANIFEST).read_text())
@@ -107,6 +136,8 @@ def choose(env: MutableMapping[str, str], mesa_dir: Path,
         return DriverChoice(None, None, f"{OPT_OUT}={env[OPT_OUT]} is set")
     if manifest is None:
         return DriverChoice(None, None, f"no private Mesa in {mesa_dir}")
+    if size_limited and system_lavapipe(system_dirs):
+        return DriverChoice(None, None, FSIZE_REASON)
     try:
         # Dependencies first (the manifest's order), each global so that the driver's
         # own dlopen resolves its sonames to them; then the driver itself, to learn now,
@@ -127,13 +158,100 @@ def tune_sampling(env: MutableMapping[str, str]) -> None:
     env.setdefault(SAMPLING_VAR, SAMPLING)
 
 
+def _cache_usable(env: MutableMapping[str, str]) -> bool:
+    """Whether Mesa's default shader cache folder (``$XDG_CACHE_HOME`` or ``$HOME/.cache``,
+    then ``mesa_shader_cache*`` in it) can be made and written, as Mesa makes it: one
+    level at a time, the folder above it existing."""
+    if env.get("XDG_CACHE_HOME"):
+        base = Path(env["XDG_CACHE_HOME"])
+    else:
+        home = env.get("HOME")
+        if not home:
+            try:
+                import pwd
+
+                home = pwd.getpwuid(os.getuid()).pw_dir
+            except (ImportError, KeyError):
+                return False
+        base = Path(home) / ".cache"
+    try:
+        if not base.exists():
+            return base.parent.is_dir() and os.access(base.parent, os.W_OK | os.X_OK)
+        if not base.is_dir() or not os.access(base, os.W_OK | os.X_OK):
+            return False
+        return not any((base / name).exists() and not (base / name).is_dir()
+                       for name in ("mesa_shader_cache", "mesa_shader_cache_db"))
+    except OSError:
+        return False
+
+
+def tune_cache(env: MutableMapping[str, str], file_size_limited: bool) -> None:
+    """Turn Mesa's shader disk cache off where its default folder is unusable (Mesa would
+    print "Cannot use ... for shader cache" on every run) or ``file_size_limited``; a
+    user's own cache setting (``CACHE_VARS``) is kept."""
+    if any(env.get(v) for v in CACHE_VARS):
+        return
+    if file_size_limited or not _cache_usable(env):
+        env[CACHE_OFF] = "true"
+
+
 def select() -> DriverChoice:
     """Choose the driver for this process once, before the loader first scans for drivers."""
     global _choice
     if _choice is None:
+        limited = file_size_limited()
         tune_sampling(os.environ)
-        _choice = choose(os.environ, MESA_DIR)
+        tune_cache(os.environ, limited)
+        _choice = choose(os.environ, MESA_DIR, size_limited=limited)
     return _choice
+
+
+def _manifest_problem(path: str) -> str | None:
+    """What is wrong with the ICD manifest (or folder of them) at ``path``, if anything
+    the engine can see: missing, not JSON, its library missing."""
+    p = Path(path)
+    if p.is_dir():
+        return None if any(p.glob("*.json")) else "a folder without ICD manifests"
+    try:
+        text = p.read_text(encoding="utf-8", errors="replace")
+    except FileNotFoundError:
+        return "no such file"
+    except OSError as exc:
+        return f"unreadable: {exc.strerror or exc}"
+    try:
+        library = str(json.loads(text)["ICD"]["library_path"])
+    except (ValueError, KeyError, TypeError):
+        return "not a JSON ICD manifest with ICD.library_path"
+    if "/" in library:
+        lib = Path(library) if os.path.isabs(library) else p.parent / library
+        if not lib.exists():
+            return f"its library {lib} does not exist"
+    return None
+
+
+def driver_setting(env: MutableMapping[str, str] = os.environ) -> str:
+    """Where the Vulkan loader was told to find drivers, for an error message:
+    ``VK_DRIVER_FILES=/x/bad.json (no such file)``, or the system's ICD folders."""
+    for var in LOADER_VARS:
+        value = env.get(var)
+        if not value:
+            continue
+        paths = [p for p in value.split(os.pathsep) if p]
+        problems = [(p, _manifest_problem(p)) for p in paths]
+        problems = [(p, why) for p, why in problems if why]
+        if len(paths) == 1 and problems:
+            return f"{var}={value} ({problems[0][1]})"
+        if problems:
+            return f"{var}={value} ({'; '.join(f'{p}: {why}' for p, why in problems)})"
+        return f"{var}={value}"
+    icds = sorted(str(p) for d in SYSTEM_ICD_DIRS for p in Path(d).glob("*.json"))
+    return (f"the system's ICD manifests ({', '.join(icds)})" if icds else
+            f"the system's ICD folders ({', '.join(SYSTEM_ICD_DIRS)}: none there)")
+
+
+def user_chose_drivers(env: MutableMapping[str, str] = os.environ) -> bool:
+    """Whether a loader variable names the drivers (the user's, or the private Mesa's)."""
+    return any(env.get(v) for v in LOADER_VARS)
 
 
 def describe(vk: object, ffi: object, physical_device: object) -> str:

@@ -6,7 +6,6 @@ index buffer (or one texture) for it: the seed's ``VertexBuffers`` map.
 
 from __future__ import annotations
 
-import re
 import sys
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -14,11 +13,14 @@ from pathlib import Path
 
 import numpy as np
 
+from generator.inputs import resolve
+
 from ..errors import EngineError
 from ..gpu.context import Context
 from ..gpu.image import Image, create_texture
 from ..gpu.memory import Buffer, upload_buffer
 from ..gpu.vk import vk
+from ..scene.images import read_image, to_rgba  # noqa: F401  (read here for the caches)
 
 
 @dataclass
@@ -54,73 +56,13 @@ class GpuTexture:
         self.image.destroy()
 
 
-def read_image(path: Path, max_side: int | None = None,
-               warn: Callable[[str], None] | None = None) -> np.ndarray:
-    """(H, W, 4) uint8 RGBA pixels of an image file, row 0 at the top.
-
-    An image with a side over ``max_side`` (the device's maximum image dimension) is
-    downscaled to fit, keeping its aspect, and ``warn(line)`` is told. Every failure is
-    an ``EngineError`` of one line naming ``path``: missing, unreadable, corrupt or
-    truncated, or over Pillow's decompression-bomb limit (``Image.MAX_IMAGE_PIXELS``:
-    checked from the header, before any pixel is decoded).
-    """
-    import warnings
-
-    from PIL import Image as PILImage
-    from PIL import UnidentifiedImageError
-
-    limit = PILImage.MAX_IMAGE_PIXELS
+def _key(path: Path) -> Path:
+    """The resolved path a cache keys a file by; a loop of symbolic links is an
+    EngineError naming it."""
     try:
-        with warnings.catch_warnings():
-            # Between one and two times the limit Pillow only warns: refused below instead.
-            warnings.simplefilter("ignore", PILImage.DecompressionBombWarning)
-            with PILImage.open(path) as im:
-                w, h = im.size
-                if limit is not None and w * h > limit:
-                    raise EngineError(_bomb(path, f"{w}x{h} ({w * h:,} pixels)", limit))
-                target = _fit(w, h, max_side)
-                if target != (w, h):
-                    im.draft("RGB", target)   # JPEG: decode at 1/2, 1/4, 1/8 scale
-                im.load()
-                rgba = im.convert("RGBA")
-                if rgba.size != target:
-                    rgba = rgba.resize(target, PILImage.Resampling.LANCZOS)
-    except FileNotFoundError:
-        raise EngineError(f"{path}: texture file not found") from None
-    except PILImage.DecompressionBombError as exc:
-        # Over twice the limit Pillow refuses in open(), before the size is ours to read.
-        claimed = re.search(r"\((\d+) pixels\)", str(exc))
-        size = f"{int(claimed.group(1)):,} pixels" if claimed else "too many pixels"
-        raise EngineError(_bomb(path, size, limit)) from None
-    except UnidentifiedImageError:
-        raise EngineError(f"{path}: cannot read texture image (not an image format Pillow "
-                          "reads, or a corrupt file)") from None
-    except MemoryError:
-        raise EngineError(f"{path}: not enough memory to decode the texture image") from None
-    except (OSError, SyntaxError, ValueError, EOFError) as exc:
-        # Pillow reports broken files with all of these; strerror avoids repeating the path.
-        reason = " ".join(str(getattr(exc, "strerror", None) or exc).split())[:200]
-        raise EngineError(f"{path}: cannot read texture image ({reason})") from None
-    if target != (w, h) and warn is not None:
-        warn(f"{path}: texture image {w}x{h} is larger than the device's maximum image "
-             f"side {max_side}; downscaled to {target[0]}x{target[1]}")
-    arr = np.asarray(rgba, dtype=np.uint8)
-    if arr.shape[0] < 1 or arr.shape[1] < 1:
-        raise EngineError(f"{path}: texture image is empty")
-    return np.ascontiguousarray(arr)
-
-
-def _bomb(path: Path, size: str, limit: int) -> str:
-    return (f"{path}: texture image is {size}, over the limit of {limit:,} pixels "
-            "(Pillow's guard against decompression bombs); use a smaller image")
-
-
-def _fit(width: int, height: int, max_side: int | None) -> tuple[int, int]:
-    """(width, height) scaled down, aspect kept, so that neither side exceeds ``max_side``."""
-    if max_side is None or max(width, height) <= max_side:
-        return width, height
-    k = max_side / max(width, height)
-    return (min(max_side, max(1, round(width * k))), min(max_side, max(1, round(height * k))))
+        return resolve(path)
+    except OSError as exc:
+        raise EngineError(f"{path}: cannot read: {exc.strerror or exc}") from None
 
 
 class ModelPrefetch:
@@ -136,7 +78,13 @@ class ModelPrefetch:
         from generator import read_model
 
         self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="vkengine-models")
-        self._futures = {Path(p).resolve(): self._pool.submit(read_model, p) for p in paths}
+        self._futures = {}
+        for p in paths:
+            try:
+                key = resolve(p)
+            except OSError:
+                continue  # not prefetched: MeshCache.get reports it
+            self._futures[key] = self._pool.submit(read_model, p)
         self._pool.shutdown(wait=False)
 
     def take(self, path: Path) -> object | None:
@@ -159,7 +107,7 @@ class MeshCache:
         self._prefetch = prefetch
 
     def get(self, path: Path) -> GpuMesh:
-        key = Path(path).resolve()
+        key = _key(path)
         mesh = self._meshes.get(key)
         if mesh is None:
             mesh = self._meshes[key] = self._load(key)
@@ -234,7 +182,7 @@ class TextureCache:
         self._textures: dict[Path | None, GpuTexture] = {}
 
     def get(self, path: Path | None) -> GpuTexture:
-        key = None if path is None else Path(path).resolve()
+        key = None if path is None else _key(path)
         tex = self._textures.get(key)
         if tex is None:
             rgba = (np.full((1, 1, 4), 255, dtype=np.uint8) if key is None

@@ -8,7 +8,8 @@ tree with handlers is also iterative, so nesting depth is limited only by memory
 
 expat is given the file's bytes, so it decodes them by the XML declaration's ``encoding``
 (UTF-8 when there is none; UTF-16 by its byte-order mark; ISO-8859-1, US-ASCII and the
-single-byte codecs Python knows, such as windows-1252).
+single-byte codecs Python knows, such as windows-1252). UTF-16 without a
+byte-order mark is read too; UTF-32, which expat does not read, is named in the error.
 """
 
 from __future__ import annotations
@@ -184,6 +185,9 @@ def _syntax_error(
     encoding: str, declared: bool,
 ) -> SceneError:  # fmt: skip
     """The one-line message for an expat error, with the detail a student needs."""
+    wide = _wide_encoding(data)
+    if wide:
+        return _located(f"{source}:1: the scene is {wide} text; save it as UTF-8", 1)
     message = expat.ErrorString(err.code) if err.code is not None else str(err)
     column = (err.offset or 0) + 1
     where = f"{source}:{err.lineno}"
@@ -216,6 +220,21 @@ def _syntax_error(
                 _column(data, bad),
             )
     return _located(f"{where}: XML syntax error: {message}", column)
+
+
+def _wide_encoding(data: bytes) -> str:
+    """"UTF-32" when ``data`` starts as UTF-32 text, which expat does not read (with or
+    without a byte-order mark: an XML file's first character is ASCII, so three NUL bytes
+    beside it give the width away); "" otherwise. expat reads UTF-16 with or without one."""
+    head = data[:4]
+    if len(head) < 4:
+        return ""
+    if head in (b"\xff\xfe\x00\x00", b"\x00\x00\xfe\xff"):
+        return "UTF-32"
+    zero = [b == 0 for b in head]
+    if zero in ([False, True, True, True], [True, True, True, False]):
+        return "UTF-32"
+    return ""
 
 
 def _column(data: bytes, offset: int) -> int:

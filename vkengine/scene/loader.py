@@ -59,6 +59,8 @@ from typing import Any, TypeVar
 
 import numpy as np
 
+from generator.inputs import InputError, read_input, resolve
+from generator.inputs import check as check_input
 from vkengine.errors import EngineError, SceneError
 from vkengine.scene import transforms as tf
 from vkengine.scene._xml import XmlDocument, XmlElement, parse_xml, quote
@@ -244,17 +246,22 @@ def _read(
     source = str(path)
     p = Path(path)
     try:
-        data = p.read_bytes()
+        # A regular file of at most inputs.LIMITS["scene"] bytes: a FIFO or /dev/zero is
+        # refused before it is opened.
+        data = read_input(p, "scene")
+        resolved = resolve(p)
     except FileNotFoundError:
         raise SceneError(f"{source}: scene file not found") from None
-    except IsADirectoryError:
-        raise SceneError(f"{source}: is a directory, not a scene file") from None
     except OSError as err:
+        if err.errno == errno.EISDIR:
+            raise SceneError(f"{source}: is a directory, not a scene file") from None
         raise SceneError(f"{source}: cannot read scene file: {_os_reason(err, source)}") from None
     except ValueError:
         raise SceneError(f"{quote(source)}: the file name contains a NUL byte") from None
+    except MemoryError:
+        raise SceneError(f"{source}: not enough memory to read the scene file") from None
     doc = parse_xml(data, source)
-    loader = _Loader(doc, p.resolve(), diag, check_files)
+    loader = _Loader(doc, resolved, diag, check_files)
     scene = loader.load()
     return loader if keep_loader else scene
 
@@ -491,10 +498,17 @@ class _Loader:
         resolved: Path | None = None
         problem = ""
         try:
-            resolved = (self.base / raw).resolve()
-            if self.check_files and not resolved.is_file():
-                there = " (it is a folder)" if resolved.is_dir() else ""
-                problem = f"{what} file not found: {quote(str(resolved), 300)}{there}"
+            resolved = resolve(self.base / raw)
+            if self.check_files:
+                check_input(resolved)
+        except FileNotFoundError:
+            problem = f"{what} file not found: {quote(str(resolved), 300)}"
+        except InputError as err:
+            # A folder, a FIFO, a device, a loop of symbolic links: said as what it is.
+            shown = quote(str(resolved or self.base / raw), 300)
+            problem = (f"{what} file not found: {shown} (it is a folder)"
+                       if err.errno == errno.EISDIR else f"{what} file {shown}: {err.strerror}")
+            resolved = None
         except OSError as err:
             resolved = None
             problem = f'{what} file name "{quote(raw)}" cannot be used: {_os_reason(err, raw)}'
@@ -514,7 +528,7 @@ class _Loader:
         """Read every model and texture the scene names (check mode): a file that cannot be
         used is an error at the first line naming it."""
         from generator import ModelError, read_model
-        from vkengine.rendering.resources import read_image
+        from vkengine.scene.images import read_image
 
         for path, line in self.file_lines.items():
             kind, col = self.file_kind[path]

@@ -1,0 +1,116 @@
+"""What every command of ``vkengine`` shares: the one-line usage-error parser, the
+argument types, and the exit status that reports validation messages.
+
+A usage error is one line on stderr and exit 2 (``Parser``); a value is quoted cut short
+(``quote``, the generator's: a 1 MB argument stays one short line).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+
+from .errors import EngineError
+
+
+def quote(text: str, limit: int = 60) -> str:
+    """The generator's ``quote`` (one implementation for both tools), imported when a
+    message needs it: importing the generator package costs ``--help`` its numpy."""
+    from generator.errors import quote as cut_short
+
+    return cut_short(text, limit)
+
+
+#: The still-image formats of ``-o`` (``api.check_output`` decides by the extension).
+IMAGE_EXTENSIONS = ".png .jpg .bmp .tif .webp .gif"
+
+# --frames above this is a typo, not a request (a million frames is 9 hours at 30 fps).
+MAX_FRAMES = 1_000_000
+
+
+class Parser(argparse.ArgumentParser):
+    """Usage errors are one line on stderr and exit 2 (argparse prints its whole usage)."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        message = " ".join(message.split())   # one line, whatever the user typed
+        if len(message) > 300:
+            message = message[:300] + "..."
+        print(f"{self.prog}: error: {message} (see '{self.prog} --help')", file=sys.stderr)
+        sys.exit(2)
+
+
+def window_size(text: str) -> tuple[int, int]:
+    """``WxH`` as two integers >= 1; the device's limits are checked once it is open
+    (``Context.check_target_size``), the same check as for the scene's <window>."""
+    parts = text.lower().split("x")
+    try:
+        w, h = (int(v) for v in parts)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"wants WIDTHxHEIGHT, got {quote(text, 40)}") from None
+    if w < 1 or h < 1:
+        raise argparse.ArgumentTypeError(f"each side must be at least 1, got {quote(text, 40)}")
+    return w, h
+
+
+def finite_number(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {quote(text, 40)}") from None
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"not a finite number: {quote(text, 40)}")
+    return v
+
+
+def nonneg_float(text: str) -> float:
+    v = finite_number(text)
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"must be 0 or more: {quote(text, 40)}")
+    return v
+
+
+def positive_float(text: str) -> float:
+    v = finite_number(text)
+    if v <= 0:
+        raise argparse.ArgumentTypeError(f"must be more than 0: {quote(text, 40)}")
+    return v
+
+
+def frame_rate(text: str) -> float:
+    """A frame rate: more than 0, and its frame time 1/F finite and sane (``check_fps``:
+    ``--fps 5e-324`` would make it infinite)."""
+    v = positive_float(text)
+    from .api import check_fps
+
+    try:
+        return check_fps(v, "--fps")
+    except EngineError as exc:
+        raise argparse.ArgumentTypeError(str(exc).removeprefix(f"--fps {v:g}: ")) from None
+
+
+def positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {quote(text, 40)}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1: {quote(text, 40)}")
+    return v
+
+
+def frame_count(text: str) -> int:
+    v = positive_int(text)
+    if v > MAX_FRAMES:
+        raise argparse.ArgumentTypeError(f"at most {MAX_FRAMES}: {quote(text, 40)}")
+    return v
+
+
+def validation_exit(code: int) -> int:
+    """Exit 3 when the validation layer reported anything (tests rely on it)."""
+    mod = sys.modules.get("vkengine.gpu.context")
+    if mod is not None and mod.validation_log.messages and code == 0:
+        print(f"vkengine: the validation layer reported {len(mod.validation_log.messages)} "
+              "message(s)", file=sys.stderr)
+        return 3
+    return code
