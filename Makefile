@@ -7,13 +7,18 @@ DEBS  := mesa-vulkan-drivers libvulkan1 glslang-tools vulkan-validationlayers xv
 STAMP := .venv/.installed
 MESA  := .venv/mesa
 
-.PHONY: demo test test-matrix deps debs mesa shaders lint bench clean
+.PHONY: demo test test-fast test-matrix deps debs mesa shaders lint bench clean
 
 demo: deps
 	@$(PY) -m vkengine demo
 
 test: deps
 	@$(PY) -m pytest $(PYTEST_ARGS)
+
+# The CPU-only lane: the tests marked neither vulkan nor window (tests/conftest.py marks
+# them); it needs only the virtualenv, not the Vulkan packages, Mesa or Xvfb.
+test-fast: $(STAMP)
+	@$(PY) -m pytest -m "not vulkan and not window" $(PYTEST_ARGS)
 
 # The suite on every supported Python present, and on the lowest and newest dependencies
 # (tools/test_matrix.py; one virtualenv a lane under .venv-matrix/). LANES=py3.12,lowest
@@ -54,8 +59,10 @@ mesa: debs $(STAMP)
 shaders: deps
 	@$(PY) shaders/compile.py
 
+# ruff, then mypy with pyproject.toml's [tool.mypy] (generator and vkengine.scene strict).
 lint: deps
 	@.venv/bin/ruff check .
+	@.venv/bin/mypy
 
 bench: deps
 	@for b in benchmarks/bench_*.py; do echo "== $$b"; $(PY) $$b || exit 1; done

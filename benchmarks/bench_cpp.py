@@ -40,7 +40,7 @@ sys.path.insert(0, str(ROOT / "tests"))
 
 from bench_frame import parse_env  # noqa: E402
 from bench_window import SUMMARY, driver_env, window_size  # noqa: E402
-from xvfb import start_xvfb, stop_xvfb  # noqa: E402
+from helpers.xvfb import start_xvfb, stop_xvfb  # noqa: E402
 
 WARM_UP = 3.0   # seconds of the other engine's title readings left out
 

@@ -34,7 +34,7 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tests"))
 
 from bench_window import SUMMARY  # noqa: E402
-from xvfb import start_xvfb, stop_xvfb  # noqa: E402
+from helpers.xvfb import start_xvfb, stop_xvfb  # noqa: E402
 
 CPP_SPHERE_WINDOW = 9.4   # frames/s of the C++/GL course engine (issue 15)
 

@@ -46,7 +46,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
 
-from xvfb import start_xvfb, stop_xvfb  # noqa: E402
+from helpers.xvfb import start_xvfb, stop_xvfb  # noqa: E402
 
 SCENES = ("test_4_1", "test_4_2", "test_4_3", "test_4_4", "test_4_6")
 TARGET = ("test_4_6", 250.0)

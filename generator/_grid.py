@@ -50,15 +50,15 @@ def check_count(name: str, value: int | float | str, minimum: int) -> int:
     write counts that way) but not "10.5".
     """
     number = value
-    if isinstance(number, str):
+    if isinstance(value, str):
         try:
-            number = int(number)
+            number = int(value)
         except ValueError:
-            if number.strip().isascii() and number.strip().isdigit():
+            if value.strip().isascii() and value.strip().isdigit():
                 # More digits than int() converts (4300): an integer, just far too large.
                 raise UsageError(f"{name} is far too large (got {_shown(value)})") from None
             try:
-                number = float(number)
+                number = float(value)
             except ValueError:
                 number = math.nan
     if isinstance(number, float) and number.is_integer():  # inf and nan are not

@@ -194,7 +194,7 @@ def _folder_resolver(name: str, ext: str, data: bytes) -> Any:
     (a material library it cannot read is skipped)."""
     from trimesh.resolvers import FilePathResolver
 
-    class _Folder(FilePathResolver):  # type: ignore[misc]
+    class _Folder(FilePathResolver):
         def __init__(self, source: str, root: Path | None = None,
                      problems: list[_Problem] | None = None) -> None:
             super().__init__(source)
@@ -299,7 +299,7 @@ def _concatenate(name: str, kind: str, parts: list[_Part]) -> Mesh:
     faces = np.concatenate([p[3] + off for p, off in zip(parts, offsets[:-1], strict=True)])
     has_normals = all(p[1] is not None for p in parts)
     has_uvs = all(p[2] is not None for p in parts)
-    nrm = np.concatenate([p[1] for p in parts]) if has_normals else None  # type: ignore[misc]
+    nrm = np.concatenate([p[1] for p in parts]) if has_normals else None
     uv = None
     if any(p[2] is not None for p in parts):
         uv = np.concatenate([p[2] if p[2] is not None else np.zeros((len(p[0]), 2))
@@ -368,9 +368,9 @@ def checked_mesh(
                 f"{name}: face {face} refers to vertex {top}, out of range (the file has {n})"
             )
     with np.errstate(over="ignore", invalid="ignore"):
-        arrays = [np.asarray(a, dtype=np.float32) if a is not None else None
-                  for a in (pos, nrm, uv)]
-    pos32, nrm32, uv32 = arrays
+        pos32 = np.asarray(pos, dtype=np.float32)
+        nrm32, uv32 = (np.asarray(a, dtype=np.float32) if a is not None else None
+                       for a in (nrm, uv))
     if not known_finite:
         for label, arr in (("position", pos32), ("normal", nrm32), ("texture coordinate", uv32)):
             if arr is None:

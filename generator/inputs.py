@@ -19,10 +19,10 @@ FileNotFoundError.
 from __future__ import annotations
 
 import errno
+import io
 import os
 import stat
 from pathlib import Path
-from typing import BinaryIO
 
 #: The most bytes read from a file of each kind (the PLY reader also checks a model's size
 #: against its header). A model's data and the files its format refers to (an OBJ's
@@ -89,7 +89,7 @@ def check(path: str | os.PathLike[str], kind: str | None = None) -> os.stat_resu
     return st
 
 
-def open_input(path: str | os.PathLike[str], kind: str | None = None) -> BinaryIO:
+def open_input(path: str | os.PathLike[str], kind: str | None = None) -> io.BufferedReader:
     """``open(path, "rb")`` for a regular file within the bound of ``kind``.
 
     The file is looked at before it is opened, then opened non-blocking (a FIFO put in its

@@ -40,8 +40,7 @@ class Mesh:
         # copies the vertex data once (a reader may hand over such views directly).
         pos, nrm, uv = self.positions, self.normals, self.uvs
         vertices = _interleaved_base(pos, nrm, uv)
-        shared = vertices is not None
-        if not shared:
+        if vertices is None:
             for name, width in (("positions", 3), ("normals", 3), ("uvs", 2)):
                 arr = np.asarray(getattr(self, name))
                 if arr.ndim != 2 or arr.shape[1] != width:
@@ -78,7 +77,9 @@ class Mesh:
         Columns are x y z nx ny nz s t, the layout of the .3d file and of the
         renderer's vertex buffer.
         """
-        return self._vertices
+        # Set by __post_init__ (not a dataclass field, so not in repr, eq or fields()).
+        vertices: np.ndarray = self.__dict__["_vertices"]
+        return vertices
 
 
 def _interleaved_base(pos: object, nrm: object, uv: object) -> np.ndarray | None:
@@ -87,9 +88,11 @@ def _interleaved_base(pos: object, nrm: object, uv: object) -> np.ndarray | None
     None unless they are the x y z / nx ny nz / s t columns of one C-ordered (N, 8)
     float32 block of memory (what the .3d reader hands over), so no copy is needed.
     """
+    if not (isinstance(pos, np.ndarray) and isinstance(nrm, np.ndarray)
+            and isinstance(uv, np.ndarray)):
+        return None
     arrays = (pos, nrm, uv)
-    if not all(isinstance(a, np.ndarray) and a.dtype == np.float32 and a.ndim == 2
-               for a in arrays):
+    if not all(a.dtype == np.float32 and a.ndim == 2 for a in arrays):
         return None
     n = pos.shape[0]
     if [a.shape for a in arrays] != [(n, 3), (n, 3), (n, 2)]:

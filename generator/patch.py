@@ -138,8 +138,8 @@ def read_patch_file(path: str | os.PathLike[str]) -> np.ndarray:
         )
     out_of_range = np.argwhere(patches >= n_points)
     if out_of_range.size:
-        row, col = (int(i) for i in out_of_range[0])
-        no, ln = lines[1 + row]
+        bad_patch, col = (int(i) for i in out_of_range[0])
+        no, ln = lines[1 + bad_patch]
         raise ModelError(
             f"{name}:{no}: control point index {quote(ln.split(',')[col].strip(), quoted=False)} "
             f"out of range (the file has {n_points} points, declared on line {n_points_line})"

@@ -27,6 +27,7 @@ from __future__ import annotations
 import math
 import os
 import struct
+from typing import Any
 
 import numpy as np
 
@@ -185,12 +186,13 @@ def _int(word: str | bytes) -> int:
     """``int(word)`` for a (signed) decimal integer of any length: one too long to convert
     is replaced by a number of the same sign and number of digits (its order of magnitude,
     which is all that range checks and ``_num`` look at)."""
-    digits = len(word.lstrip(b"+-" if isinstance(word, bytes) else "+-"))
+    digits = len(word.lstrip(b"+-")) if isinstance(word, bytes) else len(word.lstrip("+-"))
     if digits <= _INT_DIGITS_MAX:
         return int(word)
     int(word[:_INT_DIGITS_MAX + 1])  # a ValueError for text that is not a number
     negative = word[:1] in (b"-", "-")
-    return -(10 ** (digits - 1)) if negative else 10 ** (digits - 1)
+    magnitude: int = 10 ** (digits - 1)
+    return -magnitude if negative else magnitude
 
 
 def _num(value: int) -> str:
@@ -352,9 +354,11 @@ _STRUCT = {"i1": "b", "u1": "B", "i2": "h", "u2": "H", "i4": "i", "u4": "I"}
 
 _List = tuple[np.ndarray, np.ndarray]
 """A list property of an element: counts (count,) int64 and all values, flat."""
+_Element = tuple[str, int, list[tuple[str, ...]]]
+"""A header's element: its name, record count and properties (as ``_Header.elements``)."""
 
 
-def _binary_element(name: str, data: np.ndarray, start: int, element: tuple, end: str
+def _binary_element(name: str, data: np.ndarray, start: int, element: _Element, end: str
                     ) -> tuple[dict[str, np.ndarray | _List], int]:
     """Decode one element of a binary body from byte ``start``; return its properties
     (scalars: (count,) arrays; lists: ``_List``) and the offset after it.
@@ -371,7 +375,7 @@ def _binary_element(name: str, data: np.ndarray, start: int, element: tuple, end
             raise ModelError(f"{name}: truncated in element '{ename}'")
         rec = np.frombuffer(data, dt, count, start)
         return {p[2]: rec[p[2]] for p in props}, start + count * dt.itemsize
-    fields: list[tuple] = []
+    fields: list[tuple[str, str] | tuple[str, str, tuple[int]]] = []
     pos = start
     firsts = []
     for p, size in zip(props, sizes, strict=True):
@@ -400,7 +404,7 @@ def _binary_element(name: str, data: np.ndarray, start: int, element: tuple, end
     return _binary_element_walk(name, data, start, element, end)
 
 
-def _binary_element_walk(name: str, data: np.ndarray, start: int, element: tuple, end: str
+def _binary_element_walk(name: str, data: np.ndarray, start: int, element: _Element, end: str
                          ) -> tuple[dict[str, np.ndarray | _List], int]:
     """``_binary_element`` for lists of mixed lengths: one pass reading only the counts
     (a face element: one read per face), then every value gathered at once."""
@@ -408,7 +412,8 @@ def _binary_element_walk(name: str, data: np.ndarray, start: int, element: tuple
     sizes = [np.dtype(p[1]).itemsize for p in props]
     # Per list: the fixed bytes before it (scalars since the previous list), its count
     # reader, count size and value size; then the fixed bytes after the last list.
-    lists, fixed = [], 0
+    lists: list[tuple[int, Any, int, int, list[int]]] = []
+    fixed = 0
     for p, size in zip(props, sizes, strict=True):
         if p[0] == "scalar":
             fixed += size
@@ -483,7 +488,7 @@ def _read_binary_general(name: str, data: np.ndarray, header: _Header) -> Mesh:
     verts = {k: v for k, v in decoded["vertex"].items() if isinstance(v, np.ndarray)}
     face = decoded["face"]
     key = "vertex_indices" if "vertex_indices" in face else "vertex_index"
-    counts, flat = face[key]  # type: ignore[misc]
+    counts, flat = face[key]
     if flat.size and flat.dtype.kind == "i" and flat.min() < 0:
         raise ModelError(f"{name}: a face has a negative vertex index")
     return _to_mesh(name, verts, _fan(counts, flat))
@@ -646,7 +651,7 @@ def read_ply(path: str | os.PathLike[str]) -> Mesh:
                 # Read the body straight into a numpy buffer: one copy, no bytes object
                 # (whose fresh pages cost as much again as the read itself).
                 body = np.empty(max(size, 0), dtype=np.uint8)
-                if f.readinto(body) != body.size:
+                if f.readinto(body.data) != body.size:
                     raise ModelError(f"{name}: file changed size while being read")
     except OSError as exc:
         raise ModelError(f"{name}: cannot read: {exc.strerror or exc}") from None

@@ -179,7 +179,7 @@ def sphere(radius: float, slices: int, stacks: int) -> Mesh:
     sa, ca = _slice_angles(n, n + 1)
     phi = -0.5 * np.pi + np.pi * np.arange(1, m) / m
     sp, cp = np.sin(phi), np.cos(phi)
-    body_n = np.empty((m - 1, n + 1, 3))
+    body_n: np.ndarray = np.empty((m - 1, n + 1, 3))
     body_n[:, :, 0] = cp[:, None] * sa[None, :]
     body_n[:, :, 1] = sp[:, None]
     body_n[:, :, 2] = cp[:, None] * ca[None, :]
@@ -347,10 +347,10 @@ def ring(inner_radius: float, outer_radius: float, slices: int) -> Mesh:
 
     sa, ca = _slice_angles(n, n + 1)
     radii = np.array([inner, outer])
-    pos = np.zeros((2, n + 1, 3))
+    pos: np.ndarray = np.zeros((2, n + 1, 3))
     pos[:, :, 0] = radii[:, None] * sa[None, :]
     pos[:, :, 2] = radii[:, None] * ca[None, :]
-    uv = np.empty((2, n + 1, 2))
+    uv: np.ndarray = np.empty((2, n + 1, 2))
     uv[:, :, 0] = np.array([0.0, 1.0])[:, None]
     uv[:, :, 1] = (np.arange(n + 1) / n)[None, :]
     pos, uv = pos.reshape(-1, 3), uv.reshape(-1, 2)

@@ -9,14 +9,41 @@
   next to the repository (they are not in it). Without them a test that uses the fixture
   is skipped with a reason naming the missing directory; with
   ``VKENGINE_REQUIRE_REFERENCE=1`` (set by .ci/run) it fails instead.
+* ``display`` is that server as ``DISPLAY``; ``open_app`` opens WindowApps on it.
+
+Markers, put on every test at collection (``pytest_collection_modifyitems``); ``make
+test-fast`` runs ``-m "not vulkan and not window"``, the CPU-only lane:
+
+* ``window``: the test uses the ``xdisplay`` fixture, directly or through another fixture
+  (``display``, ``open_app``), or starts an Xvfb of its own (``start_xvfb``).
+* ``vulkan``, by module: every test of a module that runs the engine to draw in a
+  subprocess (a command line with ``-m vkengine``, ``helpers.engine.VKENGINE`` or a path
+  ``.../vkengine`` followed by anything but ``check``, ``models``, ``examples`` or
+  ``--help``);
+  by test, in any other module: its code, a fixture it uses, or a function they call (in
+  its module, ``helpers`` or here, followed transitively) uses a name that makes Vulkan
+  objects (``create_context``, ``OffscreenRenderer``, ``SceneRenderer``, ``vkengine.render``,
+  ``vkengine.Renderer``, ``WindowApp``, ...: so does the ``gpu`` fixture) or the raw
+  binding (``vulkan``, ``vkengine.gpu.vk``), or calls ``cli.main`` / ``batch.main`` /
+  ``demo.main`` to draw. tests/helpers/marks.py reads this from the code. A test written
+  ``@pytest.mark.vulkan`` is one too; ``@pytest.mark.cpu`` on a test overrides the rule.
+* ``cpu``: every other test (no Vulkan, no X server).
+
+The marks cannot drift: a test without the ``vulkan`` mark that creates a Vulkan instance
+in this process (``vkCreateInstance`` is counted) or starts a ``vkengine`` subprocess that
+draws (``subprocess.Popen`` is watched) fails, saying so.
 """
 
 from __future__ import annotations
 
+import importlib.abc
+import importlib.util
 import os
+import subprocess
 import sys
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
+from typing import ClassVar
 
 import pytest
 
@@ -66,19 +93,166 @@ def _check_validation(phase: str) -> None:
                          f"during {phase}:\n{text}")
 
 
+# -- markers ------------------------------------------------------------------------------
+
+MARKERS = (
+    "cpu: the test needs neither Vulkan nor an X server (put on every other test; written "
+    "on a test, it overrides the vulkan rule)",
+)
+#: vkengine subcommands and options that draw nothing: a subprocess running one needs no mark.
+CPU_COMMANDS = frozenset({"check", "models", "examples", "--help", "-h", "--version"})
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    for line in MARKERS:
+        config.addinivalue_line("markers", line)
+    if not any(isinstance(f, _VulkanImportHook) for f in sys.meta_path):
+        sys.meta_path.insert(0, _VulkanImportHook())
+    if "vulkan" in sys.modules:
+        _count_instances(sys.modules["vulkan"])
+    if not getattr(subprocess.Popen.__init__, "_vkengine_watched", False):
+        subprocess.Popen.__init__ = _watched_popen(subprocess.Popen.__init__)
+
+
+def _fixture_functions(item: pytest.Item) -> Iterator[tuple[Path, str]]:
+    """(file, qualified name) of the test function and of every fixture it uses."""
+    function = getattr(item, "function", None)
+    if function is not None:
+        yield Path(function.__code__.co_filename), function.__qualname__
+    info = getattr(item, "_fixtureinfo", None)
+    for name in item.fixturenames:
+        defs = info.name2fixturedefs.get(name) if info is not None else None
+        func = getattr(defs[-1], "func", None) if defs else None
+        code = getattr(func, "__code__", None)
+        if code is not None:
+            yield Path(code.co_filename), func.__qualname__
+
+
+def _starts_xvfb(item: pytest.Item) -> bool:
+    function = getattr(item, "function", None)
+    return function is not None and "start_xvfb" in function.__code__.co_names
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Mark every test ``window``, ``vulkan`` or ``cpu`` by the rule in this docstring."""
+    from helpers.marks import module_draws, needs_vulkan
+
+    for item in items:
+        window = "xdisplay" in item.fixturenames or _starts_xvfb(item)
+        if window:
+            item.add_marker(pytest.mark.window)
+        if item.get_closest_marker("cpu") is not None:
+            continue
+        if item.get_closest_marker("vulkan") is None and (module_draws(item.path) or any(
+                needs_vulkan(path, name) for path, name in _fixture_functions(item)
+                if path.suffix == ".py" and path.is_file())):
+            item.add_marker(pytest.mark.vulkan)
+        if item.get_closest_marker("vulkan") is None and not window:
+            item.add_marker(pytest.mark.cpu)
+
+
+# -- what a test did: Vulkan instances made here, engine subprocesses started ---------------
+
+class _Activity:
+    instances = 0
+    engines: ClassVar[list[str]] = []
+
+
+def _count_instances(vulkan: object) -> None:
+    """Count every ``vkCreateInstance`` made through the binding (the engine calls it as
+    ``vk.vkCreateInstance``, looked up at each call)."""
+    create = getattr(vulkan, "vkCreateInstance", None)
+    if create is None or getattr(create, "_vkengine_counted", False):
+        return
+
+    def counted(*args: object, **kwargs: object) -> object:
+        _Activity.instances += 1
+        return create(*args, **kwargs)
+
+    counted._vkengine_counted = True  # type: ignore[attr-defined]
+    vulkan.vkCreateInstance = counted  # type: ignore[attr-defined]
+
+
+class _VulkanImportHook(importlib.abc.MetaPathFinder):
+    """Counts instances from the moment ``vulkan`` is imported (lazily, by a test)."""
+
+    def find_spec(self, fullname: str, path: object = None, target: object = None):
+        if fullname != "vulkan":
+            return None
+        sys.meta_path.remove(self)  # once: later imports find the module in sys.modules
+        spec = importlib.util.find_spec(fullname)
+        if spec is None or spec.loader is None:
+            return spec
+        exec_module = spec.loader.exec_module
+
+        def exec_and_count(module: object) -> None:
+            exec_module(module)
+            _count_instances(module)
+
+        spec.loader.exec_module = exec_and_count  # type: ignore[method-assign]
+        return spec
+
+
+def _draws(argv: object) -> str | None:
+    """The command line when ``argv`` runs the engine to draw (not check/models/...)."""
+    if isinstance(argv, (str, bytes, os.PathLike)):
+        return None
+    try:
+        words = [os.fsdecode(a) if isinstance(a, (bytes, os.PathLike)) else str(a) for a in argv]
+    except TypeError:
+        return None
+    for i, word in enumerate(words):
+        engine = (word == "vkengine" and i > 0 and words[i - 1] == "-m") or (
+            Path(word).name == "vkengine" and i == 0)
+        if engine:
+            rest = words[i + 1:]
+            return None if rest and rest[0] in CPU_COMMANDS else " ".join(words)[:200]
+    return None
+
+
+def _watched_popen(init: Callable) -> Callable:
+    def watched(self: subprocess.Popen, args: object, *rest: object, **kw: object) -> None:
+        line = _draws(args)
+        if line is not None:
+            _Activity.engines.append(line)
+        init(self, args, *rest, **kw)
+
+    watched._vkengine_watched = True  # type: ignore[attr-defined]
+    return watched
+
+
+def _check_marks(item: pytest.Item, before: int) -> None:
+    """Fail a test that made a Vulkan instance or drew in a subprocess without ``vulkan``."""
+    made = _Activity.instances - before
+    engines, _Activity.engines = _Activity.engines, []
+    if item.get_closest_marker("vulkan") is not None or not (made or engines):
+        return
+    did = [f"created {made} Vulkan instance(s)"] if made else []
+    did += [f"ran the engine: {line}" for line in engines[:3]]
+    raise AssertionError(
+        f"{item.nodeid} is not marked vulkan but {'; '.join(did)}: mark it "
+        "@pytest.mark.vulkan, or teach tests/helpers/marks.py the name it reached Vulkan by")
+
+
 @pytest.hookimpl(wrapper=True)
 def pytest_runtest_setup(item: pytest.Item) -> Iterator[None]:
     log = _log()
     if log is not None:
         log.clear()
+    item.stash[_INSTANCES_KEY] = _Activity.instances
+    _Activity.engines = []
     yield
     _check_validation("set-up")
+
+
+_INSTANCES_KEY = pytest.StashKey[int]()
 
 
 @pytest.hookimpl(wrapper=True)
 def pytest_runtest_call(item: pytest.Item) -> Iterator[None]:
     result = yield
     _check_validation("the test")
+    _check_marks(item, item.stash.get(_INSTANCES_KEY, _Activity.instances))
     return result
 
 
@@ -132,7 +306,7 @@ def reference() -> Path:
 @pytest.fixture(scope="session")
 def xdisplay() -> Iterator[str]:
     """A private Xvfb server; yields its ``DISPLAY`` string, e.g. ``":5"``."""
-    from xvfb import XvfbError, start_xvfb, stop_xvfb
+    from helpers.xvfb import XvfbError, start_xvfb, stop_xvfb
 
     try:
         proc, display = start_xvfb()
@@ -142,3 +316,34 @@ def xdisplay() -> Iterator[str]:
         yield display
     finally:
         stop_xvfb(proc)
+
+
+@pytest.fixture
+def display(xdisplay: str, monkeypatch: pytest.MonkeyPatch) -> str:
+    """``xdisplay`` as this test's ``DISPLAY`` (Wayland's left out)."""
+    monkeypatch.setenv("DISPLAY", xdisplay)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    return xdisplay
+
+
+@pytest.fixture
+def open_app(display: str) -> Iterator[Callable]:
+    """``open_app(path, options, **kw)``: a WindowApp (``kw``: WindowOptions fields), paused,
+    without the overlay, closed after the test."""
+    from vkengine.rendering.renderer import RenderOptions
+    from vkengine.scene import load_scene
+    from vkengine.window import WindowApp, WindowOptions
+
+    apps = []
+
+    def make(path: Path, options: RenderOptions | None = None, **kw: object) -> WindowApp:
+        kw.setdefault("present", "immediate")
+        kw.setdefault("overlay_seconds", 0.0)   # these tests compare with offscreen renders
+        app = WindowApp(load_scene(path), options or RenderOptions(), WindowOptions(**kw))
+        apps.append(app)
+        app.clock.paused = True
+        return app
+
+    yield make
+    for app in apps:
+        app.close()

@@ -12,12 +12,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers.scenes import colour, model, scene_file
 from PIL import Image
-from test_render import colour, model, scene_file
 
 import vkengine
-from vkengine.api import gif_durations
 from vkengine.errors import EngineError
+from vkengine.io import gif_durations
 
 LIGHT = '<light type="directional" dirx="0" diry="0" dirz="1"/>'
 

@@ -105,10 +105,12 @@ def test_the_scan_finds_what_it_forbids() -> None:
 
 PACKAGES = ("vkengine", "generator")
 #: The presentation and command layers: the window and what the command line runs.
-TOP = ("vkengine.window", "vkengine.presenting", "vkengine.cli", "vkengine.batch",
-       "vkengine.compare", "vkengine.models", "vkengine.check", "vkengine.demo",
-       "vkengine.examples", "vkengine.report", "vkengine.commands", "vkengine.api",
-       "vkengine.io", "vkengine.__main__")
+TOP = ("vkengine.window", "vkengine.cli", "vkengine.batch", "vkengine.compare",
+       "vkengine.models", "vkengine.check", "vkengine.demo", "vkengine.examples",
+       "vkengine.report", "vkengine.commands", "vkengine.api", "vkengine.io",
+       "vkengine.__main__", "vkengine.batch_plan", "vkengine.compare_measures",
+       "vkengine.compare_regions", "vkengine.models_infer", "vkengine.report_html",
+       "vkengine.report_page", "vkengine.report_pictures", "vkengine.report_rows")
 
 
 def _within(module: str, package: str) -> bool:
@@ -238,3 +240,104 @@ def test_importing_the_gpu_layer_changes_no_environment() -> None:
                           cwd=ROOT, timeout=60)
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip() == "[]", done.stdout
+
+
+# --- The gpu layer's imports form no cycle -------------------------------------------------
+#
+# Counting every import (type-only ones under ``if TYPE_CHECKING:`` and lazy ones inside
+# functions too), the modules of ``vkengine.gpu`` import each other as a DAG: the context's
+# type that the modules below it need is ``handles.DeviceContext``, a protocol beneath them.
+
+GPU = "vkengine.gpu"
+
+
+def gpu_import_graph(root: Path = ROOT,
+                     extra: dict[str, str] | None = None) -> dict[str, set[str]]:
+    """Module -> the modules of ``vkengine.gpu`` it imports, for each module of it;
+    ``extra``: source added to a module's own (to seed a cycle)."""
+    modules = known_modules(root)
+    graph: dict[str, set[str]] = {}
+    for path in sorted((root / "vkengine" / "gpu").rglob("*.py")):
+        name = module_name(path, root)
+        source = path.read_text(encoding="utf-8") + "\n" + (extra or {}).get(name, "")
+        found = imports(source, name, path.name == "__init__.py", modules)
+        graph[name] = {t for _, t, _ in found if _within(t, GPU) and t in modules
+                       and t != name}
+    return graph
+
+
+def find_cycle(graph: dict[str, set[str]]) -> list[str]:
+    """One cycle of ``graph`` as ``[a, b, ..., a]`` (a imports b ... imports a), or ``[]``
+    where there is none (depth-first, in name order, so the answer is always the same)."""
+    done: set[str] = set()
+    path: list[str] = []
+
+    def visit(node: str) -> list[str]:
+        path.append(node)
+        for target in sorted(graph.get(node, ())):
+            if target in path:
+                return [*path[path.index(target):], target]
+            if target not in done:
+                cycle = visit(target)
+                if cycle:
+                    return cycle
+        path.pop()
+        done.add(node)
+        return []
+
+    for node in sorted(graph):
+        if node not in done:
+            cycle = visit(node)
+            if cycle:
+                return cycle
+    return []
+
+
+def test_the_gpu_layer_imports_form_no_cycle() -> None:
+    graph = gpu_import_graph()
+    # The scan sees run-time, lazy and type-only imports alike.
+    assert {"vkengine.gpu.commands", "vkengine.gpu.lifetime", "vkengine.gpu.sync",
+            "vkengine.gpu.instance", "vkengine.gpu.device"} <= graph["vkengine.gpu.context"]
+    assert "vkengine.gpu.context" in graph["vkengine.gpu.framebuffer"]   # TYPE_CHECKING
+    assert "vkengine.gpu.handles" in graph["vkengine.gpu.commands"]
+    cycle = find_cycle(graph)
+    assert not cycle, "the gpu layer's imports form a cycle: " + " -> ".join(cycle)
+
+
+def test_the_cycle_check_finds_a_seeded_cycle() -> None:
+    # A type-only import of the context from below it, as commands.py had, is a cycle.
+    seeded = {"vkengine.gpu.commands": ("from typing import TYPE_CHECKING\n"
+                                        "if TYPE_CHECKING:\n"
+                                        "    from .context import Context\n")}
+    cycle = find_cycle(gpu_import_graph(extra=seeded))
+    assert cycle[0] == cycle[-1] and len(cycle) >= 3, cycle
+    assert {"vkengine.gpu.commands", "vkengine.gpu.context"} <= set(cycle), cycle
+    # A lazy import deeper down closes a longer one: vk (the bottom) -> memory -> vk.
+    lazy = {"vkengine.gpu.vk": "def f():\n    from . import memory\n"}
+    cycle = find_cycle(gpu_import_graph(extra=lazy))
+    assert "vkengine.gpu.vk" in cycle and "vkengine.gpu.memory" in cycle, cycle
+    # The finder itself, on graphs by hand.
+    assert find_cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}}) == ["a", "b", "c", "a"]
+    assert find_cycle({"a": {"b", "c"}, "b": {"c"}, "c": set()}) == []
+    assert find_cycle({"a": {"a"}}) == ["a", "a"]
+
+
+def test_no_test_module_imports_another() -> None:
+    """Shared test code lives in tests/helpers/ (or conftest.py): a test module imported by
+    another would run its tests twice and tie the two files together."""
+    tests = ROOT / "tests"
+    test_modules = {p.stem for p in tests.glob("test_*.py")}
+    found = []
+    for path in sorted(tests.rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"), str(path))):
+            if isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom) and not node.level:
+                names = [node.module or ""]
+            else:
+                continue
+            found += [f"{path.relative_to(ROOT)}:{node.lineno}: imports {name}" for name in names
+                      if name.split(".")[0] in test_modules
+                      or (name.startswith("tests.") and name.split(".")[1] in test_modules)]
+    assert not found, "test modules imported (move the shared code to tests/helpers/):\n" + \
+        "\n".join(found)

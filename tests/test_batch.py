@@ -8,9 +8,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers.reference import prepare_scene
+from helpers.scenes import colour, model, scene_file
 from PIL import Image
-from test_conformance import prepare_scene
-from test_render import colour, model, scene_file
 
 import vkengine
 

@@ -14,8 +14,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import ROOT
+from helpers.scenes import colour, model, scene_file
 from PIL import Image
-from test_render import colour, model, scene_file
 
 from vkengine import cli, demo
 from vkengine.data import data_dir
@@ -315,7 +315,7 @@ def test_demo_cache_folder_follows_xdg(monkeypatch: pytest.MonkeyPatch) -> None:
 
 def test_window_start_banner_points_at_h_without_the_key_list(xdisplay: str, scene: Path,
                                                               tmp_path: Path) -> None:
-    from test_window import start_engine
+    from helpers.window import start_engine
 
     proc, wid = start_engine(scene, xdisplay, tmp_path)
     subprocess.run(["xdotool", "windowclose", wid], check=True, timeout=30,

@@ -9,7 +9,6 @@ destroys everything (the validation layer reports leaks at ``vkDestroyDevice``).
 from __future__ import annotations
 
 import dataclasses
-import os
 import subprocess
 import sys
 import traceback
@@ -17,20 +16,14 @@ from pathlib import Path
 
 import pytest
 from conftest import ROOT
+from helpers.engine import ENV, VKENGINE
+from helpers.scenes import colour, model, scene_file
 from PIL import Image
-from test_render import colour, model, scene_file
 
 from vkengine.errors import DeviceError, EngineError
 from vkengine.gpu.context import DeviceInfo, choose_device
 from vkengine.gpu.vk import ffi, vk
 
-# The installed command as a user runs it; when the tests run under another tree's
-# interpreter (a fresh clone tested with this venv), this tree's module. Python warnings
-# are errors: none may reach a user.
-VKENGINE = ([str(ROOT / ".venv" / "bin" / "vkengine")]
-            if Path(sys.prefix).resolve() == (ROOT / ".venv").resolve()
-            else [sys.executable, "-m", "vkengine"])
-ENV = {**os.environ, "PYTHONPATH": str(ROOT), "PYTHONWARNINGS": "error"}
 LIGHT = '<light type="directional" dirx="0" diry="0" dirz="1"/>'
 
 

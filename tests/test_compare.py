@@ -10,9 +10,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers.reference import SCENES, prepare_scene
+from helpers.scenes import colour, model, scene_file
 from PIL import Image
-from test_conformance import SCENES, prepare_scene
-from test_render import colour, model, scene_file
 
 import vkengine
 from vkengine.compare import client_area, compare, heat_map, side_by_side_image

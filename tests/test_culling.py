@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from test_scene_eval import naive, random_scene
+from helpers.naive import naive, random_scene
 
 from generator import box, write_model
 from vkengine.gpu.context import create_context
@@ -60,7 +60,7 @@ def test_gpu_worlds_equal_the_reference(ctx, tmp_path: Path, seed: int) -> None:
 
 
 def test_every_node_kind_on_the_gpu(ctx, tmp_path: Path) -> None:
-    from test_scene_eval import pts
+    from helpers.naive import pts
 
     spin = '<rotate time="3" x="0.3" y="1" z="0.2"/>'
     kinds = [spin, f'<translate time="4">{pts(1)}</translate>',

@@ -12,7 +12,7 @@ import re
 from pathlib import Path
 
 import pytest
-from test_lifetimes import animated_scene
+from helpers.scenes import animated_scene
 
 from vkengine.errors import EngineError
 from vkengine.gpu.vk import VulkanError, check, result_name, vk

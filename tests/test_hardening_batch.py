@@ -13,8 +13,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers.scenes import colour, model, scene_file
 from PIL import Image
-from test_render import colour, model, scene_file
 
 import vkengine
 from vkengine import compare as cmp

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import ROOT
-from test_render import colour, model, scene_file
+from helpers.scenes import colour, model, scene_file
 
 import vkengine
 from vkengine.errors import EngineError
@@ -122,7 +122,7 @@ def test_a_frame_rate_whose_frame_time_is_absurd_is_refused(tmp_path: Path, fps:
 
 
 def test_check_fps_checks_the_frame_time() -> None:
-    from vkengine.api import check_fps
+    from vkengine.commands import check_fps
 
     assert check_fps(30) == 30.0
     for bad in (5e-324, 0.0, -1.0, float("inf"), float("nan"), 1e-9, "30", True):
@@ -140,7 +140,7 @@ def test_check_fps_checks_the_frame_time() -> None:
 ])
 def test_check_image_size_names_the_format_limit(name: str, width: int, height: int,
                                                   text: str) -> None:
-    from vkengine.api import check_image_size
+    from vkengine.io import check_image_size
 
     with pytest.raises(EngineError, match="asked") as err:
         check_image_size(name, width, height)
@@ -148,7 +148,7 @@ def test_check_image_size_names_the_format_limit(name: str, width: int, height: 
 
 
 def test_check_image_size_accepts_what_fits() -> None:
-    from vkengine.api import check_image_size
+    from vkengine.io import check_image_size
 
     for name in ("a.webp", "a.png", "a.gif", "a.jpg", "a.bmp", "a.tif", "a.mp4"):
         check_image_size(name, 16383, 16383)

@@ -10,11 +10,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
 import pytest
-from PIL import Image as PILImage
+from helpers.scenes import animated_scene
 
-from generator import box, write_model
 from vkengine.errors import EngineError
 from vkengine.gpu.lifetime import DeletionQueue
 
@@ -72,21 +70,6 @@ def test_guard_destroys_what_was_built_and_keeps_the_first_error() -> None:
 
 
 # -- on the GPU -------------------------------------------------------------------------
-
-
-def animated_scene(tmp_path: Path, count: int = 80) -> Path:
-    """``count`` rotating boxes, every other one textured: the GPU culling path."""
-    write_model(tmp_path / "b.3d", box(1.0, 1))
-    PILImage.fromarray(np.full((4, 4, 3), 200, dtype=np.uint8)).save(tmp_path / "t.png")
-    models = "".join("<model file='b.3d'>" + ("<texture file='t.png'/>" if i % 2 else "")
-                     + "</model>" for i in range(count))
-    path = tmp_path / "scene.xml"
-    path.write_text(
-        "<world><window width='64' height='64'/><camera><position x='0' y='20' z='40'/>"
-        "<lookAt x='0' y='0' z='0'/></camera><lights><light type='point' posx='0' posy='9' "
-        "posz='9'/></lights><group><transform><rotate time='5' x='0' y='1' z='0'/>"
-        f"</transform><models>{models}</models></group></world>")
-    return path
 
 
 def test_the_validation_layer_reports_a_leak() -> None:

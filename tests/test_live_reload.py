@@ -19,17 +19,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import ROOT
+from helpers.scenes import colour, model, scene_file
+from helpers.window import LIGHT, assert_same_picture, diff, drag, xdotool
 from PIL import Image
-from test_render import colour, model, scene_file
-from test_window import (  # noqa: F401 (display and open_app: the window fixtures)
-    LIGHT,
-    assert_same_picture,
-    diff,
-    display,
-    drag,
-    open_app,
-    xdotool,
-)
 
 import vkengine
 from generator import sphere, write_model
@@ -111,7 +103,7 @@ def run_until(app: object, done: Callable[[], bool], timeout: float = DEADLINE) 
 
 
 def test_reload_keeps_the_moved_camera_time_and_toggles(
-        open_app: Callable, edited_scene: Path) -> None:  # noqa: F811
+        open_app: Callable, edited_scene: Path) -> None:
     app = open_app(edited_scene, RenderOptions(axes=True))
     app.clock.time = 0.75
     drag(app, 1, (60, 80), (100, 90))          # the user turns the orbit camera
@@ -133,7 +125,7 @@ def test_reload_keeps_the_moved_camera_time_and_toggles(
 
 
 def test_reload_takes_the_files_camera_until_the_user_moves(
-        open_app: Callable, edited_scene: Path) -> None:  # noqa: F811
+        open_app: Callable, edited_scene: Path) -> None:
     app = open_app(edited_scene)
     app.clock.time = 0.5
     assert_same_picture(app.capture(), vkengine.render(edited_scene, time=0.5))
@@ -190,7 +182,7 @@ class Engine:
 
 
 @pytest.fixture
-def engine(display: str, tmp_path: Path) -> Iterator[Callable[..., Engine]]:  # noqa: F811
+def engine(display: str, tmp_path: Path) -> Iterator[Callable[..., Engine]]:
     """``engine(*args)``: start ``vkengine *args`` (killed after the test if still running)."""
     started: list[Engine] = []
 
@@ -291,7 +283,7 @@ def test_edit_break_and_fix_the_scene_while_the_window_runs(engine: Callable,
 
 
 def test_a_broken_model_keeps_the_picture_until_it_is_fixed(
-        open_app: Callable, edited_scene: Path, capsys: pytest.CaptureFixture) -> None:  # noqa: F811
+        open_app: Callable, edited_scene: Path, capsys: pytest.CaptureFixture) -> None:
     app = open_app(edited_scene)
     good = app.capture()
     old = app.renderer
@@ -309,7 +301,7 @@ def test_a_broken_model_keeps_the_picture_until_it_is_fixed(
     assert_same_picture(app.capture(), good)
 
 
-def test_an_edited_texture_is_reloaded(open_app: Callable, tmp_path: Path) -> None:  # noqa: F811
+def test_an_edited_texture_is_reloaded(open_app: Callable, tmp_path: Path) -> None:
     texture = tmp_path / "skin.png"
     Image.fromarray(np.full((8, 8, 3), (230, 40, 40), np.uint8)).save(texture)
     path = scene_file(tmp_path, model("plane.3d", colour(diffuse="255 255 255"),

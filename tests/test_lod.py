@@ -246,7 +246,7 @@ def test_many_models_within_budget(ctx, tmp_path: Path) -> None:
 @pytest.mark.parametrize("phase", ["phase1", "phase2", "phase3", "phase4"])
 def test_course_scenes_unchanged_within_budget(ctx, tmp_path: Path, reference: Path,
                                                phase: str) -> None:
-    from test_conformance import prepare_scene
+    from helpers.reference import prepare_scene
 
     for xml in sorted((reference / phase).glob("test_*.xml")):
         if xml.stem == "test_1_6":   # names cylinder.3d, which the course leaves to students

@@ -20,14 +20,34 @@ from vkengine.gpu.swapchain import (
 )
 from vkengine.gpu.vk import ffi, vk
 
+# Windows on an X server of the module's own, with a Vulkan surface each.
+pytestmark = [pytest.mark.vulkan, pytest.mark.window]
+
+
+@pytest.fixture(scope="module")
+def present_display() -> Iterator[str]:
+    """An Xvfb of this module's own: in the whole suite, the session's server once refused
+    GLFW's connection here (glfw.init() false) after a thousand tests had used it."""
+    from helpers.xvfb import XvfbError, start_xvfb, stop_xvfb
+
+    try:
+        proc, display = start_xvfb(screen="256x256x24")
+    except XvfbError as exc:
+        pytest.fail(str(exc))
+    try:
+        yield display
+    finally:
+        stop_xvfb(proc)
+
 
 @pytest.fixture
-def surface(xdisplay: str, monkeypatch: pytest.MonkeyPatch) -> Iterator[tuple]:
-    """(context, surface) for a hidden 64x64 GLFW window on the private Xvfb."""
+def surface(present_display: str, monkeypatch: pytest.MonkeyPatch) -> Iterator[tuple]:
+    """(context, surface) for a hidden 64x64 GLFW window on a private Xvfb."""
     import glfw
 
     from vkengine.gpu import driver
 
+    xdisplay = present_display
     monkeypatch.setenv("DISPLAY", xdisplay)
     driver.select()   # as the window does, before GLFW's first loader scan
     assert glfw.init(), f"glfw.init() failed on {xdisplay}: {glfw.get_error()}"

@@ -1,4 +1,4 @@
-"""How frames reach the X server (``vkengine/presenting.py``), checked on the screen itself.
+"""How frames reach the X server (``vkengine/window/present.py``), checked on the screen.
 
 Both paths, X shared memory (``shm``, what the engine picks on Xvfb with lavapipe) and the
 Vulkan swapchain (``wsi``), must put the offscreen renderer's picture into the window:
@@ -19,14 +19,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import ROOT
+from helpers.scenes import colour, model, scene_file
+from helpers.window import LIGHT, SUMMARY, assert_same_picture, pump
 from PIL import ImageGrab
-from test_render import colour, model, scene_file
-from test_window import LIGHT, SUMMARY, assert_same_picture, display, open_app, pump
 
 import vkengine
 
 SHM = "X shared memory (MIT-SHM)"
-__all__ = ["display", "open_app"]   # test_window's fixtures, used here
 BODY = ('<group><transform><rotate time="4" x="0" y="1" z="0"/></transform>'
         + model("box.3d", colour(diffuse="200 90 40", specular="255 255 255", shininess=30))
         + '</group><group><transform><translate x="0.8" y="0.2" z="0"/></transform>'
@@ -122,7 +121,7 @@ def test_the_path_is_said(scene: Path, xdisplay: str, present: str | None,
 @pytest.fixture(scope="module")
 def no_shm_display() -> Iterator[str]:
     """An Xvfb of its own without the MIT-SHM extension."""
-    from xvfb import start_xvfb, stop_xvfb
+    from helpers.xvfb import start_xvfb, stop_xvfb
 
     server, display = start_xvfb(extra=("-extension", "MIT-SHM"))
     try:
@@ -164,10 +163,39 @@ def test_a_misspelt_path_is_one_line(scene: Path, xdisplay: str) -> None:
                          ids=["unset", "5", "1", "99", "x", "superscript", "5000-digits"])
 def test_shared_memory_image_count(wanted: str, count: int,
                                    monkeypatch: pytest.MonkeyPatch) -> None:
-    from vkengine.presenting import shm_image_count
+    from vkengine.window.shm import shm_image_count
 
     monkeypatch.setenv("VKENGINE_SWAPCHAIN_IMAGES", wanted)
     assert shm_image_count() == count
+
+
+# What a window that is no X11 one does: a Wayland window's GLFW, and the swapchain's
+# presenter replaced by one that notes why it was chosen (no device needed).
+_NOT_X11 = """
+import os, sys
+import vkengine.window
+from vkengine.window import present
+X11 = ("vkengine.gpu.xshm", "vkengine.window.shm", "vkengine.window.xdisplay")
+print(sorted(m for m in X11 if m in sys.modules))
+class Glfw:
+    PLATFORM_X11, PLATFORM_WAYLAND = 0x00060004, 0x00060003
+    def get_platform(self):
+        return self.PLATFORM_WAYLAND
+present.WsiPresenter = lambda ctx, surface, mode, why: why
+for want in ("auto", "shm", "wsi"):
+    os.environ[present.PATH_VAR] = want
+    print(present.choose_presenter(None, Glfw(), None, None, "fifo"))
+print(sorted(m for m in X11 if m in sys.modules))
+"""
+
+
+def test_the_x_shared_memory_code_is_imported_only_for_an_x11_window() -> None:
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    done = subprocess.run([sys.executable, "-c", _NOT_X11], capture_output=True, text=True,
+                          timeout=120, env=env, cwd=ROOT)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.splitlines() == ["[]", "not an X11 window", "not an X11 window",
+                                        "VKENGINE_PRESENT=wsi", "[]"], done.stdout
 
 
 def test_two_shared_memory_images_show_the_frame(open_app: Callable, scene: Path,
@@ -227,7 +255,7 @@ def grab_565(display: str, window: int, width: int, height: int) -> np.ndarray:
 @pytest.fixture(scope="module")
 def display_16() -> Iterator[str]:
     """An Xvfb of its own whose screen is 16 bits deep (5-6-5), as some VNC servers are."""
-    from xvfb import start_xvfb, stop_xvfb
+    from helpers.xvfb import start_xvfb, stop_xvfb
 
     server, display = start_xvfb(screen="1024x768x16")
     try:

@@ -9,44 +9,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import ROOT
+from helpers.scenes import colour, model, scene_file
 from PIL import Image
 
 import vkengine
-from generator import box, plane, sphere, write_model
 from vkengine.errors import EngineError
-
-CAMERA = """<camera><position x="0" y="0" z="3"/><lookAt x="0" y="0" z="0"/>
-<up x="0" y="1" z="0"/><projection fov="60" near="1" far="100"/></camera>"""
-
-
-def scene_file(tmp: Path, body: str, lights: str = "", size: int = 128,
-               camera: str = CAMERA) -> Path:
-    """A scene in ``tmp`` with unit sphere, 2x2 plane and box models available."""
-    for name, mesh in (("sphere.3d", sphere(1, 32, 16)), ("plane.3d", plane(2, 4)),
-                       ("box.3d", box(1, 1))):
-        if not (tmp / name).exists():
-            write_model(tmp / name, mesh)
-    lights_xml = f"<lights>{lights}</lights>" if lights else ""
-    xml = (f'<world><window width="{size}" height="{size}"/>{camera}{lights_xml}'
-           f"<group>{body}</group></world>")
-    path = tmp / "scene.xml"
-    path.write_text(xml)
-    return path
-
-
-def colour(diffuse: str = "200 200 200", ambient: str = "0 0 0", specular: str = "0 0 0",
-           emissive: str = "0 0 0", shininess: float = 0) -> str:
-    def c(tag: str, rgb: str) -> str:
-        r, g, b = rgb.split()
-        return f'<{tag} R="{r}" G="{g}" B="{b}"/>'
-
-    return (f"<color>{c('diffuse', diffuse)}{c('ambient', ambient)}{c('specular', specular)}"
-            f"{c('emissive', emissive)}<shininess value=\"{shininess}\"/></color>")
-
-
-def model(file: str, col: str = "", texture: str = "") -> str:
-    tex = f'<texture file="{texture}"/>' if texture else ""
-    return f'<models><model file="{file}">{tex}{col}</model></models>'
 
 
 def test_render_returns_rgba_image(tmp_path: Path) -> None:

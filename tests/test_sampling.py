@@ -13,8 +13,8 @@ import sys
 from pathlib import Path
 
 import numpy as np
+from helpers.reference import prepare_scene
 from PIL import Image
-from test_conformance import prepare_scene
 
 from vkengine.gpu import driver
 
@@ -33,8 +33,12 @@ def test_tune_sampling_sets_the_default_and_keeps_the_users() -> None:
 
 
 def _engine_value(env: dict[str, str]) -> str:
-    code = ("import os, vkengine.gpu.context; "
-            f"print(repr(os.environ.get({driver.SAMPLING_VAR!r})))")
+    """The variable as the driver sees it: the engine chooses the driver when it makes its
+    first instance (not at import), and the value must be in place by then."""
+    code = ("import os; from vkengine.gpu.context import create_instance, vk; "
+            "instance, keep = create_instance(False, []); "
+            f"print(repr(os.environ.get({driver.SAMPLING_VAR!r}))); "
+            "vk.vkDestroyInstance(instance, None)")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           env=env, timeout=60, check=True)
     return done.stdout.strip()

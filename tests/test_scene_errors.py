@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from vkengine.errors import EngineError, SceneError
+from vkengine.errors import SceneError
 from vkengine.scene import load_scene
 from vkengine.scene.diagnostics import SHOWN_PER_KIND as SHOWN
 
@@ -206,8 +206,22 @@ def test_malformed_scene(tmp_path: Path, doc: str, needle: str, words: str) -> N
     expect_error(path, line_of(doc, needle), words)
 
 
-def test_scene_error_is_an_engine_error() -> None:
-    assert issubclass(SceneError, EngineError)
+def test_a_bad_scene_is_caught_as_an_engine_error_of_one_line(tmp_path: Path) -> None:
+    """What a program using the engine sees: ``except vkengine.EngineError`` catches a bad
+    scene, and the message is one line naming the file and the line of the mistake."""
+    import vkengine
+
+    doc = world('<group>\n<models>\n<model fiel="a.3d"/>\n</models>\n</group>')
+    path = tmp_path / "bad.xml"
+    path.write_text(doc)
+    try:
+        load_scene(path)
+    except vkengine.EngineError as err:
+        message = str(err)
+    else:
+        pytest.fail("a <model> without a file was loaded")
+    assert "\n" not in message
+    assert message == f'{path}:{line_of(doc, "fiel=")}: <model> needs attribute "file"', message
 
 
 def test_missing_model_and_texture_files(tmp_path: Path) -> None:

@@ -10,7 +10,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-from test_conformance import prepare_scene
+from helpers.reference import prepare_scene
 
 from vkengine.rendering.offscreen import OffscreenRenderer
 from vkengine.rendering.renderer import RenderOptions, SceneRenderer

@@ -11,9 +11,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers.engine import ENV, VKENGINE
+from helpers.scenes import colour, model, scene_file
 from PIL import Image
-from test_cli_hardening import ENV, VKENGINE
-from test_render import colour, model, scene_file
 
 from vkengine.errors import EngineError
 from vkengine.rendering.resources import read_image

@@ -14,81 +14,44 @@ import shutil
 import subprocess
 import sys
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 import pytest
 from conftest import ROOT
+from helpers.reference import prepare_scene
+from helpers.scenes import colour, model, scene_file
+from helpers.window import (
+    LIGHT,
+    SUMMARY,
+    assert_same_picture,
+    diff,
+    drag,
+    pump,
+    start_engine,
+    window_id,
+    xdotool,
+)
 from PIL import Image
-from test_conformance import prepare_scene
-from test_render import colour, model, scene_file
 
 import vkengine
 from vkengine.rendering.renderer import RenderOptions
 from vkengine.scene import load_scene
 
-LIGHT = '<light type="directional" dirx="-1" diry="1" dirz="1"/>'
 BODY = ('<group><transform><translate x="-0.6" y="0" z="0"/></transform>'
         + model("sphere.3d", colour(diffuse="220 120 60", specular="255 255 255",
                                     shininess=40))
         + '</group><group><transform><translate x="0.7" y="0.3" z="-0.5"/>'
         '<rotate angle="30" x="1" y="1" z="0"/></transform>'
         + model("box.3d", colour(diffuse="60 160 220", ambient="20 20 20")) + "</group>")
-SUMMARY = re.compile(r"(\d+) frames, ([\d.]+) frames/s, mean ([\d.]+) ms, p99 ([\d.]+) ms, "
-                     r"Python CPU ([\d.]+) ms/frame")
 RSS = re.compile(r"RSS frame 100: ([\d.]+) MB, frame 600: ([\d.]+) MB")
-
-
-def diff(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    assert a.shape == b.shape, (a.shape, b.shape)
-    return np.abs(a[..., :3].astype(np.int16) - b[..., :3].astype(np.int16))
-
-
-def assert_same_picture(window: np.ndarray, offscreen: np.ndarray) -> None:
-    d = diff(window, offscreen)
-    assert d.mean() < 0.5 and d.max() <= 8, (d.mean(), d.max())
-    assert (window[..., 3] == 255).all()
-
-
-def xdotool(*args: str) -> str:
-    done = subprocess.run(["xdotool", *args], capture_output=True, text=True, timeout=30)
-    assert done.returncode == 0, (args, done.stderr)
-    return done.stdout.strip()
 
 
 @pytest.fixture(scope="session", autouse=True)
 def _tools() -> None:
     if shutil.which("xdotool") is None:
         pytest.fail("xdotool is not installed (Debian package 'xdotool'); run 'make test'")
-
-
-@pytest.fixture
-def display(xdisplay: str, monkeypatch: pytest.MonkeyPatch) -> str:
-    monkeypatch.setenv("DISPLAY", xdisplay)
-    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
-    return xdisplay
-
-
-@pytest.fixture
-def open_app(display: str) -> Iterator[Callable]:
-    """``open_app(path, options, **kw)``: a WindowApp (``kw``: WindowOptions fields), paused,
-    without the overlay, closed after the test."""
-    from vkengine.window import WindowApp, WindowOptions
-
-    apps = []
-
-    def make(path: Path, options: RenderOptions | None = None, **kw: object) -> WindowApp:
-        kw.setdefault("present", "immediate")
-        kw.setdefault("overlay_seconds", 0.0)   # these tests compare with offscreen renders
-        app = WindowApp(load_scene(path), options or RenderOptions(), WindowOptions(**kw))
-        apps.append(app)
-        app.clock.paused = True
-        return app
-
-    yield make
-    for app in apps:
-        app.close()
 
 
 @pytest.fixture
@@ -100,24 +63,6 @@ def lit_scene(tmp_path: Path) -> Path:
 def textured_scene(tmp_path_factory: pytest.TempPathFactory, reference: Path) -> Path:
     return prepare_scene(reference / "phase4" / "test_4_6.xml",
                          tmp_path_factory.mktemp("test_4_6"))
-
-
-def window_id(app: object) -> str:
-    return str(app.glfw.get_x11_window(app.window))
-
-
-def pump(app: object, until: Callable[[], bool] | None = None, frames: int = 3,
-         timeout: float = 10.0) -> None:
-    """Process X events and draw frames: ``frames`` of them, or until ``until()``."""
-    deadline = time.monotonic() + timeout
-    n = 0
-    while True:
-        app.glfw.poll_events()
-        app.draw_frame()
-        n += 1
-        if (until() if until else n >= frames) or time.monotonic() > deadline:
-            return
-        time.sleep(0.005)
 
 
 # -- 1. the window shows what the offscreen renderer renders --------------------------------
@@ -191,22 +136,6 @@ def test_window_has_scene_size_and_title_with_frame_rate(open_app: Callable,
 
 
 # -- 2. input through the real window --------------------------------------------------------
-
-def drag(app: object, button: int, start: tuple[int, int], end: tuple[int, int]) -> None:
-    wid = window_id(app)
-    xdotool("mousemove", "--window", wid, *map(str, start))
-    pump(app)
-    xdotool("mousedown", str(button))
-    pump(app)
-    steps = 4
-    for k in range(1, steps + 1):
-        x = start[0] + (end[0] - start[0]) * k // steps
-        y = start[1] + (end[1] - start[1]) * k // steps
-        xdotool("mousemove", "--window", wid, str(x), str(y))
-        pump(app, frames=2)
-    xdotool("mouseup", str(button))
-    pump(app)
-
 
 def press(app: object, key: str, until: Callable[[], bool]) -> None:
     xdotool("windowfocus", "--sync", window_id(app))
@@ -511,26 +440,6 @@ def test_overlay_hides_itself_after_the_start(open_app: Callable, lit_scene: Pat
 
 # -- 6. the window or the display taken away from outside -----------------------------------
 
-def start_engine(scene: Path, display: str, tmp: Path) -> tuple[subprocess.Popen, str]:
-    """``vkengine SCENE`` on ``display``; (process, its window id) once the window is up."""
-    env = {**os.environ, "DISPLAY": display, "VKENGINE_VALIDATION": "1"}
-    env.pop("WAYLAND_DISPLAY", None)
-    with open(tmp / "out.txt", "w") as out, open(tmp / "err.txt", "w") as err:
-        proc = subprocess.Popen([sys.executable, "-m", "vkengine", str(scene)], stdout=out,
-                                stderr=err, env=env, cwd=ROOT)
-    deadline = time.monotonic() + 60
-    while time.monotonic() < deadline and proc.poll() is None:
-        if "H lists the keys" in (tmp / "out.txt").read_text():
-            found = subprocess.run(["xdotool", "search", "--name", "scene.xml - vkengine"],
-                                   capture_output=True, text=True, timeout=30,
-                                   env={**os.environ, "DISPLAY": display})
-            if found.stdout.split():
-                return proc, found.stdout.split()[0]
-        time.sleep(0.05)
-    proc.kill()
-    raise AssertionError("the window did not open: " + (tmp / "err.txt").read_text())
-
-
 def test_window_closed_from_outside_exits_with_one_line(xdisplay: str, lit_scene: Path,
                                                         tmp_path: Path) -> None:
     proc, wid = start_engine(lit_scene, xdisplay, tmp_path)
@@ -544,7 +453,7 @@ def test_window_closed_from_outside_exits_with_one_line(xdisplay: str, lit_scene
 
 
 def test_lost_display_exits_with_one_line(lit_scene: Path, tmp_path: Path) -> None:
-    from xvfb import start_xvfb, stop_xvfb
+    from helpers.xvfb import start_xvfb, stop_xvfb
 
     server, display = start_xvfb()   # a server of this test's own: it is killed
     try:

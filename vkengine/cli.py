@@ -220,7 +220,7 @@ def _run(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
         return _list_devices()
     if not args.scene:
         parser.error("the scene's XML file is required")
-    from .api import check_output_file, check_output_folder
+    from .io import check_output_file, check_output_folder
     from .rendering.renderer import RenderOptions
     from .scene import load_scene
 
@@ -271,7 +271,8 @@ def _list_devices() -> int:
 
 
 def _offscreen(scene: object, args: argparse.Namespace, opts: object, t0: float) -> int:
-    from .api import Renderer, check_image_size, check_output, write_image
+    from .api import Renderer
+    from .io import check_image_size, check_output, write_image
 
     kind = check_output(args.output)   # an unwritable format fails before any rendering
     check_image_size(args.output, *(args.size or (scene.width, scene.height)))
@@ -302,7 +303,7 @@ def write_sequence(off: object, output: str | Path, frames: int, fps: float,
     (one file each), else still images OUT_0000.EXT, OUT_0001.EXT ... next to ``output``.
     Returns the paths written.
     """
-    from .api import check_output, progress, write_gif, write_image, write_video
+    from .io import check_output, progress, write_gif, write_image, write_video
 
     base = Path(output)
     kind = check_output(base)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import numbers
 import sys
 
 from .errors import EngineError
@@ -22,11 +23,33 @@ def quote(text: str, limit: int = 60) -> str:
     return cut_short(text, limit)
 
 
-#: The still-image formats of ``-o`` (``api.check_output`` decides by the extension).
+#: The still-image formats of ``-o`` (``io.check_output`` decides by the extension).
 IMAGE_EXTENSIONS = ".png .jpg .bmp .tif .webp .gif"
 
 # --frames above this is a typo, not a request (a million frames is 9 hours at 30 fps).
 MAX_FRAMES = 1_000_000
+# --fps / a window's fps: its frame time 1/fps must be finite and at most this (one frame
+# an hour); a frame rate of more than a million frames/s is a typo too.
+MAX_FRAME_TIME = 3600.0
+MAX_FPS = 1e6
+
+
+def check_fps(fps: object, what: str = "fps") -> float:
+    """``fps`` as a float whose frame time 1/fps is finite and at most ``MAX_FRAME_TIME``
+    (denormal rates make it infinite), and at most ``MAX_FPS``; one-line ``EngineError``."""
+    if not isinstance(fps, numbers.Real) or isinstance(fps, bool) or not math.isfinite(fps):
+        raise EngineError(f"{what} {fps!r}: expected a finite number of frames per second")
+    fps = float(fps)
+    if fps <= 0:
+        raise EngineError(f"{what} {fps:g}: must be more than 0")
+    frame_time = 1.0 / fps   # inf for a denormal fps such as 5e-324
+    if not frame_time <= MAX_FRAME_TIME:
+        raise EngineError(f"{what} {fps:g}: its frame time 1/{what} is {frame_time:g} s; "
+                          f"at most {MAX_FRAME_TIME:g} s (an {what} of at least "
+                          f"{1 / MAX_FRAME_TIME:.6g}) is allowed")
+    if fps > MAX_FPS:
+        raise EngineError(f"{what} {fps:g}: at most {MAX_FPS:g} frames per second")
+    return fps
 
 
 class Parser(argparse.ArgumentParser):
@@ -81,8 +104,6 @@ def frame_rate(text: str) -> float:
     """A frame rate: more than 0, and its frame time 1/F finite and sane (``check_fps``:
     ``--fps 5e-324`` would make it infinite)."""
     v = positive_float(text)
-    from .api import check_fps
-
     try:
         return check_fps(v, "--fps")
     except EngineError as exc:

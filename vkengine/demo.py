@@ -236,7 +236,7 @@ def main(argv: list[str] | None = None) -> int:
 def _output(given: str | None) -> Path:
     """The offscreen output, checked before anything is made: the user's must be in a
     folder that exists; the default's ``out/`` is made in the current folder."""
-    from .api import check_output, check_output_file
+    from .io import check_output, check_output_file
 
     if given is None:
         out = DEFAULT_OUTPUT
@@ -266,9 +266,10 @@ def _window(scene: Path, args: argparse.Namespace) -> int:
 
 
 def _offscreen(scene_path: Path, out: Path, args: argparse.Namespace) -> int:
-    from .api import Renderer, check_output, write_image
+    from .api import Renderer
     from .cli import write_sequence
     from .commands import validation_exit
+    from .io import check_output, write_image
     from .rendering.renderer import RenderOptions
 
     t = DEFAULT_TIME if args.time is None else args.time

@@ -6,13 +6,8 @@ frame loop records with raw ``lib`` calls whose results ``check`` looks at.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
-from .lifetime import DeviceHandle
-from .vk import check, ffi, lib, vk
-
-if TYPE_CHECKING:
-    from .context import Context
+from .handles import DeviceContext, DeviceHandle
+from .vk import CData, check, ffi, lib, vk
 
 
 class CommandPool(DeviceHandle):
@@ -21,7 +16,7 @@ class CommandPool(DeviceHandle):
     DESTROY = "vkDestroyCommandPool"
 
     @classmethod
-    def create(cls, ctx: Context, queue_family: int) -> CommandPool:
+    def create(cls, ctx: DeviceContext, queue_family: int) -> CommandPool:
         info = vk.VkCommandPoolCreateInfo(
             flags=vk.VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT,
             queueFamilyIndex=queue_family)
@@ -32,7 +27,7 @@ class CommandBuffer:
     """One primary command buffer from ``pool`` (the context's unless given); ``destroy``
     frees it back to the pool (idempotent)."""
 
-    def __init__(self, ctx: Context, pool: object = None) -> None:
+    def __init__(self, ctx: DeviceContext, pool: CData = None) -> None:
         """``pool``: a raw ``VkCommandPool``."""
         self.ctx = ctx
         self.pool = pool if pool is not None else ctx.command_pool.handle
@@ -44,7 +39,7 @@ class CommandBuffer:
         self._begin.sType = vk.VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO
         self._begin.flags = vk.VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT
 
-    def begin(self) -> object:
+    def begin(self) -> CData:
         """Reset and begin for one submission; returns the raw handle to record into."""
         cmd = self.handle
         check(lib.vkResetCommandBuffer(cmd, 0), "vkResetCommandBuffer")
@@ -54,7 +49,7 @@ class CommandBuffer:
     def end(self) -> None:
         check(lib.vkEndCommandBuffer(self.handle), "vkEndCommandBuffer")
 
-    def submit_info(self) -> object:
+    def submit_info(self) -> CData:
         """A new ``VkSubmitInfo*`` submitting this buffer (no semaphores: the caller adds
         any), for raw ``vkQueueSubmit`` calls."""
         info = ffi.new("VkSubmitInfo*")

@@ -1,9 +1,13 @@
-"""Descriptor set layouts, a pool and the writes the renderer needs."""
+"""Descriptor set layouts, a pool and the writes the renderer needs.
+
+Allocated sets are counted in a ``tally.Tally`` (the one passed, else the context's).
+"""
 
 from __future__ import annotations
 
 from .context import Context
-from .vk import vk
+from .tally import Tally
+from .vk import CData, vk
 
 UBO = vk.VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER
 SSBO = vk.VK_DESCRIPTOR_TYPE_STORAGE_BUFFER
@@ -12,7 +16,7 @@ ALL = vk.VK_SHADER_STAGE_VERTEX_BIT | vk.VK_SHADER_STAGE_FRAGMENT_BIT
 
 
 def create_layout(ctx: Context, types: list[int], stages: int = ALL,
-                  immutable_sampler: object = None) -> object:
+                  immutable_sampler: CData = None) -> CData:
     """A set layout with one descriptor per entry of ``types``, at bindings 0, 1, ...
 
     ``immutable_sampler`` is baked into every combined-image-sampler binding.
@@ -26,7 +30,7 @@ def create_layout(ctx: Context, types: list[int], stages: int = ALL,
     return vk.vkCreateDescriptorSetLayout(ctx.device, info, None)
 
 
-def create_pool(ctx: Context, sets: int, counts: dict[int, int]) -> object:
+def create_pool(ctx: Context, sets: int, counts: dict[int, int]) -> CData:
     sizes = [vk.VkDescriptorPoolSize(type=t, descriptorCount=max(n, 1)) for t, n in
              counts.items()]
     info = vk.VkDescriptorPoolCreateInfo(maxSets=max(sets, 1), poolSizeCount=len(sizes),
@@ -34,15 +38,20 @@ def create_pool(ctx: Context, sets: int, counts: dict[int, int]) -> object:
     return vk.vkCreateDescriptorPool(ctx.device, info, None)
 
 
-def allocate_sets(ctx: Context, pool: object, layout: object, count: int) -> list:
+def allocate_sets(ctx: Context, pool: CData, layout: CData, count: int,
+                  tally: Tally | None = None) -> list:
+    """``count`` sets of ``layout`` from ``pool``, counted in ``tally`` (default:
+    ``ctx.tally``); they are freed with the pool."""
     if count == 0:
         return []
     info = vk.VkDescriptorSetAllocateInfo(descriptorPool=pool, descriptorSetCount=count,
                                           pSetLayouts=[layout] * count)
-    return list(vk.vkAllocateDescriptorSets(ctx.device, info))
+    sets = list(vk.vkAllocateDescriptorSets(ctx.device, info))
+    (ctx.tally if tally is None else tally).add(descriptor_sets=count)
+    return sets
 
 
-def write_buffers(ctx: Context, dset: object, buffers: list[tuple[int, object, int]]) -> None:
+def write_buffers(ctx: Context, dset: CData, buffers: list[tuple[int, CData, int]]) -> None:
     """Bind ``(type, VkBuffer, size)`` at bindings 0, 1, ... of ``dset``."""
     infos = [vk.VkDescriptorBufferInfo(buffer=b, offset=0, range=size) for _, b, size in buffers]
     writes = [vk.VkWriteDescriptorSet(dstSet=dset, dstBinding=i, dstArrayElement=0,
@@ -52,7 +61,7 @@ def write_buffers(ctx: Context, dset: object, buffers: list[tuple[int, object, i
     vk.vkUpdateDescriptorSets(ctx.device, len(writes), writes, 0, None)
 
 
-def write_image(ctx: Context, dset: object, view: object, sampler: object) -> None:
+def write_image(ctx: Context, dset: CData, view: CData, sampler: CData) -> None:
     info = vk.VkDescriptorImageInfo(sampler=sampler, imageView=view,
                                     imageLayout=vk.VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL)
     write = vk.VkWriteDescriptorSet(dstSet=dset, dstBinding=0, dstArrayElement=0,

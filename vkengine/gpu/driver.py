@@ -29,6 +29,11 @@ import sys
 from collections.abc import MutableMapping
 from dataclasses import dataclass
 from pathlib import Path
+from types import ModuleType
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # not at run time: the binding is loaded only once a driver is chosen
+    from .vk import CData
 
 OPT_OUT = "VKENGINE_SYSTEM_MESA"
 # The loader's own variables: any of them set means the user picked the drivers.
@@ -254,7 +259,7 @@ def user_chose_drivers(env: MutableMapping[str, str] = os.environ) -> bool:
     return any(env.get(v) for v in LOADER_VARS)
 
 
-def describe(vk: object, ffi: object, physical_device: object) -> str:
+def describe(vk: ModuleType, ffi: CData, physical_device: CData) -> str:
     """``driverName driverInfo, Vulkan X.Y.Z`` of a physical device, for ``--list-devices``."""
     driver = vk.VkPhysicalDeviceDriverProperties(
         sType=vk.VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_DRIVER_PROPERTIES

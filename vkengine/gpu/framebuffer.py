@@ -5,8 +5,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
-from .lifetime import DeviceHandle
-from .vk import vk
+from .handles import DeviceHandle
+from .vk import CData, vk
 
 if TYPE_CHECKING:
     from .context import Context
@@ -17,12 +17,12 @@ class Framebuffer(DeviceHandle):
 
     DESTROY = "vkDestroyFramebuffer"
 
-    def __init__(self, ctx: Context, handle: object, width: int, height: int) -> None:
+    def __init__(self, ctx: Context, handle: CData, width: int, height: int) -> None:
         super().__init__(ctx, handle)
         self.width, self.height = width, height
 
     @classmethod
-    def create(cls, ctx: Context, render_pass: object, views: Sequence[object], width: int,
+    def create(cls, ctx: Context, render_pass: CData, views: Sequence[CData], width: int,
                height: int) -> Framebuffer:
         """Over ``views`` (in the render pass's attachment order), one layer."""
         info = vk.VkFramebufferCreateInfo(renderPass=render_pass, attachmentCount=len(views),

@@ -1,4 +1,8 @@
-"""Images: render targets (colour, depth, multisampled) and mipmapped textures."""
+"""Images: render targets (colour, depth, multisampled) and mipmapped textures.
+
+Every image is counted in a ``tally.Tally`` (the one passed, else its context's) while it
+lives.
+"""
 
 from __future__ import annotations
 
@@ -8,7 +12,8 @@ import numpy as np
 
 from .context import Context
 from .memory import DEVICE, allocate, create_buffer
-from .vk import vk
+from .tally import Tally
+from .vk import CData, vk
 
 COLOR = vk.VK_IMAGE_ASPECT_COLOR_BIT
 DEPTH = vk.VK_IMAGE_ASPECT_DEPTH_BIT
@@ -19,15 +24,16 @@ class Image:
     """A 2D ``VkImage`` with its memory and one view over all its mip levels."""
 
     ctx: Context
-    handle: object
-    memory: object
-    view: object
+    handle: CData
+    memory: CData
+    view: CData
     format: int
     width: int
     height: int
     mip_levels: int = 1
     samples: int = 1
     aspect: int = COLOR
+    tally: Tally | None = None   # where it is counted while alive (create_image sets it)
 
     def destroy(self) -> None:
         if self.handle is None:
@@ -37,6 +43,8 @@ class Image:
         vk.vkDestroyImage(dev, self.handle, None)
         vk.vkFreeMemory(dev, self.memory, None)
         self.handle = None
+        if self.tally is not None:
+            self.tally.add(images=-1)
 
     def __enter__(self) -> Image:
         return self
@@ -45,7 +53,7 @@ class Image:
         self.destroy()
 
 
-def create_view(ctx: Context, image: object, fmt: int, aspect: int, mips: int = 1) -> object:
+def create_view(ctx: Context, image: CData, fmt: int, aspect: int, mips: int = 1) -> CData:
     rng = vk.VkImageSubresourceRange(aspectMask=aspect, baseMipLevel=0, levelCount=mips,
                                      baseArrayLayer=0, layerCount=1)
     info = vk.VkImageViewCreateInfo(image=image, viewType=vk.VK_IMAGE_VIEW_TYPE_2D, format=fmt,
@@ -54,8 +62,10 @@ def create_view(ctx: Context, image: object, fmt: int, aspect: int, mips: int = 
 
 
 def create_image(ctx: Context, width: int, height: int, fmt: int, usage: int,
-                 aspect: int = COLOR, samples: int = 1, mip_levels: int = 1) -> Image:
-    """A device-local, optimally tiled image in ``UNDEFINED`` layout."""
+                 aspect: int = COLOR, samples: int = 1, mip_levels: int = 1,
+                 tally: Tally | None = None) -> Image:
+    """A device-local, optimally tiled image in ``UNDEFINED`` layout, counted in ``tally``
+    (default: ``ctx.tally``) until destroyed."""
     info = vk.VkImageCreateInfo(
         imageType=vk.VK_IMAGE_TYPE_2D, format=fmt,
         extent=vk.VkExtent3D(width=width, height=height, depth=1),
@@ -77,10 +87,14 @@ def create_image(ctx: Context, width: int, height: int, fmt: int, usage: int,
         if memory is not None:
             vk.vkFreeMemory(dev, memory, None)
         raise
-    return Image(ctx, handle, memory, view, fmt, width, height, mip_levels, samples, aspect)
+    owner = ctx.tally if tally is None else tally
+    image = Image(ctx, handle, memory, view, fmt, width, height, mip_levels, samples, aspect,
+                  owner)
+    owner.add(images=1)
+    return image
 
 
-def barrier(cmd: object, image: object, old: int, new: int, src_access: int, dst_access: int,
+def barrier(cmd: CData, image: CData, old: int, new: int, src_access: int, dst_access: int,
             src_stage: int, dst_stage: int, aspect: int = COLOR, base_mip: int = 0,
             mips: int = 1) -> None:
     rng = vk.VkImageSubresourceRange(aspectMask=aspect, baseMipLevel=base_mip, levelCount=mips,
@@ -93,7 +107,7 @@ def barrier(cmd: object, image: object, old: int, new: int, src_access: int, dst
     vk.vkCmdPipelineBarrier(cmd, src_stage, dst_stage, 0, 0, None, 0, None, 1, [b])
 
 
-def copy_to_buffer(cmd: object, image: object, buffer: object, width: int,
+def copy_to_buffer(cmd: CData, image: CData, buffer: CData, width: int,
                    height: int) -> None:
     """Record a copy of mip 0 of a colour image in TRANSFER_SRC layout into ``buffer``."""
     region = vk.VkBufferImageCopy(
@@ -110,8 +124,9 @@ def mip_count(width: int, height: int) -> int:
     return int(np.floor(np.log2(max(width, height)))) + 1
 
 
-def create_texture(ctx: Context, rgba: np.ndarray) -> Image:
-    """A sampled RGBA8 texture with a full mip chain built by linear blits.
+def create_texture(ctx: Context, rgba: np.ndarray, tally: Tally | None = None) -> Image:
+    """A sampled RGBA8 texture with a full mip chain built by linear blits, counted in
+    ``tally`` as ``create_image``'s.
 
     ``rgba``: (H, W, 4) uint8, row 0 at the top of the picture (v = 0).
     """
@@ -123,7 +138,7 @@ def create_texture(ctx: Context, rgba: np.ndarray) -> Image:
     mips = mip_count(w, h) if can_blit else 1
     usage = (vk.VK_IMAGE_USAGE_SAMPLED_BIT | vk.VK_IMAGE_USAGE_TRANSFER_DST_BIT
              | vk.VK_IMAGE_USAGE_TRANSFER_SRC_BIT)
-    tex = create_image(ctx, w, h, fmt, usage, mip_levels=mips)
+    tex = create_image(ctx, w, h, fmt, usage, mip_levels=mips, tally=tally)
     try:
         _upload(ctx, tex, rgba)
     except BaseException:
@@ -139,7 +154,7 @@ def _upload(ctx: Context, tex: Image, rgba: np.ndarray) -> None:
     with create_buffer(ctx, rgba.nbytes, vk.VK_BUFFER_USAGE_TRANSFER_SRC_BIT) as staging:
         staging.write(rgba)
 
-        def record(cmd: object) -> None:
+        def record(cmd: CData) -> None:
             barrier(cmd, tex.handle, vk.VK_IMAGE_LAYOUT_UNDEFINED,
                     vk.VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 0, vk.VK_ACCESS_TRANSFER_WRITE_BIT,
                     vk.VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, T, mips=mips)
@@ -157,7 +172,7 @@ def _upload(ctx: Context, tex: Image, rgba: np.ndarray) -> None:
         ctx.submit_once(record)
 
 
-def _record_mipmaps(cmd: object, tex: Image) -> None:
+def _record_mipmaps(cmd: CData, tex: Image) -> None:
     """Each level from the one above; every level ends in SHADER_READ_ONLY_OPTIMAL."""
     T = vk.VK_PIPELINE_STAGE_TRANSFER_BIT
     F = vk.VK_PIPELINE_STAGE_FRAGMENT_SHADER_BIT
@@ -185,7 +200,7 @@ def _record_mipmaps(cmd: object, tex: Image) -> None:
     barrier(cmd, tex.handle, DST, READ, W, S, T, F, base_mip=tex.mip_levels - 1)
 
 
-def create_sampler(ctx: Context, mip_levels: int = 1000) -> object:
+def create_sampler(ctx: Context, mip_levels: int = 1000) -> CData:
     """Trilinear, repeating, as the course's textures expect (all mip levels by default)."""
     rep = vk.VK_SAMPLER_ADDRESS_MODE_REPEAT
     info = vk.VkSamplerCreateInfo(

@@ -13,18 +13,20 @@ validation layer (which reports leaked objects at ``vkDestroyDevice``) stays sil
         fence = queue.adopt(Fence.create(ctx))
     ...
     queue.flush()   # fence, then pool
+
+Wrapped handles (``CommandPool``, ``Fence``...) derive from ``handles.DeviceHandle``, whose
+``destroy`` frees them once.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from typing import TYPE_CHECKING, ClassVar, Protocol, TypeVar
+from typing import Protocol, TypeVar
 
-from .vk import ffi, vk
-
-if TYPE_CHECKING:
-    from .context import Context
+# The base of wrapped handles lives below this module (handles.py); named here too, where
+# it was first defined.
+from .handles import DeviceHandle
 
 
 class Destroyable(Protocol):
@@ -88,38 +90,6 @@ class DeletionQueue:
 
     def __exit__(self, *exc: object) -> None:
         self.flush()
-
-
-class DeviceHandle:
-    """A Vulkan handle created from ``ctx.device``; ``destroy()`` frees it once.
-
-    Subclasses name their ``vkDestroy*`` function in ``DESTROY`` (looked up when called,
-    so a test can wrap the binding's function) and, for handles that raw calls take by
-    pointer, the cffi type of ``array``, a one-element array of the handle, in ``ARRAY``.
-    """
-
-    DESTROY: ClassVar[str]
-    ARRAY: ClassVar[str | None] = None
-
-    def __init__(self, ctx: Context, handle: object) -> None:
-        self.ctx = ctx
-        self.handle = handle
-        if self.ARRAY is not None:
-            self.array = ffi.new(self.ARRAY, [handle])
-
-    def destroy(self) -> None:
-        if self.handle is not None and self.ctx.device is not None:
-            getattr(vk, self.DESTROY)(self.ctx.device, self.handle, None)
-        self.handle = None
-
-    def __enter__(self: D) -> D:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.destroy()
-
-    def __repr__(self) -> str:
-        return f"{type(self).__name__}({'destroyed' if self.handle is None else self.handle})"
 
 
 __all__ = ["DeletionQueue", "Destroyable", "DeviceHandle"]

@@ -9,11 +9,11 @@ import numpy as np
 from ..data import data_dir
 from ..errors import EngineError
 from .context import Context
-from .lifetime import DeviceHandle
-from .vk import ffi, vk
+from .handles import DeviceHandle
+from .vk import CData, ffi, vk
 
 
-def load_shader(ctx: Context, name: str) -> object:
+def load_shader(ctx: Context, name: str) -> CData:
     """A ``VkShaderModule`` from the compiled SPIR-V ``name`` of the engine's shaders
     (``shaders/`` in a checkout, where it is committed; package data once installed)."""
     path = data_dir("shaders") / name
@@ -33,7 +33,7 @@ class PipelineLayout(DeviceHandle):
     DESTROY = "vkDestroyPipelineLayout"
 
     @classmethod
-    def create(cls, ctx: Context, set_layouts: list[object]) -> PipelineLayout:
+    def create(cls, ctx: Context, set_layouts: list[CData]) -> PipelineLayout:
         info = vk.VkPipelineLayoutCreateInfo(setLayoutCount=len(set_layouts),
                                              pSetLayouts=set_layouts)
         return cls(ctx, vk.vkCreatePipelineLayout(ctx.device, info, None))
@@ -85,8 +85,8 @@ class PipelineDesc:
     constants: tuple[int, ...] = ()
 
 
-def create_pipeline(ctx: Context, desc: PipelineDesc, layout: object, render_pass: object,
-                    samples: int) -> object:
+def create_pipeline(ctx: Context, desc: PipelineDesc, layout: CData, render_pass: CData,
+                    samples: int) -> CData:
     """A graphics pipeline with dynamic viewport and scissor (resizes need no rebuild)."""
     vert = load_shader(ctx, desc.vert)
     frag = None
@@ -158,7 +158,7 @@ def create_pipeline(ctx: Context, desc: PipelineDesc, layout: object, render_pas
 
 
 def create_render_pass(ctx: Context, color_format: int, depth_format: int, samples: int,
-                       final_layout: int) -> object:
+                       final_layout: int) -> CData:
     """One subpass: colour (+ resolve when multisampled) and depth.
 
     The single-sample colour image ends in ``final_layout`` (TRANSFER_SRC for read-back,

@@ -4,11 +4,15 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 from ..errors import EngineError
 from .context import Context
 from .image import COLOR, create_view
-from .vk import check, ffi, lib, result_name, vk
+from .vk import CData, check, ffi, lib, result_name, vk
+
+if TYPE_CHECKING:  # xshm.py is imported only where the window uses it
+    from .xshm import XShm
 
 PRESENT_MODES = {
     "fifo": vk.VK_PRESENT_MODE_FIFO_KHR,
@@ -21,7 +25,7 @@ IMAGES_VAR = "VKENGINE_SWAPCHAIN_IMAGES"
 PREFERRED_FORMATS = (vk.VK_FORMAT_B8G8R8A8_UNORM, vk.VK_FORMAT_R8G8B8A8_UNORM)
 
 
-def _device_fn(ctx: Context, name: str) -> object:
+def _device_fn(ctx: Context, name: str) -> CData:
     """A raw device-level function pointer (no wrapper cost in the frame loop)."""
     ptr = lib.vkGetDeviceProcAddr(ctx.device, name.encode())
     if ptr == ffi.NULL:
@@ -31,11 +35,11 @@ def _device_fn(ctx: Context, name: str) -> object:
 
 @dataclass
 class SwapchainFns:
-    acquire: object
-    present: object
-    create: object
-    destroy: object
-    get_images: object
+    acquire: CData
+    present: CData
+    create: CData
+    destroy: CData
+    get_images: CData
 
     @classmethod
     def load(cls, ctx: Context) -> SwapchainFns:
@@ -50,7 +54,7 @@ class Swapchain:
 
     ctx: Context
     fns: SwapchainFns
-    handle: object
+    handle: CData
     format: int
     width: int
     height: int
@@ -68,7 +72,7 @@ class Swapchain:
         self.handle = None
 
 
-def surface_format(ctx: Context, surface: object) -> int:
+def surface_format(ctx: Context, surface: CData) -> int:
     get = vk.vkGetInstanceProcAddr(ctx.instance, "vkGetPhysicalDeviceSurfaceFormatsKHR")
     formats = [f.format for f in get(ctx.physical_device, surface)]
     for want in PREFERRED_FORMATS:
@@ -77,7 +81,7 @@ def surface_format(ctx: Context, surface: object) -> int:
     return formats[0]
 
 
-def surface_extent(ctx: Context, surface: object) -> tuple[object, int, int]:
+def surface_extent(ctx: Context, surface: CData) -> tuple[CData, int, int]:
     """(capabilities, width, height) the surface reports now; (…, 0, 0) when minimised."""
     get = vk.vkGetInstanceProcAddr(ctx.instance, "vkGetPhysicalDeviceSurfaceCapabilitiesKHR")
     caps = get(ctx.physical_device, surface)
@@ -97,7 +101,7 @@ def image_count(default: int, low: int, high: int | None) -> int:
     return count if high is None else min(count, high)
 
 
-def create_swapchain(ctx: Context, fns: SwapchainFns, surface: object, fmt: int, width: int,
+def create_swapchain(ctx: Context, fns: SwapchainFns, surface: CData, fmt: int, width: int,
                      height: int, mode: str, old: Swapchain | None = None) -> Swapchain:
     caps, cw, ch = surface_extent(ctx, surface)
     if cw != 0xFFFFFFFF:  # the surface dictates the size
@@ -146,7 +150,7 @@ SHM_FORMATS = {(24, 32): vk.VK_FORMAT_B8G8R8A8_UNORM,
 SHM_FORMAT = SHM_FORMATS[24, 32]
 
 
-def shm_format(ctx: Context, xshm: object) -> int:
+def shm_format(ctx: Context, xshm: XShm) -> int:
     """The image format for ``xshm``'s window; ``XShmUnavailable`` where the device cannot
     render it into linear images."""
     from .xshm import XShmUnavailable
@@ -162,8 +166,8 @@ def shm_format(ctx: Context, xshm: object) -> int:
 class ShmImage:
     """A linear image whose memory is a shared-memory segment the X server reads."""
 
-    handle: object
-    memory: object
+    handle: CData
+    memory: CData
     segment: object      # xshm.Segment
     offset: int          # byte of the first pixel in the segment
     stride_px: int       # pixels from one row to the next
@@ -214,7 +218,7 @@ def _host_alignment(ctx: Context) -> int:
     return max(int(props.minImportedHostPointerAlignment), 1)
 
 
-def create_shm_swapchain(ctx: Context, xshm: object, fmt: int, width: int, height: int,
+def create_shm_swapchain(ctx: Context, xshm: XShm, fmt: int, width: int, height: int,
                          count: int = 3) -> ShmSwapchain:
     """``count`` images of ``width`` x ``height`` in format ``fmt`` (``shm_format``) in
     shared memory attached to ``xshm``'s server. Raises ``xshm.XShmUnavailable`` when the
@@ -229,7 +233,7 @@ def create_shm_swapchain(ctx: Context, xshm: object, fmt: int, width: int, heigh
     return sc
 
 
-def _add_image(ctx: Context, xshm: object, sc: ShmSwapchain) -> None:
+def _add_image(ctx: Context, xshm: XShm, sc: ShmSwapchain) -> None:
     dev = ctx.device
     external = vk.VkExternalMemoryImageCreateInfo(handleTypes=_HOST_ALLOCATION)
     info = vk.VkImageCreateInfo(

@@ -6,13 +6,8 @@ raw ``lib`` calls take (no cffi conversion per frame), and checks what those cal
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
-from .lifetime import DeviceHandle
+from .handles import DeviceContext, DeviceHandle
 from .vk import check, lib, vk
-
-if TYPE_CHECKING:
-    from .context import Context
 
 # A frame that takes longer than this is a hung or lost GPU, not a slow one: lavapipe draws
 # the course's heaviest scenes in milliseconds. Finite, so that nothing (a test) can hang.
@@ -26,7 +21,7 @@ class Fence(DeviceHandle):
     ARRAY = "VkFence[1]"
 
     @classmethod
-    def create(cls, ctx: Context, signalled: bool = False) -> Fence:
+    def create(cls, ctx: DeviceContext, signalled: bool = False) -> Fence:
         flags = vk.VK_FENCE_CREATE_SIGNALED_BIT if signalled else 0
         return cls(ctx, vk.vkCreateFence(ctx.device, vk.VkFenceCreateInfo(flags=flags), None))
 
@@ -47,7 +42,7 @@ class Semaphore(DeviceHandle):
     ARRAY = "VkSemaphore[1]"
 
     @classmethod
-    def create(cls, ctx: Context) -> Semaphore:
+    def create(cls, ctx: DeviceContext) -> Semaphore:
         return cls(ctx, vk.vkCreateSemaphore(ctx.device, vk.VkSemaphoreCreateInfo(), None))
 
 

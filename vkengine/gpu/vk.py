@@ -7,6 +7,8 @@ return the code and would otherwise be ignored).
 
 from __future__ import annotations
 
+from typing import Any
+
 from ..errors import DeviceError, EngineError
 
 try:
@@ -19,6 +21,12 @@ except Exception as exc:  # the binding raises a bare OSError-like error when dl
     ) from None
 
 lib = vk.lib
+
+#: An object of the cffi Vulkan binding, which has no type stubs: a handle (``VkDevice``,
+#: ``VkCommandBuffer``, ``VkImage``), a one-element array of one, a struct (``vk.Vk*``) or
+#: a pointer to one. Its fields and items are the C type's, so it is ``Any`` to the type
+#: checker; the name says which kind of object a signature takes.
+CData = Any
 
 # VkResult value -> its name, from the binding's own enum (cffi knows every member).
 RESULT_NAMES: dict[int, str] = dict(ffi.typeof("VkResult").elements)
@@ -53,4 +61,4 @@ def check(result: int, what: str, ok: tuple[int, ...] = (vk.VK_SUCCESS,)) -> int
     return result
 
 
-__all__ = ["RESULT_NAMES", "VulkanError", "check", "ffi", "lib", "result_name", "vk"]
+__all__ = ["RESULT_NAMES", "CData", "VulkanError", "check", "ffi", "lib", "result_name", "vk"]

@@ -19,8 +19,12 @@ refused), a private IPC namespace, a window whose pixels are neither 32-bit BGRX
 from __future__ import annotations
 
 import os
+from typing import TYPE_CHECKING
 
 import cffi
+
+if TYPE_CHECKING:  # not at run time: the X connection needs no Vulkan binding
+    from .vk import CData
 
 _CDEF = """
 typedef struct xcb_connection_t xcb_connection_t;
@@ -202,7 +206,7 @@ class XShm:
             self.close()
             raise
 
-    def _reply(self, reply: object) -> object:
+    def _reply(self, reply: CData) -> CData:
         if reply == _ffi.NULL:
             return None
         return _ffi.gc(reply, _load()[2].free)
@@ -243,7 +247,7 @@ class XShm:
         self.bits_per_pixel = self.bits[depth]
         return depth
 
-    def checked(self, cookie: object, what: str) -> None:
+    def checked(self, cookie: CData, what: str) -> None:
         """Wait for the request of ``cookie``; ``XShmError`` if the server refused it."""
         xcb, _, libc = _load()
         error = xcb.xcb_request_check(self.conn, cookie)

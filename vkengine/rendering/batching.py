@@ -44,7 +44,7 @@ def unlit_materials(program: SceneProgram) -> np.ndarray:
     lavapipe).
     """
     m = program.materials
-    return ~(m["diffuse"].any(axis=1) | m["specular"].any(axis=1))
+    return np.asarray(~(m["diffuse"].any(axis=1) | m["specular"].any(axis=1)))
 
 
 def plan_batches(program: SceneProgram, translucent_textures: np.ndarray) -> BatchPlan:

@@ -1,55 +1,57 @@
-"""What a renderer holds on the GPU, counted where it is created or acquired (``--stats``).
+"""What a renderer holds on the GPU, for ``--stats``: read from counts kept where things
+are made.
 
-Each function that creates a buffer or allocates descriptor sets for a renderer passes them
-through its ``ResourceCount`` as it makes them, so the statistics cannot drift from the code
-the way a formula does. Buffers are counted while alive: one destroyed and replaced (the
-overlay lines' buffer grows) counts once.
+The gpu layer counts what it creates: each buffer, image and descriptor set is reported
+by the function that made it to the ``gpu.tally.Tally`` it was given, and a buffer
+reports its own destruction (gpu/tally.py). A renderer gives its own tally (a child of the
+context's) to everything it creates, so its counts cannot drift from the code the way a
+formula does; buffers count while alive, so one destroyed and replaced (the overlay lines'
+buffer grows) counts once. What a renderer takes from its mesh and texture caches was made
+by the caches (perhaps for another renderer): ``ResourceCount`` notes those meshes and
+textures as the renderer names them, each once, and counts a mesh's two buffers with the
+renderer's own.
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterable
 from dataclasses import dataclass, field
-from typing import TypeVar
+from typing import TYPE_CHECKING
 
 from ..gpu.memory import Buffer
+from ..gpu.tally import Tally
 
-T = TypeVar("T")
+if TYPE_CHECKING:
+    from .resources import GpuMesh, GpuTexture
 
 
 @dataclass
 class ResourceCount:
-    """Buffers, descriptor sets, meshes and textures one renderer created or took from a
-    cache; meshes and textures (and a mesh's buffers) count once however often named."""
+    """``made``: the tally of what the renderer created itself (buffers, descriptor sets);
+    the meshes and textures it took from caches, each once however often named."""
 
-    buffer_list: list[Buffer] = field(default_factory=list)
-    descriptor_sets: int = 0
+    made: Tally = field(default_factory=Tally)
     mesh_ids: set[int] = field(default_factory=set)
     texture_ids: set[int] = field(default_factory=set)
+    mesh_buffers: list[Buffer] = field(default_factory=list)
 
-    def buffer(self, buf: Buffer) -> Buffer:
-        """Count ``buf`` (just created) and return it."""
-        self.buffer_list.append(buf)
-        return buf
-
-    def sets(self, sets: list[T]) -> list[T]:
-        """Count descriptor sets just allocated and return them."""
-        self.descriptor_sets += len(sets)
-        return sets
-
-    def meshes(self, meshes: Iterable[object]) -> None:
-        """Count GPU meshes (``resources.GpuMesh``) and their vertex and index buffers."""
+    def meshes(self, meshes: Iterable[GpuMesh]) -> None:
+        """Note GPU meshes (``resources.GpuMesh``) with their vertex and index buffers."""
         for mesh in meshes:
             if id(mesh) not in self.mesh_ids:
                 self.mesh_ids.add(id(mesh))
-                self.buffer(mesh.vertices)
-                self.buffer(mesh.indices)
+                self.mesh_buffers += [mesh.vertices, mesh.indices]
 
-    def textures(self, textures: Iterable[object]) -> None:
-        """Count GPU textures (``resources.GpuTexture``)."""
+    def textures(self, textures: Iterable[GpuTexture]) -> None:
+        """Note GPU textures (``resources.GpuTexture``)."""
         self.texture_ids.update(id(t) for t in textures)
 
     @property
     def buffers(self) -> int:
-        """Buffers counted and not destroyed since."""
-        return sum(b.handle is not None for b in self.buffer_list)
+        """Buffers made by the renderer, and of its meshes, that are alive."""
+        return self.made.buffers + sum(b.handle is not None for b in self.mesh_buffers)
+
+    @property
+    def descriptor_sets(self) -> int:
+        """Descriptor sets the renderer allocated."""
+        return self.made.descriptor_sets

@@ -37,10 +37,10 @@ from ..gpu.context import Context
 from ..gpu.lifetime import DeletionQueue
 from ..gpu.memory import create_buffer, upload_buffer
 from ..gpu.pipeline import PipelineLayout, load_shader
-from ..gpu.vk import ffi, lib, vk
+from ..gpu.tally import Tally
+from ..gpu.vk import CData, ffi, lib, vk
 from ..scene import Scene, SceneProgram
 from . import layouts as L
-from .counting import ResourceCount
 from .frame import CullFrame, SceneFrame
 
 MAX_DEPTH = 32
@@ -161,15 +161,15 @@ class GpuCulling:
     """The compute pass for one ``SceneRenderer`` (module docs).
 
     ``frames`` are the renderer's per-frame parts: each gets its ``CullFrame`` here and its
-    draw buffer is what the pass fills; ``count`` counts what the pass creates (the
-    renderer's, for ``--stats``).
+    draw buffer is what the pass fills; ``tally`` counts what the pass creates (the
+    renderer's, for ``--stats``; default: the context's).
     """
 
     def __init__(self, ctx: Context, scene: Scene, order: np.ndarray, batch_of: np.ndarray,
                  centre: np.ndarray, radius: np.ndarray, frames: list[SceneFrame],
-                 count: ResourceCount | None = None) -> None:
+                 tally: Tally | None = None) -> None:
         self.ctx = ctx
-        self.count = count if count is not None else ResourceCount()
+        self.tally = ctx.tally if tally is None else tally
         self.deletions = DeletionQueue()
         self.batch_count = int(batch_of.max()) + 1 if batch_of.size else 0
         self.instance_count = scene.instance_count
@@ -186,9 +186,9 @@ class GpuCulling:
             node_table(program),
             program.segments.astype(np.float32),
         ]
-        self._static = [q.adopt(self.count.buffer(upload_buffer(ctx, data, _STORAGE)
-                                                  if data.size
-                                                  else create_buffer(ctx, 16, _STORAGE)))
+        tally = self.tally
+        self._static = [q.adopt(upload_buffer(ctx, data, _STORAGE, tally=tally) if data.size
+                                else create_buffer(ctx, 16, _STORAGE, tally=tally))
                         for data in static]
         self._freq = phase_frequencies(program)
         self.phase_count = int(self._freq.shape[0])
@@ -197,9 +197,9 @@ class GpuCulling:
         q.push(lambda: vk.vkDestroyDescriptorSetLayout(dev, self.set_layout, None))
         self.pool = ds.create_pool(ctx, len(frames), {ds.SSBO: 7 * len(frames)})
         q.push(lambda: vk.vkDestroyDescriptorPool(dev, self.pool, None))
-        sets = self.count.sets(ds.allocate_sets(ctx, self.pool, self.set_layout, len(frames)))
+        sets = ds.allocate_sets(ctx, self.pool, self.set_layout, len(frames), tally=tally)
         for frame, dset in zip(frames, sets, strict=True):
-            cull = CullFrame.create(ctx, self.phase_count, self.batch_count, self.count, q)
+            cull = CullFrame.create(ctx, self.phase_count, self.batch_count, tally, q)
             ds.write_buffers(ctx, dset, [(ds.SSBO, b.handle, b.size) for b in (
                 *self._static, cull.input, frame.draws, cull.visible, cull.far)])
             cull.set_array = ffi.new("VkDescriptorSet[1]", [dset])
@@ -242,7 +242,7 @@ class GpuCulling:
             turns = np.multiply(self._freq, t, out=self._turns)
             np.subtract(turns, np.floor(turns), out=cull.phases, casting="same_kind")
 
-    def record(self, cmd: object, cull: CullFrame) -> None:
+    def record(self, cmd: CData, cull: CullFrame) -> None:
         """The compute pass and its barrier (outside any render pass)."""
         lib.vkCmdBindPipeline(cmd, vk.VK_PIPELINE_BIND_POINT_COMPUTE, self.pipeline)
         lib.vkCmdBindDescriptorSets(cmd, vk.VK_PIPELINE_BIND_POINT_COMPUTE,

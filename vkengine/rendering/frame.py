@@ -30,9 +30,9 @@ from ..gpu.context import Context
 from ..gpu.lifetime import DeletionQueue
 from ..gpu.memory import Buffer, create_buffer
 from ..gpu.sync import FENCE_TIMEOUT_NS, Fence, Semaphore
-from ..gpu.vk import check, ffi, lib, vk
+from ..gpu.tally import Tally
+from ..gpu.vk import CData, check, ffi, lib, vk
 from . import layouts as L
-from .counting import ResourceCount
 
 FRAMES_IN_FLIGHT = 2
 # Render targets up to this many pixels get the plain fence timeout; larger ones more, in
@@ -65,14 +65,15 @@ class CullFrame:
     visible_view: np.ndarray    # (B,) uint32
     far_view: np.ndarray        # (B,) float32, ``far``'s first half
     size_view: np.ndarray       # (B,) float32, ``far``'s second half
-    set_array: object = None    # VkDescriptorSet[1] of the pass's set for this frame
+    set_array: CData = None    # VkDescriptorSet[1] of the pass's set for this frame
     has_result: bool = False    # a frame has run: far and visible are valid
 
     @classmethod
-    def create(cls, ctx: Context, phases: int, batches: int, count: ResourceCount,
+    def create(cls, ctx: Context, phases: int, batches: int, tally: Tally,
                deletions: DeletionQueue) -> CullFrame:
+        """Its buffers, counted in ``tally`` (the renderer's)."""
         def storage(size: int) -> Buffer:
-            return deletions.adopt(count.buffer(create_buffer(ctx, size, _STORAGE)))
+            return deletions.adopt(create_buffer(ctx, size, _STORAGE, tally=tally))
 
         inp = storage(L.CULL_HEADER.itemsize + 4 * max(phases, 1))
         visible = storage(4 * max(batches, 1))
@@ -97,7 +98,7 @@ class SceneFrame:
     lights: Buffer
     lines: Buffer
     draw_view: np.ndarray           # (N,) DRAW view of ``draws``
-    set0_array: object = None       # VkDescriptorSet[1]: set 0 over the buffers above
+    set0_array: CData = None       # VkDescriptorSet[1]: set 0 over the buffers above
     cull: CullFrame | None = None   # the GPU pass's part, when the scene uses it
     line_count: int = 0
     # Per batch, this frame (CPU path): where its visible instances start in ``draws``
@@ -110,21 +111,22 @@ class SceneFrame:
     lod_sizes: np.ndarray | None = None
     # Timestamp queries whose writes hand the binned part of the render pass to lavapipe's
     # rasteriser threads mid-pass (record.py, HAND_OVER_QUERIES of them); None: not used.
-    hand_over: object = None
+    hand_over: CData = None
 
     @classmethod
     def create(cls, ctx: Context, index: int, instances: int, lights: int,
-               count: ResourceCount, deletions: DeletionQueue,
+               tally: Tally, deletions: DeletionQueue,
                hand_over_queries: int = 0) -> SceneFrame:
+        """Its buffers (counted in ``tally``, the renderer's) and query pool."""
         def buffer(size: int, usage: int) -> Buffer:
-            return deletions.adopt(count.buffer(create_buffer(ctx, size, usage)))
+            return deletions.adopt(create_buffer(ctx, size, usage, tally=tally))
 
         n = max(instances, 1)
         uniforms = buffer(L.FRAME.itemsize, _UNIFORM)
         draws = buffer(n * L.DRAW.itemsize, _STORAGE)
         lights_buf = buffer(max(lights, 1) * L.LIGHT.itemsize, _UNIFORM)
-        lines = count.buffer(create_buffer(ctx, 6 * L.LINE_VERTEX.itemsize,
-                                           vk.VK_BUFFER_USAGE_VERTEX_BUFFER_BIT))
+        lines = create_buffer(ctx, 6 * L.LINE_VERTEX.itemsize,
+                              vk.VK_BUFFER_USAGE_VERTEX_BUFFER_BIT, tally=tally)
         frame = cls(index, uniforms, draws, lights_buf, lines, draws.view(L.DRAW, instances))
         deletions.push(lambda: frame.lines.destroy())   # the one there then (it grows)
         if hand_over_queries:
@@ -134,12 +136,13 @@ class SceneFrame:
             deletions.push(lambda: vk.vkDestroyQueryPool(ctx.device, pool, None))
         return frame
 
-    def grow_lines(self, ctx: Context, nbytes: int, count: ResourceCount) -> None:
-        """A line buffer of at least ``nbytes`` (this frame's previous one has finished)."""
+    def grow_lines(self, ctx: Context, nbytes: int, tally: Tally) -> None:
+        """A line buffer of at least ``nbytes`` (this frame's previous one has finished),
+        counted in ``tally`` as the one it replaces."""
         if nbytes > self.lines.size:
             self.lines.destroy()
-            self.lines = count.buffer(create_buffer(ctx, nbytes * 2,
-                                                    vk.VK_BUFFER_USAGE_VERTEX_BUFFER_BIT))
+            self.lines = create_buffer(ctx, nbytes * 2, vk.VK_BUFFER_USAGE_VERTEX_BUFFER_BIT,
+                                       tally=tally)
 
 
 @dataclass(eq=False)
@@ -163,10 +166,10 @@ class FrameData:
     index: int
     fence: Fence
     commands: CommandBuffer
-    submit: object                       # VkSubmitInfo*, prebuilt
+    submit: CData                       # VkSubmitInfo*, prebuilt
     image_ready: Semaphore | None = None  # window: the acquired image may be drawn
-    image_index: object = None           # window: uint32_t*, the acquired image
-    present: object = None               # window: VkPresentInfoKHR*
+    image_index: CData = None           # window: uint32_t*, the acquired image
+    present: CData = None               # window: VkPresentInfoKHR*
     scene: SceneFrame | None = None      # set by SceneRenderer.prepare
     overlay: OverlayFrame | None = None  # made by the window's Overlay when first drawn
     in_flight: bool = False
@@ -188,7 +191,7 @@ class FrameLoop:
     window's per-frame parts (``swapchain`` is the ``VkSwapchainKHR[1]`` they present to).
     """
 
-    def __init__(self, ctx: Context, present: bool = False, swapchain: object = None,
+    def __init__(self, ctx: Context, present: bool = False, swapchain: CData = None,
                  frames: int = FRAMES_IN_FLIGHT, timeout_ns: int = FENCE_TIMEOUT_NS) -> None:
         self.ctx = ctx
         self.timeout_ns = timeout_ns
@@ -202,7 +205,7 @@ class FrameLoop:
                 self.frames.append(self._create(i, frames, present, swapchain))
         self._next = 0
 
-    def _create(self, i: int, frames: int, present: bool, swapchain: object) -> FrameData:
+    def _create(self, i: int, frames: int, present: bool, swapchain: CData) -> FrameData:
         ctx, q = self.ctx, self.deletions
         commands = q.adopt(CommandBuffer(ctx))
         # Nothing is in flight yet: ``in_flight`` says when to wait, so no signalled start.
@@ -244,7 +247,7 @@ class FrameLoop:
             finally:   # after an error too: nothing waits for this submission again
                 frame.in_flight = False
 
-    def start(self, frame: FrameData) -> object:
+    def start(self, frame: FrameData) -> CData:
         """Wait for ``frame``'s previous submission, then begin its command buffer.
 
         The fence is reset only in ``submit``: a frame that fails while it is recorded

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -11,6 +13,9 @@ from ..gpu.context import Context
 from ..gpu.vk import vk
 from . import layouts as L
 from .pipelines import LightCounts
+
+if TYPE_CHECKING:
+    from ..scene import Light
 
 KINDS = ("directional", "point", "spot")
 # The lights' uniform block (shaders/layouts.glsl): 512 coloured lights take 40 KB, within
@@ -22,7 +27,7 @@ class LightTable:
     """The scene's lights in the order the shaders read them (by kind, counts as
     specialization constants); ``eye_space(view)`` packs them for one frame."""
 
-    def __init__(self, ctx: Context, lights: Sequence[object], scene_path: object) -> None:
+    def __init__(self, ctx: Context, lights: Sequence[Light], scene_path: Path) -> None:
         limits = vk.vkGetPhysicalDeviceProperties(ctx.physical_device).limits
         most = min(MAX_LIGHTS, limits.maxUniformBufferRange // L.LIGHT.itemsize)
         if len(lights) > most:

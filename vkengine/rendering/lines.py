@@ -4,10 +4,16 @@ arrays in world space, two vertices per segment."""
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from . import layouts as L
+
+if TYPE_CHECKING:
+    from ..scene import CatmullRom, Frame
+    from .record import Batch
+    from .renderer import RenderOptions
 
 AXIS_LENGTH = 100.0
 PATH_SAMPLES = 100
@@ -24,7 +30,7 @@ def axes() -> np.ndarray:
     return v
 
 
-def paths(curves: Sequence[object], t: float) -> list[np.ndarray]:
+def paths(curves: Sequence[CatmullRom], t: float) -> list[np.ndarray]:
     """Each timed curve as a closed polyline of PATH_SAMPLES segments, placed by its
     parent's matrix at time ``t``."""
     out = []
@@ -40,7 +46,7 @@ def paths(curves: Sequence[object], t: float) -> list[np.ndarray]:
     return out
 
 
-def normals(batches: Sequence[object], order: np.ndarray, frame: object,
+def normals(batches: Sequence[Batch], order: np.ndarray, frame: Frame,
             limit: int = NORMAL_LIMIT) -> np.ndarray:
     """World-space segments from each vertex along its normal, batch by batch until
     ``limit`` vertices; ``frame`` is the evaluated scene (``world``, ``normal``)."""
@@ -65,8 +71,8 @@ def normals(batches: Sequence[object], order: np.ndarray, frame: object,
     return np.concatenate(out) if out else np.zeros(0, dtype=L.LINE_VERTEX)
 
 
-def overlay(options: object, curves: Sequence[object], t: float,
-            evaluate: Callable[[], object], batches: Sequence[object],
+def overlay(options: RenderOptions, curves: Sequence[CatmullRom], t: float,
+            evaluate: Callable[[], Frame], batches: Sequence[Batch],
             order: np.ndarray) -> np.ndarray:
     """(V,) every line the options ask for; ``evaluate()`` gives the scene at ``t``
     (called only for normals)."""

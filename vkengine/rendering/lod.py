@@ -37,8 +37,16 @@ from __future__ import annotations
 
 import threading
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:  # the gpu layer is imported where a level is uploaded
+    from generator.mesh import Mesh
+
+    from ..gpu.context import Context
+    from ..gpu.memory import Buffer
+    from .resources import GpuMesh
 
 # Screen error a level may have where it is drawn: the farthest any vertex moved, in pixels.
 # It is a loose bound (most vertices move along the surface): measured at 512x512, levels
@@ -286,7 +294,7 @@ class _Level:
     grid: int
     error: float          # farthest vertex move, model units
     count: int            # indices
-    indices: object       # gpu.memory.Buffer
+    indices: Buffer
 
 
 class MeshLod:
@@ -300,8 +308,8 @@ class MeshLod:
     one pass over the model, not one per level.
     """
 
-    def __init__(self, source: object) -> None:
-        self._source = source
+    def __init__(self, source: Mesh) -> None:
+        self._source: Mesh | None = source
         self._simp: Simplifier | None = None
         self._levels: list[_Level] = []                 # uploaded, any order
         self._built: list[tuple[int, np.ndarray, float]] = []   # from the worker
@@ -312,12 +320,12 @@ class MeshLod:
         self._idle = threading.Event()
         self._idle.set()
         self._worker: threading.Thread | None = None
-        self.triangles = int(source.indices.shape[0])  # type: ignore[attr-defined]
+        self.triangles = int(source.indices.shape[0])
         self.side = 0.0   # the box's longest side over all vertices, when first needed
-        self._first_grid = first_grid(source.positions.shape[0])  # type: ignore[attr-defined]
+        self._first_grid = first_grid(source.positions.shape[0])
         if self.triangles <= SYNC_TRIANGLES:
-            chain = build_levels(source.positions, source.normals,  # type: ignore[attr-defined]
-                                 source.uvs, source.indices)  # type: ignore[attr-defined]
+            chain = build_levels(source.positions, source.normals,
+                                 source.uvs, source.indices)
             for k in range(1, chain.levels):
                 tri = chain.indices[chain.first[k]:chain.first[k] + chain.count[k]]
                 self._built.append((-k, tri, float(chain.error[k])))
@@ -353,8 +361,9 @@ class MeshLod:
             try:
                 if self._simp is None:
                     src = self._source
-                    self._simp = Simplifier(src.positions, src.normals,  # type: ignore[attr-defined]
-                                            src.uvs, src.indices)  # type: ignore[attr-defined]
+                    assert src is not None  # dropped only once the simplifier holds it
+                    self._simp = Simplifier(src.positions, src.normals,
+                                            src.uvs, src.indices)
                     self._source = None
                 tri, error = self._simp.level(grid)
             except MemoryError:   # no level then: the model is drawn as it is
@@ -368,7 +377,7 @@ class MeshLod:
 
     # -- per frame -----------------------------------------------------------------------
 
-    def _upload(self, ctx: object) -> None:
+    def _upload(self, ctx: Context) -> None:
         from ..gpu.memory import upload_buffer
         from ..gpu.vk import vk
 
@@ -381,8 +390,8 @@ class MeshLod:
             buf = upload_buffer(ctx, tri.reshape(-1), vk.VK_BUFFER_USAGE_INDEX_BUFFER_BIT)
             self._levels.append(_Level(grid, error, int(tri.size), buf))
 
-    def choose(self, ctx: object, size: float,
-               pixel_error: float = PIXEL_ERROR) -> tuple[object, int] | None:
+    def choose(self, ctx: Context, size: float,
+               pixel_error: float = PIXEL_ERROR) -> tuple[Buffer, int] | None:
         """(index buffer, index count) of the coarsest level within ``pixel_error`` pixels
         at ``size`` pixels per model unit, or None for the full mesh; asks for the level
         that would serve if none built does."""
@@ -400,7 +409,7 @@ class MeshLod:
         if not self.complete and self._asks > 1:
             if not self.side and self._source is not None:
                 # Over all vertices: at least the side that clustering uses.
-                self.side = float(np.ptp(self._source.positions, axis=0).max())  # type: ignore[attr-defined]
+                self.side = float(np.ptp(self._source.positions, axis=0).max())
             # The bound: no vertex moves farther than a cell's diagonal.
             grid = 1 << max(2, int(np.ceil(np.log2(max(np.sqrt(3.0) * self.side / budget,
                                                        1.0)))))
@@ -420,16 +429,16 @@ class MeshLod:
         self._levels.clear()
 
 
-def start(mesh: object) -> MeshLod | None:
+def start(mesh: GpuMesh) -> MeshLod | None:
     """``mesh.lod`` (a ``resources.GpuMesh``), its build started on first call; None for a
     model with fewer than ``MIN_TRIANGLES`` triangles. Shared by every renderer of the
     mesh cache, so a model is simplified once."""
-    if mesh.lod is None and mesh.source is not None:  # type: ignore[attr-defined]
-        src = mesh.source  # type: ignore[attr-defined]
-        mesh.source = None  # type: ignore[attr-defined]
+    if mesh.lod is None and mesh.source is not None:
+        src = mesh.source
+        mesh.source = None
         if src.indices.shape[0] >= MIN_TRIANGLES:
-            mesh.lod = MeshLod(src)  # type: ignore[attr-defined]
-    return mesh.lod  # type: ignore[attr-defined]
+            mesh.lod = MeshLod(src)
+    return mesh.lod
 
 
 def screen_sizes(world_centre: np.ndarray, world_radius: np.ndarray, scale: np.ndarray,
@@ -463,8 +472,8 @@ def batch_max(values: np.ndarray, counts: np.ndarray) -> np.ndarray:
     return out
 
 
-def draws(ctx: object, lods: list[tuple[int, MeshLod]], sizes: np.ndarray, height: int,
-          pixel_error: float = PIXEL_ERROR) -> dict[int, tuple[object, int, int]]:
+def draws(ctx: Context, lods: list[tuple[int, MeshLod]], sizes: np.ndarray, height: int,
+          pixel_error: float = PIXEL_ERROR) -> dict[int, tuple[Buffer, int, int]]:
     """Per batch drawn coarser than its model: batch -> (index buffer handle, first index,
     index count). ``lods``: (batch, its mesh's levels); ``sizes`` (B,) from ``batch_max``
     over ``screen_sizes``; ``height`` the image's in pixels."""

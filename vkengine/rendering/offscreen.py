@@ -10,10 +10,11 @@ from ..gpu.framebuffer import Framebuffer
 from ..gpu.image import DEPTH, barrier, copy_to_buffer, create_image
 from ..gpu.lifetime import DeletionQueue
 from ..gpu.memory import create_buffer
-from ..gpu.vk import vk
+from ..gpu.vk import CData, vk
 from ..scene import Scene
 from .frame import FrameLoop, fence_timeout
 from .renderer import DEPTH_FORMAT, RenderOptions, SceneRenderer
+from .resources import MeshCache, ModelPrefetch, TextureCache
 
 COLOR_FORMAT = vk.VK_FORMAT_R8G8B8A8_UNORM
 
@@ -31,8 +32,9 @@ class OffscreenRenderer:
     """Renders a scene at ``width`` x ``height`` and reads frames back as (H, W, 4) uint8."""
 
     def __init__(self, ctx: Context, scene: Scene, width: int, height: int,
-                 options: RenderOptions | None = None, prefetch: object = None,
-                 meshes: object = None, textures: object = None) -> None:
+                 options: RenderOptions | None = None, prefetch: ModelPrefetch | None = None,
+                 meshes: MeshCache | None = None,
+                 textures: TextureCache | None = None) -> None:
         """``meshes``/``textures``: caches shared with other renders (not destroyed here)."""
         self.ctx = ctx
         self.width, self.height = width, height
@@ -100,7 +102,7 @@ class OffscreenRenderer:
     def finish(self) -> None:
         self.loop.wait_all()
 
-    def _record_copy(self, cmd: object) -> None:
+    def _record_copy(self, cmd: CData) -> None:
         copy_to_buffer(cmd, self.color.handle, self.readback.handle, self.width, self.height)
         barrier(cmd, self.color.handle, vk.VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL,
                 vk.VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, vk.VK_ACCESS_TRANSFER_READ_BIT, 0,

@@ -20,7 +20,7 @@ from ..gpu.image import create_sampler, create_texture
 from ..gpu.lifetime import DeletionQueue
 from ..gpu.memory import create_buffer
 from ..gpu.pipeline import PipelineDesc, PipelineLayout, VertexFormat, create_pipeline
-from ..gpu.vk import ffi, lib, vk
+from ..gpu.vk import CData, ffi, lib, vk
 from .frame import FrameData, OverlayFrame
 from .resources import read_image
 
@@ -47,8 +47,8 @@ def layout_text(lines: list[tuple[str, tuple[float, float, float, float]]], widt
     past the window's right edge is cut (lines are not wrapped).
     """
     s = text_scale(width) if scale is None else scale
-    cols = max((width - 2 * MARGIN * s) // (font.CELL_W * s), 0)
-    shown = [(text[:cols], color) for text, color in lines]
+    fits = max((width - 2 * MARGIN * s) // (font.CELL_W * s), 0)   # characters a line
+    shown = [(text[:fits], color) for text, color in lines]
     longest = max((len(t) for t, _ in shown), default=0)
     cw, ch = font.CELL_W * s, font.CELL_H * s
     sx, sy = font.cell_origin(font.SOLID)
@@ -127,11 +127,11 @@ class Overlay:
         self._begin.sType = vk.VK_STRUCTURE_TYPE_RENDER_PASS_BEGIN_INFO
         self._begin.renderPass = self.render_pass
 
-    def framebuffer(self, view: object, width: int, height: int) -> Framebuffer:
+    def framebuffer(self, view: CData, width: int, height: int) -> Framebuffer:
         """A framebuffer over a swapchain image view for this pass (caller destroys it)."""
         return Framebuffer.create(self.ctx, self.render_pass, [view], width, height)
 
-    def record(self, frame: FrameData, framebuffer: object, width: int, height: int,
+    def record(self, frame: FrameData, framebuffer: CData, width: int, height: int,
                vertices: np.ndarray) -> None:
         """Draw ``vertices`` (from ``layout_text``) over the frame in ``framebuffer``, into
         ``frame``'s command buffer, from its own vertex buffer (``frame.overlay``; the other
@@ -175,7 +175,7 @@ class Overlay:
         self.deletions.flush()
 
 
-def _load_pass(ctx: Context, color_format: int, layout: int) -> object:
+def _load_pass(ctx: Context, color_format: int, layout: int) -> CData:
     """One colour attachment, loaded and stored, in ``layout`` before and after (the
     scene's render pass leaves a swapchain image in PRESENT_SRC)."""
     attachment = vk.VkAttachmentDescription(

@@ -12,7 +12,7 @@ from enum import Enum
 from ..gpu.context import Context
 from ..gpu.lifetime import DeletionQueue
 from ..gpu.pipeline import LINE_FORMAT, PipelineDesc, create_pipeline
-from ..gpu.vk import vk
+from ..gpu.vk import CData, vk
 from . import layouts as L
 
 # Where a mesh edge lies exactly on an axis (a cone's base spokes), the course shows the
@@ -42,13 +42,14 @@ class PipelineKind:
     textured: bool = True      # False: the white texture, nothing to sample
 
     @classmethod
-    def for_batch(cls, lit_scene: bool, unlit: bool, translucent: bool, textured: bool,
+    def for_batch(cls, *, lit_scene: bool, unlit: bool, translucent: bool, textured: bool,
                   polygon: str, flat: bool = False) -> PipelineKind:
         """The kind that draws a batch: lit scenes by material, unlit scenes white, except
         ``flat`` materials (a glColor: emissive only), which the unlit program draws."""
         if not lit_scene and not flat:
             return cls(Program.FLAT, polygon, textured=textured)
-        return cls(Program.UNLIT if unlit else Program.LIT, polygon, translucent, textured)
+        return cls(Program.UNLIT if unlit else Program.LIT, polygon, blend=translucent,
+                   textured=textured)
 
 
 LINES = PipelineKind(Program.LINE)
@@ -71,16 +72,16 @@ class PipelineCache:
     draws ``line``/``point`` polygons (else everything is filled).
     """
 
-    def __init__(self, ctx: Context, render_pass: object, layout: object, samples: int,
+    def __init__(self, ctx: Context, render_pass: CData, layout: CData, samples: int,
                  shading: str, lights: LightCounts) -> None:
         self.ctx = ctx
         self.render_pass, self.layout, self.samples = render_pass, layout, samples
         self.shading = "gouraud" if shading == "gouraud" else "phong"
         self.lights = lights
-        self._pipelines: dict[PipelineKind, object] = {}
+        self._pipelines: dict[PipelineKind, CData] = {}
         self.deletions = DeletionQueue()
 
-    def get(self, kind: PipelineKind) -> object:
+    def get(self, kind: PipelineKind) -> CData:
         pipe = self._pipelines.get(kind)
         if pipe is None:
             pipe = create_pipeline(self.ctx, self.describe(kind), self.layout,

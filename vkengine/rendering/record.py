@@ -12,31 +12,35 @@ rasterising of one frame thus take turns: measured, the demo's queue thread slep
 the rasterisers ran and the other way round. A timestamp written inside the render pass
 makes lavapipe flush what it has binned so far (without waiting) and bin the rest into a
 new scene while the rasterisers draw the first part. So on a CPU device the pass is cut
-into about ``parts`` pieces of equal triangle counts (an instanced draw is split at
-instance boundaries), each ended by a timestamp nobody reads. The draws, their order and
-so the pictures are the same; GPUs get no timestamps. In a window the X server's copy of
-each frame needs the time a serial frame leaves idle: measured under Xvfb on two cores,
-hand-overs made sparse passes slower (test_4_6, the solar systems at 1900x900: fewer than
-0.03 triangles a pixel) and dense ones much faster (1,000 to 10,000 instances at 512x512:
-0.12 to 1.2 triangles a pixel), so a window hands over only a pass with at least
-``WINDOW_DENSITY`` triangles per pixel (README "Speed" has the figures).
+into about ``parts`` pieces of equal triangle counts, each ended by a timestamp nobody
+reads. Where the cuts go is decided as data by ``handover.plan_pass`` (a plain list of
+draws and hand-overs, tested without a GPU); ``record`` walks that list. The draws, their
+order and so the pictures are the same; GPUs get no timestamps. In a window the X server's
+copy of each frame needs the time a serial frame leaves idle: measured under Xvfb on two
+cores, hand-overs made sparse passes slower (test_4_6, the solar systems at 1900x900: fewer
+than 0.03 triangles a pixel) and dense ones much faster (1,000 to 10,000 instances at
+512x512: 0.12 to 1.2 triangles a pixel), so a window hands over only a pass with at least
+``WINDOW_DENSITY`` triangles per pixel (docs/performance.md has the figures).
 """
 
 from __future__ import annotations
 
 import os
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 from ..gpu.context import Context
-from ..gpu.vk import ffi, lib, vk
+from ..gpu.vk import CData, ffi, lib, vk
 from .frame import SceneFrame
+from .handover import HAND_OVER, HAND_OVER_QUERIES, MIN_PART_TRIANGLES, plan_pass
 from .pipelines import LINES, PipelineCache, PipelineKind
 
+if TYPE_CHECKING:
+    from ..gpu.memory import Buffer
+    from .resources import GpuMesh
+
 GRAPHICS = vk.VK_PIPELINE_BIND_POINT_GRAPHICS
-# Timestamp queries per frame for the hand-overs (module docs), so at most this many parts.
-HAND_OVER_QUERIES = 32
-# No part smaller than this many triangles: a hand-over costs lavapipe a scene of its own.
-MIN_PART_TRIANGLES = 2000
+BOTTOM_OF_PIPE = vk.VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT
 DEFAULT_PARTS = 8
 PARTS_VAR = "VKENGINE_PASS_PARTS"
 # A window hands over only a pass of at least this many triangles per pixel (module docs).
@@ -60,32 +64,32 @@ def pass_parts(ctx: Context) -> int:
 class Batch:
     """Instances ``first .. first+count`` of the sorted draw buffer, all of one mesh."""
 
-    mesh: object                    # resources.GpuMesh
-    texture_set: object
+    mesh: GpuMesh
+    texture_set: CData
     first: int
     count: int
     translucent: bool
     unlit: bool = False             # material has no diffuse or specular colour
     textured: bool = True           # False: the white texture, so nothing to sample
     flat: bool = False              # a glColor's flat colour: coloured also without lights
-    vertex_buffers: object = None   # prebuilt cffi array for the raw bind call
+    vertex_buffers: CData = None   # prebuilt cffi array for the raw bind call
 
 
 @dataclass
 class _Structs:
     """cffi structures reused by every ``record`` call."""
 
-    viewport: object = field(default_factory=lambda: ffi.new("VkViewport*"))
-    scissor: object = field(default_factory=lambda: ffi.new("VkRect2D*"))
-    clears: object = field(default_factory=lambda: ffi.new("VkClearValue[3]"))
-    zero: object = field(default_factory=lambda: ffi.new("VkDeviceSize[1]"))
-    line_buffer: object = field(default_factory=lambda: ffi.new("VkBuffer[1]"))
+    viewport: CData = field(default_factory=lambda: ffi.new("VkViewport*"))
+    scissor: CData = field(default_factory=lambda: ffi.new("VkRect2D*"))
+    clears: CData = field(default_factory=lambda: ffi.new("VkClearValue[3]"))
+    zero: CData = field(default_factory=lambda: ffi.new("VkDeviceSize[1]"))
+    line_buffer: CData = field(default_factory=lambda: ffi.new("VkBuffer[1]"))
 
 
 class PassRecorder:
     """Records one renderer's render pass (module docs)."""
 
-    def __init__(self, render_pass: object, layout: object, samples: int,
+    def __init__(self, render_pass: CData, layout: CData, samples: int,
                  background: tuple[float, float, float, float], batches: list[Batch],
                  pipelines: PipelineCache, lit_scene: bool, parts: int = 0,
                  min_density: float = 0.0) -> None:
@@ -102,26 +106,31 @@ class PassRecorder:
             self._s.clears[0].color.float32[i] = background[i]
         self._s.clears[1].depthStencil.depth = 1.0
         self._plans: dict[str, list[tuple]] = {}
-        self._begin: dict[tuple[int, int, int], object] = {}
+        # Per batch, the triangles of one instance of its full mesh (a level of detail
+        # draws fewer: record() overrides those).
+        self._triangles = [b.mesh.index_count // 3 for b in batches]
+        self._begin: dict[tuple[int, int, int], CData] = {}
 
-    def record(self, cmd: object, frame: SceneFrame, counts: list[int], firsts: list[int],
-               draw_order: list[int], polygon: str, framebuffer: object, width: int,
-               height: int, lod: dict[int, tuple[object, int, int]] | None = None) -> None:
+    def record(self, cmd: CData, frame: SceneFrame, counts: list[int], firsts: list[int],
+               draw_order: list[int], polygon: str, framebuffer: CData, width: int,
+               height: int, lod: dict[int, tuple[Buffer, int, int]] | None = None) -> None:
         """The pass drawing ``counts[i]`` instances of batch ``i`` from ``firsts[i]``, in
         ``draw_order``, after ``frame``'s overlay lines. ``lod``: batches drawn from a
         coarser level, batch -> (index buffer, first index, index count) (lod.draws)."""
         s = self._s
         plan = self._plans.get(polygon) or self._plan(polygon)
         pool = frame.hand_over if self.parts > 1 else None
-        part = total = 0
-        if pool is not None:
-            total = sum(counts[i] * (lod[i][2] if lod and i in lod else plan[i][4])
-                        for i in draw_order) // 3
-            part = max(MIN_PART_TRIANGLES, -(-total // self.parts))
-            if total <= part or total < self.min_density * width * height:
-                pool = None
-            else:   # outside the pass: a query is reset before it is written
-                lib.vkCmdResetQueryPool(cmd, pool, 0, HAND_OVER_QUERIES)
+        triangles = self._triangles
+        if lod:
+            triangles = list(triangles)
+            for i, level in lod.items():
+                triangles[i] = level[2] // 3
+        steps = plan_pass(draw_order, triangles, counts, firsts,
+                          self.parts if pool is not None else 1,
+                          min_total=self.min_density * width * height)
+        if pool is not None and HAND_OVER in steps:
+            # Outside the pass: a query is reset before it is written.
+            lib.vkCmdResetQueryPool(cmd, pool, 0, HAND_OVER_QUERIES)
         lib.vkCmdBeginRenderPass(cmd, self._begin_info(framebuffer, width, height),
                                  vk.VK_SUBPASS_CONTENTS_INLINE)
         vp = s.viewport
@@ -138,60 +147,62 @@ class PassRecorder:
             s.line_buffer[0] = frame.lines.handle
             lib.vkCmdBindVertexBuffers(cmd, 0, 1, s.line_buffer, s.zero)
             lib.vkCmdDraw(cmd, frame.line_count, 1, 0, 0)
-        bound_pipe = bound_set = None
-        layout, zero, uint32 = self.layout, s.zero, vk.VK_INDEX_TYPE_UINT32
-        binned = written = 0   # triangles since the last hand-over; timestamps written
-        left = total   # triangles not yet drawn (counted only when handing over)
-        for i in draw_order:
-            count = counts[i]
-            if not count:
-                continue
-            pipe, tex_set, vertex_buffers, indices, index_count = plan[i]
-            if pipe is not bound_pipe:
-                lib.vkCmdBindPipeline(cmd, GRAPHICS, pipe)
-                bound_pipe = pipe
-            if tex_set is not bound_set:
-                lib.vkCmdBindDescriptorSets(cmd, GRAPHICS, layout, 1, 1, tex_set, 0, ffi.NULL)
-                bound_set = tex_set
-            lib.vkCmdBindVertexBuffers(cmd, 0, 1, vertex_buffers, zero)
-            level = lod.get(i) if lod else None
-            first_index = 0
-            if level is not None:
-                indices, first_index, index_count = level
-            lib.vkCmdBindIndexBuffer(cmd, indices, 0, uint32)
-            if pool is None:
-                lib.vkCmdDrawIndexed(cmd, index_count, count, first_index, 0, firsts[i])
-                continue
-            triangles, done = max(index_count // 3, 1), 0
-            while done < count:
-                n = min(count - done, max(1, -(-(part - binned) // triangles)))
-                lib.vkCmdDrawIndexed(cmd, index_count, n, first_index, 0, firsts[i] + done)
-                done += n
-                binned += n * triangles
-                left -= n * triangles
-                if binned >= part and left > 0 and written < HAND_OVER_QUERIES:
-                    lib.vkCmdWriteTimestamp(cmd, vk.VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT,
-                                            pool, written)
-                    written += 1
-                    binned = 0
+        self.hand_overs = self._walk(cmd, steps, plan, lod, pool)
         lib.vkCmdEndRenderPass(cmd)
-        self.hand_overs = written
+
+    def _walk(self, cmd: CData, steps: list, plan: list[tuple],
+              lod: dict[int, tuple[Buffer, int, int]] | None, pool: CData) -> int:
+        """Record ``steps`` (handover.plan_pass), binding what changes between draws;
+        returns how many timestamps were written."""
+        layout, zero, uint32 = self.layout, self._s.zero, vk.VK_INDEX_TYPE_UINT32
+        batch = pipe = tex = vertices = indices = None
+        first_index = index_count = written = 0
+        for step in steps:
+            if step is HAND_OVER:
+                lib.vkCmdWriteTimestamp(cmd, BOTTOM_OF_PIPE, pool, written)
+                written += 1
+                continue
+            i, first, count = step
+            if i != batch:
+                batch = i
+                b_pipe, b_tex, b_vertex_array, b_vertices, b_indices, index_count = plan[i]
+                level = lod.get(i) if lod else None
+                first_index = 0
+                if level is not None:
+                    b_indices, first_index, index_count = level
+                if b_pipe is not pipe:
+                    lib.vkCmdBindPipeline(cmd, GRAPHICS, b_pipe)
+                    pipe = b_pipe
+                if b_tex is not tex:
+                    lib.vkCmdBindDescriptorSets(cmd, GRAPHICS, layout, 1, 1, b_tex, 0, ffi.NULL)
+                    tex = b_tex
+                if b_vertices is not vertices:
+                    lib.vkCmdBindVertexBuffers(cmd, 0, 1, b_vertex_array, zero)
+                    vertices = b_vertices
+                if b_indices is not indices:
+                    lib.vkCmdBindIndexBuffer(cmd, b_indices, 0, uint32)
+                    indices = b_indices
+            lib.vkCmdDrawIndexed(cmd, index_count, count, first_index, 0, first)
+        return written
 
     def _plan(self, polygon: str) -> list[tuple]:
-        """Per batch, what ``record`` binds and draws in polygon mode ``polygon``."""
+        """Per batch, what ``record`` binds and draws in polygon mode ``polygon``: pipeline,
+        texture set (``VkDescriptorSet[1]``), vertex buffer (``VkBuffer[1]`` and the
+        handle, to tell a change), index buffer and index count."""
         plan = []
-        tex_arrays: dict[int, object] = {}
+        tex_arrays: dict[int, CData] = {}
         for b in self.batches:
-            kind = PipelineKind.for_batch(self.lit_scene, b.unlit, b.translucent, b.textured,
-                                          polygon, b.flat)
+            kind = PipelineKind.for_batch(lit_scene=self.lit_scene, unlit=b.unlit,
+                                          translucent=b.translucent, textured=b.textured,
+                                          polygon=polygon, flat=b.flat)
             key = int(ffi.cast("uintptr_t", b.texture_set))
             tex = tex_arrays.setdefault(key, ffi.new("VkDescriptorSet[1]", [b.texture_set]))
             plan.append((self.pipelines.get(kind), tex, b.vertex_buffers,
-                         b.mesh.indices.handle, b.mesh.index_count))
+                         b.mesh.vertices.handle, b.mesh.indices.handle, b.mesh.index_count))
         self._plans[polygon] = plan
         return plan
 
-    def _begin_info(self, framebuffer: object, width: int, height: int) -> object:
+    def _begin_info(self, framebuffer: CData, width: int, height: int) -> CData:
         key = (int(ffi.cast("uintptr_t", framebuffer)), width, height)
         info = self._begin.get(key)
         if info is None:
@@ -206,11 +217,12 @@ class PassRecorder:
             self._begin[key] = info
         return info
 
-    def forget_framebuffer(self, framebuffer: object) -> None:
+    def forget_framebuffer(self, framebuffer: CData) -> None:
         """Drop cached begin infos of a framebuffer that is being destroyed."""
         addr = int(ffi.cast("uintptr_t", framebuffer))
         for key in [k for k in self._begin if k[0] == addr]:
             del self._begin[key]
 
 
-__all__ = ["Batch", "PassRecorder"]
+__all__ = ["DEFAULT_PARTS", "HAND_OVER_QUERIES", "MIN_PART_TRIANGLES", "PARTS_VAR",
+           "WINDOW_DENSITY", "Batch", "PassRecorder", "pass_parts"]

@@ -26,10 +26,11 @@ from ..gpu import descriptors as ds
 from ..gpu.context import Context
 from ..gpu.image import create_sampler
 from ..gpu.lifetime import DeletionQueue
-from ..gpu.memory import create_buffer
+from ..gpu.memory import Buffer, create_buffer
 from ..gpu.pipeline import PipelineLayout, create_render_pass
-from ..gpu.vk import ffi, vk
-from ..scene import Scene
+from ..gpu.tally import Tally
+from ..gpu.vk import CData, ffi, vk
+from ..scene import Frame, Scene
 from ..scene.loader import read_named
 from . import layouts as L
 from . import lines, lod
@@ -107,7 +108,9 @@ class SceneRenderer:
         # Multisampled lines resolve to partial coverage, dimming the aliased one-pixel
         # wireframe the course draws; so MSAA is for filled scenes only.
         self.samples = _pick_samples(ctx, self.options.samples, self.polygon)
-        self.count = ResourceCount()   # what this renderer holds, for --stats
+        # What this renderer holds, for --stats: what it creates is counted in its own
+        # tally (a child of the context's) by the gpu layer as it makes it.
+        self.count = ResourceCount(Tally(parent=ctx.tally))
         self.deletions = DeletionQueue()
         self.culling: GpuCulling | None = None
         # Caches passed in are shared with other renders (vkengine.Renderer) and outlive
@@ -145,8 +148,9 @@ class SceneRenderer:
                                                self.samples, self.options.shading,
                                                self.lights.counts))
         # The pipeline the scene needs first, compiled while models are still being read.
-        self.pipelines.get(PipelineKind.for_batch(scene.has_lights, False, False, True,
-                                                  self.polygon))
+        self.pipelines.get(PipelineKind.for_batch(lit_scene=scene.has_lights, unlit=False,
+                                                  translucent=False, textured=True,
+                                                  polygon=self.polygon))
 
         # Meshes and textures, memoised by path; the white texture serves untextured draws.
         gpu_meshes = [read_named(scene, self.meshes.get, p) for p in scene.model_files]
@@ -161,8 +165,9 @@ class SceneRenderer:
                                    {ds.UBO: 2 * frames, ds.SSBO: 2 * frames,
                                     ds.SAMPLER: len(gpu_textures)})
         q.push(lambda: vk.vkDestroyDescriptorPool(dev, self.pool, None))
-        tex_sets = self.count.sets(ds.allocate_sets(ctx, self.pool, self.set1_layout,
-                                                    len(gpu_textures)))
+        tally = self.count.made
+        tex_sets = ds.allocate_sets(ctx, self.pool, self.set1_layout, len(gpu_textures),
+                                    tally=tally)
         for dset, tex in zip(tex_sets, gpu_textures, strict=True):
             ds.write_image(ctx, dset, tex.image.view, self.sampler)
 
@@ -174,15 +179,27 @@ class SceneRenderer:
             mats[i]["specular"] = (*m.specular, 1.0)
             mats[i]["emissive"] = (*m.emissive, 1.0)
             mats[i]["shininess"] = m.shininess
-        self.materials = q.adopt(self.count.buffer(
-            create_buffer(ctx, mats.nbytes, vk.VK_BUFFER_USAGE_STORAGE_BUFFER_BIT)))
+        self.materials = q.adopt(create_buffer(ctx, mats.nbytes,
+                                               vk.VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
+                                               tally=tally))
         self.materials.write(mats)
 
         self._build_batches(gpu_meshes, gpu_textures, tex_sets)
+        self._build_frames(frames)
+        self._last_slot = 0
+        # The batches whose model has levels (built once per model, on a worker thread).
+        self._lods = ([(i, ml) for i, b in enumerate(self.batches)
+                       if (ml := lod.start(b.mesh)) is not None] if self.options.lod else [])
+        self._lod_draws: dict[int, tuple[Buffer, int, int]] = {}
+
+    def _build_frames(self, frames: int) -> None:
+        """The frame slots, the culling pass where the scene takes it, descriptor set 0 of
+        each slot and the pass recorder."""
+        ctx, scene, q, tally = self.ctx, self.scene, self.deletions, self.count.made
         parts = pass_parts(ctx)
         queries = HAND_OVER_QUERIES if parts > 1 else 0
         self.slots = [SceneFrame.create(ctx, i, scene.instance_count, len(scene.lights),
-                                        self.count, q, queries) for i in range(frames)]
+                                        tally, q, queries) for i in range(frames)]
         for sf in self.slots:
             sf.batch_first = list(self._batch_firsts)
             sf.batch_count = list(self._batch_counts)
@@ -192,8 +209,8 @@ class SceneRenderer:
         if use_gpu and scene.instance_count and gpu_culling_supported(scene):
             self.culling = q.adopt(GpuCulling(ctx, scene, self.order, self._batch_of,
                                               self._bound_centre, self._bound_radius,
-                                              self.slots, self.count))
-        set0 = self.count.sets(ds.allocate_sets(ctx, self.pool, self.set0_layout, frames))
+                                              self.slots, tally))
+        set0 = ds.allocate_sets(ctx, self.pool, self.set0_layout, frames, tally=tally)
         for sf, dset in zip(self.slots, set0, strict=True):
             sf.set0_array = ffi.new("VkDescriptorSet[1]", [dset])
             ds.write_buffers(ctx, dset, [
@@ -205,11 +222,6 @@ class SceneRenderer:
         self.recorder = PassRecorder(self.render_pass, self.layout.handle, self.samples,
                                      self.options.background, self.batches, self.pipelines,
                                      scene.has_lights, parts, self.hand_over_density)
-        self._last_slot = 0
-        # The batches whose model has levels (built once per model, on a worker thread).
-        self._lods = ([(i, m) for i, b in enumerate(self.batches)
-                       if (m := lod.start(b.mesh)) is not None] if self.options.lod else [])
-        self._lod_draws: dict[int, tuple[object, int, int]] = {}
 
     def _build_batches(self, gpu_meshes: list[GpuMesh], gpu_textures: list,
                        tex_sets: list) -> None:
@@ -226,7 +238,7 @@ class SceneRenderer:
             self.batches.append(b)
         # Per instance: its mesh's bounding sphere, for culling and ordering batches.
         mesh_idx = scene.program.instances["model"]
-        centres = np.array([m.centre for m in gpu_meshes] or [[0.0, 0.0, 0.0]])
+        centres = np.array([m.centre for m in gpu_meshes] or [np.zeros(3)])
         radii = np.array([m.radius for m in gpu_meshes] or [0.0])
         self._bound_centre = centres[mesh_idx]   # scene order
         self._bound_radius = radii[mesh_idx]
@@ -270,12 +282,14 @@ class SceneRenderer:
             self._write_camera(sf, view, proj)
         state = None
         if self.culling is not None:
-            self.culling.prepare(sf.cull, t)
+            cull = sf.cull
+            assert cull is not None  # GpuCulling gave every slot its part
+            self.culling.prepare(cull, t)
             if self._lods:
-                sizes = GpuCulling.take_sizes(sf.cull)
+                sizes = GpuCulling.take_sizes(cull)
                 if sizes is not None:
                     sf.lod_sizes = lod.from_gpu(sizes, proj)
-            far = self.culling.take_far(sf.cull)
+            far = self.culling.take_far(cull)
             if far is not None:
                 self._order_batches(far)
             else:  # the frame's first submission: the batch order from the CPU
@@ -301,7 +315,7 @@ class SceneRenderer:
             GpuCulling.set_camera(sf.cull, frustum_planes(proj @ view), eye_position(view),
                                   view[2, :3])
 
-    def _write_draws(self, sf: SceneFrame, state: object, view: np.ndarray,
+    def _write_draws(self, sf: SceneFrame, state: Frame, view: np.ndarray,
                      proj: np.ndarray) -> None:
         """Cull, order and write this frame's per-draw data with whole-array numpy.
 
@@ -337,23 +351,25 @@ class SceneRenderer:
         if len(self.batches) > 1:
             self.draw_order = draw_order(self._batch_table, far)
 
-    def _write_lines(self, sf: SceneFrame, t: float, state: object | None) -> None:
+    def _write_lines(self, sf: SceneFrame, t: float, state: Frame | None) -> None:
         """The overlay lines; ``state`` is the scene at ``t`` if already evaluated."""
         opts = self.options
         if not (opts.axes or opts.paths or opts.normals or sf.line_count):
             return
         data = lines.overlay(opts, self.scene.paths, t,
                              lambda: state or self.scene.evaluate(t), self.batches, self.order)
-        sf.grow_lines(self.ctx, data.nbytes, self.count)
+        sf.grow_lines(self.ctx, data.nbytes, self.count.made)
         if data.size:
             sf.lines.write(data)
         sf.line_count = int(data.size)
 
-    def record(self, frame: FrameData, framebuffer: object, width: int, height: int) -> None:
+    def record(self, frame: FrameData, framebuffer: CData, width: int, height: int) -> None:
         """Record ``frame``'s passes (``prepare`` came first) into its command buffer,
         already begun: the compute pass if any, then the render pass into ``framebuffer``."""
         sf, cmd = frame.scene, frame.commands.handle
+        assert sf is not None  # set by prepare()
         if self.culling is not None:
+            assert sf.cull is not None  # GpuCulling gave every slot its part
             self.culling.record(cmd, sf.cull)
             counts, firsts = self._batch_counts, self._batch_firsts
         else:
@@ -364,7 +380,7 @@ class SceneRenderer:
         self.recorder.record(cmd, sf, counts, firsts, self.draw_order, self.polygon,
                              framebuffer, width, height, self._lod_draws)
 
-    def forget_framebuffer(self, framebuffer: object) -> None:
+    def forget_framebuffer(self, framebuffer: CData) -> None:
         """Drop cached begin-infos of a framebuffer that is being destroyed."""
         self.recorder.forget_framebuffer(framebuffer)
 
@@ -375,8 +391,11 @@ class SceneRenderer:
         s.buffers = self.count.buffers
         s.descriptor_sets = self.count.descriptor_sets
         last = self.slots[self._last_slot]
-        counts = (last.batch_count if self.culling is None
-                  else self.culling.visible(last.cull).tolist())
+        if self.culling is None:
+            counts = last.batch_count
+        else:
+            assert last.cull is not None  # GpuCulling gave every slot its part
+            counts = self.culling.visible(last.cull).tolist()
         s.draws = sum(1 for c in counts if c) + (1 if last.line_count else 0)
         drawn = self._lod_draws
         s.hand_overs = self.recorder.hand_overs

@@ -10,10 +10,12 @@ import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from generator.inputs import resolve
+from generator.mesh import Mesh
 
 from ..errors import EngineError
 from ..gpu.context import Context
@@ -21,6 +23,10 @@ from ..gpu.image import Image, create_texture
 from ..gpu.memory import Buffer, upload_buffer
 from ..gpu.vk import vk
 from ..scene.images import read_image, to_rgba  # noqa: F401  (read here for the caches)
+
+if TYPE_CHECKING:
+    from ..scene import Scene
+    from .lod import MeshLod
 
 
 @dataclass
@@ -32,13 +38,13 @@ class GpuMesh:
     # Kept on the CPU for the normals overlay; (N, 3) float32 each.
     positions: np.ndarray
     normals: np.ndarray
-    centre: np.ndarray = None   # (3,) bounding-sphere centre (box centre) in model space
+    centre: np.ndarray | None = None   # (3,) bounding-sphere centre (box centre) in model space
     radius: float = 0.0
     has_uvs: bool = True  # False: the file had no texture coordinates (all zero)
     # Level of detail (lod.py): the model as read, until its levels are asked for, then
     # the levels (a lod.MeshLod, None for models too small to simplify).
-    source: object = None
-    lod: object = None
+    source: Mesh | None = None
+    lod: MeshLod | None = None
 
     def destroy(self) -> None:
         if self.lod is not None:
@@ -56,7 +62,7 @@ class GpuTexture:
         self.image.destroy()
 
 
-def _key(path: Path) -> Path:
+def cache_key(path: Path) -> Path:
     """The resolved path a cache keys a file by; a loop of symbolic links is an
     EngineError naming it."""
     try:
@@ -87,7 +93,7 @@ class ModelPrefetch:
             self._futures[key] = self._pool.submit(read_model, p)
         self._pool.shutdown(wait=False)
 
-    def take(self, path: Path) -> object | None:
+    def take(self, path: Path) -> Mesh | None:
         """The Mesh read for ``path`` (re-raising its ModelError), or None if not asked."""
         future = self._futures.pop(path, None)
         return None if future is None else future.result()
@@ -107,7 +113,7 @@ class MeshCache:
         self._prefetch = prefetch
 
     def get(self, path: Path) -> GpuMesh:
-        key = _key(path)
+        key = cache_key(path)
         mesh = self._meshes.get(key)
         if mesh is None:
             mesh = self._meshes[key] = self._load(key)
@@ -140,6 +146,23 @@ class MeshCache:
     def __len__(self) -> int:
         return len(self._meshes)
 
+    def __contains__(self, key: Path) -> bool:
+        """Whether the mesh of the file ``key`` (a ``cache_key``) is held."""
+        return key in self._meshes
+
+    def evict(self, key: Path) -> None:
+        """Destroy the mesh of ``key`` if held (no draw in flight may still use it)."""
+        mesh = self._meshes.pop(key, None)
+        if mesh is not None:
+            mesh.destroy()
+
+    def prefetch(self, paths: list[Path]) -> None:
+        """Read the model files ``paths`` on a worker thread from now on, for ``get``
+        (what an earlier call asked and ``get`` did not take is cancelled)."""
+        if self._prefetch is not None:
+            self._prefetch.cancel()
+        self._prefetch = ModelPrefetch(paths) if paths else None
+
     def destroy(self) -> None:
         if self._prefetch is not None:
             self._prefetch.cancel()
@@ -148,19 +171,19 @@ class MeshCache:
         self._meshes.clear()
 
 
-def uv_warnings(scene: object, meshes: list[GpuMesh]) -> list[str]:
+def uv_warnings(scene: Scene, meshes: list[GpuMesh]) -> list[str]:
     """One line per model file without texture coordinates that the scene textures.
 
     ``meshes`` parallels ``scene.model_files``. Such a model samples its texture at
     s = t = 0 everywhere, so it shows one colour: worth telling the user.
     """
     textured: dict[int, Path] = {}
-    for mi, mat in zip(scene.instance_model.tolist(), scene.instance_material.tolist(),  # type: ignore[attr-defined]
+    for mi, mat in zip(scene.instance_model.tolist(), scene.instance_material.tolist(),
                        strict=True):
-        tex = scene.materials[mat].texture  # type: ignore[attr-defined]
+        tex = scene.materials[mat].texture
         if tex is not None and not meshes[mi].has_uvs:
             textured.setdefault(mi, tex)
-    return [f"{scene.model_files[mi]}: the model has no texture coordinates, so its "  # type: ignore[attr-defined]
+    return [f"{scene.model_files[mi]}: the model has no texture coordinates, so its "
             f"texture {Path(tex).name} shows as one colour (the texel at s = t = 0)"
             for mi, tex in sorted(textured.items())]
 
@@ -182,7 +205,7 @@ class TextureCache:
         self._textures: dict[Path | None, GpuTexture] = {}
 
     def get(self, path: Path | None) -> GpuTexture:
-        key = None if path is None else _key(path)
+        key = None if path is None else cache_key(path)
         tex = self._textures.get(key)
         if tex is None:
             rgba = (np.full((1, 1, 4), 255, dtype=np.uint8) if key is None
@@ -193,6 +216,16 @@ class TextureCache:
 
     def __len__(self) -> int:
         return len(self._textures)
+
+    def __contains__(self, key: Path | None) -> bool:
+        """Whether the texture of ``key`` (a ``cache_key``, or None) is held."""
+        return key in self._textures
+
+    def evict(self, key: Path | None) -> None:
+        """Destroy the texture of ``key`` if held (no draw in flight may still use it)."""
+        tex = self._textures.pop(key, None)
+        if tex is not None:
+            tex.destroy()
 
     def destroy(self) -> None:
         for tex in reversed(list(self._textures.values())):

@@ -1,0 +1,104 @@
+"""What ``vkengine batch --report DIR`` adds to the batch's time, on a class of groups.
+
+    .venv/bin/python benchmarks/bench_report.py [--groups 20] [--repeat 3] [--jobs 1]
+
+The course's reference scenes (../shared/reference: the 15 scenes, their models generated
+as tests/test_conformance.py does) are copied ``--groups`` times as
+``submissions/g01/phase1/test_1_1.xml``...; then the whole command
+
+    vkengine batch submissions --out OUT --compare ../shared/reference [--report REPORT]
+
+runs ``--repeat`` times without and with ``--report``, interleaved (without, with, with,
+without, ...: drift in the machine's load falls on both alike). Prints each run's wall
+time and CPU time (the command's user + system time, its threads included: steadier than
+the wall time on a shared machine), the medians and the overhead (median with / median
+without - 1; the target is at most 10 %). Validation is off.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import resource
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tests"))
+from test_conformance import REFERENCE, prepare_scene  # noqa: E402
+
+os.environ["VKENGINE_VALIDATION"] = "0"
+
+
+def make_class(work: Path, groups: int) -> Path:
+    """``work/submissions/gNN/phaseK/*.xml`` (with models and textures) for each group."""
+    master = work / "master"
+    for xml in sorted(REFERENCE.glob("phase*/*.xml")):
+        prepare_scene(xml, master / xml.parent.name)
+    for png in master.glob("phase*/test_*.png"):   # the references stay in REFERENCE
+        png.unlink()
+    root = work / "submissions"
+    for g in range(1, groups + 1):
+        shutil.copytree(master, root / f"g{g:02d}")
+    return root
+
+
+def run(root: Path, out: Path, report: Path | None, jobs: int) -> tuple[float, float]:
+    cmd = [sys.executable, "-m", "vkengine", "batch", str(root), "--out", str(out),
+           "--compare", str(REFERENCE), "--jobs", str(jobs)]
+    if report is not None:
+        cmd += ["--report", str(report)]
+    r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    done = subprocess.run(cmd, capture_output=True, text=True,
+                          env=dict(os.environ, VKENGINE_VALIDATION="0"))
+    wall = time.perf_counter() - t0
+    r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = r1.ru_utime - r0.ru_utime + r1.ru_stime - r0.ru_stime
+    if done.returncode not in (0, 1):
+        raise SystemExit(f"bench_report: the batch failed ({done.returncode}):\n"
+                         f"{done.stdout[-2000:]}{done.stderr[-2000:]}")
+    return wall, cpu
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--groups", type=int, default=20)
+    p.add_argument("--repeat", type=int, default=3)
+    p.add_argument("--jobs", type=int, default=1)
+    args = p.parse_args()
+    if not REFERENCE.is_dir():
+        print(f"bench_report: {REFERENCE} is missing (the course's reference scenes)")
+        return 2
+    with tempfile.TemporaryDirectory(prefix="bench-report-") as tmp:
+        work = Path(tmp)
+        root = make_class(work, args.groups)
+        scenes = len(list(root.rglob("*.xml")))
+        print(f"{args.groups} groups, {scenes} scenes; --jobs {args.jobs}")
+        run(root, work / "warm", None, args.jobs)   # disk cache, shader cache, imports
+        times: dict[bool, list[tuple[float, float]]] = {False: [], True: []}
+        for r in range(args.repeat):
+            order = (False, True) if r % 2 == 0 else (True, False)
+            for with_report in order:
+                folder = work / f"report{r}" if with_report else None
+                wall, cpu = run(root, work / f"out{r}{int(with_report)}", folder, args.jobs)
+                times[with_report].append((wall, cpu))
+                print(f"  run {r + 1}: {'with' if with_report else 'without'} --report "
+                      f"{wall:7.2f} s wall, {cpu:7.2f} s CPU", flush=True)
+        size = sum(f.stat().st_size for f in (work / "report0").rglob("*") if f.is_file())
+        for i, what in enumerate(("wall", "CPU")):
+            a = statistics.median(t[i] for t in times[False])
+            b = statistics.median(t[i] for t in times[True])
+            print(f"median {what} time without --report {a:.2f} s, with {b:.2f} s: overhead "
+                  f"{100 * (b / a - 1):+.1f} % (target <= 10 %)")
+        print(f"the report is {size / 2**20:.1f} MiB")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,306 @@
+"""What ``vkengine batch`` does before any render: the arguments expanded into scene files
+(directories, glob patterns, list files), the output names (unique, also to a file system
+that ignores case), the references of ``--compare``, and the checks that refuse an output
+name the system would refuse or one that would land on an input. The jobs it plans are run
+by ``vkengine.batch``.
+"""
+
+from __future__ import annotations
+
+import errno
+import fnmatch
+import glob
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .errors import EngineError
+
+
+@dataclass
+class Job:
+    """One scene and where its renders go: ``outputs[i]`` is the image for ``times[i]``."""
+
+    scene: Path
+    name: str
+    times: list[float]
+    outputs: list[Path]
+    reference: Path | None = None
+    diff: Path | None = None
+    objects: bool = False   # also measure each top-level group's region (--objects)
+    report: bool = False    # make the report's pictures while the render is in memory
+
+
+@dataclass
+class Outcome:
+    """What a worker did with a ``Job``: seconds per render, figures, or the error."""
+
+    name: str
+    seconds: list[float] = field(default_factory=list)
+    error: str | None = None
+    mae: float | None = None
+    iou: float | None = None
+    passed: bool | None = None
+    validation: int = 0   # messages the validation layer reported in the worker
+    warnings: list[str] = field(default_factory=list)   # the scene's, as file:LINE: what
+    max_mae: float | None = None   # the thresholds of the comparison
+    min_iou: float | None = None
+    objects: list[dict] = field(default_factory=list)   # per region, with --objects
+    regions: object = None   # (H, W) uint8: 1 + the index of the region drawn, 0 none
+    pictures: list[dict] = field(default_factory=list)   # per render, with --report
+
+
+def _has_magic(text: str) -> bool:
+    return any(c in text for c in "*?[")
+
+
+NAME_MAX = 255   # bytes of one file name (Linux, macOS; Windows counts 255 characters)
+
+
+def _short(text: object, limit: int = 60) -> str:
+    """``text`` for a message, cut to about ``limit`` characters."""
+    text = str(text)
+    return text if len(text) <= limit else f"{text[:limit]}... ({len(text)} characters)"
+
+
+def _refusal(path: str | Path) -> str | None:
+    """Why the system would refuse ``path`` as a file name (a NUL, a name or path too
+    long), or None."""
+    text = os.fspath(path)
+    if "\0" in text:
+        return "a NUL character is in the name"
+    try:
+        encoded = os.fsencode(text)
+    except UnicodeError:
+        return "the name cannot be encoded for the file system"
+    longest = max((len(part) for part in encoded.split(b"/")), default=0)
+    if longest > NAME_MAX:
+        return f"a file name is too long ({longest} bytes, at most {NAME_MAX})"
+    try:
+        os.lstat(text)
+    except OSError as exc:
+        if exc.errno == errno.ENAMETOOLONG:
+            return f"the path is too long ({len(encoded)} bytes)"
+    except ValueError:
+        return "the name is not one the system takes"
+    return None
+
+
+def check_name(path: str | Path, where: str) -> None:
+    """One-line ``EngineError`` (``where``: the option or list line) for a name the system
+    refuses, before anything is read or written."""
+    why = _refusal(path)
+    if why is not None:
+        where = f"{where} " if where.startswith("-") else f"{where}: " if where else ""
+        raise EngineError(f"{where}{_short(path)}: {why}")
+
+
+def _match(parts: list[str], segments: list[str]) -> bool:
+    """Whether path ``parts`` match the glob ``segments`` as ``glob.glob(recursive=True)``
+    matches them (``**`` any number of folders; ``*`` and ``**`` skip hidden names)."""
+    def close(states: set[int]) -> set[int]:
+        done, todo = set(), list(states)
+        while todo:
+            i = todo.pop()
+            if i not in done:
+                done.add(i)
+                if i < len(segments) and segments[i] == "**":
+                    todo.append(i + 1)   # "**" may match no folder
+        return done
+
+    states = close({0})
+    for name in parts:
+        hidden = name.startswith(".")
+        step = set()
+        for i in states:
+            if i == len(segments):
+                continue
+            seg = segments[i]
+            if seg == "**":
+                if not hidden:
+                    step.add(i)
+            elif fnmatch.fnmatchcase(name, seg) and (not hidden or seg.startswith(".")):
+                step.add(i + 1)
+        states = close(step)
+        if not states:
+            return False
+    return len(segments) in states
+
+
+def _glob(pattern: str) -> list[Path]:
+    """The files ``pattern`` matches, sorted. A ``**`` pattern walks the folders without
+    following links to folders (a link to its own folder would make the walk endless)."""
+    parts = list(Path(pattern).parts)
+    if "**" not in parts:
+        return sorted(Path(m) for m in glob.glob(pattern))   # no recursion: finite
+    first = next(i for i, part in enumerate(parts) if _has_magic(part))
+    root, segments = Path(*parts[:first]) if first else Path(), parts[first:]
+    dotted = any(seg.startswith(".") for seg in segments)
+    found = []
+    for folder, dirs, files in os.walk(root, followlinks=False):
+        rel = Path(folder).relative_to(root).parts
+        if not dotted:
+            dirs[:] = [d for d in dirs if not d.startswith(".")]
+        found.extend(root / Path(*rel, f) for f in files if _match([*rel, f], segments))
+    return sorted(found)
+
+
+def expand(args: list[str]) -> tuple[list[Path], list[str]]:
+    """Scene files named by ``args`` (in order, each once) and one-line problems; an
+    ``EngineError`` for a name the system refuses (an argument, a list file's line)."""
+    found: list[Path] = []
+    seen: set[Path] = set()   # resolved: one scene named two ways renders once
+    problems: list[str] = []
+
+    def add(p: Path) -> None:
+        key = p.resolve()
+        if key not in seen:
+            seen.add(key)
+            found.append(p)
+
+    for arg in args:
+        p = Path(arg)
+        if _has_magic(arg):
+            matches = _glob(arg)
+            if not matches:
+                problems.append(f"{arg}: no file matches")
+            for m in matches:
+                if m.is_file():
+                    add(m)
+        elif check_name(arg, "") or p.is_dir():
+            scenes = sorted(p.rglob("*.xml"))   # rglob does not follow links to folders
+            if not scenes:
+                problems.append(f"{arg}: no .xml file in this directory")
+            for m in scenes:
+                add(m)
+        elif p.suffix.lower() == ".xml" or not p.is_file():
+            add(p)   # a missing scene is reported in the table like any bad scene
+        else:
+            try:
+                lines = p.read_text(encoding="utf-8").splitlines()
+            except (OSError, UnicodeDecodeError) as exc:
+                problems.append(f"{arg}: cannot read the list ({exc})")
+                continue
+            for number, line in enumerate(lines, 1):
+                line = line.split("#", 1)[0].strip()
+                if line:
+                    q = Path(line)
+                    q = q if q.is_absolute() else p.parent / q
+                    check_name(q, f"{arg}:{number}")
+                    add(q)
+    return found, problems
+
+
+def plan(scenes: list[Path], out: Path, times: list[float], ext: str,
+         refdir: Path | None, size: tuple[int, int] | None = None) -> list[Job]:
+    """A ``Job`` per scene: outputs named by the scene's stem (``_t<T>`` per time when
+    there are several; the parent folder's name is prefixed when two stems collide, more
+    folders where that is not enough, then a number: every output file's name is unique,
+    also to a file system that ignores case).
+
+    A one-line ``EngineError``, before anything is written, for an output that would land
+    on an input (a scene, a reference), an ``out`` that holds ``refdir``, a ``refdir``
+    where no reference is named like a scene, an output name the system refuses, and a
+    ``size`` the format cannot hold."""
+    from .io import check_image_size
+
+    stems = [s.stem for s in scenes]
+    names = _names(scenes)
+    references = _references(refdir, out, scenes) if refdir is not None else {}
+    jobs = []
+    taken: set[str] = set()
+    for scene, stem, name in zip(scenes, stems, names, strict=True):
+        base, k = name, 1
+        while True:
+            if len(times) == 1:
+                outputs = [out / f"{name}{ext}"]
+            else:
+                outputs = [out / f"{name}_t{t:g}{ext}" for t in times]
+            diff = out / f"{name}_diff.png"
+            files = outputs + ([diff] if refdir is not None else [])
+            keys = {f.name.casefold() for f in files}
+            if not keys & taken:
+                break
+            k += 1
+            name = f"{base}_{k}"
+        taken |= keys
+        for f in files:
+            length = len(os.fsencode(f.name))
+            if length > NAME_MAX:
+                raise EngineError(f"{scene}: its output name {_short(f.name)} is too long "
+                                  f"for the system ({length} bytes, at most {NAME_MAX})")
+        jobs.append(Job(scene, name, times, outputs, references.get(stem), diff))
+    inputs = {key: path for path in [*scenes, *references.values()]
+              if (key := _file_key(path)) is not None}
+    for job in jobs:
+        for f in [*job.outputs, job.diff]:
+            key = _file_key(f)
+            if key in inputs:
+                raise EngineError(f"--out {out}: {f.name} would be written over the input "
+                                  f"{inputs[key]}: choose another folder")
+    if size is not None and jobs:
+        try:
+            check_image_size(jobs[0].outputs[0], *size)
+        except EngineError as exc:
+            raise EngineError(f"--size {size[0]}x{size[1]}: {exc}") from None
+    return jobs
+
+
+def _file_key(path: Path) -> tuple[int, int] | None:
+    """(device, inode) of an existing file: the same key is the same file (``samefile``)."""
+    try:
+        st = os.stat(path)
+    except (OSError, ValueError):
+        return None
+    return st.st_dev, st.st_ino
+
+
+def _references(refdir: Path, out: Path, scenes: list[Path]) -> dict[str, Path]:
+    """Stem -> ``refdir/**/<stem>.png`` (the first in sorted order). An ``out`` that is
+    ``refdir`` or holds it is refused (the renders would replace the references and pass
+    against themselves); an ``out`` inside ``refdir`` is left out of the search. A
+    ``refdir`` where no reference is named like a scene is refused too (nothing would be
+    compared)."""
+    top, dest = refdir.resolve(), out.resolve()
+    if top == dest or top.is_relative_to(dest):
+        raise EngineError(f"--out {out}: holds the references of --compare {refdir} (the "
+                          "renders would replace them): choose another folder")
+    references: dict[str, Path] = {}
+    pngs = 0
+    for ref in sorted(refdir.rglob("*.png")):
+        if dest.is_relative_to(top) and ref.resolve().is_relative_to(dest):
+            continue   # earlier renders in --out are no references
+        pngs += 1
+        references.setdefault(ref.stem, ref)
+    if not pngs:
+        raise EngineError(f"--compare {refdir}: no .png reference in this folder (nothing "
+                          "would be compared)")
+    if not any(scene.stem in references for scene in scenes):
+        wanted = ", ".join(f"{s.stem}.png for {s}" for s in scenes[:2])
+        more = ", ..." if len(scenes) > 2 else ""
+        raise EngineError(f"--compare {refdir}: none of its {pngs} .png references is named "
+                          f"like a scene ({wanted}{more}): nothing would be compared")
+    return references
+
+
+def _names(scenes: list[Path]) -> list[str]:
+    """Output names: the stem; where stems collide, the parent folders' names before it, as
+    many as make it unique (submissions/g1/phase1/t.xml: g1_phase1_t); a number last where
+    the folders' names are the same too."""
+    from collections import Counter
+
+    parts = [s.absolute().parent.parts[1:] for s in scenes]
+    names = [s.stem for s in scenes]
+    for depth in range(1, 1 + max(len(p) for p in parts)):
+        count = Counter(names)
+        if len(count) == len(names):
+            return names
+        names = [n if count[n] == 1 else "_".join([*p[-depth:], s.stem])
+                 for n, p, s in zip(names, parts, scenes, strict=True)]
+    seen: Counter = Counter()
+    count = Counter(names)
+    for i, n in enumerate(names):
+        if count[n] > 1:
+            seen[n] += 1
+            names[i] = f"{n}_{seen[n]}"
+    return names

@@ -1,0 +1,121 @@
+"""The files of a scene: the scene file itself, and the model and texture files it names.
+
+``read_scene_file`` reads the XML file's bytes (a regular file within the size bound, or a
+one-line ``SceneError``). ``FileReader`` resolves each ``file`` attribute against the scene's
+folder and, when asked, checks that the file can be opened (``check_files``), remembering the
+first line naming each file; ``open_files`` reads them all (``vkengine check``).
+"""
+
+from __future__ import annotations
+
+import errno
+from pathlib import Path
+
+from generator.inputs import InputError, read_input, resolve
+from generator.inputs import check as check_input
+from vkengine.errors import EngineError, SceneError
+from vkengine.scene._xml import XmlElement, quote
+from vkengine.scene.reader import ElementReader
+
+
+def read_scene_file(path: str | Path) -> tuple[bytes, Path]:
+    """The bytes of scene file ``path`` and its resolved path; SceneError when it cannot be
+    read (not found, a folder, unreadable, a NUL byte in its name, too large for memory)."""
+    source = str(path)
+    p = Path(path)
+    try:
+        # A regular file of at most inputs.LIMITS["scene"] bytes: a FIFO or /dev/zero is
+        # refused before it is opened.
+        data = read_input(p, "scene")
+        resolved = resolve(p)
+    except FileNotFoundError:
+        raise SceneError(f"{source}: scene file not found") from None
+    except OSError as err:
+        if err.errno == errno.EISDIR:
+            raise SceneError(f"{source}: is a directory, not a scene file") from None
+        raise SceneError(f"{source}: cannot read scene file: {os_reason(err, source)}") from None
+    except ValueError:
+        raise SceneError(f"{quote(source)}: the file name contains a NUL byte") from None
+    except MemoryError:
+        raise SceneError(f"{source}: not enough memory to read the scene file") from None
+    return data, resolved
+
+
+def os_reason(err: OSError, name: str) -> str:
+    """Why the system refused file ``name``, for a message."""
+    if err.errno == errno.ENAMETOOLONG:
+        return f"the name is too long for the system ({len(name):,} characters)"
+    return err.strerror or str(err)
+
+
+class FileReader(ElementReader):
+    """The ``file`` attributes of ``<model>`` and ``<texture>``."""
+
+    base: Path
+    """The scene file's folder: file names are relative to it."""
+    check_files: bool
+    files: dict[str, Path | None]
+    """File name as written -> resolved path (None: unusable, reported)."""
+    file_lines: dict[Path, int]
+    """File -> the first scene line naming it."""
+    file_kind: dict[Path, tuple[str, int]]
+    """File -> (model or texture, column of the element first naming it)."""
+
+    def file_path(self, el: XmlElement, values: dict[str, object], what: str) -> Path | None:
+        raw = values.get("file")
+        if raw is None:
+            if self.absent(el, "file"):
+                self.error(el, f'<{quote(el.tag)}> needs attribute "file"',
+                           kind="missing attribute")
+            return None
+        assert isinstance(raw, str)
+        if raw in self.files:  # big scenes name the same few files thousands of times
+            return self.files[raw]
+        resolved: Path | None = None
+        problem = ""
+        try:
+            resolved = resolve(self.base / raw)
+            if self.check_files:
+                check_input(resolved)
+        except FileNotFoundError:
+            problem = f"{what} file not found: {quote(str(resolved), 300)}"
+        except InputError as err:
+            # A folder, a FIFO, a device, a loop of symbolic links: said as what it is.
+            shown = quote(str(resolved or self.base / raw), 300)
+            problem = (f"{what} file not found: {shown} (it is a folder)"
+                       if err.errno == errno.EISDIR else f"{what} file {shown}: {err.strerror}")
+            resolved = None
+        except OSError as err:
+            resolved = None
+            problem = f'{what} file name "{quote(raw)}" cannot be used: {os_reason(err, raw)}'
+        except ValueError:
+            resolved = None
+            problem = f'{what} file name "{quote(raw)}" contains a NUL byte'
+        if problem:
+            self.error(el, problem, "file", kind=f"{what} file")
+            resolved = None
+        self.files[raw] = resolved
+        if resolved is not None:
+            self.file_lines.setdefault(resolved, el.line)
+            self.file_kind.setdefault(resolved, (what, self.doc.column(el.offset)))
+        return resolved
+
+    def open_files(self) -> None:
+        """Read every model and texture the scene names (check mode): a file that cannot be
+        used is an error at the first line naming it."""
+        from generator import ModelError, read_model
+        from vkengine.scene.images import read_image
+
+        for path, line in self.file_lines.items():
+            kind, col = self.file_kind[path]
+            try:
+                if kind == "model":
+                    read_model(path)
+                else:
+                    read_image(path)
+            except (ModelError, EngineError) as err:
+                self.diag.error(line, col, f"cannot use the {kind} file: {err}")
+            except (OSError, ValueError, MemoryError) as err:
+                self.diag.error(line, col, f"cannot read the {kind} file {quote(str(path), 300)}: "
+                                f"{err.strerror if isinstance(err, OSError) else err}")
+

@@ -1,0 +1,314 @@
+"""The group tree: ``<group>``s walked in document order, their ``<transform>``s, and the
+animated nodes (timed rotates, Catmull-Rom translates) the tree is flattened into.
+
+A group's transforms apply to all of it, wherever they stand, except in a group with
+``<models>`` both before and after a ``<transform>`` (``sequential``): that group is read in
+document order, as the students' sequential OpenGL engines drew it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator
+from dataclasses import dataclass
+
+import numpy as np
+
+from vkengine.scene import transforms as tf
+from vkengine.scene._xml import XmlElement, quote
+from vkengine.scene.colours import Colour
+from vkengine.scene.curves import CatmullRom
+from vkengine.scene.models import ModelReader, has_models
+from vkengine.scene.scene import NodeSpec
+from vkengine.scene.schema import MAGNITUDE_LIMIT
+
+# Shorter periods make t / period overflow for times a window reaches in days.
+MIN_PERIOD = 1e-3
+# Catmull-Rom weights sum to at most 1.25 in absolute value: |curve(t)| <= 1.25 max |p|.
+CR_OVERSHOOT = 1.25
+
+
+@dataclass(eq=False)
+class GroupWalk:
+    """A group being walked, in document order: ``state`` (node, rel, lin, tr) is what
+    its next model or group is drawn with: the nearest animated node above (-1: none),
+    the constant (4, 4) product since then, and bounds on the world matrix's 3x3 part
+    (spectral norm) and translation (length), to refuse transforms the GPU's float32
+    cannot hold before they overflow anywhere. ``colour``: the current glColor;
+    ``sequential``: its transforms are applied where they stand (``sequential``); ``spin``:
+    the curve node a timed rotate may still be fused into (-1: none); ``drawn``: the line
+    of its first models or group (0: none yet); ``transforms``: how many it has had."""
+
+    el: XmlElement
+    children: Iterator[XmlElement]
+    state: tuple
+    colour: Colour | None
+    sequential: bool = False
+    spin: int = -1
+    drawn: int = 0
+    transforms: int = 0
+
+    def drew(self, el: XmlElement) -> None:
+        """Models or a group drawn with the state as it is: no curve can take a spin now."""
+        self.drawn = self.drawn or el.line
+        self.spin = -1
+
+
+
+def sequential(group: XmlElement) -> bool:
+    """Whether ``group`` has ``<models>`` both before and after a ``<transform>``: only a
+    sequential engine draws such a group as meant (some models moved, some not)."""
+    models_before = transform_after = False
+    for child in group.children:
+        if has_models(child):
+            if transform_after:
+                return True
+            models_before = True
+        elif child.name == "transform" and models_before:
+            transform_after = True
+    return False
+
+
+class GroupReader(ModelReader):
+    """``<group>`` and ``<transform>``: fills ``nodes`` and ``paths`` (instances: models.py)."""
+
+    nodes: list[NodeSpec]
+    paths: list[CatmullRom]
+
+    def group_tree(self, top: XmlElement) -> None:
+        """Walk one root group with an explicit stack (no recursion limit on nesting).
+
+        A group's children are read in document order, as the students' sequential OpenGL
+        engines drew them: a ``<color>`` outside a ``<model>`` sets the colour of the models
+        after it, and in a group with models on both sides of a ``<transform>`` the transform
+        moves only the models and groups after it (``open_group``).
+        """
+        stack = [self.open_group(top, (-1, np.eye(4), 1.0, 0.0), None)]
+        while stack:
+            g = stack[-1]
+            child = next(g.children, None)
+            if child is None:
+                stack.pop()
+            elif child.name == "group":
+                g.drew(child)
+                stack.append(self.open_group(child, g.state, g.colour))
+            elif child.name == "models":
+                self.models(child, g)
+            elif child.name == "transform":
+                self.transform(child, g)
+            elif child.name == "color":
+                g.colour = self.outside_colour(child)
+            else:
+                self.unknown(child, g.el)
+
+    def open_group(self, group: XmlElement, state: tuple, colour: Colour | None) -> GroupWalk:
+        """The group's walk state. A group with ``<models>`` both before and after a
+        ``<transform>`` is read in document order (``sequential``, as the students' engines
+        drew it); in any other its transforms apply to all of it, wherever they stand (the
+        course's reading), and are applied here."""
+        self.attrs(group)
+        g = GroupWalk(group, iter(group.children), state, colour, sequential=sequential(group))
+        if g.sequential:
+            return g
+        transforms = [c for c in group.children if c.name == "transform"]
+        if len(transforms) > 1:
+            self.warn(transforms[1], "more than one <transform> in a group; they are applied "
+                      "in order", kind="several transforms")
+        drawn = 0
+        for child in group.children:
+            if child.name == "transform":
+                if drawn:
+                    self.warn(child, f"<{child.tag}> after models of its group (line {drawn}): "
+                              "applied to the whole group, as if written first (an engine "
+                              "that draws in document order would not move what comes before "
+                              "it; write the <transform> first)", kind="transform after models")
+                self.transform_ops(child, g)
+            elif not drawn and (child.name == "group" or has_models(child)):
+                drawn = child.line
+        return g
+
+    def transform(self, transform: XmlElement, g: GroupWalk) -> None:
+        """A ``<transform>`` met in the walk: its ops now in a sequential group (applied on
+        entry in any other), its ``<color>``s now in any group."""
+        if g.sequential:
+            g.transforms += 1
+            if g.transforms == 2:
+                self.warn(transform, "more than one <transform> in a group; they are applied "
+                          "in order", kind="several transforms")
+            if g.drawn:
+                self.warn(transform, f"<{transform.tag}> after models of its group (line "
+                          f"{g.drawn}): the picture depends on the order: as models follow it "
+                          "too, the group is read in document order, as the students' OpenGL "
+                          "engines drew it: the models and groups before it are drawn without "
+                          "it, those after it with it (write the <transform> first to move "
+                          "them all)", kind="transform after models")
+            self.transform_ops(transform, g)
+        for op in transform.children:
+            if op.name == "color":
+                g.colour = self.outside_colour(op)
+
+    def transform_ops(self, transform: XmlElement, g: GroupWalk) -> None:
+        """Apply a ``<transform>``'s ops to the group's state (``GroupWalk``).
+
+        A static op multiplies ``rel`` on the right, an animated op becomes a new node
+        whose ``pre`` is ``rel`` and restarts ``rel`` at identity.
+        """
+        state = g.state
+        self.attrs(transform)
+        # A curve node made by this group and followed at once by a timed rotate (nothing
+        # static between, nothing else can use it yet) takes the rotate as its "spin": one
+        # node instead of two, which halves the per-frame work of the course's usual
+        # "orbit then spin" groups.
+        spin_target = g.spin
+        for op in transform.children:
+            name = op.name
+            if name == "color":  # read where the walk meets the transform
+                continue
+            if name not in ("translate", "rotate", "scale"):
+                self.unknown(op, transform)
+                continue
+            fusable, spin_target = spin_target, -1
+            values = self.attrs(op)
+            if name == "translate" and not self.absent(op, "time"):
+                made = self.curve_node(op, values, state)
+                if made is not None:
+                    state = made
+                    spin_target = state[0]
+            elif name == "rotate":
+                self.no_children(op)
+                state = self.rotate_op(op, values, state, fusable)
+            else:
+                state = self.static_op(op, values, state)
+        g.state = state
+        g.spin = spin_target
+
+    def curve_node(self, op: XmlElement, values: dict[str, object], state: tuple
+                   ) -> tuple | None:
+        """A timed translate: the state after its new curve node; None after an error."""
+        node, rel, lin, tr = state
+        made = self.curve(op, values)
+        if made is None:
+            return None
+        curve, extent = made
+        grown = tr + lin * extent
+        if self.too_large(op, lin, grown):
+            return None
+        self.nodes.append(NodeSpec(node, rel, curve=curve))
+        return len(self.nodes) - 1, np.eye(4), lin, grown
+
+    def static_op(self, op: XmlElement, values: dict[str, object], state: tuple) -> tuple:
+        """A ``<translate>`` without time or a ``<scale>``: the state after it."""
+        node, rel, lin, tr = state
+        if op.name == "translate":
+            if op.children:
+                self.error(op, "<translate> with <point>s needs a time")
+                return state
+            v = self.vec(values, ("x", "y", "z"), (0.0, 0.0, 0.0))
+            grown = tr + lin * math.hypot(*v)
+            if not self.too_large(op, lin, grown):
+                tr = grown
+                rel = rel @ tf.translate(*v)
+        else:
+            self.no_children(op)
+            v = self.vec(values, ("x", "y", "z"), (1.0, 1.0, 1.0))
+            grown = lin * max(abs(v[0]), abs(v[1]), abs(v[2]))
+            if not self.too_large(op, grown, tr):
+                lin = grown
+                rel = rel @ tf.scale(*v)
+        return node, rel, lin, tr
+
+    def rotate_op(self, op: XmlElement, values: dict[str, object], state: tuple,
+                  fusable: int) -> tuple:
+        """A ``<rotate>``: the state after it. A timed one is a new node, or the spin of
+        curve node ``fusable`` (>= 0) right before it."""
+        made_rot = self.rotation(op, values)
+        if made_rot is None:
+            return state
+        node, rel, lin, tr = state
+        axis, period, angle = made_rot
+        if period is None:
+            return node, rel @ tf.rotate(angle, axis), lin, tr
+        rot = (axis, period)
+        if fusable >= 0:
+            self.nodes[fusable].spin = rot
+            return state
+        self.nodes.append(NodeSpec(node, rel, rotate=rot))
+        return len(self.nodes) - 1, np.eye(4), lin, tr
+
+    def too_large(self, op: XmlElement, lin: float, tr: float) -> bool:
+        if max(lin, tr) <= MAGNITUDE_LIMIT:
+            return False
+        self.error(op, f"with this <{op.tag}> the model's transform exceeds the engine's "
+                   f"range of +-{MAGNITUDE_LIMIT:g} (the GPU computes in float32)")
+        return True
+
+    def rotation(self, op: XmlElement, values: dict[str, object]
+                 ) -> tuple[np.ndarray, float | None, float] | None:
+        """(unit axis, period or None, angle) of a ``<rotate>``; None: no rotation."""
+        timed = "time" in values
+        if not timed and "angle" not in values:
+            if self.absent(op, "time") and self.absent(op, "angle"):
+                self.error(op, '<rotate> needs attribute "angle" or "time"',
+                           kind="missing attribute")
+            return None
+        if timed and "angle" in values:
+            self.warn(op, "<rotate> has both time and angle; angle ignored", "angle")
+        axis = np.array(self.vec(values, ("x", "y", "z"), (0.0, 0.0, 0.0)))
+        length = float(np.linalg.norm(axis))
+        if length == 0.0:
+            self.warn(op, "<rotate> axis (x, y, z) is zero: no rotation", kind="zero axis")
+            return None
+        axis = axis / length
+        if not timed:
+            return axis, None, float(values["angle"])  # type: ignore[arg-type]
+        period = float(values["time"])  # type: ignore[arg-type]
+        if period == 0.0:
+            self.error(op, '<rotate> time="0" must not be zero (a negative time spins the '
+                       "other way)", "time")
+            return None
+        if abs(period) < MIN_PERIOD:
+            self.error(op, f"<rotate> time {period:g} is too short (at least {MIN_PERIOD:g} "
+                       "seconds a turn)", "time")
+            return None
+        # A negative period turns the other way: about the opposite axis.
+        return (axis if period > 0 else -axis), abs(period), 0.0
+
+    def curve(self, op: XmlElement, values: dict[str, object]
+              ) -> tuple[CatmullRom, float] | None:
+        """The Catmull-Rom curve of a timed translate and a bound on its distance from the
+        origin; None after an error."""
+        for key in ("x", "y", "z"):
+            if key in op.attrs:
+                self.warn(op, f'<{op.tag}> with time: "{op.attrs[key][0]}" ignored', key)
+                break
+        period = values.get("time")
+        ok = True
+        if period is None:
+            ok = False  # an unusable value, reported already
+        elif not float(period) > 0.0:  # type: ignore[arg-type]
+            self.error(op, f'<{op.tag}> time="{quote(op.attrs["time"][1])}" must be positive',
+                       "time")
+            ok = False
+        elif float(period) < MIN_PERIOD:  # type: ignore[arg-type]
+            self.error(op, f"<{op.tag}> time {period:g} is too short (at least "
+                       f"{MIN_PERIOD:g} seconds a loop)", "time")
+            ok = False
+        align = bool(values.get("align", False))
+        points = []
+        for child in op.children:
+            if child.name != "point":
+                self.unknown(child, op)
+                continue
+            p = self.attrs(child)
+            self.no_children(child)
+            points.append(self.vec(p, ("x", "y", "z"), (0.0, 0.0, 0.0)))
+        if len(points) < 4:
+            self.error(op, f"a Catmull-Rom <{op.tag}> needs at least 4 <point>s, found "
+                       f"{len(points)}")
+            return None
+        if not ok:
+            return None
+        pts = np.array(points)
+        curve = CatmullRom(pts, float(period), align, line=op.line)  # type: ignore[arg-type]
+        self.paths.append(curve)
+        return curve, CR_OVERSHOOT * float(np.sqrt((pts * pts).sum(axis=1).max()))

@@ -1,0 +1,183 @@
+"""The world's settings: ``<window>``, ``<camera>`` and ``<lights>``.
+
+Defaults: window 512 x 512; camera position (0, 0, 5), lookAt (0, 0, 0), up (0, 1, 0), fov
+60, near 1, far 1000 (each may be left out); lights diffuse and specular 255, ambient 0,
+directions normalised, a spot light's ``cutoff`` in [0, 180].
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from vkengine.scene._xml import XmlElement, quote
+from vkengine.scene.colours import ColourReader
+from vkengine.scene.reader import closest
+from vkengine.scene.schema import LIGHT_TYPES
+from vkengine.scene.types import Camera, Light
+
+LIGHT_COLOR = {
+    "diffuse": (255.0, 255.0, 255.0),
+    "specular": (255.0, 255.0, 255.0),
+    "ambient": (0.0, 0.0, 0.0),
+}
+POS, DIR = ("posx", "posy", "posz"), ("dirx", "diry", "dirz")
+# The attributes each light type needs.
+LIGHT_NEEDS = {"point": POS, "directional": DIR, "spot": (*POS, *DIR, "cutoff")}
+# Beyond this far / near ratio a float32 depth buffer loses most of its precision (the far
+# plane itself lands on depth 1.0): a warning, since OpenGL engines draw such scenes too.
+DEPTH_RATIO = 1e7
+
+
+class WorldReader(ColourReader):
+    """The children of ``<world>`` other than the groups."""
+
+    def window(self, el: XmlElement) -> tuple[int, int]:
+        values = self.attrs(el)
+        self.no_children(el)
+        size = []
+        for key in ("width", "height"):
+            value = float(values.get(key, 512.0))  # type: ignore[arg-type]
+            if value < 1 or not value.is_integer():
+                self.error(el, f'<{el.tag}> {key}="{quote(el.attrs[key][1])}" must be a '
+                           "positive integer", key)
+                value = 512.0
+            size.append(int(value))
+        return size[0], size[1]
+
+    def camera(self, el: XmlElement) -> Camera:
+        self.attrs(el)
+        d = Camera()
+        vectors = {
+            "position": tuple(d.position.tolist()),
+            "lookat": tuple(d.look_at.tolist()),
+            "up": tuple(d.up.tolist()),
+        }
+        fov, near, far = d.fov, d.near, d.far
+        seen: set[str] = set()
+        projection = el
+        for child in el.children:
+            if child.name not in ("position", "lookat", "up", "projection"):
+                self.unknown(child, el)
+                continue
+            if not self.first(child, seen):
+                continue
+            values = self.attrs(child)
+            self.no_children(child)
+            if child.name == "projection":
+                projection = child
+                fov = float(values.get("fov", fov))  # type: ignore[arg-type]
+                near = float(values.get("near", near))  # type: ignore[arg-type]
+                far = float(values.get("far", far))  # type: ignore[arg-type]
+            else:
+                vectors[child.name] = self.vec(values, ("x", "y", "z"), vectors[child.name])
+        self.check_projection(projection, fov, near, far)
+        if not 0.0 < fov < 180.0:
+            fov = d.fov
+        position, look_at, up = (np.array(vectors[k]) for k in ("position", "lookat", "up"))
+        self.check_view(el, position, look_at, up)
+        if self.diag.errors:
+            return d
+        return Camera(position=position, look_at=look_at, up=up, fov=fov, near=near, far=far)
+
+    def check_projection(self, projection: XmlElement, fov: float, near: float,
+                         far: float) -> None:
+        """Report a field of view outside (0, 180), near <= 0 or >= far, far / near too big."""
+        if not 0.0 < fov < 180.0:
+            self.error(projection, f"fov {fov:g} must be between 0 and 180 degrees", "fov")
+        if near <= 0.0:
+            self.error(projection, f"near {near:g} must be positive", "near")
+        elif near >= far:
+            self.error(projection, f"near {near:g} must be less than far {far:g}", "far")
+        elif far / near > DEPTH_RATIO:
+            self.warn(projection, f"far / near = {far / near:.3g} is over {DEPTH_RATIO:g}: "
+                      "distant surfaces may fight in the depth buffer (raise near)", "far")
+
+    def check_view(self, el: XmlElement, position: np.ndarray, look_at: np.ndarray,
+                   up: np.ndarray) -> None:
+        """Report a camera that looks nowhere, or whose up vector is zero or along the view."""
+        forward = look_at - position
+        fl = float(np.linalg.norm(forward))
+        ul = float(np.linalg.norm(up))
+        if fl == 0.0:
+            self.error(el, "the camera position and lookAt are the same point")
+        elif ul == 0.0:
+            self.error(el, "the camera up vector is zero")
+        elif np.linalg.norm(np.cross(forward / fl, up / ul)) < 1e-9:
+            self.error(el, "the camera up vector is parallel to the view direction")
+
+    def lights(self, el: XmlElement) -> list[Light]:
+        """The usable ``<light>``s of ``<lights>``."""
+        self.attrs(el)
+        lights: list[Light] = []
+        for light in el.children:
+            if light.name == "light":
+                made = self.light(light)
+                if made is not None:
+                    lights.append(made)
+            else:
+                self.unknown(light, el)
+        return lights
+
+    def light(self, el: XmlElement) -> Light | None:
+        values = self.attrs(el)
+        written = values.get("type")
+        if written is None:
+            if self.absent(el, "type"):
+                self.error(el, '<light> needs attribute "type"', kind="missing attribute")
+            return None
+        assert isinstance(written, str)
+        kind = LIGHT_TYPES.get(written)
+        if kind is None:
+            guess = closest(written, tuple(LIGHT_TYPES))
+            tip = f'; did you mean "{guess}"?' if guess else ""
+            self.error(el, f'unknown light type "{quote(el.attrs["type"][1])}" (expected point, '
+                       f"directional or spot){tip}", "type")
+            return None
+        needs = LIGHT_NEEDS[kind]
+        for low in el.attrs:
+            if low in LIGHT_NEEDS["spot"] and low not in needs:
+                self.warn(el, f'not used by a {kind} light "{el.attrs[low][0]}" on '
+                          f"<{el.tag}> (ignored)", low, kind="attribute not used")
+        position, direction, cutoff = self.light_placement(el, values, kind)
+        colors = dict(LIGHT_COLOR)
+        written_rgb: list[float] = []
+        if any(k in values for k in "rgb"):
+            rgb = self.rgb(el, values, colors["diffuse"], written_rgb)
+            colors["diffuse"] = colors["specular"] = rgb
+        self.color_children(el, colors, written_rgb)
+        self.small_scale(el, written_rgb, "light")
+        return Light(kind=kind, position=position, direction=direction, cutoff=cutoff,
+                     **{k: np.array(v) / 255.0 for k, v in colors.items()})
+
+    def light_placement(self, el: XmlElement, values: dict[str, object], kind: str
+                        ) -> tuple[np.ndarray, np.ndarray, float]:
+        """A light's position, unit direction and spot cutoff (those its kind has)."""
+        position = np.zeros(3)
+        direction = np.zeros(3)
+        cutoff = 180.0
+        if kind != "directional":
+            position = np.array([self.required(el, values, k) for k in POS])
+        if kind != "point":
+            direction = np.array([self.required(el, values, k) for k in DIR])
+            length = float(np.linalg.norm(direction))
+            if length == 0.0:
+                self.error(el, f"the {kind} light's direction is zero")
+                direction = np.array([0.0, 0.0, 1.0])
+            else:
+                direction = direction / length
+        if kind == "spot":
+            cutoff = self.required(el, values, "cutoff", 180.0)
+            if not 0.0 <= cutoff <= 180.0:
+                self.error(el, f"spot cutoff {cutoff:g} must be in [0, 180] degrees (the "
+                           "cone's half-angle)", "cutoff")
+                cutoff = 180.0
+            elif cutoff == 0.0:
+                self.warn(el, "spot cutoff 0 lights only the exact axis of the spot, as in "
+                          "OpenGL: nothing this light lights will show", "cutoff",
+                          kind="spot cutoff")
+            elif 90.0 < cutoff < 180.0:
+                self.warn(el, f"spot cutoff {cutoff:g}: OpenGL refuses cutoffs between 90 "
+                          "and 180 (an OpenGL engine keeps 180 and lights all around); drawn "
+                          f"as a cone of {cutoff:g} degrees about the axis", "cutoff",
+                          kind="spot cutoff")
+        return position, direction, cutoff
