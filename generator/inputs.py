@@ -124,10 +124,19 @@ def read_input(path: str | os.PathLike[str], kind: str | None = None) -> bytes:
 
 
 def resolve(path: str | os.PathLike[str]) -> Path:
-    """``Path(path).resolve()``, a loop of symbolic links raised as InputError (OSError),
-    as Python 3.13 does, not the RuntimeError of earlier versions."""
+    """``Path(path).resolve()``, a loop of symbolic links raised as InputError (OSError).
+    Python 3.11 and 3.12 raise RuntimeError on a loop; 3.13 returns the loop's path as it
+    is, still a link, which ``stat`` then refuses with ELOOP."""
     p = Path(path)
     try:
-        return p.resolve()
+        resolved = p.resolve()
     except RuntimeError:
         raise InputError(errno.ELOOP, "a loop of symbolic links", os.fspath(p)) from None
+    if resolved.is_symlink():   # only a loop (or a dangling link) is left a link
+        try:
+            os.stat(resolved)
+        except OSError as exc:
+            if exc.errno == errno.ELOOP:
+                raise InputError(errno.ELOOP, "a loop of symbolic links",
+                                 os.fspath(p)) from None
+    return resolved

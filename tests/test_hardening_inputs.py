@@ -385,6 +385,9 @@ _MODES = [("1", "png"), ("L", "png"), ("LA", "png"), ("P", "png"), ("RGB", "png"
           ("F", "tif"), ("CMYK", "tif"), ("YCbCr", "tif")]
 
 
+_READ_AS = {("I;16", "png"): {"I"}, ("I", "pgm"): {"I;16"}, ("YCbCr", "tif"): {"RGB"}}
+
+
 @pytest.mark.parametrize(("mode", "ext"), _MODES, ids=[f"{m}-{e}" for m, e in _MODES])
 def test_every_image_mode_keeps_its_mean(tmp_path: Path, mode: str, ext: str) -> None:
     from vkengine.rendering.resources import read_image
@@ -393,9 +396,18 @@ def test_every_image_mode_keeps_its_mean(tmp_path: Path, mode: str, ext: str) ->
     path = tmp_path / f"t.{ext}"
     if ext == "pgm":
         im = Image.fromarray(np.asarray(im).astype(np.uint16))   # 16-bit PGM opens as I
-    im.save(path)
+    try:
+        im.save(path)
+    except OSError as exc:   # Pillow 10.0 (the lowest supported) writes no 16-bit PGM
+        pytest.skip(f"this Pillow cannot write the {mode} {ext} file: {exc}")
     with Image.open(path) as back:
-        assert back.mode == mode or (ext == "pgm" and back.mode == "I"), back.mode
+        try:
+            back.load()
+        except OSError as exc:   # Pillow 10.0 cannot read back its own YCbCr TIFF
+            pytest.skip(f"this Pillow cannot read back the {mode} {ext} file it wrote: {exc}")
+        # Pillow 10.0 reads a 16-bit PNG as I and a YCbCr TIFF as RGB: the engine then
+        # converts what Pillow gives, and the mean must hold all the same.
+        assert back.mode in {mode, *_READ_AS.get((mode, ext), ())}, back.mode
     got = read_image(path).reshape(-1, 4).mean(axis=0) / 255
     np.testing.assert_allclose(got, want, atol=1.5 / 255)
 
