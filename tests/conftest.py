@@ -306,16 +306,9 @@ def reference() -> Path:
 @pytest.fixture(scope="session")
 def xdisplay() -> Iterator[str]:
     """A private Xvfb server; yields its ``DISPLAY`` string, e.g. ``":5"``."""
-    from helpers.xvfb import XvfbError, start_xvfb, stop_xvfb
+    from helpers.xvfb import xvfb_fixture
 
-    try:
-        proc, display = start_xvfb()
-    except XvfbError as exc:
-        pytest.fail(str(exc))
-    try:
-        yield display
-    finally:
-        stop_xvfb(proc)
+    yield from xvfb_fixture()
 
 
 @pytest.fixture

@@ -28,16 +28,9 @@ pytestmark = [pytest.mark.vulkan, pytest.mark.window]
 def present_display() -> Iterator[str]:
     """An Xvfb of this module's own: in the whole suite, the session's server once refused
     GLFW's connection here (glfw.init() false) after a thousand tests had used it."""
-    from helpers.xvfb import XvfbError, start_xvfb, stop_xvfb
+    from helpers.xvfb import xvfb_fixture
 
-    try:
-        proc, display = start_xvfb(screen="256x256x24")
-    except XvfbError as exc:
-        pytest.fail(str(exc))
-    try:
-        yield display
-    finally:
-        stop_xvfb(proc)
+    yield from xvfb_fixture(screen="256x256x24")
 
 
 @pytest.fixture

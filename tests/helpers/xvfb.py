@@ -7,6 +7,7 @@ import shutil
 import signal
 import subprocess
 import time
+from collections.abc import Iterator
 
 
 class XvfbError(RuntimeError):
@@ -52,3 +53,18 @@ def stop_xvfb(proc: subprocess.Popen) -> None:
     except subprocess.TimeoutExpired:
         proc.kill()
         proc.wait()
+
+
+def xvfb_fixture(screen: str = "2048x1536x24") -> Iterator[str]:
+    """The body of a fixture that yields a private Xvfb's ``DISPLAY``: the test fails (one
+    line) when Xvfb cannot start, and the server is stopped afterwards."""
+    import pytest
+
+    try:
+        proc, display = start_xvfb(screen=screen)
+    except XvfbError as exc:
+        pytest.fail(str(exc))
+    try:
+        yield display
+    finally:
+        stop_xvfb(proc)
