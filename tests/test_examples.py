@@ -271,6 +271,15 @@ def test_examples_command_refuses_a_folder_that_is_not_empty(tmp_path: Path, cap
     assert len(err.splitlines()) == 1 and "not a folder" in err
 
 
+def test_examples_command_makes_no_missing_parent(tmp_path: Path, capsys) -> None:
+    """The output-folder rule of every command: DIR is made, its parents are not."""
+    dest = tmp_path / "missing" / "ex"
+    assert examples_cmd.main([str(dest)]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "parent folder" in err[0] and "does not exist" in err[0], err
+    assert not (tmp_path / "missing").exists()
+
+
 def test_examples_command_usage_error_is_one_line(capsys) -> None:
     with pytest.raises(SystemExit) as exc:
         examples_cmd.main(["a", "b"])

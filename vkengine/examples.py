@@ -88,6 +88,12 @@ def check_destination(dest: Path) -> str | None:
     if dest.is_symlink() and not dest.exists():
         return f"{dest} is a broken symbolic link"
     if not dest.exists():
+        from .io import check_output_folder
+
+        try:   # the command line's rule for an output folder: made, but not its parents
+            check_output_folder(dest, "DIR")
+        except EngineError as exc:
+            return str(exc)
         return None
     if not dest.is_dir():
         return f"{dest} exists and is not a folder"
