@@ -15,8 +15,8 @@ import os
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
-    from ._atomic import atomic_writer
-    from ._grid import check_count, check_length
+    from ._atomic import atomic_writer, confined, open_folder
+    from ._grid import check_count, check_length, vertex_allowance
     from .errors import ModelError, UsageError
     from .formats import read_foreign
     from .infer import Inference, infer_command
@@ -41,7 +41,9 @@ from .patch import bezier_patches, patch, read_patch_file  # noqa: E402
 # small part (generator.inputs, for the scene loader) does not load numpy's readers and
 # writers with it.
 _LAZY = {
-    "atomic_writer": "_atomic", "check_count": "_grid", "check_length": "_grid",
+    "atomic_writer": "_atomic", "confined": "_atomic", "open_folder": "_atomic",
+    "check_count": "_grid", "check_length": "_grid",
+    "vertex_allowance": "_grid",
     "ModelError": "errors", "UsageError": "errors",
     "Inference": "infer", "infer_command": "infer", "read_foreign": "formats",
     "Mesh": "mesh", "vertex_normals": "mesh", "write_obj": "obj",
@@ -130,8 +132,10 @@ __all__ = [
     "check_count",
     "check_length",
     "cone",
+    "confined",
     "cylinder",
     "infer_command",
+    "open_folder",
     "patch",
     "plane",
     "read_foreign",
@@ -142,6 +146,7 @@ __all__ = [
     "sphere",
     "stars",
     "torus",
+    "vertex_allowance",
     "vertex_normals",
     "write_model",
     "write_obj",

@@ -21,6 +21,8 @@ What a user can rely on (docs/generator.md says the same):
 from __future__ import annotations
 
 import contextlib
+import contextvars
+import errno
 import os
 import re
 import secrets
@@ -175,6 +177,11 @@ def atomic_writer(path: str | os.PathLike[str]) -> Iterator[BinaryIO]:
     """
     target = os.fspath(path)
     final = os.path.realpath(target)  # write through a symbolic link, keep the link
+    roots = _ROOTS.get()
+    if roots is not None:
+        with _confined_writer(target, final, roots) as f:
+            yield f
+        return
     try:
         try:
             old: os.stat_result | None = os.stat(final)
@@ -213,4 +220,115 @@ def atomic_writer(path: str | os.PathLike[str]) -> Iterator[BinaryIO]:
     except OSError as exc:
         raise _named(exc, target, final) from None
     if caught:  # a signal that arrived after the last point where it could raise
+        _resend(caught[0])
+
+
+# -- writes confined to folders (``vkengine models``: a scene's models stay in its tree) ----
+
+#: The folders writes are confined to (resolved), None: anywhere; set by ``confined``.
+_ROOTS: contextvars.ContextVar[tuple[str, ...] | None] = contextvars.ContextVar(
+    "generator_write_roots", default=None)
+
+#: Folders opened one name at a time, never through a symbolic link (where the system has
+#: O_NOFOLLOW; elsewhere the resolved path's check is the only one).
+_DIR_FLAGS = (os.O_RDONLY | getattr(os, "O_DIRECTORY", 0) | getattr(os, "O_NOFOLLOW", 0)
+              | getattr(os, "O_CLOEXEC", 0))
+
+
+@contextlib.contextmanager
+def confined(roots: tuple[str | os.PathLike[str], ...]) -> Iterator[None]:
+    """Within the block, ``atomic_writer`` writes only into ``roots`` (folders, resolved
+    here) and their sub-folders: the file's folder is opened from its root one name at a
+    time without following a symbolic link (``O_NOFOLLOW``), and the file is created and
+    renamed in that open folder (``openat``), so a folder swapped for a link after the
+    path was checked is refused rather than written through. A file outside, or a link on
+    the way, is ``PermissionError`` naming the caller's path."""
+    token = _ROOTS.set(tuple(os.path.realpath(r) for r in roots))
+    try:
+        yield
+    finally:
+        _ROOTS.reset(token)
+
+
+def _root_of(path: str, roots: tuple[str, ...]) -> str | None:
+    """The deepest of ``roots`` that holds ``path`` (or is it), None if none does."""
+    holding = [r for r in roots if path == r or path.startswith(r.rstrip(os.sep) + os.sep)]
+    return max(holding, key=len) if holding else None
+
+
+def open_folder(folder: str | os.PathLike[str], roots: tuple[str, ...],
+                make: bool = False, name: str | None = None) -> int:
+    """A descriptor of ``folder`` (a resolved path) opened from the root of ``roots`` that
+    holds it, one name at a time, never through a symbolic link; ``make``: the missing
+    folders are made on the way (``mkdirat``), so none is ever made outside the roots.
+    ``PermissionError`` (naming ``name``, default ``folder``) when ``folder`` is outside
+    every root or a name on the way is a symbolic link."""
+    folder = os.fspath(folder)
+    shown = folder if name is None else name
+    root = _root_of(folder, roots)
+    if root is None:
+        raise PermissionError(errno.EACCES, "outside the folders it may be written in", shown)
+    fd = os.open(root, _DIR_FLAGS & ~getattr(os, "O_NOFOLLOW", 0))
+    try:
+        for part in os.path.relpath(folder, root).split(os.sep):
+            if part in ("", os.curdir):
+                continue
+            if part == os.pardir:
+                raise PermissionError(errno.EACCES, "outside the folders it may be written "
+                                      "in", shown)
+            if make:
+                with contextlib.suppress(FileExistsError):
+                    os.mkdir(part, 0o777, dir_fd=fd)
+            try:
+                child = os.open(part, _DIR_FLAGS, dir_fd=fd)
+            except OSError as exc:
+                if exc.errno in (errno.ELOOP, errno.ENOTDIR, errno.EMLINK):
+                    raise PermissionError(errno.EACCES, f"{part!r} on its way is not a folder "
+                                          "(a symbolic link put there?): not written through",
+                                          shown) from None
+                raise
+            os.close(fd)
+            fd = child
+    except BaseException:
+        os.close(fd)
+        raise
+    return fd
+
+
+@contextlib.contextmanager
+def _confined_writer(target: str, final: str, roots: tuple[str, ...]) -> Iterator[BinaryIO]:
+    """``atomic_writer`` within ``roots``: the temporary file is made, and renamed over the
+    target, in the folder opened by ``open_folder``; a target that is not a regular file
+    (a FIFO, a link put in its place) is refused, never written into."""
+    directory, base = os.path.split(final)
+    dfd = open_folder(directory, roots, name=target)
+    try:
+        with _signals_raise() as caught:
+            try:
+                old: os.stat_result | None = os.stat(base, dir_fd=dfd, follow_symlinks=False)
+            except FileNotFoundError:
+                old = None
+            if old is not None and not stat.S_ISREG(old.st_mode):
+                raise PermissionError(errno.EACCES, "not a regular file: not replaced", target)
+            tmp = os.path.basename(_temp_name(directory, base))
+            fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL
+                         | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_CLOEXEC", 0),
+                         0o666, dir_fd=dfd)
+            try:
+                if old is not None:
+                    os.fchmod(fd, stat.S_IMODE(old.st_mode))
+                with os.fdopen(fd, "wb") as f:
+                    yield f
+                os.replace(tmp, base, src_dir_fd=dfd, dst_dir_fd=dfd)
+            except BaseException:
+                with contextlib.suppress(OSError):
+                    os.unlink(tmp, dir_fd=dfd)
+                raise
+    except _Signalled as sig:
+        _resend(sig.signum)
+    except OSError as exc:
+        raise _named(exc, target, final) from None
+    finally:
+        os.close(dfd)
+    if caught:
         _resend(caught[0])

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import math
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 
 import numpy as np
 
@@ -68,14 +70,36 @@ def check_count(name: str, value: int | float | str, minimum: int) -> int:
     return int(number)
 
 
+#: The vertices a caller still allows (``vertex_allowance``), None: only MAX_VERTICES.
+_ALLOWANCE: contextvars.ContextVar[int | None] = contextvars.ContextVar(
+    "generator_vertex_allowance", default=None)
+
+
+@contextlib.contextmanager
+def vertex_allowance(vertices: int) -> Iterator[None]:
+    """Within the block a mesh of more than ``vertices`` vertices is refused, like one over
+    MAX_VERTICES, before anything is allocated (``vkengine models``: what is left of the
+    run's total)."""
+    token = _ALLOWANCE.set(vertices)
+    try:
+        yield
+    finally:
+        _ALLOWANCE.reset(token)
+
+
 def check_vertex_budget(vertices: int) -> None:
-    """Refuse meshes above MAX_VERTICES before any array is allocated."""
+    """Refuse meshes above MAX_VERTICES (or the caller's allowance) before any array is
+    allocated."""
+    many = f"{vertices:,}" if vertices < 10**18 else _shown(vertices)
     if vertices > MAX_VERTICES:
-        many = f"{vertices:,}" if vertices < 10**18 else _shown(vertices)
         raise UsageError(
             f"the requested mesh would have {many} vertices, more than the limit "
             f"of {MAX_VERTICES:,}; use fewer divisions/slices/stacks"
         )
+    left = _ALLOWANCE.get()
+    if left is not None and vertices > left:
+        raise UsageError(f"the requested mesh would have {many} vertices, more than the "
+                         f"{left:,} left of this run's total")
 
 
 def float32_coordinates(values: np.ndarray, names: Sequence[str]) -> np.ndarray:

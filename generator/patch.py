@@ -98,6 +98,9 @@ class _Lines:
         try:
             value = int(ln)
         except ValueError:  # also a number of more than 4300 digits
+            if self.pos == 1:   # not even a count first: no patch file, its text unquoted
+                raise ModelError(f"{self.name}:{no}: not a patch file (its first line is "
+                                 f"not {what})") from None
             raise ModelError(f"{self.name}:{no}: expected {what}, got {quote(ln)}") from None
         if value < 1:
             raise ModelError(f"{self.name}:{no}: {what} must be at least 1, got {quote(ln)}")

@@ -99,17 +99,30 @@ def test_stale_and_unreadable_models_are_remade(tmp_path: Path,
     scene = write_scene(tmp_path, '<model file="s.3d"/> <!-- generator sphere 1 8 4 s.3d -->\n'
                         '<model file="box_2_3.3d"/>\n<model file="kept.3d"/>\n')
     g.write_model(tmp_path / "s.3d", g.sphere(1, 6, 3), comment="generator sphere 1 6 3 s.3d")
-    (tmp_path / "box_2_3.3d").write_text("8\n0 0 0\n0 0 1\n")  # another group's format
+    # One of this generator's files, cut short: its header says it made it, so it is remade.
+    g.write_model(tmp_path / "box_2_3.3d", g.box(1, 1), comment="generator box 1 1 box_2_3.3d")
+    data = (tmp_path / "box_2_3.3d").read_bytes()
+    (tmp_path / "box_2_3.3d").write_bytes(data[: len(data) - 7])
     # Present, readable, made by no recorded command: kept as it is.
     g.write_model(tmp_path / "kept.3d", g.plane(1, 1))
     kept_before = (tmp_path / "kept.3d").read_bytes()
     code, out, err = run(scene, capsys)
     assert code == 0, err
     assert "stale: it was made by 'generator sphere 1 6 3 s.3d'" in out
-    assert "unreadable: not this project's model format" in out
+    assert "running: generator box 2 3 box_2_3.3d  (unreadable: " in out
     assert g.read_model(tmp_path / "s.3d").vertex_count == g.sphere(1, 8, 4).vertex_count
     assert g.read_model(tmp_path / "box_2_3.3d").triangle_count == g.box(2, 3).triangle_count
     assert (tmp_path / "kept.3d").read_bytes() == kept_before
+    # Issue 32 section 2: a file this generator did not write (another group's format) is
+    # never replaced, even named like one of its models: one line, exit 1.
+    (tmp_path / "box_2_3.3d").write_text("8\n0 0 0\n0 0 1\n")
+    code, out, err = run(scene, capsys)
+    assert code == 1
+    (line,) = err.splitlines()
+    assert line.startswith("vkengine models: box_2_3.3d: it exists and this generator did not "
+                           "write it") and "not replaced" in line
+    assert (tmp_path / "box_2_3.3d").read_text() == "8\n0 0 0\n0 0 1\n"
+    g.write_model(tmp_path / "box_2_3.3d", g.box(2, 3), comment="generator box 2 3 x.3d")
     # Recorded "2.0" is the same number as the wanted "2": not stale.
     g.write_model(tmp_path / "s.3d", g.sphere(1, 8, 4), comment="generator sphere 1.0 8 4 x.3d")
     code, out, _ = run(scene, capsys)
@@ -307,7 +320,17 @@ def test_a_patch_file_is_found_in_the_usual_places(tmp_path: Path, place: str,
     (folder / place / "teapot.patch").write_text(PATCH)
     scene = write_scene(folder, '<model file="b.3d"/> <!-- generator patch teapot.patch 4 b.3d '
                         '-->\n<model file="bezier_3.3d"/>\n')
-    code, out, err = run(scene, capsys)
+    extra: tuple[str, ...] = ()
+    if place == "..":
+        # Above the scene's folder: outside its tree (issue 32 section 3), named, not read,
+        # until --allow-dir takes the folder in on purpose.
+        code, out, err = run(scene, capsys)
+        assert code == 1 and not (folder / "b.3d").exists()
+        first = err.splitlines()[0]
+        assert "the one in ../ (scenes/teapot.patch) is outside the scene's folder tree " \
+               "(scenes/phase3): not read ('vkengine models --allow-dir DIR'" in first
+        extra = ("--allow-dir", str(tmp_path / "scenes"))
+    code, out, err = run(scene, capsys, *extra)
     assert code == 0, err
     shown = os.path.normpath(os.path.join("scenes/phase3", place, "teapot.patch"))
     lines = out.splitlines()
@@ -330,8 +353,13 @@ def test_bare_course_names_take_the_usual_parameters(tmp_path: Path,
                         '<model file="bezier_10.3d"/>\n<model file="comet.3d"/>\n'
                         '<model file="box_1_2.3d"/>\n<model file="sphere.3d"/> <!-- generator '
                         "sphere 1 20 20 sphere.3d -->\n")
-    # --dry-run: every command with where it came from (comment, file name, default)
+    # The course's layout: teapot.patch in the folder above the scene's, outside its tree
+    # until --allow-dir takes it in (issue 32 section 3): named, not read.
     code, out, err = run(scene, capsys, "--dry-run")
+    assert "teapot.patch: the one in ../ (teapot.patch) is outside the scene's folder tree " \
+           "(phase4): not read" in err.splitlines()[0]
+    # --dry-run: every command with where it came from (comment, file name, default)
+    code, out, err = run(scene, capsys, "--dry-run", "--allow-dir", str(tmp_path))
     assert code == 1 and err == ""
     assert out.splitlines() == [
         "would run: generator sphere 1 20 20 phase4/sphere.3d  (missing; from the comment at "
@@ -350,7 +378,7 @@ def test_bare_course_names_take_the_usual_parameters(tmp_path: Path,
     assert sorted(os.listdir(folder)) == ["scene.xml"]
     # without a comment, sphere.3d is the course's sphere 1 10 10
     scene.write_text(scene.read_text().replace(" <!-- generator sphere 1 20 20 sphere.3d -->", ""))
-    code, out, err = run(scene, capsys)
+    code, out, err = run(scene, capsys, "--allow-dir", str(tmp_path))
     assert code == 0, err
     assert ("running: generator sphere 1 10 10 phase4/sphere.3d  (missing; from the course's "
             "usual parameters (default); sphere.3d names no parameters: the course's usual "
@@ -369,7 +397,8 @@ def test_every_course_scene(tmp_path: Path, capsys: pytest.CaptureFixture[str]) 
     root = tmp_path / "reference"
     shutil.copytree(TEAPOT.parent, root)
     for xml in sorted(root.glob("phase*/*.xml")):
-        code, _, err = run(xml, capsys)
+        # teapot.patch is in the folder above the phases': allowed on purpose
+        code, _, err = run(xml, capsys, "--allow-dir", str(root))
         if xml.name == "test_1_6.xml":
             assert code == 1
             (line,) = err.splitlines()

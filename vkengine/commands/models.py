@@ -34,9 +34,14 @@ from __future__ import annotations
 import argparse
 import shlex
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
+from ..errors import printable
+from .models_guard import HINT, Budget, Tree, make_folder, replace_refusal
+
 from .models_infer import (  # noqa: F401  (the public names, importable from here too)
+    USUAL_SOURCE,
     Wanted,
     is_ascii_ply,
     recorded_command,
@@ -76,75 +81,130 @@ def _state(model: Path) -> tuple[str, str]:
     return "ok", ""
 
 
-def run(scene_path: Path, dry_run: bool = False) -> int:
-    """Make the scene's missing and stale models; return the exit status (0 or 1)."""
-    from generator.cli import main as generator_main
+@dataclass
+class _Tally:
+    made: int = 0
+    kept: int = 0
+    failed: int = 0
+    to_make: int = 0
+
+
+def _say(line: str, err: bool = False) -> None:
+    """Print one line, every control character escaped (names come from the scene)."""
+    print(printable(line), file=sys.stderr if err else sys.stdout)
+
+
+def run(scene_path: Path, dry_run: bool = False, allow: list[str] | None = None,
+        budget: Budget | None = None) -> int:
+    """Make the scene's missing and stale models; return the exit status (0 or 1).
+    ``allow``: folders a model may be made in (and an input read from) besides the
+    scene's folder tree (``--allow-dir``); ``budget``: the run's totals."""
+    from generator.inputs import InputError, resolve
 
     from ..scene import load_scene
 
     scene = load_scene(scene_path, check_files=False)
+    tree = Tree.of(scene.path, allow)
+    budget = budget or Budget()
     comments = scene_comments(scene.path)
-    made = kept = failed = to_make = 0
-    from generator.inputs import resolve
-
-    for model in scene.model_files:
-        model = resolve(model)
-        shown = shown_path(model)
-        wanted, why = wanted_command(model, comments.get(model), scene.path)
-        state, detail = _state(model)
-        # The reader's message without the path (shown already) and its own hint.
-        detail = detail.split(": ", 1)[-1].split("; make it with")[0]
-        reason = {"missing": "missing", "unreadable": f"unreadable: {detail}"}.get(state, "")
-        if state == "refused":
-            print(f"{PROG}: {shown}: {detail}; not made (remove it, then run again)",
-                  file=sys.stderr)
-            failed += 1
-            continue
-        if state == "ok":
-            recorded = recorded_command(model)
-            if wanted is None or recorded is None or same_command(recorded, wanted.argv):
-                kept += 1
-                continue
-            reason = f"stale: it was made by 'generator {shlex.join(recorded)}'"
-        if wanted is None:
-            print(f"{PROG}: {shown}: {reason}; cannot tell how to make it: {why}",
-                  file=sys.stderr)
-            failed += 1
-            continue
-        if (state != "missing" and "--ascii" not in wanted.argv
-                and is_ascii_ply(model)):
-            # An ascii model stays ascii when it is remade.
-            wanted = Wanted([*wanted.argv, "--ascii"], wanted.source, wanted.note)
-        note = f"; {wanted.note}" if wanted.note else ""
-        if dry_run:
-            print(f"would run: {wanted.shown}  ({reason}; from {wanted.source}{note})")
-            to_make += 1  # still missing or stale
-            continue
-        print(f"running: {wanted.shown}  ({reason}; from {wanted.source}{note})")
+    tally = _Tally()
+    files = list(scene.model_files)
+    for k, model in enumerate(files):
+        spent = budget.hit(len(files) - k)
+        if spent is not None and not dry_run:
+            _say(f"{PROG}: {scene_path}: {spent}", err=True)
+            tally.failed += len(files) - k
+            break
         try:
-            model.parent.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            print(f"{PROG}: {shown}: cannot create its folder: {exc.strerror or exc}",
-                  file=sys.stderr)
-            failed += 1
+            model = resolve(model)
+        except (InputError, OSError) as exc:
+            _say(f"{PROG}: {shown_path(model)}: {exc.strerror or exc}; not made", err=True)
+            tally.failed += 1
             continue
-        if generator_main(wanted.argv) != 0 or _state(model)[0] != "ok":
-            print(f"{PROG}: {shown}: not made (the generator's message is above)",
-                  file=sys.stderr)
-            failed += 1
-            continue
-        made += 1
+        _one(model, scene.path, comments, tree, budget, dry_run, tally)
     if dry_run:
-        print(f"{PROG}: {scene_path}: {len(scene.model_files)} models, {kept} present, "
-              f"{to_make} to make, {failed} cannot be made")
+        _say(f"{PROG}: {scene_path}: {len(files)} models, {tally.kept} present, "
+             f"{tally.to_make} to make, {tally.failed} cannot be made")
     else:
-        print(f"{PROG}: {scene_path}: {len(scene.model_files)} models, {made} made, "
-              f"{kept} present, {failed} could not be made")
-    return 1 if failed or to_make else 0
+        _say(f"{PROG}: {scene_path}: {len(files)} models, {tally.made} made, "
+             f"{tally.kept} present, {tally.failed} could not be made")
+    return 1 if tally.failed or tally.to_make else 0
+
+
+def _one(model: Path, scene: Path, comments: dict[Path, tuple[int, str]], tree: Tree,
+         budget: Budget, dry_run: bool, tally: _Tally) -> None:
+    """Decide, and make, one model (``model`` resolved)."""
+    shown = shown_path(model)
+    if not tree.holds(model):
+        _say(f"{PROG}: {shown}: refused: it is {tree.outside(model)}; not made ({HINT})",
+             err=True)
+        tally.failed += 1
+        return
+    wanted, why = wanted_command(model, comments.get(model), scene, tree)
+    state, detail = _state(model)
+    # The reader's message without the path (shown already) and its own hint.
+    detail = detail.split(": ", 1)[-1].split("; make it with")[0]
+    reason = {"missing": "missing", "unreadable": f"unreadable: {detail}"}.get(state, "")
+    refusal = (f"{detail}; not made (remove it, then run again)" if state == "refused"
+               else replace_refusal(model, state) if state != "missing" else None)
+    if refusal is not None:
+        _say(f"{PROG}: {shown}: {refusal}", err=True)
+        tally.failed += 1
+        return
+    if state == "ok":
+        recorded = recorded_command(model)
+        # A readable file this generator did not write (another format, another tool's)
+        # is never stale; nor is one where only the course's usual parameters are known.
+        if (wanted is None or recorded is None or same_command(recorded, wanted.argv)
+                or wanted.source == USUAL_SOURCE):
+            tally.kept += 1
+            return
+        reason = f"stale: it was made by 'generator {shlex.join(recorded)}'"
+    if wanted is None:
+        _say(f"{PROG}: {shown}: {reason}; cannot tell how to make it: {why}", err=True)
+        tally.failed += 1
+        return
+    if state != "missing" and "--ascii" not in wanted.argv and is_ascii_ply(model):
+        # An ascii model stays ascii when it is remade.
+        wanted = Wanted([*wanted.argv, "--ascii"], wanted.source, wanted.note)
+    note = f"; {wanted.note}" if wanted.note else ""
+    if dry_run:
+        _say(f"would run: {wanted.shown}  ({reason}; from {wanted.source}{note})")
+        tally.to_make += 1  # still missing or stale
+        return
+    _say(f"running: {wanted.shown}  ({reason}; from {wanted.source}{note})")
+    if _make(model, wanted, tree, budget):
+        tally.made += 1
+    else:
+        tally.failed += 1
+
+
+def _make(model: Path, wanted: Wanted, tree: Tree, budget: Budget) -> bool:
+    """Run the generator for ``model``, confined to ``tree``; whether it is made."""
+    from generator import confined, vertex_allowance
+    from generator.cli import main as generator_main
+
+    shown = shown_path(model)
+    try:
+        make_folder(tree, model.parent)
+    except OSError as exc:
+        _say(f"{PROG}: {shown}: cannot create its folder: {exc.strerror or exc}", err=True)
+        return False
+    with confined(tree.strs), vertex_allowance(budget.left()):
+        status = generator_main(wanted.argv)
+    if status != 0 or _state(model)[0] != "ok":
+        _say(f"{PROG}: {shown}: not made (the generator's message is above)", err=True)
+        return False
+    budget.spend(model)
+    return True
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from .common import Parser  # usage errors in one line, as every command's
+    from .common import (  # usage errors in one line, as every command's
+        Parser,
+        positive_float,
+        positive_int,
+    )
 
     parser = Parser(
         prog=PROG,
@@ -155,6 +215,19 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("scene", metavar="SCENE.xml", help="the scene file")
     parser.add_argument("-n", "--dry-run", action="store_true",
                         help="print the commands without running them")
+    parser.add_argument("--allow-dir", action="append", metavar="DIR", default=[],
+                        help="also make models in DIR's folder tree, and read the files "
+                        "comments name from it (repeatable; by default only the scene's "
+                        "folder tree)")
+    budget = Budget()
+    parser.add_argument("--max-vertices", type=positive_int, default=budget.vertices,
+                        metavar="N", help="the most vertices one run makes in all (default "
+                        f"{budget.vertices:,})")
+    parser.add_argument("--max-bytes", type=positive_int, default=budget.bytes, metavar="N",
+                        help=f"the most bytes one run writes in all (default {budget.bytes:,})")
+    parser.add_argument("--max-seconds", type=positive_float, default=budget.seconds,
+                        metavar="S", help="no model is started after S seconds (default "
+                        f"{budget.seconds:g})")
     return parser
 
 
@@ -163,4 +236,5 @@ def main(argv: list[str] | None = None) -> int:
     from .common import guarded
 
     args = build_parser().parse_args(sys.argv[1:] if argv is None else argv)
-    return guarded(PROG, lambda: run(Path(args.scene), args.dry_run))
+    budget = Budget(args.max_vertices, args.max_bytes, args.max_seconds)
+    return guarded(PROG, lambda: run(Path(args.scene), args.dry_run, args.allow_dir, budget))

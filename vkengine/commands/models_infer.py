@@ -14,6 +14,10 @@ import shlex
 import xml.parsers.expat
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from .models_guard import Tree
 
 #: A generator command in a comment: "generator ARGS", the program maybe given as a path.
 _COMMENT = re.compile(r"^\s*(?:\S*/)?generator(?:\.exe|\.py)?\s+(.+?)\s*$", re.DOTALL)
@@ -119,11 +123,14 @@ def recorded_command(path: Path) -> list[str] | None:
     """The generator arguments a model file records: its PLY ``comment generator ...``
     header line or an OBJ's first ``# generator ...`` line; None if it records none."""
     head = _head(path)
-    if head.startswith(b"ply"):
+    ext = path.suffix.lower()
+    if head.startswith(b"ply") and ext != ".obj":
         lines = head.split(b"end_header")[0].split(b"\n")
         texts = [ln[len(b"comment "):] for ln in lines if ln.startswith(b"comment ")]
-    else:
+    elif ext == ".obj":
         texts = [ln.lstrip(b"#") for ln in head.split(b"\n")[:2] if ln.startswith(b"#")]
+    else:   # a .3d that is not PLY: another format, whatever its first line says
+        return None
     for raw in texts:
         match = _COMMENT.match(raw.decode("utf-8", "replace"))
         if match:
@@ -157,7 +164,9 @@ def shown_path(path: Path) -> str:
         rel = os.path.relpath(path)
     except ValueError:  # another drive (Windows)
         return str(path)
-    return rel if not rel.startswith(os.pardir + os.sep + os.pardir) else str(path)
+    rel = rel if not rel.startswith(os.pardir + os.sep + os.pardir) else str(path)
+    # A folder named "-grupo1" must never read as an option of the generator.
+    return os.curdir + os.sep + rel if rel.startswith("-") else rel
 
 
 # Bare model names the course uses, with the parameters of its own test scenes: the sphere
@@ -174,10 +183,10 @@ _USUAL: dict[str, list[str]] = {
     "comet": ["patch", "teapot.patch", "10"],
     "cometa": ["patch", "teapot.patch", "10"],
 }
+#: Where a command of the course's usual parameters comes from (``Wanted.source``).
+USUAL_SOURCE = "the course's usual parameters (default)"
 #: Patch files a comet is made from before the teapot's.
 _COMET_PATCHES = ("comet.patch", "cometa.patch")
-#: Folders, relative to the scene's, where a patch file named in a comment is looked for.
-_PLACES = (".", "..", "models", "patches")
 
 
 @dataclass(frozen=True)
@@ -195,40 +204,31 @@ class _Named:
     why: str = ""
 
 
-def _find(name: str, scene: Path, model: Path) -> tuple[Path | None, str]:
-    """A file named in a comment (relative to the scene's folder), else the same name in
-    the usual places: the model's folder, the scene's folder, ../, models/, patches/.
-    Returns (the path, "" or a remark on where it was found)."""
-    folder = scene.parent
-    first = (folder / name).resolve()
-    if first.is_file():
-        return first, ""
-    base = os.path.basename(name)
-    for place, label in ((model.parent, "the model's folder"),
-                         *((folder / p, p + "/") for p in _PLACES)):
-        found = (place / base).resolve()
-        if found.is_file():
-            return found, (f"{name} is not in the scene's folder: the one in {label} "
-                           f"({shown_path(found)}) is used")
-    return None, (f"{name} is in none of the usual places (the scene's folder, ../, models/, "
-                  "patches/ and the model's folder)")
+def _find(name: str, scene: Path, model: Path, tree: Tree | None
+          ) -> tuple[Path | None, str]:
+    """A file named in a comment, found within the scene's tree (``models_guard``)."""
+    from .models_guard import Tree, find_input
+
+    return find_input(name, scene, model, tree or Tree((scene.parent,)))
 
 
-def _patch_for(stem: str, scene: Path, model: Path, found: Path | None) -> Path | None:
-    """The patch file a patch model named ``stem`` is made from: ``found`` by the
-    generator beside the model, else comet.patch for a comet, else teapot.patch, looked
-    for in the usual places."""
-    if found is not None:
-        return found
+def _patch_for(stem: str, scene: Path, model: Path, tree: Tree | None
+               ) -> tuple[Path | None, str]:
+    """The patch file a patch model named ``stem`` is made from: comet.patch for a comet,
+    else teapot.patch, looked for in the usual places; with none, "" or a remark naming
+    one found outside the scene's tree (not read)."""
     names = (*(_COMET_PATCHES if stem in ("comet", "cometa") else ()), "teapot.patch")
+    remark = ""
     for name in names:
-        path, _ = _find(name, scene, model)
+        path, why = _find(name, scene, model, tree)
         if path is not None:
-            return path
-    return None
+            return path, ""
+        if "not read" in why and not remark:
+            remark = f"; {why}"
+    return None, remark
 
 
-def _from_name(model: Path, scene: Path) -> _Named:
+def _from_name(model: Path, scene: Path, tree: Tree | None) -> _Named:
     """The command ``model``'s file name says: its parameters (``sphere_1_8_8.3d``,
     ``bezier_10.3d``) or, for a bare course name (``sphere.3d``, ``teapot.3d``,
     ``comet.3d``), the course's usual ones."""
@@ -242,14 +242,22 @@ def _from_name(model: Path, scene: Path) -> _Named:
     if inferred.argv is not None:
         argv = list(inferred.argv)
         if argv[0] == "patch":
-            argv[1] = shown_path(Path(argv[1]).resolve())
+            from .models_guard import Tree
+
+            within = tree or Tree((scene.parent,))
+            patch = Path(argv[1]).resolve()
+            if not within.holds(patch):   # a link beside the model, to elsewhere
+                return _Named(None, "patch", True, why=f"its name says {inferred.shown}, but "
+                              f"{argv[1]} is {within.outside(patch)}: not read")
+            argv[1] = shown_path(patch)
         return _Named(argv, argv[0], True, "its file name")
     if head in ("bezier", "patch", "teapot") and len(words) == 2 and words[1].isdigit():
         # bezier_10.3d without a .patch beside it: the teapot in the usual places
-        patch = _patch_for(head, scene, model, None)
+        patch, remark = _patch_for(head, scene, model, tree)
         if patch is None:
             return _Named(None, "patch", True, why=f"its name says {inferred.shown}, but "
-                          f"{inferred.note}, nor a teapot.patch in ../, models/ or patches/")
+                          f"{inferred.note}, nor a teapot.patch in the usual places of the "
+                          f"scene's tree{remark}")
         argv = ["patch", shown_path(patch), words[1], out]
         return _Named(argv, "patch", True, "its file name",
                       f"PATCHFILE: {shown_path(patch)}, the course's teapot")
@@ -263,17 +271,17 @@ def _from_name(model: Path, scene: Path) -> _Named:
             why = f"its name says {inferred.shown}, but {inferred.note}"
         return _Named(None, shape, False, why=why)
     if usual[0] == "patch":
-        patch = _patch_for(stem, scene, model, None)
+        patch, remark = _patch_for(stem, scene, model, tree)
         if patch is None:
             return _Named(None, "patch", False, why=(
                 f"{model.name} is the course's Bezier {'comet' if 'comet' in stem else 'teapot'}"
                 " (generator patch teapot.patch 10), but no teapot.patch is in the model's "
-                "folder, the scene's, ../, models/ or patches/"))
+                f"folder, nor in the scene's, its models/ or patches/ (within its tree){remark}"))
         argv = ["patch", shown_path(patch), *usual[2:], out]
     else:
         argv = [*usual, out]
     shown = " ".join(usual)
-    return _Named(argv, argv[0], False, "the course's usual parameters (default)",
+    return _Named(argv, argv[0], False, USUAL_SOURCE,
                   f"{model.name} names no parameters: the course's usual {shown}")
 
 
@@ -336,14 +344,14 @@ def _read_form(argv: list[str]) -> tuple[list[str], str]:
     return argv, ""
 
 
-def wanted_command(model: Path, comment: tuple[int, str] | None, scene: Path
-                   ) -> tuple[Wanted | None, str]:
+def wanted_command(model: Path, comment: tuple[int, str] | None, scene: Path,
+                   tree: Tree | None = None) -> tuple[Wanted | None, str]:
     """The command that makes ``model`` (resolved path), or None and why not."""
     from generator import MODEL_EXTENSIONS
     from generator.cli import SHAPES
 
     out = shown_path(model)
-    named = _from_name(model, scene)
+    named = _from_name(model, scene, tree)
     if comment is None:
         if named.argv is not None:
             return Wanted(named.argv, named.source, named.note), ""
@@ -377,7 +385,7 @@ def wanted_command(model: Path, comment: tuple[int, str] | None, scene: Path
     for i, value in enumerate(argv[1:-1]):
         if i < len(kinds) and kinds[i] == "path":
             # A file argument is relative to the scene's folder, like the model.
-            path, remark = _find(value, scene, model)
+            path, remark = _find(value, scene, model, tree)
             if path is None:
                 missing_file = f"the comment at {where} ('{written}') names {remark}"
             else:
