@@ -98,7 +98,8 @@ class _Lines:
         try:
             value = int(ln)
         except ValueError:  # also a number of more than 4300 digits
-            if self.pos == 1:   # not even a count first: no patch file, its text unquoted
+            if self.pos == 1 and not ln.lstrip("+-").isdigit():
+                # not even a count first: no patch file, and its text is not quoted
                 raise ModelError(f"{self.name}:{no}: not a patch file (its first line is "
                                  f"not {what})") from None
             raise ModelError(f"{self.name}:{no}: expected {what}, got {quote(ln)}") from None

@@ -417,7 +417,12 @@ BAD_PATCHES = [
     ("1\n" + ", ".join(["0"] * 15 + ["9" * 5000]) + "\n1\n1, 2, 3\n", "5,000 characters"),
     ("10000000000000\n" + ", ".join(["0"] * 16) + "\n1\n1, 2, 3\n", "file has only 3 more"),
     ("1\n" + ", ".join(["0"] * 16) + "\n" + "7" * 30 + "\n1, 2, 3\n", "only 1 more"),
-    ("x" * 1_000_000 + "\n", "1,000,000 characters"),
+    # A first line that is no count: no patch file, and its text is never quoted (issue 32
+    # section 3: a password file named as a patch must not be printed).
+    ("x" * 1_000_000 + "\n", r"bad.patch:1: not a patch file \(its first line is not the "
+     r"number of patches\)$"),
+    ("root:x:0:0:secret\n", r"not a patch file \(its first line is not the number of "
+     r"patches\)$"),
 ]
 
 

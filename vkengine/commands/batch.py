@@ -23,7 +23,7 @@ import time as _time
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from ..errors import EngineError, is_vulkan_error
+from ..errors import EngineError, is_vulkan_error, printable
 from .batch_plan import (  # noqa: F401  (the planning's public names, importable here too)
     NAME_MAX,
     Job,
@@ -75,6 +75,7 @@ def run_job(job: Job, options: RenderArgs, device: str | None, size: tuple[int, 
     try:
         r = _worker_renderer(device)
         scene = r.load(job.scene)
+        _check_tree(job, scene)
         result.warnings = list(scene.warnings)
         _check_format(job, scene, size)
         t0 = _time.perf_counter()
@@ -105,6 +106,17 @@ def run_job(job: Job, options: RenderArgs, device: str | None, size: tuple[int, 
     if log is not None:
         result.validation = len(log.messages) - before
     return result
+
+
+def _check_tree(job: Job, scene: Scene) -> None:
+    """A one-line ``EngineError`` before anything the scene names is read, when a model or
+    texture file (resolved, links followed) is outside the group's folder."""
+    from ..scene.files import outside_tree
+
+    if job.tree is not None:
+        problem = outside_tree(scene.path, scene.file_lines, [job.tree.resolve()])
+        if problem is not None:
+            raise EngineError(problem)
 
 
 def _check_format(job: Job, scene: Scene, size: tuple[int, int] | None) -> None:
@@ -200,18 +212,25 @@ def run_jobs(jobs: list[Job], options: RenderArgs, device: str | None,
     return [done[i] for i in range(len(jobs))]
 
 
+def _err(line: str) -> None:
+    """A one-line message on stderr, every control character of its names escaped."""
+    print(printable(line), file=sys.stderr)
+
+
 def table(jobs: list[Job], outcomes: list[Outcome]) -> list[str]:
     """The summary: one row per scene (renders, their total ms with the scene's set-up,
     the comparison, or the error)."""
     compared = any(j.reference is not None for j in jobs)
-    width = max([len(j.name) for j in jobs] + [5])
+    # Names as the terminal shows them: a crafted name cannot forge a row or a verdict.
+    names = [printable(j.name) for j in jobs]
+    width = max([len(n) for n in names] + [5])
     head = f"{'scene':<{width}}  {'renders':>7}  {'ms':>6}"
     if compared:
         head += f"  {'MAE':>6}  {'IoU':>6}"
     rows = [head + "  result"]
-    for j, o in zip(jobs, outcomes, strict=True):
+    for j, o, name in zip(jobs, outcomes, names, strict=True):
         ms = f"{1000 * sum(o.seconds):6.0f}" if o.seconds else f"{'-':>6}"
-        row = f"{j.name:<{width}}  {len(o.seconds):>7}  {ms}"
+        row = f"{name:<{width}}  {len(o.seconds):>7}  {ms}"
         if compared:
             row += (f"  {o.mae:6.2f}  {o.iou:6.4f}" if o.mae is not None
                     else f"  {'-':>6}  {'-':>6}")
@@ -284,21 +303,21 @@ def main(argv: list[str]) -> int:
         if args.report:
             check_output_folder(args.report, "--report")
     except EngineError as exc:
-        print(f"vkengine batch: {exc}", file=sys.stderr)
+        _err(f"vkengine batch: {exc}")
         return 2
     try:
         scenes, problems = expand(args.inputs)
     except EngineError as exc:
-        print(f"vkengine batch: {exc}", file=sys.stderr)
+        _err(f"vkengine batch: {exc}")
         return 2
     for line in problems:
-        print(f"vkengine batch: {line}", file=sys.stderr)
+        _err(f"vkengine batch: {line}")
     if not scenes:
         print("vkengine batch: no scenes to render", file=sys.stderr)
         return 2
     refdir = Path(args.compare) if args.compare else None
     if refdir is not None and not refdir.is_dir():
-        print(f"vkengine batch: --compare {refdir}: not a directory", file=sys.stderr)
+        _err(f"vkengine batch: --compare {refdir}: not a directory")
         return 2
     course = refdir is not None
     options: RenderArgs = {"axes": course if args.axes is None else args.axes,
@@ -307,14 +326,17 @@ def main(argv: list[str]) -> int:
     try:
         jobs = plan(scenes, Path(args.out), times, f".{args.format}", refdir, args.size)
     except EngineError as exc:
-        print(f"vkengine batch: {exc}", file=sys.stderr)
+        _err(f"vkengine batch: {exc}")
         return 2
+    from .report import group_folder
+
     for job in jobs:
         job.objects, job.report = args.objects, bool(args.report)
+        job.tree = group_folder(job.scene, args.inputs)
     try:
         make_output_folder(args.out, "--out")
     except EngineError as exc:
-        print(f"vkengine batch: {exc}", file=sys.stderr)
+        _err(f"vkengine batch: {exc}")
         return 2
     t0 = _time.perf_counter()
     try:
@@ -323,21 +345,21 @@ def main(argv: list[str]) -> int:
         print("vkengine batch: interrupted", file=sys.stderr)
         return 130
     wall = _time.perf_counter() - t0
-    print("\n".join(table(jobs, outcomes)))
+    print("\n".join(printable(row) for row in table(jobs, outcomes)))
     failed = sum(o.error is not None for o in outcomes)
     mismatched = sum(o.passed is False for o in outcomes)
     renders = sum(len(o.seconds) for o in outcomes)
-    print(f"{len(jobs)} scenes, {renders} renders in {wall:.2f} s to {args.out}; "
-          f"{failed} failed" + (f", {mismatched} did not match" if course else ""))
+    print(printable(f"{len(jobs)} scenes, {renders} renders in {wall:.2f} s to {args.out}; "
+                    f"{failed} failed" + (f", {mismatched} did not match" if course else "")))
     if args.report:
         from .report import write_report
 
         try:
             index = write_report(Path(args.report), jobs, outcomes, args.inputs, refdir)
         except EngineError as exc:
-            print(f"vkengine batch: {exc}", file=sys.stderr)
+            _err(f"vkengine batch: {exc}")
             return 2
-        print(f"report: {index}")
+        print(printable(f"report: {index}"))
     validation = sum(o.validation for o in outcomes)
     if validation:
         print(f"vkengine batch: the validation layer reported {validation} message(s) in "

@@ -35,6 +35,7 @@ class Job:
     diff: Path | None = None
     objects: bool = False   # also measure each top-level group's region (--objects)
     report: bool = False    # make the report's pictures while the render is in memory
+    tree: Path | None = None   # the group's folder: no file outside it is read (None: any)
 
 
 @dataclass

@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from vkengine.errors import printable
 from vkengine.scene.loader import check_scene
 
 
@@ -35,9 +36,10 @@ def main(argv: list[str] | None = None) -> int:
     try:
         for scene in args.scenes:
             diag = check_scene(scene, open_files=not args.no_files)
+            # Names come from the scene: every control character escaped, one line each.
             for line in diag.report_lines():
-                print(line)
-            print(diag.summary())
+                print(printable(line))
+            print(printable(diag.summary()))
             failed = failed or diag.errors > 0
     except BrokenPipeError:  # `vkengine check x.xml | head`
         sys.stderr.close()

@@ -22,7 +22,7 @@ import time as _time
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from ..errors import EngineError, SceneError, is_vulkan_error
+from ..errors import EngineError, SceneError, is_vulkan_error, printable
 from ..keys import KEYS
 from .common import (
     IMAGE_EXTENSIONS,
@@ -172,11 +172,11 @@ def _main(argv: list[str] | None) -> int:
     try:
         code = _run(parser, args)
     except SceneError as exc:
-        print(f"vkengine: {exc}", file=sys.stderr)
+        print(printable(f"vkengine: {exc}"), file=sys.stderr)
         _more_problems_hint(args.scene)
         code = 1
     except EngineError as exc:
-        print(f"vkengine: {exc}", file=sys.stderr)
+        print(printable(f"vkengine: {exc}"), file=sys.stderr)
         code = 1
     except KeyboardInterrupt:
         code = 130
@@ -239,7 +239,7 @@ def _run(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
     t0 = _time.perf_counter()
     scene = load_scene(args.scene)
     for w in scene.warnings:
-        print(f"vkengine: warning: {w}", file=sys.stderr)
+        print(printable(f"vkengine: warning: {w}"), file=sys.stderr)
     opts = RenderOptions(shading=args.shading, axes=args.axes, paths=args.paths,
                          normals=args.normals, polygon=args.polygon, samples=args.msaa,
                          lod=args.lod == "on")

@@ -14,7 +14,7 @@ import sys
 from collections.abc import Callable
 from typing import NoReturn
 
-from ..errors import EngineError
+from ..errors import EngineError, printable
 
 
 def quote(text: str, limit: int = 60) -> str:
@@ -140,7 +140,7 @@ def guarded(prog: str, body: Callable[[], int], *, status: int = 1,
     try:
         return body()
     except EngineError as exc:
-        print(f"{prog}: {exc}", file=sys.stderr)
+        print(printable(f"{prog}: {exc}"), file=sys.stderr)
     except KeyboardInterrupt:
         print(f"{prog}: interrupted", file=sys.stderr)
         return 130

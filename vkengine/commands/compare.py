@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING, Final, Literal
 
 import numpy as np
 
-from ..errors import EngineError
+from ..errors import EngineError, printable
 from .compare_measures import (  # noqa: F401  (the figures, importable from here too)
     BAND_PIXELS,
     DILATE,
@@ -107,6 +107,15 @@ class Result:
         return out
 
 
+def _check_tree(scene: Scene, allow: tuple[Path, ...]) -> None:
+    from ..scene.files import outside_tree
+
+    problem = outside_tree(scene.path, scene.file_lines,
+                           [scene.path.parent, *(p.resolve() for p in allow)])
+    if problem is not None:
+        raise EngineError(problem)
+
+
 def passes(mae: float, iou: float, max_mae: float | None, min_iou: float | None) -> bool:
     """The verdict: MAE at most ``max_mae`` and IoU at least ``min_iou`` (None: unchecked)."""
     return (max_mae is None or mae <= max_mae) and (min_iou is None or iou >= min_iou)
@@ -131,8 +140,12 @@ def run_compare(source: Path, reference: Path, *, time: float = 0.0,
                 min_iou: float | Default | None = DEFAULT,
                 axes: bool = True, shading: str = "gouraud",
                 objects: bool = False, out: Path | None = None,
-                renderer: Renderer | None = None) -> tuple[Result, np.ndarray, np.ndarray]:
+                renderer: Renderer | None = None, allow: tuple[Path, ...] = ()
+                ) -> tuple[Result, np.ndarray, np.ndarray]:
     """Compare a scene's render (``source`` .xml) or an image with ``reference``.
+
+    The scene's model and texture files are read only from its folder's tree and those of
+    ``allow`` (``--allow-dir``): a file outside is one line, unread.
 
     A threshold None is not checked; ``DEFAULT`` takes the conformance tests' value for
     the scene's kind (an image against an image: the lit ones). Returns (result, the render
@@ -154,6 +167,7 @@ def run_compare(source: Path, reference: Path, *, time: float = 0.0,
     try:
         if source.suffix.lower() == ".xml":
             scene = Renderer.load(source)
+            _check_tree(scene, allow)
             width, height = scene.width, scene.height
             try:
                 ref, area = client_area(ref_full, width, height)
@@ -242,6 +256,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="render without the X, Y, Z axes (the course's screenshots show them)")
     p.add_argument("--shading", choices=("gouraud", "phong"), default="gouraud",
                    help="lighting of the render (default gouraud, per vertex, as the course)")
+    p.add_argument("--allow-dir", action="append", default=[], metavar="DIR",
+                   help="also read the scene's models and textures from DIR's folder tree "
+                   "(repeatable; by default only the scene's folder tree)")
     return p
 
 
@@ -255,11 +272,12 @@ def main(argv: list[str]) -> int:
         result, _, _ = run_compare(
             Path(args.source), Path(args.reference), time=args.time, max_mae=args.max_mae,
             min_iou=args.min_iou, axes=args.axes, shading=args.shading,
-            objects=args.objects, out=Path(args.out) if args.out else None)
+            objects=args.objects, out=Path(args.out) if args.out else None,
+            allow=tuple(Path(d) for d in args.allow_dir))
         if args.json:
             print(json.dumps(asdict(result)))
         else:
-            print("\n".join(result.lines()))
+            print("\n".join(printable(line) for line in result.lines()))
         return validation_exit(0 if result.passed else 1)
 
     return guarded("vkengine compare", body, status=2, memory="not enough memory to "

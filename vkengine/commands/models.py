@@ -39,7 +39,6 @@ from pathlib import Path
 
 from ..errors import printable
 from .models_guard import HINT, Budget, Tree, make_folder, replace_refusal
-
 from .models_infer import (  # noqa: F401  (the public names, importable from here too)
     USUAL_SOURCE,
     Wanted,

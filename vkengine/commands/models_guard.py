@@ -188,12 +188,12 @@ class Budget:
 
     def spend(self, path: Path) -> None:
         """Count a model just made: its vertices and its file's size."""
-        from generator import read_model
+        from generator import ModelError, read_model
 
         try:
             self.used_vertices += read_model(path).vertex_count
             self.used_bytes += path.stat().st_size
-        except Exception:   # noqa: BLE001  (made and checked a moment ago; a race only)
+        except (ModelError, OSError):   # made and read a moment ago: a race only
             pass
 
     def hit(self, remaining: int) -> str | None:

@@ -41,30 +41,39 @@ class Wanted:
 
 
 def scene_comments(path: Path) -> dict[Path, tuple[int, str]]:
-    """``<!-- generator ... -->`` comments on the line of a ``<model>`` element, and
-    ``FILE generator ARGS`` rows of tables in other comments.
+    """``<!-- generator ... -->`` comments on the line of a ``<model>`` element or first
+    inside it (before any child element), and ``FILE generator ARGS`` rows of tables in
+    other comments.
 
     Returns {resolved model path: (line, the command after "generator")}. A separate
     expat pass over the file (the scene loader keeps no comments): only whitespace may
-    stand between an element and its comment, on the same line.
+    stand between an element and its comment (on the same line, unless it is the
+    model's first child).
     """
     found: dict[Path, tuple[int, str]] = {}
     parser = xml.parsers.expat.ParserCreate()
     pending: list[tuple[str, int] | None] = [None]
+    inside = [False]   # within a <model>, before its first child element or text
 
     def start(name: str, attrs: dict[str, str]) -> None:
         pending[0] = None
+        inside[0] = False
         if name.lower() == "model":
             file = next((v for k, v in attrs.items() if k.lower() == "file"), None)
             if file:
                 pending[0] = (file, parser.CurrentLineNumber)
+                inside[0] = True
+
+    def end(name: str) -> None:
+        inside[0] = False   # a comment after </model> or <model/> counts on its line only
 
     def text(data: str) -> None:
         if data.strip():
             pending[0] = None
 
     def comment(data: str) -> None:
-        if pending[0] is not None and parser.CurrentLineNumber == pending[0][1]:
+        if pending[0] is not None and (inside[0]
+                                       or parser.CurrentLineNumber == pending[0][1]):
             match = _COMMENT.match(data)
             if match:
                 file, line = pending[0]
@@ -81,6 +90,7 @@ def scene_comments(path: Path) -> dict[Path, tuple[int, str]]:
         pending[0] = None
 
     parser.StartElementHandler = start
+    parser.EndElementHandler = end
     parser.CharacterDataHandler = text
     parser.CommentHandler = comment
     # load_scene read the file already; on a late error what was parsed is kept.
@@ -245,11 +255,11 @@ def _from_name(model: Path, scene: Path, tree: Tree | None) -> _Named:
             from .models_guard import Tree
 
             within = tree or Tree((scene.parent,))
-            patch = Path(argv[1]).resolve()
-            if not within.holds(patch):   # a link beside the model, to elsewhere
+            beside = Path(argv[1]).resolve()
+            if not within.holds(beside):   # a link beside the model, to elsewhere
                 return _Named(None, "patch", True, why=f"its name says {inferred.shown}, but "
-                              f"{argv[1]} is {within.outside(patch)}: not read")
-            argv[1] = shown_path(patch)
+                              f"{argv[1]} is {within.outside(beside)}: not read")
+            argv[1] = shown_path(beside)
         return _Named(argv, argv[0], True, "its file name")
     if head in ("bezier", "patch", "teapot") and len(words) == 2 and words[1].isdigit():
         # bezier_10.3d without a .patch beside it: the teapot in the usual places
@@ -316,7 +326,41 @@ def _problem(argv: list[str]) -> tuple[str, list[str] | None]:
                     if _problem(instead)[0]:
                         instead = None
             return str(exc), instead
-    return "", None
+    return _pair_problem(shape, params)
+
+
+#: Shapes whose two lengths must be ordered: (index of the smaller, of the larger, names).
+_ORDERED = {"torus": (1, 0, "MINOR_RADIUS", "MAJOR_RADIUS"),
+            "ring": (0, 1, "INNER_RADIUS", "OUTER_RADIUS")}
+
+
+def _pair_problem(shape: str, params: list[str]) -> tuple[str, list[str] | None]:
+    """Why two valid lengths of ``shape`` do not fit together (a torus's tube as large as
+    its ring, a ring's inner edge outside its outer one): "" if they do."""
+    if shape not in _ORDERED:
+        return "", None
+    small, big, small_name, big_name = _ORDERED[shape]
+    if float(params[small]) < float(params[big]):
+        return "", None
+    return (f"{small_name} {params[small]} must be smaller than {big_name} "
+            f"{params[big]}"), None
+
+
+def _ring_with_width(params: list[str], out: str) -> tuple[list[str], str] | None:
+    """Another group's ``ring OUTER_RADIUS SLICES WIDTH`` in this generator's form
+    (``ring INNER OUTER SLICES``), None when it does not read as one either."""
+    try:
+        outer, width = float(params[0]), float(params[2])
+    except ValueError:
+        return None
+    inner = outer - width
+    if not (0 < width < outer and inner > 0):
+        return None
+    turned = ["ring", f"{inner:g}", params[0], params[1], out]
+    if _problem(turned)[0]:
+        return None
+    return turned, (f"read as another group's ring OUTER_RADIUS SLICES WIDTH: ring "
+                    f"{inner:g} {params[0]} {params[1]}")
 
 
 def _read_form(argv: list[str]) -> tuple[list[str], str]:
@@ -336,6 +380,17 @@ def _read_form(argv: list[str]) -> tuple[list[str], str]:
         longer = [shape, *params, "1", out]
         if not _problem(longer)[0]:
             return longer, f"{shape} RADIUS HEIGHT SLICES (another group's form): STACKS 1 added"
+    if shape == "torus" and len(params) == 4 and not _problem(
+            ["torus", params[1], params[0], *params[2:], out])[0]:
+        # another group's (and glutSolidTorus's) torus INNER_RADIUS OUTER_RADIUS: the
+        # tube's radius first, then the distance to its centre line
+        return (["torus", params[1], params[0], *params[2:], out],
+                f"read as another group's torus TUBE_RADIUS RADIUS (glutSolidTorus's order): "
+                f"torus {params[1]} {params[0]} {' '.join(params[2:])}")
+    if shape == "ring" and len(params) == 3:
+        ring = _ring_with_width(params, out)
+        if ring is not None:
+            return ring
     if shape == "plane" and len(params) == 1:
         # 2021/22: plane SIZE, two triangles
         longer = ["plane", params[0], "1", out]

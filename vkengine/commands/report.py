@@ -110,6 +110,22 @@ def grouping(scene: Path, roots: Sequence[Path]) -> tuple[str, str]:
     return (norm.absolute().parent.name or "/"), norm.name
 
 
+def group_folder(scene: Path, inputs: Sequence[str]) -> Path:
+    """The folder of ``scene``'s group (the submission): the first folder under the root of
+    the arguments that holds it, or that root for a scene right in it; a scene named
+    alone, its own folder. A batch reads only files inside it (``Job.tree``)."""
+    roots = [_root(a) for a in inputs]
+    norm = Path(os.path.normpath(scene))
+    for root in roots:
+        try:
+            rel = norm.relative_to(root)
+        except ValueError:
+            continue
+        if rel.parts and rel.parts[0] != "..":
+            return root / rel.parts[0] if len(rel.parts) > 1 else root
+    return norm.parent
+
+
 def where(error: str | None) -> tuple[str | None, int | None]:
     """(file, line) that a one-line error names first (``file:LINE: what``), else Nones."""
     m = WHERE.match(error or "")

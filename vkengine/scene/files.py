@@ -120,3 +120,17 @@ class FileReader(ElementReader):
                 self.diag.error(line, col, f"cannot read the {kind} file {quote(str(path), 300)}: "
                                 f"{err.strerror if isinstance(err, OSError) else err}")
 
+
+
+def outside_tree(scene_path: Path, file_lines: dict[Path, int],
+                 roots: list[Path]) -> str | None:
+    """The one-line problem for the first model or texture file (resolved, in
+    ``file_lines``: file -> the scene line naming it) outside every folder of ``roots``
+    (resolved; each with its sub-folders), None when all are inside. What ``batch`` and
+    ``compare`` check before reading a submission's files: nothing outside its tree is read."""
+    for path, line in sorted(file_lines.items(), key=lambda item: item[1]):
+        if not any(path == r or path.is_relative_to(r) for r in roots):
+            where = ", ".join(str(r) for r in roots)
+            return (f"{scene_path}:{line}: {quote(str(path), 300)} is outside the scene's "
+                    f"tree ({quote(where, 300)}): not read")
+    return None
