@@ -70,19 +70,29 @@ def check_count(name: str, value: int | float | str, minimum: int) -> int:
     return int(number)
 
 
-#: The vertices a caller still allows (``vertex_allowance``), None: only MAX_VERTICES.
-_ALLOWANCE: contextvars.ContextVar[int | None] = contextvars.ContextVar(
+class Allowance:
+    """What a caller still allows (``vertex_allowance``): ``left`` vertices; ``refused``
+    becomes the vertex count of a mesh refused for it."""
+
+    def __init__(self, left: int) -> None:
+        self.left = left
+        self.refused = 0
+
+
+#: The caller's allowance, None: only MAX_VERTICES.
+_ALLOWANCE: contextvars.ContextVar[Allowance | None] = contextvars.ContextVar(
     "generator_vertex_allowance", default=None)
 
 
 @contextlib.contextmanager
-def vertex_allowance(vertices: int) -> Iterator[None]:
+def vertex_allowance(vertices: int) -> Iterator[Allowance]:
     """Within the block a mesh of more than ``vertices`` vertices is refused, like one over
     MAX_VERTICES, before anything is allocated (``vkengine models``: what is left of the
-    run's total)."""
-    token = _ALLOWANCE.set(vertices)
+    run's total); the ``Allowance`` yielded says whether one was."""
+    allowance = Allowance(vertices)
+    token = _ALLOWANCE.set(allowance)
     try:
-        yield
+        yield allowance
     finally:
         _ALLOWANCE.reset(token)
 
@@ -96,10 +106,11 @@ def check_vertex_budget(vertices: int) -> None:
             f"the requested mesh would have {many} vertices, more than the limit "
             f"of {MAX_VERTICES:,}; use fewer divisions/slices/stacks"
         )
-    left = _ALLOWANCE.get()
-    if left is not None and vertices > left:
+    allowance = _ALLOWANCE.get()
+    if allowance is not None and vertices > allowance.left:
+        allowance.refused = vertices
         raise UsageError(f"the requested mesh would have {many} vertices, more than the "
-                         f"{left:,} left of this run's total")
+                         f"{allowance.left:,} left of this run's total")
 
 
 def float32_coordinates(values: np.ndarray, names: Sequence[str]) -> np.ndarray:

@@ -108,12 +108,7 @@ def run(scene_path: Path, dry_run: bool = False, allow: list[str] | None = None,
     comments = scene_comments(scene.path)
     tally = _Tally()
     files = list(scene.model_files)
-    for k, model in enumerate(files):
-        spent = budget.hit(len(files) - k)
-        if spent is not None and not dry_run:
-            _say(f"{PROG}: {scene_path}: {spent}", err=True)
-            tally.failed += len(files) - k
-            break
+    for model in files:
         try:
             model = resolve(model)
         except (InputError, OSError) as exc:
@@ -171,14 +166,26 @@ def _one(model: Path, scene: Path, comments: dict[Path, tuple[int, str]], tree: 
         _say(f"would run: {wanted.shown}  ({reason}; from {wanted.source}{note})")
         tally.to_make += 1  # still missing or stale
         return
+    if budget.stopped or _spent(budget, scene):
+        tally.failed += 1   # said once, when the total was reached
+        return
     _say(f"running: {wanted.shown}  ({reason}; from {wanted.source}{note})")
-    if _make(model, wanted, tree, budget):
+    if _make(model, wanted, tree, budget, scene):
         tally.made += 1
     else:
         tally.failed += 1
 
 
-def _make(model: Path, wanted: Wanted, tree: Tree, budget: Budget) -> bool:
+def _spent(budget: Budget, scene: Path) -> bool:
+    """Whether the run's budget is spent; said in one line the first time."""
+    line = budget.hit()
+    if line is not None:
+        _say(f"{PROG}: {shown_path(scene)}: {line}", err=True)
+        budget.stopped = True
+    return budget.stopped
+
+
+def _make(model: Path, wanted: Wanted, tree: Tree, budget: Budget, scene: Path) -> bool:
     """Run the generator for ``model``, confined to ``tree``; whether it is made."""
     from generator import confined, vertex_allowance
     from generator.cli import main as generator_main
@@ -189,8 +196,12 @@ def _make(model: Path, wanted: Wanted, tree: Tree, budget: Budget) -> bool:
     except OSError as exc:
         _say(f"{PROG}: {shown}: cannot create its folder: {exc.strerror or exc}", err=True)
         return False
-    with confined(tree.strs), vertex_allowance(budget.left()):
+    with confined(tree.strs), vertex_allowance(budget.left()) as allowance:
         status = generator_main(wanted.argv)
+    if allowance.refused:   # it would pass the run's total: the run makes no more
+        budget.refused = allowance.refused
+        _spent(budget, scene)
+        return False
     if status != 0 or _state(model)[0] != "ok":
         _say(f"{PROG}: {shown}: not made (the generator's message is above)", err=True)
         return False

@@ -181,6 +181,8 @@ class Budget:
     seconds: float = 600.0
     used_vertices: int = 0
     used_bytes: int = 0
+    refused: int = 0   # the vertices of a model refused for the total
+    stopped: bool = False   # a total was reached (and said): nothing more is made
     start: float = field(default_factory=time.monotonic)
 
     def left(self) -> int:
@@ -196,11 +198,13 @@ class Budget:
         except (ModelError, OSError):   # made and read a moment ago: a race only
             pass
 
-    def hit(self, remaining: int) -> str | None:
-        """The line to print when a total is reached (``remaining``: the models not made
-        yet), else None."""
+    def hit(self) -> str | None:
+        """The line to print when a total is reached, else None."""
         elapsed = time.monotonic() - self.start
-        if self.used_vertices >= self.vertices:
+        if self.refused:
+            what = (f"a model of {self.refused:,} vertices was refused, {self.left():,} "
+                    f"are left of the total of {self.vertices:,} (--max-vertices)")
+        elif self.used_vertices >= self.vertices:
             what = (f"{self.used_vertices:,} vertices made, the total is {self.vertices:,} "
                     "(--max-vertices)")
         elif self.used_bytes >= self.bytes:
@@ -209,8 +213,8 @@ class Budget:
             what = f"{elapsed:.0f} s spent, the total is {self.seconds:g} s (--max-seconds)"
         else:
             return None
-        return (f"the run's budget is spent: {what}; {remaining} more model"
-                f"{'s' if remaining != 1 else ''} not made (raise the total to make them)")
+        return (f"the run's budget is spent: {what}; no more models are made in this run "
+                "(raise the total to make them)")
 
 
 def name(text: object) -> str:
