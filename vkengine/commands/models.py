@@ -1,11 +1,17 @@
 """``vkengine models SCENE.xml``: make every model the scene names that is missing or stale.
 
-    vkengine models SCENE.xml [--dry-run]
+    vkengine models SCENE.xml [--dry-run] [--allow-dir DIR]... [--max-vertices N]
+                              [--max-bytes N] [--max-seconds S]
+
+A scene touches only its own tree (``models_guard``): models are made, and the files its
+comments name are read, only inside the scene's folder tree (``--allow-dir`` adds one on
+purpose); only files this generator wrote are replaced; one run makes at most a total
+budget; every name printed has its control characters escaped.
 
 Which command makes a model: the ``<!-- generator ... -->`` comment written on the line of
-its ``<model>`` element (the course's habit: ``<model file="box_2_3.3d"/> <!-- generator
-box 2 3 box_2_3.3d -->``; a comment without the shape name, ``generator 2 3 box_2_3.3d``,
-takes the shape from the file name), else a ``FILE generator ARGS`` row of a table in
+its ``<model>`` element or first inside it (the course's habit: ``<model
+file="box_2_3.3d"/> <!-- generator box 2 3 box_2_3.3d -->``; a comment without the shape
+name, ``generator 2 3 box_2_3.3d``, takes the shape from the file name), else a ``FILE generator ARGS`` row of a table in
 any comment (this project's scenes/solar_system.xml), else the file name itself
 (``sphere_1_10_10.3d``, ``generator.infer_command``), or for a bare course name
 (``sphere.3d``, ``teapot.3d``, ``comet.3d``) the course's usual parameters (sphere 1 10 10,
