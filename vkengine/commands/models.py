@@ -11,13 +11,15 @@ budget; every name printed has its control characters escaped.
 Which command makes a model: the ``<!-- generator ... -->`` comment written on the line of
 its ``<model>`` element or first inside it (the course's habit: ``<model
 file="box_2_3.3d"/> <!-- generator box 2 3 box_2_3.3d -->``; a comment without the shape
-name, ``generator 2 3 box_2_3.3d``, takes the shape from the file name), else a ``FILE generator ARGS`` row of a table in
-any comment (this project's scenes/solar_system.xml), else the file name itself
-(``sphere_1_10_10.3d``, ``generator.infer_command``), or for a bare course name
-(``sphere.3d``, ``teapot.3d``, ``comet.3d``) the course's usual parameters (sphere 1 10 10,
-the teapot patch at tessellation 10, ...), said so. Paths in a comment are relative to the
-scene's folder; a patch file not there is looked for in the usual places (the model's
-folder, ../, models/, patches/).
+name, ``generator 2 3 box_2_3.3d``, takes the shape from the file name), else a ``FILE
+generator ARGS`` row of a table in any comment (this project's scenes/solar_system.xml),
+else the file name itself (``sphere_1_10_10.3d``, ``generator.infer_command``), or for a
+bare course name (``sphere.3d``, ``teapot.3d``, ``comet.3d``) the course's usual
+parameters (sphere 1 10 10, the teapot patch at tessellation 10, ...), said so, unless a
+file of that name exists and reads. Paths in a comment are relative to the scene's folder
+(and, with folders in them, to its parents within the tree); a patch file not there is
+looked for in the usual places within the tree (the model's folder, models/ and patches/
+of the scene's folder and of its parents within the tree).
 
 Scenes from other groups and years: a comment whose command the file name contradicts
 (``sphere 3 14 14`` beside ``sphere_1_8_8.3d``, a cone beside ``teapot.3d``) is stale: the
