@@ -18,7 +18,7 @@ import numpy as np
 
 from . import MODEL_EXTENSIONS, primitives
 from ._grid import check_count, check_length
-from .errors import ModelError, UsageError, flush_stdout, quote
+from .errors import ModelError, UsageError, flush_stdout, printable, quote
 from .inputs import open_input
 from .mesh import Mesh
 
@@ -218,7 +218,8 @@ def _info(path: str) -> str:
         )
 
     lengths = np.linalg.norm(mesh.normals, axis=1)
-    out = [f"{path}:"] + [f"  {c}" for c in comments]
+    # The file's name and its header's comments are the file author's: escaped, one line each.
+    out = [printable(f"{path}:")] + [printable(f"  {c}") for c in comments]
     out += [
         f"  vertices:  {mesh.vertex_count}",
         f"  triangles: {mesh.triangle_count}",
@@ -280,10 +281,10 @@ def _main(args: list[str]) -> int:
             return 0
         return _file_error(exc)
     except UsageError as exc:
-        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        print(printable(f"{PROG}: error: {exc}"), file=sys.stderr)
         return 2
     except ModelError as exc:
-        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        print(printable(f"{PROG}: error: {exc}"), file=sys.stderr)
         return 1
     except OSError as exc:
         return _file_error(exc)
@@ -303,5 +304,6 @@ def _file_error(exc: OSError) -> int:
     # Paths are quoted whole up to PATH_MAX (4096); only a longer one, which the
     # system refused anyway, is cut.
     where = f" {quote(os.fsdecode(exc.filename), 4096)}" if exc.filename else ""
-    print(f"{PROG}: error: cannot write{where}: {exc.strerror or exc}", file=sys.stderr)
+    print(printable(f"{PROG}: error: cannot write{where}: {exc.strerror or exc}"),
+          file=sys.stderr)
     return 1

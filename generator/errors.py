@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import re
 import sys
 
 
@@ -35,6 +36,31 @@ def quote(text: str, limit: int = 60, quoted: bool = True) -> str:
     quoted as a short one."""
     shown = repr(text[:limit]) if quoted else text[:limit]
     return shown if len(text) <= limit else f"{shown}... ({len(text):,} characters)"
+
+
+#: What a terminal acts on rather than shows: C0 and C1 controls (ESC, CR, LF, BS...) and
+#: DEL, the Unicode line and paragraph separators, the bidirectional overrides and
+#: isolates (which reorder what follows), and lone surrogates (a file name that is not
+#: UTF-8, decoded with surrogateescape: printing it raises).
+_UNSHOWN = re.compile("[\x00-\x1f\x7f-\x9f\u2028\u2029\u200e\u200f\u202a-\u202e"
+                      "\u2066-\u2069\ud800-\udfff]")
+_NAMED = {"\n": "\\n", "\r": "\\r", "\t": "\\t"}
+
+
+def _escape(match: re.Match[str]) -> str:
+    c = match.group()
+    if c in _NAMED:
+        return _NAMED[c]
+    return f"\\x{ord(c):02x}" if ord(c) < 0x100 else f"\\u{ord(c):04x}"
+
+
+def printable(text: object) -> str:
+    """``text`` (a name, a message built from names) as it may be printed to a terminal:
+    every control character written as an escape (``\\n``, ``\\x1b``, ``\\u202e``), so a
+    crafted file or folder name can neither move the cursor, recolour, forge a line nor
+    break one: one name stays one line. Every command of both tools prints names through it
+    (``vkengine.errors.printable`` is this one)."""
+    return _UNSHOWN.sub(_escape, str(text))
 
 
 def flush_stdout() -> None:

@@ -13,7 +13,6 @@ import pytest
 
 import generator as g
 from vkengine.commands import models as cmd
-from vkengine.errors import printable
 
 PATCH = """1
 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15
@@ -219,20 +218,28 @@ def test_crafted_names_cannot_forge_lines_or_escapes(tmp_path: Path,
     # XML keeps a newline written as &#10; in an attribute (no ESC: XML has none)
     in_xml = "\nrunning: generator box 1 1 ok.3d  (all fine)\u202e".replace("\n", "&#10;")
     scene = write_scene(folder, f'<model file="m{in_xml}.3d"/>\n'
-                        '<model file="box_1_1.3d"/> <!-- generator box 1 1 box_1_1.3d -->\n')
+                        '<model file="box_1_1.3d"/> <!-- generator box 1 1 box_1_1.3d -->\n'
+                        '<model file="p.3d"/> <!-- generator patch bad.patch 2 p.3d -->\n')
+    (folder / "bad.patch").write_text("no patch\n")
     code, out, err = run(scene, capsys)
     assert code == 1
     assert not CONTROL.search(out + err), (out + err)
-    # one line per model and the summary: a forged "running" line stays inside its own
-    assert len(err.splitlines()) == 1 and "cannot tell how to make it" in err
-    assert len(out.splitlines()) == 2
-    assert [ln for ln in out.splitlines() if ln.startswith("running:")] == out.splitlines()[:1]
+    # one line per model and the summary: a forged "running" line stays inside its own;
+    # the generator's own message names the folder escaped too
+    errs = err.splitlines()
+    assert len(errs) == 3 and "cannot tell how to make it" in errs[0]
+    assert errs[1].startswith("generator: error: gx\\n\\x1b[32m") and "bad.patch:1: not a patch" \
+        in errs[1]
+    assert len(out.splitlines()) == 3
+    assert [ln for ln in out.splitlines() if ln.startswith("running:")] == out.splitlines()[:2]
     assert "\\x1b[32m" in out and "\\n" in err and "\\u202e" in err
     assert (folder / "box_1_1.3d").is_file()
     # a scene the loader refuses: its one line escaped too
     (folder / "scene.xml").write_text("<world>\x1b</world>")
     code, out, err = run(scene, capsys)
     assert code == 1 and len(err.splitlines()) == 1 and not CONTROL.search(err)
+    from vkengine.errors import printable
+
     assert printable("a\tb\x00\udcff") == "a\\tb\\x00\\udcff"
 
 
