@@ -97,6 +97,11 @@ def hostile_tree(root: Path) -> Path:
         '<model file="../../outside/box_1_1.3d"/>\n',
         '<model file="linked/box_1_1.3d"><texture file="../../outside/red.png"/></model>\n',
     ])))
+    g.write_model(a / "own.3d", g.box(1, 1))
+    b = subs / "groupB"
+    b.mkdir()
+    (b / "cross.xml").write_text(SCENE.format(models='<model file="../groupA/own.3d"/>\n'))
+    (b / "link.xml").symlink_to(outside / "secret.txt")     # a "scene" that is a link out
     crafted = subs / CRAFTED
     crafted.mkdir()
     (crafted / f"{CRAFTED}.xml").write_text(SCENE.format(
@@ -180,7 +185,7 @@ def test_batch_report_reads_only_each_group_and_writes_only_its_folders(tmp_path
         assert run(tmp_path, "models", str(scene))[0].returncode in (0, 1)
     refs = tmp_path / "refs"
     refs.mkdir()
-    for stem in ("links", "reads", CRAFTED, "scene"):
+    for stem in ("links", "reads", "cross", "link", CRAFTED, "scene"):
         Image.new("RGB", (48, 48), (0, 0, 0)).save(refs / f"{stem}.png")
     before = every_file(tmp_path)
     out, report = tmp_path / "out", tmp_path / "report"
@@ -195,6 +200,10 @@ def test_batch_report_reads_only_each_group_and_writes_only_its_folders(tmp_path
     rows = json.loads((report / "results.json").read_text())["rows"]
     errors = {r["scene"]: r.get("error") or "" for r in rows}
     assert "is outside the scene's tree" in errors["reads.xml"], errors
+    # another group's model is outside this group's folder: never opened by the batch
+    assert "groupA/own.3d is outside the scene's tree" in errors["cross.xml"], errors
+    assert (subs / "groupA" / "own.3d").resolve() not in opened
+    assert "link.xml: a link to" in errors["link.xml"] and "not read" in errors["link.xml"]
     for f in report.rglob("*"):
         if f.is_file() and f.suffix in (".html", ".json", ".csv"):
             assert SECRET not in f.read_text(encoding="utf-8", errors="replace"), f

@@ -86,6 +86,13 @@ def test_models_are_made_only_inside_the_scene_folder(tmp_path: Path,
     assert {k: v for k, v in every_file(tmp_path).items() if not k.startswith("group")} == outside
     assert g.read_model(group / "inside" / "box_2_1.3d").triangle_count == 12
     assert out.splitlines()[-1].endswith("5 models, 1 made, 0 present, 4 could not be made")
+    # a scene that is a link to a scene elsewhere: its models are beside the target, outside
+    # the tree of the folder the scene was named in
+    real = write_scene(tmp_path / "elsewhere", '<model file="box_1_1.3d"/>\n', "real.xml")
+    (group / "evil.xml").symlink_to(real)
+    code, _, err = run(group / "evil.xml", capsys)
+    assert code == 1 and "elsewhere/box_1_1.3d: refused" in err
+    assert not (tmp_path / "elsewhere" / "box_1_1.3d").exists()
 
 
 def test_allow_dir_widens_the_tree_on_purpose(tmp_path: Path,

@@ -74,6 +74,7 @@ def run_job(job: Job, options: RenderArgs, device: str | None, size: tuple[int, 
     before = len(log.messages) if log is not None else 0
     try:
         r = _worker_renderer(device)
+        _check_scene_link(job)
         scene = r.load(job.scene)
         _check_tree(job, scene)
         result.warnings = list(scene.warnings)
@@ -106,6 +107,17 @@ def run_job(job: Job, options: RenderArgs, device: str | None, size: tuple[int, 
     if log is not None:
         result.validation = len(log.messages) - before
     return result
+
+
+def _check_scene_link(job: Job) -> None:
+    """A one-line ``EngineError``, the file unread, for a scene file that is a link to a
+    file outside the group's folder."""
+    if job.tree is None:
+        return
+    target = job.scene.resolve()
+    if not target.is_relative_to(job.tree.resolve()):
+        raise EngineError(f"{job.scene}: a link to {target}, outside the group's folder "
+                          f"({job.tree}): not read")
 
 
 def _check_tree(job: Job, scene: Scene) -> None:

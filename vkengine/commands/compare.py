@@ -108,10 +108,11 @@ class Result:
 
 
 def _check_tree(scene: Scene, allow: tuple[Path, ...]) -> None:
+    """A one-line ``EngineError`` for a model or texture outside the folders ``allow``
+    (the scene's, as named, and ``--allow-dir``'s), before any is read."""
     from ..scene.files import outside_tree
 
-    problem = outside_tree(scene.path, scene.file_lines,
-                           [scene.path.parent, *(p.resolve() for p in allow)])
+    problem = outside_tree(scene.path, scene.file_lines, [p.resolve() for p in allow])
     if problem is not None:
         raise EngineError(problem)
 
@@ -167,7 +168,7 @@ def run_compare(source: Path, reference: Path, *, time: float = 0.0,
     try:
         if source.suffix.lower() == ".xml":
             scene = Renderer.load(source)
-            _check_tree(scene, allow)
+            _check_tree(scene, (source.absolute().parent, *allow))
             width, height = scene.width, scene.height
             try:
                 ref, area = client_area(ref_full, width, height)

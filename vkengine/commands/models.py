@@ -111,7 +111,7 @@ def run(scene_path: Path, dry_run: bool = False, allow: list[str] | None = None,
     from ..scene import load_scene
 
     scene = load_scene(scene_path, check_files=False)
-    tree = Tree.of(scene.path, allow)
+    tree = Tree.of(scene_path, allow)
     budget = budget or Budget()
     comments = scene_comments(scene.path)
     tally = _Tally()

@@ -37,9 +37,12 @@ class Tree:
 
     @classmethod
     def of(cls, scene: Path, allowed: list[str] | None = None) -> Tree:
+        """The tree of ``scene`` as the user named it: the folder that holds that name (a
+        scene that is a link to a file elsewhere does not bring its target's folder in)."""
         from generator.inputs import resolve
 
-        return cls((resolve(scene).parent, *(resolve(d) for d in allowed or [])))
+        return cls((resolve(Path(scene).absolute().parent),
+                    *(resolve(d) for d in allowed or [])))
 
     def root_of(self, path: Path) -> Path | None:
         """The deepest root holding ``path`` (resolved), None if none does."""
