@@ -228,3 +228,15 @@ def test_compare_reads_only_the_scene_tree(tmp_path: Path) -> None:
     changed = {c for c in changes(before, every_file(tmp_path))
                if c not in ("runner.py", "opened.log", "work")}
     assert changed <= {"diff.png"}, changed
+
+
+def test_check_prints_crafted_names_escaped(tmp_path: Path) -> None:
+    subs = hostile_tree(tmp_path)
+    done, _ = run(tmp_path, "check", "--no-files", str(subs / CRAFTED / f"{CRAFTED}.xml"))
+    check_output(done)
+    assert done.returncode == 1
+    lines = done.stdout.splitlines()
+    # a line for each missing model and the summary, each naming the file escaped
+    assert len(lines) == 3 and all(f"/subs/{CRAFTED}/".encode("unicode_escape").decode()
+                                   in ln for ln in lines), lines
+    assert lines[-1].endswith(".xml: 2 errors, 0 warnings")
