@@ -256,25 +256,31 @@ def _root_of(path: str, roots: tuple[str, ...]) -> str | None:
     return max(holding, key=len) if holding else None
 
 
+def confined_roots() -> tuple[str, ...] | None:
+    """The folders ``confined`` allows (resolved), None outside such a block."""
+    return _ROOTS.get()
+
+
 def open_folder(folder: str | os.PathLike[str], roots: tuple[str, ...],
-                make: bool = False, name: str | None = None) -> int:
+                make: bool = False, name: str | None = None, verb: str = "written") -> int:
     """A descriptor of ``folder`` (a resolved path) opened from the root of ``roots`` that
     holds it, one name at a time, never through a symbolic link; ``make``: the missing
     folders are made on the way (``mkdirat``), so none is ever made outside the roots.
     ``PermissionError`` (naming ``name``, default ``folder``) when ``folder`` is outside
-    every root or a name on the way is a symbolic link."""
+    every root or a name on the way is a symbolic link (``verb``: what the message says
+    may be done in the roots)."""
     folder = os.fspath(folder)
     shown = folder if name is None else name
     root = _root_of(folder, roots)
     if root is None:
-        raise PermissionError(errno.EACCES, "outside the folders it may be written in", shown)
+        raise PermissionError(errno.EACCES, f"outside the folders it may be {verb} in", shown)
     fd = os.open(root, _DIR_FLAGS & ~getattr(os, "O_NOFOLLOW", 0))
     try:
         for part in os.path.relpath(folder, root).split(os.sep):
             if part in ("", os.curdir):
                 continue
             if part == os.pardir:
-                raise PermissionError(errno.EACCES, "outside the folders it may be written "
+                raise PermissionError(errno.EACCES, f"outside the folders it may be {verb} "
                                       "in", shown)
             if make:
                 with contextlib.suppress(FileExistsError):
@@ -284,7 +290,7 @@ def open_folder(folder: str | os.PathLike[str], roots: tuple[str, ...],
             except OSError as exc:
                 if exc.errno in (errno.ELOOP, errno.ENOTDIR, errno.EMLINK):
                     raise PermissionError(errno.EACCES, f"{part!r} on its way is not a folder "
-                                          "(a symbolic link put there?): not written through",
+                                          f"(a symbolic link put there?): not {verb} through",
                                           shown) from None
                 raise
             os.close(fd)

@@ -98,7 +98,7 @@ def open_input(path: str | os.PathLike[str], kind: str | None = None) -> io.Buff
     check(name, kind)
     flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0)
     try:
-        fd = os.open(name, flags | getattr(os, "O_BINARY", 0))
+        fd = _open_confined(name, flags | getattr(os, "O_BINARY", 0))
     except OSError as exc:
         raise _stat_error(name, exc) from None
     try:
@@ -109,6 +109,29 @@ def open_input(path: str | os.PathLike[str], kind: str | None = None) -> io.Buff
     except BaseException:
         os.close(fd)
         raise
+
+
+def _open_confined(name: str, flags: int) -> int:
+    """``os.open(name, flags)``; within ``generator.confined`` (``vkengine models``), the
+    file is opened in its folder opened from a root one name at a time, without following
+    a link (``open_folder``), the last name too: a file swapped for a link to elsewhere
+    after the caller checked its path is refused, unread."""
+    from ._atomic import confined_roots, open_folder
+
+    roots = confined_roots()
+    if roots is None:
+        return os.open(name, flags)
+    folder, base = os.path.split(os.path.realpath(name))
+    dfd = open_folder(folder, roots, name=name, verb="read")
+    try:
+        return os.open(base, flags | getattr(os, "O_NOFOLLOW", 0), dir_fd=dfd)
+    except OSError as exc:
+        if exc.errno == errno.ELOOP:
+            raise InputError(errno.EACCES, "a symbolic link put in its place: not read",
+                             name) from None
+        raise
+    finally:
+        os.close(dfd)
 
 
 def read_input(path: str | os.PathLike[str], kind: str | None = None) -> bytes:

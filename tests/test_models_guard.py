@@ -106,7 +106,7 @@ def test_allow_dir_widens_the_tree_on_purpose(tmp_path: Path,
 
 
 def test_a_folder_swapped_for_a_link_after_the_check_is_not_written_through(
-        tmp_path: Path) -> None:
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     """The check is made again when the file is opened: the write opens each folder from
     the tree's root without following links, so a link put there meanwhile is refused."""
     root = tmp_path / "group"
@@ -131,6 +131,23 @@ def test_a_folder_swapped_for_a_link_after_the_check_is_not_written_through(
     with pytest.raises(PermissionError):
         g.open_folder(str(tmp_path / "new" / "deep"), (str(root),), make=True)
     assert not (tmp_path / "new").exists() and not (tmp_path / "x").exists()
+    # reads too (a patch file a comment names): a link put in a checked file's place is
+    # refused when the file is opened, unread
+    from generator.inputs import read_input
+
+    (tmp_path / "elsewhere" / "secret.patch").write_text(SECRET)
+    (root / "t.patch").symlink_to(tmp_path / "elsewhere" / "secret.patch")
+    with g.confined((str(root),)), pytest.raises(PermissionError, match="may be read in"):
+        read_input(root / "t.patch", "patch")
+    # the link put there after the path was resolved: O_NOFOLLOW on the last name
+    import generator.inputs as inputs
+
+    with monkeypatch.context() as m, g.confined((str(root),)), \
+            pytest.raises(OSError, match="link put in its place"):
+        m.setattr(inputs.os.path, "realpath", os.path.abspath)
+        read_input(root / "t.patch", "patch")
+    with g.confined((str(tmp_path),)):   # where it is allowed, it is read as before
+        assert read_input(root / "t.patch", "patch") == SECRET.encode()
     # inside: written, in place, no temporary file left
     (root / "models").unlink()
     with g.confined((str(root),)):
