@@ -5,6 +5,9 @@ from __future__ import annotations
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 
+# One helper for every name printed to a terminal, the generator's and the engine's.
+from generator.errors import printable  # noqa: F401  (vkengine.errors.printable)
+
 
 class EngineError(Exception):
     """A failure the user can act on; ``str(err)`` is the whole message."""
