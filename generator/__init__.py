@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import importlib
 import os
+import re
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
@@ -31,7 +32,8 @@ MODEL_EXTENSIONS = (".3d", ".ply", ".obj")
 #: Extensions read_model hands to trimesh (PLY goes through the project's reader first).
 FOREIGN_EXTENSIONS = (".obj", ".stl", ".off", ".glb", ".gltf")
 
-#: Model file extensions read_model reads.
+#: Model file extensions read_model reads (any other file is read by its content: PLY or
+#: one of the other groups' own formats).
 READ_EXTENSIONS = (".3d", ".ply", *FOREIGN_EXTENSIONS)
 
 # Imported at once: generator.patch is also the name of this submodule.
@@ -61,38 +63,50 @@ def __getattr__(name: str) -> object:
 
 
 def read_model(path: str | os.PathLike[str]) -> Mesh:
-    """Read a model file into a validated Mesh, by its extension.
+    """Read a model file into a validated Mesh: by its extension, then by its content.
 
-    .3d and .ply: PLY 1.0 through the project's fast reader (other tools' PLY
-    layouts through trimesh); .obj, .stl, .off, .glb, .gltf: through trimesh. Any
-    other extension is read as PLY when the file starts with ``ply``. Normals the
-    file lacks are computed (smooth, area-weighted); texture coordinates it lacks
-    are zero and ``mesh.has_uvs`` is False. Every failure is one-line
+    .obj, .stl, .off, .glb, .gltf: through trimesh. Any other file that starts with
+    ``ply``: PLY 1.0 through the project's fast reader (other tools' PLY layouts through
+    trimesh). Any other file (a .3d most often): the other groups' own formats of the
+    course, told apart by their content (foreign.py: text, XML, binary, OBJ text).
+    Normals the file lacks are computed; texture coordinates it lacks are zero and
+    ``mesh.has_uvs`` is False. Every failure is one-line
     ``ModelError("path: what is wrong")``.
     """
+    return identify_model(path)[0]
+
+
+#: Lines of a PLY header: a file holding them is PLY, whatever its first line says.
+_PLY_HEADER = re.compile(rb"(?m)^(end_header|element vertex|format (ascii|binary))")
+
+
+def identify_model(path: str | os.PathLike[str]) -> tuple[Mesh, str]:
+    """``read_model``'s Mesh and the format it read, in words (``generator info``)."""
     from .errors import ModelError
     from .formats import read_foreign
-    from .inputs import open_input
+    from .inputs import open_input, read_input
     from .ply import read_ply
 
     name = os.fspath(path)
     ext = os.path.splitext(name)[1].lower()
     if ext in FOREIGN_EXTENSIONS:
-        return read_foreign(name, ext)
-    if ext not in (".3d", ".ply"):
-        try:
-            with open_input(name, "model") as f:
-                magic = f.read(3)
-        except FileNotFoundError:
-            raise ModelError(f"{name}: cannot read: no such file") from None
-        except OSError as exc:
-            raise ModelError(f"{name}: cannot read: {exc.strerror or exc}") from None
-        if magic != b"ply":
-            raise ModelError(
-                f"{name}: unknown model format {ext or '(no extension)'!r}; read are "
-                + ", ".join(READ_EXTENSIONS)
-            )
-    return read_ply(name)
+        return read_foreign(name, ext), f"{ext.lstrip('.').upper()} (through trimesh)"
+    try:
+        # PLY is bounded by its header's counts (read_ply), the others by LIMITS["model"].
+        with open_input(name) as f:
+            head = f.read(4096)
+        if head.startswith(b"ply") or _PLY_HEADER.search(head):
+            return read_ply(name), "PLY 1.0"  # (a damaged header: read_ply says what is wrong)
+        data = read_input(name, "model")
+    except FileNotFoundError:
+        raise ModelError(f"{name}: cannot read: no such file") from None
+    except OSError as exc:
+        raise ModelError(f"{name}: cannot read: {exc.strerror or exc}") from None
+    except MemoryError:
+        raise ModelError(f"{name}: not enough memory to read it") from None
+    from .foreign import read_course
+
+    return read_course(name, data)
 
 
 def write_model(
@@ -131,6 +145,7 @@ __all__ = [
     "check_length",
     "cone",
     "cylinder",
+    "identify_model",
     "infer_command",
     "patch",
     "plane",

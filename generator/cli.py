@@ -183,17 +183,18 @@ def _build_parser() -> _Parser:
     info = sub.add_parser(
         "info",
         help="print vertex/triangle counts, bounds and attribute ranges of a model",
-        description="Print vertex and triangle counts, bounds and attribute ranges of a "
-        "model file (.3d/.ply, or .obj, .stl, .off, .glb/.gltf through trimesh).",
+        description="Print the format read, vertex and triangle counts, bounds and attribute "
+        "ranges of a model file (.3d/.ply, other groups' .3d formats, or .obj, .stl, .off, "
+        ".glb/.gltf through trimesh).",
     )
     info.add_argument("FILE", help="a model file: .3d, .ply, .obj, .stl, .off, .glb or .gltf")
     return parser
 
 
 def _info(path: str) -> str:
-    from . import read_model
+    from . import identify_model
 
-    mesh = read_model(path)
+    mesh, read_as = identify_model(path)
     comments = []
     try:
         with open_input(path, "model") as f:
@@ -218,7 +219,7 @@ def _info(path: str) -> str:
         )
 
     lengths = np.linalg.norm(mesh.normals, axis=1)
-    out = [f"{path}:"] + [f"  {c}" for c in comments]
+    out = [f"{path}:", f"  read as:   {read_as}"] + [f"  {c}" for c in comments]
     out += [
         f"  vertices:  {mesh.vertex_count}",
         f"  triangles: {mesh.triangle_count}",

@@ -116,12 +116,18 @@ def not_ply_message(name: str, head: bytes) -> str:
         looks = ", it looks like OBJ text: name it .obj"
     msg = (f"{name}: not this project's model format (a .3d file is PLY 1.0; bad magic, "
            f"expected 'ply'{looks})")
+    return msg + command_hint(name)
+
+
+def command_hint(name: str) -> str:
+    """"; make it with: generator ..." for an error about the model file ``name``: the
+    command its name encodes, or a pointer to the generator's help."""
     guess = infer_command(name)
     if guess.argv is not None:
-        return f"{msg}; make it with: {guess.shown}"
+        return f"; make it with: {guess.shown}"
     if guess.shown is not None:
-        return f"{msg}; make it with: {guess.shown} ({guess.note})"
-    return f"{msg}; make it with the generator (see 'generator --help')"
+        return f"; make it with: {guess.shown} ({guess.note})"
+    return "; make it with the generator (see 'generator --help')"
 
 
-__all__ = ["Inference", "infer_command", "not_ply_message"]
+__all__ = ["Inference", "command_hint", "infer_command", "not_ply_message"]

@@ -26,10 +26,12 @@ from pathlib import Path
 
 #: The most bytes read from a file of each kind (the PLY reader also checks a model's size
 #: against its header). A model's data and the files its format refers to (an OBJ's
-#: material library, a glTF's buffers) are "model"s.
+#: material library, a glTF's buffers) are "model"s; other groups' text formats (foreign.py) are
+#: read up to "text model".
 LIMITS = {
     "scene": 256 << 20,
     "model": 8 << 30,
+    "text model": 512 << 20,   # other groups' text formats (parsed into memory at once)
     "image": 2 << 30,
     "patch": 256 << 20,
 }

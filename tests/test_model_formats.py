@@ -241,7 +241,8 @@ def test_own_layout_with_a_quad_is_still_an_error(tmp_path: Path) -> None:
     ("g.glb", b"glTF" + bytes(60), "g.glb: cannot read as glTF"),
     ("j.gltf", b"{not json", "j.gltf: cannot read as glTF"),
     ("o.off", b"OFF\n3 1 0\n0 0 0\n1 0 0\n", "o.off: "),
-    ("m.xyz3", b"whatever", "unknown model format '.xyz3'"),
+    # Any other extension is read by its content (PLY or another group's format).
+    ("m.xyz3", b"whatever", "m.xyz3: not this project's model format (PLY 1.0; bad magic"),
 ])
 def test_foreign_errors_are_one_line(tmp_path: Path, name: str, data: bytes,
                                      expected: str) -> None:
@@ -282,7 +283,9 @@ def test_generator_info_reads_foreign_formats(tmp_path: Path) -> None:
     assert done.returncode == 0, done.stderr
     assert "vertices:  4" in done.stdout and "triangles: 2" in done.stdout
     assert "(none in the file: zero)" in done.stdout
-    (tmp_path / "sphere_1_10_10.3d").write_text("3\n0 0 0\n1 0 0\n0 1 0\n")
+    # Another group's format whose count does not match its lines (issue 30: one that
+    # matches is read, test_course_formats.py): refused in one line naming the command.
+    (tmp_path / "sphere_1_10_10.3d").write_text("4\n0 0 0\n1 0 0\n0 1 0\n")
     done = subprocess.run([sys.executable, "-m", "generator", "info",
                            str(tmp_path / "sphere_1_10_10.3d")],
                           capture_output=True, text=True, timeout=60)
@@ -304,10 +307,12 @@ def test_generator_info_reads_foreign_formats(tmp_path: Path) -> None:
 def test_other_groups_text_format_names_the_command(tmp_path: Path, name: str,
                                                     command: str) -> None:
     path = tmp_path / name
-    path.write_text("3\n0 0 0\n1,0,0\n0 1 0\n")
+    # Another group's format (a count, then x y z lines) but two vertices short of its count:
+    # since issue 30 a file that fits is read (test_course_formats.py), this one is refused.
+    path.write_text("5\n0 0 0\n1,0,0\n0 1 0\n")
     text = _error(path)
     assert "not this project's model format" in text
-    assert "a vertex count, then coordinates" in text
+    assert "the count line says 5, the file has 3 vertices" in text
     assert text.endswith("make it with: " + command.format(d=tmp_path))
 
 
