@@ -25,7 +25,7 @@ from .formats import checked_mesh
 from .infer import command_hint
 from .inputs import LIMITS
 from .mesh import Mesh
-from .winding import crease_normals, double_sided, outward_faces, winding
+from .winding import crease_normals, double_sided, outward_faces, unique_rows, winding
 
 #: How a refusal starts: what the file is not.
 NEITHER = ("not this project's model format (PLY 1.0; bad magic, expected 'ply'), nor one of "
@@ -43,7 +43,7 @@ def kind_of(data: bytes) -> str:
         return "xml"
     if head.translate(None, _CONTROL) != head:
         return "binary"
-    if _OBJ_FACE.search(data) and _OBJ_VERTEX.search(data):
+    if b"f" in data and _OBJ_FACE.search(data) and _OBJ_VERTEX.search(data):
         return "obj"
     return "text"
 
@@ -51,6 +51,7 @@ def kind_of(data: bytes) -> str:
 def read_course(name: str, data: bytes) -> tuple[Mesh, str]:
     """The Mesh of another group's model file ``name`` (its bytes ``data``, not PLY), and
     the format read, in words."""
+    data = data.removesuffix(b"\x1a")  # DOS's end-of-file mark
     kind = kind_of(data)
     if kind == "obj":
         from .formats import read_foreign
@@ -129,7 +130,7 @@ def _with_normals(pos: np.ndarray, uv: np.ndarray | None, faces: np.ndarray,
     if uv is not None:
         rows.append(np.asarray(uv, dtype=np.float64)[c])
     table = np.concatenate(rows, axis=1)
-    uniq, inverse = np.unique(table, axis=0, return_inverse=True)
+    uniq, inverse = unique_rows(table)
     faces = inverse.reshape(-1, 3).astype(np.int64)
     return uniq[:, :3], uniq[:, 3:6], (uniq[:, 6:8] if uv is not None else None), faces
 

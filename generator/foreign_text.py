@@ -26,12 +26,20 @@ from __future__ import annotations
 import re
 import warnings
 from dataclasses import dataclass, field
+from typing import NamedTuple, overload
 
 import numpy as np
 
 from .errors import ModelError, quote
 
 _SEPARATORS = bytes.maketrans(b",;()[]{}\t", b"         ")
+_BLANKS = bytes.maketrans(b",;()[]{}\t\r\f\v", b"            ")
+#: What a file of nothing but numbers and separators holds: all it holds is deleted.
+_PLAIN = b"0123456789+-.eE ,;()[]{}\t\r\n\f\v"
+
+
+class _Again(Exception):
+    """A file of plain numbers holds something else after all: read it line by line."""
 _WORD = re.compile(rb"([A-Za-z_][A-Za-z_]*)\s*[:=]?\s*")
 _NUMERIC_WORDS = (b"nan", b"inf", b"infinity")
 _WINDOWS_NAN = re.compile(rb"(?i)1\.#(IND|QNAN|SNAN|INF)0*|nan\((ind|snan)\)")
@@ -58,16 +66,33 @@ class NotThis(Exception):
     """This layout does not fit the file; the message says why (a few words)."""
 
 
-@dataclass(frozen=True)
-class Line:
+class Line(NamedTuple):
     no: int          # 1-based line number in the file
     word: bytes      # the leading word, lower case ("" if none)
     width: int       # how many numbers follow it
-    text: bytes      # the numbers, separators turned to blanks
+    text: bytes      # the numbers, separators turned to blanks ("" when read in one pass)
 
 
-def lines(data: bytes) -> list[Line]:
-    """The file's non-blank, non-comment lines."""
+def lines(data: bytes) -> tuple[list[Line], bytes | None]:
+    """The file's non-blank, non-comment lines, and (for a file of nothing but numbers and
+    separators, read in one pass without looking at each line in Python) all its numbers
+    separated by blanks; None for other files, whose lines carry their own numbers."""
+    if not data.translate(None, _PLAIN):
+        text = data.translate(_BLANKS)
+        arr = np.frombuffer(text, np.uint8)
+        newlines = np.flatnonzero(arr == 10)
+        token = arr > 32
+        start = token.copy()
+        start[1:] &= ~token[:-1]
+        line = np.searchsorted(newlines, np.flatnonzero(start))  # 0-based line of each token
+        counts = np.bincount(line, minlength=len(newlines) + 1)
+        used = np.flatnonzero(counts)
+        return [Line(no, b"", width, b"") for no, width in
+                zip((used + 1).tolist(), counts[used].tolist(), strict=True)], text
+    return _lines(data), None
+
+
+def _lines(data: bytes) -> list[Line]:
     out: list[Line] = []
     for no, raw in enumerate(data.split(b"\n"), 1):
         s = raw.strip()
@@ -87,10 +112,15 @@ def lines(data: bytes) -> list[Line]:
     return out
 
 
-def numbers(name: str, body: list[Line]) -> np.ndarray:
-    """All the numbers of ``body``, float64; ModelError naming the first line that holds
-    something else."""
-    joined = b" ".join(line.text for line in body)
+def numbers(name: str, body: list[Line], joined: bytes | None = None) -> np.ndarray:
+    """All the numbers of ``body`` (``joined``: all of them, blank-separated, where
+    ``lines`` gave them), float64; ModelError naming the first line that holds something
+    else (NotThis when ``joined`` holds something else: ask again without)."""
+    if joined is None:
+        joined = b" ".join(line.text for line in body)
+        fast = False
+    else:
+        fast = True
     want = sum(line.width for line in body)
     try:
         with warnings.catch_warnings():
@@ -100,6 +130,8 @@ def numbers(name: str, body: list[Line]) -> np.ndarray:
         values = np.zeros(0)
     if values.size == want:
         return values
+    if fast:
+        raise _Again
     for line in body:
         for token in line.text.split():
             try:
@@ -128,7 +160,14 @@ def read_text(name: str, data: bytes) -> Found:
     was tried and why each does not fit, or what is ambiguous."""
     if b"#" in data or b"(" in data:  # Windows' printf of a NaN or an infinity
         data = _WINDOWS_NAN.sub(_nan_or_inf, data)
-    recs = lines(data)
+    recs, joined = lines(data)
+    try:
+        return _read_lines(name, recs, joined)
+    except _Again:
+        return _read_lines(name, _lines(data), None)
+
+
+def _read_lines(name: str, recs: list[Line], joined: bytes | None) -> Found:
     if not recs:
         raise NotThis("no numbers in it")
     words = {r.word for r in recs}
@@ -143,9 +182,7 @@ def read_text(name: str, data: bytes) -> Found:
     if stray is not None:
         raise NotThis(f"line {stray.no} starts with {quote(stray.word.decode('latin-1'))}, "
                       "as no text format read here has it")
-    values = numbers(name, recs)
-    ends = np.cumsum([r.width for r in recs])
-    rows = [values[e - r.width:e] for r, e in zip(recs, ends, strict=True)]
+    rows = Rows(numbers(name, recs, joined), [r.width for r in recs])
     tried: list[str] = []
     for layout in (_indexed, _per_line, _flags, _sections, _one_count, _unheaded,
                    _long_lines):
@@ -160,9 +197,34 @@ def read_text(name: str, data: bytes) -> Found:
     raise NotThis(f"tried {'; '.join(tried)}")
 
 
-def _block(rows: list[np.ndarray], width: int) -> np.ndarray:
-    return np.array(rows, dtype=np.float64).reshape(len(rows), width) if rows else \
-        np.zeros((0, width))
+class Rows:
+    """The numbers of each line: ``rows[i]`` those of line i, ``rows[a:b]`` those of lines
+    a to b-1 in one flat array (a view: the lines' numbers are consecutive)."""
+
+    def __init__(self, values: np.ndarray, widths: list[int]) -> None:
+        self.values = values
+        self.ends = np.cumsum(np.asarray(widths, dtype=np.int64))
+        self.starts = self.ends - np.asarray(widths, dtype=np.int64)
+
+    def __len__(self) -> int:
+        return len(self.ends)
+
+    @overload
+    def __getitem__(self, key: int) -> np.ndarray: ...
+    @overload
+    def __getitem__(self, key: slice) -> np.ndarray: ...
+
+    def __getitem__(self, key: int | slice) -> np.ndarray:
+        if isinstance(key, slice):
+            a, b, _ = key.indices(len(self.ends))
+            if a >= b:
+                return self.values[:0]
+            return self.values[self.starts[a]:self.ends[b - 1]]
+        return self.values[self.starts[key]:self.ends[key]]
+
+
+def _block(flat: np.ndarray, width: int) -> np.ndarray:
+    return flat.reshape(-1, width)
 
 
 def _split(width: int, block: np.ndarray) -> tuple[np.ndarray, np.ndarray | None,
@@ -223,7 +285,7 @@ def _prefixed(name: str, recs: list[Line]) -> Found:
                  layout=f"text, lines prefixed {kinds_found}")
 
 
-def _header_count(recs: list[Line], rows: list[np.ndarray]) -> tuple[int | None, str, int]:
+def _header_count(recs: list[Line], rows: Rows) -> tuple[int | None, str, int]:
     """(the count of a leading count line or None, how it is written, lines it takes)."""
     count = _count(recs[0], rows[0], pair=True)
     if count is None and recs[0].width == 3 and len(recs) > 1 and recs[1].width != 3:
@@ -236,7 +298,7 @@ def _header_count(recs: list[Line], rows: list[np.ndarray]) -> tuple[int | None,
     return count, shown, 1
 
 
-def _per_line(recs: list[Line], rows: list[np.ndarray]) -> Found:
+def _per_line(recs: list[Line], rows: Rows) -> Found:
     """one vertex (or triangle) a line"""
     count, shown, skip = _header_count(recs, rows)
     body = recs[skip:]
@@ -261,7 +323,7 @@ def _per_line(recs: list[Line], rows: list[np.ndarray]) -> Found:
     return Found(pos, nrm, uv, layout=f"text, {shown + ', then ' if shown else ''}{what}")
 
 
-def _flags(recs: list[Line], rows: list[np.ndarray]) -> Found:
+def _flags(recs: list[Line], rows: Rows) -> Found:
     """a flags line, a count, then a line per attribute"""
     if len(recs) < 2 or recs[0].width != 3 or not set(rows[0].tolist()) <= {0.0, 1.0}:
         raise NotThis("no flags line (such as 1;1;1) first")
@@ -275,14 +337,14 @@ def _flags(recs: list[Line], rows: list[np.ndarray]) -> Found:
         raise NotThis(f"{len(body):,} lines, not {count:,} vertices of {len(pattern)} lines")
     if any(r.width != pattern[i % len(pattern)] for i, r in enumerate(body)):
         raise NotThis("the lines do not repeat position, normal, texture coordinates")
-    flat = np.concatenate(rows[2:]).reshape(count, sum(pattern))
+    flat = rows[2:].reshape(count, sum(pattern))
     nrm = flat[:, 3:6] if on[1] else None
     uv = flat[:, -2:] if on[2] else None
     return Found(flat[:, :3], nrm, uv, layout="text, a flags line and a count, then a line "
                  "each for position, normal and texture coordinates")
 
 
-def _runs(recs: list[Line], rows: list[np.ndarray]) -> list[tuple[int | None, int, int]]:
+def _runs(recs: list[Line], rows: Rows) -> list[tuple[int | None, int, int]]:
     """Sections: (the count that starts it or None, first line, end line) of each run of
     lines between count lines or lines naming a section."""
     marks = [i for i, r in enumerate(recs) if r.width == 0 or _count(r, rows[i]) is not None]
@@ -296,7 +358,7 @@ def _runs(recs: list[Line], rows: list[np.ndarray]) -> list[tuple[int | None, in
     return out
 
 
-def _sections(recs: list[Line], rows: list[np.ndarray]) -> Found:
+def _sections(recs: list[Line], rows: Rows) -> Found:
     """sections of positions, normals and coordinates"""
     runs = _runs(recs, rows)
     if not 2 <= len(runs) <= 3:
@@ -319,7 +381,7 @@ def _sections(recs: list[Line], rows: list[np.ndarray]) -> Found:
                  "coordinates), each after its count")
 
 
-def _indexed(recs: list[Line], rows: list[np.ndarray]) -> Found:
+def _indexed(recs: list[Line], rows: Rows) -> Found:
     """vertices, then triangles' indices"""
     first = rows[0]
     if recs[0].width in (2, 3) and len(first) >= 2 and all(float(v).is_integer()
@@ -352,7 +414,7 @@ def _indexed(recs: list[Line], rows: list[np.ndarray]) -> Found:
     if per not in (1, 3) or len(recs) < at + lines_ or any(
             r.width != per for r in recs[at:at + lines_]):
         raise NotThis(f"no {nt:,} triangles' indices after the {nv:,} vertices")
-    idx = np.concatenate(rows[at:at + lines_]) if lines_ else np.zeros(0)
+    idx = rows[at:at + lines_]
     at += lines_
     pos, nrm, uv = _split(width, verts)
     extra = [_block(rows[a:b], recs[a].width) for a, b in ((at, at + nv), (at + nv, at + 2 * nv))
@@ -387,14 +449,14 @@ def _base(idx: np.ndarray, nv: int) -> tuple[np.ndarray, str]:
     raise NotThis(f"indices {lo}..{hi} out of range for {nv:,} vertices")
 
 
-def _long_lines(recs: list[Line], rows: list[np.ndarray]) -> Found:
+def _long_lines(recs: list[Line], rows: Rows) -> Found:
     """a few long lines (positions, indices, normals, coordinates)"""
     if len(recs) > 4 or rows[0].size % 3 or rows[0].size < 9:
         raise NotThis("not a few lines of many numbers")
     pos = rows[0].reshape(-1, 3)
     n = len(pos)
     faces, nrm, uv, base = None, None, None, ""
-    for row in rows[1:]:
+    for row in (rows[i] for i in range(1, len(rows))):
         if row.size == 3 * n and nrm is None and not (faces is None and _whole(row, n)):
             nrm = row.reshape(-1, 3)
         elif row.size == 2 * n and uv is None:
@@ -413,7 +475,7 @@ def _whole(row: np.ndarray, n: int) -> bool:
     return bool((row == np.round(row)).all() and row.min() >= 0 and row.max() <= n)
 
 
-def _one_count(recs: list[Line], rows: list[np.ndarray]) -> Found:
+def _one_count(recs: list[Line], rows: Rows) -> Found:
     """one count, then positions, normals and texture coordinates"""
     count = _count(recs[0], rows[0])
     if count is None or count == 0:
@@ -426,7 +488,7 @@ def _one_count(recs: list[Line], rows: list[np.ndarray]) -> Found:
     at = count + 1
     if len(recs) >= at + count and all(r.width == 3 for r in recs[at:at + count]):
         nrm, at = _block(rows[at:at + count], 3), at + count
-    rest = np.concatenate(rows[at:]) if at < len(rows) else np.zeros(0)
+    rest = rows[at:]
     if rest.size not in (0, 2 * count) or (nrm is None and rest.size == 0):
         raise NotThis(f"{rest.size:,} numbers after the positions and normals, not "
                       f"{2 * count:,} texture coordinates")
@@ -435,14 +497,14 @@ def _one_count(recs: list[Line], rows: list[np.ndarray]) -> Found:
                  "normals" + (", all texture coordinates" if uv is not None else ""))
 
 
-def _unheaded(recs: list[Line], rows: list[np.ndarray]) -> Found:
+def _unheaded(recs: list[Line], rows: Rows) -> Found:
     """vertices, then indices one a line, no counts"""
     width = recs[0].width
     nv = next((i for i, r in enumerate(recs) if r.width != width), len(recs))
     if width not in _WIDTHS or nv == len(recs) or recs[nv].width != 1:
         raise NotThis("no run of vertex lines followed by one index a line")
     ni = next((i for i, r in enumerate(recs[nv:], nv) if r.width != 1), len(recs)) - nv
-    faces, base = _base(np.concatenate(rows[nv:nv + ni]), nv)
+    faces, base = _base(rows[nv:nv + ni], nv)
     pos, nrm, uv = _split(width, _block(rows[:nv], width))
     at = nv + ni
     for want in (3, 2):

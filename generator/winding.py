@@ -37,8 +37,23 @@ def weld(positions: np.ndarray) -> np.ndarray:
     with np.errstate(all="ignore"):
         q = np.round(pos / (extent * 1e-6))
     q[~np.isfinite(q)] = 0
-    _, ids = np.unique(q, axis=0, return_inverse=True)
-    return ids.reshape(-1).astype(np.int64)
+    return unique_rows(q)[1]
+
+
+def unique_rows(table: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(the distinct rows of the 2-D ``table``, in sorted order; for each row of
+    ``table`` the index of its distinct row, int64): ``np.unique(axis=0)``, by a lexical
+    sort of the columns, several times faster."""
+    if len(table) == 0:
+        return table[:0], np.zeros(0, np.int64)
+    order = np.lexsort(table.T[::-1])
+    ordered = table[order]
+    new = np.ones(len(table), bool)
+    new[1:] = (ordered[1:] != ordered[:-1]).any(axis=1)
+    ids = np.cumsum(new) - 1
+    inverse = np.empty(len(table), np.int64)
+    inverse[order] = ids
+    return ordered[new], inverse
 
 
 def _face_normals(pos: np.ndarray, faces: np.ndarray) -> np.ndarray:
@@ -179,4 +194,4 @@ def crease_normals(pos: np.ndarray, faces: np.ndarray) -> np.ndarray:
 
 
 __all__ = ["CREASE_DEGREES", "Winding", "crease_normals", "double_sided", "outward_faces",
-           "weld", "winding"]
+           "unique_rows", "weld", "winding"]

@@ -221,3 +221,41 @@ def test_texture_on_a_course_model_without_coordinates_warns(tmp_path: Path) -> 
                           capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     assert f"{tmp_path / 's.3d'}: the model has no texture coordinates" in done.stderr
+
+
+def test_damaged_files_of_each_format_only_raise_model_error(tmp_path: Path) -> None:
+    # Bytes changed, lines dropped or doubled, files cut short: a Mesh that is valid or
+    # one line of ModelError, never another exception or a warning (warnings are errors).
+    import random
+    import warnings
+
+    rng = random.Random(3030)
+    seeds = [WRITERS[fmt][0](g.sphere(1.0, 6, 4)) for fmt in sorted(WRITERS)]
+    path = tmp_path / "fuzz.3d"
+    outcomes = {"ok": 0, "error": 0}
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for _ in range(300):
+            data = bytearray(rng.choice(seeds))
+            how = rng.randrange(4)
+            if how == 0:
+                for _ in range(rng.randint(1, 4)):
+                    data[rng.randrange(len(data))] = rng.choice(b"0123456789-.,; \nxe#<")
+            elif how == 1:
+                data = data[:rng.randrange(len(data))]
+            else:
+                lines = bytes(data).split(b"\n")
+                k = rng.randrange(len(lines))
+                lines[k:k + 1] = [] if how == 2 else [lines[k], lines[k]]
+                data = bytearray(b"\n".join(lines))
+            path.write_bytes(bytes(data))
+            try:
+                mesh = read_model(path)
+            except ModelError as exc:
+                assert "\n" not in str(exc) and str(exc).startswith(f"{path}: "), str(exc)
+                outcomes["error"] += 1
+            else:
+                assert np.isfinite(mesh.interleaved()).all()
+                assert int(mesh.indices.max()) < mesh.vertex_count
+                outcomes["ok"] += 1
+    assert outcomes["error"] > 30 and outcomes["ok"] > 30, outcomes

@@ -73,6 +73,20 @@ def _sections(c: np.ndarray) -> str:
             + f"{n}\n" + _rows(c[:, 6:8], ".6f"))
 
 
+def _one_count(c: np.ndarray) -> str:
+    # The coordinates as a stream of numbers, three a line (u v u / v u v ...): 2N of
+    # them, N corners being a multiple of 3.
+    uv = c[:, 6:8].reshape(-1, 3)
+    return f"{len(c)}\n" + _rows(c[:, :3], ".6f", ",") + _rows(c[:, 3:6], ".6f", ",") + \
+        _rows(uv, ".6f", ",")
+
+
+def _unheaded(mesh: Mesh) -> bytes:
+    v = mesh.interleaved().astype(np.float64)
+    return (_rows(v[:, :3], ".6f") + _rows(mesh.indices.reshape(-1, 1), "d")
+            + _rows(v[:, 3:6], ".6f") + _rows(v[:, 6:8], ".6f")).encode()
+
+
 def _flags(c: np.ndarray) -> str:
     out = [f"1;1;1\n{len(c)}\n"]
     for row in c:
@@ -143,6 +157,10 @@ WRITERS: dict[str, tuple[Callable[[Mesh], bytes], str]] = {
     "parentheses": (_text(lambda c: _groups(c, ", ", " ", wrap="({})")), "pnt"),
     "triangle_a_line": (_text(lambda c: _groups(c[:, :3].reshape(-1, 9), ";", ",",
                                                 (3, 3, 3))), "p"),
+    "header_triangle_a_line": (_text(lambda c: f"{len(c)} {len(c) // 3} 0.707107\n" + _groups(
+        c[:, :3].reshape(-1, 9), ";", ",", (3, 3, 3))), "p"),
+    "one_count_sections": (_text(_one_count), "pnt"),
+    "unheaded_indices": (_unheaded, "pnt"),
     "prefixed_v": (_text(lambda c: _rows(c[:, :3], ".6f", prefix="v ")), "p"),
     "prefixed_pnt": (_text(_prefixed_pnt), "pnt"),
     "flags_lines": (_text(_flags), "pnt"),
