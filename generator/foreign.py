@@ -58,15 +58,15 @@ def read_course(name: str, data: bytes) -> tuple[Mesh, str]:
 
         return read_foreign(name, ".obj"), "OBJ text (read as .obj)"
     try:
+        limit = LIMITS["text model"]
+        if kind != "binary" and len(data) > limit:
+            raise ModelError(f"{name}: {len(data):,} bytes of text, over the limit of "
+                             f"{limit:,} bytes for a text model file")
         if kind == "xml":
             found = _xml(name, data)
         elif kind == "binary":
             found = _binary(name, data)
         else:
-            limit = LIMITS["text model"]
-            if len(data) > limit:
-                raise ModelError(f"{name}: {len(data):,} bytes of text, over the limit of "
-                                 f"{limit:,} bytes for a text model file")
             found = read_text(name, data.removeprefix(b"\xef\xbb\xbf"))
         return to_mesh(name, found)
     except NotThis as exc:
