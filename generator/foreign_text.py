@@ -19,6 +19,8 @@ first line holding only a word is the model's name. The layouts, tried in this o
   vertices, the triangles' vertex indices (0- or 1-based, three a line or one), then
   optionally as many normals and texture coordinates as vertices;
 * a few long lines: all positions, then optionally all indices, normals, coordinates.
+
+(The layouts with indices, or with one count for all sections, are foreign_layouts.py's.)
 """
 
 from __future__ import annotations
@@ -45,7 +47,7 @@ _NUMERIC_WORDS = (b"nan", b"inf", b"infinity")
 _WINDOWS_NAN = re.compile(rb"(?i)1\.#(IND|QNAN|SNAN|INF)0*|nan\((ind|snan)\)")
 POSITION, NORMAL, TEXCOORD = (b"v", b"p"), (b"n", b"vn"), (b"t", b"vt")
 #: What a vertex line of each width holds: (position, normal, texture coordinates) columns.
-_WIDTHS = {3: "x y z", 5: "x y z u v", 6: "x y z nx ny nz", 8: "x y z nx ny nz u v"}
+WIDTHS = {3: "x y z", 5: "x y z u v", 6: "x y z nx ny nz", 8: "x y z nx ny nz u v"}
 
 
 @dataclass
@@ -142,7 +144,7 @@ def numbers(name: str, body: list[Line], joined: bytes | None = None) -> np.ndar
     raise ModelError(f"{name}: malformed numbers")
 
 
-def _count(line: Line, values: np.ndarray, pair: bool = False) -> int | None:
+def count_of(line: Line, values: np.ndarray, pair: bool = False) -> int | None:
     """The count a count line gives (a whole number alone, or with a flag after it where
     ``pair``), else None."""
     if line.word or line.width not in ((1, 2) if pair else (1,)) or values.size == 0:
@@ -184,8 +186,10 @@ def _read_lines(name: str, recs: list[Line], joined: bytes | None) -> Found:
                       "as no text format read here has it")
     rows = Rows(numbers(name, recs, joined), [r.width for r in recs])
     tried: list[str] = []
-    for layout in (_indexed, _per_line, _flags, _sections, _one_count, _unheaded,
-                   _long_lines):
+    from . import foreign_layouts as more  # (which imports this module's helpers)
+
+    for layout in (more.indexed, _per_line, _flags, _sections, more.one_count, more.unheaded,
+                   more.long_lines):
         try:
             found = layout(recs, rows)
         except NotThis as exc:
@@ -223,11 +227,11 @@ class Rows:
         return self.values[self.starts[key]:self.ends[key]]
 
 
-def _block(flat: np.ndarray, width: int) -> np.ndarray:
+def block_of(flat: np.ndarray, width: int) -> np.ndarray:
     return flat.reshape(-1, width)
 
 
-def _split(width: int, block: np.ndarray) -> tuple[np.ndarray, np.ndarray | None,
+def columns(width: int, block: np.ndarray) -> tuple[np.ndarray, np.ndarray | None,
                                                    np.ndarray | None]:
     """(positions, normals, uvs) of vertex rows of ``width`` numbers."""
     if width == 3:
@@ -273,7 +277,7 @@ def _prefixed(name: str, recs: list[Line]) -> Found:
     if len(head) > 1 or (head and head[0].width != 1):
         raise ModelError(f"{name}: line {head[0].no}: numbers without a v, n or t before them")
     if head:
-        count = _count(head[0], numbers(name, head))
+        count = count_of(head[0], numbers(name, head))
         if count not in (len(pos_lines), len(pos_lines) // 3):
             raise ModelError(f"{name}: the count line says {count}, the file has "
                              f"{len(pos_lines):,} 'v' lines")
@@ -287,7 +291,7 @@ def _prefixed(name: str, recs: list[Line]) -> Found:
 
 def _header_count(recs: list[Line], rows: Rows) -> tuple[int | None, str, int]:
     """(the count of a leading count line or None, how it is written, lines it takes)."""
-    count = _count(recs[0], rows[0], pair=True)
+    count = count_of(recs[0], rows[0], pair=True)
     if count is None and recs[0].width == 3 and len(recs) > 1 and recs[1].width != 3:
         first = float(rows[0][0])  # "36 18 0.707107" before lines of another width
         if first.is_integer():
@@ -307,19 +311,19 @@ def _per_line(recs: list[Line], rows: Rows) -> Found:
         few = sorted(widths)[:4]
         raise NotThis(f"lines of {', '.join(map(str, few))} numbers")
     width = widths.pop()
-    if width not in (*_WIDTHS, 9):
+    if width not in (*WIDTHS, 9):
         raise NotThis(f"lines of {width} numbers")
-    block = _block(rows[skip:], width)
+    block = block_of(rows[skip:], width)
     if width == 9:
         block, what = block.reshape(-1, 3), "one triangle a line (x y z three times)"
     else:
-        what = f"one vertex a line ({_WIDTHS[width]})"
+        what = f"one vertex a line ({WIDTHS[width]})"
     n = len(block)
     if count is not None and count not in (n, n // 3, len(body), len(body) * 3):
         raise NotThis(f"the count line says {count:,}, the file has {n:,} vertices")
     if count is not None and count != n and count == n // 3:
         shown = "a triangle count line"
-    pos, nrm, uv = _split(3 if width == 9 else width, block)
+    pos, nrm, uv = columns(3 if width == 9 else width, block)
     return Found(pos, nrm, uv, layout=f"text, {shown + ', then ' if shown else ''}{what}")
 
 
@@ -327,7 +331,7 @@ def _flags(recs: list[Line], rows: Rows) -> Found:
     """a flags line, a count, then a line per attribute"""
     if len(recs) < 2 or recs[0].width != 3 or not set(rows[0].tolist()) <= {0.0, 1.0}:
         raise NotThis("no flags line (such as 1;1;1) first")
-    count = _count(recs[1], rows[1])
+    count = count_of(recs[1], rows[1])
     if count is None:
         raise NotThis("no count after the flags line")
     on = [bool(f) for f in rows[0]]
@@ -347,13 +351,13 @@ def _flags(recs: list[Line], rows: Rows) -> Found:
 def _runs(recs: list[Line], rows: Rows) -> list[tuple[int | None, int, int]]:
     """Sections: (the count that starts it or None, first line, end line) of each run of
     lines between count lines or lines naming a section."""
-    marks = [i for i, r in enumerate(recs) if r.width == 0 or _count(r, rows[i]) is not None]
+    marks = [i for i, r in enumerate(recs) if r.width == 0 or count_of(r, rows[i]) is not None]
     if not marks or marks[0] != 0:
         marks = [-1, *marks]
     out = []
     for k, i in enumerate(marks):
         end = marks[k + 1] if k + 1 < len(marks) else len(recs)
-        count = _count(recs[i], rows[i]) if i >= 0 and recs[i].width else None
+        count = count_of(recs[i], rows[i]) if i >= 0 and recs[i].width else None
         out.append((count, i + 1, end))
     return out
 
@@ -369,7 +373,7 @@ def _sections(recs: list[Line], rows: Rows) -> Found:
         if len(widths) != 1 or (count is not None and count != b - a):
             raise NotThis(f"line {recs[a - 1].no if a else 1}: a section whose lines do not "
                           "match its count or length")
-        blocks.append(_block(rows[a:b], widths.pop()))
+        blocks.append(block_of(rows[a:b], widths.pop()))
     pos = blocks[0]
     if pos.shape[1] != 3 or any(len(b) != len(pos) for b in blocks):
         raise NotThis("sections of different lengths")
@@ -379,144 +383,6 @@ def _sections(recs: list[Line], rows: Rows) -> Found:
         raise NotThis("a section that is neither normals nor texture coordinates")
     return Found(pos, nrm, uv, layout="text, sections (positions, normals, texture "
                  "coordinates), each after its count")
-
-
-def _indexed(recs: list[Line], rows: Rows) -> Found:
-    """vertices, then triangles' indices"""
-    first = rows[0]
-    if recs[0].width in (2, 3) and len(first) >= 2 and all(float(v).is_integer()
-                                                           for v in first[:2]):
-        nv, nt, skip = int(first[0]), int(first[1]), 1
-        header = "a header line (vertices, triangles)"
-    else:
-        count = _count(recs[0], first)
-        if count is None:
-            raise NotThis("no header line of counts")
-        nv, nt, skip, header = count, -1, 1, "a vertex count line"
-    width = recs[skip].width if len(recs) > skip else 0
-    if width not in _WIDTHS or len(recs) < skip + nv:
-        raise NotThis(f"no {nv:,} vertex lines after the header")
-    if any(r.width != width for r in recs[skip:skip + nv]):
-        raise NotThis(f"not {nv:,} vertex lines of {width} numbers after the header")
-    verts = _block(rows[skip:skip + nv], width)
-    at = skip + nv
-    if nt < 0:
-        count = _count(recs[at], rows[at]) if at < len(recs) else None
-        if count is None:
-            raise NotThis("no index count after the vertices")
-        at += 1
-        per = recs[at].width if at < len(recs) else 0
-        left = len(recs) - at  # the count counts indices, or (three a line) triangles
-        nt = count // 3 if per == 1 or left not in (count, count + nv, count + 2 * nv) \
-            else count
-    per = recs[at].width if at < len(recs) else 0
-    lines_ = nt * 3 if per == 1 else nt
-    if per not in (1, 3) or len(recs) < at + lines_ or any(
-            r.width != per for r in recs[at:at + lines_]):
-        raise NotThis(f"no {nt:,} triangles' indices after the {nv:,} vertices")
-    idx = rows[at:at + lines_]
-    at += lines_
-    pos, nrm, uv = _split(width, verts)
-    extra = [_block(rows[a:b], recs[a].width) for a, b in ((at, at + nv), (at + nv, at + 2 * nv))
-             if b <= len(recs) and all(r.width == recs[a].width for r in recs[a:b])]
-    for block in extra:
-        if block.shape[1] == 3 and nrm is None:
-            nrm = block
-        elif block.shape[1] == 2 and uv is None:
-            uv = block
-    used = at + nv * len(extra)
-    if used != len(recs):
-        raise NotThis(f"{len(recs) - used:,} lines more than the header's counts take")
-    faces, base = _base(idx, nv)
-    return Found(pos, nrm, uv, faces, layout=f"text, {header}, vertices, then {base} "
-                 "indices" + (", normals, texture coordinates" if extra else ""))
-
-
-def _base(idx: np.ndarray, nv: int) -> tuple[np.ndarray, str]:
-    """Faces from the indices ``idx`` of ``nv`` vertices, and whether they were 0- or
-    1-based: the reading that uses every vertex (NotThis when neither or both do)."""
-    if idx.size == 0 or (idx != np.round(idx)).any() or idx.size % 3:
-        raise NotThis("indices that are not whole numbers in threes")
-    ints = idx.astype(np.int64)
-    lo, hi = int(ints.min()), int(ints.max())
-    if lo == 0 and hi < nv:
-        return ints.reshape(-1, 3), "0-based"
-    if lo >= 1 and hi == nv:
-        return (ints - 1).reshape(-1, 3), "1-based"
-    if lo >= 1 and hi < nv:
-        raise NotThis(f"indices {lo}..{hi} of {nv:,} vertices, 0- or 1-based alike "
-                      "(ambiguous)")
-    raise NotThis(f"indices {lo}..{hi} out of range for {nv:,} vertices")
-
-
-def _long_lines(recs: list[Line], rows: Rows) -> Found:
-    """a few long lines (positions, indices, normals, coordinates)"""
-    if len(recs) > 4 or rows[0].size % 3 or rows[0].size < 9:
-        raise NotThis("not a few lines of many numbers")
-    pos = rows[0].reshape(-1, 3)
-    n = len(pos)
-    faces, nrm, uv, base = None, None, None, ""
-    for row in (rows[i] for i in range(1, len(rows))):
-        if row.size == 3 * n and nrm is None and not (faces is None and _whole(row, n)):
-            nrm = row.reshape(-1, 3)
-        elif row.size == 2 * n and uv is None:
-            uv = row.reshape(-1, 2)
-        elif faces is None and nrm is None and uv is None:
-            faces, base = _base(row, n)
-        else:
-            raise NotThis(f"a line of {row.size:,} numbers for {n:,} positions")
-    return Found(pos, nrm, uv, faces, layout="text, a line of all positions"
-                 + (f", a line of {base} indices" if faces is not None else "")
-                 + (", a line of normals" if nrm is not None else "")
-                 + (", a line of texture coordinates" if uv is not None else ""))
-
-
-def _whole(row: np.ndarray, n: int) -> bool:
-    return bool((row == np.round(row)).all() and row.min() >= 0 and row.max() <= n)
-
-
-def _one_count(recs: list[Line], rows: Rows) -> Found:
-    """one count, then positions, normals and texture coordinates"""
-    count = _count(recs[0], rows[0])
-    if count is None or count == 0:
-        raise NotThis("no count line first")
-    body = recs[1:]
-    if len(body) < count or any(r.width != 3 for r in body[:count]):
-        raise NotThis(f"not {count:,} position lines after the count")
-    pos = _block(rows[1:count + 1], 3)
-    nrm = None
-    at = count + 1
-    if len(recs) >= at + count and all(r.width == 3 for r in recs[at:at + count]):
-        nrm, at = _block(rows[at:at + count], 3), at + count
-    rest = rows[at:]
-    if rest.size not in (0, 2 * count) or (nrm is None and rest.size == 0):
-        raise NotThis(f"{rest.size:,} numbers after the positions and normals, not "
-                      f"{2 * count:,} texture coordinates")
-    uv = rest.reshape(-1, 2) if rest.size else None
-    return Found(pos, nrm, uv, layout="text, a vertex count, then all positions, all "
-                 "normals" + (", all texture coordinates" if uv is not None else ""))
-
-
-def _unheaded(recs: list[Line], rows: Rows) -> Found:
-    """vertices, then indices one a line, no counts"""
-    width = recs[0].width
-    nv = next((i for i, r in enumerate(recs) if r.width != width), len(recs))
-    if width not in _WIDTHS or nv == len(recs) or recs[nv].width != 1:
-        raise NotThis("no run of vertex lines followed by one index a line")
-    ni = next((i for i, r in enumerate(recs[nv:], nv) if r.width != 1), len(recs)) - nv
-    faces, base = _base(rows[nv:nv + ni], nv)
-    pos, nrm, uv = _split(width, _block(rows[:nv], width))
-    at = nv + ni
-    for want in (3, 2):
-        if at + nv <= len(recs) and all(r.width == want for r in recs[at:at + nv]):
-            block, at = _block(rows[at:at + nv], want), at + nv
-            nrm, uv = (block, uv) if want == 3 else (nrm, block)
-    if at != len(recs):
-        raise NotThis(f"line {recs[at].no}: more than vertices, indices, normals and "
-                      "texture coordinates")
-    return Found(pos, nrm, uv, faces, layout=f"text, vertices, then {base} indices one a "
-                 "line" + (", normals" if nrm is not None else "")
-                 + (", texture coordinates" if uv is not None else ""))
 
 
 __all__ = ["Found", "NotThis", "read_text"]
