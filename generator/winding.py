@@ -160,7 +160,8 @@ def double_sided(faces: np.ndarray) -> np.ndarray:
 
 def crease_normals(pos: np.ndarray, faces: np.ndarray) -> np.ndarray:
     """One unit normal per corner, (M, 3, 3) float64: the area-weighted sum of the normals
-    of the faces at that corner's position that meet its face at under CREASE_DEGREES."""
+    of the faces at that corner's position that meet its face at under CREASE_DEGREES (for
+    a corner of a face of no area: of all the faces there)."""
     p = np.asarray(pos, dtype=np.float64)
     fn = _face_normals(p, faces)
     with np.errstate(all="ignore"):
@@ -170,10 +171,10 @@ def crease_normals(pos: np.ndarray, faces: np.ndarray) -> np.ndarray:
     corner_face = np.repeat(np.arange(len(faces)), 3)
     order = np.argsort(corner_pos, kind="stable")
     _, start, size = np.unique(corner_pos[order], return_index=True, return_counts=True)
+    smooth = np.zeros((int(corner_pos.max()) + 1, 3))
+    np.add.at(smooth, corner_pos, np.repeat(fn, 3, axis=0))
     if int((size.astype(np.int64) ** 2).sum()) > _MAX_PAIRS:
-        acc = np.zeros((corner_pos.max() + 1, 3))
-        np.add.at(acc, corner_pos, np.repeat(fn, 3, axis=0))
-        out = acc[corner_pos]
+        out = smooth[corner_pos]
     else:
         group = np.repeat(np.arange(len(size)), size)      # the group of each sorted corner
         rep = size[group]
@@ -186,6 +187,10 @@ def crease_normals(pos: np.ndarray, faces: np.ndarray) -> np.ndarray:
         out = np.zeros((len(order), 3))
         for k in range(3):
             out[order, k] = np.bincount(i, weights=w[:, k], minlength=len(order))
+    # A corner of a triangle of no area (a pole's sliver) has no face of its own to lean
+    # on: it takes the smooth normal of its position.
+    flat = (np.abs(out) < 1e-300).all(axis=1)
+    out[flat] = smooth[corner_pos[flat]]
     with np.errstate(all="ignore"):
         length = np.linalg.norm(out, axis=1, keepdims=True)
         out = np.where(length > 0, out / np.where(length > 0, length, 1.0), 0.0)

@@ -259,3 +259,16 @@ def test_damaged_files_of_each_format_only_raise_model_error(tmp_path: Path) -> 
                 assert int(mesh.indices.max()) < mesh.vertex_count
                 outcomes["ok"] += 1
     assert outcomes["error"] > 30 and outcomes["ok"] > 30, outcomes
+
+
+def test_corners_of_slivers_get_the_normal_of_their_position(tmp_path: Path) -> None:
+    # Groups' spheres repeat the pole in a triangle of no area: its corners still get a
+    # unit normal (that of the faces around them), not a zero one.
+    c = corners(SHAPES["sphere"])[:, :3]
+    pole = c[np.argmax(c[:, 1])]
+    rows = np.concatenate([c, [pole, pole, c[1]]])
+    (tmp_path / "s.3d").write_text(f"{len(rows)}\n" + "".join(
+        " ".join(f"{v:.6f}" for v in r) + "\n" for r in rows))
+    mesh = read_model(tmp_path / "s.3d")
+    length = np.linalg.norm(mesh.normals, axis=1)
+    assert np.allclose(length, 1.0, atol=1e-5), length.min()
