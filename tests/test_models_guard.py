@@ -165,14 +165,20 @@ def test_files_the_generator_did_not_write_are_never_replaced(
         '<model file="theirs.3d"/> <!-- generator sphere 1 8 4 theirs.3d -->\n',
         '<model file="obj.obj"/> <!-- generator box 2 2 obj.obj -->\n',
         '<model file="ours.3d"/> <!-- generator box 1 2 ours.3d -->\n',
+        '<model file="group.3d"/> <!-- generator box 1 1 group.3d -->\n',
     ]))
-    # another group's text format, even with a line that reads like this generator's mark
-    (tmp_path / "text.3d").write_text("# generator box 1 1 text.3d\n3\n0 0 0\n1 0 0\n0 1 0\n")
+    # a text file named like a model, with a line that reads like this generator's mark,
+    # that no reader takes: kept, with one line
+    (tmp_path / "text.3d").write_text("# generator box 1 1 text.3d\nour notes, not a model\n")
+    # another group's own text format (generator/foreign.py reads it): a readable model
+    # of another format, kept and never called stale
+    (tmp_path / "group.3d").write_text("# generator box 1 1 group.3d\n3\n0 0 0\n1 0 0\n0 1 0\n")
     # a readable model another program wrote (no mark): readable, never "stale"
     g.write_model(tmp_path / "theirs.3d", g.cone(1, 1, 5, 1), comment="blender export")
     g.write_model(tmp_path / "obj.obj", g.box(1, 1))
     g.write_model(tmp_path / "ours.3d", g.box(1, 1), comment="generator box 1 1 ours.3d")
-    before = {p: (tmp_path / p).read_bytes() for p in ("text.3d", "theirs.3d", "obj.obj")}
+    before = {p: (tmp_path / p).read_bytes()
+              for p in ("text.3d", "theirs.3d", "obj.obj", "group.3d")}
     code, out, err = run(scene, capsys)
     assert code == 1
     (line,) = err.splitlines()
@@ -181,7 +187,7 @@ def test_files_the_generator_did_not_write_are_never_replaced(
     assert "running: generator box 1 2 ours.3d  (stale: it was made by 'generator box 1 1 " \
            "ours.3d'" in out
     assert {p: (tmp_path / p).read_bytes() for p in before} == before
-    assert out.splitlines()[-1].endswith("4 models, 1 made, 2 present, 1 could not be made")
+    assert out.splitlines()[-1].endswith("5 models, 1 made, 3 present, 1 could not be made")
 
 
 # -- 3. inputs a scene names are read only from its tree, and never quoted -------------------
