@@ -185,9 +185,28 @@ def check_output_folder(folder: str | Path, option: str) -> Path:
     parent = folder.absolute().parent
     if not folder.exists() and not parent.is_dir():
         what = "is not a folder" if parent.exists() else "does not exist"
+        named = option if option.endswith("DIR") else f"{option} DIR"
         raise EngineError(f"{option} {folder}: its parent folder {parent} {what} (only the "
-                          f"last folder of {option} DIR is made: create the parent first)")
+                          f"last folder of {named} is made: create the parent first)")
     return folder
+
+
+def check_not_input(output: str | Path, inputs: Iterable[str | Path], option: str) -> None:
+    """One-line ``EngineError`` when the output file ``output`` is one of ``inputs`` (the
+    scene, its models and textures, a reference: compared as files, links and other names
+    of them included), before anything is rendered: an output never replaces an input."""
+    try:
+        st = os.stat(output)
+    except (OSError, ValueError):
+        return   # not there yet: no input
+    for path in inputs:
+        try:
+            other = os.stat(path)
+        except (OSError, ValueError):
+            continue
+        if (st.st_dev, st.st_ino) == (other.st_dev, other.st_ino):
+            raise EngineError(f"{option} {output}: is the input {path} (it would be written "
+                              "over): write to another file")
 
 
 def make_output_folder(folder: str | Path, option: str) -> Path:

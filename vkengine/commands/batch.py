@@ -311,6 +311,14 @@ def main(argv: list[str]) -> int:
         return 2
     for job in jobs:
         job.objects, job.report = args.objects, bool(args.report)
+    if args.report:
+        from .batch_plan import check_report_folder
+
+        try:
+            check_report_folder(Path(args.report), Path(args.out), jobs, refdir)
+        except EngineError as exc:
+            print(f"vkengine batch: {exc}", file=sys.stderr)
+            return 2
     try:
         make_output_folder(args.out, "--out")
     except EngineError as exc:

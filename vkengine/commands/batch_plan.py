@@ -212,6 +212,7 @@ def plan(scenes: list[Path], out: Path, times: list[float], ext: str,
     ``size`` the format cannot hold."""
     from ..io import check_image_size
 
+    labels = time_labels(times)
     stems = [s.stem for s in scenes]
     names = _names(scenes)
     references = _references(refdir, out, scenes) if refdir is not None else {}
@@ -223,7 +224,7 @@ def plan(scenes: list[Path], out: Path, times: list[float], ext: str,
             if len(times) == 1:
                 outputs = [out / f"{name}{ext}"]
             else:
-                outputs = [out / f"{name}_t{t:g}{ext}" for t in times]
+                outputs = [out / f"{name}_t{label}{ext}" for label in labels]
             diff = out / f"{name}_diff.png"
             files = outputs + ([diff] if refdir is not None else [])
             keys = {f.name.casefold() for f in files}
@@ -257,6 +258,69 @@ def plan(scenes: list[Path], out: Path, times: list[float], ext: str,
         except EngineError as exc:
             raise EngineError(f"--size {size[0]}x{size[1]}: {exc}") from None
     return jobs
+
+
+def time_labels(times: list[float]) -> list[str]:
+    """The times as they name the outputs (``_t<T>``): ``%g``, with as many more digits as
+    make them distinct (``1`` and ``1.0000001``: ``_t1`` and ``_t1.0000001``, never one file
+    for two renders). The same time given twice is a one-line ``EngineError``."""
+    seen: dict[float, int] = {}
+    for k, t in enumerate(times):
+        if t in seen:
+            raise EngineError(f"--time: {t:g} is given twice (as the {_nth(seen[t] + 1)} and "
+                              f"the {_nth(k + 1)} time): give each time once")
+        seen[t] = k
+    for digits in range(6, 18):
+        labels = [f"{t:.{digits}g}" for t in times]
+        if len(set(labels)) == len(labels):
+            return labels
+    return [repr(t) for t in times]   # distinct floats: their repr differ
+
+
+def _nth(n: int) -> str:
+    return f"{n}{'th' if 10 <= n % 100 <= 20 else {1: 'st', 2: 'nd', 3: 'rd'}.get(n % 10, 'th')}"
+
+
+def check_report_folder(report: Path, out: Path, jobs: list[Job], refdir: Path | None
+                        ) -> None:
+    """The rule of ``--out`` for ``--report DIR`` too, before any render: a one-line
+    ``EngineError`` where DIR is, holds or is inside the references' folder (the report's
+    pictures would be taken for references), where DIR or its ``img/`` is ``--out`` or the
+    folder of an input (a scene, a reference, a model or texture a scene reads: the report
+    would write among a submission's files, and over one named like its pictures)."""
+    top = report.resolve()
+    folders = {top, top / "img"}
+    if refdir is not None:
+        refs = refdir.resolve()
+        if refs == top or refs.is_relative_to(top) or top.is_relative_to(refs):
+            raise EngineError(f"--report {report}: is, holds or is inside the references "
+                              f"of --compare {refdir}: choose another folder")
+    if out.resolve() in folders - {top}:
+        raise EngineError(f"--report {report}: its img/ folder is --out {out}: choose "
+                          "another folder")
+    if not top.exists():
+        return   # nothing is in a folder still to be made
+    inputs: list[Path] = []
+    for job in jobs:
+        inputs += [job.scene, *([job.reference] if job.reference is not None else [])]
+    for path in inputs:
+        _refuse_input_folder(report, path, folders)
+    from ..scene import load_scene
+
+    for job in jobs:
+        try:
+            scene = load_scene(job.scene, check_files=False)
+        except EngineError:
+            continue   # the job's own error
+        for path in scene.file_lines:
+            _refuse_input_folder(report, path, folders, f", read by {job.scene}")
+
+
+def _refuse_input_folder(report: Path, path: Path, folders: set[Path], by: str = "") -> None:
+    if Path(os.path.abspath(path)).resolve().parent in folders:
+        raise EngineError(f"--report {report}: is the folder of the input {_short(path)}"
+                          f"{by} (the report would write among the inputs): choose another "
+                          "folder")
 
 
 def _check_scene_files(scenes: list[Path], existing: dict[tuple[int, int], Path],

@@ -238,6 +238,10 @@ def _run(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
         check_output_folder(args.screenshots, "--screenshots")
     t0 = _time.perf_counter()
     scene = load_scene(args.scene)
+    if args.output:
+        from ..io import check_not_input
+
+        check_not_input(args.output, [args.scene, *scene.file_lines], "--output")
     for w in scene.warnings:
         print(f"vkengine: warning: {w}", file=sys.stderr)
     opts = RenderOptions(shading=args.shading, axes=args.axes, paths=args.paths,

@@ -154,6 +154,10 @@ def run_compare(source: Path, reference: Path, *, time: float = 0.0,
     try:
         if source.suffix.lower() == ".xml":
             scene = Renderer.load(source)
+            if out is not None:   # not one of the files the scene reads either
+                from ..io import check_not_input
+
+                check_not_input(out, scene.file_lines, "--out")
             width, height = scene.width, scene.height
             try:
                 ref, area = client_area(ref_full, width, height)

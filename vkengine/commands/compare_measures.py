@@ -280,12 +280,16 @@ def side_by_side(path: Path, render: np.ndarray, reference: np.ndarray,
 
 
 def read_image(path: Path) -> np.ndarray:
-    """(H, W, 3) uint8 RGB of an image file, or a one-line ``EngineError``: also for an
-    image over Pillow's decompression-bomb limit (``Image.MAX_IMAGE_PIXELS``, checked from
-    the header before any pixel is decoded) and one that does not fit in memory."""
+    """(H, W, 3) uint8 RGB of an image file, or a one-line ``EngineError``: also for a
+    file that is not a regular one (a FIFO, ``/dev/zero``: refused before it is opened, as
+    every input is, ``generator.inputs``), one over the bound of an image file, an image
+    over Pillow's decompression-bomb limit (``Image.MAX_IMAGE_PIXELS``, checked from the
+    header before any pixel is decoded) and one that does not fit in memory."""
     import warnings
 
     from PIL import Image, UnidentifiedImageError
+
+    from generator.inputs import InputError, open_input
 
     limit = Image.MAX_IMAGE_PIXELS
     size = ""
@@ -293,7 +297,7 @@ def read_image(path: Path) -> np.ndarray:
         with warnings.catch_warnings():
             # Pillow only warns between one and two times its limit: refused below instead.
             warnings.simplefilter("ignore", Image.DecompressionBombWarning)
-            with Image.open(path) as im:
+            with open_input(path, "image") as f, Image.open(f) as im:
                 w, h = im.size
                 size = f" {w}x{h}"
                 if limit is not None and w * h > limit:
@@ -302,10 +306,13 @@ def read_image(path: Path) -> np.ndarray:
                 return np.asarray(im.convert("RGB"))
     except FileNotFoundError:
         raise EngineError(f"{path}: file not found") from None
+    except InputError as exc:
+        raise EngineError(f"{path}: cannot read image: {exc.strerror}") from None
     except Image.DecompressionBombError:
         raise EngineError(f"{path}: the image is over the limit of {limit:,} pixels"
                           ) from None
     except MemoryError:
         raise EngineError(f"{path}: not enough memory to read this{size} image") from None
     except (OSError, UnidentifiedImageError, ValueError, SyntaxError, EOFError) as exc:
-        raise EngineError(f"{path}: cannot read image ({exc})") from None
+        reason = " ".join(str(getattr(exc, "strerror", None) or exc).split())[:200]
+        raise EngineError(f"{path}: cannot read image ({reason})") from None

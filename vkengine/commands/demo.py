@@ -132,6 +132,8 @@ def copy_to_cache(scene: Path, cache: Path) -> Path:
     inputs such as models/teapot.patch; not the models it lists, nor scripts) into
     ``cache``, keeping their paths relative to the scene, so that its relative texture and
     model names hold. Files already there and unchanged are kept. Returns the copy."""
+    from generator import atomic_writer
+
     source = scene.parent
     generated = {source / rel for rel, _ in _model_commands(scene)}
     try:
@@ -144,7 +146,9 @@ def copy_to_cache(scene: Path, cache: Path) -> Path:
             if _same_file(path, target):
                 continue
             target.parent.mkdir(parents=True, exist_ok=True)
-            shutil.copy2(path, target)   # the time stamp too: ensure_models compares them
+            with open(path, "rb") as src, atomic_writer(target) as fh:   # never truncated
+                shutil.copyfileobj(src, fh)
+            shutil.copystat(path, target)   # the time stamp too: ensure_models compares them
     except OSError as exc:
         where = exc.filename or cache
         raise EngineError(f"cannot copy the demo into its cache folder {cache}: {where}: "

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import errno
 import io
 import re
 import shlex
@@ -86,6 +87,12 @@ def scene_title(scene: Path) -> str:
 
 def check_destination(dest: Path) -> str | None:
     """Why ``dest`` cannot receive the examples (one line), or None when it can."""
+    from .batch_plan import check_name
+
+    try:   # too long, a NUL: one short line
+        check_name(dest, "DIR")
+    except EngineError as exc:
+        return str(exc)
     if dest.is_symlink() and not dest.exists():
         return f"{dest} is a broken symbolic link"
     if not dest.exists():
@@ -109,19 +116,45 @@ def check_destination(dest: Path) -> str | None:
 
 def copy_examples(dest: Path, source: Path | None = None) -> list[Path]:
     """Copy the examples into ``dest`` (made if missing; it should be empty); returns the
-    copied files' paths. Raises ``EngineError`` (one line) on a failure."""
+    copied files' paths. Each file is written atomically (a temporary file renamed: never
+    a truncated one), and a copy that fails (a full disk, ``ulimit -f``, Ctrl-C) removes
+    every file and folder it made before the one-line ``EngineError`` (or the interrupt),
+    so the folder is as it was and a second run finds it empty."""
+    from generator import atomic_writer
+
     source = examples_dir() if source is None else source
-    copied = []
-    for rel in shipped_files(source):
-        target = dest / rel
-        try:
-            target.parent.mkdir(parents=True, exist_ok=True)
-            shutil.copyfile(source / rel, target)
-        except OSError as exc:
-            raise EngineError(f"cannot copy {rel} into {dest}: "
-                              f"{exc.strerror or exc}") from None
-        copied.append(target)
+    copied: list[Path] = []
+    made: list[Path] = []   # the folders this copy made, outermost first
+    rel = Path()
+    try:
+        for rel in shipped_files(source):
+            target = dest / rel
+            for folder in reversed(target.parents[:len(rel.parts)]):
+                if not folder.exists():
+                    folder.mkdir()
+                    made.append(folder)
+            with open(source / rel, "rb") as src, atomic_writer(target) as fh:
+                shutil.copyfileobj(src, fh)
+            copied.append(target)
+    except BaseException as exc:
+        _undo(copied, made)
+        if isinstance(exc, OSError):
+            why = ("the file size limit (ulimit -f) was reached" if exc.errno == errno.EFBIG
+                   else exc.strerror or str(exc))
+            raise EngineError(f"cannot copy {rel} into {dest}: {why} (nothing was left "
+                              "there)") from None
+        raise
     return copied
+
+
+def _undo(files: list[Path], folders: list[Path]) -> None:
+    """Remove what a failed copy made: its files, then its folders, innermost first."""
+    for path in reversed(files):
+        with contextlib.suppress(OSError):
+            path.unlink()
+    for folder in reversed(folders):
+        with contextlib.suppress(OSError):
+            folder.rmdir()
 
 
 def make_models(folder: Path) -> list[str]:
@@ -180,7 +213,9 @@ def main(argv: list[str] | None = None) -> int:
 
     args = build_parser().parse_args(sys.argv[1:] if argv is None else argv)
     dest = Path(args.dir)
-    why = check_destination(dest)
+    why = (f"DIR {args.dir!r}: an empty name (it would be the current folder); name a new "
+           f"folder, e.g. '{PROG} {DEFAULT_DIR}'" if not args.dir.strip()
+           else check_destination(dest))
     if why is not None:
         print(f"{PROG}: {why}", file=sys.stderr)
         return 1

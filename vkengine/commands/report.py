@@ -46,6 +46,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from generator.inputs import read_input
+
 from ..errors import EngineError
 from .report_html import page
 from .report_page import SCRIPT, STYLE  # noqa: F401  (importable from here too)
@@ -166,7 +168,10 @@ class Folder:
         if img.is_symlink() or (img.exists() and not img.is_dir()):
             raise EngineError(f"--report {root}: {img} is not a folder (a link or a file); "
                               "remove it or choose another folder")
-        img.mkdir(exist_ok=True)
+        try:
+            img.mkdir(exist_ok=True)
+        except OSError as exc:
+            raise EngineError(_cannot_write(self.root, "img/", exc)) from None
 
     def write(self, name: str, write: Callable[[io.BufferedWriter], object]) -> str:
         """Write ``name`` (``img/x.png``, ``index.html``...) through a temporary file in
@@ -177,17 +182,32 @@ class Folder:
         if target.parent != self.root and (target.parent.is_symlink()
                                            or target.parent.resolve().parent != self.root):
             raise EngineError(f"--report: {target.parent} is not a folder of the report")
-        fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=".report-", suffix=".tmp")
+        tmp = ""
         try:
+            fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=".report-", suffix=".tmp")
             with os.fdopen(fd, "wb") as fh:
                 write(fh)
             os.chmod(tmp, 0o644)
             os.replace(tmp, target)
-        except BaseException:
-            with contextlib.suppress(OSError):
-                os.unlink(tmp)
+        except BaseException as exc:
+            if tmp:
+                with contextlib.suppress(OSError):
+                    os.unlink(tmp)
+            if isinstance(exc, OSError):   # a full disk, a read-only folder: one line
+                raise EngineError(_cannot_write(self.root, name, exc)) from None
             raise
         return name
+
+    def remove(self, name: str) -> None:
+        """Remove the report's file ``name`` where it exists (a link: the link only)."""
+        if not _SAFE_NAME.fullmatch(name):
+            raise ValueError(f"not a report file name: {name!r}")
+        try:
+            os.unlink(self.root / name)
+        except FileNotFoundError:
+            pass
+        except OSError as exc:
+            raise EngineError(_cannot_write(self.root, name, exc)) from None
 
     def write_bytes(self, name: str, data: bytes) -> str:
         return self.write(name, lambda fh: fh.write(data))
@@ -205,7 +225,7 @@ class Folder:
         except OSError:
             with contextlib.suppress(OSError):
                 os.unlink(tmp)
-            return self.write_bytes(name, Path(source).read_bytes())
+            return self.write_bytes(name, read_input(source, "image"))
         return name
 
     def write_image(self, name: str, pixels: np.ndarray) -> str:
@@ -214,6 +234,23 @@ class Folder:
         im = Image.fromarray(np.ascontiguousarray(pixels[..., :3]), "RGB")
         return self.write(name, lambda fh: im.save(fh, format="PNG", compress_level=1))
 
+
+
+def _utf8(text: str) -> bytes:
+    """``text`` as UTF-8, where a name that was not (a Latin-1 name from an old zip, carried
+    by Python as surrogate escapes) shows its bytes escaped: ``gr\\xe9``. (results.json
+    keeps them as JSON escapes, from which the name's bytes are recovered.)"""
+    return text.encode("utf-8", "surrogateescape").decode("utf-8", "backslashreplace"
+                                                            ).encode("utf-8")
+
+
+def _cannot_write(root: Path, name: str, exc: OSError) -> str:
+    import errno
+
+    why = ("the file size limit (ulimit -f) was reached" if exc.errno == errno.EFBIG
+           else exc.strerror or str(exc))
+    return (f"--report {root}: cannot write {name} ({why}); the report is incomplete "
+            "(its index.html is written last, after every other file)")
 
 
 # -- the report ---------------------------------------------------------------------------
@@ -225,6 +262,9 @@ def write_report(folder: Path, jobs: Sequence[Job], outcomes: Sequence[Outcome],
     workers' (``Outcome.pictures``, see ``worker_pictures``) where they made them, else
     made here from the batch's images."""
     out = Folder(folder)
+    # An earlier run's page goes first: a run that fails half-way leaves no page that
+    # looks complete over a mix of old and new files.
+    out.remove("index.html")
     rows = make_rows(jobs, outcomes, inputs, refdir is not None)
     refs = _write_references(out, jobs, outcomes)
 
@@ -237,10 +277,10 @@ def write_report(folder: Path, jobs: Sequence[Job], outcomes: Sequence[Outcome],
     generated = _dt.datetime.now(_dt.UTC).replace(microsecond=0).isoformat()
     meta = {"generated": generated, "references": None if refdir is None else str(refdir),
             "inputs": list(inputs)}
-    out.write("results.csv", lambda fh: fh.write(results_csv(rows).encode("utf-8")))
+    out.write("results.csv", lambda fh: fh.write(_utf8(results_csv(rows))))
     out.write("results.json", lambda fh: fh.write(
         json.dumps(results_json(rows, groups, meta), indent=1).encode("utf-8")))
-    out.write("index.html", lambda fh: fh.write(page(rows, groups, meta).encode("utf-8")))
+    out.write("index.html", lambda fh: fh.write(_utf8(page(rows, groups, meta))))
     return out.root / "index.html"
 
 
@@ -287,7 +327,7 @@ def _write_references(out: Folder, jobs: Sequence[Job], outcomes: Sequence[Outco
                 with contextlib.suppress(EngineError):   # as the batch compared it
                     img, _ = client_area(img, *size)
                 # The course's file as it is (copied: never linked to the references).
-                out.write_bytes(f"img/ref_{n:03d}.png", Path(reference).read_bytes())
+                out.write_bytes(f"img/ref_{n:03d}.png", read_input(reference, "image"))
                 data, ext = thumbnail(img)
                 out.write_bytes(f"img/ref_{n:03d}_t{ext}", data)
                 refs.ext[n] = ext

@@ -202,10 +202,13 @@ def regions_picture(render: np.ndarray, labels: np.ndarray) -> np.ndarray:
 
 
 def read_picture(path: Path) -> np.ndarray | None:
-    from PIL import Image
+    """(H, W, 3) uint8 of an image file, or None where it cannot be read as the batch's
+    inputs are (``compare.read_image``: regular files only, the pixel limit checked before
+    decoding, a corrupt file): the report then shows the row without that picture."""
+    from ..errors import EngineError
+    from .compare_measures import read_image
 
     try:
-        with Image.open(path) as im:
-            return np.asarray(im.convert("RGB"))
-    except (OSError, ValueError):
+        return read_image(path)
+    except EngineError:
         return None

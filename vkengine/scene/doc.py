@@ -61,7 +61,10 @@ def main(argv: list[str] | None = None) -> int:
     if check:
         print(f"{doc}: out of date: run 'python -m vkengine.scene.doc'")
         return 1
-    doc.write_text(new, encoding="utf-8")
+    from generator import atomic_writer
+
+    with atomic_writer(doc) as fh:   # never a half-written page
+        fh.write(new.encode("utf-8"))
     print(f"{doc}: regenerated")
     return 0
 
