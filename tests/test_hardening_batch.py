@@ -52,26 +52,35 @@ def image(path: Path) -> np.ndarray:
 # -- 1. names the system refuses --------------------------------------------------------------
 
 def test_batch_names_the_system_refuses_are_one_line(tmp_path: Path) -> None:
+    """Each name the system refuses is one short line; the batch goes on with the scenes it
+    can do (issue 32 §14: one long name once aborted every group's render)."""
     scene = sphere_scene(tmp_path, "a.xml")
     out = tmp_path / "out"
     long = "a" * 300
     done = run("batch", str(tmp_path / f"{long}.xml"), "--out", str(out))
-    one_line_error(done, "too long")
-    assert len(done.stderr) < 300 and not out.exists()
+    assert done.returncode == 2 and "too long" in done.stderr, done.stderr
+    assert all(len(line) < 200 for line in done.stderr.splitlines()), done.stderr
+    assert "no scenes to render" in done.stderr and not out.exists()
     done = run("batch", str(scene), "--out", str(tmp_path / long))
     one_line_error(done, "--out", "too long")
     assert len(done.stderr) < 300
     listing = tmp_path / "list.txt"
     listing.write_bytes(b"a.xml\nb\0c.xml\n")
-    done = run("batch", str(listing), "--out", str(out))
-    one_line_error(done, f"{listing}:2:", "NUL")
-    assert not out.exists()
-    # A scene whose output name (its stem and _t<T>.png) the system would refuse.
+    done = run("batch", str(listing), str(tmp_path / f"{long}.xml"), "--out", str(out))
+    assert done.returncode == 1, done.stdout + done.stderr
+    assert f"{listing}:2:" in done.stderr and "NUL" in done.stderr, done.stderr
+    assert done.stderr.count("\n") == 2 and "Traceback" not in done.stderr, done.stderr
+    assert (out / "a.png").is_file()   # the list's good line was rendered
+    # A scene whose output name (its stem and _t<T>.png) the system would refuse: the name
+    # is cut to fit (its start, a hash, its end), and it renders.
     stem = "s" * 250
     sphere_scene(tmp_path / "long", f"{stem}.xml")
-    done = run("batch", str(tmp_path / "long"), "--out", str(out), "--time", "0,0.5")
-    one_line_error(done, "too long")
-    assert not out.exists()
+    out2 = tmp_path / "out2"
+    done = run("batch", str(tmp_path / "long"), "--out", str(out2), "--time", "0,0.5")
+    assert done.returncode == 0, done.stdout + done.stderr
+    names = sorted(p.name for p in out2.iterdir())
+    assert len(names) == 2 and all(len(n.encode()) <= 255 for n in names), names
+    assert {n.rpartition("_")[2] for n in names} == {"t0.png", "t0.5.png"}
 
 
 # -- 2. output names collide -----------------------------------------------------------------

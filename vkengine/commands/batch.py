@@ -70,6 +70,9 @@ def run_job(job: Job, options: RenderArgs, device: str | None, size: tuple[int, 
     from ..io import write_image
 
     result = Outcome(job.name)
+    if job.error is not None:   # refused when planned: a short line, the others go on
+        result.error = job.error
+        return result
     log = _validation_log()
     before = len(log.messages) if log is not None else 0
     try:

@@ -35,6 +35,7 @@ class Job:
     diff: Path | None = None
     objects: bool = False   # also measure each top-level group's region (--objects)
     report: bool = False    # make the report's pictures while the render is in memory
+    error: str | None = None   # refused when planned (a path the system refuses): not run
 
 
 @dataclass
@@ -152,8 +153,9 @@ def _glob(pattern: str) -> list[Path]:
 
 
 def expand(args: list[str]) -> tuple[list[Path], list[str]]:
-    """Scene files named by ``args`` (in order, each once) and one-line problems; an
-    ``EngineError`` for a name the system refuses (an argument, a list file's line)."""
+    """Scene files named by ``args`` (in order, each once) and one-line problems, among
+    them a name the system refuses (an argument, a list file's line: too long, a NUL),
+    which is left out while the others go on."""
     found: list[Path] = []
     seen: set[Path] = set()   # resolved: one scene named two ways renders once
     problems: list[str] = []
@@ -174,7 +176,10 @@ def expand(args: list[str]) -> tuple[list[Path], list[str]]:
                 if m.is_file():
                     add(m)
         else:
-            check_name(arg, "")
+            why = _refusal(arg)
+            if why is not None:   # one short line; the other arguments go on
+                problems.append(f"{_short(arg)}: {why}")
+                continue
             if p.is_dir():
                 scenes = sorted(p.rglob("*.xml"))   # rglob does not follow links to folders
                 if not scenes:
@@ -194,8 +199,11 @@ def expand(args: list[str]) -> tuple[list[Path], list[str]]:
                     if line:
                         q = Path(line)
                         q = q if q.is_absolute() else p.parent / q
-                        check_name(q, f"{arg}:{number}")
-                        add(q)
+                        why = _refusal(q)
+                        if why is not None:
+                            problems.append(f"{_short(arg, 120)}:{number}: {_short(q)}: {why}")
+                        else:
+                            add(q)
     return found, problems
 
 
@@ -218,7 +226,12 @@ def plan(scenes: list[Path], out: Path, times: list[float], ext: str,
     references = _references(refdir, out, scenes) if refdir is not None else {}
     jobs = []
     taken: set[str] = set()
-    for scene, stem, name in zip(scenes, stems, names, strict=True):
+    # The longest ending an output name gets: names are cut to leave room for it.
+    ending = max([len(os.fsencode(f"_t{label}{ext}")) for label in labels] if len(times) > 1
+                 else [len(os.fsencode(ext))])
+    ending = max(ending, len(b"_diff.png") if refdir is not None else 0) + len(b"_999")
+    for scene, stem, name in zip(scenes, stems, _fit_names(names, NAME_MAX - ending),
+                                 strict=True):
         base, k = name, 1
         while True:
             if len(times) == 1:
@@ -233,12 +246,9 @@ def plan(scenes: list[Path], out: Path, times: list[float], ext: str,
             k += 1
             name = f"{base}_{k}"
         taken |= keys
-        for f in files:
-            length = len(os.fsencode(f.name))
-            if length > NAME_MAX:
-                raise EngineError(f"{scene}: its output name {_short(f.name)} is too long "
-                                  f"for the system ({length} bytes, at most {NAME_MAX})")
-        jobs.append(Job(scene, name, times, outputs, references.get(stem), diff))
+        why = _refusal(scene)
+        jobs.append(Job(scene, name, times, outputs, references.get(stem), diff,
+                        error=None if why is None else f"{_short(scene)}: {why}"))
     inputs = {key: path for path in [*scenes, *references.values()]
               if (key := _file_key(path)) is not None}
     existing = {}
@@ -383,6 +393,25 @@ def _references(refdir: Path, out: Path, scenes: list[Path]) -> dict[str, Path]:
         raise EngineError(f"--compare {refdir}: none of its {pngs} .png references is named "
                           f"like a scene ({wanted}{more}): nothing would be compared")
     return references
+
+
+def _fit_names(names: list[str], room: int) -> list[str]:
+    """Each name cut to at most ``room`` bytes (a folder name of 248 characters before a
+    stem is a legal folder but no legal file name): its start and its end (the scene's
+    stem, mostly) around 8 hex digits of the whole name, so that cut names stay apart."""
+    import zlib
+
+    out = []
+    for name in names:
+        data = os.fsencode(name)
+        if len(data) > room:
+            tag = os.fsencode(f"~{zlib.crc32(data):08x}~")
+            keep = max(room - len(tag), 2)
+            tail = data[len(data) - keep // 2:]
+            head = data[:keep - len(tail)]
+            name = os.fsdecode(head + tag + tail)
+        out.append(name)
+    return out
 
 
 def _names(scenes: list[Path]) -> list[str]:

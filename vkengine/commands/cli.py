@@ -301,8 +301,10 @@ def _offscreen(scene: Scene, args: argparse.Namespace, opts: RenderOptions, t0: 
                ) -> int:
     from ..api import Renderer
     from ..io import check_image_size, check_output, write_image
+    from .common import check_frame_rate
 
     kind = check_output(args.output)   # an unwritable format fails before any rendering
+    check_frame_rate(args.fps, args.output)
     check_image_size(args.output, *(args.size or (scene.width, scene.height)))
     with Renderer(args.device) as r, r.target(scene, args.size, opts) as off:
         frames = args.frames or 1
@@ -324,14 +326,15 @@ def _offscreen(scene: Scene, args: argparse.Namespace, opts: RenderOptions, t0: 
 
 
 def write_sequence(off: OffscreenRenderer, output: str | Path, frames: int, fps: float,
-                   start: float = 0.0) -> list[Path]:
+                   start: float = 0.0, prog: str = "vkengine") -> list[Path]:
     """Render ``frames`` frames at ``fps`` scene frames/s from time ``start``.
 
     By ``output``'s extension: ``.gif`` an animated GIF, ``.mp4`` a video through ffmpeg
-    (one file each), else still images OUT_0000.EXT, OUT_0001.EXT ... next to ``output``.
+    (one file each), else still images OUT_0000.EXT, OUT_0001.EXT ... next to ``output``,
+    as one set (``sequence.write_frames``: an earlier run's frames never mixed in).
     Returns the paths written.
     """
-    from ..io import check_output, progress, write_gif, write_image, write_video
+    from ..io import check_output, progress, write_gif, write_video
 
     base = Path(output)
     kind = check_output(base)
@@ -340,7 +343,6 @@ def write_sequence(off: OffscreenRenderer, output: str | Path, frames: int, fps:
         return [write_gif(base, progress(pixels, frames, base.name), fps)[0]]
     if kind == "video":
         return [write_video(base, progress(pixels, frames, base.name), fps)[0]]
-    paths = []
-    for k, rgba in enumerate(progress(pixels, frames, base.name)):
-        paths.append(write_image(base.with_name(f"{base.stem}_{k:04d}{base.suffix}"), rgba))
-    return paths
+    from .sequence import write_frames
+
+    return write_frames(base, progress(pixels, frames, base.name), prog)

@@ -12,6 +12,7 @@ import math
 import numbers
 import sys
 from collections.abc import Callable
+from pathlib import Path
 from typing import NoReturn
 
 from ..errors import EngineError
@@ -51,6 +52,25 @@ def check_fps(fps: object, what: str = "fps") -> float:
                           f"{1 / MAX_FRAME_TIME:.6g}) is allowed")
     if fps > MAX_FPS:
         raise EngineError(f"{what} {fps:g}: at most {MAX_FPS:g} frames per second")
+    return fps
+
+
+#: The longest a GIF frame can be shown: its delay is 16 bits of 1/100 s.
+MAX_GIF_FRAME_TIME = 655.35
+
+
+def check_frame_rate(fps: float, output: str | Path | None = None, what: str = "--fps"
+                     ) -> float:
+    """The one check of a frame rate for every command that renders frames (``vkengine``,
+    ``vkengine demo``): ``check_fps``, and for an animated GIF ``output`` a frame time
+    its 16-bit delay holds (at most ``MAX_GIF_FRAME_TIME`` s). One-line ``EngineError``."""
+    fps = check_fps(fps, what)
+    if output is not None and Path(output).suffix.lower() == ".gif" \
+            and 1.0 / fps > MAX_GIF_FRAME_TIME:
+        raise EngineError(f"{what} {fps:g}: a GIF shows a frame at most "
+                          f"{MAX_GIF_FRAME_TIME:g} s ({what} at least "
+                          f"{1 / MAX_GIF_FRAME_TIME:.6g}); {output} would need "
+                          f"{1 / fps:g} s")
     return fps
 
 

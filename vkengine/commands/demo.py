@@ -178,8 +178,8 @@ def build_parser() -> argparse.ArgumentParser:
         IMAGE_EXTENSIONS,
         Parser,
         frame_count,
+        frame_rate,
         nonneg_float,
-        positive_float,
         window_size,
     )
 
@@ -194,7 +194,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="offscreen: N frames as OUT_0000.EXT ... (and an mp4 of them when "
                    "ffmpeg is installed), one animated .gif or one .mp4; in the window: draw "
                    "N frames and exit, printing timings")
-    p.add_argument("--fps", type=positive_float, default=30.0, metavar="F",
+    p.add_argument("--fps", type=frame_rate, default=30.0, metavar="F",
                    help="scene frames per second of --frames (default 30)")
     p.add_argument("--time", type=nonneg_float, metavar="T",
                    help=f"scene time in seconds of the (first) frame (default {DEFAULT_TIME:g} "
@@ -219,6 +219,8 @@ def main(argv: list[str] | None = None) -> int:
         has_display = bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
         window = args.window or (has_display and not args.offscreen)
         out = None if window else _output(args.output)   # refused before any work
+        if out is not None:
+            _check_rate(out, args.fps)
         scene, made = prepare(demo_scene())
         if made:
             names = ", ".join(p.name for p in made)
@@ -246,6 +248,13 @@ def _output(given: str | None) -> Path:
         out = check_output_file(given, "--output")
     check_output(out)   # a format the engine writes (and ffmpeg for .mp4)
     return out
+
+
+def _check_rate(out: Path, fps: float) -> None:
+    """The render command's frame-rate check (``common.check_frame_rate``), before work."""
+    from .common import check_frame_rate
+
+    check_frame_rate(fps, out)
 
 
 def _window(scene: Path, args: argparse.Namespace) -> int:
@@ -279,7 +288,8 @@ def _offscreen(scene_path: Path, out: Path, args: argparse.Namespace) -> int:
             if not args.frames and kind == "image":
                 paths = [write_image(out, off.draw(t, read=True))]
             else:
-                paths = write_sequence(off, out, args.frames or 1, args.fps, t)
+                paths = write_sequence(off, out, args.frames or 1, args.fps, t,
+                                       "vkengine demo")
         device = r.device_name
     if len(paths) == 1 and not args.frames:
         print(f"vkengine demo: rendered {scene.name} offscreen at {w}x{h}, t = {t:g} s, on "
