@@ -234,12 +234,33 @@ def _info(path: str) -> str:
     return "\n".join(out)
 
 
+def _check_count(argv: list[str]) -> None:
+    """A ``UsageError`` naming the extra values when a shape's command has more than its
+    numbers and OUT (``sphere 1 32 16 8 s.3d``: argparse would call OUT the extra one)."""
+    if not argv or argv[0] not in SHAPES or any(a in ("-h", "--help") for a in argv):
+        return
+    names = [arg for arg, _kind, _text in SHAPES[argv[0]][1]]
+    given = [a for a in argv[1:] if not a.startswith("--")]
+    extra = given[len(names):-1]
+    if len(given) <= len(names) + 1 or not extra:
+        return
+    after = f"{names[-1]} {quote(given[len(names) - 1], 20)}" if names else argv[0]
+    shown = " ".join(quote(a, 20, quoted=False) for a in extra[:5])
+    raise UsageError(
+        f"{argv[0]} takes {' '.join(names)} OUT: {len(extra)} value"
+        f"{'s' if len(extra) > 1 else ''} too many after {after}: {shown}"
+        f"{' ...' if len(extra) > 5 else ''} (OUT {quote(given[-1], 40)} is the last; "
+        f"see '{PROG} {argv[0]} --help')"
+    )
+
+
 def _run(argv: list[str]) -> int:
     parser = _build_parser()
     if not argv:
         raise UsageError(
             f"a command is required: {', '.join([*SHAPES, 'info'])} (see '{PROG} --help')"
         )
+    _check_count(argv)
     ns = parser.parse_args(argv)
     if ns.command == "info":
         sys.stdout.write(_info(ns.FILE) + "\n")

@@ -6,8 +6,19 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 
 
+#: Control characters as they show in a message: ``\n`` ``\t`` ``\r`` by name, the others
+#: (NUL, ESC, DEL...) as ``\xNN``: a message is one line that cannot move a terminal's
+#: cursor, whatever the file names in it hold.
+_SHOWN = {c: (repr(chr(c))[1:-1] if c in (9, 10, 13) else f"\\x{c:02x}")
+          for c in [*range(32), 127]}
+
+
 class EngineError(Exception):
-    """A failure the user can act on; ``str(err)`` is the whole message."""
+    """A failure the user can act on; ``str(err)`` is the whole message, one line: the
+    control characters of the names it quotes (a newline, a NUL) are shown escaped."""
+
+    def __str__(self) -> str:
+        return super().__str__().translate(_SHOWN)
 
 
 class SceneError(EngineError):

@@ -79,6 +79,27 @@ output folders: the folder of -o OUT must exist (none is made); a --screenshots 
 {KEYS}"""
 
 
+def version() -> str:
+    """The installed distribution's version (its metadata), or "unknown" for a copy that
+    was never installed."""
+    from importlib.metadata import PackageNotFoundError
+    from importlib.metadata import version as installed
+
+    try:
+        return installed("vkengine")
+    except PackageNotFoundError:
+        return "unknown (not installed)"
+
+
+class _Version(argparse.Action):
+    """``--version``: the version read only when asked (``--help`` stays fast)."""
+
+    def __call__(self, parser: argparse.ArgumentParser, namespace: argparse.Namespace,
+                 values: object, option_string: str | None = None) -> None:
+        print(f"vkengine {version()} (Python {sys.version.split()[0]})")
+        parser.exit()
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = Parser(
         prog="vkengine", usage="vkengine [options] SCENE.xml\n       vkengine COMMAND [...]",
@@ -125,15 +146,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--device", metavar="NAME", help="Vulkan device: its index in "
                    "--list-devices or part of its name (also VKENGINE_DEVICE); default "
                    "the first discrete GPU, else integrated, virtual, CPU (lavapipe)")
+    p.add_argument("--version", action=_Version, nargs=0,
+                   help="print the installed version of vkengine and exit")
     p.add_argument("--list-devices", action="store_true",
                    help="list Vulkan devices, best first (type, Vulkan version, driver, "
                    "device-local memory), the one that would be used and why, and exit")
     return p
 
 
-def main(argv: list[str] | None = None) -> int:
+def main(argv: list[str] | None = None, *, offscreen_hint: str | None = None) -> int:
+    """``vkengine ARGV``'s exit status. ``offscreen_hint``: what a user without a display is
+    told to run instead (``vkengine demo`` names its own ``--offscreen``)."""
     try:
-        return _main(argv)
+        return _main(argv, offscreen_hint)
     except BrokenPipeError as exc:
         if exc.filename is not None:
             raise
@@ -148,7 +173,7 @@ def main(argv: list[str] | None = None) -> int:
             flush_stdout()   # stdout to /dev/null, so Python's exit flush stays quiet
 
 
-def _main(argv: list[str] | None) -> int:
+def _main(argv: list[str] | None, offscreen_hint: str | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     if argv and argv[0] in SUBCOMMANDS and not Path(argv[0]).is_file():
         import importlib
@@ -162,7 +187,7 @@ def _main(argv: list[str] | None) -> int:
                   "installation of vkengine (reinstall it)", file=sys.stderr)
             return 2
         return module.main(argv[1:])
-    misspelt = _misspelt_command(argv[0]) if argv else None
+    misspelt = _misspelt_command(argv[0], argv[1:]) if argv else None
     if misspelt is not None:
         print(f"vkengine: error: unknown command {quote(argv[0])}: {misspelt} "
               "(see 'vkengine --help')", file=sys.stderr)
@@ -170,10 +195,11 @@ def _main(argv: list[str] | None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        code = _run(parser, args)
+        code = _run(parser, args, offscreen_hint)
     except SceneError as exc:
         print(f"vkengine: {exc}", file=sys.stderr)
-        _more_problems_hint(args.scene)
+        if not _models_hint(args.scene, str(exc)):
+            _more_problems_hint(args.scene)
         code = 1
     except EngineError as exc:
         print(f"vkengine: {exc}", file=sys.stderr)
@@ -191,15 +217,57 @@ def _main(argv: list[str] | None) -> int:
     return validation_exit(code)
 
 
-def _misspelt_command(first: str) -> str | None:
+#: Words a newcomer puts before the scene (``vkengine render scene.xml -o x.png``): the
+#: renderer takes the scene with no command word.
+_DRAW_WORDS = frozenset({"render", "draw", "view", "show", "open", "run", "play", "display"})
+
+
+def _misspelt_command(first: str, rest: list[str] | None = None) -> str | None:
     """"did you mean 'check'?" when ``first`` is close to a command's name and is no scene:
-    not an existing file or folder and not a name ending in .xml (None otherwise)."""
+    not an existing file or folder and not a name ending in .xml; "did you mean 'vkengine
+    scene.xml -o x.png'?" for a word such as ``render`` before a scene (None otherwise)."""
     import difflib
 
     if first.startswith("-") or first.lower().endswith(".xml") or os.path.exists(first):
         return None
+    rest = rest or []
+    scene_follows = any(a.lower().endswith(".xml") or os.path.isfile(a) for a in rest)
+    if first.lower() in _DRAW_WORDS and scene_follows:
+        import shlex
+
+        return (f"did you mean 'vkengine {shlex.join(rest)}'? (a scene is drawn with no "
+                "command word before it)")
     close = difflib.get_close_matches(first, list(SUBCOMMANDS), n=1, cutoff=0.6)
-    return f"did you mean {close[0]!r}?" if close else None
+    if close:
+        return f"did you mean {close[0]!r}?"
+    if scene_follows:   # argparse would say "unrecognized arguments: scene.xml"
+        return (f"it is no command (the commands: {', '.join(SUBCOMMANDS)}) and no file; "
+                "a scene is drawn with 'vkengine SCENE.xml'")
+    return None
+
+
+def _models_hint(scene: str | None, error: str) -> bool:
+    """After "model file not found": one line saying that ``vkengine models`` makes the
+    scene's missing models, when its comments say how (``<!-- generator ... -->``), and
+    whether it did."""
+    if not scene or "model file not found" not in error or not os.path.isfile(scene):
+        return False
+    from .models_infer import scene_comments
+
+    try:
+        recipes = scene_comments(Path(scene))
+    except (OSError, ValueError, EngineError):
+        return False
+    missing = [p for p in recipes if not p.exists()]
+    if not missing:
+        return False
+    import shlex
+
+    print(f"vkengine: (the scene's comments say how to make {len(missing)} missing "
+          f"model{'s' if len(missing) > 1 else ''}: run 'vkengine models "
+          f"{shlex.quote(scene)}' to make {'them' if len(missing) > 1 else 'it'})",
+          file=sys.stderr)
+    return True
 
 
 def _more_problems_hint(scene: str | None) -> None:
@@ -223,7 +291,8 @@ def _more_problems_hint(scene: str | None) -> None:
               file=sys.stderr)
 
 
-def _run(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
+def _run(parser: argparse.ArgumentParser, args: argparse.Namespace,
+         offscreen_hint: str | None = None) -> int:
     if args.list_devices:
         return _list_devices(args.device)
     if not args.scene:
@@ -249,9 +318,10 @@ def _run(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
                          lod=args.lod == "on")
     if args.output:
         return _offscreen(scene, args, opts, t0)
+    hint = offscreen_hint or (f"render to a file with --output OUT.png, e.g. 'vkengine "
+                              f"{args.scene} --output out.png'")
     if not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
-        print("vkengine: no display available (DISPLAY is not set); render to a file with "
-              f"--output OUT.png, e.g. 'vkengine {args.scene} --output out.png'",
+        print(f"vkengine: no display available (DISPLAY is not set); {hint}",
               file=sys.stderr)
         return 2
     if args.size:
@@ -262,10 +332,13 @@ def _run(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
         check_size_before_opening(width, height, "window size", args.device)
     from ..window import WindowOptions, run_window
 
-    return run_window(scene, opts, WindowOptions(
+    settings = WindowOptions(
         size=args.size, present=args.present, device=args.device, frames=args.frames,
         stats=args.stats, time=args.time, fps=args.fps, screenshots=args.screenshots,
-        overlay_seconds=0.0 if args.frames else 4.0))
+        overlay_seconds=0.0 if args.frames else 4.0)
+    if offscreen_hint:
+        settings.offscreen_hint = offscreen_hint
+    return run_window(scene, opts, settings)
 
 
 def _list_devices(device: str | None = None) -> int:

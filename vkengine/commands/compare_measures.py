@@ -303,6 +303,9 @@ def read_image(path: Path) -> np.ndarray:
                 if limit is not None and w * h > limit:
                     raise EngineError(f"{path}: the image is {w}x{h} ({w * h:,} pixels), "
                                       f"over the limit of {limit:,} pixels")
+                if im.mode in ("P", "PA") and "transparency" in im.info:
+                    # Through RGBA, as Pillow asks (its two-line warning otherwise).
+                    return np.asarray(im.convert("RGBA").convert("RGB"))
                 return np.asarray(im.convert("RGB"))
     except FileNotFoundError:
         raise EngineError(f"{path}: file not found") from None

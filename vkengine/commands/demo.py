@@ -268,7 +268,8 @@ def _window(scene: Path, args: argparse.Namespace) -> int:
     if args.frames is not None:
         argv += ["--frames", str(args.frames)]
     print(f"vkengine demo: opening {scene.name} in a window (orbit camera around the Sun)")
-    return engine_main(argv)
+    return engine_main(argv, offscreen_hint="use 'vkengine demo --offscreen' to render "
+                       "the demo to out/solar_system.png instead")
 
 
 def _offscreen(scene_path: Path, out: Path, args: argparse.Namespace) -> int:

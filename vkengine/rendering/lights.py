@@ -11,6 +11,7 @@ import numpy as np
 from ..errors import EngineError
 from ..gpu.context import Context
 from ..gpu.vk import vk
+from ..scene.world import MAX_LIGHTS
 from . import layouts as L
 from .pipelines import LightCounts
 
@@ -18,9 +19,8 @@ if TYPE_CHECKING:
     from ..scene import Light
 
 KINDS = ("directional", "point", "spot")
-# The lights' uniform block (shaders/layouts.glsl): 512 coloured lights take 40 KB, within
-# the 64 KB lavapipe and desktop GPUs offer; a device offering less gets fewer.
-MAX_LIGHTS = 512
+# The lights' uniform block (shaders/layouts.glsl): MAX_LIGHTS (512) coloured lights take
+# 40 KB, within the 64 KB lavapipe and desktop GPUs offer; a device offering less gets fewer.
 
 
 class LightTable:

@@ -207,7 +207,7 @@ class _Loader(WorldReader, GroupReader):
                 else:
                     camera = self.camera(child)
             elif child.name == "lights":
-                lights += self.lights(child)
+                lights += self.lights(child, len(lights))
             elif child.name == "group":
                 self.group_tree(child)
             else:

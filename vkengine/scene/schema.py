@@ -98,7 +98,7 @@ ELEMENTS: dict[str, Element] = {e.name: e for e in (
                                 "> near; far / near over 1e7 is a warning (depth precision)")), (),
             "The perspective projection.", '<projection fov="60" near="1" far="1000"/>'),
     Element("lights", (), ("light",),
-            "Any number of lights (up to 512 drawn). A scene with <lights> is drawn filled "
+            "Up to 512 lights (one more is an error). A scene with <lights> is drawn filled "
             "and lit; without, as white wireframe.", "<lights> ... </lights>"),
     Element("light", (
         Attr("type", CHOICE, None, "", "required: point, directional or spot",

@@ -26,6 +26,11 @@ LIGHT_NEEDS = {"point": POS, "directional": DIR, "spot": (*POS, *DIR, "cutoff")}
 # Beyond this far / near ratio a float32 depth buffer loses most of its precision (the far
 # plane itself lands on depth 1.0): a warning, since OpenGL engines draw such scenes too.
 DEPTH_RATIO = 1e7
+#: The most lights the engine draws (the shaders' uniform block: 512 lights take 40 KB of
+#: the 64 KB lavapipe and desktop GPUs offer; a device offering less gets fewer, checked
+#: when the scene is drawn). Known here so that ``vkengine check`` refuses what rendering
+#: would.
+MAX_LIGHTS = 512
 
 
 class WorldReader(ColourReader):
@@ -105,8 +110,9 @@ class WorldReader(ColourReader):
         elif np.linalg.norm(np.cross(forward / fl, up / ul)) < 1e-9:
             self.error(el, "the camera up vector is parallel to the view direction")
 
-    def lights(self, el: XmlElement) -> list[Light]:
-        """The usable ``<light>``s of ``<lights>``."""
+    def lights(self, el: XmlElement, before: int = 0) -> list[Light]:
+        """The usable ``<light>``s of ``<lights>`` (``before``: those of earlier ``<lights>``
+        elements; one past ``MAX_LIGHTS`` in all is an error at its line)."""
         self.attrs(el)
         lights: list[Light] = []
         for light in el.children:
@@ -114,6 +120,9 @@ class WorldReader(ColourReader):
                 made = self.light(light)
                 if made is not None:
                     lights.append(made)
+                    if before + len(lights) == MAX_LIGHTS + 1:
+                        self.error(light, f"more than {MAX_LIGHTS} lights: the engine draws "
+                                   f"at most {MAX_LIGHTS}")
             else:
                 self.unknown(light, el)
         return lights

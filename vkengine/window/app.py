@@ -60,6 +60,8 @@ class WindowOptions:
     overlay_seconds: float = 4.0          # the overlay is shown this long at start
     watch: bool = True                    # reload the scene when its files change
     visible: bool = True
+    # What a user without a display is told to do instead (``vkengine demo``: --offscreen).
+    offscreen_hint: str = "use --output OUT.png to render to a file"
 
 
 def choose_glfw_build(env: MutableMapping[str, str] = os.environ) -> str:
@@ -81,7 +83,7 @@ class WindowApp:
 
     def __init__(self, scene: Scene, options: RenderOptions,
                  settings: WindowOptions | None = None) -> None:
-        choose_glfw_build()
+        build = choose_glfw_build()
         import glfw
 
         from ..commands.common import check_fps
@@ -91,13 +93,17 @@ class WindowApp:
         self.options = options
         self.settings = settings or WindowOptions()
         check_fps(self.settings.fps)   # before anything opens: [ and ] step by 1 / fps
+        if build == "wayland":   # libwayland's own line would precede ours
+            from .wayland import check_wayland_runtime
+
+            check_wayland_runtime(self.settings.offscreen_hint)
         # GLFW's own warning would precede our one-line message: report through ours.
         glfw.ERROR_REPORTING = "ignore"
         driver.select()   # before GLFW asks the Vulkan loader for its extensions
         if not glfw.init():
             raise EngineError("cannot open a window: GLFW could not connect to the display "
-                              "(is DISPLAY or WAYLAND_DISPLAY right?); use --output OUT.png "
-                              "to render to a file")
+                              "(is DISPLAY or WAYLAND_DISPLAY right?); "
+                              f"{self.settings.offscreen_hint}")
         self.window: GlfwWindow | None = None
         self.xguard: XDisplayGuard | None = None
         self._said_gone = False
