@@ -5,7 +5,6 @@ from __future__ import annotations
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 
-
 #: Control characters as they show in a message: ``\n`` ``\t`` ``\r`` by name, the others
 #: (NUL, ESC, DEL...) as ``\xNN``: a message is one line that cannot move a terminal's
 #: cursor, whatever the file names in it hold.
