@@ -328,7 +328,7 @@ def check_report_folder(report: Path, out: Path, jobs: list[Job], refdir: Path |
 
 def _refuse_input_folder(report: Path, path: Path, folders: set[Path], by: str = "") -> None:
     if Path(os.path.abspath(path)).resolve().parent in folders:
-        raise EngineError(f"--report {report}: is the folder of the input {_short(path)}"
+        raise EngineError(f"--report {report}: is the folder of the input {_short(path, 200)}"
                           f"{by} (the report would write among the inputs): choose another "
                           "folder")
 
