@@ -244,6 +244,9 @@ def _check_count(argv: list[str]) -> None:
     extra = given[len(names):-1]
     if len(given) <= len(names) + 1 or not extra:
         return
+    if not given[-1].lower().endswith(MODEL_EXTENSIONS) and any(
+            a.lower().endswith(MODEL_EXTENSIONS) for a in extra):
+        return   # values after OUT (``plane 2 3 p.3d extra``): argparse names them
     after = f"{names[-1]} {quote(given[len(names) - 1], 20)}" if names else argv[0]
     shown = " ".join(quote(a, 20, quoted=False) for a in extra[:5])
     raise UsageError(
