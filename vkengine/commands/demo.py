@@ -285,6 +285,9 @@ def _offscreen(scene_path: Path, out: Path, args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     with Renderer() as r:
         scene = r.load(scene_path)
+        from ..io import check_not_input
+
+        check_not_input(out, [scene_path, *scene.file_lines], "--output")
         with r.target(scene, (w, h), RenderOptions()) as off:
             if not args.frames and kind == "image":
                 paths = [write_image(out, off.draw(t, read=True))]

@@ -212,4 +212,5 @@ class _Loader(WorldReader, GroupReader):
                 self.group_tree(child)
             else:
                 self.unknown(child, root)
+        self.check_light_count(lights)
         return width, height, camera, lights, window_line

@@ -112,7 +112,7 @@ class WorldReader(ColourReader):
 
     def lights(self, el: XmlElement, before: int = 0) -> list[Light]:
         """The usable ``<light>``s of ``<lights>`` (``before``: those of earlier ``<lights>``
-        elements; one past ``MAX_LIGHTS`` in all is an error at its line)."""
+        elements; the one past ``MAX_LIGHTS`` in all is kept in ``first_extra_light``)."""
         self.attrs(el)
         lights: list[Light] = []
         for light in el.children:
@@ -121,11 +121,17 @@ class WorldReader(ColourReader):
                 if made is not None:
                     lights.append(made)
                     if before + len(lights) == MAX_LIGHTS + 1:
-                        self.error(light, f"more than {MAX_LIGHTS} lights: the engine draws "
-                                   f"at most {MAX_LIGHTS}")
+                        self.first_extra_light = light
             else:
                 self.unknown(light, el)
         return lights
+
+    def check_light_count(self, lights: list[Light]) -> None:
+        """More than ``MAX_LIGHTS``: an error at the first light past it (rendering would
+        refuse the scene; ``vkengine check`` says so first)."""
+        extra = getattr(self, "first_extra_light", None)
+        if len(lights) > MAX_LIGHTS and extra is not None:
+            self.error(extra, f"{len(lights)} lights; the engine draws at most {MAX_LIGHTS}")
 
     def light(self, el: XmlElement) -> Light | None:
         values = self.attrs(el)
