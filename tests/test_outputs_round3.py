@@ -244,6 +244,24 @@ def test_report_survives_a_bomb_and_a_name_that_is_not_utf8(tmp_path: Path) -> N
     assert not list((tmp_path / "rep" / "img").glob("ref_*"))   # the bomb is not shown
 
 
+def test_a_batch_of_a_latin1_group_prints_and_reports_under_a_strict_stdout(
+        tmp_path: Path) -> None:
+    """The summary table and the report of a group folder named in Latin-1, with a stdout
+    that refuses what is not UTF-8 (PYTHONIOENCODING=utf-8): nothing crashes after the
+    renders."""
+    folder = Path(os.fsdecode(bytes(tmp_path) + b"/subs/gr\xe9"))
+    folder.mkdir(parents=True)
+    scene_file(folder, model("sphere.3d", colour()), LIGHT, size=24).rename(
+        folder / os.fsdecode(b"c\xe9.xml"))
+    done = subprocess.run([sys.executable, "-m", "vkengine", "batch", str(tmp_path / "subs"),
+                           "--out", str(tmp_path / "out"), "--report", str(tmp_path / "rep")],
+                          capture_output=True, timeout=180,
+                          env={**os.environ, "PYTHONIOENCODING": "utf-8"})
+    assert done.returncode == 0, (done.stdout + done.stderr).decode("utf-8", "replace")
+    assert b"c\\udce9" in done.stdout   # the table's name escaped, not a crash
+    assert "gr\\xe9" in (tmp_path / "rep" / "results.csv").read_text(encoding="utf-8")
+
+
 def test_report_that_cannot_be_written_is_one_line_and_no_page(
         tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     job, outcome = rendered_job(tmp_path, tmp_path / "s" / "a.xml", 0)

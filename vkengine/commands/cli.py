@@ -157,6 +157,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None, *, offscreen_hint: str | None = None) -> int:
     """``vkengine ARGV``'s exit status. ``offscreen_hint``: what a user without a display is
     told to run instead (``vkengine demo`` names its own ``--offscreen``)."""
+    _printable_streams()
     try:
         return _main(argv, offscreen_hint)
     except BrokenPipeError as exc:
@@ -171,6 +172,15 @@ def main(argv: list[str] | None = None, *, offscreen_hint: str | None = None) ->
             from generator.errors import flush_stdout
 
             flush_stdout()   # stdout to /dev/null, so Python's exit flush stays quiet
+
+
+def _printable_streams() -> None:
+    """A name that is not UTF-8 (Python carries its bytes as surrogate escapes) never ends
+    a command with UnicodeEncodeError when printed: a stream that would refuse it
+    (``errors="strict"``, e.g. PYTHONIOENCODING=utf-8) shows it backslash-escaped."""
+    for stream in (sys.stdout, sys.stderr):
+        if getattr(stream, "errors", None) == "strict" and hasattr(stream, "reconfigure"):
+            stream.reconfigure(errors="backslashreplace")
 
 
 def _main(argv: list[str] | None, offscreen_hint: str | None = None) -> int:
