@@ -329,3 +329,24 @@ def test_a_batch_goes_on_past_a_group_folder_with_a_long_name(tmp_path: Path) ->
     names = sorted(p.name for p in out.iterdir())
     assert len(names) == 2 and all(len(n.encode()) <= 255 for n in names), names
     assert all(n.endswith("cube.png") for n in names)
+
+
+def test_output_names_too_long_are_one_short_line(tmp_path: Path) -> None:
+    """Each command's output option with a name the system refuses: one short line before
+    any work (they were tracebacks: ``Path.is_dir`` raises ENAMETOOLONG)."""
+    scene = scene_file(tmp_path, model("sphere.3d", colour()), LIGHT, size=16)
+    long = str(tmp_path / ("x" * 300))
+    near = str(tmp_path / ("y" * 250))   # legal, but not with _0000 added
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    for args, code in (([str(scene), "-o", f"{long}.png"], 1),
+                       ([str(scene), "-o", f"{long}/a.png"], 1),
+                       ([str(scene), "-o", f"{near}.png", "--frames", "2"], 1),
+                       (["compare", str(scene), str(scene), "--out", f"{long}.png"], 2),
+                       (["compare", f"{long}.png", f"{long}.png"], 2),
+                       (["demo", "--offscreen", "-o", f"{long}.png"], 1),
+                       ([str(scene), "--screenshots", long], 1)):
+        done = run(*args, env=env)
+        one_line(done, code, "too long")
+        assert len(done.stderr) < 200, done.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
+        ["scene.xml", "sphere.3d", "plane.3d", "box.3d"])

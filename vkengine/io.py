@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING, BinaryIO
 import numpy as np
 
 from .errors import EngineError
+from .names import NAME_MAX, name_refusal, short_name  # noqa: F401  (importable here)
 
 if TYPE_CHECKING:
     from PIL.Image import Image as PILImage
@@ -157,11 +158,20 @@ def check_output(path: str | Path) -> str:
     return "image"
 
 
+def _check_name(path: str | Path, option: str) -> None:
+    """A one-line, short ``EngineError`` for an output name the system refuses (too long, a
+    NUL), before any ``stat`` of it could raise."""
+    why = name_refusal(path)
+    if why is not None:
+        raise EngineError(f"{option} {short_name(path)}: {why}")
+
+
 def check_output_file(path: str | Path, option: str) -> Path:
     """The command line's rule for an output FILE (``-o``, ``demo --output``, ``compare
     --out``): its folder must already exist; no folder is ever made for it (as for the
     generator's OUT). A one-line ``EngineError`` naming ``option`` and the folder otherwise.
     (The Python API's ``write_image`` still makes missing folders.)"""
+    _check_name(path, option)
     path = Path(path)
     folder = path.parent
     if path.is_dir():
@@ -179,6 +189,7 @@ def check_output_folder(folder: str | Path, option: str) -> Path:
     ``--screenshots DIR``): like ``mkdir`` without ``-p``, a missing DIR is made (by
     ``make_output_folder``, when something is written) but its parent must exist. A
     one-line ``EngineError`` naming ``option`` otherwise."""
+    _check_name(folder, option)
     folder = Path(folder)
     if folder.exists() and not folder.is_dir():
         raise EngineError(f"{option} {folder}: not a directory")

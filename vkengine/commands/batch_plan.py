@@ -7,7 +7,6 @@ by ``vkengine.commands.batch``.
 
 from __future__ import annotations
 
-import errno
 import fnmatch
 import glob
 import os
@@ -16,6 +15,9 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..errors import EngineError
+from ..names import NAME_MAX
+from ..names import name_refusal as _refusal
+from ..names import short_name as _short
 
 if TYPE_CHECKING:
     import numpy as np
@@ -59,38 +61,6 @@ class Outcome:
 
 def _has_magic(text: str) -> bool:
     return any(c in text for c in "*?[")
-
-
-NAME_MAX = 255   # bytes of one file name (Linux, macOS; Windows counts 255 characters)
-
-
-def _short(text: object, limit: int = 60) -> str:
-    """``text`` for a message, cut to about ``limit`` characters."""
-    text = str(text)
-    return text if len(text) <= limit else f"{text[:limit]}... ({len(text)} characters)"
-
-
-def _refusal(path: str | Path) -> str | None:
-    """Why the system would refuse ``path`` as a file name (a NUL, a name or path too
-    long), or None."""
-    text = os.fspath(path)
-    if "\0" in text:
-        return "a NUL character is in the name"
-    try:
-        encoded = os.fsencode(text)
-    except UnicodeError:
-        return "the name cannot be encoded for the file system"
-    longest = max((len(part) for part in encoded.split(b"/")), default=0)
-    if longest > NAME_MAX:
-        return f"a file name is too long ({longest} bytes, at most {NAME_MAX})"
-    try:
-        os.lstat(text)
-    except OSError as exc:
-        if exc.errno == errno.ENAMETOOLONG:
-            return f"the path is too long ({len(encoded)} bytes)"
-    except ValueError:
-        return "the name is not one the system takes"
-    return None
 
 
 def check_name(path: str | Path, where: str) -> None:

@@ -291,6 +291,11 @@ def read_image(path: Path) -> np.ndarray:
 
     from generator.inputs import InputError, open_input
 
+    from ..names import name_refusal, short_name
+
+    why = name_refusal(path)
+    if why is not None:   # too long, a NUL: one short line
+        raise EngineError(f"{short_name(path)}: {why}")
     limit = Image.MAX_IMAGE_PIXELS
     size = ""
     try:

@@ -67,9 +67,13 @@ def write_frames(base: str | Path, pixels: Iterable[np.ndarray], prog: str = "vk
     the module's docstring); returns the paths. Notices go to stderr as ``prog: ...``."""
     from ..errors import EngineError
     from ..io import write_image
+    from ..names import name_refusal, short_name
 
     base = Path(base)
     folder = base.parent
+    why = name_refusal(frame_path(base, 0))
+    if why is not None:   # OUT's name, with _0000 added, too long: before any frame
+        raise EngineError(f"{short_name(frame_path(base, 0))}: {why}")
     try:
         tmp = Path(tempfile.mkdtemp(dir=folder, prefix=f".{base.stem[:100]}_frames-"))
     except OSError as exc:
