@@ -212,6 +212,32 @@ def test_an_interrupted_sequence_keeps_the_earlier_set_whole(
     assert sorted(p.name for p in tmp_path.iterdir()) == ["seq"]
 
 
+def test_ctrl_c_during_a_sequence_keeps_no_frame_of_it(tmp_path: Path) -> None:
+    """A real SIGINT to ``vkengine -o f.png --frames N`` while it renders: exit 130, one
+    line, and the folder holds the earlier run's 3 frames, unmixed."""
+    import signal
+    import time
+
+    scene = scene_file(tmp_path, model("sphere.3d", colour()), LIGHT, size=64)
+    out = tmp_path / "seq"
+    out.mkdir()
+    done = run(str(scene), "-o", str(out / "f.png"), "--frames", "3")
+    assert done.returncode == 0, done.stderr
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    proc = subprocess.Popen([sys.executable, "-m", "vkengine", str(scene), "-o",
+                             str(out / "f.png"), "--frames", "100000", "--size", "128x128",
+                             "--time", "0.5"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while not any(out.glob(".f_frames-*/f_0004.png")) and time.monotonic() < deadline:
+        time.sleep(0.2)   # until it has written a few frames of its own
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert "none of this run's frames" in err and "Traceback" not in err, err
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+
+
 # -- §11 the report after the batch --------------------------------------------------------
 
 def rendered_job(tmp_path: Path, scene: Path, index: int, reference: Path | None = None
