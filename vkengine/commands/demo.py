@@ -211,7 +211,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from .common import guarded
+    from .common import check_frame_rate, guarded
 
     args = build_parser().parse_args(sys.argv[1:] if argv is None else argv)
 
@@ -219,8 +219,8 @@ def main(argv: list[str] | None = None) -> int:
         has_display = bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
         window = args.window or (has_display and not args.offscreen)
         out = None if window else _output(args.output)   # refused before any work
-        if out is not None:
-            _check_rate(out, args.fps)
+        if out is not None:   # the render command's frame-rate check, before any work
+            check_frame_rate(args.fps, out)
         scene, made = prepare(demo_scene())
         if made:
             names = ", ".join(p.name for p in made)
@@ -249,12 +249,6 @@ def _output(given: str | None) -> Path:
     check_output(out)   # a format the engine writes (and ffmpeg for .mp4)
     return out
 
-
-def _check_rate(out: Path, fps: float) -> None:
-    """The render command's frame-rate check (``common.check_frame_rate``), before work."""
-    from .common import check_frame_rate
-
-    check_frame_rate(fps, out)
 
 
 def _window(scene: Path, args: argparse.Namespace) -> int:
