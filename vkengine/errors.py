@@ -6,11 +6,15 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 
 # One helper for every name printed to a terminal, the generator's and the engine's.
-from generator.errors import printable  # noqa: F401  (vkengine.errors.printable)
+from generator.errors import printable  # (vkengine.errors.printable, used below too)
 
 
 class EngineError(Exception):
-    """A failure the user can act on; ``str(err)`` is the whole message."""
+    """A failure the user can act on; ``str(err)`` is the whole message, one line: the
+    control characters of the names it quotes (a newline, a NUL) are shown escaped."""
+
+    def __str__(self) -> str:
+        return printable(super().__str__())
 
 
 class SceneError(EngineError):

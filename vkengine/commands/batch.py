@@ -70,6 +70,9 @@ def run_job(job: Job, options: RenderArgs, device: str | None, size: tuple[int, 
     from ..io import write_image
 
     result = Outcome(job.name)
+    if job.error is not None:   # refused when planned: a short line, the others go on
+        result.error = job.error
+        return result
     log = _validation_log()
     before = len(log.messages) if log is not None else 0
     try:
@@ -345,6 +348,14 @@ def main(argv: list[str]) -> int:
     for job in jobs:
         job.objects, job.report = args.objects, bool(args.report)
         job.tree = group_folder(job.scene, args.inputs)
+    if args.report:
+        from .batch_plan import check_report_folder
+
+        try:
+            check_report_folder(Path(args.report), Path(args.out), jobs, refdir)
+        except EngineError as exc:
+            _err(f"vkengine batch: {exc}")
+            return 2
     try:
         make_output_folder(args.out, "--out")
     except EngineError as exc:

@@ -7,7 +7,6 @@ by ``vkengine.commands.batch``.
 
 from __future__ import annotations
 
-import errno
 import fnmatch
 import glob
 import os
@@ -16,6 +15,9 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..errors import EngineError
+from ..names import NAME_MAX
+from ..names import name_refusal as _refusal
+from ..names import short_name as _short
 
 if TYPE_CHECKING:
     import numpy as np
@@ -36,6 +38,7 @@ class Job:
     objects: bool = False   # also measure each top-level group's region (--objects)
     report: bool = False    # make the report's pictures while the render is in memory
     tree: Path | None = None   # the group's folder: no file outside it is read (None: any)
+    error: str | None = None   # refused when planned (a path the system refuses): not run
 
 
 @dataclass
@@ -59,38 +62,6 @@ class Outcome:
 
 def _has_magic(text: str) -> bool:
     return any(c in text for c in "*?[")
-
-
-NAME_MAX = 255   # bytes of one file name (Linux, macOS; Windows counts 255 characters)
-
-
-def _short(text: object, limit: int = 60) -> str:
-    """``text`` for a message, cut to about ``limit`` characters."""
-    text = str(text)
-    return text if len(text) <= limit else f"{text[:limit]}... ({len(text)} characters)"
-
-
-def _refusal(path: str | Path) -> str | None:
-    """Why the system would refuse ``path`` as a file name (a NUL, a name or path too
-    long), or None."""
-    text = os.fspath(path)
-    if "\0" in text:
-        return "a NUL character is in the name"
-    try:
-        encoded = os.fsencode(text)
-    except UnicodeError:
-        return "the name cannot be encoded for the file system"
-    longest = max((len(part) for part in encoded.split(b"/")), default=0)
-    if longest > NAME_MAX:
-        return f"a file name is too long ({longest} bytes, at most {NAME_MAX})"
-    try:
-        os.lstat(text)
-    except OSError as exc:
-        if exc.errno == errno.ENAMETOOLONG:
-            return f"the path is too long ({len(encoded)} bytes)"
-    except ValueError:
-        return "the name is not one the system takes"
-    return None
 
 
 def check_name(path: str | Path, where: str) -> None:
@@ -153,8 +124,9 @@ def _glob(pattern: str) -> list[Path]:
 
 
 def expand(args: list[str]) -> tuple[list[Path], list[str]]:
-    """Scene files named by ``args`` (in order, each once) and one-line problems; an
-    ``EngineError`` for a name the system refuses (an argument, a list file's line)."""
+    """Scene files named by ``args`` (in order, each once) and one-line problems, among
+    them a name the system refuses (an argument, a list file's line: too long, a NUL),
+    which is left out while the others go on."""
     found: list[Path] = []
     seen: set[Path] = set()   # resolved: one scene named two ways renders once
     problems: list[str] = []
@@ -175,7 +147,10 @@ def expand(args: list[str]) -> tuple[list[Path], list[str]]:
                 if m.is_file():
                     add(m)
         else:
-            check_name(arg, "")
+            why = _refusal(arg)
+            if why is not None:   # one short line; the other arguments go on
+                problems.append(f"{_short(arg)}: {why}")
+                continue
             if p.is_dir():
                 scenes = sorted(p.rglob("*.xml"))   # rglob does not follow links to folders
                 if not scenes:
@@ -195,8 +170,11 @@ def expand(args: list[str]) -> tuple[list[Path], list[str]]:
                     if line:
                         q = Path(line)
                         q = q if q.is_absolute() else p.parent / q
-                        check_name(q, f"{arg}:{number}")
-                        add(q)
+                        why = _refusal(q)
+                        if why is not None:
+                            problems.append(f"{_short(arg, 120)}:{number}: {_short(q)}: {why}")
+                        else:
+                            add(q)
     return found, problems
 
 
@@ -213,18 +191,24 @@ def plan(scenes: list[Path], out: Path, times: list[float], ext: str,
     ``size`` the format cannot hold."""
     from ..io import check_image_size
 
+    labels = time_labels(times)
     stems = [s.stem for s in scenes]
     names = _names(scenes)
     references = _references(refdir, out, scenes) if refdir is not None else {}
     jobs = []
     taken: set[str] = set()
-    for scene, stem, name in zip(scenes, stems, names, strict=True):
+    # The longest ending an output name gets: names are cut to leave room for it.
+    ending = max([len(os.fsencode(f"_t{label}{ext}")) for label in labels] if len(times) > 1
+                 else [len(os.fsencode(ext))])
+    ending = max(ending, len(b"_diff.png") if refdir is not None else 0) + len(b"_999")
+    for scene, stem, name in zip(scenes, stems, _fit_names(names, NAME_MAX - ending),
+                                 strict=True):
         base, k = name, 1
         while True:
             if len(times) == 1:
                 outputs = [out / f"{name}{ext}"]
             else:
-                outputs = [out / f"{name}_t{t:g}{ext}" for t in times]
+                outputs = [out / f"{name}_t{label}{ext}" for label in labels]
             diff = out / f"{name}_diff.png"
             files = outputs + ([diff] if refdir is not None else [])
             keys = {f.name.casefold() for f in files}
@@ -233,12 +217,9 @@ def plan(scenes: list[Path], out: Path, times: list[float], ext: str,
             k += 1
             name = f"{base}_{k}"
         taken |= keys
-        for f in files:
-            length = len(os.fsencode(f.name))
-            if length > NAME_MAX:
-                raise EngineError(f"{scene}: its output name {_short(f.name)} is too long "
-                                  f"for the system ({length} bytes, at most {NAME_MAX})")
-        jobs.append(Job(scene, name, times, outputs, references.get(stem), diff))
+        why = _refusal(scene)
+        jobs.append(Job(scene, name, times, outputs, references.get(stem), diff,
+                        error=None if why is None else f"{_short(scene)}: {why}"))
     inputs = {key: path for path in [*scenes, *references.values()]
               if (key := _file_key(path)) is not None}
     existing = {}
@@ -258,6 +239,69 @@ def plan(scenes: list[Path], out: Path, times: list[float], ext: str,
         except EngineError as exc:
             raise EngineError(f"--size {size[0]}x{size[1]}: {exc}") from None
     return jobs
+
+
+def time_labels(times: list[float]) -> list[str]:
+    """The times as they name the outputs (``_t<T>``): ``%g``, with as many more digits as
+    make them distinct (``1`` and ``1.0000001``: ``_t1`` and ``_t1.0000001``, never one file
+    for two renders). The same time given twice is a one-line ``EngineError``."""
+    seen: dict[float, int] = {}
+    for k, t in enumerate(times):
+        if t in seen:
+            raise EngineError(f"--time: {t:g} is given twice (as the {_nth(seen[t] + 1)} and "
+                              f"the {_nth(k + 1)} time): give each time once")
+        seen[t] = k
+    for digits in range(6, 18):
+        labels = [f"{t:.{digits}g}" for t in times]
+        if len(set(labels)) == len(labels):
+            return labels
+    return [repr(t) for t in times]   # distinct floats: their repr differ
+
+
+def _nth(n: int) -> str:
+    return f"{n}{'th' if 10 <= n % 100 <= 20 else {1: 'st', 2: 'nd', 3: 'rd'}.get(n % 10, 'th')}"
+
+
+def check_report_folder(report: Path, out: Path, jobs: list[Job], refdir: Path | None
+                        ) -> None:
+    """The rule of ``--out`` for ``--report DIR`` too, before any render: a one-line
+    ``EngineError`` where DIR is, holds or is inside the references' folder (the report's
+    pictures would be taken for references), where DIR or its ``img/`` is ``--out`` or the
+    folder of an input (a scene, a reference, a model or texture a scene reads: the report
+    would write among a submission's files, and over one named like its pictures)."""
+    top = report.resolve()
+    folders = {top, top / "img"}
+    if refdir is not None:
+        refs = refdir.resolve()
+        if refs == top or refs.is_relative_to(top) or top.is_relative_to(refs):
+            raise EngineError(f"--report {report}: is, holds or is inside the references "
+                              f"of --compare {refdir}: choose another folder")
+    if out.resolve() in folders - {top}:
+        raise EngineError(f"--report {report}: its img/ folder is --out {out}: choose "
+                          "another folder")
+    if not top.exists():
+        return   # nothing is in a folder still to be made
+    inputs: list[Path] = []
+    for job in jobs:
+        inputs += [job.scene, *([job.reference] if job.reference is not None else [])]
+    for path in inputs:
+        _refuse_input_folder(report, path, folders)
+    from ..scene import load_scene
+
+    for job in jobs:
+        try:
+            scene = load_scene(job.scene, check_files=False)
+        except EngineError:
+            continue   # the job's own error
+        for path in scene.file_lines:
+            _refuse_input_folder(report, path, folders, f", read by {job.scene}")
+
+
+def _refuse_input_folder(report: Path, path: Path, folders: set[Path], by: str = "") -> None:
+    if Path(os.path.abspath(path)).resolve().parent in folders:
+        raise EngineError(f"--report {report}: is the folder of the input {_short(path, 200)}"
+                          f"{by} (the report would write among the inputs): choose another "
+                          "folder")
 
 
 def _check_scene_files(scenes: list[Path], existing: dict[tuple[int, int], Path],
@@ -320,6 +364,25 @@ def _references(refdir: Path, out: Path, scenes: list[Path]) -> dict[str, Path]:
         raise EngineError(f"--compare {refdir}: none of its {pngs} .png references is named "
                           f"like a scene ({wanted}{more}): nothing would be compared")
     return references
+
+
+def _fit_names(names: list[str], room: int) -> list[str]:
+    """Each name cut to at most ``room`` bytes (a folder name of 248 characters before a
+    stem is a legal folder but no legal file name): its start and its end (the scene's
+    stem, mostly) around 8 hex digits of the whole name, so that cut names stay apart."""
+    import zlib
+
+    out = []
+    for name in names:
+        data = os.fsencode(name)
+        if len(data) > room:
+            tag = os.fsencode(f"~{zlib.crc32(data):08x}~")
+            keep = max(room - len(tag), 2)
+            tail = data[len(data) - keep // 2:]
+            head = data[:keep - len(tail)]
+            name = os.fsdecode(head + tag + tail)
+        out.append(name)
+    return out
 
 
 def _names(scenes: list[Path]) -> list[str]:

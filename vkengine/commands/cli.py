@@ -79,6 +79,27 @@ output folders: the folder of -o OUT must exist (none is made); a --screenshots 
 {KEYS}"""
 
 
+def version() -> str:
+    """The installed distribution's version (its metadata), or "unknown" for a copy that
+    was never installed."""
+    from importlib.metadata import PackageNotFoundError
+    from importlib.metadata import version as installed
+
+    try:
+        return installed("vkengine")
+    except PackageNotFoundError:
+        return "unknown (not installed)"
+
+
+class _Version(argparse.Action):
+    """``--version``: the version read only when asked (``--help`` stays fast)."""
+
+    def __call__(self, parser: argparse.ArgumentParser, namespace: argparse.Namespace,
+                 values: object, option_string: str | None = None) -> None:
+        print(f"vkengine {version()} (Python {sys.version.split()[0]})")
+        parser.exit()
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = Parser(
         prog="vkengine", usage="vkengine [options] SCENE.xml\n       vkengine COMMAND [...]",
@@ -125,15 +146,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--device", metavar="NAME", help="Vulkan device: its index in "
                    "--list-devices or part of its name (also VKENGINE_DEVICE); default "
                    "the first discrete GPU, else integrated, virtual, CPU (lavapipe)")
+    p.add_argument("--version", action=_Version, nargs=0,
+                   help="print the installed version of vkengine and exit")
     p.add_argument("--list-devices", action="store_true",
                    help="list Vulkan devices, best first (type, Vulkan version, driver, "
                    "device-local memory), the one that would be used and why, and exit")
     return p
 
 
-def main(argv: list[str] | None = None) -> int:
+def main(argv: list[str] | None = None, *, offscreen_hint: str | None = None) -> int:
+    """``vkengine ARGV``'s exit status. ``offscreen_hint``: what a user without a display is
+    told to run instead (``vkengine demo`` names its own ``--offscreen``)."""
+    _printable_streams()
     try:
-        return _main(argv)
+        return _main(argv, offscreen_hint)
     except BrokenPipeError as exc:
         if exc.filename is not None:
             raise
@@ -148,7 +174,16 @@ def main(argv: list[str] | None = None) -> int:
             flush_stdout()   # stdout to /dev/null, so Python's exit flush stays quiet
 
 
-def _main(argv: list[str] | None) -> int:
+def _printable_streams() -> None:
+    """A name that is not UTF-8 (Python carries its bytes as surrogate escapes) never ends
+    a command with UnicodeEncodeError when printed: a stream that would refuse it
+    (``errors="strict"``, e.g. PYTHONIOENCODING=utf-8) shows it backslash-escaped."""
+    for stream in (sys.stdout, sys.stderr):
+        if getattr(stream, "errors", None) == "strict" and hasattr(stream, "reconfigure"):
+            stream.reconfigure(errors="backslashreplace")
+
+
+def _main(argv: list[str] | None, offscreen_hint: str | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     if argv and argv[0] in SUBCOMMANDS and not Path(argv[0]).is_file():
         import importlib
@@ -162,7 +197,7 @@ def _main(argv: list[str] | None) -> int:
                   "installation of vkengine (reinstall it)", file=sys.stderr)
             return 2
         return module.main(argv[1:])
-    misspelt = _misspelt_command(argv[0]) if argv else None
+    misspelt = _misspelt_command(argv[0], argv[1:]) if argv else None
     if misspelt is not None:
         print(f"vkengine: error: unknown command {quote(argv[0])}: {misspelt} "
               "(see 'vkengine --help')", file=sys.stderr)
@@ -170,10 +205,11 @@ def _main(argv: list[str] | None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        code = _run(parser, args)
+        code = _run(parser, args, offscreen_hint)
     except SceneError as exc:
         print(printable(f"vkengine: {exc}"), file=sys.stderr)
-        _more_problems_hint(args.scene)
+        if not _models_hint(args.scene, str(exc)):
+            _more_problems_hint(args.scene)
         code = 1
     except EngineError as exc:
         print(printable(f"vkengine: {exc}"), file=sys.stderr)
@@ -191,15 +227,57 @@ def _main(argv: list[str] | None) -> int:
     return validation_exit(code)
 
 
-def _misspelt_command(first: str) -> str | None:
+#: Words a newcomer puts before the scene (``vkengine render scene.xml -o x.png``): the
+#: renderer takes the scene with no command word.
+_DRAW_WORDS = frozenset({"render", "draw", "view", "show", "open", "run", "play", "display"})
+
+
+def _misspelt_command(first: str, rest: list[str] | None = None) -> str | None:
     """"did you mean 'check'?" when ``first`` is close to a command's name and is no scene:
-    not an existing file or folder and not a name ending in .xml (None otherwise)."""
+    not an existing file or folder and not a name ending in .xml; "did you mean 'vkengine
+    scene.xml -o x.png'?" for a word such as ``render`` before a scene (None otherwise)."""
     import difflib
 
     if first.startswith("-") or first.lower().endswith(".xml") or os.path.exists(first):
         return None
+    rest = rest or []
+    scene_follows = any(a.lower().endswith(".xml") or os.path.isfile(a) for a in rest)
+    if first.lower() in _DRAW_WORDS and scene_follows:
+        import shlex
+
+        return (f"did you mean 'vkengine {shlex.join(rest)}'? (a scene is drawn with no "
+                "command word before it)")
     close = difflib.get_close_matches(first, list(SUBCOMMANDS), n=1, cutoff=0.6)
-    return f"did you mean {close[0]!r}?" if close else None
+    if close:
+        return f"did you mean {close[0]!r}?"
+    if scene_follows:   # argparse would say "unrecognized arguments: scene.xml"
+        return (f"it is no command (the commands: {', '.join(SUBCOMMANDS)}) and no file; "
+                "a scene is drawn with 'vkengine SCENE.xml'")
+    return None
+
+
+def _models_hint(scene: str | None, error: str) -> bool:
+    """After "model file not found": one line saying that ``vkengine models`` makes the
+    scene's missing models, when its comments say how (``<!-- generator ... -->``), and
+    whether it did."""
+    if not scene or "model file not found" not in error or not os.path.isfile(scene):
+        return False
+    from .models_infer import scene_comments
+
+    try:
+        recipes = scene_comments(Path(scene))
+    except (OSError, ValueError, EngineError):
+        return False
+    missing = [p for p in recipes if not p.exists()]
+    if not missing:
+        return False
+    import shlex
+
+    print(f"vkengine: (the scene's comments say how to make {len(missing)} missing "
+          f"model{'s' if len(missing) > 1 else ''}: run 'vkengine models "
+          f"{shlex.quote(scene)}' to make {'them' if len(missing) > 1 else 'it'})",
+          file=sys.stderr)
+    return True
 
 
 def _more_problems_hint(scene: str | None) -> None:
@@ -223,7 +301,8 @@ def _more_problems_hint(scene: str | None) -> None:
               file=sys.stderr)
 
 
-def _run(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
+def _run(parser: argparse.ArgumentParser, args: argparse.Namespace,
+         offscreen_hint: str | None = None) -> int:
     if args.list_devices:
         return _list_devices(args.device)
     if not args.scene:
@@ -238,6 +317,10 @@ def _run(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
         check_output_folder(args.screenshots, "--screenshots")
     t0 = _time.perf_counter()
     scene = load_scene(args.scene)
+    if args.output:
+        from ..io import check_not_input
+
+        check_not_input(args.output, [args.scene, *scene.file_lines], "--output")
     for w in scene.warnings:
         print(printable(f"vkengine: warning: {w}"), file=sys.stderr)
     opts = RenderOptions(shading=args.shading, axes=args.axes, paths=args.paths,
@@ -245,9 +328,10 @@ def _run(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
                          lod=args.lod == "on")
     if args.output:
         return _offscreen(scene, args, opts, t0)
+    hint = offscreen_hint or (f"render to a file with --output OUT.png, e.g. 'vkengine "
+                              f"{args.scene} --output out.png'")
     if not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
-        print("vkengine: no display available (DISPLAY is not set); render to a file with "
-              f"--output OUT.png, e.g. 'vkengine {args.scene} --output out.png'",
+        print(f"vkengine: no display available (DISPLAY is not set); {hint}",
               file=sys.stderr)
         return 2
     if args.size:
@@ -258,10 +342,13 @@ def _run(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
         check_size_before_opening(width, height, "window size", args.device)
     from ..window import WindowOptions, run_window
 
-    return run_window(scene, opts, WindowOptions(
+    settings = WindowOptions(
         size=args.size, present=args.present, device=args.device, frames=args.frames,
         stats=args.stats, time=args.time, fps=args.fps, screenshots=args.screenshots,
-        overlay_seconds=0.0 if args.frames else 4.0))
+        overlay_seconds=0.0 if args.frames else 4.0)
+    if offscreen_hint:
+        settings.offscreen_hint = offscreen_hint
+    return run_window(scene, opts, settings)
 
 
 def _list_devices(device: str | None = None) -> int:
@@ -297,8 +384,10 @@ def _offscreen(scene: Scene, args: argparse.Namespace, opts: RenderOptions, t0: 
                ) -> int:
     from ..api import Renderer
     from ..io import check_image_size, check_output, write_image
+    from .common import check_frame_rate
 
     kind = check_output(args.output)   # an unwritable format fails before any rendering
+    check_frame_rate(args.fps, args.output)
     check_image_size(args.output, *(args.size or (scene.width, scene.height)))
     with Renderer(args.device) as r, r.target(scene, args.size, opts) as off:
         frames = args.frames or 1
@@ -320,14 +409,15 @@ def _offscreen(scene: Scene, args: argparse.Namespace, opts: RenderOptions, t0: 
 
 
 def write_sequence(off: OffscreenRenderer, output: str | Path, frames: int, fps: float,
-                   start: float = 0.0) -> list[Path]:
+                   start: float = 0.0, prog: str = "vkengine") -> list[Path]:
     """Render ``frames`` frames at ``fps`` scene frames/s from time ``start``.
 
     By ``output``'s extension: ``.gif`` an animated GIF, ``.mp4`` a video through ffmpeg
-    (one file each), else still images OUT_0000.EXT, OUT_0001.EXT ... next to ``output``.
+    (one file each), else still images OUT_0000.EXT, OUT_0001.EXT ... next to ``output``,
+    as one set (``sequence.write_frames``: an earlier run's frames never mixed in).
     Returns the paths written.
     """
-    from ..io import check_output, progress, write_gif, write_image, write_video
+    from ..io import check_output, progress, write_gif, write_video
 
     base = Path(output)
     kind = check_output(base)
@@ -336,7 +426,6 @@ def write_sequence(off: OffscreenRenderer, output: str | Path, frames: int, fps:
         return [write_gif(base, progress(pixels, frames, base.name), fps)[0]]
     if kind == "video":
         return [write_video(base, progress(pixels, frames, base.name), fps)[0]]
-    paths = []
-    for k, rgba in enumerate(progress(pixels, frames, base.name)):
-        paths.append(write_image(base.with_name(f"{base.stem}_{k:04d}{base.suffix}"), rgba))
-    return paths
+    from .sequence import write_frames
+
+    return write_frames(base, progress(pixels, frames, base.name), prog)

@@ -132,6 +132,8 @@ def copy_to_cache(scene: Path, cache: Path) -> Path:
     inputs such as models/teapot.patch; not the models it lists, nor scripts) into
     ``cache``, keeping their paths relative to the scene, so that its relative texture and
     model names hold. Files already there and unchanged are kept. Returns the copy."""
+    from generator import atomic_writer
+
     source = scene.parent
     generated = {source / rel for rel, _ in _model_commands(scene)}
     try:
@@ -144,7 +146,9 @@ def copy_to_cache(scene: Path, cache: Path) -> Path:
             if _same_file(path, target):
                 continue
             target.parent.mkdir(parents=True, exist_ok=True)
-            shutil.copy2(path, target)   # the time stamp too: ensure_models compares them
+            with open(path, "rb") as src, atomic_writer(target) as fh:   # never truncated
+                shutil.copyfileobj(src, fh)
+            shutil.copystat(path, target)   # the time stamp too: ensure_models compares them
     except OSError as exc:
         where = exc.filename or cache
         raise EngineError(f"cannot copy the demo into its cache folder {cache}: {where}: "
@@ -174,8 +178,8 @@ def build_parser() -> argparse.ArgumentParser:
         IMAGE_EXTENSIONS,
         Parser,
         frame_count,
+        frame_rate,
         nonneg_float,
-        positive_float,
         window_size,
     )
 
@@ -190,7 +194,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="offscreen: N frames as OUT_0000.EXT ... (and an mp4 of them when "
                    "ffmpeg is installed), one animated .gif or one .mp4; in the window: draw "
                    "N frames and exit, printing timings")
-    p.add_argument("--fps", type=positive_float, default=30.0, metavar="F",
+    p.add_argument("--fps", type=frame_rate, default=30.0, metavar="F",
                    help="scene frames per second of --frames (default 30)")
     p.add_argument("--time", type=nonneg_float, metavar="T",
                    help=f"scene time in seconds of the (first) frame (default {DEFAULT_TIME:g} "
@@ -207,7 +211,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from .common import guarded
+    from .common import check_frame_rate, guarded
 
     args = build_parser().parse_args(sys.argv[1:] if argv is None else argv)
 
@@ -215,6 +219,8 @@ def main(argv: list[str] | None = None) -> int:
         has_display = bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
         window = args.window or (has_display and not args.offscreen)
         out = None if window else _output(args.output)   # refused before any work
+        if out is not None:   # the render command's frame-rate check, before any work
+            check_frame_rate(args.fps, out)
         scene, made = prepare(demo_scene())
         if made:
             names = ", ".join(p.name for p in made)
@@ -244,6 +250,7 @@ def _output(given: str | None) -> Path:
     return out
 
 
+
 def _window(scene: Path, args: argparse.Namespace) -> int:
     from .cli import main as engine_main
 
@@ -255,7 +262,8 @@ def _window(scene: Path, args: argparse.Namespace) -> int:
     if args.frames is not None:
         argv += ["--frames", str(args.frames)]
     print(f"vkengine demo: opening {scene.name} in a window (orbit camera around the Sun)")
-    return engine_main(argv)
+    return engine_main(argv, offscreen_hint="use 'vkengine demo --offscreen' to render "
+                       "the demo to out/solar_system.png instead")
 
 
 def _offscreen(scene_path: Path, out: Path, args: argparse.Namespace) -> int:
@@ -271,11 +279,15 @@ def _offscreen(scene_path: Path, out: Path, args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     with Renderer() as r:
         scene = r.load(scene_path)
+        from ..io import check_not_input
+
+        check_not_input(out, [scene_path, *scene.file_lines], "--output")
         with r.target(scene, (w, h), RenderOptions()) as off:
             if not args.frames and kind == "image":
                 paths = [write_image(out, off.draw(t, read=True))]
             else:
-                paths = write_sequence(off, out, args.frames or 1, args.fps, t)
+                paths = write_sequence(off, out, args.frames or 1, args.fps, t,
+                                       "vkengine demo")
         device = r.device_name
     if len(paths) == 1 and not args.frames:
         print(f"vkengine demo: rendered {scene.name} offscreen at {w}x{h}, t = {t:g} s, on "

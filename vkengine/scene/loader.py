@@ -207,9 +207,10 @@ class _Loader(WorldReader, GroupReader):
                 else:
                     camera = self.camera(child)
             elif child.name == "lights":
-                lights += self.lights(child)
+                lights += self.lights(child, len(lights))
             elif child.name == "group":
                 self.group_tree(child)
             else:
                 self.unknown(child, root)
+        self.check_light_count(lights)
         return width, height, camera, lights, window_line

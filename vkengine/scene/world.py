@@ -26,6 +26,11 @@ LIGHT_NEEDS = {"point": POS, "directional": DIR, "spot": (*POS, *DIR, "cutoff")}
 # Beyond this far / near ratio a float32 depth buffer loses most of its precision (the far
 # plane itself lands on depth 1.0): a warning, since OpenGL engines draw such scenes too.
 DEPTH_RATIO = 1e7
+#: The most lights the engine draws (the shaders' uniform block: 512 lights take 40 KB of
+#: the 64 KB lavapipe and desktop GPUs offer; a device offering less gets fewer, checked
+#: when the scene is drawn). Known here so that ``vkengine check`` refuses what rendering
+#: would.
+MAX_LIGHTS = 512
 
 
 class WorldReader(ColourReader):
@@ -105,8 +110,9 @@ class WorldReader(ColourReader):
         elif np.linalg.norm(np.cross(forward / fl, up / ul)) < 1e-9:
             self.error(el, "the camera up vector is parallel to the view direction")
 
-    def lights(self, el: XmlElement) -> list[Light]:
-        """The usable ``<light>``s of ``<lights>``."""
+    def lights(self, el: XmlElement, before: int = 0) -> list[Light]:
+        """The usable ``<light>``s of ``<lights>`` (``before``: those of earlier ``<lights>``
+        elements; the one past ``MAX_LIGHTS`` in all is kept in ``first_extra_light``)."""
         self.attrs(el)
         lights: list[Light] = []
         for light in el.children:
@@ -114,9 +120,18 @@ class WorldReader(ColourReader):
                 made = self.light(light)
                 if made is not None:
                     lights.append(made)
+                    if before + len(lights) == MAX_LIGHTS + 1:
+                        self.first_extra_light = light
             else:
                 self.unknown(light, el)
         return lights
+
+    def check_light_count(self, lights: list[Light]) -> None:
+        """More than ``MAX_LIGHTS``: an error at the first light past it (rendering would
+        refuse the scene; ``vkengine check`` says so first)."""
+        extra = getattr(self, "first_extra_light", None)
+        if len(lights) > MAX_LIGHTS and extra is not None:
+            self.error(extra, f"{len(lights)} lights; the engine draws at most {MAX_LIGHTS}")
 
     def light(self, el: XmlElement) -> Light | None:
         values = self.attrs(el)
