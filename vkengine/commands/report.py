@@ -92,7 +92,11 @@ def _root(arg: str) -> Path:
         fixed = list(parts[:next(i for i, p in enumerate(parts) if _has_magic(p))])
         return Path(os.path.normpath(Path(*fixed))) if fixed else Path(".")
     p = Path(arg)
-    return Path(os.path.normpath(p if p.is_dir() else p.parent))
+    try:
+        folder = p.is_dir()
+    except OSError:   # a name the system refuses (too long): planning has said so already
+        folder = False
+    return Path(os.path.normpath(p if folder else p.parent))
 
 
 def grouping(scene: Path, roots: Sequence[Path]) -> tuple[str, str]:
