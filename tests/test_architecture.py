@@ -100,14 +100,19 @@ def test_the_scan_finds_what_it_forbids() -> None:
 #   is read and checked without Vulkan), nor anything above them;
 # * ``vkengine.gpu`` does not import ``vkengine.rendering`` (nor anything above it);
 # * ``vkengine.rendering`` imports neither the window nor the commands;
+# * the window (``WINDOW``) imports neither the commands nor the Python API (``COMMANDS``):
+#   what both need (the frame-rate check) lives beneath them;
 # * no module imports a private name (``_x``) of another module, and a private module is
 #   imported only from inside its own package.
 
 PACKAGES = ("vkengine", "generator")
-#: The presentation, API and command layers: the window (with its controls and keys), the
-#: Python API and its writers, and what the command line runs (docs/architecture.md).
-TOP = ("vkengine.window", "vkengine.controls", "vkengine.keys", "vkengine.commands",
-       "vkengine.api", "vkengine.io", "vkengine.__main__")
+#: The window: its package, the camera and clock it drives (controls) and its key lists.
+WINDOW = ("vkengine.window", "vkengine.controls", "vkengine.keys")
+#: The command line and the Python API, above the window (``vkengine SCENE.xml`` opens one).
+COMMANDS = ("vkengine.commands", "vkengine.api", "vkengine.__main__")
+#: The presentation, API and command layers: the window, the Python API and its writers,
+#: and what the command line runs (docs/architecture.md).
+TOP = (*WINDOW, *COMMANDS, "vkengine.io")
 
 
 def _within(module: str, package: str) -> bool:
@@ -164,6 +169,8 @@ def layer_violations(name: str, source: str, is_package: bool, modules: set[str]
             out.append(f"{where} (the gpu layer does not import rendering)")
         if _within(name, "vkengine.rendering") and any(_within(target, p) for p in TOP):
             out.append(f"{where} (rendering imports neither the window nor the commands)")
+        if any(_within(name, p) for p in WINDOW) and any(_within(target, p) for p in COMMANDS):
+            out.append(f"{where} (the window imports neither the commands nor the API)")
         if attr is not None and _is_private(attr) and target != name:
             out.append(f"{where} (a private name of another module)")
         private_pkg = [i for i, part in enumerate(target.split(".")) if _is_private(part)]
@@ -192,7 +199,11 @@ SEEDED = {
     "vkengine.gpu.memory": ("from ..rendering import layouts\n", "the gpu layer"),
     "vkengine.rendering.frame": ("from ..window import run_window\n", "rendering imports"),
     "vkengine.rendering.lod": ("from ..commands import cli\n", "rendering imports"),
-    "vkengine.window": ("from .api import _signature\n", "a private name"),
+    "vkengine.commands": ("from .api import _signature\n", "a private name"),
+    # The arrow app.py had: the window up to the commands, lazily inside a function.
+    "vkengine.window.app": ("def f():\n    from ..commands.common import check_frame_rate\n",
+                            "the window imports neither"),
+    "vkengine.controls": ("from .api import render\n", "the window imports neither"),
     "vkengine.commands.batch": ("from ..scene._xml import parse_xml\n", "a private module"),
     "vkengine.commands.compare": ("from vkengine.scene._xml import parse_xml\n",
                                   "a private module"),
@@ -208,7 +219,10 @@ def test_each_rule_catches_its_seeded_violation() -> None:
     fine = {"vkengine.scene.loader": "from ._xml import parse_xml\nfrom .types import Scene\n",
             "vkengine.rendering.renderer": "from ..scene import Scene\nfrom ..gpu import vk\n",
             "vkengine.commands.cli": ("from ..scene import load_scene\n"
-                                      "from ..rendering import offscreen\n")}
+                                      "from ..rendering import offscreen\n"
+                                      "from ..window import run_window\n"),
+            "vkengine.window.app": ("from ..frame_rate import check_fps\n"
+                                    "from ..io import write_png\n")}
     for name, source in fine.items():
         assert layer_violations(name, source, False, modules) == [], name
 
@@ -241,28 +255,35 @@ def test_importing_the_gpu_layer_changes_no_environment() -> None:
     assert _python_prints(code) == "[]"
 
 
-# --- The gpu layer's imports form no cycle -------------------------------------------------
+# --- The gpu layer's and the window's imports form no cycle -------------------------------
 #
 # Counting every import (type-only ones under ``if TYPE_CHECKING:`` and lazy ones inside
 # functions too), the modules of ``vkengine.gpu`` import each other as a DAG: the context's
 # type that the modules below it need is ``handles.DeviceContext``, a protocol beneath them.
+# So do the window's: ``input.Input`` reaches the app through ``input.WindowActions``, a
+# protocol the app meets, and ``title.overlay_lines`` takes the title bar, clock and camera.
 
 GPU = "vkengine.gpu"
 
 
-def gpu_import_graph(root: Path = ROOT,
-                     extra: dict[str, str] | None = None) -> dict[str, set[str]]:
-    """Module -> the modules of ``vkengine.gpu`` it imports, for each module of it;
+def import_graph(package: str = GPU, root: Path = ROOT,
+                 extra: dict[str, str] | None = None) -> dict[str, set[str]]:
+    """Module -> the modules of ``package`` it imports, for each module of it;
     ``extra``: source added to a module's own (to seed a cycle)."""
     modules = known_modules(root)
     graph: dict[str, set[str]] = {}
-    for path in sorted((root / "vkengine" / "gpu").rglob("*.py")):
+    for path in sorted(root.joinpath(*package.split(".")).rglob("*.py")):
         name = module_name(path, root)
         source = path.read_text(encoding="utf-8") + "\n" + (extra or {}).get(name, "")
         found = imports(source, name, path.name == "__init__.py", modules)
-        graph[name] = {t for _, t, _ in found if _within(t, GPU) and t in modules
+        graph[name] = {t for _, t, _ in found if _within(t, package) and t in modules
                        and t != name}
     return graph
+
+
+def gpu_import_graph(root: Path = ROOT,
+                     extra: dict[str, str] | None = None) -> dict[str, set[str]]:
+    return import_graph(GPU, root, extra)
 
 
 def find_cycle(graph: dict[str, set[str]]) -> list[str]:
@@ -319,6 +340,28 @@ def test_the_cycle_check_finds_a_seeded_cycle() -> None:
     assert find_cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}}) == ["a", "b", "c", "a"]
     assert find_cycle({"a": {"b", "c"}, "b": {"c"}, "c": set()}) == []
     assert find_cycle({"a": {"a"}}) == ["a", "a"]
+
+
+def test_the_window_imports_form_no_cycle() -> None:
+    graph = import_graph("vkengine.window")
+    assert {"vkengine.window.input", "vkengine.window.title",
+            "vkengine.window.xdisplay"} <= graph["vkengine.window.app"]   # lazy, type-only
+    cycle = find_cycle(graph)
+    assert not cycle, "the window's imports form a cycle: " + " -> ".join(cycle)
+
+
+def test_the_cycle_check_finds_a_seeded_window_cycle() -> None:
+    # What input.py had: the app imported back for its type.
+    seeded = {"vkengine.window.input": ("from typing import TYPE_CHECKING\n"
+                                        "if TYPE_CHECKING:\n"
+                                        "    from .app import WindowApp\n")}
+    cycle = find_cycle(import_graph("vkengine.window", extra=seeded))
+    assert cycle == ["vkengine.window.app", "vkengine.window.input", "vkengine.window.app"], \
+        cycle
+    # Through the package: title -> the package (its __init__ imports app) -> title.
+    seeded = {"vkengine.window.title": "def f():\n    from . import run_window\n"}
+    cycle = find_cycle(import_graph("vkengine.window", extra=seeded))
+    assert "vkengine.window.title" in cycle and "vkengine.window" in cycle, cycle
 
 
 def test_no_test_module_imports_another() -> None:

@@ -122,7 +122,7 @@ def test_a_frame_rate_whose_frame_time_is_absurd_is_refused(tmp_path: Path, fps:
 
 
 def test_check_fps_checks_the_frame_time() -> None:
-    from vkengine.commands.common import check_fps
+    from vkengine.frame_rate import check_fps
 
     assert check_fps(30) == 30.0
     for bad in (5e-324, 0.0, -1.0, float("inf"), float("nan"), 1e-9, "30", True):

@@ -174,7 +174,7 @@ def test_shared_memory_image_count(wanted: str, count: int,
 _NOT_X11 = """
 import os, sys
 import vkengine.window
-from vkengine.window import present
+from vkengine.window import choose, present
 X11 = ("vkengine.gpu.xshm", "vkengine.window.shm", "vkengine.window.xdisplay")
 print(sorted(m for m in X11 if m in sys.modules))
 class Glfw:
@@ -184,7 +184,7 @@ class Glfw:
 present.WsiPresenter = lambda ctx, surface, mode, why: why
 for want in ("auto", "shm", "wsi"):
     os.environ[present.PATH_VAR] = want
-    print(present.choose_presenter(None, Glfw(), None, None, "fifo"))
+    print(choose.choose_presenter(None, Glfw(), None, None, "fifo"))
 print(sorted(m for m in X11 if m in sys.modules))
 """
 

@@ -9,13 +9,13 @@ from __future__ import annotations
 
 import argparse
 import math
-import numbers
 import sys
 from collections.abc import Callable
 from pathlib import Path
 from typing import NoReturn
 
 from ..errors import EngineError, printable
+from ..frame_rate import check_fps
 
 
 def quote(text: str, limit: int = 60) -> str:
@@ -31,30 +31,6 @@ IMAGE_EXTENSIONS = ".png .jpg .bmp .tif .webp .gif"
 
 # --frames above this is a typo, not a request (a million frames is 9 hours at 30 fps).
 MAX_FRAMES = 1_000_000
-# --fps / a window's fps: its frame time 1/fps must be finite and at most this (one frame
-# an hour); a frame rate of more than a million frames/s is a typo too.
-MAX_FRAME_TIME = 3600.0
-MAX_FPS = 1e6
-
-
-def check_fps(fps: object, what: str = "fps") -> float:
-    """``fps`` as a float whose frame time 1/fps is finite and at most ``MAX_FRAME_TIME``
-    (denormal rates make it infinite), and at most ``MAX_FPS``; one-line ``EngineError``."""
-    if not isinstance(fps, numbers.Real) or isinstance(fps, bool) or not math.isfinite(fps):
-        raise EngineError(f"{what} {fps!r}: expected a finite number of frames per second")
-    fps = float(fps)
-    if fps <= 0:
-        raise EngineError(f"{what} {fps:g}: must be more than 0")
-    frame_time = 1.0 / fps   # inf for a denormal fps such as 5e-324
-    if not frame_time <= MAX_FRAME_TIME:
-        raise EngineError(f"{what} {fps:g}: its frame time 1/{what} is {frame_time:g} s; "
-                          f"at most {MAX_FRAME_TIME:g} s (an {what} of at least "
-                          f"{1 / MAX_FRAME_TIME:.6g}) is allowed")
-    if fps > MAX_FPS:
-        raise EngineError(f"{what} {fps:g}: at most {MAX_FPS:g} frames per second")
-    return fps
-
-
 #: The longest a GIF frame can be shown: its delay is 16 bits of 1/100 s.
 MAX_GIF_FRAME_TIME = 655.35
 

@@ -20,6 +20,7 @@ import numpy as np
 
 from ..controls import CameraRig, SceneClock
 from ..errors import EngineError
+from ..frame_rate import check_fps
 from ..gpu import driver
 from ..gpu.context import Context, create_context
 from ..gpu.lifetime import DeletionQueue
@@ -29,9 +30,10 @@ from ..rendering.overlay import Overlay
 from ..rendering.record import WINDOW_DENSITY
 from ..rendering.renderer import RenderOptions, SceneRenderer
 from ..scene import Scene, load_scene
+from .choose import choose_presenter
 from .handles import CData, Glfw, GlfwWindow
 from .input import Input
-from .present import OPTIONAL_EXTENSIONS, Presenter, PresentImages, choose_presenter
+from .present import OPTIONAL_EXTENSIONS, Presenter, PresentImages
 from .reload import ReloadWatcher, scene_files
 from .screenshot import ScreenshotFolder, read_copy, record_copy
 from .targets import Targets
@@ -85,8 +87,6 @@ class WindowApp:
                  settings: WindowOptions | None = None) -> None:
         build = choose_glfw_build()
         import glfw
-
-        from ..commands.common import check_fps
 
         self.glfw: Glfw = glfw
         self.scene = scene
@@ -330,9 +330,10 @@ class WindowApp:
         self.renderer.prepare(frame, self.clock.time, self.view_matrix(), proj)
         self.renderer.record(frame, t.framebuffers[image].handle, sc.width, sc.height)
         if self.text.visible():
+            lines = overlay_lines(self.titlebar, self.clock, self.camera)
             self.overlay.record(frame, t.overlay_framebuffers[image].handle,
                                 sc.width, sc.height,
-                                self.text.vertices(overlay_lines(self), sc.width, sc.height))
+                                self.text.vertices(lines, sc.width, sc.height))
         if capture is not None:
             capture["buffer"] = record_copy(self.ctx, cmd, sc, image, self.layout)
         self.presenter.record_end(cmd, sc, image)

@@ -1,19 +1,25 @@
 """Input: GLFW's callbacks move the camera, the clock and the toggles (``Input``), and
-what each key does (the list in ``controls.KEYS``)."""
+what each key does (the list in ``keys.KEYS``). ``Input`` reaches the window through
+``WindowActions``, the few things of it that keys and the mouse use (``WindowApp`` has
+them), so this module does not import the app back."""
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Protocol
 
-from ..controls import KEYS
 from ..gpu.choices import polygon_modes
+from ..keys import KEYS
 from ..rendering.renderer import POLYGON_MODES
-from .handles import GlfwWindow
+from .handles import Glfw, GlfwWindow
 
 if TYPE_CHECKING:
-    from .app import WindowApp
+    from ..controls import CameraRig, SceneClock
+    from ..gpu.context import Context
+    from ..rendering.renderer import RenderOptions, SceneRenderer
+    from ..scene import Scene
+    from .title import OverlayText
 
 # In first-person mode these keys move the camera, so their toggles (A axes, S screenshot)
 # are not taken from them there.
@@ -25,6 +31,35 @@ MAX_CLOCK = 1e12
 Action = Callable[[], None]
 
 
+class WindowActions(Protocol):
+    """What of the window the keys and the mouse use (``WindowApp`` has all of it)."""
+
+    @property
+    def glfw(self) -> Glfw: ...
+    @property
+    def window(self) -> GlfwWindow | None: ...
+    @property
+    def ctx(self) -> Context: ...
+    @property
+    def scene(self) -> Scene: ...
+    @property
+    def renderer(self) -> SceneRenderer: ...
+    @property
+    def options(self) -> RenderOptions: ...
+    @property
+    def camera(self) -> CameraRig: ...
+    @property
+    def clock(self) -> SceneClock: ...
+    @property
+    def text(self) -> OverlayText: ...
+
+    def resized(self) -> None:
+        """The framebuffer changed size: rebuild the swapchain before the next frame."""
+
+    def request_screenshot(self) -> None:
+        """Save the next frame to a PNG."""
+
+
 class Input:
     """GLFW callbacks: mouse and keys move the camera, the clock and the toggles.
 
@@ -33,7 +68,7 @@ class Input:
     click in the window takes it again), and Esc with a free cursor quits.
     """
 
-    def __init__(self, app: WindowApp) -> None:
+    def __init__(self, app: WindowActions) -> None:
         self.app = app
         glfw, win = app.glfw, app.window
         self.glfw = glfw
@@ -102,8 +137,8 @@ class Input:
         app.camera.walk(f, r, dt * (20.0 if fast else 4.0))
 
 
-def _key_actions(app: WindowApp, inp: Input) -> dict[int, Action]:
-    """Key code -> what it does (the list in ``controls.KEYS``)."""
+def _key_actions(app: WindowActions, inp: Input) -> dict[int, Action]:
+    """Key code -> what it does (the list in ``keys.KEYS``)."""
     glfw = app.glfw
     opts, clock = app.options, app.clock
 
@@ -180,4 +215,4 @@ def _key_actions(app: WindowApp, inp: Input) -> dict[int, Action]:
     }
 
 
-__all__ = ["MAX_CLOCK", "MOVEMENT_KEYS", "Action", "Input"]
+__all__ = ["MAX_CLOCK", "MOVEMENT_KEYS", "Action", "Input", "WindowActions"]

@@ -1,7 +1,7 @@
 """How the window's frames reach the screen.
 
 Two presenters, both a ``Presenter`` (the protocol below), picked once per window by
-``choose_presenter``:
+``choose.choose_presenter``:
 
 * ``WsiPresenter``: the Vulkan swapchain (VK_KHR_swapchain), on every device and display;
 * ``ShmPresenter`` (``shm.py``): for a software device (lavapipe) on an X server without
@@ -26,27 +26,24 @@ for a frame's fence itself before it shows the frame; it never calls the frame l
 
 from __future__ import annotations
 
-import os
 import queue
 import threading
 import time
 from contextlib import AbstractContextManager
 from typing import Protocol, cast
 
-from ..errors import EngineError
 from ..gpu.context import Context
 from ..gpu.swapchain import (
     HOST_MEMORY,
     Swapchain,
     SwapchainFns,
     create_swapchain,
-    host_memory_supported,
     surface_format,
 )
 from ..gpu.sync import Semaphore
 from ..gpu.vk import check, ffi, vk
 from ..rendering.frame import FrameData
-from .handles import CData, Glfw, GlfwWindow
+from .handles import CData
 
 PRESENT_LAYOUT = vk.VK_IMAGE_LAYOUT_PRESENT_SRC_KHR
 # Results of acquire and present that are no error: an out-of-date or suboptimal
@@ -268,38 +265,5 @@ class WsiPresenter(_PresentThread):
         self.stop()
 
 
-def choose_presenter(ctx: Context, glfw: Glfw, window: GlfwWindow, surface: CData,
-                     mode: str) -> Presenter:
-    """The presenter for this window (module docs); ``VKENGINE_PRESENT`` decides first."""
-    want = os.environ.get(PATH_VAR, "").strip().lower() or "auto"
-    if want not in PATHS:
-        from generator.errors import quote  # the generator package only for this message
-
-        raise EngineError(f"{PATH_VAR}={quote(want)}: use one of {', '.join(PATHS)}")
-    why = _shm_refusal(ctx, glfw, want)
-    if why is None:
-        # An X11 window: only here are the shared-memory present and gpu/xshm.py imported.
-        from .shm import open_shm_presenter
-
-        found = open_shm_presenter(ctx, glfw.get_x11_window(window), want)
-        if not isinstance(found, str):
-            return found
-        why = found
-    return WsiPresenter(ctx, surface, mode, why)
-
-
-def _shm_refusal(ctx: Context, glfw: Glfw, want: str) -> str | None:
-    """Why shared memory is not even tried; None when it may be."""
-    if want == "wsi":
-        return f"{PATH_VAR}=wsi"
-    if glfw.get_platform() != glfw.PLATFORM_X11:
-        return "not an X11 window"
-    if want == "auto" and ctx.info.kind != vk.VK_PHYSICAL_DEVICE_TYPE_CPU:
-        return "a GPU presents through its own driver"
-    if not host_memory_supported(ctx):
-        return f"the device cannot render into host memory ({HOST_MEMORY})"
-    return None
-
-
 __all__ = ["OPTIONAL_EXTENSIONS", "PATHS", "PATH_VAR", "PRESENT_LAYOUT", "PRESENT_OK",
-           "PresentImages", "Presenter", "WsiPresenter", "choose_presenter", "wait_rendered"]
+           "PresentImages", "Presenter", "WsiPresenter", "wait_rendered"]

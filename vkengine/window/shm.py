@@ -1,7 +1,7 @@
 """The shared-memory present: frames rendered into memory the X server maps, put into the
 window with one small request (``ShmPresenter``, over ``gpu/xshm.py``).
 
-X11 only: ``present.choose_presenter`` imports this module when the window is an X11 one
+X11 only: ``choose.choose_presenter`` imports this module when the window is an X11 one
 that may use it, so a window elsewhere (Wayland, another platform) never loads the X
 shared-memory code.
 """

@@ -9,12 +9,13 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..controls import CAMERA_MODES, OVERLAY_KEYS
+from ..controls import CAMERA_MODES
+from ..keys import OVERLAY_KEYS
 from ..rendering import overlay as text
 from .handles import Glfw, GlfwWindow
 
 if TYPE_CHECKING:
-    from .app import WindowApp
+    from ..controls import CameraRig, SceneClock
 
 # run() records the resident memory after these frames (a leak check for --frames).
 RSS_FRAMES = (100, 600)
@@ -114,14 +115,15 @@ class OverlayText:
         return self._cache[1]
 
 
-def overlay_lines(app: WindowApp) -> list[tuple[str, tuple]]:
+def overlay_lines(titlebar: TitleBar, clock: SceneClock, camera: CameraRig
+                  ) -> list[tuple[str, tuple]]:
     """The overlay's text, (line, rgba) pairs: rate, clock, camera, error, short key list."""
-    fps = app.titlebar.fps   # measured over half a second: none in the first one
+    fps = titlebar.fps   # measured over half a second: none in the first one
     rate = f"{fps:.0f} frames/s  {1000.0 / fps:.2f} ms" if fps else "measuring frames/s"
-    lines = [(rate, text.TEXT), (app.clock.status(), text.TEXT),
-             (f"camera {CAMERA_MODES[app.camera.mode]}", text.TEXT)]
-    if app.titlebar.error:
-        lines.append((f"reload failed: {app.titlebar.error}", text.ERROR))
+    lines = [(rate, text.TEXT), (clock.status(), text.TEXT),
+             (f"camera {CAMERA_MODES[camera.mode]}", text.TEXT)]
+    if titlebar.error:
+        lines.append((f"reload failed: {titlebar.error}", text.ERROR))
     lines.append(("", text.TEXT))
     lines += [(line, text.TEXT) for line in OVERLAY_KEYS.splitlines()]
     return lines
