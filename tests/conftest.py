@@ -82,9 +82,9 @@ def require_reference() -> Path:
 
 def _log():
     # Imported lazily: CPU-only test modules must not need the Vulkan loader.
-    if "vkengine.gpu.context" not in sys.modules:
+    if "vkengine.gpu.instance" not in sys.modules:
         return None
-    return sys.modules["vkengine.gpu.context"].validation_log
+    return sys.modules["vkengine.gpu.instance"].validation_log
 
 
 def _check_validation(phase: str) -> None:

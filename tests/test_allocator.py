@@ -12,7 +12,7 @@ from __future__ import annotations
 import pytest
 
 from vkengine.errors import DeviceError
-from vkengine.gpu.allocator import (
+from vkengine.gpu.suballocator import (
     DEVICE_LOCAL,
     HOST_CACHED,
     HOST_COHERENT,

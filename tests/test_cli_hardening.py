@@ -21,7 +21,7 @@ from helpers.scenes import colour, model, scene_file
 from PIL import Image
 
 from vkengine.errors import DeviceError, EngineError
-from vkengine.gpu.context import DeviceInfo, choose_device
+from vkengine.gpu.device import DeviceInfo, choose_device
 from vkengine.gpu.vk import ffi, vk
 
 LIGHT = '<light type="directional" dirx="0" diry="0" dirz="1"/>'

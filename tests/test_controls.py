@@ -187,13 +187,13 @@ def test_key_list_lives_with_the_controls_and_the_window_needs_no_cli() -> None:
     import subprocess
     import sys
 
-    from vkengine import controls
+    from vkengine import keys
     from vkengine.commands import cli
 
-    assert cli.KEYS is controls.KEYS
+    assert cli.KEYS is keys.KEYS
     for text in ("[ / ]", "O on-screen overlay", "Esc first frees the cursor",
                  "--screenshots DIR"):
-        assert text in controls.KEYS
+        assert text in keys.KEYS
     probe = ("import sys, inspect, vkengine.window as w; "
              "assert 'vkengine.commands.cli' not in sys.modules, 'window imports the CLI'; "
              "print(list(inspect.signature(w.run_window).parameters))")

@@ -21,8 +21,8 @@ from helpers.devices import TABLES, DeviceTable, load
 
 from vkengine.errors import DeviceError
 from vkengine.gpu import choices
-from vkengine.gpu.allocator import memory_type_for
 from vkengine.gpu.device import DeviceLimits
+from vkengine.gpu.suballocator import memory_type_for
 from vkengine.rendering import record
 
 ROOT = Path(__file__).resolve().parents[1]

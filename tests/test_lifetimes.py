@@ -73,7 +73,8 @@ def test_guard_destroys_what_was_built_and_keeps_the_first_error() -> None:
 
 
 def test_the_validation_layer_reports_a_leak() -> None:
-    from vkengine.gpu.context import create_context, validation_log
+    from vkengine.gpu.context import create_context
+    from vkengine.gpu.instance import validation_log
     from vkengine.gpu.memory import create_buffer
     from vkengine.gpu.vk import vk
 
@@ -127,7 +128,8 @@ def _failure_points():
 
 @pytest.mark.parametrize("where", list(_failure_points()))
 def test_a_failure_mid_construction_leaves_nothing(tmp_path: Path, monkeypatch, where) -> None:
-    from vkengine.gpu.context import create_context, validation_log
+    from vkengine.gpu.context import create_context
+    from vkengine.gpu.instance import validation_log
     from vkengine.rendering.offscreen import OffscreenRenderer
     from vkengine.rendering.renderer import RenderOptions
     from vkengine.scene import load_scene
@@ -152,7 +154,8 @@ def test_a_failure_mid_construction_leaves_nothing(tmp_path: Path, monkeypatch, 
 def test_a_context_that_fails_after_its_device_leaves_nothing(monkeypatch) -> None:
     # Nothing outlives the messenger to report a leaked device or instance: count them.
     from vkengine.gpu.commands import CommandPool
-    from vkengine.gpu.context import create_context, validation_log
+    from vkengine.gpu.context import create_context
+    from vkengine.gpu.instance import validation_log
     from vkengine.gpu.vk import vk
 
     alive = {"device": 0, "instance": 0}

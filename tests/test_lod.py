@@ -114,20 +114,16 @@ def test_small_models_get_no_levels() -> None:
     np.testing.assert_array_equal(chain.indices, m.indices.reshape(-1))
 
 
-def test_multiplicity_counts_shared_positions() -> None:
+def test_position_groups_count_shared_positions() -> None:
     p = np.array([[0, 0, 0], [1, 0, 0], [0, 0, 0], [0, 0, 0], [1, 0, 0], [2, 0, 0]],
                  dtype=np.float32)
-    assert lod.multiplicity(p).tolist() == [3, 2, 3, 3, 2, 1]
+    group, size = lod.position_groups(p)
+    assert size.tolist() == [3, 2, 3, 3, 2, 1]
+    assert group[0] == group[2] == group[3] and group[1] == group[4] \
+        and len({group[0], group[1], group[5]}) == 3
 
 
 # -- choosing a level -------------------------------------------------------------------------
-
-def test_pick_levels_takes_the_coarsest_within_budget() -> None:
-    error = np.array([0.0, 0.01, 0.04, 0.1])
-    # Model units per pixel 0.001 .. 1: budgets 0.006, 0.06, 0.6 model units at 6 px.
-    got = lod.pick_levels(error, np.array([0.0, 0.001, 0.01, 0.1, np.inf]), 6.0)
-    assert got.tolist() == [0, 0, 2, 3, 3]
-
 
 def test_pixels_per_unit_matches_the_projection() -> None:
     proj = perspective(60.0, 1.0, 0.1, 100.0)

@@ -87,7 +87,8 @@ def test_the_tests_run_with_synchronization_validation() -> None:
 
 def test_the_instance_is_created_with_the_loaders_choice_and_the_layer_silent() -> None:
     from vkengine.gpu import instance as inst
-    from vkengine.gpu.context import create_context, validation_log
+    from vkengine.gpu.context import create_context
+    from vkengine.gpu.instance import validation_log
     from vkengine.gpu.vk import vk
 
     offered = inst._instance_extensions()
@@ -108,7 +109,8 @@ def test_the_instance_is_created_with_the_loaders_choice_and_the_layer_silent() 
 
 def test_synchronization_validation_reports_a_hazard(monkeypatch: pytest.MonkeyPatch) -> None:
     """The check the sync setting relies on: two writes with no barrier between them."""
-    from vkengine.gpu.context import create_context, validation_log
+    from vkengine.gpu.context import create_context
+    from vkengine.gpu.instance import validation_log
     from vkengine.gpu.memory import create_buffer
     from vkengine.gpu.vk import vk
 

@@ -5,7 +5,8 @@ from __future__ import annotations
 import subprocess
 import sys
 
-from vkengine.gpu.context import VALIDATION_LAYER, create_context, validation_log
+from vkengine.gpu.context import create_context
+from vkengine.gpu.instance import VALIDATION_LAYER, validation_log
 from vkengine.gpu.vk import vk
 
 

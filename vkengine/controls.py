@@ -8,7 +8,6 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .keys import KEYS, OVERLAY_KEYS  # noqa: F401  (the window's key lists live there)
 from .rendering.camera import look_at
 
 if TYPE_CHECKING:

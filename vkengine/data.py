@@ -37,11 +37,3 @@ def is_packaged(path: Path) -> bool:
     to) rather than in a checkout or a user's folder."""
     packaged = Path(str(resources.files("vkengine") / "_data"))
     return packaged.is_dir() and Path(path).resolve().is_relative_to(packaged.resolve())
-
-
-def data_file(folder: str, name: str) -> Path:
-    """``data_dir(folder) / name``, which must exist: else one line saying to reinstall."""
-    path = data_dir(folder) / name
-    if not path.is_file():
-        raise EngineError(f"{path}: this file of vkengine's is missing; reinstall vkengine")
-    return path

@@ -196,7 +196,7 @@ def _objects(job: Job, pixels: np.ndarray, m: Measures, result: Outcome, rendere
 
 
 def _validation_log() -> ValidationLog | None:
-    mod = sys.modules.get("vkengine.gpu.context")
+    mod = sys.modules.get("vkengine.gpu.instance")
     return None if mod is None else mod.validation_log
 
 

@@ -336,7 +336,7 @@ def _run(parser: argparse.ArgumentParser, args: argparse.Namespace,
         return 2
     if args.size:
         # The offscreen path checks in OffscreenRenderer; a window needs its size first.
-        from ..gpu.context import check_size_before_opening
+        from ..gpu.device import check_size_before_opening
 
         width, height = args.size   # window_size's (width, height)
         check_size_before_opening(width, height, "window size", args.device)
@@ -356,8 +356,8 @@ def _list_devices(device: str | None = None) -> int:
     the loader's index, what --device takes), then the one chosen and why, then the
     driver."""
     from ..gpu import driver
-    from ..gpu.context import create_instance, list_devices
-    from ..gpu.device import device_order, explain_choice
+    from ..gpu.device import device_order, explain_choice, list_devices
+    from ..gpu.instance import create_instance
     from ..gpu.vk import ffi, vk
 
     named_by = "--device" if device else "VKENGINE_DEVICE"

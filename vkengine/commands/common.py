@@ -14,17 +14,10 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import NoReturn
 
+from generator.errors import quote
+
 from ..errors import EngineError, printable
 from ..frame_rate import check_fps
-
-
-def quote(text: str, limit: int = 60) -> str:
-    """The generator's ``quote`` (one implementation for both tools), imported when a
-    message needs it: importing the generator package costs ``--help`` its numpy."""
-    from generator.errors import quote as cut_short
-
-    return cut_short(text, limit)
-
 
 #: The still-image formats of ``-o`` (``io.check_output`` decides by the extension).
 IMAGE_EXTENSIONS = ".png .jpg .bmp .tif .webp .gif"
@@ -153,7 +146,7 @@ def guarded(prog: str, body: Callable[[], int], *, status: int = 1,
 
 def validation_exit(code: int) -> int:
     """Exit 3 when the validation layer reported anything (tests rely on it)."""
-    mod = sys.modules.get("vkengine.gpu.context")
+    mod = sys.modules.get("vkengine.gpu.instance")
     if mod is not None and mod.validation_log.messages and code == 0:
         print(f"vkengine: the validation layer reported {len(mod.validation_log.messages)} "
               "message(s)", file=sys.stderr)

@@ -6,7 +6,7 @@ buffers and images do not get memory of their own: ``Allocator`` (one per device
 ``Context.allocator``) hands out ranges of large blocks, and a resource holds an
 ``Allocation`` (its block and offset) that it binds to and gives back when destroyed.
 
-The parts (the first two in suballocator.py, pure Python, and importable from here too):
+The parts (the first two in suballocator.py, pure Python):
 
 * ``memory_type_for(memory_types, type_bits, use)`` picks a memory type for one of four
   uses (``USES``): ``"device"`` (meshes, textures, render targets), ``"upload"`` (staging
@@ -46,28 +46,14 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..errors import DeviceError
-from .suballocator import (  # noqa: F401  (the bookkeeping, importable from here too)
-    DEFAULT_BLOCK_SIZE,
-    DEVICE_COHERENT_AMD,
-    DEVICE_LOCAL,
-    DEVICE_UNCACHED_AMD,
-    HOST_CACHED,
-    HOST_COHERENT,
+from .suballocator import (
     HOST_VISIBLE,
-    LAZILY_ALLOCATED,
     LINEAR,
-    MAX_ALLOCATIONS_VAR,
     OPTIMAL,
-    PROTECTED,
-    USES,
     Allocation,
     AllocatorStats,
     Block,
-    FreeMemory,
-    MiB,
-    NewMemory,
     SubAllocator,
-    align_up,
     atom_range,
     max_allocations,
     memory_type_for,
@@ -300,6 +286,4 @@ class Allocator:
         self.sub.release_all()
 
 
-__all__ = ["DEFAULT_BLOCK_SIZE", "LINEAR", "MAX_ALLOCATIONS_VAR", "OPTIMAL", "USES",
-           "Allocation", "Allocator", "AllocatorStats", "Block", "FileLimit", "Requirements",
-           "SubAllocator", "align_up", "atom_range", "max_allocations", "memory_type_for"]
+__all__ = ["Allocator", "FileLimit", "Requirements"]

@@ -3,7 +3,7 @@
 Each takes the ``DeviceLimits`` that ``read_limits`` gathered once (device.py), so every
 choice can be tested against the tables of real drivers in tests/data/devices/ without a
 GPU (tests/test_device_tables.py). The memory type of a use is chosen by the allocator
-(``allocator.memory_type_for``).
+(``suballocator.memory_type_for``).
 """
 
 from __future__ import annotations

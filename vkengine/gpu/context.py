@@ -7,9 +7,6 @@ renderer, and the ``Tally`` every gpu creation function counts in (tally.py).
 device.py (the choice of physical device, its
 limits, the logical device). ``destroy()`` is idempotent and tears down in reverse order
 of creation; nothing relies on ``__del__``.
-
-The names of instance.py and device.py that callers used to import from here are still
-importable from here.
 """
 
 from __future__ import annotations
@@ -28,7 +25,6 @@ from .device import (
     DeviceLimits,
     bresenham_features,
     check_size,
-    check_size_before_opening,
     choose_device,
     create_device,
     device_extensions,
@@ -37,17 +33,7 @@ from .device import (
     read_limits,
     required_extensions,
 )
-from .instance import (
-    DEBUG_UTILS,
-    NO_DRIVER,
-    VALIDATION_LAYER,
-    ValidationLog,
-    create_instance,
-    create_messenger,
-    no_driver,
-    validation_log,
-    validation_requested,
-)
+from .instance import create_instance, create_messenger, validation_requested
 from .lifetime import DeletionQueue
 from .sync import Fence
 from .tally import Tally
@@ -65,7 +51,6 @@ class Context:
     queue_family: int
     info: DeviceInfo
     validation: bool
-    max_samples: int
     memory_types: list[tuple[int, int]]  # (propertyFlags, heapIndex) per memory type
     non_solid_fill: bool
     bresenham_lines: bool = False  # VK_EXT_line_rasterization: lines drawn like OpenGL's
@@ -240,7 +225,6 @@ def _open_device(instance: CData, chosen: DeviceInfo, family: int, validation: b
         queue_family=family,
         info=chosen,
         validation=validation,
-        max_samples=limits.max_samples,
         memory_types=limits.memory_types,
         non_solid_fill=limits.non_solid_fill,
         bresenham_lines=line_features is not None,
@@ -278,21 +262,4 @@ def _destroy_surface(instance: CData, surface: CData) -> None:
     vk.vkGetInstanceProcAddr(instance, "vkDestroySurfaceKHR")(instance, surface, None)
 
 
-__all__ = [
-    "DEBUG_UTILS",
-    "LINE_RASTERIZATION",
-    "NO_DRIVER",
-    "VALIDATION_LAYER",
-    "Context",
-    "DeviceInfo",
-    "ValidationLog",
-    "check_size_before_opening",
-    "choose_device",
-    "create_context",
-    "create_instance",
-    "lib",
-    "list_devices",
-    "no_driver",
-    "validation_log",
-    "validation_requested",
-]
+__all__ = ["Context", "create_context"]

@@ -11,9 +11,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .allocator import OPTIMAL, Allocation
 from .context import Context
 from .memory import create_buffer
+from .suballocator import OPTIMAL, Allocation
 from .tally import Tally
 from .vk import CData, vk
 

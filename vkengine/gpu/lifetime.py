@@ -24,10 +24,6 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from typing import Protocol, TypeVar
 
-# The base of wrapped handles lives below this module (handles.py); named here too, where
-# it was first defined.
-from .handles import DeviceHandle
-
 
 class Destroyable(Protocol):
     def destroy(self) -> None: ...
@@ -92,4 +88,4 @@ class DeletionQueue:
         self.flush()
 
 
-__all__ = ["DeletionQueue", "Destroyable", "DeviceHandle"]
+__all__ = ["DeletionQueue", "Destroyable"]

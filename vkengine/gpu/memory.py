@@ -16,8 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .allocator import Allocation
 from .context import Context
+from .suballocator import Allocation
 from .tally import Tally
 from .vk import CData, ffi, lib, vk
 
@@ -36,7 +36,7 @@ class Buffer:
     size: int
     mapped: CData = None
     tally: Tally | None = None   # where it is counted while alive (create_buffer sets it)
-    use: str = "stream"          # allocator.memory_type_for's use
+    use: str = "stream"          # suballocator.memory_type_for's use
 
     @property
     def memory(self) -> CData:
@@ -96,7 +96,7 @@ def allocate(ctx: Context, buffer: CData, use: str) -> Allocation:
 
 def create_buffer(ctx: Context, size: int, usage: int, host: bool = True,
                   tally: Tally | None = None, *, use: str | None = None) -> Buffer:
-    """A buffer of ``size`` bytes in memory of ``use`` (allocator.memory_type_for; default
+    """A buffer of ``size`` bytes in memory of ``use`` (suballocator.memory_type_for; default
     ``"stream"`` when ``host``, else ``"device"``), mapped where that memory is
     host-visible. It is counted in ``tally`` (default: ``ctx.tally``) until destroyed."""
     size = max(int(size), 4)

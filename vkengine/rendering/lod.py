@@ -115,11 +115,6 @@ def position_groups(positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return group, size
 
 
-def multiplicity(positions: np.ndarray) -> np.ndarray:
-    """(N,) int64: how many vertices share each vertex's exact position."""
-    return position_groups(positions)[1]
-
-
 def _heads(values: np.ndarray, starts: np.ndarray, group: np.ndarray) -> np.ndarray:
     """Per group of a sorted array, the first position holding the group's smallest of
     ``values`` (K,); ``starts`` (G,) where each group begins, ``group`` (K,) of each."""
@@ -277,16 +272,6 @@ def pixels_per_unit(proj: np.ndarray, height: int, depth: np.ndarray) -> np.ndar
     f = abs(float(proj[1, 1])) * height / 2.0
     with np.errstate(divide="ignore"):
         return np.where(w > 1e-9, f / np.maximum(w, 1e-9), np.inf)
-
-
-def pick_levels(error: np.ndarray, world_error: np.ndarray,
-                pixel_error: float = PIXEL_ERROR) -> np.ndarray:
-    """(K,) int64: per instance the coarsest level whose screen error is within
-    ``pixel_error`` pixels; ``error`` (L,) a chain's ascending level errors (model units),
-    ``world_error`` (K,) model units per pixel where the instance is nearest the eye (its
-    scale times pixels per unit, inverted: 0 where it touches the eye)."""
-    budget = pixel_error * np.asarray(world_error, dtype=np.float64)
-    return np.maximum(np.searchsorted(error, budget, side="right") - 1, 0)
 
 
 @dataclass

@@ -18,16 +18,8 @@ import re
 from dataclasses import dataclass, field
 from xml.parsers import expat
 
+from generator.errors import quote
 from vkengine.errors import SceneError
-
-_QUOTE_MAX = 60
-
-
-def quote(text: str, limit: int = _QUOTE_MAX) -> str:
-    """``text`` for a message, cut to about ``limit`` characters (a 50 MB value stays short)."""
-    if len(text) <= limit:
-        return text
-    return f"{text[:limit]}... ({len(text):,} characters)"
 
 
 @dataclass(slots=True, eq=False)
@@ -117,7 +109,8 @@ def parse_xml(data: bytes, source: str) -> XmlDocument:
             low = key.lower()
             if low in attrs:
                 raise _Refused(
-                    f'<{quote(tag)}> has attribute "{quote(low)}" twice '
+                    f'<{quote(tag, quoted=False)}> has attribute '
+                    f'"{quote(low, quoted=False)}" twice '
                     "(names are case-insensitive)"
                 )
             attrs[low] = (key, value)
@@ -194,15 +187,15 @@ def _syntax_error(
     if err.code == expat.errors.codes[expat.errors.XML_ERROR_TAG_MISMATCH] and stack:
         opened = stack[-1]
         closing = _closing_name(data, err)
-        found = f"</{quote(closing)}> " if closing else "the end tag "
+        found = f"</{quote(closing, quoted=False)}> " if closing else "the end tag "
         message = (
-            f"mismatched tag: {found}does not close <{quote(opened.tag)}>, "
+            f"mismatched tag: {found}does not close <{quote(opened.tag, quoted=False)}>, "
             f"opened at line {opened.line}, column {_column(data, opened.offset)}"
         )
     elif err.code == expat.errors.codes[expat.errors.XML_ERROR_NO_ELEMENTS] and stack:
         opened = stack[-1]
         message = (
-            f"{message}: the file ends inside <{quote(opened.tag)}>, opened at line "
+            f"{message}: the file ends inside <{quote(opened.tag, quoted=False)}>, opened at line "
             f"{opened.line}, column {_column(data, opened.offset)}"
         )
     elif err.code == expat.errors.codes[expat.errors.XML_ERROR_INVALID_TOKEN] and (

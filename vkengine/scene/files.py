@@ -12,10 +12,11 @@ import errno
 import os
 from pathlib import Path
 
+from generator.errors import quote
 from generator.inputs import InputError, read_input, resolve
 from generator.inputs import check as check_input
 from vkengine.errors import EngineError, SceneError
-from vkengine.scene._xml import XmlElement, quote
+from vkengine.scene._xml import XmlElement
 from vkengine.scene.reader import AttrValue, ElementReader
 
 
@@ -36,7 +37,8 @@ def read_scene_file(path: str | os.PathLike[str]) -> tuple[bytes, Path]:
             raise SceneError(f"{source}: is a directory, not a scene file") from None
         raise SceneError(f"{source}: cannot read scene file: {os_reason(err, source)}") from None
     except ValueError:
-        raise SceneError(f"{quote(source)}: the file name contains a NUL byte") from None
+        raise SceneError(f"{quote(source, quoted=False)}: the file name contains a NUL "
+                         "byte") from None
     except MemoryError:
         raise SceneError(f"{source}: not enough memory to read the scene file") from None
     return data, resolved
@@ -66,7 +68,7 @@ class FileReader(ElementReader):
         raw = values.get("file")
         if raw is None:
             if self.absent(el, "file"):
-                self.error(el, f'<{quote(el.tag)}> needs attribute "file"',
+                self.error(el, f'<{quote(el.tag, quoted=False)}> needs attribute "file"',
                            kind="missing attribute")
             return None
         assert isinstance(raw, str)
@@ -79,19 +81,20 @@ class FileReader(ElementReader):
             if self.check_files:
                 check_input(resolved)
         except FileNotFoundError:
-            problem = f"{what} file not found: {quote(str(resolved), 300)}"
+            problem = f"{what} file not found: {quote(str(resolved), 300, quoted=False)}"
         except InputError as err:
             # A folder, a FIFO, a device, a loop of symbolic links: said as what it is.
-            shown = quote(str(resolved or self.base / raw), 300)
+            shown = quote(str(resolved or self.base / raw), 300, quoted=False)
             problem = (f"{what} file not found: {shown} (it is a folder)"
                        if err.errno == errno.EISDIR else f"{what} file {shown}: {err.strerror}")
             resolved = None
         except OSError as err:
             resolved = None
-            problem = f'{what} file name "{quote(raw)}" cannot be used: {os_reason(err, raw)}'
+            problem = (f'{what} file name "{quote(raw, quoted=False)}" cannot be used: '
+                       f"{os_reason(err, raw)}")
         except ValueError:
             resolved = None
-            problem = f'{what} file name "{quote(raw)}" contains a NUL byte'
+            problem = f'{what} file name "{quote(raw, quoted=False)}" contains a NUL byte'
         if problem:
             self.error(el, problem, "file", kind=f"{what} file")
             resolved = None
@@ -117,7 +120,8 @@ class FileReader(ElementReader):
             except (ModelError, EngineError) as err:
                 self.diag.error(line, col, f"cannot use the {kind} file: {err}")
             except (OSError, ValueError, MemoryError) as err:
-                self.diag.error(line, col, f"cannot read the {kind} file {quote(str(path), 300)}: "
+                self.diag.error(line, col, f"cannot read the {kind} file "
+                                f"{quote(str(path), 300, quoted=False)}: "
                                 f"{err.strerror if isinstance(err, OSError) else err}")
 
 
@@ -131,6 +135,7 @@ def outside_tree(scene_path: Path, file_lines: dict[Path, int],
     for path, line in sorted(file_lines.items(), key=lambda item: item[1]):
         if not any(path == r or path.is_relative_to(r) for r in roots):
             where = ", ".join(str(r) for r in roots)
-            return (f"{scene_path}:{line}: {quote(str(path), 300)} is outside the scene's "
-                    f"tree ({quote(where, 300)}): not read")
+            return (f"{scene_path}:{line}: {quote(str(path), 300, quoted=False)} is outside "
+                    "the scene's "
+                    f"tree ({quote(where, 300, quoted=False)}): not read")
     return None

@@ -14,8 +14,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from generator.errors import quote
 from vkengine.scene import transforms as tf
-from vkengine.scene._xml import XmlElement, quote
+from vkengine.scene._xml import XmlElement
 from vkengine.scene.colours import Colour
 from vkengine.scene.curves import CatmullRom
 from vkengine.scene.models import ModelReader, has_models
@@ -292,8 +293,8 @@ class GroupReader(ModelReader):
         if period is None:
             ok = False  # an unusable value, reported already
         elif not float(period) > 0.0:
-            self.error(op, f'<{op.tag}> time="{quote(op.attrs["time"][1])}" must be positive',
-                       "time")
+            self.error(op, f'<{op.tag}> time="{quote(op.attrs["time"][1], quoted=False)}" '
+                       "must be positive", "time")
             ok = False
         elif float(period) < MIN_PERIOD:
             self.error(op, f"<{op.tag}> time {period:g} is too short (at least "

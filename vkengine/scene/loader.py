@@ -61,8 +61,9 @@ from typing import Any, TypeVar
 
 import numpy as np
 
+from generator.errors import quote
 from vkengine.errors import EngineError, SceneError
-from vkengine.scene._xml import XmlDocument, XmlElement, parse_xml, quote
+from vkengine.scene._xml import XmlDocument, XmlElement, parse_xml
 from vkengine.scene.curves import CatmullRom
 from vkengine.scene.diagnostics import Diagnostics
 from vkengine.scene.files import read_scene_file
@@ -164,7 +165,8 @@ class _Loader(WorldReader, GroupReader):
         """The scene; None when collecting and there were errors."""
         root = self.doc.root
         if root.name != "world":
-            self.error(root, f"the root element is <{quote(root.tag)}>, expected <world>")
+            self.error(root, f"the root element is <{quote(root.tag, quoted=False)}>, "
+                       "expected <world>")
             return None
         self.attrs(root)
         width, height, camera, lights, window_line = self.world(root)

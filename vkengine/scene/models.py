@@ -10,7 +10,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from vkengine.scene._xml import XmlElement, quote
+from generator.errors import quote
+from vkengine.scene._xml import XmlElement
 from vkengine.scene.colours import Colour, ColourReader, glcolor, make_material
 from vkengine.scene.files import FileReader
 from vkengine.scene.program import InstanceSpec
@@ -61,9 +62,9 @@ class ModelReader(FileReader, ColourReader):
                 and not glcolor(children[i]):
             sib = children[i]
             file = model.attrs.get("file", ("file", "..."))[1]
-            self.warn(sib, f"<{sib.tag}> after <{model.tag} file=\"{quote(file)}\"/> "
+            self.warn(sib, f"<{sib.tag}> after <{model.tag} file=\"{quote(file, quoted=False)}\"/> "
                       f"(line {model.line}) is taken as that model's; write it inside: "
-                      f'<model file="{quote(file)}"><{sib.tag} .../></model>',
+                      f'<model file="{quote(file, quoted=False)}"><{sib.tag} .../></model>',
                       kind="sibling of a model")
             extra.append(sib)
             i += 1
@@ -77,7 +78,8 @@ class ModelReader(FileReader, ColourReader):
         texture, own, ok = self.material(model, children)
         colour = own if own is not None else g.colour
         if colour is not None and colour.outside:
-            colour.took.append(f"{quote(str(values.get('file', '?')))} (line {model.line})")
+            shown = quote(str(values.get('file', '?')), quoted=False)
+            colour.took.append(f"{shown} (line {model.line})")
         if file_path is None or not ok:
             return
         m_index = self.model_index.setdefault(file_path, len(self.model_index))

@@ -12,7 +12,8 @@ from __future__ import annotations
 import difflib
 import math
 
-from vkengine.scene._xml import XmlDocument, XmlElement, quote
+from generator.errors import quote
+from vkengine.scene._xml import XmlDocument, XmlElement
 from vkengine.scene.atof import leading_number, plain
 from vkengine.scene.diagnostics import Diagnostics
 from vkengine.scene.schema import (
@@ -53,8 +54,8 @@ class ElementReader:
         """An error at ``el`` (or its attribute ``attr``, lower-case): raises when loading
         for rendering; inside an unknown element it is a warning."""
         if self.ignoring:
-            self.warn(el, f"{message} (inside the ignored <{quote(self.ignoring[0])}>)",
-                      attr, kind)
+            ignored = quote(self.ignoring[0], quoted=False)
+            self.warn(el, f"{message} (inside the ignored <{ignored}>)", attr, kind)
             return
         line, col = self.at(el, attr)
         self.diag.error(line, col, message, kind)
@@ -71,7 +72,8 @@ class ElementReader:
         if el.name in ELEMENTS:  # known, in the wrong place: never "did you mean" itself
             guess: str | None = el.name
             kind = "misplaced element"
-            text = (f"<{quote(el.tag)}> does not belong inside <{quote(parent.tag)}> "
+            text = (f"<{quote(el.tag, quoted=False)}> does not belong inside "
+                    f"<{quote(parent.tag, quoted=False)}> "
                     f"(ignored); {belongs(el.name)}")
         else:
             guess = closest(el.name, allowed) or closest(el.name, tuple(ELEMENTS))
@@ -79,7 +81,8 @@ class ElementReader:
             tip = f"; did you mean <{guess}>?" if guess else ""
             if guess and guess not in allowed:
                 tip += f" ({belongs(guess)})"
-            text = f"unknown element <{quote(el.tag)}> inside <{quote(parent.tag)}> (ignored){tip}"
+            text = (f"unknown element <{quote(el.tag, quoted=False)}> inside "
+                    f"<{quote(parent.tag, quoted=False)}> (ignored){tip}")
         if self.diag.wants("warning", kind):
             self.warn(el, text + hint, kind=kind)
         else:
@@ -135,7 +138,7 @@ class ElementReader:
                     use = f"the default, {a.default}, is used"
                 else:
                     use = "taken as not written"
-                self.warn(el, f'<{quote(el.tag)}> {written}="" is empty ({use})', low,
+                self.warn(el, f'<{quote(el.tag, quoted=False)}> {written}="" is empty ({use})', low,
                           kind="empty attribute value")
                 continue
             if a.kind == NUMBER or a.kind == INTEGER:
@@ -153,8 +156,9 @@ class ElementReader:
             elif a.kind == BOOL:
                 word = BOOLEANS.get(value.lower())
                 if word is None:
-                    self.error(el, f'<{quote(el.tag)}> {written}="{quote(raw)}" must be true or '
-                               "false", low)
+                    self.error(el, f'<{quote(el.tag, quoted=False)}> '
+                               f'{written}="{quote(raw, quoted=False)}" must be true or false',
+                               low)
                 else:
                     out[low] = word
             elif a.kind == CHOICE:
@@ -163,7 +167,7 @@ class ElementReader:
                 out[low] = value
         if el.text_line:
             self.diag.warning(el.text_line, el.text_col,
-                              f"unexpected text inside <{quote(el.tag)}> (ignored)",
+                              f"unexpected text inside <{quote(el.tag, quoted=False)}> (ignored)",
                               "unexpected text")
         return out
 
@@ -175,8 +179,8 @@ class ElementReader:
             return
         guess = closest(low, tuple(spec))
         tip = f'; did you mean "{guess}"?' if guess else ""
-        self.warn(el, f'unknown attribute "{quote(written)}" on <{quote(el.tag)}> '
-                  f"(ignored){tip}", low, kind)
+        self.warn(el, f'unknown attribute "{quote(written, quoted=False)}" on '
+                  f"<{quote(el.tag, quoted=False)}> (ignored){tip}", low, kind)
 
 
     def number(self, el: XmlElement, low: str, written: str, value: str) -> float | None:
@@ -184,6 +188,7 @@ class ElementReader:
 
         A value with a leading number and more after it (``1/1.39``, ``150'``, ``1,5``) is
         that number, as C's atof reads it (the students' engines did), with a warning."""
+        tag, shown = quote(el.tag, quoted=False), quote(value, quoted=False)
         try:
             if not plain(value):
                 raise ValueError(value)
@@ -191,20 +196,19 @@ class ElementReader:
         except ValueError:
             lead = leading_number(value)
             if lead is None:
-                self.error(el, f'<{quote(el.tag)}> {written}="{quote(value)}" is not a number',
-                           low)
+                self.error(el, f'<{tag}> {written}="{shown}" is not a number', low)
                 return None
             text, number = lead
             if text != value:  # else a whole number Python does not read (0x1p3)
-                self.warn(el, f"<{quote(el.tag)}> {written}: took {text} from "
-                          f"'{quote(value)}', as C's atof reads it (ignored: "
-                          f'"{quote(value[len(text):])}")', low, kind="leading number")
+                self.warn(el, f"<{tag}> {written}: took {text} from "
+                          f"'{shown}', as C's atof reads it (ignored: "
+                          f'"{quote(value[len(text):], quoted=False)}")', low,
+                          kind="leading number")
         if not math.isfinite(number):
-            self.error(el, f'<{quote(el.tag)}> {written}="{quote(value)}" is not a finite '
-                       "number", low)
+            self.error(el, f'<{tag}> {written}="{shown}" is not a finite number', low)
             return None
         if abs(number) > MAGNITUDE_LIMIT:
-            self.error(el, f'<{quote(el.tag)}> {written}="{quote(value)}" is too large: the '
+            self.error(el, f'<{tag}> {written}="{shown}" is too large: the '
                        f"engine's range is +-{MAGNITUDE_LIMIT:g} (the GPU computes in float32)",
                        low)
             return None
@@ -221,7 +225,7 @@ class ElementReader:
         value = values.get(key)
         if value is None:
             if self.absent(el, key):  # else its bad value was reported already
-                self.error(el, f'<{quote(el.tag)}> needs attribute "{key}"',
+                self.error(el, f'<{quote(el.tag, quoted=False)}> needs attribute "{key}"',
                            kind="missing attribute")
             return fallback
         return float(value)

@@ -9,7 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from vkengine.scene._xml import XmlElement, quote
+from generator.errors import quote
+from vkengine.scene._xml import XmlElement
 from vkengine.scene.colours import ColourReader
 from vkengine.scene.reader import AttrValue, closest
 from vkengine.scene.schema import LIGHT_TYPES
@@ -43,8 +44,8 @@ class WorldReader(ColourReader):
         for key in ("width", "height"):
             value = float(values.get(key, 512.0))
             if value < 1 or not value.is_integer():
-                self.error(el, f'<{el.tag}> {key}="{quote(el.attrs[key][1])}" must be a '
-                           "positive integer", key)
+                self.error(el, f'<{el.tag}> {key}="{quote(el.attrs[key][1], quoted=False)}" '
+                           "must be a positive integer", key)
                 value = 512.0
             size.append(int(value))
         return size[0], size[1]
@@ -145,8 +146,8 @@ class WorldReader(ColourReader):
         if kind is None:
             guess = closest(written, tuple(LIGHT_TYPES))
             tip = f'; did you mean "{guess}"?' if guess else ""
-            self.error(el, f'unknown light type "{quote(el.attrs["type"][1])}" (expected point, '
-                       f"directional or spot){tip}", "type")
+            self.error(el, f'unknown light type "{quote(el.attrs["type"][1], quoted=False)}" '
+                       f"(expected point, directional or spot){tip}", "type")
             return None
         needs = LIGHT_NEEDS[kind]
         for low in el.attrs:
