@@ -151,10 +151,12 @@ def test_window_over_the_device_limit_names_the_scene(gpu, tmp_path: Path) -> No
 # -- MSAA: the nearest count the device has, said in one line ------------------------------
 
 def test_nearest_sample_count(gpu) -> None:
-    lavapipe = dataclasses.replace(gpu, sample_counts=(1, 4))
+    lavapipe = dataclasses.replace(
+        gpu, limits=dataclasses.replace(gpu.limits, sample_counts=(1, 4)))
     assert [lavapipe.nearest_samples(n) for n in (1, 2, 3, 4, 5, 8, 10**30)] == \
         [1, 1, 4, 4, 4, 4, 4]
-    gpu8 = dataclasses.replace(gpu, sample_counts=(1, 2, 4, 8))
+    gpu8 = dataclasses.replace(
+        gpu, limits=dataclasses.replace(gpu.limits, sample_counts=(1, 2, 4, 8)))
     assert [gpu8.nearest_samples(n) for n in (3, 6, 7, 16)] == [2, 4, 8, 8]
 
 
@@ -162,21 +164,21 @@ def test_nearest_sample_count(gpu) -> None:
 def test_msaa_uses_a_supported_count_and_says_so(scene: Path, gpu, wanted: int,
                                                  tmp_path: Path) -> None:
     used = gpu.nearest_samples(wanted)
-    assert used in gpu.sample_counts
+    assert used in gpu.limits.sample_counts
     proc = vkengine(str(scene), "-o", str(tmp_path / "o.png"), "--msaa", str(wanted),
                     "--stats")
     if used == wanted:
         assert proc.returncode == 0 and proc.stderr == "", proc.stderr
     else:
         line = one_line(proc, 0)
-        counts = ", ".join(map(str, gpu.sample_counts))
+        counts = ", ".join(map(str, gpu.limits.sample_counts))
         assert line == (f"vkengine: MSAA {wanted}: {gpu.device_name} supports {counts}; "
                         f"using {used}")
     assert f"  samples: {used}" in proc.stdout.splitlines(), proc.stdout
 
 
 def test_supported_msaa_count_needs_no_notice(scene: Path, gpu, tmp_path: Path) -> None:
-    top = gpu.sample_counts[-1] if gpu.sample_counts[-1] <= 8 else 8
+    top = gpu.limits.sample_counts[-1] if gpu.limits.sample_counts[-1] <= 8 else 8
     proc = vkengine(str(scene), "-o", str(tmp_path / "o.png"), "--msaa", str(top), "--stats")
     assert proc.returncode == 0 and proc.stderr == "", proc.stderr
     assert f"  samples: {top}" in proc.stdout.splitlines()

@@ -252,7 +252,8 @@ def test_no_timestamp_bits_means_no_timestamps_in_the_pass(table: DeviceTable,
                                                           monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.delenv(record.PARTS_VAR, raising=False)
     for bits in (table.limits.timestamp_bits, 0):
-        ctx = SimpleNamespace(timestamp_bits=bits, info=SimpleNamespace(kind=table.kind))
+        ctx = SimpleNamespace(limits=SimpleNamespace(timestamp_bits=bits),
+                              info=SimpleNamespace(kind=table.kind))
         parts = record.pass_parts(ctx)   # type: ignore[arg-type]
         assert parts == (record.DEFAULT_PARTS if bits and table.cpu else 1)
 
@@ -363,7 +364,6 @@ def test_this_lavapipe_is_the_lavapipe_table(gpu) -> None:
     if gpu.info.kind != 4:
         pytest.skip(f"the default device is {gpu.device_name}, not lavapipe")
     table = load("lavapipe")
-    assert gpu.limits is not None
     for name in COMPARED:
         assert getattr(gpu.limits, name) == getattr(table.limits, name), name
     assert len(gpu.limits.memory_heaps) == len(table.limits.memory_heaps)
@@ -382,7 +382,7 @@ def test_every_fallback_depth_format_renders_cleanly(tmp_path: Path, gpu, fmt: i
     from vkengine.rendering.offscreen import OffscreenRenderer
     from vkengine.scene import load_scene
 
-    assert gpu.limits is not None and fmt in gpu.limits.depth_formats
+    assert fmt in gpu.limits.depth_formats
     scene = load_scene(scene_file(tmp_path, model("sphere.3d", colour()), size=32,
                                   lights='<light type="directional" dirX="0" dirY="0" '
                                          'dirZ="1"/>'))
@@ -408,7 +408,6 @@ def test_wireframe_is_refused_in_one_line_without_fill_mode_non_solid(tmp_path: 
     from vkengine.rendering.renderer import RenderOptions
     from vkengine.scene import load_scene
 
-    assert gpu.limits is not None
     gpu.limits = dataclasses.replace(gpu.limits, non_solid_fill=False)
     path = scene_file(tmp_path, model("sphere.3d"), size=16)   # no lights: wireframe
     scene = load_scene(path)

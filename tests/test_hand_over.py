@@ -122,11 +122,11 @@ def test_a_small_scene_is_one_part(ctx, tmp_path: Path, monkeypatch) -> None:
 def test_how_many_parts(ctx, monkeypatch) -> None:
     monkeypatch.delenv(PARTS_VAR, raising=False)
     cpu = ctx.info.kind == vk.VK_PHYSICAL_DEVICE_TYPE_CPU
-    assert pass_parts(ctx) == (DEFAULT_PARTS if cpu and ctx.timestamp_bits else 1)
+    assert pass_parts(ctx) == (DEFAULT_PARTS if cpu and ctx.limits.timestamp_bits else 1)
     gpu = dataclasses.replace(ctx, info=dataclasses.replace(
         ctx.info, kind=vk.VK_PHYSICAL_DEVICE_TYPE_DISCRETE_GPU))
     assert pass_parts(gpu) == 1   # a GPU has no use for it
-    stamps = dataclasses.replace(ctx, timestamp_bits=64)
+    stamps = dataclasses.replace(ctx, limits=dataclasses.replace(ctx.limits, timestamp_bits=64))
     default = DEFAULT_PARTS if cpu else 1
     for value, want in (("1", 1), ("0", 1), ("5", 5), ("99999", HAND_OVER_QUERIES + 1),
                         ("9" * 5000, HAND_OVER_QUERIES + 1), ("", default), ("x", default),
@@ -134,7 +134,8 @@ def test_how_many_parts(ctx, monkeypatch) -> None:
         monkeypatch.setenv(PARTS_VAR, value)
         assert pass_parts(stamps) == want, value
         # A queue that cannot write timestamps never gets them, whatever the knob says.
-        assert pass_parts(dataclasses.replace(ctx, timestamp_bits=0)) == 1
+        none = dataclasses.replace(ctx, limits=dataclasses.replace(ctx.limits, timestamp_bits=0))
+        assert pass_parts(none) == 1
 
 
 def test_a_window_hands_over_only_a_dense_pass(tmp_path: Path, xdisplay: str,

@@ -125,7 +125,7 @@ def run_engine(scene: Path, *args: str) -> subprocess.CompletedProcess:
 
 
 def test_texture_wider_than_the_device_renders_downscaled(tmp_path: Path, gpu) -> None:
-    wide = gpu.max_image_dimension + 1
+    wide = gpu.limits.max_image_dimension + 1
     Image.new("RGB", (wide, 2), (30, 220, 60)).save(tmp_path / "wide.png")
     scene = scene_file(tmp_path, model("sphere.3d", colour(diffuse="255 255 255"),
                                        "wide.png"), LIGHT, size=48)
@@ -134,8 +134,8 @@ def test_texture_wider_than_the_device_renders_downscaled(tmp_path: Path, gpu) -
     warning = [ln for ln in proc.stderr.splitlines() if "downscaled" in ln]
     assert warning == [f"vkengine: warning: {tmp_path / 'wide.png'}: texture image {wide}x2 "
                        f"is larger than the device's maximum image side "
-                       f"{gpu.max_image_dimension}; downscaled to "
-                       f"{gpu.max_image_dimension}x2"], proc.stderr
+                       f"{gpu.limits.max_image_dimension}; downscaled to "
+                       f"{gpu.limits.max_image_dimension}x2"], proc.stderr
     img = np.asarray(Image.open(scene.with_suffix(".png")))
     # The lit centre of the sphere shows the texture's green.
     r, g, b = img[24, 24, :3].astype(int)

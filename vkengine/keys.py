@@ -1,5 +1,5 @@
 """The window's key lists, in a module of their own so that ``vkengine --help`` can print
-them without importing numpy (``controls`` re-exports them)."""
+them without importing numpy."""
 
 KEYS = """\
 keys (window):

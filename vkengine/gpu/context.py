@@ -51,25 +51,19 @@ class Context:
     queue_family: int
     info: DeviceInfo
     validation: bool
-    memory_types: list[tuple[int, int]]  # (propertyFlags, heapIndex) per memory type
-    non_solid_fill: bool
+    # Everything read_limits read of the device (memory types, MSAA counts, largest image
+    # and framebuffer, fillModeNonSolid, timestampValidBits...), for the choices of
+    # choices.py and whoever needs one of them: ``ctx.limits.sample_counts``.
+    limits: DeviceLimits
     bresenham_lines: bool = False  # VK_EXT_line_rasterization: lines drawn like OpenGL's
-    # MSAA counts usable for colour and depth together, ascending, e.g. (1, 4) on lavapipe.
-    sample_counts: tuple[int, ...] = (1,)
-    # Largest 2D image (maxImageDimension2D) and framebuffer (maxFramebufferWidth/Height).
-    max_image_dimension: int = 4096
-    max_framebuffer: tuple[int, int] = (4096, 4096)
     command_pool: CommandPool | None = None
     # One VkPipelineCache for every pipeline built on this device: a Renderer drawing many
     # scenes (batch, compare) builds the same shader combinations again and again.
     pipeline_cache: CData = None
     messenger: CData = None
     extensions: frozenset[str] = frozenset()   # the device extensions enabled
-    # The queue family's timestampValidBits: 0 where vkCmdWriteTimestamp is not allowed.
-    timestamp_bits: int = 0
-    # Everything read_limits read of the device, for the choices of choices.py; and the
-    # depth format chosen from it (choices.depth_format) that every depth target uses.
-    limits: DeviceLimits | None = None
+    # The depth format chosen from the limits (choices.depth_format) that every depth
+    # target uses.
     depth_format: int = vk.VK_FORMAT_D32_SFLOAT
     # The device's memory (allocator.py): every buffer's and image's; made with the device
     # and destroyed in ``deletions`` after every resource, before the device.
@@ -95,8 +89,7 @@ class Context:
     @property
     def max_target_size(self) -> tuple[int, int]:
         """(width, height): the largest image this device renders into."""
-        return (min(self.max_image_dimension, self.max_framebuffer[0]),
-                min(self.max_image_dimension, self.max_framebuffer[1]))
+        return choices.target_size(self.limits)
 
     def check_target_size(self, width: int, height: int, what: str) -> None:
         """Raise ``DeviceError`` naming ``what`` (``scene.xml:3: <window>``, ``image size``)
@@ -105,7 +98,7 @@ class Context:
 
     def nearest_samples(self, wanted: int) -> int:
         """The supported MSAA count nearest ``wanted`` (the lower one on a tie)."""
-        return choices.nearest_count(self.sample_counts, wanted)
+        return choices.nearest_count(self.limits.sample_counts, wanted)
 
     def memory_type(self, type_bits: int, want: int, fallback: int = 0) -> int:
         """Index of a memory type allowed by ``type_bits`` with flags ``want``.
@@ -113,7 +106,7 @@ class Context:
         ``fallback`` flags are tried when no type has all of ``want``.
         """
         for flags_needed in (want, fallback):
-            for i, (flags, _heap) in enumerate(self.memory_types):
+            for i, (flags, _heap) in enumerate(self.limits.memory_types):
                 if type_bits & (1 << i) and (flags & flags_needed) == flags_needed:
                     return i
         raise DeviceError(f"{self.device_name}: no suitable memory type (flags {want:#x})")
@@ -225,15 +218,9 @@ def _open_device(instance: CData, chosen: DeviceInfo, family: int, validation: b
         queue_family=family,
         info=chosen,
         validation=validation,
-        memory_types=limits.memory_types,
-        non_solid_fill=limits.non_solid_fill,
-        bresenham_lines=line_features is not None,
-        sample_counts=limits.sample_counts,
-        max_image_dimension=limits.max_image_dimension,
-        max_framebuffer=limits.max_framebuffer,
-        extensions=frozenset(device_exts),
-        timestamp_bits=limits.timestamp_bits,
         limits=limits,
+        bresenham_lines=line_features is not None,
+        extensions=frozenset(device_exts),
         depth_format=depth,
         _keep=keep,
         deletions=deletions,

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from .context import Context
 from .tally import Tally
-from .vk import CData, vk
+from .vk import CData, VkBuffer, VkDescriptorSet, VkDescriptorSetLayout, VkImageView, VkSampler, vk
 
 UBO = vk.VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER
 SSBO = vk.VK_DESCRIPTOR_TYPE_STORAGE_BUFFER
@@ -16,7 +16,7 @@ ALL = vk.VK_SHADER_STAGE_VERTEX_BIT | vk.VK_SHADER_STAGE_FRAGMENT_BIT
 
 
 def create_layout(ctx: Context, types: list[int], stages: int = ALL,
-                  immutable_sampler: CData = None) -> CData:
+                  immutable_sampler: VkSampler | None = None) -> VkDescriptorSetLayout:
     """A set layout with one descriptor per entry of ``types``, at bindings 0, 1, ...
 
     ``immutable_sampler`` is baked into every combined-image-sampler binding.
@@ -38,8 +38,8 @@ def create_pool(ctx: Context, sets: int, counts: dict[int, int]) -> CData:
     return vk.vkCreateDescriptorPool(ctx.device, info, None)
 
 
-def allocate_sets(ctx: Context, pool: CData, layout: CData, count: int,
-                  tally: Tally | None = None) -> list:
+def allocate_sets(ctx: Context, pool: CData, layout: VkDescriptorSetLayout, count: int,
+                  tally: Tally | None = None) -> list[VkDescriptorSet]:
     """``count`` sets of ``layout`` from ``pool``, counted in ``tally`` (default:
     ``ctx.tally``); they are freed with the pool."""
     if count == 0:
@@ -51,7 +51,8 @@ def allocate_sets(ctx: Context, pool: CData, layout: CData, count: int,
     return sets
 
 
-def write_buffers(ctx: Context, dset: CData, buffers: list[tuple[int, CData, int]]) -> None:
+def write_buffers(ctx: Context, dset: VkDescriptorSet,
+                  buffers: list[tuple[int, VkBuffer, int]]) -> None:
     """Bind ``(type, VkBuffer, size)`` at bindings 0, 1, ... of ``dset``."""
     infos = [vk.VkDescriptorBufferInfo(buffer=b, offset=0, range=size) for _, b, size in buffers]
     writes = [vk.VkWriteDescriptorSet(dstSet=dset, dstBinding=i, dstArrayElement=0,
@@ -61,7 +62,8 @@ def write_buffers(ctx: Context, dset: CData, buffers: list[tuple[int, CData, int
     vk.vkUpdateDescriptorSets(ctx.device, len(writes), writes, 0, None)
 
 
-def write_image(ctx: Context, dset: CData, view: CData, sampler: CData) -> None:
+def write_image(ctx: Context, dset: VkDescriptorSet, view: VkImageView, sampler: VkSampler
+                ) -> None:
     info = vk.VkDescriptorImageInfo(sampler=sampler, imageView=view,
                                     imageLayout=vk.VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL)
     write = vk.VkWriteDescriptorSet(dstSet=dset, dstBinding=0, dstArrayElement=0,

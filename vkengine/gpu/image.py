@@ -15,7 +15,7 @@ from .context import Context
 from .memory import create_buffer
 from .suballocator import OPTIMAL, Allocation
 from .tally import Tally
-from .vk import CData, vk
+from .vk import CData, VkBuffer, VkImage, VkImageView, VkSampler, vk
 
 COLOR = vk.VK_IMAGE_ASPECT_COLOR_BIT
 DEPTH = vk.VK_IMAGE_ASPECT_DEPTH_BIT
@@ -26,9 +26,9 @@ class Image:
     """A 2D ``VkImage`` bound to ``allocation`` and one view over all its mip levels."""
 
     ctx: Context
-    handle: CData
+    handle: VkImage
     allocation: Allocation | None
-    view: CData
+    view: VkImageView
     format: int
     width: int
     height: int
@@ -43,7 +43,7 @@ class Image:
         dev = self.ctx.device
         vk.vkDestroyImageView(dev, self.view, None)
         vk.vkDestroyImage(dev, self.handle, None)
-        self.handle = None
+        self.handle = VkImage(None)   # VK_NULL_HANDLE: destroyed
         allocation, self.allocation = self.allocation, None
         self.ctx.allocator.free(allocation)
         if self.tally is not None:
@@ -56,7 +56,8 @@ class Image:
         self.destroy()
 
 
-def create_view(ctx: Context, image: CData, fmt: int, aspect: int, mips: int = 1) -> CData:
+def create_view(ctx: Context, image: VkImage, fmt: int, aspect: int, mips: int = 1
+                ) -> VkImageView:
     rng = vk.VkImageSubresourceRange(aspectMask=aspect, baseMipLevel=0, levelCount=mips,
                                      baseArrayLayer=0, layerCount=1)
     info = vk.VkImageViewCreateInfo(image=image, viewType=vk.VK_IMAGE_VIEW_TYPE_2D, format=fmt,
@@ -96,7 +97,7 @@ def create_image(ctx: Context, width: int, height: int, fmt: int, usage: int,
     return image
 
 
-def barrier(cmd: CData, image: CData, old: int, new: int, src_access: int, dst_access: int,
+def barrier(cmd: CData, image: VkImage, old: int, new: int, src_access: int, dst_access: int,
             src_stage: int, dst_stage: int, aspect: int = COLOR, base_mip: int = 0,
             mips: int = 1) -> None:
     rng = vk.VkImageSubresourceRange(aspectMask=aspect, baseMipLevel=base_mip, levelCount=mips,
@@ -109,7 +110,7 @@ def barrier(cmd: CData, image: CData, old: int, new: int, src_access: int, dst_a
     vk.vkCmdPipelineBarrier(cmd, src_stage, dst_stage, 0, 0, None, 0, None, 1, [b])
 
 
-def copy_to_buffer(cmd: CData, image: CData, buffer: CData, width: int,
+def copy_to_buffer(cmd: CData, image: VkImage, buffer: VkBuffer, width: int,
                    height: int) -> None:
     """Record a copy of mip 0 of a colour image in TRANSFER_SRC layout into ``buffer``."""
     region = vk.VkBufferImageCopy(
@@ -203,7 +204,7 @@ def _record_mipmaps(cmd: CData, tex: Image) -> None:
     barrier(cmd, tex.handle, DST, READ, W, S, T, F, base_mip=tex.mip_levels - 1)
 
 
-def create_sampler(ctx: Context, mip_levels: int = 1000) -> CData:
+def create_sampler(ctx: Context, mip_levels: int = 1000) -> VkSampler:
     """Trilinear, repeating, as the course's textures expect (all mip levels by default)."""
     rep = vk.VK_SAMPLER_ADDRESS_MODE_REPEAT
     info = vk.VkSamplerCreateInfo(

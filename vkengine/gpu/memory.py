@@ -19,7 +19,7 @@ import numpy as np
 from .context import Context
 from .suballocator import Allocation
 from .tally import Tally
-from .vk import CData, ffi, lib, vk
+from .vk import CData, VkBuffer, VkDeviceMemory, ffi, lib, vk
 
 HOST = vk.VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | vk.VK_MEMORY_PROPERTY_HOST_COHERENT_BIT
 DEVICE = vk.VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT
@@ -31,7 +31,7 @@ class Buffer:
     blocks); ``mapped`` is set for host-visible ones."""
 
     ctx: Context
-    handle: CData
+    handle: VkBuffer
     allocation: Allocation | None
     size: int
     mapped: CData = None
@@ -39,7 +39,7 @@ class Buffer:
     use: str = "stream"          # suballocator.memory_type_for's use
 
     @property
-    def memory(self) -> CData:
+    def memory(self) -> VkDeviceMemory | None:
         """The ``VkDeviceMemory`` (shared with other resources) it is bound to."""
         return None if self.allocation is None else self.allocation.memory
 
@@ -76,7 +76,7 @@ class Buffer:
             return
         self.mapped = None
         vk.vkDestroyBuffer(self.ctx.device, self.handle, None)
-        self.handle = None
+        self.handle = VkBuffer(None)   # VK_NULL_HANDLE: destroyed
         allocation, self.allocation = self.allocation, None
         self.ctx.allocator.free(allocation)
         if self.tally is not None:
@@ -89,7 +89,7 @@ class Buffer:
         self.destroy()
 
 
-def allocate(ctx: Context, buffer: CData, use: str) -> Allocation:
+def allocate(ctx: Context, buffer: VkBuffer, use: str) -> Allocation:
     """Memory of ``use`` for ``buffer`` from the device's allocator (the caller binds it)."""
     return ctx.allocator.allocate_buffer(buffer, use)
 
@@ -128,7 +128,7 @@ def upload_buffer(ctx: Context, data: np.ndarray, usage: int,
     the staging copy is skipped and the data is written directly.
     """
     raw = np.ascontiguousarray(data).view(np.uint8).reshape(-1)
-    if all(flags & HOST == HOST for flags, _ in ctx.memory_types if flags & DEVICE):
+    if all(flags & HOST == HOST for flags, _ in ctx.limits.memory_types if flags & DEVICE):
         buf = create_buffer(ctx, raw.size, usage, tally=tally, use="device")
         if buf.mapped is not None:
             buf.write(raw)

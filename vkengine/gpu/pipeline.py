@@ -119,8 +119,7 @@ def create_pipeline(ctx: Context, desc: PipelineDesc, layout: CData, render_pass
             line_state = vk.VkPipelineRasterizationLineStateCreateInfoEXT(
                 lineRasterizationMode=vk.VK_LINE_RASTERIZATION_MODE_BRESENHAM_EXT)
         # 1 without wideLines, else within lineWidthRange (choices.line_width).
-        width = (desc.line_width if ctx.limits is None
-                 else choices.line_width(ctx.limits, desc.line_width))
+        width = choices.line_width(ctx.limits, desc.line_width)
         raster = vk.VkPipelineRasterizationStateCreateInfo(
             pNext=line_state, polygonMode=desc.polygon_mode, cullMode=desc.cull,
             frontFace=vk.VK_FRONT_FACE_COUNTER_CLOCKWISE, lineWidth=width,

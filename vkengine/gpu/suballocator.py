@@ -81,7 +81,7 @@ def memory_type_for(memory_types: Sequence[tuple[int, int]], type_bits: int,
                     use: str) -> int:
     """The index of the memory type for a resource of ``use`` among those ``type_bits``
     allows; ``memory_types`` is ``(propertyFlags, heapIndex)`` per type
-    (``Context.memory_types``). Protected memory is never chosen; lazily allocated and
+    (``Context.limits.memory_types``). Protected memory is never chosen; lazily allocated and
     AMD device-coherent/uncached memory only when nothing else is allowed. Within a step
     the lowest index wins (drivers list their preferred types first).
 

@@ -7,7 +7,7 @@ return the code and would otherwise be ignored).
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, NewType
 
 from ..errors import DeviceError, EngineError
 
@@ -27,6 +27,25 @@ lib = vk.lib
 #: a pointer to one. Its fields and items are the C type's, so it is ``Any`` to the type
 #: checker; the name says which kind of object a signature takes.
 CData = Any
+
+# The handles a signature or a wrapper's field names by their own type, so that the type
+# checker tells them apart from each other and from the wrappers (``memory.Buffer``,
+# ``image.Image``): a raw ``VkBuffer`` where a ``Buffer`` is wanted is an error. Over
+# ``object`` (``NewType`` refuses ``Any``): what the binding returns is ``Any`` and takes any
+# of them, so no call changes; at run time each is its argument (``VkBuffer(None)`` is
+# ``None``, VK_NULL_HANDLE, what a destroyed wrapper holds).
+VkBuffer = NewType("VkBuffer", object)
+VkImage = NewType("VkImage", object)
+VkImageView = NewType("VkImageView", object)
+VkSampler = NewType("VkSampler", object)
+VkDeviceMemory = NewType("VkDeviceMemory", object)
+VkFramebuffer = NewType("VkFramebuffer", object)
+VkRenderPass = NewType("VkRenderPass", object)
+VkPipeline = NewType("VkPipeline", object)
+VkPipelineLayout = NewType("VkPipelineLayout", object)
+VkDescriptorSet = NewType("VkDescriptorSet", object)
+VkDescriptorSetLayout = NewType("VkDescriptorSetLayout", object)
+VkCommandBuffer = NewType("VkCommandBuffer", object)
 
 # VkResult value -> its name, from the binding's own enum (cffi knows every member).
 RESULT_NAMES: dict[int, str] = dict(ffi.typeof("VkResult").elements)
@@ -61,4 +80,7 @@ def check(result: int, what: str, ok: tuple[int, ...] = (vk.VK_SUCCESS,)) -> int
     return result
 
 
-__all__ = ["RESULT_NAMES", "CData", "VulkanError", "check", "ffi", "lib", "result_name", "vk"]
+__all__ = ["RESULT_NAMES", "CData", "VkBuffer", "VkCommandBuffer", "VkDescriptorSet",
+           "VkDescriptorSetLayout", "VkDeviceMemory", "VkFramebuffer", "VkImage", "VkImageView",
+           "VkPipeline", "VkPipelineLayout", "VkRenderPass", "VkSampler", "VulkanError", "check",
+           "ffi", "lib", "result_name", "vk"]

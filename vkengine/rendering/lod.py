@@ -46,6 +46,7 @@ if TYPE_CHECKING:  # the gpu layer is imported where a level is uploaded
 
     from ..gpu.context import Context
     from ..gpu.memory import Buffer
+    from ..gpu.vk import VkBuffer
     from .resources import GpuMesh
 
 # Screen error a level may have where it is drawn: the farthest any vertex moved, in pixels.
@@ -376,7 +377,7 @@ class MeshLod:
             self._levels.append(_Level(grid, error, int(tri.size), buf))
 
     def choose(self, ctx: Context, size: float,
-               pixel_error: float = PIXEL_ERROR) -> tuple[Buffer, int] | None:
+               pixel_error: float = PIXEL_ERROR) -> tuple[VkBuffer, int] | None:
         """(index buffer, index count) of the coarsest level within ``pixel_error`` pixels
         at ``size`` pixels per model unit, or None for the full mesh; asks for the level
         that would serve if none built does."""
@@ -458,7 +459,7 @@ def batch_max(values: np.ndarray, counts: np.ndarray) -> np.ndarray:
 
 
 def draws(ctx: Context, lods: list[tuple[int, MeshLod]], sizes: np.ndarray, height: int,
-          pixel_error: float = PIXEL_ERROR) -> dict[int, tuple[Buffer, int, int]]:
+          pixel_error: float = PIXEL_ERROR) -> dict[int, tuple[VkBuffer, int, int]]:
     """Per batch drawn coarser than its model: batch -> (index buffer handle, first index,
     index count). ``lods``: (batch, its mesh's levels); ``sizes`` (B,) from ``batch_max``
     over ``screen_sizes``; ``height`` the image's in pixels."""

@@ -92,7 +92,7 @@ class PipelineCache:
         return pipe
 
     def describe(self, kind: PipelineKind) -> PipelineDesc:
-        mode = _POLY[kind.polygon] if self.ctx.non_solid_fill else vk.VK_POLYGON_MODE_FILL
+        mode = _POLY[kind.polygon] if self.ctx.limits.non_solid_fill else vk.VK_POLYGON_MODE_FILL
         if kind.program is Program.LINE:
             return PipelineDesc("line.vert.spv", "line.frag.spv", vertex_format=LINE_FORMAT,
                                 topology=vk.VK_PRIMITIVE_TOPOLOGY_LINE_LIST,

@@ -30,13 +30,12 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 from ..gpu.context import Context
-from ..gpu.vk import CData, ffi, lib, vk
+from ..gpu.vk import CData, VkBuffer, ffi, lib, vk
 from .frame import SceneFrame
 from .handover import HAND_OVER, HAND_OVER_QUERIES, MIN_PART_TRIANGLES, plan_pass
 from .pipelines import LINES, PipelineCache, PipelineKind
 
 if TYPE_CHECKING:
-    from ..gpu.memory import Buffer
     from .resources import GpuMesh
 
 GRAPHICS = vk.VK_PIPELINE_BIND_POINT_GRAPHICS
@@ -52,7 +51,7 @@ def pass_parts(ctx: Context) -> int:
     CPU device whose queue writes timestamps, else 1. ``VKENGINE_PASS_PARTS`` overrides it
     where it is ASCII digits (a measuring knob: 1 turns hand-overs off)."""
     knob = os.environ.get(PARTS_VAR, "")
-    if not ctx.timestamp_bits:
+    if not ctx.limits.timestamp_bits:
         return 1
     if knob.isascii() and knob.isdigit():   # int() of 5,000 digits would raise
         most = HAND_OVER_QUERIES + 1
@@ -113,7 +112,7 @@ class PassRecorder:
 
     def record(self, cmd: CData, frame: SceneFrame, counts: list[int], firsts: list[int],
                draw_order: list[int], polygon: str, framebuffer: CData, width: int,
-               height: int, lod: dict[int, tuple[Buffer, int, int]] | None = None) -> None:
+               height: int, lod: dict[int, tuple[VkBuffer, int, int]] | None = None) -> None:
         """The pass drawing ``counts[i]`` instances of batch ``i`` from ``firsts[i]``, in
         ``draw_order``, after ``frame``'s overlay lines. ``lod``: batches drawn from a
         coarser level, batch -> (index buffer, first index, index count) (lod.draws)."""
@@ -151,7 +150,7 @@ class PassRecorder:
         lib.vkCmdEndRenderPass(cmd)
 
     def _walk(self, cmd: CData, steps: list, plan: list[tuple],
-              lod: dict[int, tuple[Buffer, int, int]] | None, pool: CData) -> int:
+              lod: dict[int, tuple[VkBuffer, int, int]] | None, pool: CData) -> int:
         """Record ``steps`` (handover.plan_pass), binding what changes between draws;
         returns how many timestamps were written."""
         layout, zero, uint32 = self.layout, self._s.zero, vk.VK_INDEX_TYPE_UINT32

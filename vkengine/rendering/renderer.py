@@ -27,10 +27,10 @@ from ..gpu import descriptors as ds
 from ..gpu.context import Context
 from ..gpu.image import create_sampler
 from ..gpu.lifetime import DeletionQueue
-from ..gpu.memory import Buffer, create_buffer
+from ..gpu.memory import create_buffer
 from ..gpu.pipeline import PipelineLayout, create_render_pass
 from ..gpu.tally import Tally
-from ..gpu.vk import CData, ffi, vk
+from ..gpu.vk import CData, VkBuffer, ffi, vk
 from ..scene import Frame, Scene
 from ..scene.loader import read_named
 from . import layouts as L
@@ -113,9 +113,9 @@ class SceneRenderer:
         self.color_format = color_format
         # The device's depth format (choices.depth_format), of the render pass and targets.
         self.depth_format = ctx.depth_format
-        if ctx.limits is not None:   # line and point drawing need fillModeNonSolid
-            choices.check_polygon(ctx.limits, self.polygon, ctx.device_name,
-                                  _polygon_origin(scene, self.options.polygon))
+        # Line and point drawing need fillModeNonSolid.
+        choices.check_polygon(ctx.limits, self.polygon, ctx.device_name,
+                              _polygon_origin(scene, self.options.polygon))
         # Multisampled lines resolve to partial coverage, dimming the aliased one-pixel
         # wireframe the course draws; so MSAA is for filled scenes only.
         self.samples = _pick_samples(ctx, self.options.samples, self.polygon)
@@ -203,7 +203,7 @@ class SceneRenderer:
         # The batches whose model has levels (built once per model, on a worker thread).
         self._lods = ([(i, ml) for i, b in enumerate(self.batches)
                        if (ml := lod.start(b.mesh)) is not None] if self.options.lod else [])
-        self._lod_draws: dict[int, tuple[Buffer, int, int]] = {}
+        self._lod_draws: dict[int, tuple[VkBuffer, int, int]] = {}
 
     def _build_frames(self, frames: int) -> None:
         """The frame slots, the culling pass where the scene takes it, descriptor set 0 of
@@ -455,11 +455,11 @@ def _pick_samples(ctx: Context, wanted: int | None, polygon: str = "fill") -> in
                   "course's aliased lines); using 1", file=sys.stderr)
         return 1
     if wanted is None:   # on the context's counts (tests may narrow them)
-        return choices.default_count(ctx.sample_counts,
+        return choices.default_count(ctx.limits.sample_counts,
                                      ctx.info.kind == vk.VK_PHYSICAL_DEVICE_TYPE_CPU)
     n = ctx.nearest_samples(wanted)
     if n != wanted:
-        counts = ", ".join(map(str, ctx.sample_counts))
+        counts = ", ".join(map(str, ctx.limits.sample_counts))
         print(f"vkengine: MSAA {wanted}: {ctx.device_name} supports {counts}; using {n}",
               file=sys.stderr)
     return n

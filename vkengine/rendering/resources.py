@@ -209,7 +209,7 @@ class TextureCache:
         tex = self._textures.get(key)
         if tex is None:
             rgba = (np.full((1, 1, 4), 255, dtype=np.uint8) if key is None
-                    else read_image(key, self.ctx.max_image_dimension, self.warn))
+                    else read_image(key, self.ctx.limits.max_image_dimension, self.warn))
             translucent = bool((rgba[..., 3] < 255).any())
             tex = self._textures[key] = GpuTexture(create_texture(self.ctx, rgba), translucent)
         return tex

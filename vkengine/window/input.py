@@ -11,7 +11,6 @@ from typing import TYPE_CHECKING, Protocol
 
 from ..gpu.choices import polygon_modes
 from ..keys import KEYS
-from ..rendering.renderer import POLYGON_MODES
 from .handles import Glfw, GlfwWindow
 
 if TYPE_CHECKING:
@@ -162,8 +161,7 @@ def _key_actions(app: WindowActions, inp: Input) -> dict[int, Action]:
         inp.capture(False)
 
     def polygon() -> None:
-        limits = app.ctx.limits   # line and point need fillModeNonSolid (choices.py)
-        modes = POLYGON_MODES if limits is None else polygon_modes(limits)
+        modes = polygon_modes(app.ctx.limits)   # line and point need fillModeNonSolid
         if len(modes) == 1:
             say(f"polygon mode: fill only ({app.ctx.device_name} lacks fillModeNonSolid)")
             return
