@@ -383,3 +383,68 @@ def test_no_test_module_imports_another() -> None:
                       or (name.startswith("tests.") and name.split(".")[1] in test_modules)]
     assert not found, "test modules imported (move the shared code to tests/helpers/):\n" + \
         "\n".join(found)
+
+
+# --- docs/architecture.md names every module ---------------------------------------------
+#
+# A module is named by its file name (``xshm.py``), or, where two modules share one, by its
+# folder and name (``gpu/handles.py``, ``window/handles.py``); a package by its folder
+# (``gpu/``). And every ``*.py`` the document names in backquotes exists.
+
+ARCHITECTURE = ROOT / "docs" / "architecture.md"
+
+
+def unnamed_modules(doc: str, paths: list[Path]) -> list[str]:
+    """The modules of ``paths`` (files under ROOT) that ``doc`` does not name."""
+    import re
+    from collections import Counter
+
+    shared = Counter(p.name for p in paths if p.name != "__init__.py")
+    missing = []
+    for path in paths:
+        rel = path.relative_to(ROOT)
+        if path.name == "__init__.py":
+            names = [f"{rel.parent.name}/"]
+        elif shared[path.name] > 1:
+            names = [f"{rel.parent.name}/{path.name}"]
+        else:
+            names = [path.name]
+        # Not part of a longer name: ``ply.py`` is not named by ``foreign_ply.py``.
+        if not any(re.search(rf"(?<![\w.]){re.escape(n)}(?![\w])", doc) for n in names):
+            missing.append(str(rel))
+    return missing
+
+
+def package_modules(root: Path = ROOT) -> list[Path]:
+    return sorted(p for pkg in PACKAGES for p in (root / pkg).rglob("*.py")
+                  if ".venv" not in p.parts)
+
+
+def test_the_architecture_document_names_every_module() -> None:
+    missing = unnamed_modules(ARCHITECTURE.read_text(encoding="utf-8"), package_modules())
+    assert not missing, ("docs/architecture.md does not name these modules (a line each "
+                         "on what they do):\n" + "\n".join(missing))
+
+
+def test_the_module_check_finds_a_seeded_omission() -> None:
+    doc = ARCHITECTURE.read_text(encoding="utf-8")
+    paths = package_modules()
+    # A module left out; a shared name given without its folder; a longer name is not it.
+    assert unnamed_modules(doc.replace("xshm.py", "xshm"), paths) == ["vkengine/gpu/xshm.py"]
+    alone = doc.replace("gpu/handles.py", "handles.py")
+    assert "vkengine/gpu/handles.py" in unnamed_modules(alone, paths)
+    ply = [ROOT / "generator" / "ply.py"]
+    assert unnamed_modules("`ply_general.py`, `foreign.ply.py`", ply) == ["generator/ply.py"]
+    assert unnamed_modules("`ply.py`", ply) == []
+
+
+def test_the_architecture_document_names_no_module_that_is_gone() -> None:
+    import re
+
+    doc = ARCHITECTURE.read_text(encoding="utf-8")
+    files = {p.relative_to(ROOT).as_posix() for d in (*PACKAGES, "tests", "benchmarks", "tools",
+                                                      "shaders", "scenes", "examples")
+             for p in (ROOT / d).rglob("*.py") if ".venv" not in p.parts}
+    gone = [name for name in sorted(set(re.findall(r"`([\w/.]+\.py)`", doc)))
+            if not any(f == name or f.endswith("/" + name) for f in files)]
+    assert not gone, "docs/architecture.md names files that do not exist: " + ", ".join(gone)
