@@ -80,15 +80,14 @@ CASES = [
     ("rotate-no-angle", world(tr('<rotate x="1"/>')), "<rotate", '"angle" or "time"'),
     ("rotate-zero-time", world(tr('<rotate time="0" y="1"/>')), "<rotate", "must not be zero"),
     ("rotate-tiny-time", world(tr('<rotate time="1e-9" y="1"/>')), "<rotate", "too short"),
-    ("curve-neg-time", world(tr(f'<translate time="-2">\n{PTS4}\n</translate>')), "<translate",
-     "must be positive"),
+    # A negative curve time runs it backwards (issue 30, tests/test_student_habits.py).
     ("too-large", world(tr('<translate x="1e300"/>')), 'x="1e300"', "too large"),
     ("scales-overflow", world(tr('<scale x="1e10"/>\n<scale y="1e10"/>')), 'y="1e10"',
      "exceeds the engine's range"),
     ("three-points", world(tr(f'<translate time="10" align="true">\n{PTS3}\n</translate>')),
      "<translate", "at least 4 <point>s, found 3"),
     ("curve-zero-time", world(tr(f'<translate time="0">\n{PTS4}\n</translate>')),
-     "<translate", "must be positive"),
+     "<translate", "must not be zero"),
     ("curve-bad-align", world(tr(f'<translate time="2" align="maybe">\n{PTS4}\n</translate>')),
      "<translate", "true or false"),
     ("points-without-time", world(tr(f"<translate>\n{PTS4}\n</translate>")),
@@ -116,9 +115,7 @@ CASES = [
     ("eye-is-target",
      world("", HEAD.replace('<position x="3" y="2" z="1" />', '<position x="0" y="0" z="0"/>')),
      "<camera>", "same point"),
-    ("up-parallel",
-     world("", HEAD.replace('<lookAt x="0" y="0" z="0" />', '<lookAt x="3" y="5" z="1"/>')),
-     "<camera>", "parallel"),
+    # An up vector along the view is replaced, with a warning (tests/test_student_habits.py).
     # A colour outside 0..255 and a shininess above 128 are drawn as written, with a
     # warning, as OpenGL accepts them or an engine can draw them (tests/test_dialect_round2.py);
     # a negative shininess cannot be drawn.
@@ -213,9 +210,12 @@ def test_missing_unreadable_and_non_utf8_files(tmp_path: Path) -> None:
         load_scene(missing)
     with pytest.raises(SceneError, match="is a directory"):
         load_scene(tmp_path)
+    # A file not UTF-8 without a declaration is read as Windows-1252 (issue 30,
+    # tests/test_student_habits.py); one declared UTF-8 is still an error.
     bad = tmp_path / "latin.xml"
-    bad.write_bytes(b"<world>\n<!-- caf\xe9 -->\n</world>\n")
-    expect_error(bad, 2, "not UTF-8")
+    bad.write_bytes(b'<?xml version="1.0" encoding="UTF-8"?>\n<world>\n<!-- caf\xe9 -->\n'
+                    b"</world>\n")
+    expect_error(bad, 3, "not UTF-8")
     empty = tmp_path / "empty.xml"
     empty.write_bytes(b"")
     expect_error(empty, 1, "syntax error")

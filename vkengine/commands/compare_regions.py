@@ -15,6 +15,7 @@ from xml.sax.saxutils import quoteattr
 import numpy as np
 
 from ..errors import EngineError
+from ..scene.files import normalise_file_name
 from .compare_measures import DILATE, max_filter
 
 if TYPE_CHECKING:
@@ -90,7 +91,7 @@ def _strip_materials(el: XmlElement, base: Path) -> None:
         e = stack.pop()
         if e.name == "model" and "file" in e.attrs:
             name, file = e.attrs["file"]
-            e.attrs["file"] = (name, str((base / file).resolve()))
+            e.attrs["file"] = (name, str((base / normalise_file_name(file)).resolve()))
         e.children = [c for c in e.children if c.name not in ("texture", "color")]
         stack.extend(e.children)
 

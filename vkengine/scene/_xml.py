@@ -53,10 +53,14 @@ class XmlElement:
 class XmlDocument:
     """The parsed file: its root element and the bytes (for attribute positions)."""
 
-    def __init__(self, root: XmlElement, data: bytes, encoding: str) -> None:
+    def __init__(self, root: XmlElement, data: bytes, encoding: str,
+                 guessed: tuple[str, int] | None = None) -> None:
         self.root = root
         self.data = data
         self.encoding = encoding
+        self.guessed = guessed
+        """(encoding, byte offset of its first non-ASCII byte) when the file declared none
+        and was not UTF-8: read as Windows-1252 (or Latin-1), as Windows editors save it."""
 
     def column(self, offset: int) -> int:
         """1-based column (in bytes) of byte ``offset``."""
@@ -103,7 +107,10 @@ def parse_xml(data: bytes, source: str) -> XmlDocument:
     """
     declared = _DECLARED.match(data)
     encoding = declared.group(1).decode("ascii").lower() if declared else "utf-8"
-    parser = expat.ParserCreate()
+    guessed = None if declared else _guess_single_byte(data)
+    if guessed is not None:
+        encoding = guessed[0]
+    parser = expat.ParserCreate(encoding=guessed[0] if guessed else None)
     # Never read an external DTD or parameter entity, even if a DOCTYPE slipped through.
     parser.SetParamEntityParsing(expat.XML_PARAM_ENTITY_PARSING_NEVER)
     # Unbuffered: with buffering, the handler runs at the *next* event and its line is off.
@@ -171,7 +178,24 @@ def parse_xml(data: bytes, source: str) -> XmlDocument:
         raise _located(f"{source}:1: cannot read the declared encoding: {err}", 1) from None
     if not root:  # pragma: no cover - expat reports "no element found" first
         raise _located(f"{source}:1: XML syntax error: no element found", 1)
-    return XmlDocument(root[0], data, encoding)
+    return XmlDocument(root[0], data, encoding, guessed)
+
+
+def _guess_single_byte(data: bytes) -> tuple[str, int] | None:
+    """For a file without an encoding declaration that is not UTF-8 (nor UTF-16/32):
+    ("windows-1252", offset of the first non-UTF-8 byte), or "iso-8859-1" where a byte is
+    one Windows-1252 leaves undefined; None for UTF-8 (with or without a BOM) and wide text.
+    Students on Windows saved their Portuguese comments so (``ç``, ``ã``)."""
+    if data.startswith((b"\xff\xfe", b"\xfe\xff")) or b"\x00" in data[:4]:
+        return None
+    bad = _first_non_utf8(data)
+    if bad is None:
+        return None
+    try:
+        data.decode("cp1252")
+    except UnicodeDecodeError:
+        return "iso-8859-1", bad
+    return "windows-1252", bad
 
 
 def _located(message: str, column: int) -> SceneError:

@@ -4,6 +4,12 @@
 one-line ``SceneError``). ``FileReader`` resolves each ``file`` attribute against the scene's
 folder and, when asked, checks that the file can be opened (``check_files``), remembering the
 first line naming each file; ``open_files`` reads them all (``vkengine check``).
+
+Names as students on Windows and macOS wrote them are found as their systems found them:
+``normalise_file_name`` reads a backslash as a folder separator (``models\\sun.3d``; every
+command that names a scene's file uses it), and a name that differs from the file on disk
+only in case (``Earth.JPG`` for ``earth.jpg``) is the file of that name, with a warning
+naming both (``case_insensitive``).
 """
 
 from __future__ import annotations
@@ -42,6 +48,36 @@ def read_scene_file(path: str | os.PathLike[str]) -> tuple[bytes, Path]:
     return data, resolved
 
 
+def normalise_file_name(raw: str) -> str:
+    """A scene's ``file`` attribute as a POSIX relative path: backslashes are folder
+    separators, as on Windows (``textures\\solar\\sun.jpg`` -> ``textures/solar/sun.jpg``).
+    Shared by the loader and ``vkengine models``, so that neither reads nor writes a
+    name with a backslash in it."""
+    return raw.replace("\\", "/")
+
+
+def case_insensitive(base: Path, name: str) -> Path | None:
+    """``base / name`` found as a case-insensitive file system finds it: each part of
+    ``name`` that does not exist as written is the one entry of its folder that differs
+    only in case (the first in sorted order if several do); None when a part has no such
+    entry. Only called when ``base / name`` does not exist."""
+    here = base
+    for part in Path(name).parts:
+        exact = here / part
+        if part in ("..", ".", "/") or os.path.lexists(exact):
+            here = exact
+            continue
+        low = part.casefold()
+        try:
+            found = sorted(e for e in os.listdir(here) if e.casefold() == low)
+        except OSError:
+            return None
+        if not found:
+            return None
+        here = here / found[0]
+    return here
+
+
 def os_reason(err: OSError, name: str) -> str:
     """Why the system refused file ``name``, for a message."""
     if err.errno == errno.ENAMETOOLONG:
@@ -75,7 +111,7 @@ class FileReader(ElementReader):
         resolved: Path | None = None
         problem = ""
         try:
-            resolved = resolve(self.base / raw)
+            resolved = resolve(self.found(el, raw, what))
             if self.check_files:
                 check_input(resolved)
         except FileNotFoundError:
@@ -100,6 +136,24 @@ class FileReader(ElementReader):
             self.file_lines.setdefault(resolved, el.line)
             self.file_kind.setdefault(resolved, (what, self.doc.column(el.offset)))
         return resolved
+
+    def found(self, el: XmlElement, raw: str, what: str) -> Path:
+        """The path of file name ``raw`` (not resolved): backslashes as separators, and a
+        name that exists only in another case found as Windows and macOS find it (with a
+        warning naming both)."""
+        name = normalise_file_name(raw)
+        path = self.base / name
+        if "\x00" in name or os.path.lexists(path):
+            return path
+        other = case_insensitive(self.base, name)
+        if other is None:
+            return path
+        shown = os.path.relpath(other, self.base)
+        self.warn(el, f'{what} file "{quote(raw)}" is not there as written: using '
+                  f'"{quote(shown)}", whose name differs only in case (Windows and macOS '
+                  "find it; Linux does not: rename one of them)", "file",
+                  kind="file name case")
+        return other
 
     def open_files(self) -> None:
         """Read every model and texture the scene names (check mode): a file that cannot be

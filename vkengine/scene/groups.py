@@ -235,7 +235,9 @@ class GroupReader(ModelReader):
         if period is None:
             return node, rel @ tf.rotate(angle, axis), lin, tr
         rot = (axis, period)
-        if fusable >= 0:
+        if angle:  # both angle and time: the turn starts at that angle (same axis: commutes)
+            rel = rel @ tf.rotate(angle, axis)
+        elif fusable >= 0:
             self.nodes[fusable].spin = rot
             return state
         self.nodes.append(NodeSpec(node, rel, rotate=rot))
@@ -257,8 +259,6 @@ class GroupReader(ModelReader):
                 self.error(op, '<rotate> needs attribute "angle" or "time"',
                            kind="missing attribute")
             return None
-        if timed and "angle" in values:
-            self.warn(op, "<rotate> has both time and angle; angle ignored", "angle")
         axis = np.array(self.vec(values, ("x", "y", "z"), (0.0, 0.0, 0.0)))
         length = float(np.linalg.norm(axis))
         if length == 0.0:
@@ -276,8 +276,12 @@ class GroupReader(ModelReader):
             self.error(op, f"<rotate> time {period:g} is too short (at least {MIN_PERIOD:g} "
                        "seconds a turn)", "time")
             return None
-        # A negative period turns the other way: about the opposite axis.
-        return (axis if period > 0 else -axis), abs(period), 0.0
+        # A negative period turns the other way: about the opposite axis. With an angle
+        # too the turn starts at that angle (about the axis as written).
+        start = float(values.get("angle", 0.0))
+        if period > 0:
+            return axis, period, start
+        return -axis, -period, -start
 
     def curve(self, op: XmlElement, values: dict[str, AttrValue]
               ) -> tuple[CatmullRom, float] | None:
@@ -287,13 +291,17 @@ class GroupReader(ModelReader):
             if key in op.attrs:
                 self.warn(op, f'<{op.tag}> with time: "{op.attrs[key][0]}" ignored', key)
                 break
-        period = values.get("time")
+        written = values.get("time")
+        period = None if written is None else float(written)
+        backwards = period is not None and period < 0.0
+        if period is not None and backwards:  # runs the loop backwards, as a rotate's
+            period = -period
         ok = True
         if period is None:
             ok = False  # an unusable value, reported already
         elif not float(period) > 0.0:
-            self.error(op, f'<{op.tag}> time="{quote(op.attrs["time"][1])}" must be positive',
-                       "time")
+            self.error(op, f'<{op.tag}> time="{quote(op.attrs["time"][1])}" must not be '
+                       "zero (a negative time runs the curve backwards)", "time")
             ok = False
         elif float(period) < MIN_PERIOD:
             self.error(op, f"<{op.tag}> time {period:g} is too short (at least "
@@ -315,6 +323,8 @@ class GroupReader(ModelReader):
         if not ok or period is None:   # period None: not ok
             return None
         pts = np.array(points)
+        if backwards:  # from the first point towards the last: the same loop reversed
+            pts = np.concatenate((pts[:1], pts[:0:-1]))
         curve = CatmullRom(pts, float(period), align, line=op.line)
         self.paths.append(curve)
         return curve, CR_OVERSHOOT * float(np.sqrt((pts * pts).sum(axis=1).max()))

@@ -163,6 +163,7 @@ class _Loader(WorldReader, GroupReader):
     def load(self) -> Scene | None:
         """The scene; None when collecting and there were errors."""
         root = self.doc.root
+        self.warn_guessed_encoding()
         if root.name != "world":
             self.error(root, f"the root element is <{quote(root.tag)}>, expected <world>")
             return None
@@ -189,6 +190,19 @@ class _Loader(WorldReader, GroupReader):
             _nodes=self.nodes,
             _instances=self.instances,
         )
+
+    def warn_guessed_encoding(self) -> None:
+        """One warning where the file declared no encoding and was not UTF-8."""
+        if self.doc.guessed is None:
+            return
+        codec, offset = self.doc.guessed
+        data = self.doc.data
+        name = "Windows-1252" if codec == "windows-1252" else "Latin-1 (ISO-8859-1)"
+        self.diag.warning(data.count(b"\n", 0, offset) + 1, self.doc.column(offset),
+                          f"not UTF-8 text (byte 0x{data[offset]:02x}) and no encoding "
+                          f"declared: read as {name}, as Windows editors save it; declare "
+                          f'it: <?xml version="1.0" encoding="{codec}"?>',
+                          "encoding guessed")
 
     def world(self, root: XmlElement) -> tuple[int, int, Camera, list[Light], int]:
         """Read ``<world>``'s children: (width, height, camera, lights, line of <window>)."""

@@ -28,6 +28,24 @@ LIGHT_NEEDS = {"point": POS, "directional": DIR, "spot": (*POS, *DIR, "cutoff")}
 DEPTH_RATIO = 1e7
 
 
+def sensible_up(forward: np.ndarray) -> np.ndarray:
+    """An up vector for a camera whose up lies along unit ``forward``: the course's
+    (0, 1, 0) where it is not along the view, else the one that puts the world's X axis to
+    the right of the picture (looking down: (0, 0, -1), the map view; looking up: (0, 0, 1))."""
+    default = np.array([0.0, 1.0, 0.0])
+    if np.linalg.norm(np.cross(forward, default)) >= 1e-6:
+        return default
+    right = np.array([1.0, 0.0, 0.0])
+    right = right - forward * float(forward @ right)
+    up = np.cross(right / np.linalg.norm(right), forward)
+    up = up / np.linalg.norm(up)
+    return np.where(up == 0.0, 0.0, up)   # no -0 in messages
+
+
+def _vec_text(v: np.ndarray) -> str:
+    return ", ".join(f"{x:.6g}" for x in v.tolist())
+
+
 class WorldReader(ColourReader):
     """The children of ``<world>`` other than the groups."""
 
@@ -74,7 +92,7 @@ class WorldReader(ColourReader):
         if not 0.0 < fov < 180.0:
             fov = d.fov
         position, look_at, up = (np.array(vectors[k]) for k in ("position", "lookat", "up"))
-        self.check_view(el, position, look_at, up)
+        up = self.check_view(el, position, look_at, up)
         if self.diag.errors:
             return d
         return Camera(position=position, look_at=look_at, up=up, fov=fov, near=near, far=far)
@@ -93,8 +111,10 @@ class WorldReader(ColourReader):
                       "distant surfaces may fight in the depth buffer (raise near)", "far")
 
     def check_view(self, el: XmlElement, position: np.ndarray, look_at: np.ndarray,
-                   up: np.ndarray) -> None:
-        """Report a camera that looks nowhere, or whose up vector is zero or along the view."""
+                   up: np.ndarray) -> np.ndarray:
+        """The up vector to use: report a camera that looks nowhere or whose up vector is
+        zero; one along the view (a camera looking straight down with up 0 1 0) is replaced
+        by the nearest sensible up, with a warning (``sensible_up``)."""
         forward = look_at - position
         fl = float(np.linalg.norm(forward))
         ul = float(np.linalg.norm(up))
@@ -103,7 +123,16 @@ class WorldReader(ColourReader):
         elif ul == 0.0:
             self.error(el, "the camera up vector is zero")
         elif np.linalg.norm(np.cross(forward / fl, up / ul)) < 1e-9:
-            self.error(el, "the camera up vector is parallel to the view direction")
+            chosen = sensible_up(forward / fl)
+            vertical = abs(forward[1]) / fl > 0.5
+            view = (" (looking straight " + ("down" if forward[1] < 0 else "up") + ")"
+                    if vertical else "")
+            how = ", a top view with X to the right" if vertical else ""
+            self.warn(el, f"the camera up vector is parallel to the view direction{view}: "
+                      f"up taken as ({_vec_text(chosen)}){how}, as their engines drew it "
+                      "(write another <up> to choose)", kind="camera up")
+            return chosen
+        return up
 
     def lights(self, el: XmlElement) -> list[Light]:
         """The usable ``<light>``s of ``<lights>``."""

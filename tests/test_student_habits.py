@@ -1,0 +1,205 @@
+"""Scenes as students wrote them, round 3 (issue 30 §2, §3): habits of Windows and macOS
+(backslash paths, names that differ only in case, Windows-1252 text, BOM, CRLF), and what
+their engines drew without complaint (a camera looking straight down, a rotate with both angle
+and time, a curve with a negative time). Each rule has small scenes of the same shape as
+theirs; where the picture changes it is rendered under the validation layer (the pictures are
+saved in tests/_artifacts/student_habits/)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from conftest import ARTIFACTS
+from PIL import Image
+
+import vkengine
+from generator import sphere, write_model
+from vkengine.scene import load_scene
+from vkengine.scene.files import normalise_file_name
+
+SHOTS = ARTIFACTS / "student_habits"
+W = H = 96
+CAMERA = ('<camera><position x="0" y="0" z="8"/><lookAt x="0" y="0" z="0"/>'
+          '<up x="0" y="1" z="0"/><projection fov="60" near="1" far="100"/></camera>')
+
+
+def world(body: str, camera: str = CAMERA, lights: str = "") -> str:
+    return (f'<world>\n<window width="{W}" height="{H}"/>\n{camera}\n{lights}\n{body}\n'
+            "</world>\n")
+
+
+def model(file: str, x: float = 0.0, z: float = 0.0, inner: str = "") -> str:
+    return (f'<group>\n<transform><translate x="{x}" z="{z}"/></transform>\n'
+            f'<models>\n<model file="{file}">{inner}</model>\n</models>\n</group>')
+
+
+def ball(path: Path) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    write_model(path, sphere(1, 12, 6))
+    return path
+
+
+def render(path: Path, shot: str) -> np.ndarray:
+    img = vkengine.render(path)
+    SHOTS.mkdir(parents=True, exist_ok=True)
+    Image.fromarray(img).save(SHOTS / f"{shot}.png")
+    return img
+
+
+# ------------------------------------------------------------------ 2. Windows and macOS
+
+def test_backslashes_are_folder_separators(tmp_path: Path) -> None:
+    ball(tmp_path / "models" / "solar" / "ball.3d")
+    assert normalise_file_name("models\\solar\\ball.3d") == "models/solar/ball.3d"
+    windows = tmp_path / "windows.xml"
+    windows.write_text(world(model("models\\solar\\ball.3d")))
+    posix = tmp_path / "posix.xml"
+    posix.write_text(world(model("models/solar/ball.3d")))
+    s = load_scene(windows)
+    assert s.model_files == [(tmp_path / "models" / "solar" / "ball.3d").resolve()]
+    assert s.warnings == []
+    img = render(windows, "backslashes")
+    assert img[..., :3].max() == 255   # drawn (before: model file not found)
+    np.testing.assert_array_equal(img, vkengine.render(posix))
+
+
+def test_a_name_that_differs_only_in_case_is_found_with_a_warning(tmp_path: Path) -> None:
+    ball(tmp_path / "Models" / "Ball.3d")
+    path = tmp_path / "case.xml"
+    path.write_text(world(model("models/ball.3D")))
+    s = load_scene(path)
+    assert s.model_files == [(tmp_path / "Models" / "Ball.3d").resolve()]
+    assert s.warnings == [
+        f'{path}:8: model file "models/ball.3D" is not there as written: using '
+        '"Models/Ball.3d", whose name differs only in case (Windows and macOS find it; '
+        "Linux does not: rename one of them)"]
+    exact = tmp_path / "exact.xml"
+    exact.write_text(world(model("Models/Ball.3d")))
+    assert load_scene(exact).warnings == []
+    np.testing.assert_array_equal(render(path, "case"), vkengine.render(exact))
+    # A name with no such file in any case is still the error it was.
+    missing = tmp_path / "missing.xml"
+    missing.write_text(world(model("models/bal.3d")))
+    try:
+        load_scene(missing)
+    except vkengine.SceneError as err:
+        assert "model file not found" in str(err)
+    else:
+        raise AssertionError("a missing file loaded")
+
+
+def test_windows_1252_bom_and_crlf_load(tmp_path: Path) -> None:
+    ball(tmp_path / "ball.3d")
+    text = world("<!-- a posição do Sol, ação -->\n" + model("ball.3d"))
+    plain = tmp_path / "plain.xml"
+    plain.write_text(text, encoding="utf-8")
+    want = vkengine.render(plain)
+    cp = tmp_path / "cp1252.xml"
+    cp.write_bytes(text.replace("\n", "\r\n").encode("cp1252"))
+    s = load_scene(cp)
+    # The line of the first byte that is not UTF-8 (ç, 0xe7), once for the file.
+    assert s.warnings == [
+        f"{cp}:5: not UTF-8 text (byte 0xe7) and no encoding declared: read as "
+        "Windows-1252, as Windows editors save it; declare it: "
+        '<?xml version="1.0" encoding="windows-1252"?>']
+    np.testing.assert_array_equal(render(cp, "cp1252"), want)
+    # A byte Windows-1252 leaves undefined: Latin-1.
+    latin = tmp_path / "latin.xml"
+    latin.write_bytes(text.replace("ação", "a\x81").encode("latin-1"))
+    assert "read as Latin-1 (ISO-8859-1)" in load_scene(latin).warnings[0]
+    for name, data in (("bom.xml", b"\xef\xbb\xbf" + text.encode()),
+                       ("crlf.xml", text.replace("\n", "\r\n").encode()),
+                       ("bom_crlf.xml", b"\xef\xbb\xbf" + text.replace("\n", "\r\n").encode()),
+                       ("utf16.xml", text.encode("utf-16"))):
+        path = tmp_path / name
+        path.write_bytes(data)
+        assert load_scene(path).warnings == [], name   # read as written: nothing guessed
+        np.testing.assert_array_equal(vkengine.render(path), want, err_msg=name)
+
+
+# ------------------------------------------------------------------ 3. what their engines drew
+
+def test_a_camera_looking_straight_down_gets_a_top_view(tmp_path: Path) -> None:
+    ball(tmp_path / "ball.3d")
+    down = ('<camera><position x="0" y="10" z="0"/><lookAt x="0" y="0" z="0"/>'
+            '<up x="0" y="1" z="0"/><projection fov="60" near="1" far="100"/></camera>')
+    path = tmp_path / "down.xml"
+    path.write_text(world(model("ball.3d", x=3) + "\n" + model("ball.3d", z=-3), down))
+    s = load_scene(path)   # before: an error, "up vector is parallel to the view"
+    assert s.warnings == [
+        f"{path}:3: the camera up vector is parallel to the view direction (looking "
+        "straight down): up taken as (0, 0, -1), a top view with X to the right, as their "
+        "engines drew it (write another <up> to choose)"]
+    np.testing.assert_array_equal(s.camera.up, (0, 0, -1))
+    img = render(path, "top_view")[..., :3].max(axis=2)
+    ys, xs = np.nonzero(img)
+    right = xs > W / 2 + 8   # the ball at +X is right of the centre, at mid height
+    assert right.any() and abs(ys[right].mean() - H / 2) < 2
+    top = ys < H / 2 - 8     # the ball at -Z is above the centre, at mid width
+    assert top.any() and abs(xs[top].mean() - W / 2) < 2
+    assert not (xs < W / 2 - 12).any() and not (ys > H / 2 + 12).any()   # nothing else
+    # Looking straight up: +Z is up, X still to the right; along X, the course's (0, 1, 0).
+    up = down.replace('y="10"', 'y="-10"').replace('y="1" z="0"/><proj', 'y="-3" z="0"/><proj')
+    path.write_text(world(model("ball.3d"), up))
+    np.testing.assert_array_equal(load_scene(path).camera.up, (0, 0, 1))
+    side = down.replace('x="0" y="10"', 'x="10" y="0"').replace('<up x="0" y="1"',
+                                                                 '<up x="1" y="0"')
+    path.write_text(world(model("ball.3d"), side))
+    np.testing.assert_array_equal(load_scene(path).camera.up, (0, 1, 0))
+
+
+def rotated(tmp_path: Path, rotate: str, name: str) -> Path:
+    ball(tmp_path / "ball.3d")
+    path = tmp_path / name
+    path.write_text(world(f"<group>\n<transform>{rotate}<translate x=\"3\"/></transform>\n"
+                          '<models><model file="ball.3d"/></models>\n</group>'))
+    return path
+
+
+def test_a_rotate_with_angle_and_time_starts_at_that_angle(tmp_path: Path) -> None:
+    both = load_scene(rotated(tmp_path, '<rotate angle="90" time="8" z="1"/>', "both.xml"))
+    assert both.warnings == []   # before: "angle ignored", and the turn started at 0
+    for t, angle in ((0.0, 90), (2.0, 180), (5.0, 315), (-1.0, 45)):
+        fixed = load_scene(rotated(tmp_path, f'<rotate angle="{angle}" z="1"/>', "fixed.xml"))
+        np.testing.assert_allclose(both.evaluate(t).world, fixed.evaluate(0).world,
+                                   atol=1e-5, err_msg=str(t))
+    back = load_scene(rotated(tmp_path, '<rotate angle="90" time="-8" z="1"/>', "back.xml"))
+    for t, angle in ((0.0, 90), (2.0, 0), (4.0, -90)):
+        fixed = load_scene(rotated(tmp_path, f'<rotate angle="{angle}" z="1"/>', "fixed.xml"))
+        np.testing.assert_allclose(back.evaluate(t).world, fixed.evaluate(0).world,
+                                   atol=1e-5, err_msg=str(t))
+    # The picture at t = 0: the ball at (0, 3), not at (3, 0).
+    img = render(rotated(tmp_path, '<rotate angle="90" time="8" z="1"/>', "both.xml"),
+                 "rotate_angle_time")[..., :3].max(axis=2)
+    ys, xs = np.nonzero(img)
+    assert ys.mean() < H / 2 - 8 and abs(xs.mean() - W / 2) < 2
+
+
+POINTS = ('<point x="3" y="0" z="0"/><point x="0" y="3" z="0"/><point x="-3" y="0" z="0"/>'
+          '<point x="0" y="-2" z="0"/><point x="1" y="-1" z="0"/>')
+
+
+def test_a_negative_curve_time_runs_it_backwards(tmp_path: Path) -> None:
+    ball(tmp_path / "ball.3d")
+    path = tmp_path / "curve.xml"
+    scenes = {}
+    for time in ("10", "-10"):
+        path.write_text(world(f'<group>\n<transform><translate time="{time}" align="true">'
+                              f"{POINTS}</translate></transform>\n"
+                              '<models><model file="ball.3d"/></models>\n</group>'))
+        scenes[time] = load_scene(path)   # before: -10 was an error
+        assert scenes[time].warnings == []
+    fwd, back = scenes["10"], scenes["-10"]
+    for t in (0.0, 1.3, 2.5, 7.0):
+        np.testing.assert_allclose(back.evaluate(t).world[0][:3, 3],
+                                   fwd.evaluate(-t).world[0][:3, 3], atol=1e-5)
+    # Aligned along the way it moves: its X axis points where it goes next.
+    x_axis = back.evaluate(1.0).world[0][:3, 0]
+    step = back.evaluate(1.01).world[0][:3, 3] - back.evaluate(1.0).world[0][:3, 3]
+    assert float(x_axis @ step) > 0.99 * np.linalg.norm(step)
+    # At t = 1 s it has gone from (3, 0) towards the last point (1, -1), below the axis.
+    path.write_text(world(f'<group>\n<transform><translate time="-10">{POINTS}</translate>'
+                          '</transform>\n<models><model file="ball.3d"/></models>\n</group>'))
+    assert back.evaluate(1.0).world[0][1, 3] < -0.5
+    render(path, "curve_backwards")
