@@ -104,16 +104,23 @@ def test_colour_outside_a_model_colours_the_models_after_it_without_lights(
         tmp_path: Path) -> None:
     path = scene(tmp_path, COLOURED)
     img = render(path, "glcolor_unlit")
-    # Before the fix every body was white: the <color>s were ignored.
+    # Before the fix every body was white: the <color>s were ignored. Since issue 30 a scene
+    # without lights that has colours is drawn filled and unlit, each model in its flat
+    # colour (tests/test_student_habits.py): the bodies are discs, not wireframes.
     assert colours(img, -6) == {(255, 153, 0)}
     assert colours(img, -2) == {(0, 0, 255)}
     assert colours(img, 2) == {(0, 255, 0)}       # a nested group inherits it
-    assert colours(img, 6) == {(255, 255, 255)}   # its own <color>: the course's white
+    assert colours(img, 6) == {(255, 0, 0)}       # its own <color>: its diffuse, flat
     assert colours(img, 0, -3) == {(255, 255, 255)}  # the colour ended with its group
+    assert (block(img, 2) == (0, 255, 0)).all(axis=1).mean() > 0.5   # filled
     s = load_scene(path)
-    assert sorted(m.flat for m in s.materials) == [False, False, True, True, True]
+    assert all(m.flat for m in s.materials)
     w = s.warnings
     lines = [line_of(path, t) for t in ('g="0.6"', 'G="0"', 'g="1"')]
+    assert w.pop() == (f"{path}:1: no <lights>, but textures or colours: drawn filled and "
+                       "unlit (textures at full brightness, colours flat, models without "
+                       "either white), as the students' engines drew such scenes; add "
+                       "<lights> to light them")
     assert len(w) == 3
     assert w[0] == (f"{path}:{lines[0]}: <color> outside a <model> is the current colour, as "
                     "glColor: the models after it take it (drawn in the flat colour (255, 153, "
@@ -154,7 +161,9 @@ def test_a_glcolor_between_models_colours_the_later_ones(tmp_path: Path) -> None
             '<model file="b.3d"/>\n<model file="c.3d"/>\n</models>\n</group>\n'
             '<group>\n<color r="1" g="0" b="0"/>\n</group>')
     path, s = loaded(tmp_path, body)
-    assert [s.materials[i].flat for i in s.instance_material] == [False, True, True]
+    # Without lights and with colours every model is flat (issue 30): a.3d white.
+    assert [s.materials[i].emissive.tolist() for i in s.instance_material] == [
+        [1, 1, 1], [0, 0, 1], [0, 0, 1]]
     b, c = line_of(path, "b.3d"), line_of(path, "c.3d")
     assert s.warnings[0].startswith(f"{path}:{b - 1}: <color> outside a <model>")
     assert s.warnings[0].endswith(f"b.3d (line {b}), c.3d (line {c})")

@@ -136,7 +136,7 @@ def test_negative_rotate_time_spins_the_other_way(tmp_path: Path) -> None:
                 '<translate x="0.8" y="0" z="0"/><scale x="0.3" y="0.3" z="0.3"/>'
                 "</transform>" + lit_sphere())
 
-    back = load_scene(write_scene(tmp_path, body(-4)))
+    back = load_scene(write_scene(tmp_path, body(-4), f"<light {FRONT}/>"))
     assert lines_of(back) == []
     # a quarter period in: at -90 degrees, i.e. where the +4 s spin is at three quarters
     np.testing.assert_allclose(back.evaluate(1.0).world[0][:3, 3], (0, -0.8, 0), atol=1e-6)
@@ -162,7 +162,8 @@ def test_zero_rotation_axis_is_a_warning_and_no_rotation(tmp_path: Path) -> None
 
 def test_empty_attribute_values_are_warnings_and_defaults(tmp_path: Path) -> None:
     path = tmp_path / "empty.xml"
-    scene, w = load_text(path, '<world>\n<group>\n<transform><translate x="1" y="" z="2"/>'
+    # lit: without lights a coloured scene is drawn flat, with one more warning (issue 30)
+    scene, w = load_text(path, '<world><lights><light type="directional" dirx="0" diry="0" dirz="1"/></lights>\n<group>\n<transform><translate x="1" y="" z="2"/>'
                          '<scale X=""/></transform>\n'
                          '<models><model file="m.3d"><color><diffuse R="" G="10" B="20"/>'
                          "</color></model></models>\n</group>\n</world>\n")
@@ -211,7 +212,7 @@ def test_colours_on_a_zero_to_one_scale_warn_and_render_as_written(tmp_path: Pat
     assert "0..255 scale: drawn as written" in w[1] and "multiply by 255" in w[1]
     np.testing.assert_allclose(scene.materials[0].diffuse, np.array([0.8, 0.2, 0.2]) / 255)
     # the usual 0..255 colours, with a component of 1 or 0, give no warning
-    path.write_text('<world><group><models><model file="m.3d"><color><diffuse R="1" G="0" '
+    path.write_text('<world><lights><light type="directional" dirx="0" diry="0" dirz="1"/></lights><group><models><model file="m.3d"><color><diffuse R="1" G="0" '
                     'B="0"/><specular R="255" G="0" B="0"/></color></model></models></group>'
                     "</world>")
     assert lines_of(load_scene(path, check_files=False)) == []
@@ -251,7 +252,7 @@ def test_several_transforms_unknown_names_are_warnings(tmp_path: Path) -> None:
 
 def test_a_second_element_of_a_kind_is_a_warning_and_the_first_is_used(tmp_path: Path) -> None:
     path = tmp_path / "twice.xml"
-    path.write_text('<world>\n<window width="100" height="80"/>\n<window width="10"/>\n'
+    path.write_text('<world><lights><light type="directional" dirx="0" diry="0" dirz="1"/></lights>\n<window width="100" height="80"/>\n<window width="10"/>\n'
                     '<camera><position x="1" y="2" z="9"/><position x="0"/></camera>\n'
                     "<camera/>\n<group><models><model file=\"m.3d\">\n"
                     '<color><diffuse R="100"/><diffuse R="5"/><shininess value="9"/>'

@@ -203,3 +203,35 @@ def test_a_negative_curve_time_runs_it_backwards(tmp_path: Path) -> None:
                           '</transform>\n<models><model file="ball.3d"/></models>\n</group>'))
     assert back.evaluate(1.0).world[0][1, 3] < -0.5
     render(path, "curve_backwards")
+
+
+def test_no_lights_with_textures_or_colours_is_drawn_filled_and_unlit(tmp_path: Path) -> None:
+    ball(tmp_path / "ball.3d")
+    Image.new("RGB", (4, 4), (200, 100, 50)).save(tmp_path / "brick.png")
+    body = "\n".join((
+        model("ball.3d", x=-4.5, inner='<texture file="brick.png"/>'),
+        model("ball.3d", x=-1.5, inner='<color><diffuse R="0" G="0" B="255"/></color>'),
+        model("ball.3d", x=1.5, inner='<color r="0" g="1" b="0"/>'),
+        model("ball.3d", x=4.5)))
+    path = tmp_path / "unlit.xml"
+    path.write_text(world(body))
+    s = load_scene(path)
+    assert s.filled_unlit and not s.has_lights
+    assert s.warnings == [
+        f"{path}:1: no <lights>, but textures or colours: drawn filled and unlit (textures "
+        "at full brightness, colours flat, models without either white), as the students' "
+        "engines drew such scenes; add <lights> to light them"]
+    img = render(path, "unlit_filled")[..., :3]
+    for x, rgb in ((-4.5, (200, 100, 50)), (-1.5, (0, 0, 255)), (1.5, (0, 255, 0)),
+                   (4.5, (255, 255, 255))):
+        cx = round(W / 2 + x * W / (2 * 8 * np.tan(np.radians(30))))
+        disc = img[H // 2 - 3:H // 2 + 4, cx - 3:cx + 4].reshape(-1, 3)
+        assert (disc == rgb).all(), (x, np.unique(disc, axis=0))   # filled, flat, unlit
+    # Neither textures nor colours: the course's white wireframe, as before.
+    plain = tmp_path / "plain.xml"
+    plain.write_text(world(model("ball.3d")))
+    s = load_scene(plain)
+    assert not s.filled_unlit and s.warnings == []
+    wire = render(plain, "unlit_wireframe")[..., :3]
+    centre = wire[H // 2 - 8:H // 2 + 9, W // 2 - 8:W // 2 + 9].max(axis=2)
+    assert 0.1 < (centre == 255).mean() < 0.7 and set(np.unique(centre)) <= {0, 255}

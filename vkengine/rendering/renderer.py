@@ -266,10 +266,11 @@ class SceneRenderer:
 
     @property
     def polygon(self) -> str:
-        """The polygon mode in use: scenes without lights are wireframe, as in the course."""
+        """The polygon mode in use: scenes without lights are wireframe, as in the course,
+        except those with textures or colours (``Scene.filled_unlit``)."""
         if self.options.polygon:
             return self.options.polygon
-        return "fill" if self.scene.has_lights else "line"
+        return "fill" if self.scene.has_lights or self.scene.filled_unlit else "line"
 
     # -- per frame ----------------------------------------------------------------------
 

@@ -4,6 +4,11 @@ and ``<shininess>``, on the course's 0..255 scale.
 
 A model whose colour is a glColor gets its material only once every light is read
 (``resolve_colours``): lit, it is the colour's material; unlit, its flat colour.
+
+A scene without lights that names a texture or a colour is drawn filled and unlit, as the
+students' engines drew it (``fill_unlit``): every material becomes flat, textures at full
+brightness, colours flat, the models without either white. A scene with neither keeps the
+course's white wireframe.
 """
 
 from __future__ import annotations
@@ -59,6 +64,29 @@ def make_material(colour: Colour | None, texture: Path | None) -> Material:
         shininess=colour.shininess if colour is not None else 0.0,
         texture=texture,
     )
+
+
+def _default_colours(m: Material) -> bool:
+    """``m`` has the default colours (no ``<color>``, or one that writes the defaults)."""
+    d = make_material(None, m.texture)
+    return not m.flat and m == d
+
+
+def flat_material(m: Material) -> Material:
+    """``m`` drawn without lights, as glColor draws: a flat material already is; else its
+    emissive colour where it has one, its diffuse where it has a colour, white where it
+    has none (a texture then shows at full brightness)."""
+    if m.flat:
+        return m
+    if m.emissive.any():
+        colour = m.emissive
+    elif _default_colours(m):
+        colour = np.ones(3)
+    else:
+        colour = m.diffuse
+    black = np.zeros(3)
+    return Material(diffuse=black, ambient=black, specular=black, emissive=colour,
+                    texture=m.texture, flat=True)
 
 
 class ColourReader(ElementReader):
@@ -126,6 +154,25 @@ class ColourReader(ElementReader):
                                     flat=True)
             self.instances[index].material = self.material_index.setdefault(
                 material, len(self.material_index))
+
+    def fill_unlit(self, world: XmlElement) -> bool:
+        """In a scene without lights: when some model has a texture or a colour, make every
+        material flat (drawn filled and unlit) and say so in one warning; True then."""
+        materials = list(self.material_index)
+        used = {i.material for i in self.instances}
+        if not any(materials[k].texture is not None or materials[k].flat
+                   or not _default_colours(materials[k]) for k in used):
+            return False
+        self.material_index = {}
+        remap = [self.material_index.setdefault(flat_material(m), len(self.material_index))
+                 for m in materials]
+        for inst in self.instances:
+            inst.material = remap[inst.material]
+        self.warn(world, "no <lights>, but textures or colours: drawn filled and unlit "
+                  "(textures at full brightness, colours flat, models without either white), "
+                  "as the students' engines drew such scenes; add <lights> to light them",
+                  kind="filled without lights")
+        return True
 
     def warn_outside(self, colour: Colour, lit: bool) -> None:
         """The warning of a ``<color>`` outside a model: which models took it, and how."""

@@ -170,6 +170,7 @@ class _Loader(WorldReader, GroupReader):
         self.attrs(root)
         width, height, camera, lights, window_line = self.world(root)
         self.resolve_colours(bool(lights))
+        filled = not lights and self.fill_unlit(root)
         if self.diag.errors:
             return None
         return Scene(
@@ -187,6 +188,7 @@ class _Loader(WorldReader, GroupReader):
             warnings=self.diag.warning_lines(),
             file_lines=self.file_lines,
             window_line=window_line,
+            filled_unlit=filled,
             _nodes=self.nodes,
             _instances=self.instances,
         )

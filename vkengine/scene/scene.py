@@ -325,6 +325,10 @@ class Scene:
     """Model or texture file -> the first scene line naming it (for messages)."""
     window_line: int = 0
     """The line of the ``<window>`` element, 0 if the scene has none (for messages)."""
+    filled_unlit: bool = False
+    """A scene without lights whose models have textures or colours: drawn filled and
+    unlit (every material flat), as the students' engines drew it; else the course's
+    white wireframe."""
     program: SceneProgram = field(init=False, repr=False)
     """The scene as tables (program.py): what the evaluators read."""
     _nodes: list[NodeSpec] = field(default_factory=list, repr=False)
