@@ -13,6 +13,9 @@ from vkengine.scene import load_scene
 
 CAMERA = """<camera><position x="0" y="0" z="3"/><lookAt x="0" y="0" z="0"/>
 <up x="0" y="1" z="0"/><projection fov="60" near="1" far="100"/></camera>"""
+# One light: the scenes of tests about other rules stay lit (issue 30 draws coloured scenes
+# without lights flat, with a warning).
+LIT = '<lights><light type="directional" dirx="0" diry="0" dirz="1"/></lights>'
 
 
 def write_scene(tmp: Path, body: str, lights: str = "", size: int = 96,
@@ -163,7 +166,8 @@ def test_zero_rotation_axis_is_a_warning_and_no_rotation(tmp_path: Path) -> None
 def test_empty_attribute_values_are_warnings_and_defaults(tmp_path: Path) -> None:
     path = tmp_path / "empty.xml"
     # lit: without lights a coloured scene is drawn flat, with one more warning (issue 30)
-    scene, w = load_text(path, '<world><lights><light type="directional" dirx="0" diry="0" dirz="1"/></lights>\n<group>\n<transform><translate x="1" y="" z="2"/>'
+    scene, w = load_text(path, '<world>' + LIT + '\n<group>\n'
+                         '<transform><translate x="1" y="" z="2"/>'
                          '<scale X=""/></transform>\n'
                          '<models><model file="m.3d"><color><diffuse R="" G="10" B="20"/>'
                          "</color></model></models>\n</group>\n</world>\n")
@@ -212,7 +216,8 @@ def test_colours_on_a_zero_to_one_scale_warn_and_render_as_written(tmp_path: Pat
     assert "0..255 scale: drawn as written" in w[1] and "multiply by 255" in w[1]
     np.testing.assert_allclose(scene.materials[0].diffuse, np.array([0.8, 0.2, 0.2]) / 255)
     # the usual 0..255 colours, with a component of 1 or 0, give no warning
-    path.write_text('<world><lights><light type="directional" dirx="0" diry="0" dirz="1"/></lights><group><models><model file="m.3d"><color><diffuse R="1" G="0" '
+    path.write_text('<world>' + LIT + '<group><models><model file="m.3d"><color>'
+                    '<diffuse R="1" G="0" '
                     'B="0"/><specular R="255" G="0" B="0"/></color></model></models></group>'
                     "</world>")
     assert lines_of(load_scene(path, check_files=False)) == []
@@ -252,7 +257,7 @@ def test_several_transforms_unknown_names_are_warnings(tmp_path: Path) -> None:
 
 def test_a_second_element_of_a_kind_is_a_warning_and_the_first_is_used(tmp_path: Path) -> None:
     path = tmp_path / "twice.xml"
-    path.write_text('<world><lights><light type="directional" dirx="0" diry="0" dirz="1"/></lights>\n<window width="100" height="80"/>\n<window width="10"/>\n'
+    path.write_text('<world>' + LIT + '\n<window width="100" height="80"/>\n<window width="10"/>\n'
                     '<camera><position x="1" y="2" z="9"/><position x="0"/></camera>\n'
                     "<camera/>\n<group><models><model file=\"m.3d\">\n"
                     '<color><diffuse R="100"/><diffuse R="5"/><shininess value="9"/>'
