@@ -18,12 +18,14 @@ struct Material {            // 80 bytes
     float pad0, pad1, pad2;
 };
 
-struct Light {               // 80 bytes, eye space; sorted directional, point, spot
+struct Light {               // 96 bytes, eye space; sorted directional, point, spot
     vec4 position;           // directional: unit xyz towards the light; else the position
     vec4 direction;          // spot: unit direction, w = cos(cutoff); unused otherwise
     vec4 diffuse;            // rgb 0..1 (default white); a unused
     vec4 specular;           // rgb 0..1 (default white)
     vec4 ambient;            // rgb 0..1 (default black)
+    vec4 attenuation;        // GL_CONSTANT/LINEAR/QUADRATIC_ATTENUATION (1, 0, 0),
+                             // w = GL_SPOT_EXPONENT (0); read only when ATTENUATED
 };
 
 struct FrameData {           // 160 bytes, std140; the light counts are constants

@@ -377,10 +377,11 @@ def test_a_known_element_in_the_wrong_place_says_where_it_belongs(tmp_path: Path
     diag = check_scene(path, open_files=False)
     got = [ln.split(": warning: ", 1)[1] for ln in diag.report_lines() if "warning" in ln]
     assert got == [
-        "<color> does not belong inside <world> (ignored); <color> belongs inside <group>, "
-        "<transform>, <models> or <model>",
-        "<color> does not belong inside <camera> (ignored); <color> belongs inside <group>, "
-        "<transform>, <models> or <model>",
+        # (a <light> takes a <color> since issue 30)
+        "<color> does not belong inside <world> (ignored); <color> belongs inside <light>, "
+        "<group>, <transform>, <models> or <model>",
+        "<color> does not belong inside <camera> (ignored); <color> belongs inside <light>, "
+        "<group>, <transform>, <models> or <model>",
         "<texture> does not belong inside <group> (ignored); <texture> belongs inside <model>",
         "unknown element <colr> inside <group> (ignored); did you mean <color>?",
         "<texture> does not belong inside <light> (ignored); <texture> belongs inside <model>",
@@ -390,13 +391,13 @@ def test_a_known_element_in_the_wrong_place_says_where_it_belongs(tmp_path: Path
                           capture_output=True, text=True, timeout=120, cwd=ROOT)
     assert done.returncode == 0, done.stderr
     assert (f"{path}:2:1: warning: <color> does not belong inside <world> (ignored); <color> "
-            "belongs inside <group>, <transform>, <models> or <model>") in done.stdout
+            "belongs inside <light>, <group>, <transform>, <models> or <model>") in done.stdout
     # a misspelt name whose nearest element does not belong here says where that one does
     path.write_text("<world><colour/></world>")
     (line,) = check_scene(path).report_lines()[:1]
     assert line.endswith("unknown element <colour> inside <world> (ignored); did you mean "
-                         "<color>? (<color> belongs inside <group>, <transform>, <models> or "
-                         "<model>)")
+                         "<color>? (<color> belongs inside <light>, <group>, <transform>, "
+                         "<models> or <model>)")
 
 
 # ------------------------------------------------------------------ documentation

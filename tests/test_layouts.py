@@ -112,7 +112,8 @@ def test_a_reordered_field_is_caught(reflected) -> None:
     assert len(mismatches(swapped, reflected["CullNode"])) == 2
     light = L.LIGHT
     moved = np.dtype([(n, light.fields[n][0]) for n in ("direction", "position", "diffuse",
-                                                         "specular", "ambient")])
+                                                         "specular", "ambient",
+                                                         "attenuation")])
     assert len(mismatches(moved, reflected["Light"])) == 2
 
 
@@ -155,9 +156,10 @@ def test_specialization_constant_ids_match_their_names() -> None:
     assert declared == {c.name: {int(c)} for c in L.SpecConstant}
     assert [int(c) for c in L.SpecConstant] == list(range(len(L.SpecConstant)))
     assert L.spec_constants(directional_count=1, point_count=2, spot_count=3, textured=0,
-                            light_capacity=6) == (1, 2, 3, 0, 6)
+                            light_capacity=6, attenuated=1) == (1, 2, 3, 0, 6, 1)
     with pytest.raises(ValueError, match="TEXTURED"):
-        L.spec_constants(directional_count=1, point_count=2, spot_count=3, light_capacity=6)
+        L.spec_constants(directional_count=1, point_count=2, spot_count=3, light_capacity=6,
+                         attenuated=0)
 
 
 def test_cull_shader_constants_match_culling_py() -> None:

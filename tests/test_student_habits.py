@@ -235,3 +235,101 @@ def test_no_lights_with_textures_or_colours_is_drawn_filled_and_unlit(tmp_path: 
     wire = render(plain, "unlit_wireframe")[..., :3]
     centre = wire[H // 2 - 8:H // 2 + 9, W // 2 - 8:W // 2 + 9].max(axis=2)
     assert 0.1 < (centre == 255).mean() < 0.7 and set(np.unique(centre)) <= {0, 255}
+
+
+# ------------------------------------------------------------------ 3. light extensions
+
+def lit(tmp_path: Path, light: str, name: str, spheres: tuple[float, ...] = (0.0,)) -> Path:
+    """Fine spheres at (x, 0, 0) lit by ``light``; the camera at (0, 0, 8) as ever."""
+    if not (tmp_path / "fine.3d").exists():
+        write_model(tmp_path / "fine.3d", sphere(1, 64, 32))
+    path = tmp_path / name
+    path.write_text(world("\n".join(model("fine.3d", x=x) for x in spheres),
+                          lights=f"<lights>{light}</lights>"))
+    return path
+
+
+def pixel(img: np.ndarray, x: float) -> int:
+    """The red channel at the projected centre of the sphere at (x, 0, 0)."""
+    cx = round(W / 2 + x / (8 * np.tan(np.radians(30))) * W / 2)
+    return int(img[H // 2, cx, 0])
+
+
+POINT = '<light type="point" posx="0" posy="0" posz="8" {}/>'
+
+
+def test_attenuation_is_opengls(tmp_path: Path) -> None:
+    # Light and eye at (0, 0, 8), the sphere's nearest point at distance 7 with N . L = 1:
+    # 50 (ambient) + 200 (diffuse) / (constant + linear 7 + quadratic 49).
+    plain = vkengine.render(lit(tmp_path, POINT.format(""), "plain.xml"))
+    assert pixel(plain, 0) >= 249
+    for shading in ("phong", "gouraud"):
+        for fading in ('constant="2"', 'linear="0.142857"', 'quadratic="0.020408"',
+                       'constant="0.5" linear="0.0714286"'):   # the last: 1 / (0.5 + 0.5)
+            path = lit(tmp_path, POINT.format(fading), "fading.xml")
+            assert load_scene(path).warnings == []
+            img = vkengine.render(path, shading=shading)
+            want = 250 if fading.startswith('constant="0.5"') else 150
+            tolerance = 3 if shading == "phong" else 6   # per vertex: the facets show
+            assert abs(pixel(img, 0) - want) <= tolerance, (shading, fading, pixel(img, 0))
+    Image.fromarray(vkengine.render(lit(tmp_path, POINT.format('linear="0.3"'), "far.xml",
+                                        (-3, 0, 3)))).save(SHOTS / "attenuation.png")
+    # The defaults written out draw the very same bytes as none written.
+    same = lit(tmp_path, POINT.format('constant="1" linear="0" quadratic="0"'), "same.xml")
+    np.testing.assert_array_equal(vkengine.render(same), plain)
+    # The light's own ambient fades too: 50 + 50 * 255/255 / 2 with no diffuse from it.
+    amb = lit(tmp_path, '<light type="point" posx="0" posy="0" posz="8" linear="0.142857">'
+              '<diffuse R="0" G="0" B="0"/><ambient R="255" G="255" B="255"/></light>',
+              "ambient.xml")
+    assert abs(pixel(vkengine.render(amb), 0) - 75) <= 2
+
+
+SPOT = ('<light type="spot" posx="0" posy="0" posz="8" dirx="0" diry="0" dirz="-1" '
+        'cutoff="60" {}/>')
+
+
+def test_spot_exponent_is_opengls(tmp_path: Path) -> None:
+    # The sphere at (3, 0, 0): the ray from the eye (= the light) through its centre meets
+    # it with N . L = 1, at cos 0.936 from the spot's axis: 50 + 200 * 0.936^exponent.
+    for shading in ("phong", "gouraud"):
+        plain = vkengine.render(lit(tmp_path, SPOT.format(""), "spot.xml", (0, 3)),
+                                shading=shading)
+        path = lit(tmp_path, SPOT.format('exponent="10"'), "exponent.xml", (0, 3))
+        assert load_scene(path).lights[0].exponent == 10
+        img = vkengine.render(path, shading=shading)
+        Image.fromarray(img).save(SHOTS / f"spot_exponent_{shading}.png")
+        assert abs(pixel(img, 0) - pixel(plain, 0)) <= 1        # on the axis: cos 0 = 1
+        want = 50 + 200 * (8 / np.hypot(3, 8)) ** 10
+        assert abs(pixel(img, 3) - want) <= 4, (shading, pixel(img, 3), want)
+        assert pixel(plain, 3) >= 245
+    e0 = lit(tmp_path, SPOT.format('exponent="0"'), "e0.xml", (0, 3))
+    assert np.array_equal(vkengine.render(e0, shading="gouraud"), plain)
+
+
+def test_a_lights_own_colours_in_a_color(tmp_path: Path) -> None:
+    red = '<diffuse R="255" G="0" B="0"/><specular R="0" G="0" B="0"/>'
+    children = vkengine.render(lit(tmp_path, POINT.format("").replace("/>", f">{red}</light>"),
+                                   "children.xml"))
+    inside = lit(tmp_path, POINT.format("").replace("/>", f"><color>{red}</color></light>"),
+                 "color.xml")
+    assert load_scene(inside).warnings == []
+    np.testing.assert_array_equal(render(inside, "light_color"), children)
+    r, g, b = children[H // 2, W // 2, :3].tolist()
+    assert r >= 249 and g == b == 50   # red light on the grey default: ambient 50 elsewhere
+    rgb = lit(tmp_path, POINT.format("").replace("/>", '><color R="255" G="0" B="0"/></light>'),
+              "rgb.xml")
+    img = vkengine.render(rgb)
+    assert img[H // 2, W // 2, 0] >= 249 and img[H // 2, W // 2, 1] == 50
+
+
+def test_light_extension_values(tmp_path: Path) -> None:
+    def problems(light: str) -> list[str]:
+        from vkengine.scene.loader import check_scene
+        return check_scene(lit(tmp_path, light, "bad.xml"), open_files=False).report_lines()
+
+    assert "attenuation must not be negative" in problems(POINT.format('linear="-1"'))[0]
+    assert "all 0" in problems(POINT.format('constant="0"'))[0]
+    assert "must not be negative" in problems(SPOT.format('exponent="-2"'))[0]
+    assert "outside 0..128" in problems(SPOT.format('exponent="200"'))[0]
+    (unused,) = problems('<light type="directional" dirx="0" diry="0" dirz="1" linear="1"/>')
+    assert 'not used by a directional light "linear"' in unused

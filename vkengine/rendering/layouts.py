@@ -23,7 +23,7 @@ MATERIAL = np.dtype([("diffuse", "<f4", (4,)), ("ambient", "<f4", (4,)),
                      ("shininess", "<f4"), ("pad", "<f4", (3,))])
 LIGHT = np.dtype([("position", "<f4", (4,)), ("direction", "<f4", (4,)),
                   ("diffuse", "<f4", (4,)), ("specular", "<f4", (4,)),
-                  ("ambient", "<f4", (4,))])
+                  ("ambient", "<f4", (4,)), ("attenuation", "<f4", (4,))])
 FRAME = np.dtype([("view", "<f4", (4, 4)), ("proj", "<f4", (4, 4)),
                   ("global_ambient", "<f4", (4,)), ("point_size", "<f4"),
                   ("pad", "<u4", (3,))])
@@ -59,6 +59,7 @@ class SpecConstant(IntEnum):
     SPOT_COUNT = 2
     TEXTURED = 3
     LIGHT_CAPACITY = 4
+    ATTENUATED = 5
 
 
 def spec_constants(**values: int) -> tuple[int, ...]:
@@ -72,7 +73,7 @@ def spec_constants(**values: int) -> tuple[int, ...]:
 
 assert DRAW.itemsize == 80
 assert MATERIAL.itemsize == 80
-assert LIGHT.itemsize == 80
+assert LIGHT.itemsize == 96
 assert FRAME.itemsize == 160
 assert LINE_VERTEX.itemsize == 24
 assert CULL_INSTANCE.itemsize == 96 and CULL_NODE.itemsize == 128

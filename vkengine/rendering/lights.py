@@ -35,15 +35,21 @@ class LightTable:
                               f"most {most}")
         self.lights = sorted(lights, key=lambda lt: KINDS.index(lt.kind))
         directional, point, spot = (sum(lt.kind == k for lt in lights) for k in KINDS)
-        self.counts = LightCounts(directional, point, spot, max(len(lights), 1))
-        # What no camera changes, filled once: colours and spot cut-offs.
+        # Attenuation and spot exponents are compiled in only where a light has them, so
+        # that the other scenes run the shaders they ran before (lighting.glsl).
+        attenuated = any(lt.attenuated for lt in lights)
+        self.counts = LightCounts(directional, point, spot, max(len(lights), 1), attenuated)
+        # What no camera changes, filled once: colours, attenuation and spot cut-offs.
         self._fixed = np.zeros(len(self.lights), dtype=L.LIGHT)
         for rec, light in zip(self._fixed, self.lights, strict=True):
             rec["diffuse"][:3] = light.diffuse
             rec["specular"][:3] = light.specular
             rec["ambient"][:3] = light.ambient
+            rec["attenuation"][:3] = light.attenuation
             if light.kind == "spot":
                 rec["direction"][3] = np.cos(np.radians(light.cutoff))
+                # OpenGL: a cutoff of 180 is no spot, whatever the exponent.
+                rec["attenuation"][3] = light.exponent if light.cutoff < 180.0 else 0.0
 
     def eye_space(self, view: np.ndarray) -> np.ndarray:
         """(L,) ``layouts.LIGHT`` records for the (4, 4) ``view`` matrix."""

@@ -63,6 +63,7 @@ class LightCounts:
     point: int = 0
     spot: int = 0
     capacity: int = 1   # the light block's length (at least 1)
+    attenuated: bool = False   # some light has attenuation or a spot exponent
 
 
 class PipelineCache:
@@ -110,7 +111,7 @@ class PipelineCache:
         n = self.lights
         return L.spec_constants(directional_count=n.directional, point_count=n.point,
                                 spot_count=n.spot, textured=int(kind.textured),
-                                light_capacity=n.capacity)
+                                light_capacity=n.capacity, attenuated=int(n.attenuated))
 
     def destroy(self) -> None:
         self._pipelines.clear()

@@ -218,6 +218,8 @@ class ColourReader(ElementReader):
         seen: set[str] = set()
         for child in el.children:
             shine = child.name == "shininess" and el.name == "color"
+            if child.name == "color" and el.name == "light":
+                continue   # the light reads it (world.py)
             if child.name not in colors and not shine:
                 self.unknown(child, el)
             elif not self.first(child, seen):

@@ -113,9 +113,21 @@ ELEMENTS: dict[str, Element] = {e.name: e for e in (
         Attr("r", NUMBER, 255, "0..255", "the light's colour: diffuse and specular"),
         Attr("g", NUMBER, 255, "0..255", "the light's colour: diffuse and specular"),
         Attr("b", NUMBER, 255, "0..255", "the light's colour: diffuse and specular"),
-    ), ("diffuse", "specular", "ambient"),
+        Attr("constant", NUMBER, 1, "", "point and spot lights: GL_CONSTANT_ATTENUATION, "
+             ">= 0"),
+        Attr("linear", NUMBER, 0, "1 / scene unit", "point and spot lights: "
+             "GL_LINEAR_ATTENUATION, >= 0"),
+        Attr("quadratic", NUMBER, 0, "1 / scene unit²", "point and spot lights: "
+             "GL_QUADRATIC_ATTENUATION, >= 0; the light's terms are divided by constant + "
+             "linear d + quadratic d² (d: the distance to the light; not all three 0)"),
+        Attr("exponent", NUMBER, 0, "0..128", "spot lights: GL_SPOT_EXPONENT, the light "
+             "falls off as cos(angle from the axis)^exponent inside the cone; above 128 "
+             "(which OpenGL refuses) drawn as written, with a warning"),
+    ), ("diffuse", "specular", "ambient", "color"),
         "One light. Its colour: r g b on the light set the diffuse and specular colour; "
-        "<diffuse>, <specular>, <ambient> children set one each.",
+        "<diffuse>, <specular>, <ambient> children set one each, also inside a <color> in "
+        "the light (whose r g b set the diffuse and specular colour). Attenuation and the "
+        "spot exponent are OpenGL's; the defaults (1, 0, 0 and 0) light as the course does.",
         '<light type="point" posX="0" posY="10" posZ="0"/>\n'
         '<light type="directional" dirX="1" dirY="1" dirZ="1" R="255" G="240" B="200"/>\n'
         '<light type="spotlight" posX="0" posY="5" posZ="0" dirX="0" dirY="-1" dirZ="0"\n'
@@ -139,7 +151,8 @@ ELEMENTS: dict[str, Element] = {e.name: e for e in (
     Element("translate", (
         *_xyz((0, 0, 0), "scene units", "without time"),
         Attr("time", NUMBER, None, "seconds", "with <point>s: one loop of the Catmull-Rom "
-             "curve through them; > 0"),
+             "curve through them; negative runs it backwards (from the first point towards "
+             "the last); not 0"),
         Attr("align", BOOL, "false", "", "with time: turn the model's X axis along the "
              "curve", tuple(BOOLEANS)),
     ), ("point",),
@@ -151,7 +164,8 @@ ELEMENTS: dict[str, Element] = {e.name: e for e in (
     Element("point", _xyz((0, 0, 0), "scene units"), (),
             "A control point of a timed <translate>.", '<point x="5" y="0" z="0"/>'),
     Element("rotate", (
-        Attr("angle", NUMBER, None, "degrees", "a fixed rotation; angle or time is required"),
+        Attr("angle", NUMBER, None, "degrees", "a fixed rotation; angle or time is required; "
+             "with time, the angle the turn starts at"),
         Attr("time", NUMBER, None, "seconds", "a full turn every |time| seconds; negative "
              "spins the other way; not 0"),
         *_xyz((0, 0, 0), "", "the axis; a zero axis is a warning and no rotation"),
@@ -242,6 +256,27 @@ DIALECTS: tuple[tuple[str, str], ...] = (
      "the light's colours"),
     ('`<diffuse R="0.8" G="0.2" B="0.2"/>`', "as written (0..255 scale), with a warning"),
     ('`<?xml ... encoding="ISO-8859-1"?>` with accented comments', "decoded as declared"),
+    ("accented comments in Windows-1252 or Latin-1 without a declaration; a byte-order mark; "
+     "CRLF line ends", "read as Windows-1252 (Latin-1 where a byte is undefined in it), with "
+     "a warning at the first such byte; the mark and the line ends as they are"),
+    ('`file="models\\gumbo_15.3d"`', "a backslash is a folder separator (`models/gumbo_15.3d`)"),
+    ('`file="Earth.JPG"` for `earth.jpg` on disk',
+     "the file whose name differs only in case, as Windows and macOS find it, with a warning "
+     "naming both"),
+    ('`<up x="0" y="1" z="0"/>` on a camera looking straight down',
+     "up (0, 0, -1), a top view with X to the right (looking up: (0, 0, 1); along any other "
+     "direction (0, 1, 0)), with a warning"),
+    ("no `<lights>`, models with `<texture>` or `<color>`",
+     "filled and unlit, textures at full brightness and colours flat (models without either "
+     "white), with one warning; a scene with neither is the course's white wireframe"),
+    ('`<light ... constant="1" linear="0.1" quadratic="0.01"/>`, `<light type="spot" ... '
+     'exponent="20"/>`', "OpenGL's attenuation and spot exponent (GL_*_ATTENUATION, "
+     "GL_SPOT_EXPONENT)"),
+    ('`<light ...><color><diffuse R= G= B=/></color></light>`, `<light ...><color R= G= B=/>'
+     "</light>`", "the light's colours, as if written in the `<light>`"),
+    ('`<translate time="-10">` with points', "the loop run backwards, from the first point "
+     "towards the last (aligned along the way it moves)"),
+    ('`<rotate angle="45" time="10" .../>`', "a turn every 10 s starting at 45 degrees"),
     ("unknown elements and attributes",
      "warnings (with suggestions), never fatal; a known element in the wrong place (a "
      "`<color>` in `<world>`) is a warning saying where it belongs"),

@@ -60,6 +60,8 @@ class Light:
     spot's half-angle; 180 for point and directional lights (OpenGL's "not a spot").
     diffuse, specular, ambient: (3,) float32, the XML's 0..255 / 255; defaults white,
     white and black (OpenGL's GL_LIGHT0), so a light without colours lights as before.
+    attenuation: (3,) float32, OpenGL's constant, linear and quadratic attenuation of a
+    point or spot light (default 1, 0, 0: none); exponent: GL_SPOT_EXPONENT (default 0).
     """
 
     kind: LightKind
@@ -69,10 +71,20 @@ class Light:
     diffuse: np.ndarray = field(default_factory=lambda: np.ones(3))
     specular: np.ndarray = field(default_factory=lambda: np.ones(3))
     ambient: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    attenuation: np.ndarray = field(default_factory=lambda: np.array([1.0, 0.0, 0.0]))
+    exponent: float = 0.0
 
     def __post_init__(self) -> None:
-        for name in ("position", "direction", "diffuse", "specular", "ambient"):
+        for name in ("position", "direction", "diffuse", "specular", "ambient", "attenuation"):
             object.__setattr__(self, name, _frozen_vec(getattr(self, name), np.float32))
+        object.__setattr__(self, "exponent", float(self.exponent))
+
+    @property
+    def attenuated(self) -> bool:
+        """Whether the light fades with distance or has a spot exponent (OpenGL's
+        defaults, 1 0 0 and 0, are neither)."""
+        return (self.kind != "directional"
+                and (self.attenuation.tolist() != [1.0, 0.0, 0.0] or self.exponent != 0.0))
 
 
 def _rgb(value: object) -> np.ndarray:

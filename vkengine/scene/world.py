@@ -23,6 +23,12 @@ LIGHT_COLOR: dict[str, tuple[float, ...]] = {
 POS, DIR = ("posx", "posy", "posz"), ("dirx", "diry", "dirz")
 # The attributes each light type needs.
 LIGHT_NEEDS = {"point": POS, "directional": DIR, "spot": (*POS, *DIR, "cutoff")}
+# OpenGL's attenuation factors and their defaults (no attenuation).
+FADING = (("constant", 1.0), ("linear", 0.0), ("quadratic", 0.0))
+# The attributes only some light types use: a light of another type warns that it is unused.
+ALL_NEEDS = (*LIGHT_NEEDS["spot"], "exponent", *(k for k, _ in FADING))
+LIGHT_USES = {"point": (*POS, *(k for k, _ in FADING)), "directional": DIR,
+              "spot": ALL_NEEDS}
 # Beyond this far / near ratio a float32 depth buffer loses most of its precision (the far
 # plane itself lands on depth 1.0): a warning, since OpenGL engines draw such scenes too.
 DEPTH_RATIO = 1e7
@@ -162,9 +168,8 @@ class WorldReader(ColourReader):
             self.error(el, f'unknown light type "{quote(el.attrs["type"][1])}" (expected point, '
                        f"directional or spot){tip}", "type")
             return None
-        needs = LIGHT_NEEDS[kind]
         for low in el.attrs:
-            if low in LIGHT_NEEDS["spot"] and low not in needs:
+            if low in ALL_NEEDS and low not in LIGHT_USES[kind]:
                 self.warn(el, f'not used by a {kind} light "{el.attrs[low][0]}" on '
                           f"<{el.tag}> (ignored)", low, kind="attribute not used")
         position, direction, cutoff = self.light_placement(el, values, kind)
@@ -174,9 +179,43 @@ class WorldReader(ColourReader):
             rgb = self.rgb(el, values, colors["diffuse"], written_rgb)
             colors["diffuse"] = colors["specular"] = rgb
         self.color_children(el, colors, written_rgb)
+        for child in el.children:   # a <color> in a light: its colours, as if written in it
+            if child.name == "color":
+                own = self.attrs(child)
+                if any(k in own for k in "rgb"):
+                    rgb = self.rgb(child, own, colors["diffuse"], written_rgb)
+                    colors["diffuse"] = colors["specular"] = rgb
+                self.color_children(child, colors, written_rgb)
         self.small_scale(el, written_rgb, "light")
+        attenuation, exponent = self.light_fading(el, values, kind)
         return Light(kind=kind, position=position, direction=direction, cutoff=cutoff,
+                     attenuation=attenuation, exponent=exponent,
                      **{k: np.array(v) / 255.0 for k, v in colors.items()})
+
+    def light_fading(self, el: XmlElement, values: dict[str, AttrValue], kind: str
+                     ) -> tuple[np.ndarray, float]:
+        """A light's OpenGL attenuation (constant, linear, quadratic) and spot exponent."""
+        att = np.array([float(values.get(k, d)) for k, d in FADING])
+        if (att < 0.0).any():
+            key = FADING[int(np.argmax(att < 0.0))][0]
+            self.error(el, f"<{el.tag}> {el.attrs[key][0]}={values[key]:g}: attenuation "
+                       "must not be negative (OpenGL refuses it)", key)
+            att = np.array([1.0, 0.0, 0.0])
+        elif not att.any():
+            self.error(el, f"<{el.tag}> constant, linear and quadratic attenuation are all "
+                       "0: the light would be infinitely bright", "constant")
+            att = np.array([1.0, 0.0, 0.0])
+        exponent = float(values.get("exponent", 0.0))
+        if exponent < 0.0:
+            self.error(el, f"spot exponent {exponent:g} must not be negative (OpenGL refuses "
+                       "it)", "exponent")
+            exponent = 0.0
+        elif exponent > 128.0:
+            self.warn(el, f"spot exponent {exponent:g} is outside 0..128, which OpenGL "
+                      "refuses: drawn as written", "exponent", kind="spot exponent")
+        if kind == "directional":   # OpenGL: a directional light never fades
+            att = np.array([1.0, 0.0, 0.0])
+        return att, exponent if kind == "spot" else 0.0
 
     def light_placement(self, el: XmlElement, values: dict[str, AttrValue], kind: str
                         ) -> tuple[np.ndarray, np.ndarray, float]:
