@@ -150,7 +150,11 @@ SHAPES: dict[str, _Spec] = {
 def _patch(path: str, tessellation: int) -> Mesh:
     from .patch import patch  # only the patch command needs it
 
-    return patch(path, tessellation)
+    notes: list[str] = []
+    mesh = patch(path, tessellation, notes)
+    for note in notes:   # what was read as the students' own readers read it
+        print(f"{PROG}: warning: {note}", file=sys.stderr)
+    return mesh
 
 
 _EPILOG = """\

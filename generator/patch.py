@@ -10,11 +10,18 @@ File format (text)::
 Patch control point ``4*i + j`` is P_ij; the surface is
 ``p(u, v) = sum_ij B_i(u) B_j(v) P_ij`` with the cubic Bernstein basis, i.e. the
 course's ``U M P M^T V^T`` with u along i and v along j.
+
+Files as the students' own readers took them are read too, each with one note (the
+``notes`` list of ``read_patch_file``; the generator prints them as warnings): comments
+(``//`` or ``#`` to the end of a line), extra separators (spaces, semicolons, doubled or
+trailing commas), and a point section with one point more (ignored) or one fewer (read as far
+as every index is in range) than its count declares.
 """
 
 from __future__ import annotations
 
 import os
+import re
 
 import numpy as np
 
@@ -36,7 +43,8 @@ from .mesh import Mesh
 _DEGENERATE_OFFSETS = (1e-4, 1e-3, 1e-2, 1e-1)
 
 
-def read_patch_file(path: str | os.PathLike[str]) -> np.ndarray:
+def read_patch_file(path: str | os.PathLike[str], notes: list[str] | None = None
+                    ) -> np.ndarray:
     """Parse a .patch file into control points, (P, 4, 4, 3) float64 (P patches, P_ij xyz).
 
     Raises ModelError("path:line: what is wrong") for malformed content and
@@ -44,6 +52,8 @@ def read_patch_file(path: str | os.PathLike[str]) -> np.ndarray:
     against the lines the file has before anything is allocated for it, indices
     may be integers of any size (too large is out of range, not an overflow) and
     coordinates must fit float32, the model file's type. Quoted text is cut short.
+    What the students' readers tolerated (module docs) is read, with one line each
+    appended to ``notes`` (``path:line: what``).
     """
     name = os.fspath(path)
     try:
@@ -55,6 +65,12 @@ def read_patch_file(path: str | os.PathLike[str]) -> np.ndarray:
     patches = _read_indices(lines)
     n_points_line = lines.next_line_number()
     points, point_lines = _read_points(lines)
+    if lines.pos == len(lines.items) - 1 and len(lines.fields(lines.items[-1])) == 3:
+        no, _ = lines.items[-1]
+        lines.note(no, f"one control point more than the {len(points):,} declared on line "
+                   f"{n_points_line}: ignored, as the course's readers read only as many as "
+                   "declared")
+        lines.pos += 1
     if lines.pos < len(lines.items):
         no, _ = lines.items[lines.pos]
         raise ModelError(f"{name}:{no}: unexpected data after the last control point")
@@ -64,22 +80,60 @@ def read_patch_file(path: str | os.PathLike[str]) -> np.ndarray:
         bad_patch, col = (int(i) for i in out_of_range[0])
         no, ln = lines.items[1 + bad_patch]
         raise ModelError(
-            f"{name}:{no}: control point index {quote(ln.split(',')[col].strip(), quoted=False)} "
+            f"{name}:{no}: control point index "
+            f"{quote(lines.fields((no, ln))[col], quoted=False)} "
             f"out of range (the file has {len(points)} points, declared on line {n_points_line})"
         )
     control: np.ndarray = points[patches].reshape(len(patches), 4, 4, 3)
+    if notes is not None:
+        notes += lines.notes
     return control
 
 
+_COMMENT = re.compile(r"//|#")
+_SEPARATORS = re.compile(r"[\s,;]+")
+
+
 class _Lines:
-    """The non-blank lines of a .patch file with their real line numbers, read in order."""
+    """The non-blank lines of a .patch file with their real line numbers, read in order
+    (comments removed); ``notes``: what was read as the students' readers read it."""
 
     def __init__(self, name: str, text: str) -> None:
         self.name = name
+        self.notes: list[str] = []
         all_lines = text.splitlines()
-        self.items = [(no, ln.strip()) for no, ln in enumerate(all_lines, 1) if ln.strip()]
+        self.items = []
+        commented = 0
+        for no, ln in enumerate(all_lines, 1):
+            found = _COMMENT.search(ln)
+            if found is not None:
+                commented = commented or no
+                ln = ln[:found.start()]
+            if ln.strip():
+                self.items.append((no, ln.strip()))
+        if commented:
+            self.note(commented, "comments (// or #) ignored, from this line on")
         self.last_line = len(all_lines)
         self.pos = 0
+        self.loose = 0
+
+    def note(self, no: int, what: str) -> None:
+        self.notes.append(f"{self.name}:{no}: {what}")
+
+    def fields(self, item: tuple[int, str]) -> list[str]:
+        """The values of a line: separated by commas as the course writes them, or, as
+        the students' readers took them, by spaces, semicolons and doubled or trailing
+        commas (one note for the file, at the first such line)."""
+        no, ln = item
+        tidy = [f.strip() for f in ln.split(",")]
+        if all(f and not _SEPARATORS.search(f) for f in tidy):
+            return tidy
+        loose = [f for f in _SEPARATORS.split(ln) if f]
+        if not self.loose and loose:
+            self.loose = no
+            self.note(no, "values separated by spaces, semicolons or extra commas: read as "
+                      "the values between them")
+        return loose
 
     def next_line_number(self) -> int:
         return self.items[self.pos][0] if self.pos < len(self.items) else self.last_line + 1
@@ -92,9 +146,13 @@ class _Lines:
         self.pos += 1
         return item
 
-    def count(self, what: str) -> int:
-        """A count line; each counted item is one of the lines that follow."""
+    def count(self, what: str, short: bool = False) -> int:
+        """A count line; each counted item is one of the lines that follow. ``short``:
+        the file may have one line fewer than the count (the caller reads what is there)."""
         no, ln = self.take(what)
+        values = self.fields((no, ln))
+        if len(values) == 1:
+            ln = values[0]
         try:
             value = int(ln)
         except ValueError:  # also a number of more than 4300 digits
@@ -104,7 +162,7 @@ class _Lines:
         # Each item is one line, so a count beyond the lines left (10^12 patches in a
         # small file) is refused here, before it sizes an array.
         left = len(self.items) - self.pos
-        if value > left:
+        if value > left and not (short and value == left + 1):
             many = f"{value:,}" if value < 10**18 else quote(ln)
             raise ModelError(
                 f"{self.name}:{no}: {what} is {many}, but the file has only "
@@ -123,7 +181,7 @@ def _read_indices(lines: _Lines) -> np.ndarray:
     patches = np.empty((n_patches, 16), dtype=np.int64)
     for p in range(n_patches):
         no, ln = lines.take(f"patch {p + 1} of {n_patches} (16 indices)")
-        fields = [f.strip() for f in ln.split(",")]
+        fields = lines.fields((no, ln))
         if len(fields) != 16:
             raise ModelError(
                 f"{name}:{no}: a patch needs 16 control point indices, got {len(fields)}"
@@ -150,11 +208,16 @@ def _read_indices(lines: _Lines) -> np.ndarray:
 def _read_points(lines: _Lines) -> tuple[np.ndarray, list[tuple[int, str]]]:
     """The control point count and the points, (K, 3) float64, with their lines."""
     name = lines.name
-    n_points = lines.count("the number of control points")
+    count_line = lines.next_line_number()
+    declared = lines.count("the number of control points", short=True)
+    n_points = min(declared, len(lines.items) - lines.pos)
+    if n_points < declared:
+        lines.note(count_line, f"{declared:,} control points declared, {n_points:,} given: "
+                   "read as far as every index is in range, as the course's readers did")
     points = np.empty((n_points, 3), dtype=np.float64)
     for k in range(n_points):
         no, ln = lines.take(f"control point {k + 1} of {n_points} (x, y, z)")
-        fields = ln.split(",")
+        fields = lines.fields((no, ln))
         if len(fields) != 3:
             raise ModelError(f"{name}:{no}: a control point needs 3 coordinates, got {len(fields)}")
         try:
@@ -274,9 +337,11 @@ def bezier_patches(control: np.ndarray, tessellation: int) -> Mesh:
     )
 
 
-def patch(source: str | os.PathLike[str] | np.ndarray, tessellation: int) -> Mesh:
-    """Tessellate a patch file (path) or already parsed control points (P, 4, 4, 3)."""
+def patch(source: str | os.PathLike[str] | np.ndarray, tessellation: int,
+          notes: list[str] | None = None) -> Mesh:
+    """Tessellate a patch file (path) or already parsed control points (P, 4, 4, 3);
+    ``notes`` as ``read_patch_file``'s."""
     if isinstance(source, np.ndarray):
         return bezier_patches(source, tessellation)
     check_count("TESSELLATION", tessellation, 1)
-    return bezier_patches(read_patch_file(source), tessellation)
+    return bezier_patches(read_patch_file(source, notes), tessellation)

@@ -410,7 +410,9 @@ BAD_PATCHES = [
     ("1\n" + ", ".join(["0"] * 16) + "\n1\n1, 2\n", "3 coordinates"),
     ("1\n" + ", ".join(["0"] * 16) + "\n1\n1, x, 2\n", "numbers"),
     ("1\n" + ", ".join(["0"] * 15 + ["5"]) + "\n1\n1, 2, 3\n", "out of range"),
-    ("1\n" + ", ".join(["0"] * 16) + "\n1\n1, 2, 3\n4, 5, 6\n", "unexpected data"),
+    # One point more than declared is read as the students' readers read it (issue 30,
+    # tests/test_student_habits.py); two more are still an error.
+    ("1\n" + ", ".join(["0"] * 16) + "\n1\n1, 2, 3\n4, 5, 6\n7, 8, 9\n", "unexpected data"),
     ("1\n" + ", ".join(["0"] * 16) + "\n1\nnan, 2, 3\n", "finite"),
     ("1\n" + ", ".join(["0"] * 16) + "\n1\n1e39, 2, 3\n", "float32 range"),
     ("1\n" + ", ".join(["0"] * 15 + ["9" * 40]) + "\n1\n1, 2, 3\n", "index 9999"),

@@ -333,3 +333,86 @@ def test_light_extension_values(tmp_path: Path) -> None:
     assert "outside 0..128" in problems(SPOT.format('exponent="200"'))[0]
     (unused,) = problems('<light type="directional" dirx="0" diry="0" dirz="1" linear="1"/>')
     assert 'not used by a directional light "linear"' in unused
+
+
+# ------------------------------------------------------------------ 3. patch files
+
+TEAPOT = Path(__file__).resolve().parents[1].parent / "shared" / "reference" / "teapot.patch"
+
+
+def teapot_variants() -> dict[str, str]:
+    lines = TEAPOT.read_text().splitlines()
+    n = int(lines[0])
+    commented = ["// Utah teapot, from the course", "# patches", lines[0] + "  // 32",
+                 *lines[1:n + 1], "# the control points", *lines[n + 1:]]
+    loose = [lines[0],
+             *(ln.replace(", ", " ") if i % 2 else ln.replace(", ", ",, ") + ","
+               for i, ln in enumerate(lines[1:n + 1])),
+             lines[n + 1], *(ln.replace(", ", "; ") for ln in lines[n + 2:])]
+    more = [*lines, " 0.5, 0.5, 0.5"]
+    return {"commented": "\n".join(commented) + "\n", "loose": "\n".join(loose) + "\n",
+            "more": "\n".join(more) + "\n"}
+
+
+def test_patch_files_as_their_readers_read_them(tmp_path: Path) -> None:
+    import subprocess
+    import sys
+
+    from generator import read_model, read_patch_file
+    want = read_patch_file(TEAPOT)
+    notes_of = {"commented": ["1: comments (// or #) ignored, from this line on"],
+                "loose": ["2: values separated by spaces, semicolons or extra commas: read "
+                          "as the values between them"],
+                "more": ["325: one control point more than the 290 declared on line 34: "
+                         "ignored, as the course's readers read only as many as declared"]}
+    for name, text in teapot_variants().items():
+        path = tmp_path / f"{name}.patch"
+        path.write_text(text)
+        notes: list[str] = []
+        np.testing.assert_array_equal(read_patch_file(path, notes), want, err_msg=name)
+        assert notes == [f"{path}:{n}" for n in notes_of[name]], name
+    # The generator says so and writes the same model as from the course's file.
+    gen = [sys.executable, "-m", "generator", "patch"]
+    subprocess.run([*gen, str(TEAPOT), "4", str(tmp_path / "teapot.3d")], check=True)
+    done = subprocess.run([*gen, str(tmp_path / "loose.patch"), "4",
+                           str(tmp_path / "loose.3d")], capture_output=True, text=True)
+    assert done.returncode == 0
+    loose = tmp_path / "loose.patch"
+    assert done.stderr == f"generator: warning: {loose}:{notes_of['loose'][0]}\n"
+    got, same = read_model(tmp_path / "loose.3d"), read_model(tmp_path / "teapot.3d")
+    for field in ("positions", "normals", "uvs", "indices"):   # the header names the file
+        np.testing.assert_array_equal(getattr(got, field), getattr(same, field))
+    path = tmp_path / "teapot.xml"
+    path.write_text(world(model("loose.3d"), lights='<lights><light type="directional" '
+                          'dirx="1" diry="1" dirz="1"/></lights>'))
+    img = render(path, "teapot_loose_patch")[..., :3]
+    assert (img.max(axis=2) > 0).mean() > 0.1
+
+
+def test_a_patch_file_one_point_short(tmp_path: Path) -> None:
+    from generator import ModelError, read_patch_file
+    square = ", ".join(str(i) for i in range(16))
+    pts = "\n".join(f"{i % 4}, {i // 4}, 0" for i in range(16))
+    path = tmp_path / "short.patch"
+    path.write_text(f"1\n{square}\n17\n{pts}\n")   # 17 declared, 16 given, none unused
+    notes: list[str] = []
+    control = read_patch_file(path, notes)
+    assert control.shape == (1, 4, 4, 3)
+    assert notes == [f"{path}:3: 17 control points declared, 16 given: read as far as every "
+                     "index is in range, as the course's readers did"]
+    # An index naming the missing point is out of range, as before.
+    path.write_text(f"1\n{square.replace('15', '16')}\n17\n{pts}\n")
+    try:
+        read_patch_file(path)
+    except ModelError as err:
+        assert "control point index 16 out of range (the file has 16 points" in str(err)
+    else:
+        raise AssertionError("an index out of range was read")
+    # Two short: the error it was.
+    path.write_text(f"1\n{square}\n18\n{pts}\n")
+    try:
+        read_patch_file(path)
+    except ModelError as err:
+        assert "is 18, but the file has only 16 more lines" in str(err)
+    else:
+        raise AssertionError("two points short was read")
