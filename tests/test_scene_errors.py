@@ -46,7 +46,9 @@ CASES = [
     ("bad-attr-syntax", world('<group x=1>\n</group>'), "<group x=1>", "syntax error"),
     ("undefined-entity", world("<group>&nope;\n</group>"), "&nope;", "undefined entity"),
     ("junk-after-root", HEAD + "</world>\n<world/>\n", "<world/>", "syntax error"),
-    ("root-not-world", "<scene>\n<group/>\n</scene>\n", "<scene>", "expected <world>"),
+    # <scene>, the course's root of 2017/18 to 2019/20, is read (issue 30, test_course_years.py)
+    ("root-not-world", "<yaf>\n<group/>\n</yaf>\n", "<yaf>",
+     "expected <world> (2020/21 to 2024/25) or <scene> (2017/18 to 2019/20)"),
     ("light-type", world('<lights>\n<light type="laser" posx="1" posy="1" posz="1"/>\n</lights>'),
      "laser", 'unknown light type "laser"'),
     ("light-no-type", world('<lights>\n<light posx="1"/>\n</lights>'), "<light ", '"type"'),

@@ -4,8 +4,9 @@
     python -m vkengine.scene.doc --check    # exit 1 when they are out of date, write nothing
 
 Each part lies between a start marker's line and its end marker; the text between is
-replaced by what ``vkengine.scene.schema`` makes of its tables (tests/test_scene_doc.py and
-tests/test_dialect_round2.py check that the document holds exactly that text).
+replaced by what ``vkengine.scene.schema`` and ``years`` make of their tables
+(tests/test_scene_doc.py and tests/test_dialect_round2.py check that the document holds
+exactly that text).
 """
 
 from __future__ import annotations
@@ -15,12 +16,15 @@ from collections.abc import Callable
 from pathlib import Path
 
 from vkengine.scene.schema import dialects_markdown, reference_markdown
+from vkengine.scene.years import years_markdown
 
 DOC = Path(__file__).resolve().parents[2] / "docs" / "scene-format.md"
 # (start marker, end marker, the text between)
 PARTS: tuple[tuple[str, str, Callable[[], str]], ...] = (
     ("<!-- dialects: generated from vkengine/scene/schema.py", "<!-- end of dialects -->",
      dialects_markdown),
+    ("<!-- years: generated from vkengine/scene/years.py", "<!-- end of years -->",
+     years_markdown),
     ("<!-- reference: generated from vkengine/scene/schema.py", "<!-- end of reference -->",
      reference_markdown),
 )

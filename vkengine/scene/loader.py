@@ -67,6 +67,7 @@ from vkengine.scene.curves import CatmullRom
 from vkengine.scene.diagnostics import Diagnostics
 from vkengine.scene.files import read_scene_file
 from vkengine.scene.groups import GroupReader
+from vkengine.scene.legacy import ROOTS, read_dialect
 from vkengine.scene.program import InstanceSpec, NodeSpec
 from vkengine.scene.scene import Scene
 from vkengine.scene.types import Camera, Light, Material
@@ -138,7 +139,9 @@ def _loader(path: str | os.PathLike[str], diag: Diagnostics, check_files: bool) 
     """The loader of the scene file ``path``, parsed but not yet loaded."""
     data, resolved = read_scene_file(path)
     doc = parse_xml(data, str(path))
-    return _Loader(doc, resolved, diag, check_files)
+    loader = _Loader(doc, resolved, diag, check_files)
+    loader.dialect = read_dialect(doc)   # earlier years' syntax, rewritten into today's
+    return loader
 
 
 class _Loader(WorldReader, GroupReader):
@@ -159,14 +162,20 @@ class _Loader(WorldReader, GroupReader):
         self.file_kind: dict[Path, tuple[str, int]] = {}
         self.pending = []
         self.outside = []
+        self.dialect = ""
+        """The warning of a file in an earlier year's syntax (legacy.py); "" for today's."""
 
     def load(self) -> Scene | None:
         """The scene; None when collecting and there were errors."""
         root = self.doc.root
         self.warn_guessed_encoding()
         if root.name != "world":
-            self.error(root, f"the root element is <{quote(root.tag)}>, expected <world>")
+            years = " or ".join(f"<{k}> ({v})" for k, v in ROOTS.items())
+            self.error(root, f"the root element is <{quote(root.tag)}>, not one of the "
+                       f"course's: expected {years}")
             return None
+        if self.dialect:
+            self.warn(root, self.dialect, kind="earlier syntax")
         self.attrs(root)
         width, height, camera, lights, window_line = self.world(root)
         self.resolve_colours(bool(lights))

@@ -277,6 +277,12 @@ DIALECTS: tuple[tuple[str, str], ...] = (
     ('`<translate time="-10">` with points', "the loop run backwards, from the first point "
      "towards the last (aligned along the way it moves)"),
     ('`<rotate angle="45" time="10" .../>`', "a turn every 10 s starting at 45 degrees"),
+    ('`<scene>` root (2017/18 to 2019/20): `<translate X= Y= Z=/>` directly in `<group>`, '
+     '`<model file="a.3d" diffR="0.8" texture="t.jpg"/>`, `<model>` directly in `<scene>`',
+     "the syntax of its year, rewritten into today's (the table of years above), with one "
+     "warning"),
+    ('`<rotate angle="90" axisX="0" axisY="1" axisZ="0"/>`, `<translate time="10" '
+     'alignAxis="true">`', "the axis `x y z`; `align` (any year)"),
     ("unknown elements and attributes",
      "warnings (with suggestions), never fatal; a known element in the wrong place (a "
      "`<color>` in `<world>`) is a warning saying where it belongs"),

@@ -1,0 +1,138 @@
+"""Every year's course syntax (issue 30 §4): the statements of 2017/18 to 2019/20 (one text,
+also written by groups of 2020/21) describe a ``<scene>`` root, transforms directly in a
+``<group>``, ``<rotate angle axisX axisY axisZ>``, upper-case ``X Y Z`` and colours and
+texture as ``<model>`` attributes (``diffR="0.8"``, 0..1); the statements of 2020/21 on,
+today's ``<world>``. Small files written after the statements' examples are read and drawn
+as the same scene written in today's syntax (the pictures are saved in
+tests/_artifacts/course_years/)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from conftest import ARTIFACTS
+from PIL import Image
+
+import vkengine
+from generator import sphere, write_model
+from vkengine.scene import load_scene
+from vkengine.scene.legacy import ROOTS
+from vkengine.scene.schema import DIALECTS
+from vkengine.scene.years import YEARS
+
+SHOTS = ARTIFACTS / "course_years"
+SIZE = (120, 90)
+POINTS = "".join(f'<point X="{x}" Y="0" Z="{z}"/>' for x, z in ((1, 0), (0, 1), (-1, 0), (0, -1)))
+OLD = f"""<scene>
+ <lights><light type="POINT" posX="0" posY="0" posZ="8"/></lights>
+ <group>
+  <translate X="-1.5" Y="0" Z="0"/>
+  <rotate angle="90" axisX="0" axisY="1" axisZ="0"/>
+  <scale X="0.6" Y="0.6" Z="0.6"/>
+  <models>
+   <model file="ball.3d" diffR="0.8" diffG="0.2" diffB="0.2" specR="1" specG="1" specB="1"
+          shin="20"/>
+  </models>
+  <group>
+   <translate time="4">{POINTS}</translate>
+   <rotate time="5" axisX="0" axisY="1" axisZ="0"/>
+   <models><model file="ball.3d" texture="brick.png"/></models>
+  </group>
+ </group>
+ <group>
+  <translate X="1.8"/>
+  <models><model file="ball.3d" emisR="0.1" emisG="0.3" emisB="0.9"/></models>
+ </group>
+</scene>
+"""
+NEW = f"""<world>
+ <lights><light type="point" posx="0" posy="0" posz="8"/></lights>
+ <group>
+  <transform>
+  <translate x="-1.5" y="0" z="0"/>
+  <rotate angle="90" x="0" y="1" z="0"/>
+  <scale x="0.6" y="0.6" z="0.6"/>
+  </transform>
+  <models>
+   <model file="ball.3d"><color><diffuse R="204" G="51" B="51"/>
+          <specular R="255" G="255" B="255"/><shininess value="20"/></color></model>
+  </models>
+  <group>
+   <transform><translate time="4">{POINTS.replace(' X=', ' x=').replace(' Z=', ' z=')}
+   </translate><rotate time="5" x="0" y="1" z="0"/></transform>
+   <models><model file="ball.3d"><texture file="brick.png"/></model></models>
+  </group>
+ </group>
+ <group>
+  <transform><translate x="1.8"/></transform>
+  <models><model file="ball.3d"><color><emissive R="25.5" G="76.5" B="229.5"/></color>
+  </model></models>
+ </group>
+</world>
+"""
+
+
+def files(tmp_path: Path) -> None:
+    write_model(tmp_path / "ball.3d", sphere(1, 24, 12))
+    Image.new("RGB", (8, 8), (40, 220, 90)).save(tmp_path / "brick.png")
+
+
+def test_the_2017_to_2020_syntax_is_read_as_its_statement_describes(tmp_path: Path) -> None:
+    files(tmp_path)
+    old, new = tmp_path / "old.xml", tmp_path / "new.xml"
+    old.write_text(OLD)
+    new.write_text(NEW)
+    s = load_scene(old)   # before: "the root element is <scene>, expected <world>"
+    assert s.warnings == [
+        f"{old}:1: <scene>: the course's syntax of 2017/18 to 2019/20, read as its statement "
+        "describes it (transforms directly in <group>, rotate axisX axisY axisZ, colours as "
+        "diffR ... on the 0..1 scale and texture as attributes of <model>); it has no camera: "
+        "the default one"]
+    assert load_scene(new).warnings == []
+    assert s.instance_count == 3 and s.animated
+    for t in (0.0, 1.5):
+        img = vkengine.render(old, t, SIZE)
+        SHOTS.mkdir(parents=True, exist_ok=True)
+        Image.fromarray(img).save(SHOTS / f"scene_2017_t{t:g}.png")
+        np.testing.assert_array_equal(img, vkengine.render(new, t, SIZE))
+        assert len(np.unique(img[..., :3].reshape(-1, 3), axis=0)) > 20   # lit, textured
+
+
+def test_phase_1_of_2017_models_directly_in_scene(tmp_path: Path) -> None:
+    files(tmp_path)
+    old = tmp_path / "phase1.xml"
+    old.write_text('<scene>\n <model file="ball.3d" />\n <model file="ball.3d" />\n</scene>\n')
+    new = tmp_path / "phase1_new.xml"
+    new.write_text('<world><group><models><model file="ball.3d"/><model file="ball.3d"/>'
+                   "</models></group></world>")
+    s = load_scene(old)
+    assert s.instance_count == 2 and len(s.warnings) == 1
+    img = vkengine.render(old, 0, SIZE)
+    Image.fromarray(img).save(SHOTS / "phase1_2017.png")
+    np.testing.assert_array_equal(img, vkengine.render(new, 0, SIZE))
+    assert set(np.unique(img[..., :3])) == {0, 255}   # the course's white wireframe
+
+
+def test_axis_and_align_spellings_in_every_year(tmp_path: Path) -> None:
+    files(tmp_path)
+    path = tmp_path / "axis.xml"
+    body = ('<world><group><transform><translate time="4" {align}>' + POINTS +
+            '</translate><rotate angle="90" {axis}/></transform>'
+            '<models><model file="ball.3d"/></models></group></world>')
+    path.write_text(body.format(align='alignAxis="true"', axis='axisX="0" axisY="0" axisZ="1"'))
+    s = load_scene(path)
+    assert s.warnings == [] and s.paths[0].align
+    plain = tmp_path / "plain.xml"
+    plain.write_text(body.format(align='align="true"', axis='x="0" y="0" z="1"'))
+    np.testing.assert_allclose(s.evaluate(1.2).world, load_scene(plain).evaluate(1.2).world)
+
+
+def test_the_dialect_table_covers_every_year() -> None:
+    # Each course year has its row in the table of docs/scene-format.md, saying how it is read.
+    years = [y for y, *_ in YEARS]
+    assert years == ["2017/18", "2018/19", "2019/20", "2020/21", "2021/22", "2022/23",
+                     "2023/24", "2024/25"]
+    assert all(all(row) for row in YEARS)
+    assert set(ROOTS) == {"world", "scene"}
+    assert any("axisX" in w for w, _ in DIALECTS)
