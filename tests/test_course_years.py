@@ -136,3 +136,56 @@ def test_the_dialect_table_covers_every_year() -> None:
     assert all(all(row) for row in YEARS)
     assert set(ROOTS) == {"world", "scene"}
     assert any("axisX" in w for w, _ in DIALECTS)
+
+
+def test_unquoted_values_of_the_2020_statement_as_tinyxml_reads_them(tmp_path: Path) -> None:
+    files(tmp_path)
+    # The 2020/21 statement's example, as written there (also `y=1,`).
+    text = ("<world>\n<camera>\n<position x=0 y=0 z=6 />\n<lookAt x=0 y=0 z=0 />\n"
+            "<up x=0 y=1, z=0 />\n<projection fov=60 near=1 far=1000 />\n</camera>\n"
+            "<group>\n<transform>\n<translate x=1  y=0 z =0 />\n</transform>\n<models>\n"
+            '<model file="ball.3d" />\n</models>\n</group>\n</world>\n')
+    path = tmp_path / "unquoted.xml"
+    path.write_text(text)
+    s = load_scene(path)   # before: "XML syntax error: not well-formed (invalid token)"
+    assert s.warnings[0] == (f"{path}:3: attribute values without quotes (x=10): not XML, read "
+                             'as TinyXML reads them, with the quotes added; write x="10"')
+    assert "took 1 from '1,'" in s.warnings[1]
+    quoted = tmp_path / "quoted.xml"
+    quoted.write_text(
+        '<world>\n<camera>\n<position x="0" y="0" z="6" />\n<lookAt x="0" y="0" z="0" />\n'
+        '<up x="0" y="1" z="0" />\n<projection fov="60" near="1" far="1000" />\n</camera>\n'
+        '<group>\n<transform>\n<translate x="1" y="0" z="0" />\n</transform>\n<models>\n'
+        '<model file="ball.3d" />\n</models>\n</group>\n</world>\n')
+    img = vkengine.render(path, 0, SIZE)
+    Image.fromarray(img).save(SHOTS / "unquoted_2020.png")
+    np.testing.assert_array_equal(img, vkengine.render(quoted, 0, SIZE))
+    # Broken otherwise, it stays the syntax error it was.
+    path.write_text(text.replace("</group>", ""))
+    try:
+        load_scene(path)
+    except vkengine.SceneError as err:
+        assert "XML syntax error" in str(err)
+    else:
+        raise AssertionError("a broken file loaded")
+
+
+def test_old_lights_and_colour_spellings(tmp_path: Path) -> None:
+    files(tmp_path)
+    path = tmp_path / "lights.xml"
+    path.write_text('<scene><lights>\n<light type="SPOT" angle="30" posZ="8"/>\n'
+                    '<light type="POINT" ambiR="0.2" ambiG="0.2" ambiB="0.2" posY="3"/>\n'
+                    '<light type="DIRECTIONAL"/>\n<light type="SPOT" posZ="5" dirZ="-1"/>\n'
+                    '</lights><group><models><model file="ball.3d" emitR="1" emitG="0" '
+                    'emitB="0" shine="30"/></models></group></scene>')
+    s = load_scene(path)
+    assert len(s.warnings) == 1   # the syntax's own line: every attribute was read
+    spot, point, sun, wide = s.lights
+    assert spot.cutoff == 30 and spot.position.tolist() == [0, 0, 8]
+    assert spot.direction.tolist() == [0, 0, -1]          # OpenGL's default spot direction
+    np.testing.assert_allclose(point.ambient, 0.2, rtol=1e-6)
+    assert point.position.tolist() == [0, 3, 0]           # a coordinate not written is 0
+    assert sun.direction.tolist() == [0, 0, 1]            # OpenGL's default light position
+    assert wide.cutoff == 180                             # GL_SPOT_CUTOFF's default
+    m = s.materials[0]
+    assert m.emissive.tolist() == [1, 0, 0] and m.shininess == 30

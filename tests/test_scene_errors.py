@@ -43,7 +43,9 @@ def world(body: str, head: str = HEAD) -> str:
 # (id, document, text on the offending line, words the message must contain)
 CASES = [
     ("unclosed", world("<group>\n<models>\n</group>"), "</group>", "syntax error"),
-    ("bad-attr-syntax", world('<group x=1>\n</group>'), "<group x=1>", "syntax error"),
+    # An unquoted value is read as TinyXML reads it (issue 30, tests/test_course_years.py);
+    # an attribute without a value is still an error.
+    ("bad-attr-syntax", world('<group x>\n</group>'), "<group x>", "syntax error"),
     ("undefined-entity", world("<group>&nope;\n</group>"), "&nope;", "undefined entity"),
     ("junk-after-root", HEAD + "</world>\n<world/>\n", "<world/>", "syntax error"),
     # <scene>, the course's root of 2017/18 to 2019/20, is read (issue 30, test_course_years.py)

@@ -59,6 +59,9 @@ class XmlDocument:
         self.data = data
         self.encoding = encoding
         self.guessed = guessed
+        self.unquoted = 0
+        """The line of the first attribute value written without quotes (read as TinyXML
+        reads it; 0: none)."""
         """(encoding, byte offset of its first non-ASCII byte) when the file declared none
         and was not UTF-8: read as Windows-1252 (or Latin-1), as Windows editors save it."""
 
@@ -96,7 +99,49 @@ class _Refused(Exception):
 _DECLARED = re.compile(rb"""^(?:\xef\xbb\xbf)?<\?xml[^>]*?encoding\s*=\s*["']([A-Za-z0-9._-]+)""")
 
 
+_TAG = re.compile(rb"<[A-Za-z][^<>]*>")
+_UNQUOTED = re.compile(rb"""(\s[A-Za-z_][\w.:-]*\s*=\s*)([^\s"'<>=]+?)(?=\s|/?>)""")
+
+
 def parse_xml(data: bytes, source: str) -> XmlDocument:
+    """Parse the file's bytes ``data`` and return the document (``_parse``). A file that
+    is not XML only because attribute values lack their quotes (``<point X=-10 Y=10/>``, as
+    the 2020/21 statement's examples wrote them and TinyXML, which the students used,
+    reads them) is read with the quotes added; ``XmlDocument.unquoted`` is then the line of
+    the first such value."""
+    try:
+        return _parse(data, source)
+    except SceneError as err:
+        if "XML syntax error" not in str(err):
+            raise
+        fixed, first = _quote_values(data)
+        if first is None:
+            raise
+        try:
+            doc = _parse(fixed, source)
+        except SceneError:
+            raise err from None
+        doc.unquoted = first
+        return doc
+
+
+def _quote_values(data: bytes) -> tuple[bytes, int | None]:
+    """``data`` with quotes around the attribute values inside tags that have none, and
+    the line of the first; (data, None) when there is none."""
+    first: list[int] = []
+
+    def tag(m: re.Match[bytes]) -> bytes:
+        text = m.group(0)
+        quoted = _UNQUOTED.sub(lambda v: v.group(1) + b'"' + v.group(2) + b'"', text)
+        if quoted != text and not first:
+            first.append(data.count(b"\n", 0, m.start()) + 1)
+        return quoted
+
+    fixed = _TAG.sub(tag, data)
+    return fixed, (first[0] if first else None)
+
+
+def _parse(data: bytes, source: str) -> XmlDocument:
     """Parse the file's bytes ``data`` and return the document.
 
     ``source`` is the name used in messages. Raises SceneError ``source:LINE: ...`` for

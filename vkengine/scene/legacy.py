@@ -22,7 +22,7 @@ from vkengine.scene._xml import XmlDocument, XmlElement
 #: The roots of the course's years: the year range and whether it is read.
 ROOTS = {"world": "2020/21 to 2024/25", "scene": "2017/18 to 2019/20"}
 _OPS = ("translate", "rotate", "scale")
-_COLOUR = re.compile(r"^(diff|diffuse|spec|specular|emis|emiss|emissive|emi|amb|ambi|ambient)"
+_COLOUR = re.compile(r"^(diff|diffuse|spec|specular|emis|emiss|emissive|emit|emi|amb|ambi|ambient)"
                      r"(r|g|b)$")
 _KIND = {"diff": "diffuse", "spec": "specular", "emi": "emissive", "amb": "ambient"}
 
@@ -41,6 +41,8 @@ def read_dialect(doc: XmlDocument) -> str:
                 _wrap_transforms(el)
             elif el.name in ("model", "light"):
                 _colour_attributes(el)
+                if el.name == "light":
+                    _old_light(el)
         stack.extend(el.children)
     if not old:
         return ""
@@ -70,6 +72,25 @@ def _axis_and_align(el: XmlElement) -> None:
             if item is not None and f"pos{axis}" not in el.attrs:
                 del el.attrs[axis]
                 el.attrs[f"pos{axis}"] = item
+
+
+def _old_light(el: XmlElement) -> None:
+    """A light as the 2017/18 statement's readers took it: ``angle`` is a spot's cutoff, a
+    coordinate not written is 0, and a direction or cutoff not written at all OpenGL's
+    default (a spot's (0, 0, -1) and 180, a directional light's (0, 0, 1))."""
+    kind = el.attrs.get("type", ("type", ""))[1].strip().lower()
+    if "angle" in el.attrs and "cutoff" not in el.attrs:
+        el.attrs["cutoff"] = el.attrs.pop("angle")
+    if kind in ("point", "spot", "pointlight", "spotlight"):
+        for axis in "xyz":
+            el.attrs.setdefault(f"pos{axis}", (f"pos{axis.upper()}", "0"))
+    if "spot" in kind:   # OpenGL's GL_SPOT_CUTOFF default: no cone
+        el.attrs.setdefault("cutoff", ("cutoff", "180"))
+    if kind in ("spot", "directional", "spotlight", "directionallight"):
+        written = any(f"dir{axis}" in el.attrs for axis in "xyz")
+        for axis in "xyz":
+            default = "0" if written or axis != "z" else "-1" if "spot" in kind else "1"
+            el.attrs.setdefault(f"dir{axis}", (f"dir{axis.upper()}", default))
 
 
 def _element(tag: str, at: XmlElement, attrs: dict[str, tuple[str, str]] | None = None,
@@ -119,7 +140,7 @@ def _colour_attributes(el: XmlElement) -> None:
         if m is not None:
             kind = _KIND.get(m.group(1)[:4], _KIND.get(m.group(1)[:3], "diffuse"))
             found.setdefault(kind, {})[m.group(2)] = el.attrs.pop(low)
-    shine = next((k for k in ("shin", "shininess") if k in el.attrs), None)
+    shine = next((k for k in ("shin", "shine", "shininess") if k in el.attrs), None)
     children: list[XmlElement] = []
     if found:
         values = [_number(v) for parts in found.values() for _, v in parts.values()]

@@ -203,7 +203,12 @@ class _Loader(WorldReader, GroupReader):
         )
 
     def warn_guessed_encoding(self) -> None:
-        """One warning where the file declared no encoding and was not UTF-8."""
+        """One warning where the file declared no encoding and was not UTF-8, one where
+        attribute values had no quotes."""
+        if self.doc.unquoted:
+            self.diag.warning(self.doc.unquoted, 1, "attribute values without quotes "
+                              "(x=10): not XML, read as TinyXML reads them, with the quotes "
+                              'added; write x="10"', "unquoted values")
         if self.doc.guessed is None:
             return
         codec, offset = self.doc.guessed

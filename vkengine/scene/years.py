@@ -34,13 +34,16 @@ _NEW_3_4 = ("phase 3 `<translate time align>` with `<point x y z>`, `<rotate tim
 YEARS: tuple[tuple[str, str, str, str], ...] = (
     ("2017/18", "the statement (kept by groups of 2017/18 and 2018/19)", _OLD, _OLD_READ),
     ("2018/19", "no statement of its own found; its groups kept 2017/18's and wrote its "
-     "syntax (also `<light type=\"POINT\" X Y Z>`, colour attributes `ambiR`, `emisR`)",
-     "as 2017/18", _OLD_READ + "; a light's `X Y Z` as `posX posY posZ`"),
+     "syntax (also `<light type=\"POINT\" X Y Z>`, colour attributes `ambiR`, `emisR`, "
+     "`emitR`, `shine`)", "as 2017/18", _OLD_READ + "; a light's `X Y Z` as `posX posY "
+     "posZ`, its `angle` as `cutoff`, a coordinate not written 0, a spot's direction and "
+     "cutoff not written OpenGL's (0, 0, -1) and 180"),
     ("2019/20", "the statement: 2017/18's text word for word, but the due dates", "as 2017/18",
      _OLD_READ),
     ("2020/21", "the statement of phases 1 and 2; groups' files (some still in 2017/18's "
      "syntax, with `emissR`, `shin`)", _NEW + "; the examples' values unquoted (`x=10`), not "
-     "XML", "read as today's; unquoted values are an XML syntax error naming the line"),
+     "XML", "read as today's; unquoted values as TinyXML reads them (the quotes added, one "
+     "warning), `y=1,` as 1 (C's atof)"),
     ("2021/22", "the statement", _NEW + "; " + _NEW_3_4 + '; `align="True"`',
      "read as today's; `True` as true; `axisX axisY axisZ` on `<rotate>` as `x y z`, "
      "`alignAxis`... as `align` (some groups of that year)"),
