@@ -99,7 +99,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--paths", action="store_true", help="draw the Catmull-Rom paths")
     p.add_argument("--normals", action="store_true", help="draw vertex normals")
     p.add_argument("--polygon", choices=("fill", "line", "point"),
-                   help="polygon mode (default: fill for lit scenes, line for unlit ones)")
+                   help="polygon mode (default: fill for lit scenes and unlit ones with "
+                   "textures or colours, line for the others)")
     p.add_argument("--shading", choices=("phong", "gouraud"), default="phong",
                    help="per-fragment (phong, default) or per-vertex (gouraud) lighting")
     p.add_argument("--lod", choices=("on", "off"), default="on",
