@@ -189,3 +189,19 @@ def test_old_lights_and_colour_spellings(tmp_path: Path) -> None:
     assert wide.cutoff == 180                             # GL_SPOT_CUTOFF's default
     m = s.materials[0]
     assert m.emissive.tolist() == [1, 0, 0] and m.shininess == 30
+
+
+def test_a_lights_x_y_z_is_its_position_in_the_old_syntax_only(tmp_path: Path) -> None:
+    files(tmp_path)
+    path = tmp_path / "xyz.xml"
+    body = ('<{root}><lights><light type="POINT" X="1" Y="2" Z="3"/></lights><group><models>'
+            '<model file="ball.3d"/></models></group></{root}>')
+    path.write_text(body.format(root="scene"))
+    assert load_scene(path).lights[0].position.tolist() == [1, 2, 3]
+    path.write_text(body.format(root="world"))   # today's syntax: posX posY posZ
+    try:
+        load_scene(path)
+    except vkengine.SceneError as err:
+        assert 'needs attribute "posx"' in str(err)
+    else:
+        raise AssertionError("x y z were read as a position in <world>")

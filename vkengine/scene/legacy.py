@@ -66,19 +66,19 @@ def _axis_and_align(el: XmlElement) -> None:
         spelt = next((k for k in el.attrs if k.startswith("align")), None)
         if spelt is not None:
             el.attrs["align"] = el.attrs.pop(spelt)
-    elif el.name == "light":
-        for axis in "xyz":   # <light type="POINT" X= Y= Z=/> of some groups
-            item = el.attrs.get(axis)
-            if item is not None and f"pos{axis}" not in el.attrs:
-                del el.attrs[axis]
-                el.attrs[f"pos{axis}"] = item
 
 
 def _old_light(el: XmlElement) -> None:
-    """A light as the 2017/18 statement's readers took it: ``angle`` is a spot's cutoff, a
-    coordinate not written is 0, and a direction or cutoff not written at all OpenGL's
-    default (a spot's (0, 0, -1) and 180, a directional light's (0, 0, 1))."""
+    """A light as the 2017/18 statement's readers took it: ``X Y Z`` are its position,
+    ``angle`` is a spot's cutoff, a coordinate not written is 0, and a direction or cutoff
+    not written at all OpenGL's default (a spot's (0, 0, -1) and 180, a directional
+    light's (0, 0, 1))."""
     kind = el.attrs.get("type", ("type", ""))[1].strip().lower()
+    for axis in "xyz":   # <light type="POINT" X= Y= Z=/> of some groups
+        item = el.attrs.get(axis)
+        if item is not None and f"pos{axis}" not in el.attrs:
+            del el.attrs[axis]
+            el.attrs[f"pos{axis}"] = item
     if "angle" in el.attrs and "cutoff" not in el.attrs:
         el.attrs["cutoff"] = el.attrs.pop("angle")
     if kind in ("point", "spot", "pointlight", "spotlight"):
