@@ -205,3 +205,14 @@ def test_a_lights_x_y_z_is_its_position_in_the_old_syntax_only(tmp_path: Path) -
         assert 'needs attribute "posx"' in str(err)
     else:
         raise AssertionError("x y z were read as a position in <world>")
+
+
+def test_values_in_the_typographic_quotes_of_the_statements_pdf(tmp_path: Path) -> None:
+    files(tmp_path)
+    # Copied from the 2017/18 statement's PDF: <model file=”sphere.3d” />.
+    path = tmp_path / "curly.xml"
+    path.write_text("<scene>\n <model file=\u201dball.3d\u201d />\n"
+                    " <model file=\u201cball.3d\u201d />\n</scene>\n", encoding="utf-8")
+    s = load_scene(path)   # before: an XML syntax error
+    assert s.model_files == [(tmp_path / "ball.3d").resolve()] and s.instance_count == 2
+    assert s.warnings[0].startswith(f"{path}:2: attribute values without quotes")

@@ -126,19 +126,34 @@ def parse_xml(data: bytes, source: str) -> XmlDocument:
 
 
 def _quote_values(data: bytes) -> tuple[bytes, int | None]:
-    """``data`` with quotes around the attribute values inside tags that have none, and
-    the line of the first; (data, None) when there is none."""
+    """``data`` with quotes around the attribute values inside tags that have none (also
+    instead of the typographic quotes of a value copied from a statement's PDF), and the
+    line of the first; (data, None) when there is none."""
     first: list[int] = []
 
     def tag(m: re.Match[bytes]) -> bytes:
         text = m.group(0)
-        quoted = _UNQUOTED.sub(lambda v: v.group(1) + b'"' + v.group(2) + b'"', text)
+        quoted = _UNQUOTED.sub(lambda v: v.group(1) + b'"' + _uncurl(v.group(2)) + b'"', text)
         if quoted != text and not first:
             first.append(data.count(b"\n", 0, m.start()) + 1)
         return quoted
 
     fixed = _TAG.sub(tag, data)
     return fixed, (first[0] if first else None)
+
+
+_CURLY = (b"\xe2\x80\x9c", b"\xe2\x80\x9d")   # the statements' PDFs: file=”sphere.3d”
+
+
+def _uncurl(value: bytes) -> bytes:
+    """A value copied from a statement's PDF with its typographic quotes, without them."""
+    for q in _CURLY:
+        if value.startswith(q):
+            value = value[len(q):]
+    for q in _CURLY:
+        if value.endswith(q):
+            value = value[:-len(q)]
+    return value
 
 
 def _parse(data: bytes, source: str) -> XmlDocument:

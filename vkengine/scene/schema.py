@@ -282,8 +282,9 @@ DIALECTS: tuple[tuple[str, str], ...] = (
      "the syntax of its year, rewritten into today's (the table of years above), with one "
      "warning"),
     ("`<point X=-10 Y=10 Z=-10 />` (values without quotes, as the 2020/21 statement wrote "
-     "them)", "read as TinyXML reads them, the quotes added, with one warning; a file that "
-     "is not XML for another reason is the syntax error it is"),
+     "them), `file=”sphere.3d”` (the typographic quotes of the statements' PDFs)",
+     "read as TinyXML reads them, the quotes added (instead of the typographic ones), with "
+     "one warning; a file that is not XML for another reason is the syntax error it is"),
     ('`<rotate angle="90" axisX="0" axisY="1" axisZ="0"/>`, `<translate time="10" '
      'alignAxis="true">`', "the axis `x y z`; `align` (any year)"),
     ("unknown elements and attributes",
