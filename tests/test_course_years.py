@@ -24,7 +24,10 @@ from vkengine.scene.years import YEARS
 SHOTS = ARTIFACTS / "course_years"
 SIZE = (120, 90)
 POINTS = "".join(f'<point X="{x}" Y="0" Z="{z}"/>' for x, z in ((1, 0), (0, 1), (-1, 0), (0, -1)))
+CAMERA = ('<camera><position x="0" y="1" z="6"/><lookAt x="0" y="0" z="0"/>'
+          '<up x="0" y="1" z="0"/><projection fov="60" near="1" far="100"/></camera>')
 OLD = f"""<scene>
+ {CAMERA}
  <lights><light type="POINT" posX="0" posY="0" posZ="8"/></lights>
  <group>
   <translate X="-1.5" Y="0" Z="0"/>
@@ -47,6 +50,7 @@ OLD = f"""<scene>
 </scene>
 """
 NEW = f"""<world>
+ {CAMERA}
  <lights><light type="point" posx="0" posy="0" posz="8"/></lights>
  <group>
   <transform>
@@ -87,8 +91,9 @@ def test_the_2017_to_2020_syntax_is_read_as_its_statement_describes(tmp_path: Pa
     assert s.warnings == [
         f"{old}:1: <scene>: the course's syntax of 2017/18 to 2019/20, read as its statement "
         "describes it (transforms directly in <group>, rotate axisX axisY axisZ, colours as "
-        "diffR ... on the 0..1 scale and texture as attributes of <model>); it has no camera: "
-        "the default one"]
+        "diffR ... on the 0..1 scale and texture as attributes of <model>); without a "
+        "<camera>, it is seen from (1, 1, 1), as the 2020/21 statement's (10, 10, 10), far "
+        "enough to hold the whole scene"]
     assert load_scene(new).warnings == []
     assert s.instance_count == 3 and s.animated
     for t in (0.0, 1.5):
@@ -102,9 +107,10 @@ def test_the_2017_to_2020_syntax_is_read_as_its_statement_describes(tmp_path: Pa
 def test_phase_1_of_2017_models_directly_in_scene(tmp_path: Path) -> None:
     files(tmp_path)
     old = tmp_path / "phase1.xml"
-    old.write_text('<scene>\n <model file="ball.3d" />\n <model file="ball.3d" />\n</scene>\n')
+    old.write_text(f'<scene>\n{CAMERA}\n <model file="ball.3d" />\n <model file="ball.3d" />\n'
+                   "</scene>\n")
     new = tmp_path / "phase1_new.xml"
-    new.write_text('<world><group><models><model file="ball.3d"/><model file="ball.3d"/>'
+    new.write_text(f'<world>{CAMERA}<group><models><model file="ball.3d"/><model file="ball.3d"/>'
                    "</models></group></world>")
     s = load_scene(old)
     assert s.instance_count == 2 and len(s.warnings) == 1
@@ -112,6 +118,28 @@ def test_phase_1_of_2017_models_directly_in_scene(tmp_path: Path) -> None:
     Image.fromarray(img).save(SHOTS / "phase1_2017.png")
     np.testing.assert_array_equal(img, vkengine.render(new, 0, SIZE))
     assert set(np.unique(img[..., :3])) == {0, 255}   # the course's white wireframe
+
+
+def test_a_scene_without_camera_is_framed(tmp_path: Path) -> None:
+    # The 2017/18 syntax has no camera: a solar system 40 units wide, seen from (1, 1, 1)
+    # (the course's default camera, at (0, 0, 5), would stand inside the sun).
+    write_model(tmp_path / "ball.3d", sphere(1, 24, 12))
+    path = tmp_path / "solar.xml"
+    path.write_text('<scene>\n<group><scale X="6" Y="6" Z="6"/><models><model file="ball.3d"/>'
+                    '</models></group>\n<group><translate X="20"/><models>'
+                    '<model file="ball.3d"/></models></group>\n'
+                    '<group><translate Z="-20"/><models><model file="ball.3d"/></models>'
+                    "</group>\n</scene>\n")
+    s = load_scene(path)
+    assert not s.camera_written
+    img = vkengine.render(path, 0, SIZE)
+    Image.fromarray(img).save(SHOTS / "framed_2017.png")
+    drawn = img[..., :3].max(axis=2) > 0
+    ys, xs = np.nonzero(drawn)
+    assert drawn.mean() > 0.02
+    assert xs.min() > 2 and xs.max() < SIZE[0] - 3 and ys.min() > 2 and ys.max() < SIZE[1] - 3
+    # the sun in the middle; the planets on either side of it
+    assert drawn[SIZE[1] // 2, SIZE[0] // 2]
 
 
 def test_axis_and_align_spellings_in_every_year(tmp_path: Path) -> None:

@@ -6,6 +6,7 @@ import functools
 
 import numpy as np
 
+from ..scene import Camera, Scene
 from ..scene.transforms import look_at as _scene_look_at
 
 _last_look_at: list = [None, None]
@@ -44,3 +45,21 @@ def perspective(fov_y_deg: float, aspect: float, near: float, far: float) -> np.
     m = m.astype(np.float32)
     m.flags.writeable = False
     return m
+
+
+def framing_camera(scene: Scene, centres: np.ndarray, radii: np.ndarray) -> Camera:
+    """A camera for a scene that has none (the course's syntax before 2020/21): looking at
+    the origin from the direction (1, 1, 1), as the 2020/21 statement's (10, 10, 10) does,
+    far enough for a 60-degree view to hold every model at time 0. ``centres`` (M, 3) and
+    ``radii`` (M,): each model's bounding sphere in model space."""
+    if not scene.instance_count:
+        return scene.camera
+    world = scene.evaluate(0.0).world.astype(np.float64)
+    model = np.asarray(scene.instance_model)
+    centre = np.einsum("nij,nj->ni", world[:, :3, :3], centres[model]) + world[:, :3, 3]
+    stretch = np.linalg.norm(world[:, :3, :3], axis=1).max(axis=1)
+    extent = float((np.linalg.norm(centre, axis=1) + radii[model] * stretch).max())
+    distance = max(extent, 1e-3) / np.sin(np.radians(30.0)) * 1.1
+    eye = np.full(3, distance / np.sqrt(3.0))
+    return Camera(position=eye, look_at=np.zeros(3), up=np.array([0.0, 1.0, 0.0]), fov=60.0,
+                  near=distance * 0.01, far=distance * 3.0)

@@ -36,7 +36,7 @@ from ..scene.loader import read_named
 from . import layouts as L
 from . import lines, lod
 from .batching import draw_order, plan_batches
-from .camera import perspective
+from .camera import framing_camera, perspective
 from .counting import ResourceCount
 from .culling import GpuCulling, cull_on_cpu, eye_position, frustum_planes
 from .culling import supported as gpu_culling_supported
@@ -168,6 +168,11 @@ class SceneRenderer:
         # Meshes and textures, memoised by path; the white texture serves untextured draws.
         gpu_meshes = [read_named(scene, self.meshes.get, p) for p in scene.model_files]
         self.count.meshes(gpu_meshes)
+        if not scene.camera_written:   # the syntax before 2020/21 has no camera
+            scene.camera = framing_camera(
+                scene, np.array([m.centre for m in gpu_meshes] or [np.zeros(3)]),
+                np.array([m.radius for m in gpu_meshes] or [0.0]))
+            scene.camera_written = True
         for line in uv_warnings(scene, gpu_meshes):
             self.textures.warn(line)
         gpu_textures = [read_named(scene, self.textures.get, p)

@@ -50,8 +50,9 @@ def read_dialect(doc: XmlDocument) -> str:
     _wrap_root_models(root)
     return (f"<{root.tag}>: the course's syntax of 2017/18 to 2019/20, read as its statement "
             "describes it (transforms directly in <group>, rotate axisX axisY axisZ, colours "
-            "as diffR ... on the 0..1 scale and texture as attributes of <model>); it has no "
-            "camera: the default one")
+            "as diffR ... on the 0..1 scale and texture as attributes of <model>); without a "
+            "<camera>, it is seen from (1, 1, 1), as the 2020/21 statement's (10, 10, 10), far "
+            "enough to hold the whole scene")
 
 
 def _axis_and_align(el: XmlElement) -> None:

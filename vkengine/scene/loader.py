@@ -198,6 +198,7 @@ class _Loader(WorldReader, GroupReader):
             file_lines=self.file_lines,
             window_line=window_line,
             filled_unlit=filled,
+            camera_written=not self.dialect or any(c.name == "camera" for c in root.children),
             _nodes=self.nodes,
             _instances=self.instances,
         )

@@ -325,6 +325,9 @@ class Scene:
     """Model or texture file -> the first scene line naming it (for messages)."""
     window_line: int = 0
     """The line of the ``<window>`` element, 0 if the scene has none (for messages)."""
+    camera_written: bool = True
+    """False for a scene in the course's syntax before 2020/21 without a ``<camera>``: the
+    renderer then frames it (rendering/camera.py ``framing_camera``) and sets ``camera``."""
     filled_unlit: bool = False
     """A scene without lights whose models have textures or colours: drawn filled and
     unlit (every material flat), as the students' engines drew it; else the course's

@@ -19,8 +19,9 @@ _OLD = ("`<scene>`, no camera or window; phase 1 `<model file>` directly in `<sc
         '`<light type="POINT" posX posY posZ>`, `DIRECTIONAL` (`dirX dirY dirZ`), `SPOT`')
 _OLD_READ = ("read (legacy.py): the transforms as one `<transform>` where the first stands, "
              "`axisX` as `x`, the colour attributes as a `<color>` (0..1 scaled to 0..255), "
-             "`texture` as a `<texture>`, root models as one group; the default camera; "
-             "one warning naming the syntax")
+             "`texture` as a `<texture>`, root models as one group; without a `<camera>`, "
+             "seen from (1, 1, 1) far enough to hold the scene (rendering/camera.py); one "
+             "warning naming the syntax")
 _NEW = ("`<world>`; `<camera>` with `<position x y z>`, `<lookAt>`, `<up>`, `<projection "
         "fov near far>`; `<group>` holding `<transform>` with `<translate x y z>`, `<rotate "
         "angle x y z>`, `<scale x y z>`, then `<models>` and `<group>`s")
