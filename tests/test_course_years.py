@@ -154,6 +154,11 @@ def test_axis_and_align_spellings_in_every_year(tmp_path: Path) -> None:
     plain = tmp_path / "plain.xml"
     plain.write_text(body.format(align='align="true"', axis='x="0" y="0" z="1"'))
     np.testing.assert_allclose(s.evaluate(1.2).world, load_scene(plain).evaluate(1.2).world)
+    # <scale scaleX= .../> of some groups (2020/21)
+    path.write_text('<world><group><transform><scale scaleX="2" scaleY="3" scaleZ="4"/>'
+                    '</transform><models><model file="ball.3d"/></models></group></world>')
+    s = load_scene(path)
+    assert s.warnings == [] and np.diag(s.evaluate(0).world[0]).tolist() == [2, 3, 4, 1]
 
 
 def test_the_dialect_table_covers_every_year() -> None:

@@ -56,14 +56,16 @@ def read_dialect(doc: XmlDocument) -> str:
 
 
 def _axis_and_align(el: XmlElement) -> None:
-    """``<rotate axisX= ...>`` as ``x``...; ``<translate alignAxis= ...>`` as ``align``."""
-    if el.name == "rotate":
+    """``<rotate axisX= ...>`` as ``x``... (also ``<scale scaleX=>``, ``<translate
+    translateX=>``, ``<point pointX=>``); ``<translate alignAxis= ...>`` as ``align``."""
+    if el.name in ("rotate", "scale", "translate", "point"):
         for axis in "xyz":
-            item = el.attrs.get(f"axis{axis}")
-            if item is not None and axis not in el.attrs:
-                del el.attrs[f"axis{axis}"]
-                el.attrs[axis] = item
-    elif el.name == "translate" and "align" not in el.attrs:
+            for prefix in ("axis", el.name):
+                item = el.attrs.get(f"{prefix}{axis}")
+                if item is not None and axis not in el.attrs:
+                    del el.attrs[f"{prefix}{axis}"]
+                    el.attrs[axis] = item
+    if el.name == "translate" and "align" not in el.attrs:
         spelt = next((k for k in el.attrs if k.startswith("align")), None)
         if spelt is not None:
             el.attrs["align"] = el.attrs.pop(spelt)

@@ -286,7 +286,8 @@ DIALECTS: tuple[tuple[str, str], ...] = (
      "read as TinyXML reads them, the quotes added (instead of the typographic ones), with "
      "one warning; a file that is not XML for another reason is the syntax error it is"),
     ('`<rotate angle="90" axisX="0" axisY="1" axisZ="0"/>`, `<translate time="10" '
-     'alignAxis="true">`', "the axis `x y z`; `align` (any year)"),
+     'alignAxis="true">`, `<scale scaleX="2" .../>`', "the axis `x y z`; `align`; the "
+     "factors `x y z` (any year)"),
     ("unknown elements and attributes",
      "warnings (with suggestions), never fatal; a known element in the wrong place (a "
      "`<color>` in `<world>`) is a warning saying where it belongs"),
