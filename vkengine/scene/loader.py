@@ -67,6 +67,7 @@ from vkengine.scene.curves import CatmullRom
 from vkengine.scene.diagnostics import Diagnostics
 from vkengine.scene.files import read_scene_file
 from vkengine.scene.groups import GroupReader
+from vkengine.scene.legacy import ROOTS, read_dialect
 from vkengine.scene.program import InstanceSpec, NodeSpec
 from vkengine.scene.scene import Scene
 from vkengine.scene.types import Camera, Light, Material
@@ -138,7 +139,9 @@ def _loader(path: str | os.PathLike[str], diag: Diagnostics, check_files: bool) 
     """The loader of the scene file ``path``, parsed but not yet loaded."""
     data, resolved = read_scene_file(path)
     doc = parse_xml(data, str(path))
-    return _Loader(doc, resolved, diag, check_files)
+    loader = _Loader(doc, resolved, diag, check_files)
+    loader.dialect = read_dialect(doc)   # earlier years' syntax, rewritten into today's
+    return loader
 
 
 class _Loader(WorldReader, GroupReader):
@@ -159,16 +162,24 @@ class _Loader(WorldReader, GroupReader):
         self.file_kind: dict[Path, tuple[str, int]] = {}
         self.pending = []
         self.outside = []
+        self.dialect = ""
+        """The warning of a file in an earlier year's syntax (legacy.py); "" for today's."""
 
     def load(self) -> Scene | None:
         """The scene; None when collecting and there were errors."""
         root = self.doc.root
+        self.warn_guessed_encoding()
         if root.name != "world":
-            self.error(root, f"the root element is <{quote(root.tag)}>, expected <world>")
+            years = " or ".join(f"<{k}> ({v})" for k, v in ROOTS.items())
+            self.error(root, f"the root element is <{quote(root.tag)}>, not one of the "
+                       f"course's: expected {years}")
             return None
+        if self.dialect:
+            self.warn(root, self.dialect, kind="earlier syntax")
         self.attrs(root)
         width, height, camera, lights, window_line = self.world(root)
         self.resolve_colours(bool(lights))
+        filled = not lights and self.fill_unlit(root)
         if self.diag.errors:
             return None
         return Scene(
@@ -186,9 +197,29 @@ class _Loader(WorldReader, GroupReader):
             warnings=self.diag.warning_lines(),
             file_lines=self.file_lines,
             window_line=window_line,
+            filled_unlit=filled,
+            camera_written=not self.dialect or any(c.name == "camera" for c in root.children),
             _nodes=self.nodes,
             _instances=self.instances,
         )
+
+    def warn_guessed_encoding(self) -> None:
+        """One warning where the file declared no encoding and was not UTF-8, one where
+        attribute values had no quotes."""
+        if self.doc.unquoted:
+            self.diag.warning(self.doc.unquoted, 1, "attribute values without quotes "
+                              "(x=10): not XML, read as TinyXML reads them, with the quotes "
+                              'added; write x="10"', "unquoted values")
+        if self.doc.guessed is None:
+            return
+        codec, offset = self.doc.guessed
+        data = self.doc.data
+        name = "Windows-1252" if codec == "windows-1252" else "Latin-1 (ISO-8859-1)"
+        self.diag.warning(data.count(b"\n", 0, offset) + 1, self.doc.column(offset),
+                          f"not UTF-8 text (byte 0x{data[offset]:02x}) and no encoding "
+                          f"declared: read as {name}, as Windows editors save it; declare "
+                          f'it: <?xml version="1.0" encoding="{codec}"?>',
+                          "encoding guessed")
 
     def world(self, root: XmlElement) -> tuple[int, int, Camera, list[Light], int]:
         """Read ``<world>``'s children: (width, height, camera, lights, line of <window>)."""
