@@ -364,3 +364,23 @@ def test_the_usual_parameters_never_replace_a_file_that_reads(
     assert code == 0, err
     assert "running" not in out and "1 present" in out
     assert (tmp_path / "sphere.3d").read_bytes() == before
+
+
+def test_backslash_paths_in_models_and_comments(tmp_path: Path,
+                                                capsys: pytest.CaptureFixture[str]) -> None:
+    """A Windows student's ``models\\sphere.3d`` (issue 30 §2): the file is made in the folder
+    ``models`` with the comment's parameters, never as a name with a backslash in it; the
+    comment on a table row is matched the same way."""
+    scene = write_scene(tmp_path, "".join([
+        '<model file="models\\sphere.3d"/> <!-- generator sphere 1 16 8 models\\sphere.3d -->\n',
+        '<model file="models\\box.3d"/>\n',
+        '<!--\n  models\\box.3d  generator box 2 3 models\\box.3d\n-->\n',
+    ]))
+    code, out, err = run(scene, capsys)
+    assert code == 0, out + err
+    assert "generator sphere 1 16 8 models/sphere.3d  (missing; from the comment" in out, out
+    assert "generator box 2 3 models/box.3d" in out, out
+    assert sorted(os.listdir(tmp_path / "models")) == ["box.3d", "sphere.3d"]
+    assert not any("\\" in name for name in os.listdir(tmp_path))
+    assert g.read_model(tmp_path / "models" / "sphere.3d").vertex_count \
+        == g.sphere(1, 16, 8).vertex_count

@@ -50,6 +50,8 @@ def scene_comments(path: Path) -> dict[Path, tuple[int, str]]:
     stand between an element and its comment (on the same line, unless it is the
     model's first child).
     """
+    from ..scene.files import normalise_file_name
+
     found: dict[Path, tuple[int, str]] = {}
     parser = xml.parsers.expat.ParserCreate()
     pending: list[tuple[str, int] | None] = [None]
@@ -77,7 +79,7 @@ def scene_comments(path: Path) -> dict[Path, tuple[int, str]]:
             match = _COMMENT.match(data)
             if match:
                 file, line = pending[0]
-                found[(path.parent / file).resolve()] = (line, match.group(1))
+                found[(path.parent / normalise_file_name(file)).resolve()] = (line, match.group(1))
         else:
             # A table of "FILE  generator ARGS" lines (this project's scenes): weaker than
             # a comment on the model's own line, so never replaces one.
@@ -85,7 +87,7 @@ def scene_comments(path: Path) -> dict[Path, tuple[int, str]]:
             for i, row in enumerate(data.split("\n")):
                 match = _TABLE_ROW.match(row)
                 if match:
-                    found.setdefault((path.parent / match.group(1)).resolve(),
+                    found.setdefault((path.parent / normalise_file_name(match.group(1))).resolve(),
                                      (first + i, match.group(2)))
         pending[0] = None
 
