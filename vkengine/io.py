@@ -81,13 +81,16 @@ def _pil_image(pixels: np.ndarray, fmt: str) -> PILImage:
     return Image.fromarray(pixels[..., :3] if rgb else pixels, "RGB" if rgb else "RGBA")
 
 
-def write_image(path: str | Path, pixels: np.ndarray) -> Path:
+def write_image(path: str | Path, pixels: np.ndarray,
+                text: dict[str, str] | None = None) -> Path:
     """Write (H, W, 3) or (H, W, 4) uint8 ``pixels`` to ``path`` in the format its extension
-    names (see ``IMAGE_FORMATS``), atomically: never a half-written file."""
+    names (see ``IMAGE_FORMATS``), atomically: never a half-written file. ``text``: PNG
+    text chunks (``vkengine.provenance.Look.text``: how the picture was made); other
+    formats get none."""
     fmt = image_format(path)
     pixels = check_pixels(pixels)
     check_image_size(path, pixels.shape[1], pixels.shape[0])
-    return _save_as(path, fmt, _pil_image(pixels, fmt))
+    return _save_as(path, fmt, _pil_image(pixels, fmt), text)
 
 
 def write_picture(path: str | Path, image: PILImage) -> Path:
@@ -98,11 +101,19 @@ def write_picture(path: str | Path, image: PILImage) -> Path:
     return _save_as(path, fmt, image)
 
 
-def _save_as(path: str | Path, fmt: str, image: PILImage) -> Path:
-    """``image`` written to ``path`` in Pillow's ``fmt``, with the engine's options for it,
-    atomically (``_save``)."""
-    return _save(Path(path), lambda fh: image.save(fh, format=fmt,
-                                                   **_SAVE_OPTIONS.get(fmt, {})))
+def _save_as(path: str | Path, fmt: str, image: PILImage,
+             text: dict[str, str] | None = None) -> Path:
+    """``image`` written to ``path`` in Pillow's ``fmt``, with the engine's options for it
+    (and ``text`` chunks in a PNG), atomically (``_save``)."""
+    options: dict = dict(_SAVE_OPTIONS.get(fmt, {}))
+    if text and fmt == "PNG":
+        from PIL.PngImagePlugin import PngInfo
+
+        info = PngInfo()
+        for key, value in text.items():
+            info.add_text(key, value)   # tEXt (Latin-1) or iTXt where it is not Latin-1
+        options["pnginfo"] = info
+    return _save(Path(path), lambda fh: image.save(fh, format=fmt, **options))
 
 
 write_png = write_image   # the name of the first API (it always wrote PNG only)

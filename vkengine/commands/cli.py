@@ -297,6 +297,7 @@ def _offscreen(scene: Scene, args: argparse.Namespace, opts: RenderOptions, t0: 
                ) -> int:
     from ..api import Renderer
     from ..io import check_image_size, check_output, write_image
+    from ..provenance import look_of_renderer
 
     kind = check_output(args.output)   # an unwritable format fails before any rendering
     check_image_size(args.output, *(args.size or (scene.width, scene.height)))
@@ -310,7 +311,9 @@ def _offscreen(scene: Scene, args: argparse.Namespace, opts: RenderOptions, t0: 
             print(f"vkengine: wrote {shown} ({off.width}x{off.height}, {what}, "
                   f"{_time.perf_counter() - t0:.1f} s, {r.device_name})")
         else:
-            out = write_image(args.output, off.draw(args.time, read=True))
+            out = write_image(args.output, off.draw(args.time, read=True),
+                              look_of_renderer(scene.path, args.time,
+                                               (off.width, off.height), opts).text())
             print(f"vkengine: wrote {out} ({off.width}x{off.height}, t={args.time:g} s, "
                   f"{(_time.perf_counter() - t0) * 1000:.0f} ms, {r.device_name})")
         if args.stats:
@@ -328,6 +331,7 @@ def write_sequence(off: OffscreenRenderer, output: str | Path, frames: int, fps:
     Returns the paths written.
     """
     from ..io import check_output, progress, write_gif, write_image, write_video
+    from ..provenance import look_of_renderer
 
     base = Path(output)
     kind = check_output(base)
@@ -338,5 +342,8 @@ def write_sequence(off: OffscreenRenderer, output: str | Path, frames: int, fps:
         return [write_video(base, progress(pixels, frames, base.name), fps)[0]]
     paths = []
     for k, rgba in enumerate(progress(pixels, frames, base.name)):
-        paths.append(write_image(base.with_name(f"{base.stem}_{k:04d}{base.suffix}"), rgba))
+        look = look_of_renderer(off.renderer.scene.path, start + k / fps, (off.width, off.height),
+                                off.renderer.options)
+        paths.append(write_image(base.with_name(f"{base.stem}_{k:04d}{base.suffix}"), rgba,
+                                 look.text()))
     return paths

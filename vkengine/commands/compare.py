@@ -6,6 +6,10 @@ then MAE is the mean absolute RGB difference (0..255) and IoU the intersection o
 of the drawn masks (luma > 20, dilated by 5 px). Screenshots of the course engine are whole
 windows: the client area is cut out of the frame (``client_area``).
 
+A reference this engine wrote carries how it was made in its PNG text chunks
+(``vkengine.provenance``): it is rendered again in that look, at that time and size, and
+judged object by object with thresholds measured for that job (``vkengine.commands.grading``).
+
     vkengine compare SCENE.xml REFERENCE.png [--time T] [--out DIFF.png] [--json] [--objects]
     vkengine compare RENDER.png REFERENCE.png
 
@@ -61,8 +65,11 @@ from .compare_regions import (  # noqa: F401  (the regions, importable from here
     object_regions,
 )
 
+from .grading import whole_reason
+
 if TYPE_CHECKING:
     from ..api import Renderer
+    from ..provenance import Look
     from ..scene import Scene
 
 Default = Literal["default"]
@@ -86,6 +93,11 @@ class Result:
     passed: bool
     diff: str | None = None
     objects: list[dict] = field(default_factory=list)
+    reason: str = ""                     # why it failed (empty: it passed)
+    failed_objects: list[str] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)   # what could not be reproduced
+    job: str = "images"    # "own reference", "course screenshot" or "images"
+    show_objects: bool = field(default=False, repr=False)
 
     def lines(self) -> list[str]:
         def lim(v: float | None, op: str) -> str:
@@ -95,13 +107,17 @@ class Result:
                f"reference: {self.reference} ({self.reference_area})",
                f"MAE {self.mae:.2f}{lim(self.max_mae, 'max')}   IoU {self.iou:.4f}"
                f"{lim(self.min_iou, 'min')}   {'PASS' if self.passed else 'FAIL'}"]
-        if self.objects:
+        out += [f"note: {n}" for n in self.notes]
+        if self.reason:
+            out.append(f"why: {self.reason}")
+        if self.objects and self.show_objects:
             worst = max(range(len(self.objects)), key=lambda i: self.objects[i]["mae"])
             out.append("per object (top-level groups; MAE and IoU within each's region):")
             for i, o in enumerate(self.objects):
                 mark = "   <- largest error" if i == worst and len(self.objects) > 1 else ""
+                why = f"   FAIL: {o['why']}" if o.get("why") else ""
                 out.append(f"  MAE {o['mae']:6.2f}  IoU {o['iou']:.4f}  {o['pixels']:7d} px  "
-                           f"{o['label']}{mark}")
+                           f"{o['label']}{mark}{why}")
         if self.diff:
             out.append(f"wrote {self.diff} (render | reference | difference)")
         return out
@@ -126,20 +142,26 @@ def _same_file(a: Path, b: Path) -> bool:
         return False
 
 
-def run_compare(source: Path, reference: Path, *, time: float = 0.0,
+def run_compare(source: Path, reference: Path, *, time: float | None = None,
                 max_mae: float | Default | None = DEFAULT,
                 min_iou: float | Default | None = DEFAULT,
-                axes: bool = True, shading: str = "gouraud",
+                axes: bool | None = None, shading: str | None = None,
                 objects: bool = False, out: Path | None = None,
                 renderer: Renderer | None = None) -> tuple[Result, np.ndarray, np.ndarray]:
     """Compare a scene's render (``source`` .xml) or an image with ``reference``.
 
-    A threshold None is not checked; ``DEFAULT`` takes the conformance tests' value for
-    the scene's kind (an image against an image: the lit ones). Returns (result, the render
-    (H, W, 3|4) uint8, the reference's client area (h, W, 3) uint8).
+    A reference this engine wrote (its PNG text chunks, ``vkengine.provenance``) is
+    compared in the look it was made in, at its time and size, with the thresholds of
+    that job (``grading.OWN``, and every object's ``grading.OWN_OBJECT``); ``time``,
+    ``axes`` and ``shading`` given override it (with a note). Any other reference (a
+    course screenshot) is compared in the course's look (axes, Gouraud) at ``time``
+    (default 0) with the conformance tests' thresholds. A threshold None is not
+    checked; ``DEFAULT`` takes the job's value. Returns (result, the render (H, W, 3|4)
+    uint8, the reference's client area (h, W, 3) uint8).
     """
     from ..api import Renderer
     from ..io import check_output_file, image_format
+    from ..provenance import read_look
 
     if out is not None:
         image_format(out)   # an unwritable --out fails before the render, not after
@@ -149,21 +171,13 @@ def run_compare(source: Path, reference: Path, *, time: float = 0.0,
                 raise EngineError(f"--out {out}: is {what} {path} (the difference picture "
                                   "would replace it): write it to another file")
     ref_full = read_image(reference)
+    look = read_look(reference)
     own = renderer is None
     renderer = renderer or Renderer()
     try:
         if source.suffix.lower() == ".xml":
-            scene = Renderer.load(source)
-            width, height = scene.width, scene.height
-            try:
-                ref, area = client_area(ref_full, width, height)
-            except EngineError:
-                # A reference of another size is a client area: render at its size.
-                height, width = ref_full.shape[:2]
-                ref, area = ref_full, f"{width}x{height}, the render's size"
-            img = renderer.render(scene, time, (width, height), axes=axes, shading=shading)
-            limits = thresholds_for(scene)
-            label = f"{source} at t={time:g} s"
+            result, img, ref = _compare_scene(source, reference, ref_full, look, renderer,
+                                              time, axes, shading, (max_mae, min_iou))
         else:
             if objects:
                 raise EngineError("--objects needs a scene (SCENE.xml) to find the objects")
@@ -173,29 +187,82 @@ def run_compare(source: Path, reference: Path, *, time: float = 0.0,
                 ref, area = client_area(ref_full, width, height)
             except EngineError as exc:
                 raise EngineError(f"{reference}: {exc}") from None
-            limits = LIT
-            label = str(source)
-        max_mae = limits[0] if max_mae == DEFAULT else max_mae
-        min_iou = limits[1] if min_iou == DEFAULT else min_iou
-        m = measure(img, ref)
-        mae, iou = m.mae(), m.iou()
-        passed = passes(mae, iou, max_mae, min_iou)
-        result = Result(label, str(reference), area, (width, height), round(mae, 4),
-                        round(iou, 5), max_mae, min_iou, passed)
-        if objects:
-            h = m.height
-            for reg in object_regions(source, width, height, time, renderer):
-                mask = reg.mask[:h]
-                result.objects.append({"label": reg.label, "pixels": int(mask.sum()),
-                                       "mae": round(m.mae(mask), 4),
-                                       "iou": round(m.iou(mask), 5)})
-        del m   # its arrays are not needed by the picture
+            limits = _limits(LIT, max_mae, min_iou)
+            m = measure(img, ref)
+            mae, iou = m.mae(), m.iou()
+            result = Result(str(source), str(reference), area, (width, height),
+                            round(mae, 4), round(iou, 5), *limits,
+                            passes(mae, iou, *limits))
+            if not result.passed:
+                result.reason = whole_reason(mae, iou, limits)
+        result.show_objects = objects
         if out is not None:
-            labels = ("render", "reference", f"difference (MAE {mae:.2f}, IoU {iou:.3f})")
+            labels = ("render", "reference", f"difference (MAE {result.mae:.2f}, IoU "
+                      f"{result.iou:.3f})")
             result.diff = str(side_by_side(out, img, ref, labels))
     finally:
         if own:
             renderer.close()
+    return result, img, ref
+
+
+def _limits(kind: tuple[float | None, float | None], max_mae: float | Default | None,
+            min_iou: float | Default | None) -> tuple[float | None, float | None]:
+    return (kind[0] if max_mae == DEFAULT else max_mae,  # type: ignore[return-value]
+            kind[1] if min_iou == DEFAULT else min_iou)
+
+
+def _compare_scene(source: Path, reference: Path, ref_full: np.ndarray, look: Look | None,
+                   renderer: Renderer, time: float | None, axes: bool | None,
+                   shading: str | None, given: tuple[float | Default | None, ...]
+                   ) -> tuple[Result, np.ndarray, np.ndarray]:
+    """``run_compare`` of a scene: rendered in the reference's look (or the course's),
+    measured, and judged object by object (``grading.judge``)."""
+    from ..api import Renderer
+    from .grading import OWN, OWN_OBJECT, judge
+
+    scene = Renderer.load(source)
+    notes: list[str] = []
+    if look is not None:
+        options, t, (width, height) = look.options(), look.time, look.size
+        if look.scene != source.name:
+            notes.append(f"the reference was made from {look.scene}, not {source.name}: "
+                         "compared all the same")
+        for name, value, made in (("time", time, look.time), ("axes", axes, look.axes),
+                                  ("shading", shading, look.shading)):
+            if value is not None and value != made:
+                notes.append(f"--{name} {value} given: the reference was made with "
+                             f"{made}, so the figures do not say whether it matches")
+                if name == "time":
+                    t = float(value)
+                else:
+                    options[name] = value  # type: ignore[literal-required]
+        ref, area = ref_full[..., :3], f"{ref_full.shape[1]}x{ref_full.shape[0]}, made by " \
+            f"{look.software or 'vkengine'}: {look.describe()}"
+        if (ref_full.shape[1], ref_full.shape[0]) != (width, height):
+            raise EngineError(f"{reference}: the image is {ref_full.shape[1]}x"
+                              f"{ref_full.shape[0]}, its text chunks say {width}x{height}")
+        limits, per_object = _limits(OWN, *given), OWN_OBJECT
+    else:
+        t = 0.0 if time is None else time
+        options = {"axes": True if axes is None else axes,
+                   "shading": shading or "gouraud"}
+        width, height = scene.width, scene.height
+        try:
+            ref, area = client_area(ref_full, width, height)
+        except EngineError:
+            # A reference of another size is a client area: render at its size.
+            height, width = ref_full.shape[:2]
+            ref, area = ref_full, f"{width}x{height}, the render's size"
+        limits, per_object = _limits(thresholds_for(scene), *given), None
+    img = renderer.render(scene, t, (width, height), **options)
+    m = measure(img, ref)
+    regions = object_regions(source, width, height, t, renderer)
+    v = judge(m, regions, limits, per_object)
+    result = Result(f"{source} at t={t:g} s", str(reference), area, (width, height),
+                    round(m.mae(), 4), round(m.iou(), 5), *limits, v.passed,
+                    objects=v.objects, reason=v.reason, failed_objects=v.failed_objects,
+                    notes=notes, job="own reference" if look else "course screenshot")
     return result, img, ref
 
 
@@ -224,8 +291,9 @@ def build_parser() -> argparse.ArgumentParser:
         "course's) is cropped to its client area. Exit 0 pass, 1 fail, 2 error.")
     p.add_argument("source", metavar="SCENE.xml|RENDER.png")
     p.add_argument("reference", metavar="REFERENCE.png")
-    p.add_argument("--time", type=nonneg_float, default=0.0, metavar="T",
-                   help="scene time in seconds (default 0)")
+    p.add_argument("--time", type=nonneg_float, default=None, metavar="T",
+                   help="scene time in seconds (default: the reference's, as its PNG text "
+                   "chunks say when this engine made it; else 0)")
     p.add_argument("--out", metavar="DIFF.png", help="write render | reference | "
                    "difference heat map side by side to this image (.png .jpg .bmp .tif "
                    ".webp .gif; its folder must exist)")
@@ -238,10 +306,12 @@ def build_parser() -> argparse.ArgumentParser:
                    "(and 3 for two images)")
     p.add_argument("--min-iou", type=_limit, default=DEFAULT, metavar="X",
                    help="fail below this IoU (default 0.98 lit, 0.9 wireframe)")
-    p.add_argument("--no-axes", dest="axes", action="store_false",
-                   help="render without the X, Y, Z axes (the course's screenshots show them)")
-    p.add_argument("--shading", choices=("gouraud", "phong"), default="gouraud",
-                   help="lighting of the render (default gouraud, per vertex, as the course)")
+    p.add_argument("--no-axes", dest="axes", action="store_false", default=None,
+                   help="render without the X, Y, Z axes (the course's screenshots show them; "
+                   "a reference this engine made: as it was made)")
+    p.add_argument("--shading", choices=("gouraud", "phong"), default=None,
+                   help="lighting of the render (default gouraud, per vertex, as the course; "
+                   "a reference this engine made: as it was made)")
     return p
 
 
@@ -257,7 +327,9 @@ def main(argv: list[str]) -> int:
             min_iou=args.min_iou, axes=args.axes, shading=args.shading,
             objects=args.objects, out=Path(args.out) if args.out else None)
         if args.json:
-            print(json.dumps(asdict(result)))
+            record = asdict(result)
+            del record["show_objects"]
+            print(json.dumps(record))
         else:
             print("\n".join(result.lines()))
         return validation_exit(0 if result.passed else 1)

@@ -261,6 +261,7 @@ def _window(scene: Path, args: argparse.Namespace) -> int:
 def _offscreen(scene_path: Path, out: Path, args: argparse.Namespace) -> int:
     from ..api import Renderer
     from ..io import check_output, write_image
+    from ..provenance import look_of_renderer
     from ..rendering.renderer import RenderOptions
     from .cli import write_sequence
     from .common import validation_exit
@@ -273,7 +274,8 @@ def _offscreen(scene_path: Path, out: Path, args: argparse.Namespace) -> int:
         scene = r.load(scene_path)
         with r.target(scene, (w, h), RenderOptions()) as off:
             if not args.frames and kind == "image":
-                paths = [write_image(out, off.draw(t, read=True))]
+                paths = [write_image(out, off.draw(t, read=True), look_of_renderer(
+                    scene.path, t, (w, h), RenderOptions()).text())]
             else:
                 paths = write_sequence(off, out, args.frames or 1, args.fps, t)
         device = r.device_name

@@ -1,0 +1,149 @@
+"""The verdict of a render against a reference, object by object, and why it failed.
+
+Two jobs, two sets of thresholds:
+
+* a **course screenshot** (no ``vkengine.*`` text chunks): the conformance tests' whole-image
+  thresholds (``compare_measures.LIT``, ``TEXTURED``, ``WIRE``), as before. The objects'
+  figures are given, and the worst object is named when the image fails, but they do not
+  change the verdict (fixed-function OpenGL and this engine differ everywhere by a few
+  levels: no per-object threshold is measured to hold there).
+* a **reference this engine made** (``vkengine.provenance``): it is rendered again in its
+  look at its time, so only the driver differs. Measured over the examples, the course
+  scenes and the demo at several times (``benchmarks/grading_thresholds.py``, docs/usage.md):
+  Mesa 22.3 and 25 give the same bytes; MSAA 4 against 1 (the largest difference another
+  rasterizer makes at edges, taken as the margin) gives whole-image MAE <= ``OWN_MEASURED``.
+  The scene passes only when the whole image passes ``OWN`` and every top-level group's
+  region passes ``OWN_OBJECT``.
+
+An object's region is where its group is drawn in the render (``compare_regions``). A
+failing object is told by how: ``extra`` (drawn where the reference has nothing), ``shape or
+place differs`` (its drawn masks differ: IoU under the limit), ``colour differs, N levels``
+(the masks agree, the colours do not: its MAE). What the reference draws outside every
+region and the render does not is ``missing``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from .compare_measures import Measures
+    from .compare_regions import Region
+
+# Against this engine's own references (measured: see the module's docstring).
+OWN = (1.0, 0.99)             # whole image: max MAE, min IoU
+OWN_OBJECT = (1.5, 0.97)      # each top-level group's region: max MAE, min IoU
+EXTRA = 0.05                  # a region where the reference draws under 5 % of the render's
+MISSING_PIXELS = 0.002        # of the image: drawn in the reference only, in no region
+
+
+@dataclass
+class Verdict:
+    """One comparison's verdict: pass, and if not why (one line) and which objects."""
+
+    passed: bool
+    reason: str = ""
+    failed_objects: list[str] = field(default_factory=list)
+    objects: list[dict] = field(default_factory=list)
+    failing: np.ndarray | None = field(default=None, repr=False)   # (H, W) bool regions
+
+
+def _judge(m: Measures, mask: np.ndarray, limits: tuple[float, float]) -> str:
+    """Why the object in ``mask`` fails (empty: it passes)."""
+    drawn = int((m.mask_a & mask).sum())
+    in_ref = int((m.mask_b & mask).sum())
+    if drawn and in_ref < EXTRA * drawn:
+        return "extra: the reference draws nothing there"
+    iou, mae = m.iou(mask), m.mae(mask)
+    if iou < limits[1]:
+        return f"shape or place differs (IoU {iou:.3f})"
+    if mae > limits[0]:
+        return f"colour differs, {mae:.0f} levels" if mae >= 1.5 else \
+            f"colour differs, {mae:.1f} levels"
+    return ""
+
+
+def _short_label(label: str) -> str:
+    """``group at line 58: box.3d`` -> ``box.3d at line 58`` (what a row names)."""
+    head, _, models = label.partition(": ")
+    where = head.replace("group at ", "").replace(" (own models)", "")
+    first = models.split(",")[0].split(" +")[0].strip() or "group"
+    return f"{first} at {where}"
+
+
+def judge(m: Measures, regions: list[Region], whole: tuple[float | None, float | None],
+          per_object: tuple[float, float] | None) -> Verdict:
+    """The verdict of ``m`` with ``whole`` (max MAE, min IoU; None: unchecked) and, where
+    ``per_object`` is given, every region's; the objects' figures either way."""
+    h = m.height
+    mae, iou = m.mae(), m.iou()
+    whole_ok = (whole[0] is None or mae <= whole[0]) and (whole[1] is None or iou >= whole[1])
+    v = Verdict(whole_ok)
+    covered = np.zeros(m.mask_a.shape, bool)
+    failing = np.zeros(m.mask_a.shape, bool)
+    reasons = []
+    for reg in regions:
+        mask = reg.mask[:h]
+        covered |= mask
+        o = {"label": reg.label, "pixels": int(mask.sum()), "mae": round(m.mae(mask), 4),
+             "iou": round(m.iou(mask), 5), "passed": True, "why": ""}
+        if per_object is not None and o["pixels"]:
+            why = _judge(m, mask, per_object)
+            if why:
+                o["passed"], o["why"] = False, why
+                v.failed_objects.append(reg.label)
+                reasons.append(f"{_short_label(reg.label)}: {why}")
+                failing |= mask
+        v.objects.append(o)
+    if per_object is not None:
+        lost = m.mask_b & ~m.mask_a & ~covered
+        if lost.sum() > MISSING_PIXELS * lost.size:
+            ys, xs = np.nonzero(lost)
+            box = f"({xs.min()}, {ys.min()})-({xs.max()}, {ys.max()})"
+            reasons.append(f"missing: the reference draws {int(lost.sum())} px at {box} "
+                           "that no object of the render covers")
+            v.failed_objects.append(f"missing at {box}")
+            failing |= lost
+    v.passed = whole_ok and not reasons
+    if reasons:
+        more = f"; +{len(reasons) - 3} more" if len(reasons) > 3 else ""
+        v.reason = "; ".join(reasons[:3]) + more
+    elif not whole_ok:
+        v.reason = whole_reason(mae, iou, whole)
+        if v.objects:
+            worst = max(v.objects, key=lambda o: o["mae"])
+            v.reason += f"; largest error: {_short_label(worst['label'])} " \
+                        f"(MAE {worst['mae']:.1f}, IoU {worst['iou']:.3f})"
+    v.failing = failing if failing.any() else None
+    return v
+
+
+def whole_reason(mae: float, iou: float, whole: tuple[float | None, float | None]) -> str:
+    parts = []
+    if whole[0] is not None and mae > whole[0]:
+        parts.append(f"MAE {mae:.2f} > {whole[0]:g}")
+    if whole[1] is not None and iou < whole[1]:
+        parts.append(f"IoU {iou:.4f} < {whole[1]:g}")
+    return "whole image: " + ", ".join(parts)
+
+
+def outline(pixels: np.ndarray, failing: np.ndarray | None,
+            colour: tuple[int, int, int] = (255, 0, 255)) -> np.ndarray:
+    """``pixels`` (H, W, 3|4) with the border of ``failing`` (H', W) drawn 2 px wide in
+    ``colour`` (a copy; ``pixels`` itself when nothing fails)."""
+    if failing is None:
+        return pixels
+    h = min(pixels.shape[0], failing.shape[0])
+    f = failing[:h]
+    edge = np.zeros_like(f)
+    for shift in (1, 2):
+        edge[shift:] |= f[shift:] != f[:-shift]
+        edge[:-shift] |= f[:-shift] != f[shift:]
+        edge[:, shift:] |= f[:, shift:] != f[:, :-shift]
+        edge[:, :-shift] |= f[:, :-shift] != f[:, shift:]
+    out = np.array(pixels[..., :3])
+    out[:h][edge] = colour
+    return out
