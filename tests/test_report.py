@@ -140,6 +140,27 @@ def test_results_csv_has_the_documented_columns(class_report: dict) -> None:
     assert {r["warnings"] for r in rows} == {"0"}
 
 
+def test_results_csv_neutralises_formulas_and_json_keeps_the_original() -> None:
+    """OWASP's CSV-injection rule: a cell starting with = + - @ tab or CR gets a single
+    quote before it (a spreadsheet shows it as text); numbers stay numbers; the JSON
+    keeps the text as it was."""
+    names = ["=HYPERLINK(\"http://x\")", "+1+1", "-2+3", "@SUM(A1)", "\tTAB", "\rCR", "ok=1"]
+    rows = [report.Row(i, 0, name, f"{name}.xml", f"{name}/s.xml", 0.0, "fail",
+                       passed=False, mae=1.5, reason=name, failed_objects=[name])
+            for i, name in enumerate(names)]
+    cells = list(csv.DictReader(io.StringIO(report.results_csv(rows))))
+    for name, cell in zip(names, cells, strict=True):
+        quoted = name[0] in "=+-@\t\r"
+        for column in ("group", "scene", "path", "reason", "failed_objects"):
+            text = cell[column]
+            assert text.startswith("'") == quoted, (column, text)
+            assert text.removeprefix("'").startswith(name), (column, text)
+        assert cell["mae"] == "1.5" and cell["passed"] == "false"
+    data = report.results_json(rows, report.summarise(rows), {"generated": "now"})
+    assert [r["group"] for r in data["rows"]] == names
+    assert [r["failed_objects"] for r in data["rows"]] == [[n] for n in names]
+
+
 def validate(value: object, schema: dict, where: str = "$") -> list[str]:
     """The subset of JSON Schema docs/report-schema.json uses: type, const, enum,
     properties, required, additionalProperties (false), items, minimum, maximum, pattern."""
@@ -366,6 +387,10 @@ def test_the_page_in_headless_chromium(class_report: dict) -> None:
             assert not detail.is_displayed()
             row.find_element(By.CSS_SELECTOR, "button.expand").click()
             assert detail.is_displayed() and "sphere.3d" in detail.text
+            # The row says what is wrong without opening a picture: the reason, by object.
+            why = row.find_element(By.CSS_SELECTOR, ".why")
+            assert why.is_displayed() and "sphere.3d at line" in why.text, why.text
+            assert "MAE" in why.text
             assert detail.find_element(By.CSS_SELECTOR, "img.regions").get_property(
                 "naturalWidth") == 320
             # Printing: the summary, then each group from a new page.

@@ -39,7 +39,7 @@ if TYPE_CHECKING:
     from ..api import RenderArgs, Renderer
     from ..gpu.instance import ValidationLog
     from ..scene import Scene
-    from .compare_measures import Measures
+    from .compare_regions import Region
 
 # -- the worker side ----------------------------------------------------------------------
 
@@ -68,6 +68,7 @@ def run_job(job: Job, options: RenderArgs, device: str | None, size: tuple[int, 
     """Render ``job`` with this process's renderer (and compare it); never raises for a
     bad scene: its error is in the ``Outcome``."""
     from ..io import write_image
+    from ..provenance import look_of
 
     result = Outcome(job.name)
     log = _validation_log()
@@ -78,18 +79,23 @@ def run_job(job: Job, options: RenderArgs, device: str | None, size: tuple[int, 
         result.warnings = list(scene.warnings)
         _check_format(job, scene, size)
         t0 = _time.perf_counter()
-        for t, out, pixels in zip(job.times, job.outputs,
-                                  r.frames(scene, job.times, size, **options), strict=True):
-            write_image(out, pixels)
+        frames: dict[int, np.ndarray] = {}
+        for k, (t, out, pixels) in enumerate(zip(
+                job.times, job.outputs, r.frames(scene, job.times, size, **options),
+                strict=True)):
+            look = look_of(job.scene, t, (pixels.shape[1], pixels.shape[0]), options)
+            write_image(out, pixels, look.text())
             result.seconds.append(_time.perf_counter() - t0)
             t0 = _time.perf_counter()
-            ref = None
-            if job.reference is not None and t == job.times[0]:
-                ref = _compare(job, scene, pixels, result, r)
-            if job.report:
-                from .report import worker_pictures
+            if job.references or job.report:
+                frames[k] = pixels
+        shown = _compare_all(job, scene, frames, options, result, r)
+        if job.report:
+            from .report import worker_pictures
 
-                result.pictures.append(worker_pictures(pixels, ref))
+            for k in sorted(frames):
+                pixels, ref, failing = shown.get(k, (frames[k], None, None))
+                result.pictures.append(worker_pictures(pixels, ref, failing))
     except EngineError as exc:
         result.error = str(exc)
     except MemoryError:
@@ -129,43 +135,106 @@ def _check_options(args: argparse.Namespace) -> None:
             check_name(value, f"--{option}")
 
 
-def _compare(job: Job, scene: Scene, pixels: np.ndarray, result: Outcome, renderer: Renderer
-             ) -> np.ndarray:
-    from .compare import client_area, measure, passes, read_image, side_by_side, thresholds_for
+Shown = dict[int, tuple["np.ndarray", "np.ndarray | None", "np.ndarray | None"]]
 
-    assert job.reference is not None and job.diff is not None  # plan() names both
-    ref, _ = client_area(read_image(job.reference), pixels.shape[1], pixels.shape[0])
-    m = measure(pixels, ref)
-    result.mae, result.iou = m.mae(), m.iou()
-    result.max_mae, result.min_iou = thresholds_for(scene)
-    result.passed = passes(result.mae, result.iou, result.max_mae, result.min_iou)
-    if job.objects:
-        _objects(job, pixels, m, result, renderer)
+
+def _compare_all(job: Job, scene: Scene, frames: dict[int, np.ndarray], options: RenderArgs,
+                 result: Outcome, renderer: Renderer) -> Shown:
+    """Every reference of ``job`` compared (``compare_one``); the ``Outcome``'s figures are
+    the worst comparison's, ``passed`` whether all passed. Returns, per time index, what
+    the report shows: (the compared render, the reference's client area, failing regions)."""
+    from .compare import side_by_side
+
+    shown: Shown = {}
+    worst = None
+    for ref_path in job.references:
+        c, pixels, ref, labels, failing = compare_one(job, scene, ref_path, frames, options,
+                                                     renderer)
+        result.comparisons.append(c)
+        if c["k"] is not None and c["k"] not in shown:
+            shown[c["k"]] = (pixels, ref, failing)
+        if worst is None or (not c["passed"], c["mae"]) > (not worst[0]["passed"],
+                                                           worst[0]["mae"]):
+            worst = (c, pixels, ref, labels)
+    if worst is None:
+        return shown
+    c, pixels, ref, labels = worst
+    result.mae, result.iou, result.max_mae, result.min_iou = (
+        c["mae"], c["iou"], c["max_mae"], c["min_iou"])
+    result.passed = all(x["passed"] for x in result.comparisons)
+    result.objects, result.regions = c["objects"], labels
     if not result.passed:
-        side_by_side(job.diff, pixels, ref, ("render", f"reference {job.reference.name}",
-                                             f"difference (MAE {result.mae:.2f}, IoU "
-                                             f"{result.iou:.3f})"))
-    return ref
+        assert job.diff is not None and job.reference is not None  # plan() names both
+        side_by_side(job.diff, pixels, ref, (
+            "render", f"reference {Path(c['reference']).name}",
+            f"difference (MAE {c['mae']:.2f}, IoU {c['iou']:.3f})"))
+    return shown
 
 
-def _objects(job: Job, pixels: np.ndarray, m: Measures, result: Outcome, renderer: Renderer
-             ) -> None:
-    import numpy as np
+def compare_one(job: Job, scene: Scene, ref_path: Path, frames: dict[int, np.ndarray],
+                options: RenderArgs, renderer: Renderer
+                ) -> tuple[dict, np.ndarray, np.ndarray, np.ndarray | None, np.ndarray | None]:
+    """One reference compared: a course screenshot with the first time's render (the
+    conformance thresholds), one this engine made with a render in its look at its time
+    (the batch's own where it is the same, else drawn again), judged object by object.
+    Returns (the comparison's record, the render, the reference's client area, the
+    regions' labels (H, W) uint8 or None, the failing regions (H, W) bool or None)."""
+    from ..provenance import read_look
+    from .compare import client_area, measure, read_image, thresholds_for
+    from .grading import OWN, OWN_OBJECT, judge
 
+    ref_full = read_image(ref_path)
+    look = read_look(ref_path)
+    notes = []
+    if look is None:
+        k: int | None = 0
+        t, pixels = job.times[0], frames[0]
+        ref, _ = client_area(ref_full, pixels.shape[1], pixels.shape[0])
+        whole, per_object = thresholds_for(scene), None
+    else:
+        t = look.time
+        k = job.times.index(t) if t in job.times else None
+        pixels = frames.get(k) if k is not None else None
+        if (pixels is None or (pixels.shape[1], pixels.shape[0]) != look.size
+                or not look.same_options(options)):
+            pixels = renderer.render(scene, t, look.size, **look.options())
+        if look.scene != job.scene.name:
+            notes.append(f"the reference was made from {look.scene}, not {job.scene.name}")
+        if (ref_full.shape[1], ref_full.shape[0]) != look.size:
+            raise EngineError(f"{ref_path}: the image is {ref_full.shape[1]}x"
+                              f"{ref_full.shape[0]}, its text chunks say "
+                              f"{look.size[0]}x{look.size[1]}")
+        ref, whole, per_object = ref_full, OWN, OWN_OBJECT
+    m = measure(pixels, ref)
+    regions = _regions(job, pixels, t, renderer, notes)
+    v = judge(m, regions, whole, per_object)
+    labels = _labels(regions, m.height, pixels.shape[1]) if regions else None
+    c = {"time": t, "k": k, "reference": str(ref_path), "mae": m.mae(), "iou": m.iou(),
+         "max_mae": whole[0], "min_iou": whole[1], "passed": v.passed, "reason": v.reason,
+         "failed_objects": v.failed_objects, "objects": v.objects, "notes": notes,
+         "job": "course screenshot" if look is None else "own reference"}
+    return c, pixels, ref, labels, v.failing
+
+
+def _regions(job: Job, pixels: np.ndarray, t: float, renderer: Renderer,
+             notes: list[str]) -> list[Region]:
     from .compare import object_regions
 
-    h, w = m.height, pixels.shape[1]
     try:
-        regions = object_regions(job.scene, w, pixels.shape[0], job.times[0], renderer)
-    except EngineError:
-        return   # the figures of the whole scene stand without the regions
+        return object_regions(job.scene, pixels.shape[1], pixels.shape[0], t, renderer)
+    except EngineError as exc:
+        notes.append(f"no object regions ({exc})")
+        return []   # the figures of the whole scene stand without the regions
+
+
+def _labels(regions: list[Region], h: int, w: int) -> np.ndarray:
+    """(h, w) uint8: 1 + the index of the region drawn at each pixel, 0 none."""
+    import numpy as np
+
     labels = np.zeros((h, w), np.uint8)
     for k, reg in reversed(list(enumerate(regions[:255], 1))):
-        mask = reg.mask[:h]
-        labels[mask] = k
-        result.objects.insert(0, {"label": reg.label, "pixels": int(mask.sum()),
-                                  "mae": round(m.mae(mask), 4), "iou": round(m.iou(mask), 5)})
-    result.regions = labels
+        labels[reg.mask[:h]] = k
+    return labels
 
 
 def _validation_log() -> ValidationLog | None:
@@ -220,7 +289,8 @@ def table(jobs: list[Job], outcomes: list[Outcome]) -> list[str]:
         elif j.reference is None and compared:
             verdict = "ok (no reference)"
         elif o.passed is False:
-            verdict = f"FAIL (see {j.diff})"
+            why = next((c["reason"] for c in o.comparisons if not c["passed"]), "")
+            verdict = f"FAIL: {why} (see {j.diff})" if why else f"FAIL (see {j.diff})"
         else:
             verdict = "pass" if o.passed else "ok"
         rows.append(f"{row}  {verdict}")
@@ -245,8 +315,11 @@ def build_parser() -> argparse.ArgumentParser:
         "failed (or any comparison with --compare).")
     p.add_argument("inputs", nargs="+", metavar="LIST_OR_GLOB",
                    help="scene files, directories, quoted glob patterns or list files")
-    p.add_argument("--out", required=True, metavar="DIR", help="folder for the images "
+    p.add_argument("--out", metavar="DIR", help="folder for the images "
                    "(made if missing, but its parent must exist)")
+    p.add_argument("--references", metavar="DIR", help="instead of --out: write the renders "
+                   "as references to grade others with (--compare DIR): PNGs that carry how "
+                   "they were made (time, size, look), compared in that look at that time")
     p.add_argument("--time", type=_times, action="append", metavar="T[,T...]",
                    help="scene time(s) in seconds (repeatable; default 0)")
     p.add_argument("--jobs", type=positive_int, default=1, metavar="N",
@@ -272,6 +345,42 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _output_option(args: argparse.Namespace) -> None:
+    """``--out`` or ``--references`` (PNG only), one of them; a one-line ``EngineError``."""
+    if args.references and args.out:
+        raise EngineError("--out and --references: give one (--references DIR is --out "
+                          "DIR for references)")
+    if args.references:
+        if args.format != "png":
+            raise EngineError(f"--references: references are PNG (their text chunks say "
+                              f"how they were made), not --format {args.format}")
+        args.out = args.references
+    if not args.out:
+        raise EngineError("--out DIR (or --references DIR) is required")
+
+
+def _render_options(args: argparse.Namespace, jobs: list[Job]) -> RenderArgs:
+    """The look of the renders: the options given; with --compare, where none is given,
+    the look the references this engine made were made in, else the course's (axes on,
+    Gouraud, as its screenshots)."""
+    from ..provenance import read_look
+
+    course = args.compare is not None
+    options: RenderArgs = {"axes": course if args.axes is None else args.axes,
+                           "shading": args.shading or ("gouraud" if course else "phong"),
+                           "polygon": args.polygon, "samples": args.msaa}
+    if course and args.axes is None and args.shading is None and args.polygon is None \
+            and args.msaa is None:
+        for ref in (r for j in jobs for r in j.references):
+            try:
+                look = read_look(ref)
+            except EngineError:
+                continue
+            if look is not None:
+                return look.options()
+    return options
+
+
 def main(argv: list[str]) -> int:
     from ..io import check_output_folder, make_output_folder
     from .common import validation_exit
@@ -279,6 +388,7 @@ def main(argv: list[str]) -> int:
     args = build_parser().parse_args(argv)
     times = [t for group in (args.time or [[0.0]]) for t in group]
     try:
+        _output_option(args)
         _check_options(args)
         check_output_folder(args.out, "--out")
         if args.report:
@@ -301,14 +411,13 @@ def main(argv: list[str]) -> int:
         print(f"vkengine batch: --compare {refdir}: not a directory", file=sys.stderr)
         return 2
     course = refdir is not None
-    options: RenderArgs = {"axes": course if args.axes is None else args.axes,
-               "shading": args.shading or ("gouraud" if course else "phong"),
-               "polygon": args.polygon, "samples": args.msaa}
     try:
-        jobs = plan(scenes, Path(args.out), times, f".{args.format}", refdir, args.size)
+        jobs = plan(scenes, Path(args.out), times, f".{args.format}", refdir, args.size,
+                    ref_times=not args.time)
     except EngineError as exc:
         print(f"vkengine batch: {exc}", file=sys.stderr)
         return 2
+    options = _render_options(args, jobs)
     for job in jobs:
         job.objects, job.report = args.objects, bool(args.report)
     try:
@@ -338,6 +447,9 @@ def main(argv: list[str]) -> int:
             print(f"vkengine batch: {exc}", file=sys.stderr)
             return 2
         print(f"report: {index}")
+    if args.references:
+        print(f"references: {args.references} (grade with: vkengine batch CLASS --out DIR "
+              f"--compare {args.references} --report REPORT)")
     validation = sum(o.validation for o in outcomes)
     if validation:
         print(f"vkengine batch: the validation layer reported {validation} message(s) in "

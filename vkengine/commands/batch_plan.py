@@ -33,8 +33,9 @@ class Job:
     outputs: list[Path]
     reference: Path | None = None
     diff: Path | None = None
-    objects: bool = False   # also measure each top-level group's region (--objects)
+    objects: bool = False   # show each top-level group's figures (--objects)
     report: bool = False    # make the report's pictures while the render is in memory
+    references: list[Path] = field(default_factory=list)   # every reference of the scene
 
 
 @dataclass
@@ -54,6 +55,9 @@ class Outcome:
     objects: list[dict] = field(default_factory=list)   # per region, with --objects
     regions: np.ndarray | None = None   # (H, W) uint8: 1 + the index of the region drawn, 0 none
     pictures: list[Pictures] = field(default_factory=list)   # per render, with --report
+    # One per reference compared (``batch.compare_one``): time, reference, figures,
+    # thresholds, passed, reason, failed_objects, objects, notes, k (the time's index).
+    comparisons: list[dict] = field(default_factory=list)
 
 
 def _has_magic(text: str) -> bool:
@@ -200,7 +204,8 @@ def expand(args: list[str]) -> tuple[list[Path], list[str]]:
 
 
 def plan(scenes: list[Path], out: Path, times: list[float], ext: str,
-         refdir: Path | None, size: tuple[int, int] | None = None) -> list[Job]:
+         refdir: Path | None, size: tuple[int, int] | None = None,
+         ref_times: bool = False) -> list[Job]:
     """A ``Job`` per scene: outputs named by the scene's stem (``_t<T>`` per time when
     there are several; the parent folder's name is prefixed when two stems collide, more
     folders where that is not enough, then a number: every output file's name is unique,
@@ -209,7 +214,8 @@ def plan(scenes: list[Path], out: Path, times: list[float], ext: str,
     A one-line ``EngineError``, before anything is written, for an output that would land
     on an input (a scene, a reference), an ``out`` that holds ``refdir``, a ``refdir``
     where no reference is named like a scene, an output name the system refuses, and a
-    ``size`` the format cannot hold."""
+    ``size`` the format cannot hold. ``ref_times``: a scene whose references this engine
+    made is rendered at their times (no ``--time`` given)."""
     from ..io import check_image_size
 
     stems = [s.stem for s in scenes]
@@ -217,7 +223,9 @@ def plan(scenes: list[Path], out: Path, times: list[float], ext: str,
     references = _references(refdir, out, scenes) if refdir is not None else {}
     jobs = []
     taken: set[str] = set()
+    given = times
     for scene, stem, name in zip(scenes, stems, names, strict=True):
+        times = reference_times(references.get(stem, []), given, ref_times)
         base, k = name, 1
         while True:
             if len(times) == 1:
@@ -237,8 +245,10 @@ def plan(scenes: list[Path], out: Path, times: list[float], ext: str,
             if length > NAME_MAX:
                 raise EngineError(f"{scene}: its output name {_short(f.name)} is too long "
                                   f"for the system ({length} bytes, at most {NAME_MAX})")
-        jobs.append(Job(scene, name, times, outputs, references.get(stem), diff))
-    inputs = {key: path for path in [*scenes, *references.values()]
+        refs = references.get(stem, [])
+        jobs.append(Job(scene, name, times, outputs, refs[0] if refs else None, diff,
+                        references=refs))
+    inputs = {key: path for path in [*scenes, *(r for rs in references.values() for r in rs)]
               if (key := _file_key(path)) is not None}
     existing = {}
     for job in jobs:
@@ -293,8 +303,43 @@ def _file_key(path: Path) -> tuple[int, int] | None:
     return st.st_dev, st.st_ino
 
 
-def _references(refdir: Path, out: Path, scenes: list[Path]) -> dict[str, Path]:
-    """Stem -> ``refdir/**/<stem>.png`` (the first in sorted order). An ``out`` that is
+def reference_times(refs: list[Path], given: list[float], from_refs: bool) -> list[float]:
+    """A scene's times: ``given``, or with ``from_refs`` the times its references this
+    engine made were made at (their text chunks), in order, when it has such."""
+    from ..errors import EngineError
+    from ..provenance import read_look
+
+    if not from_refs:
+        return given
+    found = []
+    for ref in refs:
+        try:
+            look = read_look(ref)
+        except EngineError:
+            look = None
+        if look is not None and look.time not in found:
+            found.append(look.time)
+    return sorted(found) or given
+
+
+def _reference_key(ref: Path) -> str:
+    """The scene stem a reference is for: its stem, without the ``_t<T>`` this engine's
+    batch puts after it for a time when its text chunks give that time."""
+    from ..provenance import read_look
+
+    try:
+        look = read_look(ref)
+    except EngineError:
+        return ref.stem
+    suffix = "" if look is None else f"_t{look.time:g}"
+    if suffix and ref.stem.endswith(suffix) and len(ref.stem) > len(suffix):
+        return ref.stem[:-len(suffix)]
+    return ref.stem
+
+
+def _references(refdir: Path, out: Path, scenes: list[Path]) -> dict[str, list[Path]]:
+    """Stem -> ``refdir/**/<stem>.png`` (the first in sorted order), and this engine's
+    ``<stem>_t<T>.png`` (every one, each at its time). An ``out`` that is
     ``refdir`` or holds it is refused (the renders would replace the references and pass
     against themselves); an ``out`` inside ``refdir`` is left out of the search. A
     ``refdir`` where no reference is named like a scene is refused too (nothing would be
@@ -303,13 +348,19 @@ def _references(refdir: Path, out: Path, scenes: list[Path]) -> dict[str, Path]:
     if top == dest or top.is_relative_to(dest):
         raise EngineError(f"--out {out}: holds the references of --compare {refdir} (the "
                           "renders would replace them): choose another folder")
-    references: dict[str, Path] = {}
+    references: dict[str, list[Path]] = {}
     pngs = 0
     for ref in sorted(refdir.rglob("*.png")):
         if dest.is_relative_to(top) and ref.resolve().is_relative_to(dest):
             continue   # earlier renders in --out are no references
         pngs += 1
-        references.setdefault(ref.stem, ref)
+        key = _reference_key(ref)
+        if key == ref.stem:
+            references.setdefault(key, [])
+            if not any(r.stem == key for r in references[key]):
+                references[key].insert(0, ref)
+        else:
+            references.setdefault(key, []).append(ref)
     if not pngs:
         raise EngineError(f"--compare {refdir}: no .png reference in this folder (nothing "
                           "would be compared)")

@@ -67,11 +67,11 @@ def _judge(m: Measures, mask: np.ndarray, limits: tuple[float, float]) -> str:
 
 
 def _short_label(label: str) -> str:
-    """``group at line 58: box.3d`` -> ``box.3d at line 58`` (what a row names)."""
+    """``group at line 58: box.3d`` -> ``box.3d at line 58`` (what a row names; a group's
+    models are named as its label names them: the first three, and how many more)."""
     head, _, models = label.partition(": ")
     where = head.replace("group at ", "").replace(" (own models)", "")
-    first = models.split(",")[0].split(" +")[0].strip() or "group"
-    return f"{first} at {where}"
+    return f"{models.strip() or 'group'} at {where}"
 
 
 def judge(m: Measures, regions: list[Region], whole: tuple[float | None, float | None],
@@ -130,16 +130,16 @@ def whole_reason(mae: float, iou: float, whole: tuple[float | None, float | None
     return "whole image: " + ", ".join(parts)
 
 
-def outline(pixels: np.ndarray, failing: np.ndarray | None,
+def outline(pixels: np.ndarray, failing: np.ndarray | None, width: int = 2,
             colour: tuple[int, int, int] = (255, 0, 255)) -> np.ndarray:
-    """``pixels`` (H, W, 3|4) with the border of ``failing`` (H', W) drawn 2 px wide in
-    ``colour`` (a copy; ``pixels`` itself when nothing fails)."""
+    """``pixels`` (H, W, 3|4) with the border of ``failing`` (H', W) drawn ``width`` px
+    wide on each side in ``colour`` (a copy; ``pixels`` itself when nothing fails)."""
     if failing is None:
         return pixels
     h = min(pixels.shape[0], failing.shape[0])
     f = failing[:h]
     edge = np.zeros_like(f)
-    for shift in (1, 2):
+    for shift in range(1, width + 1):
         edge[shift:] |= f[shift:] != f[:-shift]
         edge[:-shift] |= f[:-shift] != f[shift:]
         edge[:, shift:] |= f[:, shift:] != f[:, :-shift]

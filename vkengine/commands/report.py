@@ -119,7 +119,9 @@ def where(error: str | None) -> tuple[str | None, int | None]:
 def make_rows(jobs: Sequence[Job], outcomes: Sequence[Outcome], inputs: Sequence[str],
               compared: bool | None = None) -> list[Row]:
     """A ``Row`` per job and time, in the batch's order; ``compared``: whether the batch
-    had references (default: whether any scene found one)."""
+    had references (default: whether any scene found one). A row's verdict is its time's
+    comparison (``Outcome.comparisons``); one at a time the batch did not render counts
+    in the first row."""
     roots = [_root(a) for a in inputs]
     if compared is None:
         compared = any(j.reference is not None for j in jobs)
@@ -127,25 +129,47 @@ def make_rows(jobs: Sequence[Job], outcomes: Sequence[Outcome], inputs: Sequence
     for i, (job, out) in enumerate(zip(jobs, outcomes, strict=True)):
         group, scene = grouping(job.scene, roots)
         file, line = where(out.error)
+        by_k = _comparisons_by_time(out.comparisons)
         for k, t in enumerate(job.times):
+            c = by_k.get(k)
             if out.error is not None:
                 status = "error"
-            elif k == 0 and out.passed is not None:
-                status = "pass" if out.passed else "fail"
+            elif c is not None:
+                status = "pass" if c["passed"] else "fail"
             elif k == 0 and job.reference is None and compared:
                 status = "no reference"
             else:
                 status = "rendered"
-            first = k == 0
+            c = c or {}
             rows.append(Row(
                 i, k, group, scene, str(job.scene), t, status,
-                passed=out.passed if first else None, mae=out.mae if first else None,
-                iou=out.iou if first else None, max_mae=out.max_mae if first else None,
-                min_iou=out.min_iou if first else None, error=out.error, error_file=file,
-                error_line=line, warnings=list(out.warnings),
+                passed=c.get("passed"), mae=c.get("mae"), iou=c.get("iou"),
+                max_mae=c.get("max_mae"), min_iou=c.get("min_iou"), error=out.error,
+                error_file=file, error_line=line, warnings=list(out.warnings),
                 render_ms=1000 * out.seconds[k] if k < len(out.seconds) else None,
-                objects=list(out.objects) if first else []))
+                objects=list(c.get("objects", [])), reason=c.get("reason", ""),
+                failed_objects=list(c.get("failed_objects", [])),
+                notes=list(c.get("notes", []))))
     return rows
+
+
+def _comparisons_by_time(comparisons: Sequence[dict]) -> dict[int, dict]:
+    """Time index -> its comparison; one at a time not rendered (``k`` None) is folded into
+    the first time's (failing it when it failed, its reason after a ``t=T:``)."""
+    by_k: dict[int, dict] = {}
+    for c in comparisons:
+        if c["k"] is not None:
+            by_k.setdefault(c["k"], dict(c))
+    for c in comparisons:
+        if c["k"] is None:
+            first = by_k.setdefault(0, {**c, "reason": "", "failed_objects": [],
+                                        "notes": [], "passed": True})
+            if not c["passed"]:
+                first["passed"] = False
+                first["reason"] = "; ".join(x for x in (first["reason"],
+                                                       f"t={c['time']:g}: {c['reason']}") if x)
+                first["failed_objects"] = [*first["failed_objects"], *c["failed_objects"]]
+    return by_k
 
 
 # -- writing under DIR only ---------------------------------------------------------------
@@ -251,10 +275,11 @@ class _References:
     pictures: dict[tuple[str, int, int], tuple[int, np.ndarray | None]] = field(
         default_factory=dict)   # (file, w, h) -> (its number, its client area or None)
     ext: dict[int, str] = field(default_factory=dict)   # number -> its thumbnail's extension
-    of: dict[int, tuple[str, int, int]] = field(default_factory=dict)   # job -> its key
+    of: dict[tuple[int, int], tuple[str, int, int]] = field(
+        default_factory=dict)   # (job, time index) -> its key
 
     def for_row(self, row: Row) -> tuple[int, np.ndarray | None] | None:
-        key = self.of.get(row.index) if row.k == 0 else None
+        key = self.of.get((row.index, row.k))
         return None if key is None else self.pictures.get(key)
 
 
@@ -273,21 +298,22 @@ def _write_references(out: Folder, jobs: Sequence[Job], outcomes: Sequence[Outco
 
     refs = _References()
     for i, job in enumerate(jobs):
-        reference = job.reference
-        size = (_render_size(job, outcomes[i]) if reference is not None
-                and outcomes[i].seconds else None)
-        if reference is None or size is None:
+        size = _render_size(job, outcomes[i]) if outcomes[i].seconds else None
+        if size is None:
             continue
-        key = (str(reference), *size)
-        refs.of[i] = key
-        if key not in refs.pictures:
+        for k, c in _comparisons_by_time(outcomes[i].comparisons).items():
+            reference = Path(c["reference"])
+            key = (str(reference), *size)
+            refs.of[(i, k)] = key
+            if key in refs.pictures:
+                continue
             n = len(refs.pictures)
             img = read_picture(reference)
             if img is not None:
                 with contextlib.suppress(EngineError):   # as the batch compared it
                     img, _ = client_area(img, *size)
-                # The course's file as it is (copied: never linked to the references).
-                out.write_bytes(f"img/ref_{n:03d}.png", Path(reference).read_bytes())
+                # The reference's file as it is (copied: never linked to the references).
+                out.write_bytes(f"img/ref_{n:03d}.png", reference.read_bytes())
                 data, ext = thumbnail(img)
                 out.write_bytes(f"img/ref_{n:03d}_t{ext}", data)
                 refs.ext[n] = ext
@@ -305,8 +331,8 @@ def _write_pictures(out: Folder, row: Row, job: Job, o: Outcome, refs: _Referenc
     ref = refs.for_row(row)
     pics = o.pictures[row.k] if row.k < len(o.pictures) else None
     img = None
-    if pics is None or ext not in BROWSER_FORMATS or (o.regions is not None and row.k == 0
-                                                      and row.objects):
+    regions = o.regions is not None and row.k == 0 and bool(row.objects) and job.objects
+    if pics is None or ext not in BROWSER_FORMATS or regions:
         img = read_picture(src)
         if img is None:
             return
@@ -328,6 +354,6 @@ def _write_pictures(out: Folder, row: Row, job: Job, o: Outcome, refs: _Referenc
         row.images["difference"] = out.write_bytes(f"img/{stem}_diff.png", pics["heat"])
         row.images["difference_thumb"] = out.write_bytes(f"img/{stem}_diff_t.png",
                                                          pics["heat_thumb"])
-    if img is not None and o.regions is not None and row.objects:
+    if img is not None and regions and o.regions is not None:
         row.images["objects"] = out.write_image(f"img/{stem}_objects.png",
                                                 regions_picture(img, o.regions))

@@ -76,8 +76,8 @@ def _scene_body(row: Row, order: int, *, objects: bool, times: bool) -> str:
                   'title="the error of each top-level group">▸</button> ')
     cells = [
         _td(_badge(row.status), str(STATUSES.index(row.status)), raw=True),
-        _td(f'{expand}<span class="scene">{_e(row.scene)}</span>', row.scene, raw=True,
-            title=row.path),
+        _td(f'{expand}<span class="scene">{_e(row.scene)}</span>{_why(row)}', row.scene,
+            raw=True, title=row.path),
     ]
     if times:
         cells.append(_td(f"{row.time:g}", repr(row.time), cls="n"))
@@ -108,6 +108,16 @@ def _scene_body(row: Row, order: int, *, objects: bool, times: bool) -> str:
     return body + "</tbody>"
 
 
+def _why(row: Row) -> str:
+    """The verdict's reason under the scene's name (and what could not be reproduced)."""
+    out = ""
+    if row.status == "fail" and row.reason:
+        out += f'<div class="why">{_e(row.reason)}</div>'
+    for note in row.notes:
+        out += f'<div class="note">note: {_e(note)}</div>'
+    return out
+
+
 def _objects_row(row: Row, span: int) -> str:
     worst = max(range(len(row.objects)), key=lambda i: row.objects[i]["mae"])
     lines = []
@@ -117,14 +127,16 @@ def _objects_row(row: Row, span: int) -> str:
         lines.append(f"<tr{mark}><td class=\"n\"><span class=\"swatch\" style=\"background:"
                      f"rgb{c}\"></span>{i + 1}</td><td>{_e(o['label'])}</td>"
                      f"<td class=\"n\">{o['mae']:.2f}</td><td class=\"n\">{o['iou']:.3f}</td>"
-                     f"<td class=\"n\">{o['pixels']}</td></tr>")
+                     f"<td class=\"n\">{o['pixels']}</td>"
+                     f"<td>{_e(o.get('why') or ('pass' if o.get('passed', True) else ''))}"
+                     "</td></tr>")
     pic = ""
     if "objects" in row.images:
         pic = (f'<a href="{_e(row.images["objects"])}"><img class="regions" src="'
                f'{_e(row.images["objects"])}" alt="object regions of {_e(row.scene)}"></a>')
     return (f'<tr class="detail" hidden><td colspan="{span}"><div class="objects">{pic}'
             '<table class="inner"><thead><tr><th>#</th><th>top-level group</th><th>MAE</th>'
-            '<th>IoU</th><th>pixels</th></tr></thead><tbody>' + "".join(lines) +
+            '<th>IoU</th><th>pixels</th><th>verdict</th></tr></thead><tbody>' + "".join(lines) +
             "</tbody></table></div></td></tr>")
 
 

@@ -56,6 +56,9 @@ td.bad { color: var(--error); }
 td.warn { color: #8a6d00; cursor: help; }
 td.error { color: var(--error); max-width: 470px; overflow-wrap: anywhere; }
 code.where { background: #fbe3e3; padding: 1px 5px; border-radius: 4px; font-weight: 600; }
+.why { color: var(--fail); font-weight: 600; font-size: 13px; margin-top: 3px;
+  overflow-wrap: anywhere; max-width: 420px; }
+.note { color: var(--muted); font-size: 12px; overflow-wrap: anywhere; max-width: 420px; }
 .scene { font-family: ui-monospace, "DejaVu Sans Mono", monospace; font-size: 13px;
   overflow-wrap: anywhere; }
 .bar { display: inline-block; width: 48px; height: 7px; background: #f1d2c5;

@@ -134,19 +134,30 @@ def thumbnail(pixels: np.ndarray) -> tuple[bytes, str]:
     return _thumbnail(_image(pixels))
 
 
-def worker_pictures(pixels: np.ndarray, reference: np.ndarray | None) -> Pictures:
+def worker_pictures(pixels: np.ndarray, reference: np.ndarray | None,
+                    failing: np.ndarray | None = None) -> Pictures:
     """What the report shows of one render, made in a batch worker while the render is in
     memory (no image is decoded again): ``make_pictures``."""
-    return make_pictures(pixels, reference)
+    return make_pictures(pixels, reference, failing)
 
 
-def make_pictures(pixels: np.ndarray, reference: np.ndarray | None) -> Pictures:
+def make_pictures(pixels: np.ndarray, reference: np.ndarray | None,
+                  failing: np.ndarray | None = None) -> Pictures:
     """One render's size, its thumbnail and, against ``reference`` (its client area), the
-    heat map and its thumbnail, encoded (PNG or JPEG bytes). Pillow does the work (in C)."""
+    heat map and its thumbnail, encoded (PNG or JPEG bytes). Pillow does the work (in C).
+    ``failing`` (H, W) bool: the regions of the objects that failed, outlined on the
+    render's thumbnail (``grading.outline``)."""
     from PIL import ImageChops
 
+    from .grading import outline
+
     im = _image(pixels)
-    thumb, ext = _thumbnail(im)
+    if failing is not None:
+        scale = _factor(pixels.shape[0], pixels.shape[1])
+        thick = _image(outline(pixels, failing, width=2 * scale))
+        thumb, ext = _thumbnail(thick)
+    else:
+        thumb, ext = _thumbnail(im)
     out: Pictures = {"size": im.size, "thumb": thumb, "thumb_ext": ext}
     if reference is not None:
         ref = _image(reference)

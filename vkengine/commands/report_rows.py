@@ -11,9 +11,11 @@ import re
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
-COLUMNS = ("group", "scene", "path", "time", "status", "passed", "mae", "iou", "max_mae",
-           "min_iou", "error", "error_file", "error_line", "warnings", "render_ms", "render",
-           "reference", "difference")
+COLUMNS = ("group", "scene", "path", "time", "status", "passed", "reason", "failed_objects",
+           "mae", "iou", "max_mae", "min_iou", "error", "error_file", "error_line",
+           "warnings", "render_ms", "render", "reference", "difference")
+#: What a spreadsheet reads as a formula at the start of a cell (OWASP, CSV injection).
+FORMULA_START = ("=", "+", "-", "@", "\t", "\r")
 # A row's status, in the order the page lists them (failing first).
 STATUSES = ("error", "fail", "no reference", "rendered", "pass")
 #: The ``file:LINE: what`` start of a one-line error.
@@ -43,11 +45,16 @@ class Row:
     render_ms: float | None = None
     images: dict[str, str] = field(default_factory=dict)   # role -> path within DIR
     objects: list[dict] = field(default_factory=list)
+    reason: str = ""        # why it failed, one line (empty: it passed or was not compared)
+    failed_objects: list[str] = field(default_factory=list)   # the labels of those that did
+    notes: list[str] = field(default_factory=list)   # what the comparison could not reproduce
 
     def record(self) -> dict:
         """The row as results.json has it (results.csv: the ``COLUMNS`` of it)."""
         return {"group": self.group, "scene": self.scene, "path": self.path,
                 "time": self.time, "status": self.status, "passed": self.passed,
+                "reason": self.reason, "failed_objects": list(self.failed_objects),
+                "notes": list(self.notes),
                 "mae": _round(self.mae, 4), "iou": _round(self.iou, 5),
                 "max_mae": self.max_mae, "min_iou": self.min_iou, "error": self.error,
                 "error_file": self.error_file, "error_line": self.error_line,
@@ -118,17 +125,23 @@ def row_order(r: Row) -> tuple:
 
 
 def _cell(v: object) -> str:
+    """A CSV cell: text a spreadsheet shows as text. One that starts like a formula
+    (``FORMULA_START``) gets a single quote before it, as OWASP's CSV-injection rule says
+    (results.json keeps the original); a list is its items joined by "; "."""
     if v is None:
         return ""
     if isinstance(v, bool):
         return "true" if v else "false"
-    return str(v)
+    if isinstance(v, int | float):
+        return str(v)   # a negative number stays a number
+    text = "; ".join(map(str, v)) if isinstance(v, list) else str(v)
+    return "'" + text if text.startswith(FORMULA_START) else text
 
 
 def results_csv(rows: Sequence[Row]) -> str:
     """results.csv: a header of ``COLUMNS``, then a row per scene and time (empty: none)."""
     buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
+    w = csv.writer(buf, lineterminator="\r\n")   # RFC 4180: a CR or LF in a cell is quoted
     w.writerow(COLUMNS)
     for r in rows:
         rec = r.record()
