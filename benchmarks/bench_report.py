@@ -13,10 +13,18 @@ without, ...: drift in the machine's load falls on both alike). Prints each run'
 time and CPU time (the command's user + system time, its threads included: steadier than
 the wall time on a shared machine), the medians and the overhead (median with / median
 without - 1; the target is at most 10 %). Validation is off.
+With ``--graded`` it measures what grading adds instead, in the teacher's flow of
+docs/usage.md: references made from the scenes by ``vkengine batch master --references
+REFS``, then ``vkengine batch submissions --out OUT`` (render only) against ``vkengine
+batch submissions --out OUT --compare REFS --report REPORT`` (each scene compared in the
+references' look, object by object, and reported), interleaved likewise; it prints the
+added milliseconds per scene, and the time of the objects' regions pass alone
+(``compare_regions.object_regions``, in this process, per scene).
 """
 
 from __future__ import annotations
 
+import argparse
 import os
 import resource
 import shutil
@@ -43,9 +51,12 @@ def make_class(work: Path, groups: int) -> Path:
     return root
 
 
-def run(root: Path, out: Path, report: Path | None, jobs: int) -> tuple[float, float]:
+def run(root: Path, out: Path, report: Path | None, jobs: int,
+        refs: Path | None = REFERENCE) -> tuple[float, float]:
     cmd = [sys.executable, "-m", "vkengine", "batch", str(root), "--out", str(out),
-           "--compare", str(REFERENCE), "--jobs", str(jobs)]
+           "--jobs", str(jobs)]
+    if refs is not None:
+        cmd += ["--compare", str(refs)]
     if report is not None:
         cmd += ["--report", str(report)]
     r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -61,10 +72,62 @@ def run(root: Path, out: Path, report: Path | None, jobs: int) -> tuple[float, f
     return wall, cpu
 
 
+def regions_ms(master: Path) -> float:
+    """The objects' regions pass alone: milliseconds per scene of the master copy (each
+    scene's regions found once to warm up, then timed)."""
+    import vkengine
+    from vkengine.commands.compare_regions import object_regions
+
+    scenes = sorted(master.rglob("*.xml"))
+    with vkengine.Renderer() as r:
+        loaded = [(xml, r.load(xml)) for xml in scenes]
+        for xml, sc in loaded:
+            object_regions(xml, sc.width, sc.height, 0.0, r)
+        t0 = time.perf_counter()
+        for xml, sc in loaded:
+            object_regions(xml, sc.width, sc.height, 0.0, r)
+    return 1000 * (time.perf_counter() - t0) / len(scenes)
+
+
+def graded(args: argparse.Namespace) -> int:
+    """``--graded``: plain batch against graded batch (see the docstring)."""
+    with tempfile.TemporaryDirectory(prefix="bench-graded-") as tmp:
+        work = Path(tmp)
+        root = make_class(work, args.groups)
+        scenes = len(list(root.rglob("*.xml")))
+        refs = work / "refs"
+        made = subprocess.run([sys.executable, "-m", "vkengine", "batch", str(work / "master"),
+                               "--references", str(refs)], capture_output=True, text=True)
+        if made.returncode != 0:
+            raise SystemExit(f"bench_report: the references failed:\n{made.stderr[-2000:]}")
+        print(f"{args.groups} groups, {scenes} scenes; --jobs {args.jobs}; references by "
+              f"--references")
+        run(root, work / "warm", None, args.jobs, None)
+        times: dict[bool, list[tuple[float, float]]] = {False: [], True: []}
+        for r in range(args.repeat):
+            for grade in ((False, True) if r % 2 == 0 else (True, False)):
+                wall, cpu = run(root, work / f"out{r}{int(grade)}",
+                                work / f"rep{r}" if grade else None, args.jobs,
+                                refs if grade else None)
+                times[grade].append((wall, cpu))
+                print(f"  run {r + 1}: {'graded' if grade else 'render only'} {wall:7.2f} s "
+                      f"wall, {cpu:7.2f} s CPU", flush=True)
+        for i, what in enumerate(("wall", "CPU")):
+            a = statistics.median(t[i] for t in times[False])
+            b = statistics.median(t[i] for t in times[True])
+            print(f"median {what} time render only {a:.2f} s, graded {b:.2f} s: "
+                  f"+{1000 * (b - a) / scenes:.0f} ms a scene ({100 * (b / a - 1):+.0f} %)")
+        print(f"the objects' regions pass alone: {regions_ms(work / 'master'):.0f} ms a "
+              "scene (in this process)")
+    return 0
+
+
 def main() -> int:
-    args = parse_args(__doc__, "bench_report", (("--groups", 20),))
+    args = parse_args(__doc__, "bench_report", (("--groups", 20),), ("--graded",))
     if args is None:
         return 2
+    if args.graded:
+        return graded(args)
     with tempfile.TemporaryDirectory(prefix="bench-report-") as tmp:
         work = Path(tmp)
         root = make_class(work, args.groups)

@@ -22,13 +22,14 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
-from helpers.reference import SCENES
 from reference_bench import REFERENCE, ROOT, prepare_scene
 
 TIMES = (0.0, 1.7, 5.0)
 
 
 def scenes(work: Path) -> list[Path]:
+    from helpers.reference import SCENES  # on the path once reference_bench is imported
+
     from vkengine.commands import examples, models
 
     folder = work / "examples"

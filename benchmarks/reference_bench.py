@@ -19,13 +19,16 @@ from test_conformance import REFERENCE, prepare_scene  # noqa: E402
 os.environ["VKENGINE_VALIDATION"] = "0"
 
 
-def parse_args(doc: str, prog: str, extra: tuple[tuple[str, int], ...] = ()
-               ) -> argparse.Namespace | None:
-    """``--repeat`` (3) and ``--jobs`` (1), then ``extra`` integer options (name, default);
-    None, with a line printed, when the reference scenes are missing."""
+def parse_args(doc: str, prog: str, extra: tuple[tuple[str, int], ...] = (),
+               flags: tuple[str, ...] = ()) -> argparse.Namespace | None:
+    """``--repeat`` (3) and ``--jobs`` (1), then ``extra`` integer options (name, default)
+    and ``flags`` (on/off); None, with a line printed, when the reference scenes are
+    missing."""
     p = argparse.ArgumentParser(description=doc.splitlines()[0])
     for name, default in extra:
         p.add_argument(name, type=int, default=default)
+    for name in flags:
+        p.add_argument(name, action="store_true")
     p.add_argument("--repeat", type=int, default=3)
     p.add_argument("--jobs", type=int, default=1)
     args = p.parse_args()

@@ -19,7 +19,7 @@ in the course's look, as before.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -57,7 +57,7 @@ class Look:
     normals: bool = False
     lod: bool = True
     msaa: int | None = None
-    software: str = ""
+    software: str = field(default="", compare=False)   # who made it: not part of the look
 
     def options(self) -> RenderArgs:
         """The ``Renderer.render`` keywords of this look (size and time apart)."""

@@ -194,10 +194,11 @@ def compare_one(job: Job, scene: Scene, ref_path: Path, frames: dict[int, np.nda
     else:
         t = look.time
         k = job.times.index(t) if t in job.times else None
-        pixels = frames.get(k) if k is not None else None
-        if (pixels is None or (pixels.shape[1], pixels.shape[0]) != look.size
+        own = frames.get(k) if k is not None else None
+        if (own is None or (own.shape[1], own.shape[0]) != look.size
                 or not look.same_options(options)):
-            pixels = renderer.render(scene, t, look.size, **look.options())
+            own = renderer.render(scene, t, look.size, **look.options())
+        pixels = own
         if look.scene != job.scene.name:
             notes.append(f"the reference was made from {look.scene}, not {job.scene.name}")
         if (ref_full.shape[1], ref_full.shape[0]) != look.size:
@@ -293,7 +294,8 @@ def table(jobs: list[Job], outcomes: list[Outcome]) -> list[str]:
             verdict = f"FAIL: {why} (see {j.diff})" if why else f"FAIL (see {j.diff})"
         else:
             verdict = "pass" if o.passed else "ok"
-        rows.append(f"{row}  {verdict}")
+        notes = sorted({n for c in o.comparisons for n in c["notes"]})
+        rows.append(f"{row}  {verdict}" + "".join(f" [note: {n}]" for n in notes))
     return rows
 
 

@@ -64,7 +64,6 @@ from .compare_regions import (  # noqa: F401  (the regions, importable from here
     id_scenes,
     object_regions,
 )
-
 from .grading import whole_reason
 
 if TYPE_CHECKING:
@@ -208,7 +207,7 @@ def run_compare(source: Path, reference: Path, *, time: float | None = None,
 
 def _limits(kind: tuple[float | None, float | None], max_mae: float | Default | None,
             min_iou: float | Default | None) -> tuple[float | None, float | None]:
-    return (kind[0] if max_mae == DEFAULT else max_mae,  # type: ignore[return-value]
+    return (kind[0] if max_mae == DEFAULT else max_mae,
             kind[1] if min_iou == DEFAULT else min_iou)
 
 
