@@ -67,26 +67,30 @@ def render(out: Path) -> None:
 
 
 def figures(a: np.ndarray, b: np.ndarray, regions: np.ndarray
-            ) -> tuple[float, float, float, float]:
+            ) -> tuple[float, float, float, float, float]:
+    """Whole MAE and IoU, the largest object MAE, the smallest object IoU, and the share of
+    the image drawn in ``b`` only and in no region (what ``grading`` calls missing)."""
     from vkengine.commands.compare import measure
 
     m = measure(a, b)
     per = [(m.mae(g), m.iou(g)) for g in regions if g.any()]
+    lost = m.mask_b & ~m.mask_a & ~regions.any(axis=0)[:m.height]
     return (m.mae(), m.iou(), max((p[0] for p in per), default=0.0),
-            min((p[1] for p in per), default=1.0))
+            min((p[1] for p in per), default=1.0), float(lost.mean()))
 
 
 def report(pairs: list[tuple[str, Path, Path]]) -> None:
-    worst = [0.0, 1.0, 0.0, 1.0]
+    worst = [0.0, 1.0, 0.0, 1.0, 0.0]
     for name, pa, pb in pairs:
         a, b = np.load(pa), np.load(pb)
         f = figures(a["pixels"], b["pixels"], a["regions"])
         worst = [max(worst[0], f[0]), min(worst[1], f[1]), max(worst[2], f[2]),
-                 min(worst[3], f[3])]
+                 min(worst[3], f[3]), max(worst[4], f[4])]
         print(f"{name:40s} MAE {f[0]:6.3f} IoU {f[1]:.4f}   objects: MAE <= {f[2]:6.3f}, "
-              f"IoU >= {f[3]:.4f}")
+              f"IoU >= {f[3]:.4f}   missing {100 * f[4]:.3f} %")
     print(f"{len(pairs)} pairs; largest whole MAE {worst[0]:.3f}, smallest IoU {worst[1]:.4f}; "
-          f"per object: largest MAE {worst[2]:.3f}, smallest IoU {worst[3]:.4f}")
+          f"per object: largest MAE {worst[2]:.3f}, smallest IoU {worst[3]:.4f}; "
+          f"missing at most {100 * worst[4]:.3f} % of the image")
 
 
 def main(argv: list[str]) -> int:

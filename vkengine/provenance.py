@@ -11,7 +11,8 @@ reading them decodes nothing):
     vkengine.shading  ``phong`` | ``gouraud``
     vkengine.polygon  ``fill`` | ``line`` | ``point`` | ``auto`` (fill when lit, else line)
     vkengine.axes, vkengine.paths, vkengine.normals, vkengine.lod   ``0`` | ``1``
-    vkengine.msaa     the samples asked for: a count, or ``auto`` (4 on a GPU, 1 on a CPU)
+    vkengine.msaa     the MSAA samples used (a count; ``auto``, 4 on a GPU and 1 on a CPU,
+                      only from the Python API's ``look_of`` without a count)
 
 A course screenshot has none of them: ``read_look`` gives None and the reference is compared
 in the course's look, as before.
@@ -110,10 +111,14 @@ def look_of(scene: str | Path, time: float, size: tuple[int, int],
 
 
 def look_of_renderer(scene: str | Path, time: float, size: tuple[int, int],
-                     opts: object) -> Look:
-    """``look_of`` for a ``RenderOptions`` (``vkengine -o``, ``demo -o``)."""
+                     opts: object, samples: int | None = None) -> Look:
+    """``look_of`` for a ``RenderOptions`` (``vkengine -o``, ``demo -o``); ``samples``: the
+    MSAA count the renderer used (recorded in place of the one asked for)."""
     names = ("shading", "polygon", "axes", "paths", "normals", "lod", "samples")
-    return look_of(scene, time, size, {n: getattr(opts, n) for n in names})  # type: ignore
+    options = {n: getattr(opts, n) for n in names}
+    if samples is not None:
+        options["samples"] = samples
+    return look_of(scene, time, size, options)  # type: ignore[arg-type]
 
 
 def _flag(text: str, key: str) -> bool:

@@ -67,6 +67,7 @@ def run_job(job: Job, options: RenderArgs, device: str | None, size: tuple[int, 
             ) -> Outcome:
     """Render ``job`` with this process's renderer (and compare it); never raises for a
     bad scene: its error is in the ``Outcome``."""
+    from ..api import render_options
     from ..io import write_image
     from ..provenance import look_of
 
@@ -80,16 +81,20 @@ def run_job(job: Job, options: RenderArgs, device: str | None, size: tuple[int, 
         _check_format(job, scene, size)
         t0 = _time.perf_counter()
         frames: dict[int, np.ndarray] = {}
-        for k, (t, out, pixels) in enumerate(zip(
-                job.times, job.outputs, r.frames(scene, job.times, size, **options),
-                strict=True)):
-            look = look_of(job.scene, t, (pixels.shape[1], pixels.shape[0]), options)
-            write_image(out, pixels, look.text())
-            result.seconds.append(_time.perf_counter() - t0)
-            t0 = _time.perf_counter()
-            if job.references or job.report:
-                frames[k] = pixels
-        shown = _compare_all(job, scene, frames, options, result, r)
+        with r.target(scene, size, render_options(**options)) as off:
+            # The look records the MSAA count used, not "auto": another device draws the
+            # same samples again (a GPU's default is 4, a CPU's 1).
+            made: RenderArgs = {**options}
+            made["samples"] = off.renderer.samples
+            for k, (t, out) in enumerate(zip(job.times, job.outputs, strict=True)):
+                pixels = off.draw(t, read=True)
+                look = look_of(job.scene, t, (pixels.shape[1], pixels.shape[0]), made)
+                write_image(out, pixels, look.text())
+                result.seconds.append(_time.perf_counter() - t0)
+                t0 = _time.perf_counter()
+                if job.references or job.report:
+                    frames[k] = pixels
+        shown = _compare_all(job, scene, frames, made, result, r)
         if job.report:
             from .report import worker_pictures
 
@@ -363,23 +368,28 @@ def _output_option(args: argparse.Namespace) -> None:
 
 def _render_options(args: argparse.Namespace, jobs: list[Job]) -> RenderArgs:
     """The look of the renders: the options given; with --compare, where none is given,
-    the look the references this engine made were made in, else the course's (axes on,
-    Gouraud, as its screenshots)."""
+    the look the references this engine made were made in (and their size, when all have
+    one and no --size is given: ``args.size`` is set), else the course's (axes on, Gouraud,
+    as its screenshots)."""
     from ..provenance import read_look
 
     course = args.compare is not None
     options: RenderArgs = {"axes": course if args.axes is None else args.axes,
                            "shading": args.shading or ("gouraud" if course else "phong"),
                            "polygon": args.polygon, "samples": args.msaa}
-    if course and args.axes is None and args.shading is None and args.polygon is None \
+    looks = []
+    for ref in (r for j in jobs for r in j.references):
+        try:
+            look = read_look(ref)
+        except EngineError:
+            continue
+        if look is not None:
+            looks.append(look)
+    if looks and args.size is None and len({look.size for look in looks}) == 1:
+        args.size = looks[0].size
+    if looks and args.axes is None and args.shading is None and args.polygon is None \
             and args.msaa is None:
-        for ref in (r for j in jobs for r in j.references):
-            try:
-                look = read_look(ref)
-            except EngineError:
-                continue
-            if look is not None:
-                return look.options()
+        return looks[0].options()
     return options
 
 

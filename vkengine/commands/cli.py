@@ -313,7 +313,8 @@ def _offscreen(scene: Scene, args: argparse.Namespace, opts: RenderOptions, t0: 
         else:
             out = write_image(args.output, off.draw(args.time, read=True),
                               look_of_renderer(scene.path, args.time,
-                                               (off.width, off.height), opts).text())
+                                               (off.width, off.height), opts,
+                                               off.renderer.samples).text())
             print(f"vkengine: wrote {out} ({off.width}x{off.height}, t={args.time:g} s, "
                   f"{(_time.perf_counter() - t0) * 1000:.0f} ms, {r.device_name})")
         if args.stats:
@@ -342,8 +343,9 @@ def write_sequence(off: OffscreenRenderer, output: str | Path, frames: int, fps:
         return [write_video(base, progress(pixels, frames, base.name), fps)[0]]
     paths = []
     for k, rgba in enumerate(progress(pixels, frames, base.name)):
-        look = look_of_renderer(off.renderer.scene.path, start + k / fps, (off.width, off.height),
-                                off.renderer.options)
+        look = look_of_renderer(off.renderer.scene.path, start + k / fps,
+                                (off.width, off.height), off.renderer.options,
+                                off.renderer.samples)
         paths.append(write_image(base.with_name(f"{base.stem}_{k:04d}{base.suffix}"), rgba,
                                  look.text()))
     return paths

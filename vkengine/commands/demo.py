@@ -275,7 +275,7 @@ def _offscreen(scene_path: Path, out: Path, args: argparse.Namespace) -> int:
         with r.target(scene, (w, h), RenderOptions()) as off:
             if not args.frames and kind == "image":
                 paths = [write_image(out, off.draw(t, read=True), look_of_renderer(
-                    scene.path, t, (w, h), RenderOptions()).text())]
+                    scene.path, t, (w, h), RenderOptions(), off.renderer.samples).text())]
             else:
                 paths = write_sequence(off, out, args.frames or 1, args.fps, t)
         device = r.device_name

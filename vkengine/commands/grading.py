@@ -8,12 +8,18 @@ Two jobs, two sets of thresholds:
   change the verdict (fixed-function OpenGL and this engine differ everywhere by a few
   levels: no per-object threshold is measured to hold there).
 * a **reference this engine made** (``vkengine.provenance``): it is rendered again in its
-  look at its time, so only the driver differs. Measured over the examples, the course
-  scenes and the demo at several times (``benchmarks/grading_thresholds.py``, docs/usage.md):
-  Mesa 22.3 and 25 give the same bytes; MSAA 4 against 1 (the largest difference another
-  rasterizer makes at edges, taken as the margin) gives whole-image MAE <= ``OWN_MEASURED``.
-  The scene passes only when the whole image passes ``OWN`` and every top-level group's
-  region passes ``OWN_OBJECT``.
+  look at its time, with the MSAA count it was made with, so only the driver differs.
+  Measured over the 11 examples, the 13 course scenes of the conformance tests and the
+  demo's solar system, at t = 0, 1.7 and 5 s, with MSAA 1 and 4 (150 renders a driver:
+  ``benchmarks/grading_thresholds.py``, docs/usage.md): Mesa 22.3 against Mesa 25 differ
+  by at most MAE 0.001 over the whole image and 0.026 within an object's region (unlit
+  wireframes only), IoU 1.0000, nothing missing. MSAA 4 against 1 differs far more (an
+  object's MAE up to 6.7, its IoU down to 0.54 for small planets): the look keeps the
+  count and compare draws it again; it is not a tolerance. The thresholds, ``OWN`` for
+  the whole image and ``OWN_OBJECT`` for each top-level group's region, sit between the
+  driver's 0.03 and the faintest seeded mistake of tests/test_grading.py (2 levels in an
+  object, an object's IoU 0.964): a margin of about 50 over what the driver does.
+  The scene passes only when the whole image and every object pass.
 
 An object's region is where its group is drawn in the render (``compare_regions``). A
 failing object is told by how: ``extra`` (drawn where the reference has nothing), ``shape or
@@ -37,7 +43,8 @@ if TYPE_CHECKING:
 OWN = (1.0, 0.99)             # whole image: max MAE, min IoU
 OWN_OBJECT = (1.5, 0.97)      # each top-level group's region: max MAE, min IoU
 EXTRA = 0.05                  # a region where the reference draws under 5 % of the render's
-MISSING_PIXELS = 0.002        # of the image: drawn in the reference only, in no region
+# Of the image: drawn in the reference only, in no region (MSAA 4 against 1: 0.062 %).
+MISSING_PIXELS = 0.001
 
 
 @dataclass

@@ -354,6 +354,7 @@ def _write_pictures(out: Folder, row: Row, job: Job, o: Outcome, refs: _Referenc
         row.images["difference"] = out.write_bytes(f"img/{stem}_diff.png", pics["heat"])
         row.images["difference_thumb"] = out.write_bytes(f"img/{stem}_diff_t.png",
                                                          pics["heat_thumb"])
-    if img is not None and regions and o.regions is not None:
+    if (img is not None and regions and o.regions is not None
+            and o.regions.shape[1] == img.shape[1]):   # compared at the render's size
         row.images["objects"] = out.write_image(f"img/{stem}_objects.png",
                                                 regions_picture(img, o.regions))

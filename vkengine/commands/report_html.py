@@ -7,12 +7,13 @@ and the page's skeleton are the template's (``vkengine.commands.report_page``).
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from dataclasses import replace
 from html import escape
 from pathlib import Path
 
 from .report_page import document
 from .report_pictures import PALETTE
-from .report_rows import STATUSES, WHERE, Group, Row, natural, row_order
+from .report_rows import STATUSES, WHERE, Group, Row, natural, row_order, scene_statuses
 
 # -- the page -----------------------------------------------------------------------------
 
@@ -179,9 +180,16 @@ def _summary(groups: Sequence[Group]) -> str:
 
 def _by_scene(rows: Sequence[Row]) -> str:
     scenes: dict[str, list[Row]] = {}
+    status = scene_statuses(rows)
+    scene_maes: dict[int, list[float]] = {}
     for r in rows:
-        if r.k == 0:
-            scenes.setdefault(Path(r.scene).name, []).append(r)
+        if r.mae is not None:
+            scene_maes.setdefault(r.index, []).append(r.mae)
+    for r in rows:
+        if r.k == 0:   # a scene once, by its status over its times, its worst MAE
+            worst = max(scene_maes.get(r.index, []), default=None)
+            scenes.setdefault(Path(r.scene).name, []).append(
+                replace(r, status=status[r.index], mae=worst))
     cols = [("scene", "text"), ("passed", "num"), ("worst MAE", "num"),
             ("failed to load", "num"), ("did not match", "num"), ("no reference", "num"),
             ("median ms", "num")]
@@ -235,9 +243,11 @@ def _plural(n: int, word: str) -> str:
 def page(rows: Sequence[Row], groups: Sequence[Group], meta: dict) -> str:
     """index.html: everything inline (the template: ``report_page.document``)."""
     from .compare_measures import LIT, TEXTURED, WIRE
+    from .grading import OWN, OWN_OBJECT
 
     first = [r for r in rows if r.k == 0]
-    n = {s: sum(r.status == s for r in first) for s in STATUSES}
+    status = scene_statuses(rows)
+    n = {s: sum(v == s for v in status.values()) for s in STATUSES}
     times = len({r.time for r in rows}) > 1 or any(r.k for r in rows)
     objects = any(r.objects for r in rows)
     compared = meta.get("references") is not None
@@ -252,7 +262,10 @@ def page(rows: Sequence[Row], groups: Sequence[Group], meta: dict) -> str:
         f"<code>{_e(' '.join(meta['inputs']))}</code>.</p>"
         f"<p>MAE: mean absolute RGB difference of the blurred images (0..255, at most "
         f"{LIT[0]:g} lit, {TEXTURED[0]:g} textured); IoU: overlap of the drawn masks (at "
-        f"least {LIT[1]:g}; wireframe: MAE {wire}). "
+        f"least {LIT[1]:g}; wireframe: MAE {wire}) against course screenshots; against "
+        f"references this engine made, MAE at most {OWN[0]:g} and IoU at least {OWN[1]:g}, "
+        f"and within every top-level group's region MAE at most {OWN_OBJECT[0]:g} and IoU "
+        f"at least {OWN_OBJECT[1]:g}. "
         '<span class="legend">difference: <span class="heat"></span> 0 to 64+</span> · '
         "click a header to sort, type to filter; failing rows come first."
         + (" ▸ opens a scene's objects." if objects else "") + "</p></header>")

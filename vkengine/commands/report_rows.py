@@ -95,23 +95,37 @@ class Group:
                 "warnings": self.warnings, "worst_mae": _round(self.worst_mae, 4)}
 
 
+def scene_statuses(rows: Sequence[Row]) -> dict[int, str]:
+    """Each scene's status over its times (by job index): ``fail`` when any of its times
+    failed (and it did not fail to load), else its first time's."""
+    out = {r.index: r.status for r in rows if r.k == 0}
+    for r in rows:
+        if r.status == "fail" and out.get(r.index) != "error":
+            out[r.index] = "fail"
+    return out
+
+
 def summarise(rows: Sequence[Row]) -> list[Group]:
-    """The groups, failing first (the fewest passed for their scenes), then by name."""
+    """The groups, failing first (the fewest passed for their scenes), then by name. A
+    scene counts once, by its status over all its times (``scene_statuses``)."""
     groups: dict[str, Group] = {}
+    status = scene_statuses(rows)
+    compared = {r.index for r in rows if r.passed is not None}
     for r in rows:
         g = groups.setdefault(r.group, Group(r.group))
         g.rows.append(r)
-        if r.k:
-            continue
-        g.scenes += 1
-        g.passed += r.status in ("pass", "rendered")   # rendered: nothing to compare
-        g.compared += r.passed is not None
-        g.errors += r.status == "error"
-        g.mismatched += r.status == "fail"
-        g.no_reference += r.status == "no reference"
-        g.warnings += len(r.warnings)
         if r.mae is not None and (g.worst_mae is None or r.mae > g.worst_mae):
             g.worst_mae = r.mae
+        if r.k:
+            continue
+        s = status[r.index]
+        g.scenes += 1
+        g.passed += s in ("pass", "rendered")   # rendered: nothing to compare
+        g.compared += r.index in compared
+        g.errors += s == "error"
+        g.mismatched += s == "fail"
+        g.no_reference += s == "no reference"
+        g.warnings += len(r.warnings)
     return sorted(groups.values(), key=lambda g: (g.status != "fail", g.passed / g.scenes
                                                   if g.scenes else 1, natural(g.name)))
 
@@ -152,8 +166,9 @@ def results_csv(rows: Sequence[Row]) -> str:
 
 
 def results_json(rows: Sequence[Row], groups: Sequence[Group], meta: dict) -> dict:
-    first = [r for r in rows if r.k == 0]
-    summary = {"groups": len(groups), "scenes": len(first), "rows": len(rows),
-               **{s.replace(" ", "_"): sum(r.status == s for r in first) for s in STATUSES}}
+    status = scene_statuses(rows)
+    summary = {"groups": len(groups), "scenes": len(status), "rows": len(rows),
+               **{s.replace(" ", "_"): sum(v == s for v in status.values())
+                  for s in STATUSES}}
     return {"format": "vkengine-report", "version": 1, **meta, "summary": summary,
             "groups": [g.record() for g in groups], "rows": [r.record() for r in rows]}
