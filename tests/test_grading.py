@@ -16,6 +16,7 @@ from __future__ import annotations
 import json
 import re
 import subprocess
+import tempfile
 from collections.abc import Callable
 from pathlib import Path
 
@@ -23,6 +24,7 @@ import numpy as np
 import pytest
 from conftest import ROOT
 from helpers.engine import ENV, VKENGINE
+from PIL import Image
 
 from vkengine.commands import examples as examples_cmd
 from vkengine.commands import models
@@ -181,24 +183,47 @@ def run(*args: str, mesa: str, cwd: Path) -> subprocess.CompletedProcess:
                           cwd=cwd, timeout=600)
 
 
-@pytest.mark.parametrize("mesa", ["25", "22.3"])
-def test_teachers_flow_fails_every_mistake_and_passes_every_unchanged_scene(
-        classroom: Path, mesa: str) -> None:
+_GRADED: dict[tuple[Path, str], dict] = {}
+
+
+@pytest.fixture(scope="module", params=["25", "22.3"])
+def graded(request: pytest.FixtureRequest, classroom: Path) -> dict:
+    return grade(classroom, request.param)
+
+
+def grade(classroom: Path, mesa: str) -> dict:
+    """The teacher's three commands (the models were made with the class), with one Mesa:
+    the references, then the class graded into a report; its rows by group. Once per
+    class and Mesa."""
+    if (classroom, mesa) not in _GRADED:
+        _GRADED[classroom, mesa] = _grade(classroom, mesa)
+    return _GRADED[classroom, mesa]
+
+
+def _grade(classroom: Path, mesa: str) -> dict:
     refs, out, rep = (classroom / f"{d}_{mesa}" for d in ("refs", "renders", "report"))
     made = run("batch", "solution", "--references", str(refs), "--time", TIMES, "--size",
                SIZE, mesa=mesa, cwd=classroom)
     assert made.returncode == 0, made.stderr + made.stdout
     assert "grade with: vkengine batch CLASS" in made.stdout
-    graded = run("batch", "class", "--out", str(out), "--compare", str(refs), "--report",
-                 str(rep), "--size", SIZE, mesa=mesa, cwd=classroom)
-    assert graded.returncode == 1, graded.stderr + graded.stdout
+    done = run("batch", "class", "--out", str(out), "--compare", str(refs), "--report",
+               str(rep), mesa=mesa, cwd=classroom)
+    assert done.returncode == 1, done.stderr + done.stdout
     results = json.loads((rep / "results.json").read_text("utf-8"))
     rows: dict[str, list[dict]] = {}
     for row in results["rows"]:
         rows.setdefault(row["group"], []).append(row)
+    return {"mesa": mesa, "report": rep, "results": results, "rows": rows,
+            "stdout": done.stdout}
+
+
+def test_teachers_flow_fails_every_mistake_and_passes_every_unchanged_scene(
+        graded: dict) -> None:
+    rows = graded["rows"]
     assert set(rows) == set(MISTAKES) | set(SAME)
     for group in rows:
-        # Each group's scene is compared at both of the references' times.
+        # Each group's scene is compared at both of the references' times, at their size
+        # (the class batch is given neither: it takes them from the references).
         assert sorted(r["time"] for r in rows[group]) == [0.0, 2.0], group
         assert all(r["status"] in ("pass", "fail") for r in rows[group]), rows[group]
     caught = {g for g in MISTAKES if any(r["status"] == "fail" for r in rows[g])}
@@ -210,3 +235,41 @@ def test_teachers_flow_fails_every_mistake_and_passes_every_unchanged_scene(
         assert all(r["reason"] for r in failing), group
         assert any(says in r["reason"] for r in failing), (group, [r["reason"] for r in failing])
         assert all(r["failed_objects"] for r in failing), group
+    for r in (r for g in SAME for r in rows[g]):
+        assert r["reason"] == "" and r["failed_objects"] == [] and r["notes"] == []
+    # A group fails when any of its times does; the summary counts scenes so.
+    status = {g["group"]: g["status"] for g in graded["results"]["groups"]}
+    assert status == {**dict.fromkeys(MISTAKES, "fail"), **dict.fromkeys(SAME, "pass")}
+    assert graded["results"]["summary"]["fail"] == len(MISTAKES)
+    assert graded["results"]["summary"]["pass"] == len(SAME)
+    with Image.open(graded["report"] / rows["colour"][0]["images"]["render"]) as im:
+        assert im.size == (320, 240)
+
+
+def test_a_teacher_reads_what_is_wrong_in_each_failing_row(classroom: Path) -> None:
+    """In the browser: every failing row of the class (graded with Mesa 25) says, under
+    the scene's name, which object failed and how; no passing row says anything."""
+    graded = grade(classroom, "25")
+    from selenium.webdriver.common.by import By
+    from test_report import browser
+
+    with tempfile.TemporaryDirectory(prefix="vkengine-chromium-") as profile:
+        driver = browser(Path(profile))
+        try:
+            driver.get((graded["report"] / "index.html").resolve().as_uri())
+            seen = {}
+            for table in driver.find_elements(By.CSS_SELECTOR, "table.scenes"):
+                group = table.get_attribute("data-group")
+                for body in table.find_elements(By.CSS_SELECTOR, ":scope > tbody"):
+                    whys = body.find_elements(By.CSS_SELECTOR, ".why")
+                    status = body.get_attribute("class")
+                    assert (status == "fail") == bool(whys), (group, status)
+                    if whys:
+                        assert whys[0].is_displayed()
+                        seen.setdefault(group, []).append(whys[0].text)
+        finally:
+            driver.quit()
+    assert set(seen) == set(MISTAKES)
+    for group, (_, _, says, _) in MISTAKES.items():
+        assert any(says in text for text in seen[group]), (group, seen[group])
+        assert all(re.search(r"(differs|missing|extra)", t) for t in seen[group]), seen[group]
