@@ -96,7 +96,7 @@ MISTAKES: dict[str, tuple[str, Callable[[str], str], str, Callable[[Path], None]
     "scale": ("01_primitives", sub(r'(<translate x="4.5" y="-1" z="-1.8"/>)',
                                    r'\1<scale x="1.15" y="1.15" z="1.15"/>'), "cone.3d", None),
     "missing": ("moon", sub(r"(?s)<group>\s*<transform><rotate time=\"3\".*?</group>", "",
-                            ), "missing", None),
+                            ), "missing: planet.3d, moon.3d at line 12 of the reference", None),
     "light_colour": ("06_lights", sub(r'R="255" G="140" B="40"', 'R="255" G="200" B="160"'),
                      "", None),
     "light_position": ("06_lights", sub(r'posX="-2.2" posY="1.6" posZ="1.6"',

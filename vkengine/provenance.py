@@ -11,6 +11,7 @@ reading them decodes nothing):
     vkengine.shading  ``phong`` | ``gouraud``
     vkengine.polygon  ``fill`` | ``line`` | ``point`` | ``auto`` (fill when lit, else line)
     vkengine.axes, vkengine.paths, vkengine.normals, vkengine.lod   ``0`` | ``1``
+    vkengine.objects  (references only) where each top-level group is: JSON, see OBJECTS_KEY
     vkengine.msaa     the MSAA samples used (a count; ``auto``, 4 on a GPU and 1 on a CPU,
                       only from the Python API's ``look_of`` without a count)
 
@@ -30,6 +31,9 @@ if TYPE_CHECKING:
     from .api import RenderArgs
 
 PREFIX = "vkengine."
+#: A reference's objects (``vkengine batch --references``): JSON, a list of
+#: {"label", "box": [x0, y0, x1, y1], "pixels"}, one per top-level group's region.
+OBJECTS_KEY = PREFIX + "objects"
 KEYS = ("scene", "time", "size", "shading", "polygon", "axes", "paths", "normals", "lod",
         "msaa")
 
@@ -176,3 +180,23 @@ def read_look(path: Path) -> Look | None:
     except (OSError, ValueError, SyntaxError, EOFError):
         return None
     return parse_look(text, str(path))
+
+
+def read_objects(path: Path) -> list[dict]:
+    """The objects a reference recorded (``OBJECTS_KEY``), each {"label", "box",
+    "pixels"}; [] where it has none or they do not read."""
+    import json
+
+    from PIL import Image
+
+    try:
+        with Image.open(path) as im:
+            text = im.info.get(OBJECTS_KEY)
+        found = json.loads(text) if isinstance(text, str) else []
+    except (OSError, ValueError, SyntaxError, EOFError):
+        return []
+    if not isinstance(found, list):
+        return []
+    return [o for o in found if isinstance(o, dict) and isinstance(o.get("label"), str)
+            and isinstance(o.get("box"), list) and len(o["box"]) == 4
+            and all(isinstance(v, int) for v in o["box"])]

@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..errors import EngineError, is_vulkan_error
+from .batch_compare import compare_all, compare_one  # noqa: F401  (importable here too)
 from .batch_plan import (  # noqa: F401  (the planning's public names, importable here too)
     NAME_MAX,
     Job,
@@ -39,7 +40,6 @@ if TYPE_CHECKING:
     from ..api import RenderArgs, Renderer
     from ..gpu.instance import ValidationLog
     from ..scene import Scene
-    from .compare_regions import Region
 
 # -- the worker side ----------------------------------------------------------------------
 
@@ -69,7 +69,8 @@ def run_job(job: Job, options: RenderArgs, device: str | None, size: tuple[int, 
     bad scene: its error is in the ``Outcome``."""
     from ..api import render_options
     from ..io import write_image
-    from ..provenance import look_of
+    from ..provenance import OBJECTS_KEY, look_of
+    from .batch_compare import objects_text
 
     result = Outcome(job.name)
     log = _validation_log()
@@ -89,12 +90,15 @@ def run_job(job: Job, options: RenderArgs, device: str | None, size: tuple[int, 
             for k, (t, out) in enumerate(zip(job.times, job.outputs, strict=True)):
                 pixels = off.draw(t, read=True)
                 look = look_of(job.scene, t, (pixels.shape[1], pixels.shape[0]), made)
-                write_image(out, pixels, look.text())
+                text = look.text()
+                if job.reference_objects:
+                    text[OBJECTS_KEY] = objects_text(job.scene, pixels, t, r)
+                write_image(out, pixels, text)
                 result.seconds.append(_time.perf_counter() - t0)
                 t0 = _time.perf_counter()
                 if job.references or job.report:
                     frames[k] = pixels
-        shown = _compare_all(job, scene, frames, made, result, r)
+        shown = compare_all(job, scene, frames, made, result, r)
         if job.report:
             from .report import worker_pictures
 
@@ -138,109 +142,6 @@ def _check_options(args: argparse.Namespace) -> None:
         value = getattr(args, option, None)
         if value:
             check_name(value, f"--{option}")
-
-
-Shown = dict[int, tuple["np.ndarray", "np.ndarray | None", "np.ndarray | None"]]
-
-
-def _compare_all(job: Job, scene: Scene, frames: dict[int, np.ndarray], options: RenderArgs,
-                 result: Outcome, renderer: Renderer) -> Shown:
-    """Every reference of ``job`` compared (``compare_one``); the ``Outcome``'s figures are
-    the worst comparison's, ``passed`` whether all passed. Returns, per time index, what
-    the report shows: (the compared render, the reference's client area, failing regions)."""
-    from .compare import side_by_side
-
-    shown: Shown = {}
-    worst = None
-    for ref_path in job.references:
-        c, pixels, ref, labels, failing = compare_one(job, scene, ref_path, frames, options,
-                                                     renderer)
-        result.comparisons.append(c)
-        if c["k"] is not None and c["k"] not in shown:
-            shown[c["k"]] = (pixels, ref, failing)
-        if worst is None or (not c["passed"], c["mae"]) > (not worst[0]["passed"],
-                                                           worst[0]["mae"]):
-            worst = (c, pixels, ref, labels)
-    if worst is None:
-        return shown
-    c, pixels, ref, labels = worst
-    result.mae, result.iou, result.max_mae, result.min_iou = (
-        c["mae"], c["iou"], c["max_mae"], c["min_iou"])
-    result.passed = all(x["passed"] for x in result.comparisons)
-    result.objects, result.regions = c["objects"], labels
-    if not result.passed:
-        assert job.diff is not None and job.reference is not None  # plan() names both
-        side_by_side(job.diff, pixels, ref, (
-            "render", f"reference {Path(c['reference']).name}",
-            f"difference (MAE {c['mae']:.2f}, IoU {c['iou']:.3f})"))
-    return shown
-
-
-def compare_one(job: Job, scene: Scene, ref_path: Path, frames: dict[int, np.ndarray],
-                options: RenderArgs, renderer: Renderer
-                ) -> tuple[dict, np.ndarray, np.ndarray, np.ndarray | None, np.ndarray | None]:
-    """One reference compared: a course screenshot with the first time's render (the
-    conformance thresholds), one this engine made with a render in its look at its time
-    (the batch's own where it is the same, else drawn again), judged object by object.
-    Returns (the comparison's record, the render, the reference's client area, the
-    regions' labels (H, W) uint8 or None, the failing regions (H, W) bool or None)."""
-    from ..provenance import read_look
-    from .compare import client_area, measure, read_image, thresholds_for
-    from .grading import OWN, OWN_OBJECT, judge
-
-    ref_full = read_image(ref_path)
-    look = read_look(ref_path)
-    notes = []
-    if look is None:
-        k: int | None = 0
-        t, pixels = job.times[0], frames[0]
-        ref, _ = client_area(ref_full, pixels.shape[1], pixels.shape[0])
-        whole, per_object = thresholds_for(scene), None
-    else:
-        t = look.time
-        k = job.times.index(t) if t in job.times else None
-        own = frames.get(k) if k is not None else None
-        if (own is None or (own.shape[1], own.shape[0]) != look.size
-                or not look.same_options(options)):
-            own = renderer.render(scene, t, look.size, **look.options())
-        pixels = own
-        if look.scene != job.scene.name:
-            notes.append(f"the reference was made from {look.scene}, not {job.scene.name}")
-        if (ref_full.shape[1], ref_full.shape[0]) != look.size:
-            raise EngineError(f"{ref_path}: the image is {ref_full.shape[1]}x"
-                              f"{ref_full.shape[0]}, its text chunks say "
-                              f"{look.size[0]}x{look.size[1]}")
-        ref, whole, per_object = ref_full, OWN, OWN_OBJECT
-    m = measure(pixels, ref)
-    regions = _regions(job, pixels, t, renderer, notes)
-    v = judge(m, regions, whole, per_object)
-    labels = _labels(regions, m.height, pixels.shape[1]) if regions else None
-    c = {"time": t, "k": k, "reference": str(ref_path), "mae": m.mae(), "iou": m.iou(),
-         "max_mae": whole[0], "min_iou": whole[1], "passed": v.passed, "reason": v.reason,
-         "failed_objects": v.failed_objects, "objects": v.objects, "notes": notes,
-         "job": "course screenshot" if look is None else "own reference"}
-    return c, pixels, ref, labels, v.failing
-
-
-def _regions(job: Job, pixels: np.ndarray, t: float, renderer: Renderer,
-             notes: list[str]) -> list[Region]:
-    from .compare import object_regions
-
-    try:
-        return object_regions(job.scene, pixels.shape[1], pixels.shape[0], t, renderer)
-    except EngineError as exc:
-        notes.append(f"no object regions ({exc})")
-        return []   # the figures of the whole scene stand without the regions
-
-
-def _labels(regions: list[Region], h: int, w: int) -> np.ndarray:
-    """(h, w) uint8: 1 + the index of the region drawn at each pixel, 0 none."""
-    import numpy as np
-
-    labels = np.zeros((h, w), np.uint8)
-    for k, reg in reversed(list(enumerate(regions[:255], 1))):
-        labels[reg.mask[:h]] = k
-    return labels
 
 
 def _validation_log() -> ValidationLog | None:
@@ -333,8 +234,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="worker processes (default 1; lavapipe already draws on every core)")
     p.add_argument("--compare", metavar="REFDIR", help="compare each render with the "
                    "REFDIR/**/<scene stem>.png reference as 'vkengine compare' does")
-    p.add_argument("--objects", action="store_true", help="with --compare: also measure "
-                   "each top-level group's screen region (in --report and its results)")
+    p.add_argument("--objects", action="store_true", help="with --report: also picture "
+                   "each top-level group's screen region, numbered (the regions are measured "
+                   "and judged whenever references are compared)")
     p.add_argument("--report", metavar="DIR", help="write a grading report there: index.html "
                    "(renders, references and differences by group, no network), results.csv "
                    "and results.json (made if missing, but its parent must exist)")
@@ -432,6 +334,7 @@ def main(argv: list[str]) -> int:
     options = _render_options(args, jobs)
     for job in jobs:
         job.objects, job.report = args.objects, bool(args.report)
+        job.reference_objects = bool(args.references)
     try:
         make_output_folder(args.out, "--out")
     except EngineError as exc:

@@ -36,6 +36,7 @@ class Job:
     objects: bool = False   # show each top-level group's figures (--objects)
     report: bool = False    # make the report's pictures while the render is in memory
     references: list[Path] = field(default_factory=list)   # every reference of the scene
+    reference_objects: bool = False   # --references: record the objects' places too
 
 
 @dataclass

@@ -218,6 +218,7 @@ def _compare_scene(source: Path, reference: Path, ref_full: np.ndarray, look: Lo
     """``run_compare`` of a scene: rendered in the reference's look (or the course's),
     measured, and judged object by object (``grading.judge``)."""
     from ..api import Renderer
+    from ..provenance import read_objects
     from .grading import OWN, OWN_OBJECT, judge
 
     scene = Renderer.load(source)
@@ -257,7 +258,7 @@ def _compare_scene(source: Path, reference: Path, ref_full: np.ndarray, look: Lo
     img = renderer.render(scene, t, (width, height), **options)
     m = measure(img, ref)
     regions = object_regions(source, width, height, t, renderer)
-    v = judge(m, regions, limits, per_object)
+    v = judge(m, regions, limits, per_object, read_objects(reference) if look else [])
     result = Result(f"{source} at t={t:g} s", str(reference), area, (width, height),
                     round(m.mae(), 4), round(m.iou(), 5), *limits, v.passed,
                     objects=v.objects, reason=v.reason, failed_objects=v.failed_objects,

@@ -82,9 +82,12 @@ def _short_label(label: str) -> str:
 
 
 def judge(m: Measures, regions: list[Region], whole: tuple[float | None, float | None],
-          per_object: tuple[float, float] | None) -> Verdict:
+          per_object: tuple[float, float] | None, ref_objects: list[dict] | None = None
+          ) -> Verdict:
     """The verdict of ``m`` with ``whole`` (max MAE, min IoU; None: unchecked) and, where
-    ``per_object`` is given, every region's; the objects' figures either way."""
+    ``per_object`` is given, every region's; the objects' figures either way.
+    ``ref_objects``: the reference's own (``provenance.read_objects``), which name what is
+    missing."""
     h = m.height
     mae, iou = m.mae(), m.iou()
     whole_ok = (whole[0] is None or mae <= whole[0]) and (whole[1] is None or iou >= whole[1])
@@ -110,9 +113,15 @@ def judge(m: Measures, regions: list[Region], whole: tuple[float | None, float |
         if lost.sum() > MISSING_PIXELS * lost.size:
             ys, xs = np.nonzero(lost)
             box = f"({xs.min()}, {ys.min()})-({xs.max()}, {ys.max()})"
-            reasons.append(f"missing: the reference draws {int(lost.sum())} px at {box} "
-                           "that no object of the render covers")
-            v.failed_objects.append(f"missing at {box}")
+            named = _missing_objects(lost, ref_objects or [])
+            if named:
+                reasons.append(f"missing: {', '.join(named)} of the reference ({len(xs)} px "
+                               f"at {box} that no object of the render covers)")
+                v.failed_objects += [f"missing: {n}" for n in named]
+            else:
+                reasons.append(f"missing: the reference draws {len(xs)} px at {box} that no "
+                               "object of the render covers")
+                v.failed_objects.append(f"missing at {box}")
             failing |= lost
     v.passed = whole_ok and not reasons
     if reasons:
@@ -126,6 +135,21 @@ def judge(m: Measures, regions: list[Region], whole: tuple[float | None, float |
                         f"(MAE {worst['mae']:.1f}, IoU {worst['iou']:.3f})"
     v.failing = failing if failing.any() else None
     return v
+
+
+def _missing_objects(lost: np.ndarray, ref_objects: list[dict]) -> list[str]:
+    """The reference's objects that hold most of ``lost`` (by their boxes): those whose box
+    holds at least half of the lost pixels, or else the one that holds the most."""
+    total = int(lost.sum())
+    held = []
+    for o in ref_objects:
+        x0, y0, x1, y1 = o["box"]
+        n = int(lost[y0:y1 + 1, x0:x1 + 1].sum())
+        if n:
+            held.append((n, _short_label(o["label"])))
+    held.sort(reverse=True)
+    most = [label for n, label in held if 2 * n >= total]
+    return most[:3] or [label for _, label in held[:1]]
 
 
 def whole_reason(mae: float, iou: float, whole: tuple[float | None, float | None]) -> str:
