@@ -78,15 +78,19 @@ def regions_ms(master: Path) -> float:
     import vkengine
     from vkengine.commands.compare_regions import object_regions
 
-    scenes = sorted(master.rglob("*.xml"))
     with vkengine.Renderer() as r:
-        loaded = [(xml, r.load(xml)) for xml in scenes]
+        loaded = []
+        for xml in sorted(master.rglob("*.xml")):
+            try:
+                loaded.append((xml, r.load(xml)))
+            except vkengine.EngineError:
+                continue   # test_1_6: its model is missing, by design
         for xml, sc in loaded:
             object_regions(xml, sc.width, sc.height, 0.0, r)
         t0 = time.perf_counter()
         for xml, sc in loaded:
             object_regions(xml, sc.width, sc.height, 0.0, r)
-    return 1000 * (time.perf_counter() - t0) / len(scenes)
+    return 1000 * (time.perf_counter() - t0) / len(loaded)
 
 
 def graded(args: argparse.Namespace) -> int:

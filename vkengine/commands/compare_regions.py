@@ -162,5 +162,19 @@ def object_regions(scene_path: Path, width: int, height: int, time: float,
             k = level[..., 0] * 36 + level[..., 1] * 6 + level[..., 2]
             first = n * MAX_REGIONS
             for i, label in enumerate(labels[first:first + MAX_REGIONS], 1):
-                out.append(Region(label, max_filter(k == i, DILATE)))
+                out.append(Region(label, _dilated(k == i)))
+    return out
+
+
+def _dilated(mask: np.ndarray) -> np.ndarray:
+    """``max_filter(mask, DILATE)``, computed within the mask's bounding box (and its
+    margin): the same pixels, at the cost of the object's size, not the image's."""
+    rows, cols = np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
+    out = np.zeros_like(mask)
+    if not len(rows):
+        return out
+    r = DILATE // 2
+    y0, y1 = max(rows[0] - r, 0), min(rows[-1] + r + 1, mask.shape[0])
+    x0, x1 = max(cols[0] - r, 0), min(cols[-1] + r + 1, mask.shape[1])
+    out[y0:y1, x0:x1] = max_filter(mask[y0:y1, x0:x1], DILATE)
     return out

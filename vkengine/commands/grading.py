@@ -58,13 +58,37 @@ class Verdict:
     failing: np.ndarray | None = field(default=None, repr=False)   # (H, W) bool regions
 
 
-def _judge(m: Measures, mask: np.ndarray, limits: tuple[float, float]) -> str:
-    """Why the object in ``mask`` fails (empty: it passes)."""
-    drawn = int((m.mask_a & mask).sum())
-    in_ref = int((m.mask_b & mask).sum())
+@dataclass
+class _Figures:
+    """One region's figures, from its bounding box only (``_figures``)."""
+
+    pixels: int
+    mae: float
+    iou: float
+    drawn: int     # drawn in the render, within the region
+    in_ref: int    # drawn in the reference, within the region
+
+
+def _figures(m: Measures, mask: np.ndarray) -> _Figures:
+    """``m.mae(mask)``, ``m.iou(mask)`` and the drawn counts, over ``mask``'s bounding
+    box: the same figures as over the whole image, at the cost of the region's size."""
+    rows, cols = np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
+    if not len(rows):
+        return _Figures(0, 0.0, 1.0, 0, 0)
+    box = np.s_[rows[0]:rows[-1] + 1, cols[0]:cols[-1] + 1]
+    sub = mask[box]
+    a, b = m.mask_a[box] & sub, m.mask_b[box] & sub
+    union = int((a | b).sum())
+    n = int(sub.sum())
+    return _Figures(n, float(m.diff[box][sub].mean(dtype=np.float64)),
+                    float((a & b).sum() / union) if union else 1.0, int(a.sum()), int(b.sum()))
+
+
+def _judge(f: _Figures, limits: tuple[float, float]) -> str:
+    """Why the object of figures ``f`` fails (empty: it passes)."""
+    drawn, in_ref, iou, mae = f.drawn, f.in_ref, f.iou, f.mae
     if drawn and in_ref < EXTRA * drawn:
         return "extra: the reference draws nothing there"
-    iou, mae = m.iou(mask), m.mae(mask)
     if iou < limits[1]:
         return f"shape or place differs (IoU {iou:.3f})"
     if mae > limits[0]:
@@ -98,10 +122,11 @@ def judge(m: Measures, regions: list[Region], whole: tuple[float | None, float |
     for reg in regions:
         mask = reg.mask[:h]
         covered |= mask
-        o = {"label": reg.label, "pixels": int(mask.sum()), "mae": round(m.mae(mask), 4),
-             "iou": round(m.iou(mask), 5), "passed": True, "why": ""}
+        f = _figures(m, mask)
+        o = {"label": reg.label, "pixels": f.pixels, "mae": round(f.mae, 4),
+             "iou": round(f.iou, 5), "passed": True, "why": ""}
         if per_object is not None and o["pixels"]:
-            why = _judge(m, mask, per_object)
+            why = _judge(f, per_object)
             if why:
                 o["passed"], o["why"] = False, why
                 v.failed_objects.append(reg.label)
