@@ -250,8 +250,8 @@ def test_a_teacher_reads_what_is_wrong_in_each_failing_row(classroom: Path) -> N
     """In the browser: every failing row of the class (graded with Mesa 25) says, under
     the scene's name, which object failed and how; no passing row says anything."""
     graded = grade(classroom, "25")
+    from helpers.browser import browser
     from selenium.webdriver.common.by import By
-    from test_report import browser
 
     with tempfile.TemporaryDirectory(prefix="vkengine-chromium-") as profile:
         driver = browser(Path(profile))
