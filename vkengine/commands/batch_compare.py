@@ -26,8 +26,9 @@ Shown = dict[int, tuple["np.ndarray", "np.ndarray | None", "np.ndarray | None"]]
 def compare_all(job: Job, scene: Scene, frames: dict[int, np.ndarray], options: RenderArgs,
                 result: Outcome, renderer: Renderer) -> Shown:
     """Every reference of ``job`` compared (``compare_one``); the ``Outcome``'s figures are
-    the worst comparison's, ``passed`` whether all passed. Returns, per time index, what
-    the report shows: (the compared render, the reference's client area, failing regions)."""
+    the worst comparison's, ``passed`` whether all passed, ``regions`` the first time's.
+    Returns, per time index, what the report shows: (the compared render, the reference's
+    client area, the failing regions)."""
     from .compare import side_by_side
 
     shown: Shown = {}
@@ -38,6 +39,8 @@ def compare_all(job: Job, scene: Scene, frames: dict[int, np.ndarray], options: 
         result.comparisons.append(c)
         if c["k"] is not None and c["k"] not in shown:
             shown[c["k"]] = (pixels, ref, failing)
+            if c["k"] == 0:   # the report pictures the first time's regions (--objects)
+                result.regions = labels
         if worst is None or (not c["passed"], c["mae"]) > (not worst[0]["passed"],
                                                            worst[0]["mae"]):
             worst = (c, pixels, ref, labels)
@@ -47,7 +50,7 @@ def compare_all(job: Job, scene: Scene, frames: dict[int, np.ndarray], options: 
     result.mae, result.iou, result.max_mae, result.min_iou = (
         c["mae"], c["iou"], c["max_mae"], c["min_iou"])
     result.passed = all(x["passed"] for x in result.comparisons)
-    result.objects, result.regions = c["objects"], labels
+    result.objects = c["objects"]
     if not result.passed:
         assert job.diff is not None and job.reference is not None  # plan() names both
         side_by_side(job.diff, pixels, ref, (
