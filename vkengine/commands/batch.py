@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..errors import EngineError, is_vulkan_error, printable
+from .batch_compare import compare_all, compare_one  # noqa: F401  (importable here too)
 from .batch_plan import (  # noqa: F401  (the planning's public names, importable here too)
     NAME_MAX,
     Job,
@@ -39,7 +40,6 @@ if TYPE_CHECKING:
     from ..api import RenderArgs, Renderer
     from ..gpu.instance import ValidationLog
     from ..scene import Scene
-    from .compare_measures import Measures
 
 # -- the worker side ----------------------------------------------------------------------
 
@@ -67,7 +67,10 @@ def run_job(job: Job, options: RenderArgs, device: str | None, size: tuple[int, 
             ) -> Outcome:
     """Render ``job`` with this process's renderer (and compare it); never raises for a
     bad scene: its error is in the ``Outcome``."""
+    from ..api import render_options
     from ..io import write_image
+    from ..provenance import OBJECTS_KEY, look_of
+    from .batch_compare import objects_text
 
     result = Outcome(job.name)
     if job.error is not None:   # refused when planned: a short line, the others go on
@@ -83,18 +86,30 @@ def run_job(job: Job, options: RenderArgs, device: str | None, size: tuple[int, 
         result.warnings = list(scene.warnings)
         _check_format(job, scene, size)
         t0 = _time.perf_counter()
-        for t, out, pixels in zip(job.times, job.outputs,
-                                  r.frames(scene, job.times, size, **options), strict=True):
-            write_image(out, pixels)
-            result.seconds.append(_time.perf_counter() - t0)
-            t0 = _time.perf_counter()
-            ref = None
-            if job.reference is not None and t == job.times[0]:
-                ref = _compare(job, scene, pixels, result, r)
-            if job.report:
-                from .report import worker_pictures
+        frames: dict[int, np.ndarray] = {}
+        with r.target(scene, size, render_options(**options)) as off:
+            # The look records the MSAA count used, not "auto": another device draws the
+            # same samples again (a GPU's default is 4, a CPU's 1).
+            made: RenderArgs = {**options}
+            made["samples"] = off.renderer.samples
+            for k, (t, out) in enumerate(zip(job.times, job.outputs, strict=True)):
+                pixels = off.draw(t, read=True)
+                look = look_of(job.scene, t, (pixels.shape[1], pixels.shape[0]), made)
+                text = look.text()
+                if job.reference_objects:
+                    text[OBJECTS_KEY] = objects_text(job.scene, pixels, t, r)
+                write_image(out, pixels, text)
+                result.seconds.append(_time.perf_counter() - t0)
+                t0 = _time.perf_counter()
+                if job.references or job.report:
+                    frames[k] = pixels
+        shown = compare_all(job, scene, frames, made, result, r)
+        if job.report:
+            from .report import worker_pictures
 
-                result.pictures.append(worker_pictures(pixels, ref))
+            for k in sorted(frames):
+                pixels, ref, failing = shown.get(k, (frames[k], None, None))
+                result.pictures.append(worker_pictures(pixels, ref, failing))
     except EngineError as exc:
         result.error = str(exc)
     except MemoryError:
@@ -156,45 +171,6 @@ def _check_options(args: argparse.Namespace) -> None:
             check_name(value, f"--{option}")
 
 
-def _compare(job: Job, scene: Scene, pixels: np.ndarray, result: Outcome, renderer: Renderer
-             ) -> np.ndarray:
-    from .compare import client_area, measure, passes, read_image, side_by_side, thresholds_for
-
-    assert job.reference is not None and job.diff is not None  # plan() names both
-    ref, _ = client_area(read_image(job.reference), pixels.shape[1], pixels.shape[0])
-    m = measure(pixels, ref)
-    result.mae, result.iou = m.mae(), m.iou()
-    result.max_mae, result.min_iou = thresholds_for(scene)
-    result.passed = passes(result.mae, result.iou, result.max_mae, result.min_iou)
-    if job.objects:
-        _objects(job, pixels, m, result, renderer)
-    if not result.passed:
-        side_by_side(job.diff, pixels, ref, ("render", f"reference {job.reference.name}",
-                                             f"difference (MAE {result.mae:.2f}, IoU "
-                                             f"{result.iou:.3f})"))
-    return ref
-
-
-def _objects(job: Job, pixels: np.ndarray, m: Measures, result: Outcome, renderer: Renderer
-             ) -> None:
-    import numpy as np
-
-    from .compare import object_regions
-
-    h, w = m.height, pixels.shape[1]
-    try:
-        regions = object_regions(job.scene, w, pixels.shape[0], job.times[0], renderer)
-    except EngineError:
-        return   # the figures of the whole scene stand without the regions
-    labels = np.zeros((h, w), np.uint8)
-    for k, reg in reversed(list(enumerate(regions[:255], 1))):
-        mask = reg.mask[:h]
-        labels[mask] = k
-        result.objects.insert(0, {"label": reg.label, "pixels": int(mask.sum()),
-                                  "mae": round(m.mae(mask), 4), "iou": round(m.iou(mask), 5)})
-    result.regions = labels
-
-
 def _validation_log() -> ValidationLog | None:
     mod = sys.modules.get("vkengine.gpu.context")
     return None if mod is None else mod.validation_log
@@ -254,10 +230,12 @@ def table(jobs: list[Job], outcomes: list[Outcome]) -> list[str]:
         elif j.reference is None and compared:
             verdict = "ok (no reference)"
         elif o.passed is False:
-            verdict = f"FAIL (see {j.diff})"
+            why = next((c["reason"] for c in o.comparisons if not c["passed"]), "")
+            verdict = f"FAIL: {why} (see {j.diff})" if why else f"FAIL (see {j.diff})"
         else:
             verdict = "pass" if o.passed else "ok"
-        rows.append(f"{row}  {verdict}")
+        notes = sorted({n for c in o.comparisons for n in c["notes"]})
+        rows.append(f"{row}  {verdict}" + "".join(f" [note: {n}]" for n in notes))
     return rows
 
 
@@ -279,16 +257,20 @@ def build_parser() -> argparse.ArgumentParser:
         "failed (or any comparison with --compare).")
     p.add_argument("inputs", nargs="+", metavar="LIST_OR_GLOB",
                    help="scene files, directories, quoted glob patterns or list files")
-    p.add_argument("--out", required=True, metavar="DIR", help="folder for the images "
+    p.add_argument("--out", metavar="DIR", help="folder for the images "
                    "(made if missing, but its parent must exist)")
+    p.add_argument("--references", metavar="DIR", help="instead of --out: write the renders "
+                   "as references to grade others with (--compare DIR): PNGs that carry how "
+                   "they were made (time, size, look), compared in that look at that time")
     p.add_argument("--time", type=_times, action="append", metavar="T[,T...]",
                    help="scene time(s) in seconds (repeatable; default 0)")
     p.add_argument("--jobs", type=positive_int, default=1, metavar="N",
                    help="worker processes (default 1; lavapipe already draws on every core)")
     p.add_argument("--compare", metavar="REFDIR", help="compare each render with the "
                    "REFDIR/**/<scene stem>.png reference as 'vkengine compare' does")
-    p.add_argument("--objects", action="store_true", help="with --compare: also measure "
-                   "each top-level group's screen region (in --report and its results)")
+    p.add_argument("--objects", action="store_true", help="with --report: also picture "
+                   "each top-level group's screen region, numbered (the regions are measured "
+                   "and judged whenever references are compared)")
     p.add_argument("--report", metavar="DIR", help="write a grading report there: index.html "
                    "(renders, references and differences by group, no network), results.csv "
                    "and results.json (made if missing, but its parent must exist)")
@@ -306,6 +288,47 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _output_option(args: argparse.Namespace) -> None:
+    """``--out`` or ``--references`` (PNG only), one of them; a one-line ``EngineError``."""
+    if args.references and args.out:
+        raise EngineError("--out and --references: give one (--references DIR is --out "
+                          "DIR for references)")
+    if args.references:
+        if args.format != "png":
+            raise EngineError(f"--references: references are PNG (their text chunks say "
+                              f"how they were made), not --format {args.format}")
+        args.out = args.references
+    if not args.out:
+        raise EngineError("--out DIR (or --references DIR) is required")
+
+
+def _render_options(args: argparse.Namespace, jobs: list[Job]) -> RenderArgs:
+    """The look of the renders: the options given; with --compare, where none is given,
+    the look the references this engine made were made in (and their size, when all have
+    one and no --size is given: ``args.size`` is set), else the course's (axes on, Gouraud,
+    as its screenshots)."""
+    from ..provenance import read_look
+
+    course = args.compare is not None
+    options: RenderArgs = {"axes": course if args.axes is None else args.axes,
+                           "shading": args.shading or ("gouraud" if course else "phong"),
+                           "polygon": args.polygon, "samples": args.msaa}
+    looks = []
+    for ref in (r for j in jobs for r in j.references):
+        try:
+            look = read_look(ref)
+        except EngineError:
+            continue
+        if look is not None:
+            looks.append(look)
+    if looks and args.size is None and len({look.size for look in looks}) == 1:
+        args.size = looks[0].size
+    if looks and args.axes is None and args.shading is None and args.polygon is None \
+            and args.msaa is None:
+        return looks[0].options()
+    return options
+
+
 def main(argv: list[str]) -> int:
     from ..io import check_output_folder, make_output_folder
     from .common import validation_exit
@@ -313,6 +336,7 @@ def main(argv: list[str]) -> int:
     args = build_parser().parse_args(argv)
     times = [t for group in (args.time or [[0.0]]) for t in group]
     try:
+        _output_option(args)
         _check_options(args)
         check_output_folder(args.out, "--out")
         if args.report:
@@ -335,18 +359,18 @@ def main(argv: list[str]) -> int:
         _err(f"vkengine batch: --compare {refdir}: not a directory")
         return 2
     course = refdir is not None
-    options: RenderArgs = {"axes": course if args.axes is None else args.axes,
-               "shading": args.shading or ("gouraud" if course else "phong"),
-               "polygon": args.polygon, "samples": args.msaa}
     try:
-        jobs = plan(scenes, Path(args.out), times, f".{args.format}", refdir, args.size)
+        jobs = plan(scenes, Path(args.out), times, f".{args.format}", refdir, args.size,
+                    ref_times=not args.time)
     except EngineError as exc:
         _err(f"vkengine batch: {exc}")
         return 2
+    options = _render_options(args, jobs)
     from .report import group_folder
 
     for job in jobs:
         job.objects, job.report = args.objects, bool(args.report)
+        job.reference_objects = bool(args.references)
         job.tree = group_folder(job.scene, args.inputs)
     if args.report:
         from .batch_plan import check_report_folder
@@ -383,6 +407,9 @@ def main(argv: list[str]) -> int:
             _err(f"vkengine batch: {exc}")
             return 2
         print(printable(f"report: {index}"))
+    if args.references:
+        print(printable(f"references: {args.references} (grade with: vkengine batch CLASS "
+                        f"--out DIR --compare {args.references} --report REPORT)"))
     validation = sum(o.validation for o in outcomes)
     if validation:
         print(f"vkengine batch: the validation layer reported {validation} message(s) in "

@@ -385,6 +385,7 @@ def _offscreen(scene: Scene, args: argparse.Namespace, opts: RenderOptions, t0: 
                ) -> int:
     from ..api import Renderer
     from ..io import check_image_size, check_output, write_image
+    from ..provenance import look_of_renderer
     from .common import check_frame_rate
 
     kind = check_output(args.output)   # an unwritable format fails before any rendering
@@ -400,7 +401,10 @@ def _offscreen(scene: Scene, args: argparse.Namespace, opts: RenderOptions, t0: 
             print(f"vkengine: wrote {shown} ({off.width}x{off.height}, {what}, "
                   f"{_time.perf_counter() - t0:.1f} s, {r.device_name})")
         else:
-            out = write_image(args.output, off.draw(args.time, read=True))
+            out = write_image(args.output, off.draw(args.time, read=True),
+                              look_of_renderer(scene.path, args.time,
+                                               (off.width, off.height), opts,
+                                               off.renderer.samples).text())
             print(f"vkengine: wrote {out} ({off.width}x{off.height}, t={args.time:g} s, "
                   f"{(_time.perf_counter() - t0) * 1000:.0f} ms, {r.device_name})")
         if args.stats:
@@ -419,6 +423,7 @@ def write_sequence(off: OffscreenRenderer, output: str | Path, frames: int, fps:
     Returns the paths written.
     """
     from ..io import check_output, progress, write_gif, write_video
+    from ..provenance import look_of_renderer
 
     base = Path(output)
     kind = check_output(base)
@@ -429,4 +434,9 @@ def write_sequence(off: OffscreenRenderer, output: str | Path, frames: int, fps:
         return [write_video(base, progress(pixels, frames, base.name), fps)[0]]
     from .sequence import write_frames
 
-    return write_frames(base, progress(pixels, frames, base.name), prog)
+    def look(k: int) -> dict[str, str]:   # each frame says how it was made, at its time
+        return look_of_renderer(off.renderer.scene.path, start + k / fps,
+                                (off.width, off.height), off.renderer.options,
+                                off.renderer.samples).text()
+
+    return write_frames(base, progress(pixels, frames, base.name), prog, text=look)

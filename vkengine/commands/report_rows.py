@@ -11,9 +11,11 @@ import re
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
-COLUMNS = ("group", "scene", "path", "time", "status", "passed", "mae", "iou", "max_mae",
-           "min_iou", "error", "error_file", "error_line", "warnings", "render_ms", "render",
-           "reference", "difference")
+COLUMNS = ("group", "scene", "path", "time", "status", "passed", "reason", "failed_objects",
+           "mae", "iou", "max_mae", "min_iou", "error", "error_file", "error_line",
+           "warnings", "render_ms", "render", "reference", "difference")
+#: What a spreadsheet reads as a formula at the start of a cell (OWASP, CSV injection).
+FORMULA_START = ("=", "+", "-", "@", "\t", "\r")
 # A row's status, in the order the page lists them (failing first).
 STATUSES = ("error", "fail", "no reference", "rendered", "pass")
 #: The ``file:LINE: what`` start of a one-line error.
@@ -43,11 +45,16 @@ class Row:
     render_ms: float | None = None
     images: dict[str, str] = field(default_factory=dict)   # role -> path within DIR
     objects: list[dict] = field(default_factory=list)
+    reason: str = ""        # why it failed, one line (empty: it passed or was not compared)
+    failed_objects: list[str] = field(default_factory=list)   # the labels of those that did
+    notes: list[str] = field(default_factory=list)   # what the comparison could not reproduce
 
     def record(self) -> dict:
         """The row as results.json has it (results.csv: the ``COLUMNS`` of it)."""
         return {"group": self.group, "scene": self.scene, "path": self.path,
                 "time": self.time, "status": self.status, "passed": self.passed,
+                "reason": self.reason, "failed_objects": list(self.failed_objects),
+                "notes": list(self.notes),
                 "mae": _round(self.mae, 4), "iou": _round(self.iou, 5),
                 "max_mae": self.max_mae, "min_iou": self.min_iou, "error": self.error,
                 "error_file": self.error_file, "error_line": self.error_line,
@@ -88,23 +95,37 @@ class Group:
                 "warnings": self.warnings, "worst_mae": _round(self.worst_mae, 4)}
 
 
+def scene_statuses(rows: Sequence[Row]) -> dict[int, str]:
+    """Each scene's status over its times (by job index): ``fail`` when any of its times
+    failed (and it did not fail to load), else its first time's."""
+    out = {r.index: r.status for r in rows if r.k == 0}
+    for r in rows:
+        if r.status == "fail" and out.get(r.index) != "error":
+            out[r.index] = "fail"
+    return out
+
+
 def summarise(rows: Sequence[Row]) -> list[Group]:
-    """The groups, failing first (the fewest passed for their scenes), then by name."""
+    """The groups, failing first (the fewest passed for their scenes), then by name. A
+    scene counts once, by its status over all its times (``scene_statuses``)."""
     groups: dict[str, Group] = {}
+    status = scene_statuses(rows)
+    compared = {r.index for r in rows if r.passed is not None}
     for r in rows:
         g = groups.setdefault(r.group, Group(r.group))
         g.rows.append(r)
-        if r.k:
-            continue
-        g.scenes += 1
-        g.passed += r.status in ("pass", "rendered")   # rendered: nothing to compare
-        g.compared += r.passed is not None
-        g.errors += r.status == "error"
-        g.mismatched += r.status == "fail"
-        g.no_reference += r.status == "no reference"
-        g.warnings += len(r.warnings)
         if r.mae is not None and (g.worst_mae is None or r.mae > g.worst_mae):
             g.worst_mae = r.mae
+        if r.k:
+            continue
+        s = status[r.index]
+        g.scenes += 1
+        g.passed += s in ("pass", "rendered")   # rendered: nothing to compare
+        g.compared += r.index in compared
+        g.errors += s == "error"
+        g.mismatched += s == "fail"
+        g.no_reference += s == "no reference"
+        g.warnings += len(r.warnings)
     return sorted(groups.values(), key=lambda g: (g.status != "fail", g.passed / g.scenes
                                                   if g.scenes else 1, natural(g.name)))
 
@@ -118,17 +139,23 @@ def row_order(r: Row) -> tuple:
 
 
 def _cell(v: object) -> str:
+    """A CSV cell: text a spreadsheet shows as text. One that starts like a formula
+    (``FORMULA_START``) gets a single quote before it, as OWASP's CSV-injection rule says
+    (results.json keeps the original); a list is its items joined by "; "."""
     if v is None:
         return ""
     if isinstance(v, bool):
         return "true" if v else "false"
-    return str(v)
+    if isinstance(v, int | float):
+        return str(v)   # a negative number stays a number
+    text = "; ".join(map(str, v)) if isinstance(v, list) else str(v)
+    return "'" + text if text.startswith(FORMULA_START) else text
 
 
 def results_csv(rows: Sequence[Row]) -> str:
     """results.csv: a header of ``COLUMNS``, then a row per scene and time (empty: none)."""
     buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
+    w = csv.writer(buf, lineterminator="\r\n")   # RFC 4180: a CR or LF in a cell is quoted
     w.writerow(COLUMNS)
     for r in rows:
         rec = r.record()
@@ -139,8 +166,9 @@ def results_csv(rows: Sequence[Row]) -> str:
 
 
 def results_json(rows: Sequence[Row], groups: Sequence[Group], meta: dict) -> dict:
-    first = [r for r in rows if r.k == 0]
-    summary = {"groups": len(groups), "scenes": len(first), "rows": len(rows),
-               **{s.replace(" ", "_"): sum(r.status == s for r in first) for s in STATUSES}}
+    status = scene_statuses(rows)
+    summary = {"groups": len(groups), "scenes": len(status), "rows": len(rows),
+               **{s.replace(" ", "_"): sum(v == s for v in status.values())
+                  for s in STATUSES}}
     return {"format": "vkengine-report", "version": 1, **meta, "summary": summary,
             "groups": [g.record() for g in groups], "rows": [r.record() for r in rows]}
