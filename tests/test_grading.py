@@ -139,6 +139,7 @@ def scene_text(name: str) -> str:
 def make_group(folder: Path, scene: str, text: str) -> Path:
     """``folder`` with the examples' textures and the scene ``text`` as SCENE.xml, its
     models made from its own generator comments (``vkengine models``)."""
+    folder.parent.mkdir(parents=True, exist_ok=True)   # copy_examples makes DIR, not its parents
     examples_cmd.copy_examples(folder, ROOT / "examples")
     for xml in folder.glob("*.xml"):
         xml.unlink()

@@ -169,7 +169,15 @@ class FakeTarget:
     at frame ``stop`` (a Ctrl-C during the render)."""
 
     def __init__(self, level: int, stop: int | None = None) -> None:
+        from types import SimpleNamespace
+
+        from vkengine.rendering.renderer import RenderOptions
+
         self.level, self.stop, self.drawn = level, stop, 0
+        self.width = self.height = 4
+        # what each frame's PNG text chunks are taken from (vkengine.provenance)
+        self.renderer = SimpleNamespace(scene=SimpleNamespace(path="s.xml"),
+                                        options=RenderOptions(), samples=1)
 
     def draw(self, t: float, read: bool = True) -> np.ndarray:
         if self.drawn == self.stop:

@@ -21,6 +21,7 @@ in the course's look, as before.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -103,11 +104,17 @@ class Look:
             ", ".join(opts)
 
 
+def scene_name(scene: str | Path) -> str:
+    """``scene``'s file name as a text chunk holds it: a name that is not UTF-8 (bytes kept
+    by ``surrogateescape``) with those bytes written ``\\xNN``, which PNG text can hold."""
+    return os.fsencode(Path(scene).name).decode("utf-8", "backslashreplace")
+
+
 def look_of(scene: str | Path, time: float, size: tuple[int, int],
             options: RenderArgs) -> Look:
     """The ``Look`` of a render of ``scene`` (a path: its file name is kept) at ``time``,
     ``size`` with ``Renderer.render`` keywords ``options``."""
-    return Look(Path(scene).name, float(time), (int(size[0]), int(size[1])),
+    return Look(scene_name(scene), float(time), (int(size[0]), int(size[1])),
                 shading=options.get("shading") or "phong", polygon=options.get("polygon"),
                 axes=bool(options.get("axes")), paths=bool(options.get("paths")),
                 normals=bool(options.get("normals")), lod=options.get("lod", True),

@@ -67,7 +67,7 @@ def compare_one(job: Job, scene: Scene, ref_path: Path, frames: dict[int, np.nda
     (the batch's own where it is the same, else drawn again), judged object by object.
     Returns (the comparison's record, the render, the reference's client area, the
     regions' labels (H, W) uint8 or None, the failing regions (H, W) bool or None)."""
-    from ..provenance import read_look, read_objects
+    from ..provenance import read_look, read_objects, scene_name
     from .compare import client_area, measure, read_image, thresholds_for
     from .grading import OWN, OWN_OBJECT, judge
 
@@ -87,7 +87,7 @@ def compare_one(job: Job, scene: Scene, ref_path: Path, frames: dict[int, np.nda
                 or not look.same_options(options)):
             own = renderer.render(scene, t, look.size, **look.options())
         pixels = own
-        if look.scene != job.scene.name:
+        if look.scene != scene_name(job.scene):
             notes.append(f"the reference was made from {look.scene}, not {job.scene.name}")
         if (ref_full.shape[1], ref_full.shape[0]) != look.size:
             raise EngineError(f"{ref_path}: the image is {ref_full.shape[1]}x"

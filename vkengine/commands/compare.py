@@ -235,7 +235,7 @@ def _compare_scene(source: Path, reference: Path, ref_full: np.ndarray, look: Lo
     """``run_compare`` of a scene: rendered in the reference's look (or the course's),
     measured, and judged object by object (``grading.judge``)."""
     from ..api import Renderer
-    from ..provenance import read_objects
+    from ..provenance import read_objects, scene_name
     from .grading import OWN, OWN_OBJECT, judge
 
     scene = Renderer.load(source)
@@ -247,7 +247,7 @@ def _compare_scene(source: Path, reference: Path, ref_full: np.ndarray, look: Lo
     notes: list[str] = []
     if look is not None:
         options, t, (width, height) = look.options(), look.time, look.size
-        if look.scene != source.name:
+        if look.scene != scene_name(source):
             notes.append(f"the reference was made from {look.scene}, not {source.name}: "
                          "compared all the same")
         for name, value, made in (("time", time, look.time), ("axes", axes, look.axes),
