@@ -107,7 +107,7 @@ PACKAGES = ("vkengine", "generator")
 #: The presentation, API and command layers: the window (with its controls and keys), the
 #: Python API and its writers, and what the command line runs (docs/architecture.md).
 TOP = ("vkengine.window", "vkengine.controls", "vkengine.keys", "vkengine.commands",
-       "vkengine.api", "vkengine.io", "vkengine.__main__")
+       "vkengine.api", "vkengine.io", "vkengine.notebook", "vkengine.__main__")
 
 
 def _within(module: str, package: str) -> bool:

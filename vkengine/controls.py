@@ -3,8 +3,10 @@ cameras, the camera rig the window switches between them with, and the scene clo
 
 from __future__ import annotations
 
+import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
@@ -13,6 +15,10 @@ from .rendering.camera import look_at
 
 if TYPE_CHECKING:
     from .scene import Camera
+
+# The [ and ] keys step the clock only within this many scene seconds of 0 (about 30,000
+# years): beyond, 1/fps steps are lost in the float's precision.
+MAX_CLOCK = 1e12
 
 
 @dataclass
@@ -195,3 +201,33 @@ class SceneClock:
     def status(self) -> str:
         state = "paused" if self.paused else "running"
         return f"time {self.time:.3f} s  speed x{self.speed:g}  {state}"
+
+
+# -- what the keys do, shared by the window (window/input.py) and the notebook view -------
+
+def step_clock(clock: SceneClock, frames: int) -> str:
+    """``[`` / ``]``: the clock ``frames`` frames on (paused); the line to tell the user.
+
+    Near the largest floats a step is no time at all, or infinite (then no frame could be
+    drawn): the clock then stays where it was."""
+    before = clock.time
+    t = clock.step(frames)
+    if not math.isfinite(t) or t == before or abs(t) > MAX_CLOCK:
+        clock.time = before
+        return f"time {before:.4g} s (paused): no frame step of 1/{clock.fps:g} s from here"
+    return f"time {t:.4f} s (paused)"
+
+
+class PolygonOptions(Protocol):
+    polygon: str | None
+
+
+def cycle_polygon(options: PolygonOptions, current: str, modes: Sequence[str],
+                  device_name: str) -> str:
+    """``F``: the polygon mode after ``current`` among ``modes`` (those the device draws)
+    set in ``options``; the line to tell the user."""
+    if len(modes) == 1:
+        return f"polygon mode: fill only ({device_name} lacks fillModeNonSolid)"
+    i = modes.index(current) if current in modes else -1
+    options.polygon = modes[(i + 1) % len(modes)]
+    return f"polygon mode: {options.polygon}"

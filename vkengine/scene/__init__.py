@@ -8,7 +8,7 @@
 
 from vkengine.scene._xml import XmlElement, parse_xml
 from vkengine.scene.curves import CatmullRom
-from vkengine.scene.loader import load_scene
+from vkengine.scene.loader import load_scene, load_scene_text
 from vkengine.scene.program import (
     CURVE,
     CURVE_KINDS,
@@ -26,5 +26,5 @@ from vkengine.scene.types import Camera, Frame, Light, Material
 __all__ = [
     "CURVE", "CURVE_KINDS", "INSTANCE", "MATERIAL", "NODE", "ROTATION", "ROTATION_KINDS",
     "Camera", "CatmullRom", "Frame", "Light", "Material", "NodeKind", "Scene", "SceneProgram",
-    "XmlElement", "load_scene", "parse_xml",
+    "XmlElement", "load_scene", "load_scene_text", "parse_xml",
 ]

@@ -55,6 +55,7 @@ Conventions the loader settles (the course leaves them open):
 from __future__ import annotations
 
 import os
+import re
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any, TypeVar
@@ -73,8 +74,10 @@ from vkengine.scene.types import Camera, Light, Material
 from vkengine.scene.world import WorldReader
 
 T = TypeVar("T")
+# An XML declaration naming an encoding, which a Python string no longer has.
+_DECLARED_ENCODING = re.compile(rb"^\s*<\?xml[^>]*\?>")
 
-__all__ = ["check_scene", "load_scene", "read_named"]
+__all__ = ["check_scene", "load_scene", "load_scene_text", "read_named"]
 
 
 def load_scene(path: str | os.PathLike[str], check_files: bool = True) -> Scene:
@@ -87,6 +90,23 @@ def load_scene(path: str | os.PathLike[str], check_files: bool = True) -> Scene:
     """
     diag = Diagnostics(str(path), collect=False)
     scene = _loader(path, diag, check_files).load()
+    assert scene is not None  # without collecting, any error raised
+    return scene
+
+
+def load_scene_text(text: str, folder: str | os.PathLike[str] = ".",
+                    name: str = "<xml string>") -> Scene:
+    """A scene from the XML ``text`` itself (a notebook's string), its model and texture
+    paths relative to ``folder``; messages name it ``name`` (``<xml string>:LINE: ...``)."""
+    if not isinstance(text, str):
+        raise SceneError(f"{name}: the scene must be a string of XML, got "
+                         f"{type(text).__name__}")
+    data = text.encode("utf-8")
+    if _DECLARED_ENCODING.match(data):   # a str is Unicode already: not re-decoded
+        data = _DECLARED_ENCODING.sub(b"", data, count=1)
+    doc = parse_xml(data, name)
+    diag = Diagnostics(name, collect=False)
+    scene = _Loader(doc, Path(folder).resolve() / name, diag, True).load()
     assert scene is not None  # without collecting, any error raised
     return scene
 

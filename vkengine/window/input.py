@@ -3,11 +3,10 @@ what each key does (the list in ``controls.KEYS``)."""
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from typing import TYPE_CHECKING
 
-from ..controls import KEYS
+from ..controls import KEYS, MAX_CLOCK, cycle_polygon, step_clock
 from ..gpu.choices import polygon_modes
 from ..rendering.renderer import POLYGON_MODES
 from .handles import GlfwWindow
@@ -18,9 +17,6 @@ if TYPE_CHECKING:
 # In first-person mode these keys move the camera, so their toggles (A axes, S screenshot)
 # are not taken from them there.
 MOVEMENT_KEYS = ("KEY_W", "KEY_A", "KEY_S", "KEY_D")
-# The [ and ] keys step the clock only within this many scene seconds of 0 (about 30,000
-# years): beyond, 1/fps steps are lost in the float's precision.
-MAX_CLOCK = 1e12
 #: What a key does.
 Action = Callable[[], None]
 
@@ -129,13 +125,7 @@ def _key_actions(app: WindowApp, inp: Input) -> dict[int, Action]:
     def polygon() -> None:
         limits = app.ctx.limits   # line and point need fillModeNonSolid (choices.py)
         modes = POLYGON_MODES if limits is None else polygon_modes(limits)
-        if len(modes) == 1:
-            say(f"polygon mode: fill only ({app.ctx.device_name} lacks fillModeNonSolid)")
-            return
-        now = app.renderer.polygon
-        i = modes.index(now) if now in modes else -1
-        opts.polygon = modes[(i + 1) % len(modes)]
-        say(f"polygon mode: {opts.polygon}")
+        say(cycle_polygon(opts, app.renderer.polygon, modes, app.ctx.device_name))
 
     def toggle(name: str) -> Action:
         return lambda: setattr(opts, name, not getattr(opts, name))
@@ -147,18 +137,7 @@ def _key_actions(app: WindowApp, inp: Input) -> dict[int, Action]:
         return change
 
     def step(frames: int) -> Action:
-        def go() -> None:
-            before = clock.time
-            t = clock.step(frames)
-            # Near the largest floats a step is no time at all, or infinite (then no frame
-            # could be drawn): the clock stays where it was.
-            if not math.isfinite(t) or t == before or abs(t) > MAX_CLOCK:
-                clock.time = before
-                say(f"time {before:.4g} s (paused): no frame step of 1/{clock.fps:g} s "
-                    "from here")
-                return
-            say(f"time {t:.4f} s (paused)")
-        return go
+        return lambda: say(step_clock(clock, frames))
 
     def overlay() -> None:
         say(f"overlay {'on' if app.text.toggle() else 'off'}")
