@@ -16,7 +16,6 @@ import csv
 import hashlib
 import io
 import json
-import os
 import re
 import subprocess
 import sys
@@ -26,14 +25,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import ARTIFACTS, ROOT
+from helpers.chromium import browser
 from helpers.scenes import colour, model, scene_file
 from PIL import Image
 
 import vkengine
 from vkengine.commands import report
 
-CHROMIUM = Path("/usr/bin/chromium")
-CHROMEDRIVER = Path("/usr/bin/chromedriver")
 SCHEMA = ROOT / "docs" / "report-schema.json"
 LIGHT = '<light type="directional" dirx="0.3" diry="0.5" dirz="1"/>'
 EVIL = "<script>alert(1)</script>"
@@ -277,32 +275,6 @@ def test_report_folder_never_writes_through_links(tmp_path: Path) -> None:
 
 
 # -- the page in a browser --------------------------------------------------------------
-
-def browser(profile: Path) -> object:
-    """A headless Chromium through chromedriver (never selenium-manager's downloads)."""
-    missing = [str(p) for p in (CHROMIUM, CHROMEDRIVER) if not p.exists()]
-    try:
-        from selenium import webdriver
-        from selenium.webdriver.chrome.service import Service
-    except ImportError:
-        missing.append("the selenium package (pip install '.[test]')")
-    if missing:
-        why = (f"headless Chromium is missing: {', '.join(missing)} (make installs the "
-               "Debian packages chromium and chromium-driver)")
-        if os.environ.get("CI") == "true":
-            pytest.fail(f"{why}; CI=true requires it", pytrace=False)
-        pytest.skip(why)
-    os.environ["SE_OFFLINE"] = "true"   # selenium-manager: nothing fetched, ever
-    options = webdriver.ChromeOptions()
-    options.binary_location = str(CHROMIUM)
-    for arg in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
-                "--no-first-run", "--disable-background-networking",
-                "--disable-component-update", "--disable-sync", f"--user-data-dir={profile}",
-                "--window-size=1366,900"):
-        options.add_argument(arg)
-    return webdriver.Chrome(service=Service(executable_path=str(CHROMEDRIVER)),
-                            options=options)
-
 
 def visible_rows(driver: object, selector: str) -> list[str]:
     return driver.execute_script(

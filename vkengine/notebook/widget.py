@@ -28,6 +28,12 @@ STATUS_EVERY = 0.5
 WHEEL_PIXELS = 100.0
 
 
+def slider_time(t: float, length: float) -> float:
+    """Where the slider shows scene time ``t``: as is within [0, length], else where the
+    animation's loop is then."""
+    return t if 0.0 <= t <= length else t % length
+
+
 class SceneCanvas(RemoteFrameBuffer):
     """The frame buffer: events go to the viewer, frames come from its session."""
 
@@ -76,14 +82,18 @@ class Viewer(widgets.VBox):
         self.play = widgets.ToggleButton(value=play, icon="pause" if play else "play",
                                          tooltip="play / pause (Space)",
                                          layout=widgets.Layout(width="3em"))
-        self.slider = widgets.FloatSlider(value=s.clock.time % s.length, min=0.0,
+        self.slider = widgets.FloatSlider(value=slider_time(s.clock.time, s.length), min=0.0,
                                           max=s.length, step=1.0 / s.clock.fps,
                                           description="time", readout_format=".2f",
-                                          continuous_update=True)
+                                          continuous_update=True,
+                                          layout=widgets.Layout(width="45%"))
         self.status = widgets.Label(value="")
         self.error = widgets.Label(value="", style={"text_color": "#c00000"})
         super().__init__([self.canvas, widgets.HBox([self.play, self.slider, self.status]),
                           self.error])
+        for w, name in ((self, "view"), (self.play, "play"), (self.slider, "time"),
+                        (self.status, "status"), (self.error, "error")):
+            w.add_class(f"vkengine-{name}")   # for the page's tests and style sheets
         self._snapshot = png_bytes(first)
         self._drawn: deque[float] = deque(maxlen=120)
         self._status_at = 0.0
@@ -154,7 +164,7 @@ class Viewer(widgets.VBox):
         self.error.value = s.error or ""
         self._syncing = True
         try:
-            self.slider.value = s.clock.time % s.length
+            self.slider.value = slider_time(s.clock.time, s.length)
             self.play.value = not s.clock.paused
             self.play.icon = "play" if s.clock.paused else "pause"
         finally:
@@ -264,4 +274,4 @@ class Viewer(widgets.VBox):
         super().close()
 
 
-__all__ = ["SceneCanvas", "Viewer"]
+__all__ = ["SceneCanvas", "Viewer", "slider_time"]
