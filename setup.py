@@ -22,7 +22,7 @@ DATA = {
     "scenes": ["solar_system.xml", "models/teapot.patch", "textures/*.png"],
     # The example scenes (`vkengine examples` copies them out), their textures and inputs.
     # The scripts are the ones the scenes' comments name (textures, the many-instances scene).
-    "examples": ["**/*.xml", "**/*.png", "**/*.patch", "**/*.md", "**/*.py"],
+    "examples": ["**/*.xml", "**/*.png", "**/*.patch", "**/*.md", "**/*.py", "*.ipynb"],
 }
 
 

@@ -85,7 +85,8 @@ def test_wheel_holds_every_data_file_of_the_checkout(wheel: Path) -> None:
     wanted += [f"vkengine/_data/scenes/textures/{p.name}"
                for p in (ROOT / "scenes" / "textures").glob("*.png")]
     wanted += ["vkengine/_data/scenes/solar_system.xml", "vkengine/assets/font_5x7.png",
-               "vkengine/_data/scenes/models/teapot.patch"]
+               "vkengine/_data/scenes/models/teapot.patch",
+               "vkengine/_data/examples/notebook.ipynb"]
     wanted += [f"vkengine/_data/examples/{p.relative_to(ROOT / 'examples').as_posix()}"
                for p in (ROOT / "examples").rglob("*.xml")]
     missing = sorted(set(wanted) - names)

@@ -33,7 +33,7 @@ DEFAULT_DIR = "vkengine-examples"
 #: Files the examples' models are generated into (made by ``vkengine models``, not shipped).
 MODEL_SUFFIXES = frozenset({".3d", ".ply", ".obj", ".stl", ".off", ".glb", ".gltf"})
 #: What is never copied: caches and editor droppings.
-SKIPPED_NAMES = frozenset({"__pycache__", ".DS_Store"})
+SKIPPED_NAMES = frozenset({"__pycache__", ".DS_Store", ".ipynb_checkpoints", "notebook_work"})
 _TITLE = re.compile(r"Example\s+\d+:\s*(.+?)\s*$", re.MULTILINE)
 
 
