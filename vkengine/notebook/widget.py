@@ -175,7 +175,7 @@ class Viewer(widgets.VBox):
     def on_event(self, event: dict) -> None:
         kind = event.get("type") or event.get("event_type")
         s = self.session
-        if kind == "close" or s.closed:
+        if kind == "close" or s.closed:   # the widget's model closed (in the kernel or page)
             self.close()
             return
         if kind == "resize":
@@ -264,6 +264,8 @@ class Viewer(widgets.VBox):
 
     def close(self) -> None:
         """Close the widget and destroy its Vulkan objects (idempotent)."""
+        if self.session.closed:
+            return
         if self._poll_handle is not None:
             self._poll_handle.cancel()
             self._poll_handle = None
