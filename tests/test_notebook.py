@@ -292,6 +292,30 @@ def test_fifty_views_opened_and_closed_free_everything(tmp_path: Path) -> None:
     assert growth < 25, f"memory grew {growth:.1f} MB over 40 views opened and closed"
 
 
+def test_a_kernel_that_exits_with_views_open_frees_them(tmp_path: Path) -> None:
+    """The kernel's exit closes the views and the shared context: the validation layer,
+    on in the subprocess, says nothing when the device goes (a leaked image would be
+    named there)."""
+    path = spinning(tmp_path)
+    done = run_python(
+        "import atexit, vkengine.gpu.context as C, vkengine.notebook.shared as S\n"
+        "atexit.register(lambda: print('at exit', S.open_views(), C.validation_log.messages,"
+        " flush=True))\n"
+        "import vkengine.notebook as vn\n"
+        f"views = [vn.view({str(path)!r}, (64 + i, 48)) for i in range(3)]\n"
+        "print('open', S.open_views())\n")
+    assert done.returncode == 0, done.stderr
+    assert "open 3" in done.stdout and "at exit 0 []" in done.stdout, done.stdout
+
+
+def test_unknown_options_are_one_line_errors(tmp_path: Path) -> None:
+    path = spinning(tmp_path)
+    with pytest.raises(EngineError, match="unknown option 'wireframe'; the render options"):
+        ViewSession(path, wireframe=True)
+    with pytest.raises(EngineError, match="unknown option 'colour'"):
+        show(path, colour="red")
+
+
 # -- still pictures --------------------------------------------------------------------
 
 def test_show_makes_a_picture_and_an_animation(tmp_path: Path) -> None:
@@ -333,9 +357,15 @@ def test_the_example_notebook_runs_headless_and_keeps_its_pictures(tmp_path: Pat
         "import vkengine.gpu.context as C, vkengine.notebook.shared as S\n"
         "print('validation', len(C.validation_log.messages), C.validation_log.messages[:3])\n"
         "print('open', S.open_views()); vn.close_all(); print('closed', S.open_views())"))
-    client = nbclient.NotebookClient(nb, timeout=300, kernel_name="python3",
+    # A mistake in a cell: its one line, no traceback (as the command line says it).
+    nb.cells.append(nbformat.v4.new_code_cell("vn.show('no_such_scene.xml')"))
+    client = nbclient.NotebookClient(nb, timeout=300, kernel_name="python3", allow_errors=True,
                                      resources={"metadata": {"path": str(folder)}})
     client.execute()
+    mistake = nb.cells.pop().outputs
+    errors = [o for o in mistake if o.output_type == "error"]
+    assert len(errors) == 1 and errors[0].traceback == [
+        "SceneError: no_such_scene.xml: scene file not found"], errors
     ARTIFACTS.mkdir(exist_ok=True)
     nbformat.write(nb, ARTIFACTS / "notebook.ipynb")
     outputs = [o for c in nb.cells if c.cell_type == "code" for o in c.outputs]

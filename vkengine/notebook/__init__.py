@@ -27,6 +27,29 @@ NOTEBOOK_PACKAGES = ("jupyter_rfb", "ipywidgets")
 INSTALL = "pip install 'vkengine[notebook]'"
 
 
+def one_line_errors() -> None:
+    """In IPython (a Jupyter kernel), show the engine's errors as their one line rather
+    than a traceback, as the command line does; a handler of the user's own is kept."""
+    import sys
+
+    ipython = sys.modules.get("IPython")
+    shell = ipython.get_ipython() if ipython is not None else None
+    if shell is None or getattr(shell, "custom_exceptions", ()) != ():
+        return
+
+    def handler(self: object, etype: type, value: BaseException, tb: object,
+                tb_offset: object = None) -> list[str]:
+        line = f"{etype.__name__}: {value}"
+        show = getattr(self, "_showtraceback", None)   # the kernel's error output
+        if show is not None:
+            show(etype, value, [line])
+        else:
+            print(line, file=sys.stderr)
+        return [line]
+
+    shell.set_custom_exc((EngineError,), handler)
+
+
 def missing_packages() -> list[str]:
     """Those of ``NOTEBOOK_PACKAGES`` that cannot be imported."""
     import importlib.util
@@ -43,6 +66,7 @@ def view(scene: object, size: tuple[int, int] | None = None, **kwargs: Any) -> V
     ``watch`` (reload a file that changes), ``quality`` (JPEG quality while moving),
     ``renderer`` or ``device``, and the render options of ``vkengine.render``.
     """
+    one_line_errors()
     missing = missing_packages()
     if missing:
         raise EngineError(f"vkengine.notebook.view() needs {' and '.join(missing)}, which "
@@ -56,6 +80,7 @@ def show(scene: object, time: float = 0.0, size: tuple[int, int] | None = None,
          **kwargs: Any) -> Picture:
     """``scene`` at scene time ``time`` as a picture the notebook displays and keeps; with
     ``duration=`` seconds an animation (``format="gif"`` or ``"mp4"``) at ``fps``."""
+    one_line_errors()
     from .still import show as _show
 
     return _show(scene, time, size, **kwargs)
@@ -68,4 +93,5 @@ def close_all() -> None:
     _close_all()
 
 
-__all__ = ["INSTALL", "NOTEBOOK_PACKAGES", "close_all", "missing_packages", "show", "view"]
+__all__ = ["INSTALL", "NOTEBOOK_PACKAGES", "close_all", "missing_packages", "one_line_errors",
+           "show", "view"]

@@ -8,6 +8,7 @@ from __future__ import annotations
 import os
 import time
 from contextlib import ExitStack
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -16,6 +17,9 @@ from ..controls import CameraRig, SceneClock, cycle_polygon, step_clock
 from ..errors import EngineError
 from ..scene import Scene, load_scene, load_scene_text
 from ..window.reload import WATCH_INTERVAL, ReloadWatcher, scene_files
+
+if TYPE_CHECKING:
+    from ..rendering.renderer import RenderOptions
 
 #: Sizes in the cell are kept within this (a huge browser window renders no 8K frames).
 MAX_SIZE = (3840, 2160)
@@ -55,6 +59,19 @@ def animation_length(scene: Scene) -> float:
     return min(longest, MAX_LENGTH)
 
 
+OPTIONS = ("axes", "paths", "normals", "shading", "polygon", "samples", "lod")
+
+
+def checked_options(options: dict[str, object]) -> RenderOptions:
+    """The render options of ``vkengine.render`` as ``RenderOptions``; a keyword that is
+    none of them is a one-line ``EngineError``."""
+    unknown = sorted(set(options) - set(OPTIONS))
+    if unknown:
+        raise EngineError(f"unknown option {unknown[0]!r}; the render options are "
+                          f"{', '.join(OPTIONS)}")
+    return render_options(**options)   # type: ignore[arg-type]
+
+
 def fit_size(width: int, height: int, box: tuple[int, int] = (800, 500)) -> tuple[int, int]:
     """``width`` x ``height`` scaled to fit ``box`` (the default cell size)."""
     k = min(box[0] / width, box[1] / height)
@@ -73,7 +90,7 @@ class ViewSession:
                  time: float = 0.0, fps: float = 30.0, watch: bool = True,
                  renderer: Renderer | None = None, device: str | int | None = None,
                  **options: object) -> None:
-        self.options = render_options(**options)   # type: ignore[arg-type]
+        self.options = checked_options(options)
         self.source = scene
         self.scene = load_source(scene)
         self.size = check_size(size) or fit_size(self.scene.width, self.scene.height)

@@ -68,8 +68,9 @@ def show(scene: object, time: float = 0.0, size: tuple[int, int] | None = None, 
     scene time make an animation of ``fps`` frames a second instead: ``format`` "gif"
     (any front-end plays it) or "mp4" (needs ffmpeg). ``size`` defaults to the scene's
     window fitted to 800x500; ``options`` are those of ``vkengine.render``."""
-    from .session import fit_size, load_source
+    from .session import checked_options, fit_size, load_source
 
+    checked_options(options)
     t0 = check_time(time)
     loaded = load_source(scene)
     size = check_size(size) or fit_size(loaded.width, loaded.height)
