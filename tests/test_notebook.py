@@ -261,6 +261,12 @@ def test_the_widget_shows_a_reload_error_and_keeps_the_picture(tmp_path: Path) -
         assert np.array_equal(v.next_frame(), good)
         assert v.update(path)
         assert v.error.value == ""
+        # A scene whose animation is shorter: the slider follows, the clock stays.
+        v.session.set_time(3.5)
+        path.write_text(path.read_text().replace("time='4'", "time='2'"))
+        assert v.update(path)
+        assert v.slider.max == 2.0 and v.session.clock.time == 3.5
+        assert v.slider.value == 1.5
     finally:
         v.close()
 

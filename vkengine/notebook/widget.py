@@ -256,7 +256,12 @@ class Viewer(widgets.VBox):
 
     def _after_load(self) -> None:
         s = self.session
-        self.slider.max = s.length
+        self._syncing = True   # a shorter slider moves its value: not a user's change
+        try:
+            self.slider.max = s.length
+            self.slider.value = slider_time(s.clock.time, s.length)
+        finally:
+            self._syncing = False
         self.error.value = s.error or ""
         self.canvas.request_draw()
 
