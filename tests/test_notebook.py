@@ -391,3 +391,11 @@ def test_the_example_notebook_runs_headless_and_keeps_its_pictures(tmp_path: Pat
     # The saved file keeps the pictures (what GitHub and nbconvert show).
     saved = json.loads((ARTIFACTS / "notebook.ipynb").read_text())
     assert sum("image/png" in json.dumps(c.get("outputs", [])) for c in saved["cells"]) >= 4
+    # Exported to HTML as JupyterLab saves it (without the widgets' state, its default),
+    # every picture is an <img>: the views' snapshots, show()'s PNGs and its GIF.
+    import nbconvert
+
+    nb.metadata.pop("widgets", None)
+    html, _ = nbconvert.HTMLExporter().from_notebook_node(nb)
+    assert len(re.findall(r'<img[^>]*src="data:image/png;base64,', html)) == 5
+    assert len(re.findall(r'<img[^>]*src="data:image/gif;base64,', html)) == 1

@@ -46,12 +46,16 @@ class Picture:
 
     def _repr_mimebundle_(self, include: Any = None, exclude: Any = None) -> dict[str, str]:
         b64 = base64.b64encode(self.data).decode("ascii")
+        w, h = self.size
+        src = f"data:{self.mimetype};base64,{b64}"
         if self.mimetype.startswith("video/"):
-            w, h = self.size
             html = (f'<video width="{w}" height="{h}" controls autoplay loop muted '
-                    f'src="data:{self.mimetype};base64,{b64}"></video>')
+                    f'src="{src}"></video>')
             return {"text/html": html, "text/plain": repr(self)}
-        return {self.mimetype: b64, "text/plain": repr(self)}
+        bundle = {self.mimetype: b64, "text/plain": repr(self)}
+        if self.mimetype == "image/gif":   # nbconvert's HTML shows no image/gif: an <img>
+            bundle["text/html"] = f'<img width="{w}" height="{h}" src="{src}"/>'
+        return bundle
 
     def save(self, path: str | Path) -> Path:
         p = Path(path)
