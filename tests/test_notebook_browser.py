@@ -26,6 +26,21 @@ pytestmark = pytest.mark.vulkan
 WAIT = 120.0
 
 
+#: The solar system's cell brought into sight (a notebook lays out only the cells in sight),
+#: and its view's image.
+SOLAR_VIEW = """
+const done = arguments[arguments.length - 1];
+(async () => {
+  const nb = window.jupyterapp.shell.currentWidget.content;
+  const i = nb.widgets.findIndex(c => c.model.sharedModel.getSource().startsWith('solar ='));
+  if (nb.scrollToItem) { await nb.scrollToItem(i, 'start'); }
+  nb.widgets[i].node.scrollIntoView({block: 'start'});
+  await new Promise(r => setTimeout(r, 500));
+  done(nb.widgets[i].node.querySelector('.vkengine-view img.renderview-view'));
+})();
+"""
+
+
 def wait_for(what: str, check: Callable[[], object], timeout: float = WAIT) -> object:
     deadline = time.monotonic() + timeout
     while True:
@@ -90,12 +105,13 @@ def test_the_notebook_in_jupyterlab_in_chromium(tmp_path: Path) -> None:
             driver.execute_script("window.jupyterapp.commands.execute("
                                   "'notebook:run-all-cells')")
             wait_for("the three views", lambda: len(driver.find_elements(
-                By.CSS_SELECTOR, "img.renderview-view")) >= 3
-                and driver.execute_script(
-                    "return Array.from(document.querySelectorAll('img.renderview-view'))"
-                    ".every(i => i.complete && i.naturalWidth > 0)"))
-            img = driver.find_elements(By.CSS_SELECTOR, "img.renderview-view")[0]
-            driver.execute_script("arguments[0].scrollIntoView({block: 'center'})", img)
+                By.CSS_SELECTOR, ".vkengine-view img.renderview-view")) >= 3)
+            img = driver.execute_async_script(SOLAR_VIEW)
+            # Cells out of sight may be left unlaid (JupyterLab 4.2 and later): the view
+            # gets its size, and the kernel its first frame for it, once it is in sight.
+            wait_for("the solar system's view in sight", lambda: driver.execute_script(
+                "const i = arguments[0], r = i.getBoundingClientRect();"
+                "return r.width > 0 && i.complete && i.naturalWidth > 1", img))
             box = driver.execute_script("return arguments[0].closest('.vkengine-view')", img)
             status = box.find_element(By.CSS_SELECTOR, ".vkengine-status")
             # The scene is there: the Sun, the planets and the stars on black.
@@ -127,6 +143,10 @@ def test_the_notebook_in_jupyterlab_in_chromium(tmp_path: Path) -> None:
             ARTIFACTS.mkdir(exist_ok=True)
             driver.save_screenshot(str(ARTIFACTS / "notebook_lab.png"))
             Image.fromarray(later).save(ARTIFACTS / "notebook_view.png")
+        except BaseException:
+            ARTIFACTS.mkdir(exist_ok=True)   # what the page showed when it failed
+            driver.save_screenshot(str(ARTIFACTS / "notebook_lab_failed.png"))
+            raise
         finally:
             driver.quit()
     log = (tmp_path / "lab" / "jupyterlab.log").read_text()

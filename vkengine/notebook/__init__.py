@@ -61,7 +61,7 @@ def view(scene: object, size: tuple[int, int] | None = None, **kwargs: Any) -> V
     """An interactive view of ``scene`` (a path, a string of XML, a ``Scene``) in the cell.
 
     ``size`` (width, height) is the starting size of the cell's picture (default: the
-    scene's window fitted to 800x500); the frame follows the cell's size when resized.
+    scene's window, made smaller to fit 800x500); the frame follows the cell's size when resized.
     Keywords: ``time`` (start, s), ``play`` (start running), ``fps`` (the step of [ and ]),
     ``watch`` (reload a file that changes), ``quality`` (JPEG quality while moving),
     ``renderer`` or ``device``, and the render options of ``vkengine.render``.

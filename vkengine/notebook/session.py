@@ -73,8 +73,8 @@ def checked_options(options: dict[str, object]) -> RenderOptions:
 
 
 def fit_size(width: int, height: int, box: tuple[int, int] = (800, 500)) -> tuple[int, int]:
-    """``width`` x ``height`` scaled to fit ``box`` (the default cell size)."""
-    k = min(box[0] / width, box[1] / height)
+    """``width`` x ``height`` made smaller to fit ``box`` (the default cell size)."""
+    k = min(1.0, box[0] / width, box[1] / height)
     return max(int(width * k), 1), max(int(height * k), 1)
 
 

@@ -71,7 +71,7 @@ def show(scene: object, time: float = 0.0, size: tuple[int, int] | None = None, 
     picture the notebook shows (and keeps in the saved file). ``duration`` seconds of
     scene time make an animation of ``fps`` frames a second instead: ``format`` "gif"
     (any front-end plays it) or "mp4" (needs ffmpeg). ``size`` defaults to the scene's
-    window fitted to 800x500; ``options`` are those of ``vkengine.render``."""
+    window made smaller to fit 800x500; ``options`` are those of ``vkengine.render``."""
     from .session import checked_options, fit_size, load_source
 
     checked_options(options)
