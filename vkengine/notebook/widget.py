@@ -91,9 +91,9 @@ class Viewer(widgets.VBox):
         self.error = widgets.Label(value="", style={"text_color": "#c00000"})
         super().__init__([self.canvas, widgets.HBox([self.play, self.slider, self.status]),
                           self.error])
-        for w, name in ((self, "view"), (self.play, "play"), (self.slider, "time"),
+        for part, name in ((self, "view"), (self.play, "play"), (self.slider, "time"),
                         (self.status, "status"), (self.error, "error")):
-            w.add_class(f"vkengine-{name}")   # for the page's tests and style sheets
+            part.add_class(f"vkengine-{name}")   # for the page's tests and style sheets
         self._snapshot = png_bytes(first)
         self._drawn: deque[float] = deque(maxlen=120)
         self._status_at = 0.0
