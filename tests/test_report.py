@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import ARTIFACTS, ROOT
-from helpers.browser import browser
+from helpers.chromium import browser
 from helpers.scenes import colour, model, scene_file
 from PIL import Image
 

@@ -1,6 +1,7 @@
-"""A headless Chromium for the tests that read the report's page (test_report.py,
-test_grading.py): Debian's chromium and chromium-driver, never selenium-manager's
-downloads. Without them a test is skipped with a reason, except where ``CI=true``."""
+"""Headless Chromium for the tests that read a page (the report, the grading report, the
+notebook in JupyterLab), through chromedriver (Debian's chromium and chromium-driver, which
+``make`` installs), never selenium-manager's downloads. Without them a test that asks for
+one is skipped with a reason, except where ``CI=true``, where it fails."""
 
 from __future__ import annotations
 
@@ -13,8 +14,8 @@ CHROMIUM = Path("/usr/bin/chromium")
 CHROMEDRIVER = Path("/usr/bin/chromedriver")
 
 
-def browser(profile: Path) -> object:
-    """A headless Chromium through chromedriver (never selenium-manager's downloads)."""
+def browser(profile: Path, size: str = "1366,900") -> object:
+    """A headless Chromium with its profile in ``profile``, its window ``size``."""
     missing = [str(p) for p in (CHROMIUM, CHROMEDRIVER) if not p.exists()]
     try:
         from selenium import webdriver
@@ -33,7 +34,7 @@ def browser(profile: Path) -> object:
     for arg in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
                 "--no-first-run", "--disable-background-networking",
                 "--disable-component-update", "--disable-sync", f"--user-data-dir={profile}",
-                "--window-size=1366,900"):
+                f"--window-size={size}"):
         options.add_argument(arg)
     return webdriver.Chrome(service=Service(executable_path=str(CHROMEDRIVER)),
                             options=options)
