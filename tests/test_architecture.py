@@ -108,10 +108,11 @@ def test_the_scan_finds_what_it_forbids() -> None:
 PACKAGES = ("vkengine", "generator")
 #: The window: its package, the camera and clock it drives (controls) and its key lists.
 WINDOW = ("vkengine.window", "vkengine.controls", "vkengine.keys")
-#: The command line and the Python API, above the window (``vkengine SCENE.xml`` opens one).
-COMMANDS = ("vkengine.commands", "vkengine.api", "vkengine.__main__")
+#: What runs the window or draws like it, above it: the command line, the Python API and
+#: the notebook (``vkengine SCENE.xml`` opens a window; the notebook uses its controls).
+COMMANDS = ("vkengine.commands", "vkengine.api", "vkengine.notebook", "vkengine.__main__")
 #: The presentation, API and command layers: the window, the Python API and its writers,
-#: and what the command line runs (docs/architecture.md).
+#: the notebook, and what the command line runs (docs/architecture.md).
 TOP = (*WINDOW, *COMMANDS, "vkengine.io")
 
 
@@ -429,10 +430,14 @@ def test_the_architecture_document_names_every_module() -> None:
 def test_the_module_check_finds_a_seeded_omission() -> None:
     doc = ARCHITECTURE.read_text(encoding="utf-8")
     paths = package_modules()
+    before = set(unnamed_modules(doc, paths))
+
+    def left_out(changed: str) -> set[str]:
+        return set(unnamed_modules(changed, paths)) - before
+
     # A module left out; a shared name given without its folder; a longer name is not it.
-    assert unnamed_modules(doc.replace("xshm.py", "xshm"), paths) == ["vkengine/gpu/xshm.py"]
-    alone = doc.replace("gpu/handles.py", "handles.py")
-    assert "vkengine/gpu/handles.py" in unnamed_modules(alone, paths)
+    assert left_out(doc.replace("xshm.py", "xshm")) == {"vkengine/gpu/xshm.py"}
+    assert left_out(doc.replace("gpu/handles.py", "handles.py")) == {"vkengine/gpu/handles.py"}
     ply = [ROOT / "generator" / "ply.py"]
     assert unnamed_modules("`ply_general.py`, `foreign.ply.py`", ply) == ["generator/ply.py"]
     assert unnamed_modules("`ply.py`", ply) == []

@@ -16,7 +16,6 @@ import csv
 import hashlib
 import io
 import json
-import os
 import re
 import subprocess
 import sys
@@ -26,14 +25,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import ARTIFACTS, ROOT
+from helpers.chromium import browser
 from helpers.scenes import colour, model, scene_file
 from PIL import Image
 
 import vkengine
 from vkengine.commands import report
 
-CHROMIUM = Path("/usr/bin/chromium")
-CHROMEDRIVER = Path("/usr/bin/chromedriver")
 SCHEMA = ROOT / "docs" / "report-schema.json"
 LIGHT = '<light type="directional" dirx="0.3" diry="0.5" dirz="1"/>'
 EVIL = "<script>alert(1)</script>"
@@ -138,6 +136,27 @@ def test_results_csv_has_the_documented_columns(class_report: dict) -> None:
     assert err["error"].startswith(f"{err['error_file']}:{err['error_line']}: ")
     assert all(float(r["render_ms"]) > 0 for r in rows if r["status"] != "error")
     assert {r["warnings"] for r in rows} == {"0"}
+
+
+def test_results_csv_neutralises_formulas_and_json_keeps_the_original() -> None:
+    """OWASP's CSV-injection rule: a cell starting with = + - @ tab or CR gets a single
+    quote before it (a spreadsheet shows it as text); numbers stay numbers; the JSON
+    keeps the text as it was."""
+    names = ["=HYPERLINK(\"http://x\")", "+1+1", "-2+3", "@SUM(A1)", "\tTAB", "\rCR", "ok=1"]
+    rows = [report.Row(i, 0, name, f"{name}.xml", f"{name}/s.xml", 0.0, "fail",
+                       passed=False, mae=1.5, reason=name, failed_objects=[name])
+            for i, name in enumerate(names)]
+    cells = list(csv.DictReader(io.StringIO(report.results_csv(rows))))
+    for name, cell in zip(names, cells, strict=True):
+        quoted = name[0] in "=+-@\t\r"
+        for column in ("group", "scene", "path", "reason", "failed_objects"):
+            text = cell[column]
+            assert text.startswith("'") == quoted, (column, text)
+            assert text.removeprefix("'").startswith(name), (column, text)
+        assert cell["mae"] == "1.5" and cell["passed"] == "false"
+    data = report.results_json(rows, report.summarise(rows), {"generated": "now"})
+    assert [r["group"] for r in data["rows"]] == names
+    assert [r["failed_objects"] for r in data["rows"]] == [[n] for n in names]
 
 
 def validate(value: object, schema: dict, where: str = "$") -> list[str]:
@@ -278,32 +297,6 @@ def test_report_folder_never_writes_through_links(tmp_path: Path) -> None:
 
 # -- the page in a browser --------------------------------------------------------------
 
-def browser(profile: Path) -> object:
-    """A headless Chromium through chromedriver (never selenium-manager's downloads)."""
-    missing = [str(p) for p in (CHROMIUM, CHROMEDRIVER) if not p.exists()]
-    try:
-        from selenium import webdriver
-        from selenium.webdriver.chrome.service import Service
-    except ImportError:
-        missing.append("the selenium package (pip install '.[test]')")
-    if missing:
-        why = (f"headless Chromium is missing: {', '.join(missing)} (make installs the "
-               "Debian packages chromium and chromium-driver)")
-        if os.environ.get("CI") == "true":
-            pytest.fail(f"{why}; CI=true requires it", pytrace=False)
-        pytest.skip(why)
-    os.environ["SE_OFFLINE"] = "true"   # selenium-manager: nothing fetched, ever
-    options = webdriver.ChromeOptions()
-    options.binary_location = str(CHROMIUM)
-    for arg in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
-                "--no-first-run", "--disable-background-networking",
-                "--disable-component-update", "--disable-sync", f"--user-data-dir={profile}",
-                "--window-size=1366,900"):
-        options.add_argument(arg)
-    return webdriver.Chrome(service=Service(executable_path=str(CHROMEDRIVER)),
-                            options=options)
-
-
 def visible_rows(driver: object, selector: str) -> list[str]:
     return driver.execute_script(
         "return Array.from(document.querySelectorAll(arguments[0])).filter("
@@ -366,6 +359,10 @@ def test_the_page_in_headless_chromium(class_report: dict) -> None:
             assert not detail.is_displayed()
             row.find_element(By.CSS_SELECTOR, "button.expand").click()
             assert detail.is_displayed() and "sphere.3d" in detail.text
+            # The row says what is wrong without opening a picture: the reason, by object.
+            why = row.find_element(By.CSS_SELECTOR, ".why")
+            assert why.is_displayed() and "sphere.3d at line" in why.text, why.text
+            assert "MAE" in why.text
             assert detail.find_element(By.CSS_SELECTOR, "img.regions").get_property(
                 "naturalWidth") == 320
             # Printing: the summary, then each group from a new page.

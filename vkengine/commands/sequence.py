@@ -23,7 +23,7 @@ import signal
 import sys
 import tempfile
 import threading
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
 
 import numpy as np
@@ -61,10 +61,11 @@ def _signals_held() -> Iterator[None]:
         signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
-def write_frames(base: str | Path, pixels: Iterable[np.ndarray], prog: str = "vkengine"
-                 ) -> list[Path]:
+def write_frames(base: str | Path, pixels: Iterable[np.ndarray], prog: str = "vkengine", *,
+                 text: Callable[[int], dict[str, str]] | None = None) -> list[Path]:
     """Write ``pixels`` as ``frame_path(base, k)``, as one set (see
-    the module's docstring); returns the paths. Notices go to stderr as ``prog: ...``."""
+    the module's docstring); returns the paths. ``text(k)``: frame k's PNG text chunks
+    (``vkengine.provenance``). Notices go to stderr as ``prog: ...``."""
     from ..errors import EngineError
     from ..io import write_image
     from ..names import name_refusal, short_name
@@ -84,7 +85,8 @@ def write_frames(base: str | Path, pixels: Iterable[np.ndarray], prog: str = "vk
     try:
         staged = []
         for k, rgba in enumerate(pixels):
-            staged.append(write_image(tmp / frame_path(base, k).name, rgba))
+            staged.append(write_image(tmp / frame_path(base, k).name, rgba,
+                                      text(k) if text is not None else None))
             paths.append(frame_path(base, k))
         stale = stale_frames(base, len(paths))
         with _signals_held():

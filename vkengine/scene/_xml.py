@@ -45,10 +45,17 @@ class XmlElement:
 class XmlDocument:
     """The parsed file: its root element and the bytes (for attribute positions)."""
 
-    def __init__(self, root: XmlElement, data: bytes, encoding: str) -> None:
+    def __init__(self, root: XmlElement, data: bytes, encoding: str,
+                 guessed: tuple[str, int] | None = None) -> None:
         self.root = root
         self.data = data
         self.encoding = encoding
+        self.guessed = guessed
+        self.unquoted = 0
+        """The line of the first attribute value written without quotes (read as TinyXML
+        reads it; 0: none)."""
+        """(encoding, byte offset of its first non-ASCII byte) when the file declared none
+        and was not UTF-8: read as Windows-1252 (or Latin-1), as Windows editors save it."""
 
     def column(self, offset: int) -> int:
         """1-based column (in bytes) of byte ``offset``."""
@@ -84,7 +91,64 @@ class _Refused(Exception):
 _DECLARED = re.compile(rb"""^(?:\xef\xbb\xbf)?<\?xml[^>]*?encoding\s*=\s*["']([A-Za-z0-9._-]+)""")
 
 
+_TAG = re.compile(rb"<[A-Za-z][^<>]*>")
+_UNQUOTED = re.compile(rb"""(\s[A-Za-z_][\w.:-]*\s*=\s*)([^\s"'<>=]+?)(?=\s|/?>)""")
+
+
 def parse_xml(data: bytes, source: str) -> XmlDocument:
+    """Parse the file's bytes ``data`` and return the document (``_parse``). A file that
+    is not XML only because attribute values lack their quotes (``<point X=-10 Y=10/>``, as
+    the 2020/21 statement's examples wrote them and TinyXML, which the students used,
+    reads them) is read with the quotes added; ``XmlDocument.unquoted`` is then the line of
+    the first such value."""
+    try:
+        return _parse(data, source)
+    except SceneError as err:
+        if "XML syntax error" not in str(err):
+            raise
+        fixed, first = _quote_values(data)
+        if first is None:
+            raise
+        try:
+            doc = _parse(fixed, source)
+        except SceneError:
+            raise err from None
+        doc.unquoted = first
+        return doc
+
+
+def _quote_values(data: bytes) -> tuple[bytes, int | None]:
+    """``data`` with quotes around the attribute values inside tags that have none (also
+    instead of the typographic quotes of a value copied from a statement's PDF), and the
+    line of the first; (data, None) when there is none."""
+    first: list[int] = []
+
+    def tag(m: re.Match[bytes]) -> bytes:
+        text = m.group(0)
+        quoted = _UNQUOTED.sub(lambda v: v.group(1) + b'"' + _uncurl(v.group(2)) + b'"', text)
+        if quoted != text and not first:
+            first.append(data.count(b"\n", 0, m.start()) + 1)
+        return quoted
+
+    fixed = _TAG.sub(tag, data)
+    return fixed, (first[0] if first else None)
+
+
+_CURLY = (b"\xe2\x80\x9c", b"\xe2\x80\x9d")   # the statements' PDFs: file=”sphere.3d”
+
+
+def _uncurl(value: bytes) -> bytes:
+    """A value copied from a statement's PDF with its typographic quotes, without them."""
+    for q in _CURLY:
+        if value.startswith(q):
+            value = value[len(q):]
+    for q in _CURLY:
+        if value.endswith(q):
+            value = value[:-len(q)]
+    return value
+
+
+def _parse(data: bytes, source: str) -> XmlDocument:
     """Parse the file's bytes ``data`` and return the document.
 
     ``source`` is the name used in messages. Raises SceneError ``source:LINE: ...`` for
@@ -95,7 +159,10 @@ def parse_xml(data: bytes, source: str) -> XmlDocument:
     """
     declared = _DECLARED.match(data)
     encoding = declared.group(1).decode("ascii").lower() if declared else "utf-8"
-    parser = expat.ParserCreate()
+    guessed = None if declared else _guess_single_byte(data)
+    if guessed is not None:
+        encoding = guessed[0]
+    parser = expat.ParserCreate(encoding=guessed[0] if guessed else None)
     # Never read an external DTD or parameter entity, even if a DOCTYPE slipped through.
     parser.SetParamEntityParsing(expat.XML_PARAM_ENTITY_PARSING_NEVER)
     # Unbuffered: with buffering, the handler runs at the *next* event and its line is off.
@@ -164,7 +231,24 @@ def parse_xml(data: bytes, source: str) -> XmlDocument:
         raise _located(f"{source}:1: cannot read the declared encoding: {err}", 1) from None
     if not root:  # pragma: no cover - expat reports "no element found" first
         raise _located(f"{source}:1: XML syntax error: no element found", 1)
-    return XmlDocument(root[0], data, encoding)
+    return XmlDocument(root[0], data, encoding, guessed)
+
+
+def _guess_single_byte(data: bytes) -> tuple[str, int] | None:
+    """For a file without an encoding declaration that is not UTF-8 (nor UTF-16/32):
+    ("windows-1252", offset of the first non-UTF-8 byte), or "iso-8859-1" where a byte is
+    one Windows-1252 leaves undefined; None for UTF-8 (with or without a BOM) and wide text.
+    Students on Windows saved their Portuguese comments so (``ç``, ``ã``)."""
+    if data.startswith((b"\xff\xfe", b"\xfe\xff")) or b"\x00" in data[:4]:
+        return None
+    bad = _first_non_utf8(data)
+    if bad is None:
+        return None
+    try:
+        data.decode("cp1252")
+    except UnicodeDecodeError:
+        return "iso-8859-1", bad
+    return "windows-1252", bad
 
 
 def _located(message: str, column: int) -> SceneError:

@@ -55,6 +55,7 @@ Conventions the loader settles (the course leaves them open):
 from __future__ import annotations
 
 import os
+import re
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any, TypeVar
@@ -68,14 +69,17 @@ from vkengine.scene.curves import CatmullRom
 from vkengine.scene.diagnostics import Diagnostics
 from vkengine.scene.files import read_scene_file
 from vkengine.scene.groups import GroupReader
+from vkengine.scene.legacy import ROOTS, read_dialect
 from vkengine.scene.program import InstanceSpec, NodeSpec
 from vkengine.scene.scene import Scene
 from vkengine.scene.types import Camera, Light, Material
 from vkengine.scene.world import WorldReader
 
 T = TypeVar("T")
+# An XML declaration naming an encoding, which a Python string no longer has.
+_DECLARED_ENCODING = re.compile(rb"^\s*<\?xml[^>]*\?>")
 
-__all__ = ["check_scene", "load_scene", "read_named"]
+__all__ = ["check_scene", "load_scene", "load_scene_text", "read_named"]
 
 
 def load_scene(path: str | os.PathLike[str], check_files: bool = True) -> Scene:
@@ -88,6 +92,23 @@ def load_scene(path: str | os.PathLike[str], check_files: bool = True) -> Scene:
     """
     diag = Diagnostics(str(path), collect=False)
     scene = _loader(path, diag, check_files).load()
+    assert scene is not None  # without collecting, any error raised
+    return scene
+
+
+def load_scene_text(text: str, folder: str | os.PathLike[str] = ".",
+                    name: str = "<xml string>") -> Scene:
+    """A scene from the XML ``text`` itself (a notebook's string), its model and texture
+    paths relative to ``folder``; messages name it ``name`` (``<xml string>:LINE: ...``)."""
+    if not isinstance(text, str):
+        raise SceneError(f"{name}: the scene must be a string of XML, got "
+                         f"{type(text).__name__}")
+    data = text.encode("utf-8")
+    if _DECLARED_ENCODING.match(data):   # a str is Unicode already: not re-decoded
+        data = _DECLARED_ENCODING.sub(b"", data, count=1)
+    doc = parse_xml(data, name)
+    diag = Diagnostics(name, collect=False)
+    scene = _Loader(doc, Path(folder).resolve() / name, diag, True).load()
     assert scene is not None  # without collecting, any error raised
     return scene
 
@@ -139,7 +160,9 @@ def _loader(path: str | os.PathLike[str], diag: Diagnostics, check_files: bool) 
     """The loader of the scene file ``path``, parsed but not yet loaded."""
     data, resolved = read_scene_file(path)
     doc = parse_xml(data, str(path))
-    return _Loader(doc, resolved, diag, check_files)
+    loader = _Loader(doc, resolved, diag, check_files)
+    loader.dialect = read_dialect(doc)   # earlier years' syntax, rewritten into today's
+    return loader
 
 
 class _Loader(WorldReader, GroupReader):
@@ -160,17 +183,24 @@ class _Loader(WorldReader, GroupReader):
         self.file_kind: dict[Path, tuple[str, int]] = {}
         self.pending = []
         self.outside = []
+        self.dialect = ""
+        """The warning of a file in an earlier year's syntax (legacy.py); "" for today's."""
 
     def load(self) -> Scene | None:
         """The scene; None when collecting and there were errors."""
         root = self.doc.root
+        self.warn_guessed_encoding()
         if root.name != "world":
-            self.error(root, f"the root element is <{quote(root.tag, quoted=False)}>, "
-                       "expected <world>")
+            years = " or ".join(f"<{k}> ({v})" for k, v in ROOTS.items())
+            self.error(root, f"the root element is <{quote(root.tag, quoted=False)}>, not one "
+                       f"of the course's: expected {years}")
             return None
+        if self.dialect:
+            self.warn(root, self.dialect, kind="earlier syntax")
         self.attrs(root)
         width, height, camera, lights, window_line = self.world(root)
         self.resolve_colours(bool(lights))
+        filled = not lights and self.fill_unlit(root)
         if self.diag.errors:
             return None
         return Scene(
@@ -188,9 +218,29 @@ class _Loader(WorldReader, GroupReader):
             warnings=self.diag.warning_lines(),
             file_lines=self.file_lines,
             window_line=window_line,
+            filled_unlit=filled,
+            camera_written=not self.dialect or any(c.name == "camera" for c in root.children),
             _nodes=self.nodes,
             _instances=self.instances,
         )
+
+    def warn_guessed_encoding(self) -> None:
+        """One warning where the file declared no encoding and was not UTF-8, one where
+        attribute values had no quotes."""
+        if self.doc.unquoted:
+            self.diag.warning(self.doc.unquoted, 1, "attribute values without quotes "
+                              "(x=10): not XML, read as TinyXML reads them, with the quotes "
+                              'added; write x="10"', "unquoted values")
+        if self.doc.guessed is None:
+            return
+        codec, offset = self.doc.guessed
+        data = self.doc.data
+        name = "Windows-1252" if codec == "windows-1252" else "Latin-1 (ISO-8859-1)"
+        self.diag.warning(data.count(b"\n", 0, offset) + 1, self.doc.column(offset),
+                          f"not UTF-8 text (byte 0x{data[offset]:02x}) and no encoding "
+                          f"declared: read as {name}, as Windows editors save it; declare "
+                          f'it: <?xml version="1.0" encoding="{codec}"?>',
+                          "encoding guessed")
 
     def world(self, root: XmlElement) -> tuple[int, int, Camera, list[Light], int]:
         """Read ``<world>``'s children: (width, height, camera, lights, line of <window>)."""

@@ -24,6 +24,12 @@ LIGHT_COLOR: dict[str, tuple[float, ...]] = {
 POS, DIR = ("posx", "posy", "posz"), ("dirx", "diry", "dirz")
 # The attributes each light type needs.
 LIGHT_NEEDS = {"point": POS, "directional": DIR, "spot": (*POS, *DIR, "cutoff")}
+# OpenGL's attenuation factors and their defaults (no attenuation).
+FADING = (("constant", 1.0), ("linear", 0.0), ("quadratic", 0.0))
+# The attributes only some light types use: a light of another type warns that it is unused.
+ALL_NEEDS = (*LIGHT_NEEDS["spot"], "exponent", *(k for k, _ in FADING))
+LIGHT_USES = {"point": (*POS, *(k for k, _ in FADING)), "directional": DIR,
+              "spot": ALL_NEEDS}
 # Beyond this far / near ratio a float32 depth buffer loses most of its precision (the far
 # plane itself lands on depth 1.0): a warning, since OpenGL engines draw such scenes too.
 DEPTH_RATIO = 1e7
@@ -32,6 +38,24 @@ DEPTH_RATIO = 1e7
 #: when the scene is drawn). Known here so that ``vkengine check`` refuses what rendering
 #: would.
 MAX_LIGHTS = 512
+
+
+def sensible_up(forward: np.ndarray) -> np.ndarray:
+    """An up vector for a camera whose up lies along unit ``forward``: the course's
+    (0, 1, 0) where it is not along the view, else the one that puts the world's X axis to
+    the right of the picture (looking down: (0, 0, -1), the map view; looking up: (0, 0, 1))."""
+    default = np.array([0.0, 1.0, 0.0])
+    if np.linalg.norm(np.cross(forward, default)) >= 1e-6:
+        return default
+    right = np.array([1.0, 0.0, 0.0])
+    right = right - forward * float(forward @ right)
+    up = np.cross(right / np.linalg.norm(right), forward)
+    up = up / np.linalg.norm(up)
+    return np.where(up == 0.0, 0.0, up)   # no -0 in messages
+
+
+def _vec_text(v: np.ndarray) -> str:
+    return ", ".join(f"{x:.6g}" for x in v.tolist())
 
 
 class WorldReader(ColourReader):
@@ -80,7 +104,7 @@ class WorldReader(ColourReader):
         if not 0.0 < fov < 180.0:
             fov = d.fov
         position, look_at, up = (np.array(vectors[k]) for k in ("position", "lookat", "up"))
-        self.check_view(el, position, look_at, up)
+        up = self.check_view(el, position, look_at, up)
         if self.diag.errors:
             return d
         return Camera(position=position, look_at=look_at, up=up, fov=fov, near=near, far=far)
@@ -99,8 +123,10 @@ class WorldReader(ColourReader):
                       "distant surfaces may fight in the depth buffer (raise near)", "far")
 
     def check_view(self, el: XmlElement, position: np.ndarray, look_at: np.ndarray,
-                   up: np.ndarray) -> None:
-        """Report a camera that looks nowhere, or whose up vector is zero or along the view."""
+                   up: np.ndarray) -> np.ndarray:
+        """The up vector to use: report a camera that looks nowhere or whose up vector is
+        zero; one along the view (a camera looking straight down with up 0 1 0) is replaced
+        by the nearest sensible up, with a warning (``sensible_up``)."""
         forward = look_at - position
         fl = float(np.linalg.norm(forward))
         ul = float(np.linalg.norm(up))
@@ -109,7 +135,16 @@ class WorldReader(ColourReader):
         elif ul == 0.0:
             self.error(el, "the camera up vector is zero")
         elif np.linalg.norm(np.cross(forward / fl, up / ul)) < 1e-9:
-            self.error(el, "the camera up vector is parallel to the view direction")
+            chosen = sensible_up(forward / fl)
+            vertical = abs(forward[1]) / fl > 0.5
+            view = (" (looking straight " + ("down" if forward[1] < 0 else "up") + ")"
+                    if vertical else "")
+            how = ", a top view with X to the right" if vertical else ""
+            self.warn(el, f"the camera up vector is parallel to the view direction{view}: "
+                      f"up taken as ({_vec_text(chosen)}){how}, as their engines drew it "
+                      "(write another <up> to choose)", kind="camera up")
+            return chosen
+        return up
 
     def lights(self, el: XmlElement, before: int = 0) -> list[Light]:
         """The usable ``<light>``s of ``<lights>`` (``before``: those of earlier ``<lights>``
@@ -149,9 +184,8 @@ class WorldReader(ColourReader):
             self.error(el, f'unknown light type "{quote(el.attrs["type"][1], quoted=False)}" '
                        f"(expected point, directional or spot){tip}", "type")
             return None
-        needs = LIGHT_NEEDS[kind]
         for low in el.attrs:
-            if low in LIGHT_NEEDS["spot"] and low not in needs:
+            if low in ALL_NEEDS and low not in LIGHT_USES[kind]:
                 self.warn(el, f'not used by a {kind} light "{el.attrs[low][0]}" on '
                           f"<{el.tag}> (ignored)", low, kind="attribute not used")
         position, direction, cutoff = self.light_placement(el, values, kind)
@@ -161,9 +195,43 @@ class WorldReader(ColourReader):
             rgb = self.rgb(el, values, colors["diffuse"], written_rgb)
             colors["diffuse"] = colors["specular"] = rgb
         self.color_children(el, colors, written_rgb)
+        for child in el.children:   # a <color> in a light: its colours, as if written in it
+            if child.name == "color":
+                own = self.attrs(child)
+                if any(k in own for k in "rgb"):
+                    rgb = self.rgb(child, own, colors["diffuse"], written_rgb)
+                    colors["diffuse"] = colors["specular"] = rgb
+                self.color_children(child, colors, written_rgb)
         self.small_scale(el, written_rgb, "light")
+        attenuation, exponent = self.light_fading(el, values, kind)
         return Light(kind=kind, position=position, direction=direction, cutoff=cutoff,
+                     attenuation=attenuation, exponent=exponent,
                      **{k: np.array(v) / 255.0 for k, v in colors.items()})
+
+    def light_fading(self, el: XmlElement, values: dict[str, AttrValue], kind: str
+                     ) -> tuple[np.ndarray, float]:
+        """A light's OpenGL attenuation (constant, linear, quadratic) and spot exponent."""
+        att = np.array([float(values.get(k, d)) for k, d in FADING])
+        if (att < 0.0).any():
+            key = FADING[int(np.argmax(att < 0.0))][0]
+            self.error(el, f"<{el.tag}> {el.attrs[key][0]}={values[key]:g}: attenuation "
+                       "must not be negative (OpenGL refuses it)", key)
+            att = np.array([1.0, 0.0, 0.0])
+        elif not att.any():
+            self.error(el, f"<{el.tag}> constant, linear and quadratic attenuation are all "
+                       "0: the light would be infinitely bright", "constant")
+            att = np.array([1.0, 0.0, 0.0])
+        exponent = float(values.get("exponent", 0.0))
+        if exponent < 0.0:
+            self.error(el, f"spot exponent {exponent:g} must not be negative (OpenGL refuses "
+                       "it)", "exponent")
+            exponent = 0.0
+        elif exponent > 128.0:
+            self.warn(el, f"spot exponent {exponent:g} is outside 0..128, which OpenGL "
+                      "refuses: drawn as written", "exponent", kind="spot exponent")
+        if kind == "directional":   # OpenGL: a directional light never fades
+            att = np.array([1.0, 0.0, 0.0])
+        return att, exponent if kind == "spot" else 0.0
 
     def light_placement(self, el: XmlElement, values: dict[str, AttrValue], kind: str
                         ) -> tuple[np.ndarray, np.ndarray, float]:

@@ -5,10 +5,10 @@ them), so this module does not import the app back."""
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Protocol
 
+from ..controls import MAX_CLOCK, cycle_polygon, step_clock
 from ..gpu.choices import polygon_modes
 from ..keys import KEYS
 from .handles import Glfw, GlfwWindow
@@ -23,9 +23,6 @@ if TYPE_CHECKING:
 # In first-person mode these keys move the camera, so their toggles (A axes, S screenshot)
 # are not taken from them there.
 MOVEMENT_KEYS = ("KEY_W", "KEY_A", "KEY_S", "KEY_D")
-# The [ and ] keys step the clock only within this many scene seconds of 0 (about 30,000
-# years): beyond, 1/fps steps are lost in the float's precision.
-MAX_CLOCK = 1e12
 #: What a key does.
 Action = Callable[[], None]
 
@@ -162,13 +159,7 @@ def _key_actions(app: WindowActions, inp: Input) -> dict[int, Action]:
 
     def polygon() -> None:
         modes = polygon_modes(app.ctx.limits)   # line and point need fillModeNonSolid
-        if len(modes) == 1:
-            say(f"polygon mode: fill only ({app.ctx.device_name} lacks fillModeNonSolid)")
-            return
-        now = app.renderer.polygon
-        i = modes.index(now) if now in modes else -1
-        opts.polygon = modes[(i + 1) % len(modes)]
-        say(f"polygon mode: {opts.polygon}")
+        say(cycle_polygon(opts, app.renderer.polygon, modes, app.ctx.device_name))
 
     def toggle(name: str) -> Action:
         return lambda: setattr(opts, name, not getattr(opts, name))
@@ -180,18 +171,7 @@ def _key_actions(app: WindowActions, inp: Input) -> dict[int, Action]:
         return change
 
     def step(frames: int) -> Action:
-        def go() -> None:
-            before = clock.time
-            t = clock.step(frames)
-            # Near the largest floats a step is no time at all, or infinite (then no frame
-            # could be drawn): the clock stays where it was.
-            if not math.isfinite(t) or t == before or abs(t) > MAX_CLOCK:
-                clock.time = before
-                say(f"time {before:.4g} s (paused): no frame step of 1/{clock.fps:g} s "
-                    "from here")
-                return
-            say(f"time {t:.4f} s (paused)")
-        return go
+        return lambda: say(step_clock(clock, frames))
 
     def overlay() -> None:
         say(f"overlay {'on' if app.text.toggle() else 'off'}")
