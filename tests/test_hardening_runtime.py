@@ -50,7 +50,7 @@ def one_line(text: str) -> str:
 
 # Ends with exit 0 only if nothing aborted and the validation layer stayed silent.
 VALIDATION_SILENT = """
-from vkengine.gpu.context import validation_log
+from vkengine.gpu.instance import validation_log
 assert not validation_log.messages, validation_log.messages
 print("ok")
 """

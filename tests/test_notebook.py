@@ -304,7 +304,7 @@ def test_a_kernel_that_exits_with_views_open_frees_them(tmp_path: Path) -> None:
     named there)."""
     path = spinning(tmp_path)
     done = run_python(
-        "import atexit, vkengine.gpu.context as C, vkengine.notebook.shared as S\n"
+        "import atexit, vkengine.gpu.instance as C, vkengine.notebook.shared as S\n"
         "atexit.register(lambda: print('at exit', S.open_views(), C.validation_log.messages,"
         " flush=True))\n"
         "import vkengine.notebook as vn\n"
@@ -360,7 +360,7 @@ def test_the_example_notebook_runs_headless_and_keeps_its_pictures(tmp_path: Pat
     # The check at the end: the validation layer said nothing in the kernel, and closing
     # every view and the kernel's context works (no target left open).
     nb.cells.append(nbformat.v4.new_code_cell(
-        "import vkengine.gpu.context as C, vkengine.notebook.shared as S\n"
+        "import vkengine.gpu.instance as C, vkengine.notebook.shared as S\n"
         "print('validation', len(C.validation_log.messages), C.validation_log.messages[:3])\n"
         "print('open', S.open_views()); vn.close_all(); print('closed', S.open_views())"))
     # A mistake in a cell: its one line, no traceback (as the command line says it).

@@ -35,7 +35,8 @@ def test_tune_sampling_sets_the_default_and_keeps_the_users() -> None:
 def _engine_value(env: dict[str, str]) -> str:
     """The variable as the driver sees it: the engine chooses the driver when it makes its
     first instance (not at import), and the value must be in place by then."""
-    code = ("import os; from vkengine.gpu.context import create_instance, vk; "
+    code = ("import os; from vkengine.gpu.instance import create_instance; "
+            "from vkengine.gpu.vk import vk; "
             "instance, keep = create_instance(False, []); "
             f"print(repr(os.environ.get({driver.SAMPLING_VAR!r}))); "
             "vk.vkDestroyInstance(instance, None)")

@@ -33,19 +33,16 @@ CData = Any
 # ``image.Image``): a raw ``VkBuffer`` where a ``Buffer`` is wanted is an error. Over
 # ``object`` (``NewType`` refuses ``Any``): what the binding returns is ``Any`` and takes any
 # of them, so no call changes; at run time each is its argument (``VkBuffer(None)`` is
-# ``None``, VK_NULL_HANDLE, what a destroyed wrapper holds).
+# ``None``, VK_NULL_HANDLE, what a destroyed wrapper holds). The handles of the
+# ``handles.DeviceHandle`` wrappers (fences, framebuffers, pipeline layouts...) are still
+# ``CData``.
 VkBuffer = NewType("VkBuffer", object)
 VkImage = NewType("VkImage", object)
 VkImageView = NewType("VkImageView", object)
 VkSampler = NewType("VkSampler", object)
 VkDeviceMemory = NewType("VkDeviceMemory", object)
-VkFramebuffer = NewType("VkFramebuffer", object)
-VkRenderPass = NewType("VkRenderPass", object)
-VkPipeline = NewType("VkPipeline", object)
-VkPipelineLayout = NewType("VkPipelineLayout", object)
 VkDescriptorSet = NewType("VkDescriptorSet", object)
 VkDescriptorSetLayout = NewType("VkDescriptorSetLayout", object)
-VkCommandBuffer = NewType("VkCommandBuffer", object)
 
 # VkResult value -> its name, from the binding's own enum (cffi knows every member).
 RESULT_NAMES: dict[int, str] = dict(ffi.typeof("VkResult").elements)
@@ -80,7 +77,6 @@ def check(result: int, what: str, ok: tuple[int, ...] = (vk.VK_SUCCESS,)) -> int
     return result
 
 
-__all__ = ["RESULT_NAMES", "CData", "VkBuffer", "VkCommandBuffer", "VkDescriptorSet",
-           "VkDescriptorSetLayout", "VkDeviceMemory", "VkFramebuffer", "VkImage", "VkImageView",
-           "VkPipeline", "VkPipelineLayout", "VkRenderPass", "VkSampler", "VulkanError", "check",
+__all__ = ["RESULT_NAMES", "CData", "VkBuffer", "VkDescriptorSet", "VkDescriptorSetLayout",
+           "VkDeviceMemory", "VkImage", "VkImageView", "VkSampler", "VulkanError", "check",
            "ffi", "lib", "result_name", "vk"]
