@@ -5,8 +5,15 @@ from __future__ import annotations
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 
-# One helper for every name printed to a terminal, the generator's and the engine's.
-from generator.errors import printable  # (vkengine.errors.printable, used below too)
+
+def printable(text: object) -> str:
+    """``generator.errors.printable``: the one helper for every name printed to a terminal,
+    the generator's and the engine's. Imported when first called: importing the
+    ``generator`` package imports numpy, and ``import vkengine`` (``--help``, a notebook
+    without a view) costs nothing."""
+    from generator.errors import printable as escape
+
+    return escape(text)
 
 
 class EngineError(Exception):
