@@ -105,10 +105,12 @@ def open_input(path: str | os.PathLike[str], kind: str | None = None) -> io.Buff
         _refuse(name, os.fstat(fd), kind)
         if flags & getattr(os, "O_NONBLOCK", 0):
             os.set_blocking(fd, True)
-        return os.fdopen(fd, "rb")
     except BaseException:
         os.close(fd)
         raise
+    # Outside the try: once the file object owns fd, closing fd here too (a Ctrl-C as
+    # fdopen returns) would close it twice, the second time maybe another file's.
+    return os.fdopen(fd, "rb")
 
 
 def read_input(path: str | os.PathLike[str], kind: str | None = None) -> bytes:

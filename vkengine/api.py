@@ -23,6 +23,7 @@ from typing import TYPE_CHECKING, TypedDict, Unpack
 import numpy as np
 
 from .errors import EngineError, vulkan_errors
+from .interrupts import uninterrupted
 from .io import (
     IMAGE_FORMATS,
     check_image_size,
@@ -128,6 +129,80 @@ class CacheInfo:
     texture_uploads: int
 
 
+class _Held:
+    """What a ``Renderer`` holds: its context and caches (made on first use), the count of
+    its open ``target()`` blocks, its open ``frames()`` iterators and its lock. Nothing
+    here refers to the ``Renderer``, so that its finalizer can free this once it is gone."""
+
+    def __init__(self) -> None:
+        self.ctx: Context | None = None
+        self.meshes: ReloadingMeshCache | None = None
+        self.textures: ReloadingTextureCache | None = None
+        # The render targets of target() blocks, by key: (a weak reference to the block's
+        # token, the target). A block destroys its own at its end; one whose end was cut
+        # short (a Ctrl-C at its first bytecode) is destroyed when its token dies.
+        self.targets: dict[int, tuple[weakref.ref[object], OffscreenRenderer]] = {}
+        # The thread rule: every use of the context (render, each step of a frames()
+        # iterator, close, cache_info) holds this lock, so threads sharing one Renderer
+        # take turns; Vulkan's queue and pools must not be used by two threads at once.
+        self.lock = threading.RLock()
+        self.iterators: weakref.WeakSet[_Frames] = weakref.WeakSet()
+
+    @property
+    def live(self) -> int:
+        """The target() blocks open now."""
+        return sum(1 for ref, _ in self.targets.values() if ref() is not None)
+
+    def drop(self, key: int) -> None:
+        """Destroy the target of block ``key`` if it is still there."""
+        with uninterrupted(), self.lock:
+            entry = self.targets.pop(key, None)
+            if entry is not None:
+                entry[1].destroy()
+
+    def sweep(self) -> None:
+        """Destroy the targets of blocks that ended without doing it."""
+        with uninterrupted(), self.lock:
+            for key, (ref, _) in list(self.targets.items()):
+                if ref() is None:
+                    self.drop(key)
+
+    def close(self) -> None:
+        """``Renderer.close``: a Ctrl-C meanwhile is raised once all is destroyed."""
+        with uninterrupted(), self.lock:
+            for it in list(self.iterators):
+                it._end("the Renderer was closed while this frames() iterator was open")
+            self.sweep()
+            if self.live:
+                raise EngineError("Renderer.close(): a target() block is still open; close "
+                                  "the Renderer after it")
+            if self.ctx is None:
+                return
+            ctx, meshes, textures = self.ctx, self.meshes, self.textures
+            self.ctx = self.meshes = self.textures = None
+            assert meshes is not None and textures is not None  # made with the context
+            try:
+                ctx.wait_idle()
+                textures.destroy()
+                meshes.destroy()
+            finally:
+                ctx.destroy()
+
+
+class _Block:
+    """The token of one ``Renderer.target`` block (see ``_Held.targets``)."""
+
+
+def _release(held: _Held) -> None:
+    """The finalizer of a ``Renderer`` (``weakref.finalize``: when it is collected without
+    ``close()``, or at the interpreter's exit): its context and caches are destroyed. An
+    open ``target()`` block (at exit, in another thread) keeps them: nothing is freed
+    under a render."""
+    with held.lock:
+        if held.live == 0:
+            held.close()
+
+
 class Renderer:
     """A Vulkan context kept between renders, with shared mesh and texture caches.
 
@@ -140,20 +215,15 @@ class Renderer:
     Scenes that name the same model file share one GPU mesh (and one texture per image
     file); a file changed on disk since its upload is read again. ``device`` is an index
     or part of a device name (default: ``VKENGINE_DEVICE``, else a GPU, else lavapipe).
-    The context is created on the first render.
+    The context is created on the first render. A Renderer dropped without ``close()``
+    is closed when it is collected (or at exit).
     """
 
     def __init__(self, device: str | int | None = None) -> None:
         self.device = None if device is None else str(device)
-        self._ctx: Context | None = None
-        self._meshes: ReloadingMeshCache | None = None
-        self._textures: ReloadingTextureCache | None = None
-        self._live = 0
-        # The thread rule: every use of the context (render, each step of a frames()
-        # iterator, close, cache_info) holds this lock, so threads sharing one Renderer
-        # take turns; Vulkan's queue and pools must not be used by two threads at once.
-        self._lock = threading.RLock()
-        self._iterators: weakref.WeakSet[_Frames] = weakref.WeakSet()
+        self._held = _Held()
+        self._lock = self._held.lock
+        weakref.finalize(self, _release, self._held)
 
     def __enter__(self) -> Renderer:
         return self
@@ -165,51 +235,43 @@ class Renderer:
         """End the open ``frames()`` iterators (their render targets destroyed; a later
         ``next()`` raises ``EngineError``), then destroy the caches and the context
         (idempotent; a later render creates a new context)."""
-        with self._lock:
-            for it in list(self._iterators):
-                it._end("the Renderer was closed while this frames() iterator was open")
-            if self._live:
-                raise EngineError("Renderer.close(): a target() block is still open; close "
-                                  "the Renderer after it")
-            if self._ctx is None:
-                return
-            self._ctx.wait_idle()
-            assert self._meshes is not None and self._textures is not None  # made with it
-            self._textures.destroy()
-            self._meshes.destroy()
-            self._ctx.destroy()
-            self._ctx = self._meshes = self._textures = None
+        self._held.close()
 
     @property
     def context(self) -> Context:
         """The ``vkengine.gpu.context.Context``, created on first use."""
-        with self._lock:
-            if self._ctx is None:
+        held = self._held
+        with held.lock:
+            if held.ctx is None:
                 from .gpu.context import create_context
                 from .rendering.caches import ReloadingMeshCache, ReloadingTextureCache
 
-                self._ctx, _ = create_context(device=self.device)
-                self._meshes = ReloadingMeshCache(self._ctx)
-                self._textures = ReloadingTextureCache(self._ctx)
-            return self._ctx
+                with uninterrupted():   # no Ctrl-C between an object made and its owner
+                    ctx, _ = create_context(device=self.device)
+                    held.ctx = ctx
+                    held.meshes = ReloadingMeshCache(ctx)
+                    held.textures = ReloadingTextureCache(ctx)
+            return held.ctx
 
     def _caches(self) -> tuple[Context, ReloadingMeshCache, ReloadingTextureCache]:
         """The context and its mesh and texture caches, created on first use."""
         ctx = self.context
-        assert self._meshes is not None and self._textures is not None  # made with ctx
-        return ctx, self._meshes, self._textures
+        held = self._held
+        assert held.meshes is not None and held.textures is not None  # made with ctx
+        return ctx, held.meshes, held.textures
 
     @property
     def device_name(self) -> str:
         return self.context.device_name
 
     def cache_info(self) -> CacheInfo:
-        with self._lock:
-            if self._ctx is None:
+        held = self._held
+        with held.lock:
+            if held.ctx is None:
                 return CacheInfo(0, 0, 0, 0)
-            assert self._meshes is not None and self._textures is not None  # made with it
-            return CacheInfo(len(self._meshes), self._meshes.uploads, len(self._textures),
-                             self._textures.uploads)
+            assert held.meshes is not None and held.textures is not None  # made with it
+            return CacheInfo(len(held.meshes), held.meshes.uploads, len(held.textures),
+                             held.textures.uploads)
 
     @staticmethod
     def load(scene: str | os.PathLike[str] | Scene) -> Scene:
@@ -227,29 +289,35 @@ class Renderer:
     def target(self, scene: Scene, size: tuple[int, int] | None = None,
                options: RenderOptions | None = None) -> Iterator[OffscreenRenderer]:
         """An ``OffscreenRenderer`` for ``scene`` (a ``Scene``) at ``size`` (default the
-        scene's window) sharing this renderer's caches; destroyed when the block ends."""
+        scene's window) sharing this renderer's caches; destroyed when the block ends.
+
+        A Ctrl-C while it is made or destroyed is raised once that is done (the target
+        then destroyed): nothing is left half made or freed while the GPU uses it."""
         from .rendering.offscreen import OffscreenRenderer
 
         size = check_size(size) or (scene.width, scene.height)
-        # Set-up and tear-down hold the lock, the block itself does not: the target
-        # belongs to the thread that made it (a frames() iterator takes the lock per step).
-        with self._lock:
-            # OffscreenRenderer checks the size against the device
-            ctx, meshes, textures = self._caches()
-            if self._live == 0:   # no draw in flight may still use a mesh being replaced
-                meshes.refresh(scene.model_files)
-                textures.refresh(m.texture for m in scene.materials)
-            with _vulkan_errors(scene, size):
-                off = OffscreenRenderer(ctx, scene, *size, options, meshes=meshes,
-                                        textures=textures)
-            self._live += 1
+        held = self._held
+        token = _Block()   # alive as long as this block's frame
+        key = id(token)
         try:
+            # Set-up and tear-down hold the lock, the block itself does not: the target
+            # belongs to the thread that made it (a frames() iterator takes the lock per
+            # step).
+            with uninterrupted(), held.lock:
+                held.sweep()
+                # OffscreenRenderer checks the size against the device
+                ctx, meshes, textures = self._caches()
+                if not held.targets:   # no draw in flight may use a mesh being replaced
+                    meshes.refresh(scene.model_files)
+                    textures.refresh(m.texture for m in scene.materials)
+                with _vulkan_errors(scene, size):
+                    off = OffscreenRenderer(ctx, scene, *size, options, meshes=meshes,
+                                            textures=textures)
+                held.targets[key] = (weakref.ref(token, lambda _: held.drop(key)), off)
             with _vulkan_errors(scene, size):
                 yield off
         finally:
-            with self._lock:
-                self._live -= 1
-                off.destroy()
+            held.drop(key)
 
     def render(self, scene: str | os.PathLike[str] | Scene, time: float = 0.0,
                size: tuple[int, int] | None = None, *, axes: bool = False,
@@ -278,14 +346,15 @@ class Renderer:
         all; ``options`` as for ``render``. The arguments are checked and the scene loaded
         now; the target is made at the first ``next()``. ``close()`` on the iterator, or
         on the Renderer, destroys it; after the Renderer's, ``next()`` raises
-        ``EngineError``."""
+        ``EngineError``. A ``KeyboardInterrupt`` (Ctrl-C) while a frame is drawn or
+        waited for ends the iterator, its target destroyed once the GPU is done."""
         checked = [check_time(t) for t in times]
         size = check_size(size)
         opts = render_options(**options)
         loaded = self.load(scene)
         it = _Frames(self._lock, self._frames(loaded, checked, size, opts))
         with self._lock:
-            self._iterators.add(it)
+            self._held.iterators.add(it)
         return it
 
     def _frames(self, scene: Scene, times: list[float], size: tuple[int, int] | None,
@@ -295,15 +364,24 @@ class Renderer:
                 yield off.draw(t, read=True)
 
 
+def _close_frames(lock: threading.RLock, gen: Generator[np.ndarray, None, None]) -> None:
+    """Close a ``frames()`` generator (its target destroyed), under the Renderer's lock:
+    never beside another thread's render."""
+    with uninterrupted(), lock:
+        gen.close()
+
+
 class _Frames:
     """The iterator ``Renderer.frames`` returns: each step holds the Renderer's lock, and
-    ``Renderer.close()`` ends it (``_end``), its render target destroyed at once."""
+    ``Renderer.close()`` ends it (``_end``), its render target destroyed at once. One
+    dropped unfinished is closed by its finalizer (``weakref.finalize``)."""
 
     def __init__(self, lock: threading.RLock, gen: Generator[np.ndarray, None, None]
                  ) -> None:
         self._lock, self._gen = lock, gen
         self._ended: str | None = None
         self._done = False
+        self._close = weakref.finalize(self, _close_frames, lock, gen)
 
     def __iter__(self) -> _Frames:
         return self
@@ -320,17 +398,13 @@ class _Frames:
 
     def close(self) -> None:
         """Destroy the render target now (the iterator then stops)."""
-        with self._lock:
-            self._done = True
-            self._gen.close()
+        self._done = True
+        self._close()   # once: a later call does nothing
 
     def _end(self, why: str) -> None:
         if not self._done:
             self._ended = why
         self.close()
-
-    def __del__(self) -> None:
-        self.close()   # under the lock: never beside another thread's render
 
 
 @contextmanager

@@ -19,6 +19,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 from ..errors import DeviceError
+from ..interrupts import uninterrupted
 from . import choices, driver
 from .allocator import Allocator
 from .commands import CommandBuffer, CommandPool
@@ -51,7 +52,7 @@ from .instance import (
 from .lifetime import DeletionQueue
 from .sync import Fence
 from .tally import Tally
-from .vk import CData, check, ffi, lib, vk
+from .vk import CData, VulkanError, check, ffi, lib, vk
 
 
 @dataclass
@@ -140,9 +141,17 @@ class Context:
             record(cmd.begin())
             cmd.end()
             fence = q.adopt(Fence.create(self))
-            check(lib.vkQueueSubmit(self.queue, 1, cmd.submit_info(), fence.handle),
-                  "vkQueueSubmit")
-            fence.wait("vkWaitForFences (a one-time upload)")
+            with uninterrupted():   # the command buffer is freed only once it has run
+                check(lib.vkQueueSubmit(self.queue, 1, cmd.submit_info(), fence.handle),
+                      "vkQueueSubmit")
+                try:
+                    fence.wait("vkWaitForFences (a one-time upload)")
+                except VulkanError:
+                    raise
+                except BaseException:   # not waited for: the buffer is still pending
+                    check(lib.vkQueueWaitIdle(self.queue), "vkQueueWaitIdle",
+                          (vk.VK_SUCCESS, vk.VK_ERROR_DEVICE_LOST))
+                    raise
 
     def wait_idle(self) -> None:
         """Wait until the device has nothing left to do.
@@ -157,12 +166,13 @@ class Context:
     def destroy(self) -> None:
         """Destroy pool, device, surface, messenger and instance, in that order
         (idempotent)."""
-        self.wait_idle()
-        try:
-            self.deletions.flush()
-        finally:
-            self.device = self.instance = self.command_pool = self.messenger = None
-            self._allocator = None
+        with uninterrupted():   # the wait and every destroy, whatever Ctrl-C does
+            self.wait_idle()
+            try:
+                self.deletions.flush()
+            finally:
+                self.device = self.instance = self.command_pool = self.messenger = None
+                self._allocator = None
 
     def __enter__(self) -> Context:
         return self

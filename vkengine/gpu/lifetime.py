@@ -26,6 +26,7 @@ from typing import Protocol, TypeVar
 
 # The base of wrapped handles lives below this module (handles.py); named here too, where
 # it was first defined.
+from ..interrupts import uninterrupted
 from .handles import DeviceHandle
 
 
@@ -58,15 +59,17 @@ class DeletionQueue:
         """Run every pushed call in reverse order and forget them.
 
         A call that raises does not stop the others (a failed destroy must not leak the
-        rest); the first exception is raised once all have run.
+        rest); the first exception is raised once all have run. A Ctrl-C meanwhile is
+        raised after the last (``interrupts.uninterrupted``).
         """
         first: BaseException | None = None
-        while self._calls:
-            call = self._calls.pop()
-            try:
-                call()
-            except BaseException as exc:  # re-raised below, after the rest are destroyed
-                first = first or exc
+        with uninterrupted():
+            while self._calls:
+                call = self._calls.pop()
+                try:
+                    call()
+                except BaseException as exc:  # re-raised below, after the rest are destroyed
+                    first = first or exc
         if first is not None:
             raise first
 

@@ -31,7 +31,8 @@ from ..gpu.lifetime import DeletionQueue
 from ..gpu.memory import Buffer, create_buffer
 from ..gpu.sync import FENCE_TIMEOUT_NS, Fence, Semaphore
 from ..gpu.tally import Tally
-from ..gpu.vk import CData, check, ffi, lib, vk
+from ..gpu.vk import CData, VulkanError, check, ffi, lib, vk
+from ..interrupts import uninterrupted
 from . import layouts as L
 
 FRAMES_IN_FLIGHT = 2
@@ -243,12 +244,19 @@ class FrameLoop:
         self._next = (self._next + 1) % len(self.frames)
 
     def wait(self, frame: FrameData) -> None:
-        """Wait until ``frame``'s last submission has finished (at once if none is out)."""
+        """Wait until ``frame``'s last submission has finished (at once if none is out).
+
+        A Vulkan error (a timeout, a lost device) ends the submission: nothing waits for
+        it again. Anything else that stops the wait (a ``KeyboardInterrupt``) leaves it in
+        flight, so that ``destroy`` still waits for it before freeing what it uses.
+        """
         if frame.in_flight:
             try:
                 frame.fence.wait(frame.waiting, self.timeout_ns)
-            finally:   # after an error too: nothing waits for this submission again
+            except VulkanError:
                 frame.in_flight = False
+                raise
+            frame.in_flight = False
 
     def start(self, frame: FrameData) -> CData:
         """Wait for ``frame``'s previous submission, then begin its command buffer.
@@ -261,23 +269,27 @@ class FrameLoop:
 
     def submit(self, frame: FrameData) -> None:
         frame.commands.end()
-        frame.fence.reset()
-        check(lib.vkQueueSubmit(self.ctx.queue, 1, frame.submit, frame.fence.handle),
-              frame.submitting)
-        frame.in_flight = True
+        # A Ctrl-C between the submit and ``in_flight`` would free a pending frame.
+        with uninterrupted():
+            frame.fence.reset()
+            check(lib.vkQueueSubmit(self.ctx.queue, 1, frame.submit, frame.fence.handle),
+                  frame.submitting)
+            frame.in_flight = True
 
     def wait_all(self) -> None:
         for frame in self.frames:
             self.wait(frame)
 
     def destroy(self) -> None:
-        """Wait for the frames in flight, then destroy their objects (idempotent)."""
-        try:
-            if self.ctx.device is not None:
-                self.wait_all()
-        finally:
-            self.deletions.flush()
-            self.frames = []
+        """Wait for the frames in flight, then destroy their objects (idempotent; a
+        Ctrl-C meanwhile is raised once they are destroyed)."""
+        with uninterrupted():
+            try:
+                if self.ctx.device is not None:
+                    self.wait_all()
+            finally:
+                self.deletions.flush()
+                self.frames = []
 
     def __enter__(self) -> FrameLoop:
         return self

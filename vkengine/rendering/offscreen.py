@@ -14,6 +14,7 @@ from ..gpu.image import barrier, copy_to_buffer, create_image
 from ..gpu.lifetime import DeletionQueue
 from ..gpu.memory import create_buffer, host_read_barrier, record_host_read
 from ..gpu.vk import CData, vk
+from ..interrupts import uninterrupted
 from ..scene import Scene
 from .frame import FrameLoop, fence_timeout
 from .renderer import RenderOptions, SceneRenderer
@@ -91,16 +92,22 @@ class OffscreenRenderer:
     def draw(self, t: float, read: bool = False) -> np.ndarray | None: ...
 
     def draw(self, t: float, read: bool = False) -> np.ndarray | None:
-        """Render scene time ``t``; with ``read`` wait for it and return its pixels."""
+        """Render scene time ``t``; with ``read`` wait for it and return its pixels.
+
+        A Ctrl-C is taken while the frame is waited for, never between making an object
+        (a pipeline, a line buffer) and handing it to its owner: recording and submitting
+        hold it back (``interrupts.uninterrupted``)."""
         frame = self.loop.current
-        cmd = self.loop.start(frame)
-        self.renderer.prepare(frame, t, self.view, self.proj)
-        self.renderer.record(frame, self.framebuffer.handle, self.width, self.height)
-        if read:
-            self._record_copy(cmd)
-        self.loop.submit(frame)
-        self.loop.advance()
-        self.frames += 1
+        self.loop.wait(frame)
+        with uninterrupted():
+            cmd = self.loop.start(frame)
+            self.renderer.prepare(frame, t, self.view, self.proj)
+            self.renderer.record(frame, self.framebuffer.handle, self.width, self.height)
+            if read:
+                self._record_copy(cmd)
+            self.loop.submit(frame)
+            self.loop.advance()
+            self.frames += 1
         if read:
             self.loop.wait(frame)
             return self.pixels()

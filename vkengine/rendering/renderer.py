@@ -31,6 +31,7 @@ from ..gpu.memory import Buffer, create_buffer
 from ..gpu.pipeline import PipelineLayout, create_render_pass
 from ..gpu.tally import Tally
 from ..gpu.vk import CData, ffi, vk
+from ..interrupts import uninterrupted
 from ..scene import Frame, Scene
 from ..scene.loader import read_named
 from . import layouts as L
@@ -429,8 +430,9 @@ class SceneRenderer:
         """Destroy everything in reverse order of creation (idempotent)."""
         if self.ctx.device is None:
             return
-        self.ctx.wait_idle()
-        self.deletions.flush()
+        with uninterrupted():   # a Ctrl-C between the wait and the flush would free in use
+            self.ctx.wait_idle()
+            self.deletions.flush()
 
 
 def _polygon_origin(scene: Scene, asked: str | None) -> str:
