@@ -59,13 +59,12 @@ def assert_layer_silent(where: str) -> None:
 
 def test_uninterrupted_holds_sigint_back_until_the_block_ends() -> None:
     seen: list[str] = []
-    with pytest.raises(KeyboardInterrupt):
-        with interrupts.uninterrupted():
-            with interrupts.uninterrupted():   # nested: the outer one hands it on
-                os.kill(os.getpid(), signal.SIGINT)
-                time.sleep(0.05)
-                seen.append("inner done")
-            seen.append("outer done")
+    with pytest.raises(KeyboardInterrupt), interrupts.uninterrupted():
+        with interrupts.uninterrupted():   # nested: the outer one hands it on
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.05)
+            seen.append("inner done")
+        seen.append("outer done")
     assert seen == ["inner done", "outer done"]
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
     assert not interrupts.active()

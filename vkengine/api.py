@@ -22,7 +22,8 @@ from typing import TYPE_CHECKING, TypedDict, Unpack
 
 import numpy as np
 
-from .errors import EngineError, vulkan_errors
+from .arguments import fs_path, shown, shown_size
+from .errors import EngineError, SceneError, vulkan_errors
 from .interrupts import uninterrupted
 from .io import (
     IMAGE_FORMATS,
@@ -49,6 +50,10 @@ if TYPE_CHECKING:
     from .scene import Scene
 
 SHADINGS = ("phong", "gouraud")
+#: A path as ``open()`` takes it.
+PathArg = str | bytes | os.PathLike[str] | os.PathLike[bytes]
+# The largest side check_size passes (the device's own limit, 16384 on lavapipe, comes next).
+MAX_SIDE = 2**31 - 1
 POLYGONS = ("fill", "line", "point")
 
 # The writers and output checks (``vkengine.io``) are re-exported: ``vkengine.api.write_image``
@@ -74,14 +79,24 @@ def check_size(size: object) -> tuple[int, int] | None:
         raise EngineError(f"size must be (width, height), two integers; got {size!r}")
     w, h = int(size[0]), int(size[1])
     if w < 1 or h < 1:
-        raise EngineError(f"size {w}x{h}: width and height must be at least 1")
+        raise EngineError(f"size {shown_size(w, h)}: width and height must be at least 1")
+    if w > MAX_SIDE or h > MAX_SIDE:
+        raise EngineError(f"size {shown_size(w, h)}: width and height must be at most "
+                          f"{MAX_SIDE:,} (and within what the device renders)")
     return w, h
 
 
 def check_time(t: object) -> float:
-    if not isinstance(t, numbers.Real) or isinstance(t, bool) or not math.isfinite(t):
-        raise EngineError(f"time must be a finite number of seconds, got {t!r}")
-    return float(t)
+    """``t`` as float seconds; one-line ``EngineError`` unless a finite real number (an
+    int too large for a float, 10**400, included)."""
+    if isinstance(t, numbers.Real) and not isinstance(t, bool):
+        try:
+            seconds = float(t)
+        except (OverflowError, ValueError, TypeError):
+            seconds = math.inf
+        if math.isfinite(seconds):
+            return seconds
+    raise EngineError(f"time must be a finite number of seconds, got {shown(t)}")
 
 
 class RenderArgs(TypedDict, total=False):
@@ -108,8 +123,9 @@ def render_options(*, axes: bool = False, paths: bool = False, normals: bool = F
         raise EngineError(f"polygon {polygon!r}: expected one of {', '.join(POLYGONS)} "
                           "(or None: fill when lit, line when unlit)")
     if samples is not None and (not isinstance(samples, numbers.Integral)
-                                or isinstance(samples, bool) or samples < 1):
-        raise EngineError(f"samples {samples!r}: expected a positive integer or None")
+                                or isinstance(samples, bool) or not 1 <= samples <= 64):
+        raise EngineError(f"samples {shown(samples)}: expected a positive integer (at most "
+                          "64, Vulkan's largest count) or None")
     if not isinstance(lod, bool):
         raise EngineError(f"lod {lod!r}: expected True or False")
     return RenderOptions(shading=shading, axes=bool(axes), paths=bool(paths),
@@ -220,6 +236,13 @@ class Renderer:
     """
 
     def __init__(self, device: str | int | None = None) -> None:
+        if device is not None and (not isinstance(device, str | numbers.Integral)
+                                   or isinstance(device, bool)):
+            raise EngineError("device must be an index (vkengine --list-devices) or part of "
+                              f"a device name, got {type(device).__name__}")
+        if isinstance(device, numbers.Integral) and abs(int(device)) >= 2**31:
+            raise EngineError(f"device {shown(device)}: no such device index (see "
+                              "vkengine --list-devices)")
         self.device = None if device is None else str(device)
         self._held = _Held()
         self._lock = self._held.lock
@@ -274,16 +297,19 @@ class Renderer:
                              held.textures.uploads)
 
     @staticmethod
-    def load(scene: str | os.PathLike[str] | Scene) -> Scene:
+    def load(scene: PathArg | Scene) -> Scene:
         """A ``Scene`` from a path (loaded) or a ``Scene`` (as is)."""
         from .scene import Scene, load_scene
 
         if isinstance(scene, Scene):
             return scene
-        if not isinstance(scene, str | os.PathLike):
+        if not isinstance(scene, str | bytes | os.PathLike):
             raise EngineError(f"scene must be a path or a vkengine.scene.Scene, got "
                               f"{type(scene).__name__}")
-        return load_scene(scene)
+        path = fs_path(scene, "scene", nul_ok=True)   # as open() takes it
+        if "\0" in str(path):   # a SceneError, as load_scene's; the name escaped
+            raise SceneError(f"{shown(str(path))}: the file name contains a NUL byte")
+        return load_scene(path)
 
     @contextmanager
     def target(self, scene: Scene, size: tuple[int, int] | None = None,
@@ -319,7 +345,7 @@ class Renderer:
         finally:
             held.drop(key)
 
-    def render(self, scene: str | os.PathLike[str] | Scene, time: float = 0.0,
+    def render(self, scene: PathArg | Scene, time: float = 0.0,
                size: tuple[int, int] | None = None, *, axes: bool = False,
                paths: bool = False, normals: bool = False, shading: str = "phong",
                polygon: str | None = None, samples: int | None = None,
@@ -339,7 +365,7 @@ class Renderer:
             finally:
                 frames.close()   # destroys the render target now, not when collected
 
-    def frames(self, scene: str | os.PathLike[str] | Scene, times: Iterable[float],
+    def frames(self, scene: PathArg | Scene, times: Iterable[float],
                size: tuple[int, int] | None = None, **options: Unpack[RenderArgs]
                ) -> _Frames:
         """(H, W, 4) uint8 renders of ``scene`` at each of ``times``, one GPU set-up for
@@ -348,6 +374,13 @@ class Renderer:
         on the Renderer, destroys it; after the Renderer's, ``next()`` raises
         ``EngineError``. A ``KeyboardInterrupt`` (Ctrl-C) while a frame is drawn or
         waited for ends the iterator, its target destroyed once the GPU is done."""
+        if not isinstance(times, Iterable):
+            raise EngineError("times must be an iterable of numbers (seconds), got "
+                              f"{type(times).__name__}")
+        unknown = sorted(set(options) - set(RenderArgs.__annotations__))
+        if unknown:
+            raise EngineError(f"Renderer.frames(): unknown option {shown(unknown[0])} "
+                              f"(options: {', '.join(RenderArgs.__annotations__)})")
         checked = [check_time(t) for t in times]
         size = check_size(size)
         opts = render_options(**options)
@@ -415,7 +448,8 @@ def _vulkan_errors(scene: Scene, size: tuple[int, int]) -> Iterator[None]:
         yield
 
 
-def render(path: str | os.PathLike[str], time: float = 0.0, size: tuple[int, int] | None = None,
+def render(path: PathArg, time: float = 0.0,
+           size: tuple[int, int] | None = None,
            *, axes: bool = False, paths: bool = False, normals: bool = False,
            shading: str = "phong", polygon: str | None = None, samples: int | None = None,
            lod: bool = True, device: str | int | None = None) -> np.ndarray:

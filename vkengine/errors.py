@@ -21,6 +21,23 @@ class DeviceError(EngineError):
     """No usable Vulkan driver or device."""
 
 
+def out_of_files(exc: OSError) -> str | None:
+    """The reason for an ``EMFILE``/``ENFILE`` error, naming the limit reached and what to
+    do (``Renderer.close()`` frees a Renderer's files); None for any other error."""
+    import errno
+
+    if exc.errno == errno.EMFILE:
+        import resource
+
+        soft = resource.getrlimit(resource.RLIMIT_NOFILE)[0]
+        limit = "unlimited" if soft == resource.RLIM_INFINITY else f"{soft:,}"
+        return (f"this process has too many open files (its limit, ulimit -n, is {limit}): "
+                "close the Renderers it no longer uses (Renderer.close()) or raise the limit")
+    if exc.errno == errno.ENFILE:
+        return "the system has too many open files (its limit, fs.file-max, is reached)"
+    return None
+
+
 def is_vulkan_error(exc: BaseException) -> bool:
     """Whether ``exc`` is one of the binding's exceptions (one class per VkResult: out of
     memory, device lost...), which callers turn into one line naming their request."""

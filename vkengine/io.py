@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING, BinaryIO
 
 import numpy as np
 
+from .arguments import fs_path, shown_size
 from .errors import EngineError
 
 if TYPE_CHECKING:
@@ -55,11 +56,11 @@ def check_image_size(output: str | Path, width: int, height: int) -> None:
     """One-line ``EngineError`` unless an image of ``width`` x ``height`` fits the format of
     ``output``'s extension (WebP: 16383 a side, GIF 65535, JPEG 65500; others unlimited
     here). For before any rendering: ``vkengine -o``, ``write_image``, batch."""
-    fmt = IMAGE_FORMATS.get(Path(output).suffix.lower())
+    fmt = IMAGE_FORMATS.get(fs_path(output, "output").suffix.lower())
     limit = FORMAT_LIMITS.get(fmt) if fmt is not None else None
     if limit is not None and (width > limit[1] or height > limit[1]):
-        raise EngineError(f"{output}: {limit[0]} images are at most {limit[1]} pixels a "
-                          f"side; {width}x{height} asked")
+        raise EngineError(f"{os.fsdecode(output)}: {limit[0]} images are at most {limit[1]} "
+                          f"pixels a side; {shown_size(width, height)} asked")
 
 
 def check_pixels(pixels: object, what: str = "pixels") -> np.ndarray:
@@ -83,7 +84,9 @@ def _pil_image(pixels: np.ndarray, fmt: str) -> PILImage:
 
 def write_image(path: str | Path, pixels: np.ndarray) -> Path:
     """Write (H, W, 3) or (H, W, 4) uint8 ``pixels`` to ``path`` in the format its extension
-    names (see ``IMAGE_FORMATS``), atomically: never a half-written file."""
+    names (see ``IMAGE_FORMATS``), atomically: never a half-written file. ``path`` is
+    what ``open()`` takes: str, bytes or ``os.PathLike``."""
+    path = fs_path(path)
     fmt = image_format(path)
     pixels = check_pixels(pixels)
     check_image_size(path, pixels.shape[1], pixels.shape[0])
@@ -93,6 +96,7 @@ def write_image(path: str | Path, pixels: np.ndarray) -> Path:
 def write_picture(path: str | Path, image: PILImage) -> Path:
     """Write a Pillow RGB image as ``write_image`` writes pixels (its size checked, atomic):
     for a picture built in Pillow, which would cost a copy as an array."""
+    path = fs_path(path)
     fmt = image_format(path)
     check_image_size(path, image.width, image.height)
     return _save_as(path, fmt, image)

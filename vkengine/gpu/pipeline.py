@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..data import data_dir
-from ..errors import EngineError
+from ..errors import EngineError, out_of_files
 from . import choices
 from .context import Context
 from .handles import DeviceHandle
@@ -21,6 +21,9 @@ def load_shader(ctx: Context, name: str) -> CData:
     try:
         code = path.read_bytes()
     except OSError as exc:
+        full = out_of_files(exc)
+        if full is not None:   # not the installation's fault
+            raise EngineError(f"cannot open {path.name}: {full}") from None
         raise EngineError(f"{path}: cannot read compiled shader ({exc.strerror}); reinstall "
                           "vkengine (in a checkout: python shaders/compile.py)") from None
     return vk.vkCreateShaderModule(

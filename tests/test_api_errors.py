@@ -1,0 +1,119 @@
+"""Every documented function of the Python API (docs/python-api.md) raises the engine's
+own errors, in one short line, for what a caller may pass, and takes paths as ``open()``
+does: str, bytes, ``os.PathLike`` (issue 32 §15). Before, a time of 10**400 was an
+OverflowError, a NUL byte in a path a ValueError, a bytes path to write_image a TypeError.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable
+from fractions import Fraction
+from pathlib import Path
+
+import numpy as np
+import pytest
+from helpers.scenes import colour, model, scene_file
+from PIL import Image
+
+import vkengine
+from vkengine.api import check_image_size
+from vkengine.errors import EngineError
+
+LIGHT = '<light type="directional" dirx="0" diry="0" dirz="1"/>'
+PIXELS = np.full((4, 6, 3), 200, np.uint8)
+HUGE = 10**400
+
+
+class Bytes(os.PathLike):
+    """An ``os.PathLike`` whose ``__fspath__`` gives bytes (``open()`` takes it)."""
+
+    def __init__(self, path: bytes) -> None:
+        self.path = path
+
+    def __fspath__(self) -> bytes:   # type: ignore[override]
+        return self.path
+
+
+@pytest.fixture
+def scene(tmp_path: Path) -> Path:
+    return scene_file(tmp_path, model("sphere.3d", colour(diffuse="255 255 255")), LIGHT,
+                      size=16)
+
+
+def assert_one_line(err: pytest.ExceptionInfo[EngineError], *parts: str) -> None:
+    text = str(err.value)
+    assert "\n" not in text and "\r" not in text and "\0" not in text, text
+    assert len(text) < 200, text
+    for part in parts:
+        assert part in text, text
+
+
+# The calls refused before any Vulkan: (what, call taking the scene path, words of it).
+CASES: list[tuple[str, Callable[[Path], object], tuple[str, ...]]] = [
+    ("time 10**400", lambda s: vkengine.render(s, time=HUGE),
+     ("time must be a finite number", "401 digits")),
+    ("time -10**400", lambda s: vkengine.render(s, time=-HUGE), ("401 digits",)),
+    ("time Fraction", lambda s: vkengine.render(s, time=Fraction(HUGE, 3)), ("time",)),
+    ("time in frames()", lambda s: vkengine.Renderer().frames(s, [0.0, HUGE]), ("time",)),
+    ("times not iterable", lambda s: vkengine.Renderer().frames(s, 5),
+     ("times must be an iterable", "int")),
+    ("times None", lambda s: vkengine.Renderer().frames(s, None), ("NoneType",)),
+    ("unknown option", lambda s: vkengine.Renderer().frames(s, [0.0], colour=1),
+     ("unknown option 'colour'", "axes")),
+    ("size 10**400", lambda s: vkengine.render(s, size=(HUGE, 2)),
+     ("size (an integer of 401 digits, 2)", "at most")),
+    ("size 2**40", lambda s: vkengine.Renderer().render(s, size=(2, 2**40)),
+     ("size 2x1099511627776",)),
+    ("samples 10**400", lambda s: vkengine.render(s, samples=HUGE), ("samples",)),
+    ("samples 65", lambda s: vkengine.render(s, samples=65), ("at most 64",)),
+    ("device 10**400", lambda s: vkengine.Renderer(device=HUGE), ("device", "401 digits")),
+    ("device object", lambda s: vkengine.Renderer(device=object()), ("device must be",)),
+    ("scene with NUL", lambda s: vkengine.render(str(s) + "\0x"), ("NUL byte",)),
+    ("bytes scene with NUL", lambda s: vkengine.render(b"a\0b.xml"), ("NUL byte",)),
+    ("PathLike scene with NUL", lambda s: vkengine.Renderer().render(Path("a\0b")),
+     ("NUL byte",)),
+    ("scene an int", lambda s: vkengine.render(3), ("scene must be a path",)),
+    ("write_image NUL", lambda s: vkengine.write_image(s.parent / "a\0.png", PIXELS),
+     ("NUL byte",)),
+    ("write_image bytes NUL", lambda s: vkengine.write_image(b"a\0.png", PIXELS),
+     ("NUL byte",)),
+    ("write_image an int", lambda s: vkengine.write_image(3, PIXELS),
+     ("must be a path (str, bytes or os.PathLike)", "int")),
+    ("write_image None", lambda s: vkengine.write_image(None, PIXELS), ("NoneType",)),
+    ("write_png NUL", lambda s: vkengine.write_png("x\0.png", PIXELS), ("NUL byte",)),
+    ("check_image_size 10**400", lambda s: check_image_size("x.webp", HUGE, 2),
+     ("x.webp", "401 digits")),
+    ("check_image_size bytes", lambda s: check_image_size(b"x.webp", 20000, 2),
+     ("x.webp: WebP images are at most 16383", "20000x2")),
+]
+
+
+@pytest.mark.parametrize(("what", "call", "parts"), CASES, ids=[c[0] for c in CASES])
+def test_the_api_refuses_in_one_short_line(scene: Path, what: str,
+                                           call: Callable[[Path], object],
+                                           parts: tuple[str, ...]) -> None:
+    with pytest.raises(EngineError) as err:
+        call(scene)
+    assert_one_line(err, *parts)
+
+
+def test_render_takes_every_path_open_takes(scene: Path) -> None:
+    with vkengine.Renderer() as r:
+        want = r.render(scene)
+        for path in (str(scene), os.fsencode(scene), Bytes(os.fsencode(scene))):
+            assert (r.render(path) == want).all(), type(path)
+            assert all((f == want).all() for f in r.frames(path, [0.0]))
+    assert (vkengine.render(os.fsencode(scene)) == want).all()
+
+
+@pytest.mark.parametrize("kind", ["str", "bytes", "Path", "bytes PathLike"])
+def test_write_image_takes_every_path_open_takes(tmp_path: Path, kind: str) -> None:
+    target = tmp_path / "sub" / "out.png"
+    path: object = {"str": str(target), "bytes": os.fsencode(target), "Path": target,
+                    "bytes PathLike": Bytes(os.fsencode(target))}[kind]
+    for write in (vkengine.write_image, vkengine.write_png):
+        target.unlink(missing_ok=True)
+        assert write(path, PIXELS) == target   # type: ignore[arg-type]
+        assert np.array_equal(np.asarray(Image.open(target)), PIXELS)
+    assert check_image_size(path, 10, 10) is None   # type: ignore[arg-type]
