@@ -222,6 +222,7 @@ SELF_SIGNAL = """
 """
 
 
+@pytest.mark.vulkan   # in a subprocess, which the marking rule does not see
 def test_real_sigint_at_random_moments_of_frames(tmp_path: Path) -> None:
     """40 SIGINTs at random moments of a frames() loop (and of a one-shot render, every
     fourth): each is one KeyboardInterrupt, the layer silent, the target freed."""
@@ -243,6 +244,7 @@ UNCAUGHT = """
 """
 
 
+@pytest.mark.vulkan
 @pytest.mark.parametrize("delay", [0.0, 0.013, 0.037, 0.21])
 def test_ctrl_c_ends_a_script_looping_over_frames_cleanly(tmp_path: Path,
                                                          delay: float) -> None:
