@@ -98,6 +98,26 @@ def test_a_soak_of_dropped_renderers_keeps_memory_files_and_threads_flat() -> No
     assert result["rss_growth_mib"] < 0.1 * (100 - 30), result["rows"]
 
 
+AT_EXIT = """
+    import sys, vkengine
+    r = vkengine.Renderer()
+    r.render(sys.argv[1])
+    # Context.destroy flushes this queue: the last push runs first, before the device goes.
+    r.context.deletions.push(lambda: print("context destroyed", flush=True))
+    print("exiting", flush=True)
+"""
+
+
+@pytest.mark.vulkan
+def test_a_renderer_alive_at_exit_is_destroyed_at_exit(tmp_path: Path) -> None:
+    done = subprocess.run([sys.executable, "-c", textwrap.dedent(AT_EXIT),
+                           str(lit(tmp_path))], capture_output=True, text=True,
+                          timeout=120, cwd=ROOT)
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert done.stdout.splitlines() == ["exiting", "context destroyed"], done.stdout
+    assert done.stderr == "", done.stderr[-3000:]
+
+
 RUN_OUT = """
     import resource, sys, vkengine
     limit = int(sys.argv[2])
@@ -116,16 +136,16 @@ RUN_OUT = """
 
 @pytest.mark.vulkan
 def test_running_out_of_descriptors_says_so(tmp_path: Path) -> None:
-    """Under ``ulimit -n 16``: 32 Renderers dropped one after another are fine (each
+    """Under ``ulimit -n 12``: 24 Renderers dropped one after another are fine (each
     frees its files); kept, they run out, and the error says what ran out and what to do."""
     done = subprocess.run([sys.executable, "-c", textwrap.dedent(RUN_OUT), str(lit(tmp_path)),
-                           "16"], capture_output=True, text=True, timeout=300, cwd=ROOT)
+                           "12"], capture_output=True, text=True, timeout=300, cwd=ROOT)
     assert done.returncode == 0, done.stderr[-3000:]
     lines = done.stdout.splitlines()
-    assert lines[0] == "dropped 32", lines
+    assert lines[0] == "dropped 24", lines
     assert len(lines) == 2, lines
     assert "too many open files" in lines[1] and "ulimit -n" in lines[1], lines
-    assert "is 16" in lines[1] and "Renderer.close()" in lines[1], lines
+    assert "is 12" in lines[1] and "Renderer.close()" in lines[1], lines
     assert "reinstall" not in lines[1], lines
     assert "validation" not in done.stderr, done.stderr[-3000:]
 
