@@ -7,12 +7,16 @@ OverflowError, a NUL byte in a path a ValueError, a bytes path to write_image a 
 from __future__ import annotations
 
 import os
+import subprocess
+import sys
+import textwrap
 from collections.abc import Callable
 from fractions import Fraction
 from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import ROOT
 from helpers.scenes import colour, model, scene_file
 from PIL import Image
 
@@ -117,3 +121,66 @@ def test_write_image_takes_every_path_open_takes(tmp_path: Path, kind: str) -> N
         assert write(path, PIXELS) == target   # type: ignore[arg-type]
         assert np.array_equal(np.asarray(Image.open(target)), PIXELS)
     assert check_image_size(path, 10, 10) is None   # type: ignore[arg-type]
+
+
+# -- python -X dev: no ResourceWarning ------------------------------------------------------
+
+DEV_MODE = """
+    import gc, shutil, sys
+    from pathlib import Path
+    import numpy as np, vkengine
+    from vkengine.api import write_gif
+    scene, tmp = Path(sys.argv[1]), Path(sys.argv[2])
+    (tmp / "nomodel.xml").write_text("<world><group><models><model file='no.3d'/>"
+                                     "</models></group></world>")
+    (tmp / "broken.3d").write_text("3\\n1 2\\n")
+    (tmp / "broken.xml").write_text("<world><group><models><model file='broken.3d'/>"
+                                    "</models></group></world>")
+    (tmp / "bad.png").write_bytes(b"\\x89PNG\\r\\n\\x1a\\nxxxx")
+    (tmp / "badtex.xml").write_text(
+        "<world><lights><light type='point' posx='0' posy='1' posz='2'/></lights><group>"
+        "<models><model file='sphere.3d'><texture file='bad.png'/></model></models>"
+        "</group></world>")
+    shutil.copy(scene.parent / "sphere.3d", tmp / "sphere.3d")
+    def refused(call):
+        try:
+            call()
+        except vkengine.EngineError:
+            return
+        raise AssertionError("not refused")
+    with vkengine.Renderer() as r:
+        r.render(scene)
+        list(r.frames(scene, [0.0, 1.0]))
+        it = r.frames(scene, [0.0, 1.0, 2.0])
+        next(it)
+        del it                                  # dropped unfinished
+        for bad in ("nomodel.xml", "broken.xml", "badtex.xml", "none.xml"):
+            refused(lambda: r.render(tmp / bad))
+        r.cache_info(), r.device_name
+    vkengine.render(scene, size=(8, 8))
+    for _ in range(3):
+        vkengine.Renderer().render(scene, size=(8, 8))   # dropped without close()
+    px = np.zeros((8, 8, 4), np.uint8)
+    for ext in ("png", "jpg", "bmp", "tif", "webp", "gif"):
+        vkengine.write_image(tmp / f"o.{ext}", px)
+    write_gif(tmp / "a.gif", [px, px], 10)
+    refused(lambda: vkengine.write_image(tmp / "o.xyz", px))
+    refused(lambda: vkengine.write_image(tmp / "o.png" / "x.png", px))
+    refused(lambda: vkengine.render(tmp / "broken.xml"))
+    gc.collect()
+    print("done")
+"""
+
+
+@pytest.mark.vulkan   # in a subprocess, which the marking rule does not see
+def test_python_dev_mode_sees_no_resource_warning(scene: Path, tmp_path: Path) -> None:
+    """The API's calls, its refusals and dropped objects under ``python -X dev`` with
+    ResourceWarning an error: no unclosed file, socket or subprocess anywhere."""
+    work = tmp_path / "work"
+    work.mkdir()
+    done = subprocess.run([sys.executable, "-X", "dev", "-W", "error::ResourceWarning", "-c",
+                           textwrap.dedent(DEV_MODE), str(scene), str(work)],
+                          capture_output=True, text=True, timeout=300, cwd=ROOT)
+    assert done.returncode == 0 and done.stdout.strip() == "done", done.stderr[-3000:]
+    assert "ResourceWarning" not in done.stderr and "Exception ignored" not in done.stderr, \
+        done.stderr[-3000:]
