@@ -19,8 +19,6 @@ from __future__ import annotations
 
 import signal
 import threading
-from collections.abc import Iterator
-from contextlib import contextmanager
 from types import FrameType
 
 _depth = 0   # open sections of the main thread (only the main thread changes it)
@@ -31,34 +29,39 @@ def active() -> bool:
     return _depth > 0
 
 
-@contextmanager
-def uninterrupted() -> Iterator[None]:
+class uninterrupted:   # lower case: used as ``with uninterrupted():``
     """Hold back SIGINT for the block (nested blocks: until the outermost one ends)."""
-    global _depth
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    if _depth:   # nested: the outermost section hands the signal on
-        _depth += 1
-        try:
-            yield
-        finally:
-            _depth -= 1
-        return
-    old = signal.getsignal(signal.SIGINT)
-    if not callable(old):
-        yield
-        return
-    pending: list[FrameType | None] = []
-    _depth = 1
-    try:
-        signal.signal(signal.SIGINT, lambda _signum, frame: pending.append(frame))
-        yield
-    finally:
-        signal.signal(signal.SIGINT, old)
+
+    __slots__ = ("_old", "_own", "_pending")
+
+    def __enter__(self) -> None:
+        global _depth
+        self._own = False
+        if threading.current_thread() is not threading.main_thread():
+            return
+        if _depth:   # nested: the outermost section hands the signal on
+            _depth += 1
+            return
+        old = signal.getsignal(signal.SIGINT)
+        if not callable(old):   # ignored, the system's default, or not set from Python
+            return
+        self._old, self._pending, self._own = old, [], True
+        _depth = 1
+        signal.signal(signal.SIGINT, self._hold)
+
+    def _hold(self, _signum: int, frame: FrameType | None) -> None:
+        self._pending.append(frame)
+
+    def __exit__(self, *exc: object) -> None:
+        global _depth
+        if not self._own:
+            if _depth and threading.current_thread() is threading.main_thread():
+                _depth -= 1
+            return
+        signal.signal(signal.SIGINT, self._old)
         _depth = 0
-        if pending:
-            old(signal.SIGINT, pending[0])   # Python's default raises KeyboardInterrupt
+        if self._pending:
+            self._old(signal.SIGINT, self._pending[0])   # Python's raises KeyboardInterrupt
 
 
 __all__ = ["active", "uninterrupted"]
