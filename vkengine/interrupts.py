@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import signal
 import threading
+from collections.abc import Callable
 from types import FrameType
 
 _depth = 0   # open sections of the main thread (only the main thread changes it)
@@ -33,6 +34,9 @@ class uninterrupted:   # lower case: used as ``with uninterrupted():``
     """Hold back SIGINT for the block (nested blocks: until the outermost one ends)."""
 
     __slots__ = ("_old", "_own", "_pending")
+    _old: Callable[[int, FrameType | None], object]
+    _own: bool
+    _pending: list[FrameType | None]
 
     def __enter__(self) -> None:
         global _depth
