@@ -22,7 +22,7 @@ import sys
 import textwrap
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from types import FrameType
 
@@ -56,6 +56,16 @@ def assert_layer_silent(where: str) -> None:
 
 
 # -- the pieces -----------------------------------------------------------------------------
+
+@pytest.fixture(autouse=True)
+def sigint() -> Iterator[None]:
+    """Python's own SIGINT handler for each test (pytest run where SIGINT is ignored, under
+    nohup say, inherits SIG_IGN, and the engine then holds nothing back), the one before
+    put back after."""
+    before = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, before)
+
 
 def test_uninterrupted_holds_sigint_back_until_the_block_ends() -> None:
     seen: list[str] = []
@@ -186,8 +196,11 @@ def run_py(code: str, *args: str, timeout: float = 300) -> subprocess.CompletedP
                           capture_output=True, text=True, timeout=timeout, cwd=ROOT)
 
 
+# A child started where SIGINT is ignored (nohup, a background job of a script) inherits
+# that: its scripts put Python's own handler back first.
 SELF_SIGNAL = """
     import os, random, signal, sys, threading, time
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     import vkengine
     from vkengine.gpu.context import validation_log
     scene, runs = sys.argv[1], int(sys.argv[2])
@@ -234,7 +247,8 @@ def test_real_sigint_at_random_moments_of_frames(tmp_path: Path) -> None:
 
 
 UNCAUGHT = """
-    import sys, vkengine
+    import signal, sys, vkengine
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     r = vkengine.Renderer()
     r.render(sys.argv[1])
     print("ready", flush=True)
