@@ -146,9 +146,10 @@ class CacheInfo:
 
 
 class _Held:
-    """What a ``Renderer`` holds: its context and caches (made on first use), the count of
-    its open ``target()`` blocks, its open ``frames()`` iterators and its lock. Nothing
-    here refers to the ``Renderer``, so that its finalizer can free this once it is gone."""
+    """What a ``Renderer`` holds: its context and caches (made on first use), the render
+    targets of its open ``target()`` blocks, its open ``frames()`` iterators and its lock.
+    Nothing here refers to the ``Renderer``, so that its finalizer can free this once it
+    is gone."""
 
     def __init__(self) -> None:
         self.ctx: Context | None = None
