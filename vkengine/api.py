@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING, TypedDict, Unpack
 
 import numpy as np
 
-from .arguments import fs_path, shown, shown_size
+from .arguments import SHOWN, fs_path, shown, shown_size
 from .errors import EngineError, SceneError, vulkan_errors
 from .interrupts import uninterrupted
 from .io import (
@@ -52,8 +52,6 @@ if TYPE_CHECKING:
 SHADINGS = ("phong", "gouraud")
 #: A path as ``open()`` takes it.
 PathArg = str | bytes | os.PathLike[str] | os.PathLike[bytes]
-# The largest side check_size passes (the device's own limit, 16384 on lavapipe, comes next).
-MAX_SIDE = 2**31 - 1
 POLYGONS = ("fill", "line", "point")
 
 # The writers and output checks (``vkengine.io``) are re-exported: ``vkengine.api.write_image``
@@ -80,9 +78,8 @@ def check_size(size: object) -> tuple[int, int] | None:
     w, h = int(size[0]), int(size[1])
     if w < 1 or h < 1:
         raise EngineError(f"size {shown_size(w, h)}: width and height must be at least 1")
-    if w > MAX_SIDE or h > MAX_SIDE:
-        raise EngineError(f"size {shown_size(w, h)}: width and height must be at most "
-                          f"{MAX_SIDE:,} (and within what the device renders)")
+    if max(w, h) >= 10**SHOWN:   # too long to quote: the device's check names the rest
+        raise EngineError(f"size {shown_size(w, h)}: larger than any device renders")
     return w, h
 
 
