@@ -5,8 +5,15 @@ from __future__ import annotations
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 
-# One helper for every name printed to a terminal, the generator's and the engine's.
-from generator.errors import printable  # (vkengine.errors.printable, used below too)
+
+def printable(text: object) -> str:
+    """``generator.errors.printable``: the one helper for every name printed to a terminal,
+    the generator's and the engine's. Imported when first called: importing the
+    ``generator`` package imports numpy, and ``import vkengine`` (``--help``, a notebook
+    without a view) costs nothing."""
+    from generator.errors import printable as escape
+
+    return escape(text)
 
 
 class EngineError(Exception):
@@ -26,6 +33,23 @@ class SceneError(EngineError):
 
 class DeviceError(EngineError):
     """No usable Vulkan driver or device."""
+
+
+def out_of_files(exc: OSError) -> str | None:
+    """The reason for an ``EMFILE``/``ENFILE`` error, naming the limit reached and what to
+    do (``Renderer.close()`` frees a Renderer's files); None for any other error."""
+    import errno
+
+    if exc.errno == errno.EMFILE:
+        import resource
+
+        soft = resource.getrlimit(resource.RLIMIT_NOFILE)[0]
+        limit = "unlimited" if soft == resource.RLIM_INFINITY else f"{soft:,}"
+        return (f"this process has too many open files (its limit, ulimit -n, is {limit}): "
+                "close the Renderers it no longer uses (Renderer.close()) or raise the limit")
+    if exc.errno == errno.ENFILE:
+        return "the system has too many open files (its limit, fs.file-max, is reached)"
+    return None
 
 
 def is_vulkan_error(exc: BaseException) -> bool:

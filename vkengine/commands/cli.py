@@ -31,7 +31,6 @@ from .common import (
     frame_rate,
     nonneg_float,
     positive_int,
-    quote,
     validation_exit,
     window_size,
 )
@@ -200,6 +199,8 @@ def _main(argv: list[str] | None, offscreen_hint: str | None = None) -> int:
         return module.main(argv[1:])
     misspelt = _misspelt_command(argv[0], argv[1:]) if argv else None
     if misspelt is not None:
+        from generator.errors import quote  # numpy with it: only for the message
+
         print(f"vkengine: error: unknown command {quote(argv[0])}: {misspelt} "
               "(see 'vkengine --help')", file=sys.stderr)
         return 2

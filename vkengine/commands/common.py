@@ -2,7 +2,8 @@
 argument types, and the exit status that reports validation messages.
 
 A usage error is one line on stderr and exit 2 (``Parser``); a value is quoted cut short
-(``quote``, the generator's: a 1 MB argument stays one short line).
+(``generator.errors.quote``: a 1 MB argument stays one short line), imported where a
+message needs it: the generator package imports numpy, which ``--help`` does without.
 """
 
 from __future__ import annotations
@@ -13,8 +14,6 @@ import sys
 from collections.abc import Callable
 from pathlib import Path
 from typing import NoReturn
-
-from generator.errors import quote
 
 from ..errors import EngineError, printable
 from ..frame_rate import check_fps
@@ -57,6 +56,8 @@ class Parser(argparse.ArgumentParser):
 def window_size(text: str) -> tuple[int, int]:
     """``WxH`` as two integers >= 1; the device's limits are checked once it is open
     (``Context.check_target_size``), the same check as for the scene's <window>."""
+    from generator.errors import quote
+
     parts = text.lower().split("x")
     try:
         w, h = (int(v) for v in parts)
@@ -68,6 +69,8 @@ def window_size(text: str) -> tuple[int, int]:
 
 
 def finite_number(text: str) -> float:
+    from generator.errors import quote
+
     try:
         v = float(text)
     except ValueError:
@@ -78,6 +81,8 @@ def finite_number(text: str) -> float:
 
 
 def nonneg_float(text: str) -> float:
+    from generator.errors import quote
+
     v = finite_number(text)
     if v < 0:
         raise argparse.ArgumentTypeError(f"must be 0 or more: {quote(text, 40)}")
@@ -85,6 +90,8 @@ def nonneg_float(text: str) -> float:
 
 
 def positive_float(text: str) -> float:
+    from generator.errors import quote
+
     v = finite_number(text)
     if v <= 0:
         raise argparse.ArgumentTypeError(f"must be more than 0: {quote(text, 40)}")
@@ -102,6 +109,8 @@ def frame_rate(text: str) -> float:
 
 
 def positive_int(text: str) -> int:
+    from generator.errors import quote
+
     try:
         v = int(text)
     except ValueError:
@@ -112,6 +121,8 @@ def positive_int(text: str) -> int:
 
 
 def frame_count(text: str) -> int:
+    from generator.errors import quote
+
     v = positive_int(text)
     if v > MAX_FRAMES:
         raise argparse.ArgumentTypeError(f"at most {MAX_FRAMES}: {quote(text, 40)}")

@@ -24,6 +24,8 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from typing import Protocol, TypeVar
 
+from ..interrupts import uninterrupted
+
 
 class Destroyable(Protocol):
     def destroy(self) -> None: ...
@@ -54,15 +56,17 @@ class DeletionQueue:
         """Run every pushed call in reverse order and forget them.
 
         A call that raises does not stop the others (a failed destroy must not leak the
-        rest); the first exception is raised once all have run.
+        rest); the first exception is raised once all have run. A Ctrl-C meanwhile is
+        raised after the last (``interrupts.uninterrupted``).
         """
         first: BaseException | None = None
-        while self._calls:
-            call = self._calls.pop()
-            try:
-                call()
-            except BaseException as exc:  # re-raised below, after the rest are destroyed
-                first = first or exc
+        with uninterrupted():
+            while self._calls:
+                call = self._calls.pop()
+                try:
+                    call()
+                except BaseException as exc:  # re-raised below, after the rest are destroyed
+                    first = first or exc
         if first is not None:
             raise first
 
