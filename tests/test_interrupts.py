@@ -48,7 +48,7 @@ def live(r: vkengine.Renderer) -> tuple[int, int, int]:
 
 
 def assert_layer_silent(where: str) -> None:
-    from vkengine.gpu.context import validation_log
+    from vkengine.gpu.instance import validation_log
 
     messages = list(validation_log.messages)
     validation_log.clear()
@@ -202,7 +202,7 @@ SELF_SIGNAL = """
     import os, random, signal, sys, threading, time
     signal.signal(signal.SIGINT, signal.default_int_handler)
     import vkengine
-    from vkengine.gpu.context import validation_log
+    from vkengine.gpu.instance import validation_log
     scene, runs = sys.argv[1], int(sys.argv[2])
     random.seed(int(sys.argv[3]))
     r = vkengine.Renderer()

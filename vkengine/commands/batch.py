@@ -172,7 +172,7 @@ def _check_options(args: argparse.Namespace) -> None:
 
 
 def _validation_log() -> ValidationLog | None:
-    mod = sys.modules.get("vkengine.gpu.context")
+    mod = sys.modules.get("vkengine.gpu.instance")
     return None if mod is None else mod.validation_log
 
 

@@ -2,59 +2,27 @@
 argument types, and the exit status that reports validation messages.
 
 A usage error is one line on stderr and exit 2 (``Parser``); a value is quoted cut short
-(``quote``, the generator's: a 1 MB argument stays one short line).
+(``generator.errors.quote``: a 1 MB argument stays one short line), imported where a
+message needs it: the generator package imports numpy, which ``--help`` does without.
 """
 
 from __future__ import annotations
 
 import argparse
 import math
-import numbers
 import sys
 from collections.abc import Callable
 from pathlib import Path
 from typing import NoReturn
 
 from ..errors import EngineError, printable
-
-
-def quote(text: str, limit: int = 60) -> str:
-    """The generator's ``quote`` (one implementation for both tools), imported when a
-    message needs it: importing the generator package costs ``--help`` its numpy."""
-    from generator.errors import quote as cut_short
-
-    return cut_short(text, limit)
-
+from ..frame_rate import check_fps
 
 #: The still-image formats of ``-o`` (``io.check_output`` decides by the extension).
 IMAGE_EXTENSIONS = ".png .jpg .bmp .tif .webp .gif"
 
 # --frames above this is a typo, not a request (a million frames is 9 hours at 30 fps).
 MAX_FRAMES = 1_000_000
-# --fps / a window's fps: its frame time 1/fps must be finite and at most this (one frame
-# an hour); a frame rate of more than a million frames/s is a typo too.
-MAX_FRAME_TIME = 3600.0
-MAX_FPS = 1e6
-
-
-def check_fps(fps: object, what: str = "fps") -> float:
-    """``fps`` as a float whose frame time 1/fps is finite and at most ``MAX_FRAME_TIME``
-    (denormal rates make it infinite), and at most ``MAX_FPS``; one-line ``EngineError``."""
-    if not isinstance(fps, numbers.Real) or isinstance(fps, bool) or not math.isfinite(fps):
-        raise EngineError(f"{what} {fps!r}: expected a finite number of frames per second")
-    fps = float(fps)
-    if fps <= 0:
-        raise EngineError(f"{what} {fps:g}: must be more than 0")
-    frame_time = 1.0 / fps   # inf for a denormal fps such as 5e-324
-    if not frame_time <= MAX_FRAME_TIME:
-        raise EngineError(f"{what} {fps:g}: its frame time 1/{what} is {frame_time:g} s; "
-                          f"at most {MAX_FRAME_TIME:g} s (an {what} of at least "
-                          f"{1 / MAX_FRAME_TIME:.6g}) is allowed")
-    if fps > MAX_FPS:
-        raise EngineError(f"{what} {fps:g}: at most {MAX_FPS:g} frames per second")
-    return fps
-
-
 #: The longest a GIF frame can be shown: its delay is 16 bits of 1/100 s.
 MAX_GIF_FRAME_TIME = 655.35
 
@@ -88,6 +56,8 @@ class Parser(argparse.ArgumentParser):
 def window_size(text: str) -> tuple[int, int]:
     """``WxH`` as two integers >= 1; the device's limits are checked once it is open
     (``Context.check_target_size``), the same check as for the scene's <window>."""
+    from generator.errors import quote
+
     parts = text.lower().split("x")
     try:
         w, h = (int(v) for v in parts)
@@ -99,6 +69,8 @@ def window_size(text: str) -> tuple[int, int]:
 
 
 def finite_number(text: str) -> float:
+    from generator.errors import quote
+
     try:
         v = float(text)
     except ValueError:
@@ -109,6 +81,8 @@ def finite_number(text: str) -> float:
 
 
 def nonneg_float(text: str) -> float:
+    from generator.errors import quote
+
     v = finite_number(text)
     if v < 0:
         raise argparse.ArgumentTypeError(f"must be 0 or more: {quote(text, 40)}")
@@ -116,6 +90,8 @@ def nonneg_float(text: str) -> float:
 
 
 def positive_float(text: str) -> float:
+    from generator.errors import quote
+
     v = finite_number(text)
     if v <= 0:
         raise argparse.ArgumentTypeError(f"must be more than 0: {quote(text, 40)}")
@@ -133,6 +109,8 @@ def frame_rate(text: str) -> float:
 
 
 def positive_int(text: str) -> int:
+    from generator.errors import quote
+
     try:
         v = int(text)
     except ValueError:
@@ -143,6 +121,8 @@ def positive_int(text: str) -> int:
 
 
 def frame_count(text: str) -> int:
+    from generator.errors import quote
+
     v = positive_int(text)
     if v > MAX_FRAMES:
         raise argparse.ArgumentTypeError(f"at most {MAX_FRAMES}: {quote(text, 40)}")
@@ -177,7 +157,7 @@ def guarded(prog: str, body: Callable[[], int], *, status: int = 1,
 
 def validation_exit(code: int) -> int:
     """Exit 3 when the validation layer reported anything (tests rely on it)."""
-    mod = sys.modules.get("vkengine.gpu.context")
+    mod = sys.modules.get("vkengine.gpu.instance")
     if mod is not None and mod.validation_log.messages and code == 0:
         print(f"vkengine: the validation layer reported {len(mod.validation_log.messages)} "
               "message(s)", file=sys.stderr)

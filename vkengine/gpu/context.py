@@ -7,9 +7,6 @@ renderer, and the ``Tally`` every gpu creation function counts in (tally.py).
 device.py (the choice of physical device, its
 limits, the logical device). ``destroy()`` is idempotent and tears down in reverse order
 of creation; nothing relies on ``__del__``.
-
-The names of instance.py and device.py that callers used to import from here are still
-importable from here.
 """
 
 from __future__ import annotations
@@ -29,7 +26,6 @@ from .device import (
     DeviceLimits,
     bresenham_features,
     check_size,
-    check_size_before_opening,
     choose_device,
     create_device,
     device_extensions,
@@ -38,17 +34,7 @@ from .device import (
     read_limits,
     required_extensions,
 )
-from .instance import (
-    DEBUG_UTILS,
-    NO_DRIVER,
-    VALIDATION_LAYER,
-    ValidationLog,
-    create_instance,
-    create_messenger,
-    no_driver,
-    validation_log,
-    validation_requested,
-)
+from .instance import create_instance, create_messenger, validation_requested
 from .lifetime import DeletionQueue
 from .sync import Fence
 from .tally import Tally
@@ -66,26 +52,19 @@ class Context:
     queue_family: int
     info: DeviceInfo
     validation: bool
-    max_samples: int
-    memory_types: list[tuple[int, int]]  # (propertyFlags, heapIndex) per memory type
-    non_solid_fill: bool
+    # Everything read_limits read of the device (memory types, MSAA counts, largest image
+    # and framebuffer, fillModeNonSolid, timestampValidBits...), for the choices of
+    # choices.py and whoever needs one of them: ``ctx.limits.sample_counts``.
+    limits: DeviceLimits
     bresenham_lines: bool = False  # VK_EXT_line_rasterization: lines drawn like OpenGL's
-    # MSAA counts usable for colour and depth together, ascending, e.g. (1, 4) on lavapipe.
-    sample_counts: tuple[int, ...] = (1,)
-    # Largest 2D image (maxImageDimension2D) and framebuffer (maxFramebufferWidth/Height).
-    max_image_dimension: int = 4096
-    max_framebuffer: tuple[int, int] = (4096, 4096)
     command_pool: CommandPool | None = None
     # One VkPipelineCache for every pipeline built on this device: a Renderer drawing many
     # scenes (batch, compare) builds the same shader combinations again and again.
     pipeline_cache: CData = None
     messenger: CData = None
     extensions: frozenset[str] = frozenset()   # the device extensions enabled
-    # The queue family's timestampValidBits: 0 where vkCmdWriteTimestamp is not allowed.
-    timestamp_bits: int = 0
-    # Everything read_limits read of the device, for the choices of choices.py; and the
-    # depth format chosen from it (choices.depth_format) that every depth target uses.
-    limits: DeviceLimits | None = None
+    # The depth format chosen from the limits (choices.depth_format) that every depth
+    # target uses.
     depth_format: int = vk.VK_FORMAT_D32_SFLOAT
     # The device's memory (allocator.py): every buffer's and image's; made with the device
     # and destroyed in ``deletions`` after every resource, before the device.
@@ -111,8 +90,7 @@ class Context:
     @property
     def max_target_size(self) -> tuple[int, int]:
         """(width, height): the largest image this device renders into."""
-        return (min(self.max_image_dimension, self.max_framebuffer[0]),
-                min(self.max_image_dimension, self.max_framebuffer[1]))
+        return choices.target_size(self.limits)
 
     def check_target_size(self, width: int, height: int, what: str) -> None:
         """Raise ``DeviceError`` naming ``what`` (``scene.xml:3: <window>``, ``image size``)
@@ -121,7 +99,7 @@ class Context:
 
     def nearest_samples(self, wanted: int) -> int:
         """The supported MSAA count nearest ``wanted`` (the lower one on a tie)."""
-        return choices.nearest_count(self.sample_counts, wanted)
+        return choices.nearest_count(self.limits.sample_counts, wanted)
 
     def memory_type(self, type_bits: int, want: int, fallback: int = 0) -> int:
         """Index of a memory type allowed by ``type_bits`` with flags ``want``.
@@ -129,7 +107,7 @@ class Context:
         ``fallback`` flags are tried when no type has all of ``want``.
         """
         for flags_needed in (want, fallback):
-            for i, (flags, _heap) in enumerate(self.memory_types):
+            for i, (flags, _heap) in enumerate(self.limits.memory_types):
                 if type_bits & (1 << i) and (flags & flags_needed) == flags_needed:
                     return i
         raise DeviceError(f"{self.device_name}: no suitable memory type (flags {want:#x})")
@@ -250,16 +228,9 @@ def _open_device(instance: CData, chosen: DeviceInfo, family: int, validation: b
         queue_family=family,
         info=chosen,
         validation=validation,
-        max_samples=limits.max_samples,
-        memory_types=limits.memory_types,
-        non_solid_fill=limits.non_solid_fill,
-        bresenham_lines=line_features is not None,
-        sample_counts=limits.sample_counts,
-        max_image_dimension=limits.max_image_dimension,
-        max_framebuffer=limits.max_framebuffer,
-        extensions=frozenset(device_exts),
-        timestamp_bits=limits.timestamp_bits,
         limits=limits,
+        bresenham_lines=line_features is not None,
+        extensions=frozenset(device_exts),
         depth_format=depth,
         _keep=keep,
         deletions=deletions,
@@ -288,21 +259,4 @@ def _destroy_surface(instance: CData, surface: CData) -> None:
     vk.vkGetInstanceProcAddr(instance, "vkDestroySurfaceKHR")(instance, surface, None)
 
 
-__all__ = [
-    "DEBUG_UTILS",
-    "LINE_RASTERIZATION",
-    "NO_DRIVER",
-    "VALIDATION_LAYER",
-    "Context",
-    "DeviceInfo",
-    "ValidationLog",
-    "check_size_before_opening",
-    "choose_device",
-    "create_context",
-    "create_instance",
-    "lib",
-    "list_devices",
-    "no_driver",
-    "validation_log",
-    "validation_requested",
-]
+__all__ = ["Context", "create_context"]

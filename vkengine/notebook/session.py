@@ -164,7 +164,7 @@ class ViewSession:
         self.clock.time = check_time(t)
 
     def key(self, name: str) -> bool:
-        """A key of the window's (``controls.KEYS``) by its character; False when the
+        """A key of the window's (``keys.KEYS``) by its character; False when the
         notebook has no such key. What it did is in ``message``."""
         opts, clock = self.options, self.clock
         k = name.lower() if len(name) == 1 else name
@@ -197,10 +197,8 @@ class ViewSession:
 
     def _polygon_modes(self) -> list[str]:
         from ..gpu.choices import polygon_modes
-        from ..rendering.renderer import POLYGON_MODES
 
-        limits = self.renderer.context.limits
-        return list(POLYGON_MODES if limits is None else polygon_modes(limits))
+        return list(polygon_modes(self.renderer.context.limits))
 
     # -- live editing -----------------------------------------------------------------------
 

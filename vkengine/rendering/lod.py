@@ -46,6 +46,7 @@ if TYPE_CHECKING:  # the gpu layer is imported where a level is uploaded
 
     from ..gpu.context import Context
     from ..gpu.memory import Buffer
+    from ..gpu.vk import VkBuffer
     from .resources import GpuMesh
 
 # Screen error a level may have where it is drawn: the farthest any vertex moved, in pixels.
@@ -113,11 +114,6 @@ def position_groups(positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     group[order] = np.repeat(np.arange(starts.size), sizes)
     size[order] = np.repeat(sizes, sizes)
     return group, size
-
-
-def multiplicity(positions: np.ndarray) -> np.ndarray:
-    """(N,) int64: how many vertices share each vertex's exact position."""
-    return position_groups(positions)[1]
 
 
 def _heads(values: np.ndarray, starts: np.ndarray, group: np.ndarray) -> np.ndarray:
@@ -279,16 +275,6 @@ def pixels_per_unit(proj: np.ndarray, height: int, depth: np.ndarray) -> np.ndar
         return np.where(w > 1e-9, f / np.maximum(w, 1e-9), np.inf)
 
 
-def pick_levels(error: np.ndarray, world_error: np.ndarray,
-                pixel_error: float = PIXEL_ERROR) -> np.ndarray:
-    """(K,) int64: per instance the coarsest level whose screen error is within
-    ``pixel_error`` pixels; ``error`` (L,) a chain's ascending level errors (model units),
-    ``world_error`` (K,) model units per pixel where the instance is nearest the eye (its
-    scale times pixels per unit, inverted: 0 where it touches the eye)."""
-    budget = pixel_error * np.asarray(world_error, dtype=np.float64)
-    return np.maximum(np.searchsorted(error, budget, side="right") - 1, 0)
-
-
 @dataclass
 class _Level:
     grid: int
@@ -391,7 +377,7 @@ class MeshLod:
             self._levels.append(_Level(grid, error, int(tri.size), buf))
 
     def choose(self, ctx: Context, size: float,
-               pixel_error: float = PIXEL_ERROR) -> tuple[Buffer, int] | None:
+               pixel_error: float = PIXEL_ERROR) -> tuple[VkBuffer, int] | None:
         """(index buffer, index count) of the coarsest level within ``pixel_error`` pixels
         at ``size`` pixels per model unit, or None for the full mesh; asks for the level
         that would serve if none built does."""
@@ -473,7 +459,7 @@ def batch_max(values: np.ndarray, counts: np.ndarray) -> np.ndarray:
 
 
 def draws(ctx: Context, lods: list[tuple[int, MeshLod]], sizes: np.ndarray, height: int,
-          pixel_error: float = PIXEL_ERROR) -> dict[int, tuple[Buffer, int, int]]:
+          pixel_error: float = PIXEL_ERROR) -> dict[int, tuple[VkBuffer, int, int]]:
     """Per batch drawn coarser than its model: batch -> (index buffer handle, first index,
     index count). ``lods``: (batch, its mesh's levels); ``sizes`` (B,) from ``batch_max``
     over ``screen_sizes``; ``height`` the image's in pixels."""

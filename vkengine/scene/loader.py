@@ -62,8 +62,9 @@ from typing import Any, TypeVar
 
 import numpy as np
 
+from generator.errors import quote
 from vkengine.errors import EngineError, SceneError
-from vkengine.scene._xml import XmlDocument, XmlElement, parse_xml, quote
+from vkengine.scene._xml import XmlDocument, XmlElement, parse_xml
 from vkengine.scene.curves import CatmullRom
 from vkengine.scene.diagnostics import Diagnostics
 from vkengine.scene.files import read_scene_file
@@ -191,8 +192,8 @@ class _Loader(WorldReader, GroupReader):
         self.warn_guessed_encoding()
         if root.name != "world":
             years = " or ".join(f"<{k}> ({v})" for k, v in ROOTS.items())
-            self.error(root, f"the root element is <{quote(root.tag)}>, not one of the "
-                       f"course's: expected {years}")
+            self.error(root, f"the root element is <{quote(root.tag, quoted=False)}>, not one "
+                       f"of the course's: expected {years}")
             return None
         if self.dialect:
             self.warn(root, self.dialect, kind="earlier syntax")
