@@ -404,7 +404,11 @@ def test_every_course_scene(tmp_path: Path, capsys: pytest.CaptureFixture[str]) 
             (line,) = err.splitlines()
             assert line.startswith("vkengine models: reference/phase1/cylinder.3d: missing; "
                                    "cannot tell how to make it: no '<!-- generator ... -->' "
-                                   "comment beside its <model> and the name 'cylinder' is not "
+                                   "comment beside its <model> and cylinder.3d names a "
+                                   "cylinder without its parameters (cylinder RADIUS HEIGHT "
+                                   "SLICES STACKS), and the course has no usual ones: write "
+                                   "them in a comment beside its <model>, e.g. <!-- generator "
+                                   "cylinder 1 2 16 1 cylinder.3d -->, or name the file "
                                    "cylinder_RADIUS_HEIGHT_SLICES_STACKS.3d")
             continue
         assert code == 0 and err == "", (xml, err)

@@ -87,13 +87,15 @@ PLACES = (".", "models", "patches")
 ABOVE = ("..", "../patches", "../models", "../../patches")
 
 
-def find_input(name: str, scene: Path, model: Path, tree: Tree) -> tuple[Path | None, str]:
+def find_input(name: str, scene: Path, model: Path, tree: Tree, search: bool = True
+               ) -> tuple[Path | None, str]:
     """A file named in a comment: as written, relative to the scene's folder (then to its
     parents within the tree: a path from the repository's root), else its file name in the
     usual places, the model's folder and ``PLACES`` of the scene's folder and its parents
     within the tree. Only a file inside the tree is taken; one found only outside is
-    named, unread. Returns (the path, "" or a remark on where it was found); with no path,
-    the remark says why."""
+    named, unread. A ``.patch`` file found nowhere there is searched for in the whole tree
+    (``search_patch``; not with ``search`` False). Returns (the path, "" or a remark on
+    where it was found); with no path, the remark says why."""
     from generator.inputs import InputError, resolve
 
     from .models_infer import shown_path
@@ -132,13 +134,89 @@ def find_input(name: str, scene: Path, model: Path, tree: Tree) -> tuple[Path | 
                            f"({shown_path(found)}) is used")
     if outside is not None:
         return None, f"{name}, which is {tree.outside(outside)}: not read ({HINT})"
+    searched = ""  # a file named, found only outside the tree, is never searched for
+    if search and base_name.lower().endswith(".patch"):
+        stem = os.path.splitext(model.name)[0]
+        found, searched = search_patch((base_name, stem + ".patch", "teapot.patch"),
+                                       folder, tree)
+        if found is not None:
+            return found, f"{name} is in none of the usual places: {searched}"
+        searched = f"; {searched}"
     for up in ABOVE:   # named, never read: the tree stops below them
         there = folder / up / base_name
         if os.path.isfile(there) and not tree.holds(Path(os.path.abspath(there))):
             return None, (f"{name}: the one in {up}/ ({shown_path(Path(there))}) is "
                           f"{tree.outside(Path(os.path.abspath(there)))}: not read ({HINT})")
     return None, (f"{name} is in none of the usual places (the scene's folder, models/, "
-                  "patches/ and the model's folder, within the scene's tree)")
+                  f"patches/ and the model's folder, within the scene's tree){searched}")
+
+
+#: How deep and how wide the search of a tree for a patch file goes (hidden folders and
+#: links to folders are skipped).
+SEARCH_DEPTH = 8
+SEARCH_ENTRIES = 50_000
+
+
+def patch_files(tree: Tree) -> list[Path]:
+    """The ``*.patch`` regular files in ``tree`` (resolved, inside it), breadth-first from
+    each root; hidden folders and links to folders are not entered, and the search stops
+    after ``SEARCH_DEPTH`` levels or ``SEARCH_ENTRIES`` entries."""
+    from generator.inputs import InputError, resolve
+
+    found: dict[Path, None] = {}
+    seen = 0
+    for root in tree.roots:
+        level = [root]
+        for _ in range(SEARCH_DEPTH):
+            below: list[Path] = []
+            for folder in level:
+                try:
+                    entries = list(os.scandir(folder))
+                except OSError:
+                    continue
+                for entry in sorted(entries, key=lambda e: e.name):
+                    seen += 1
+                    if seen > SEARCH_ENTRIES:
+                        return list(found)
+                    if entry.name.startswith("."):
+                        continue
+                    if entry.is_dir(follow_symlinks=False):
+                        below.append(Path(entry.path))
+                    elif entry.name.lower().endswith(".patch"):
+                        try:
+                            path = resolve(Path(entry.path))
+                        except (InputError, OSError, ValueError):
+                            continue
+                        if tree.holds(path) and path.is_file():
+                            found[path] = None
+            level = below
+    return list(found)
+
+
+def search_patch(names: tuple[str, ...], folder: Path, tree: Tree) -> tuple[Path | None, str]:
+    """The patch file to use from a search of ``tree`` (``patch_files``): the first of
+    ``names`` found (the nearest to the scene's ``folder`` where several share it), else
+    the only one. Returns (the path, a remark naming it) or (None, what the search saw)."""
+    from .models_infer import shown_path
+
+    files = patch_files(tree)
+
+    def distance(path: Path) -> tuple[int, str]:
+        return len(Path(os.path.relpath(path.parent, folder)).parts), str(path)
+
+    for wanted in dict.fromkeys(n.lower() for n in names):
+        same = sorted((p for p in files if p.name.lower() == wanted), key=distance)
+        if same:
+            more = f", of {len(same)} named so" if len(same) > 1 else ""
+            return same[0], (f"{shown_path(same[0])} is used (found by a search of the "
+                             f"allowed tree{more})")
+    if len(files) == 1:
+        return files[0], (f"{shown_path(files[0])} is used (the only .patch file in the "
+                          "allowed tree)")
+    if not files:
+        return None, f"no .patch file anywhere in the allowed tree ({HINT})"
+    return None, (f"{len(files)} .patch files in the allowed tree, none named "
+                  f"{' or '.join(dict.fromkeys(names))}: name one in a comment")
 
 
 def make_folder(tree: Tree, folder: Path) -> None:

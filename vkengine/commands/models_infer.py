@@ -7,11 +7,9 @@ meaning is clear (the rules: ``vkengine.commands.models``'s docstring). No comma
 
 from __future__ import annotations
 
-import contextlib
 import os
 import re
 import shlex
-import xml.parsers.expat
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -19,10 +17,7 @@ from typing import TYPE_CHECKING
 if TYPE_CHECKING:
     from .models_guard import Tree
 
-#: A generator command in a comment: "generator ARGS", the program maybe given as a path.
-_COMMENT = re.compile(r"^\s*(?:\S*/)?generator(?:\.exe|\.py)?\s+(.+?)\s*$", re.DOTALL)
-#: A row of a table of models in a comment: "models/moon.3d  generator sphere 1 12 8 ...".
-_TABLE_ROW = re.compile(r"^\s*(\S+\.(?:3d|ply|obj))\s+generator\s+(.+?)\s*$")
+from .models_comments import COMMENT, scene_comments  # noqa: F401  (public here too)
 
 
 @dataclass(frozen=True)
@@ -38,69 +33,6 @@ class Wanted:
     @property
     def shown(self) -> str:
         return "generator " + shlex.join(self.argv)
-
-
-def scene_comments(path: Path) -> dict[Path, tuple[int, str]]:
-    """``<!-- generator ... -->`` comments on the line of a ``<model>`` element or first
-    inside it (before any child element), and ``FILE generator ARGS`` rows of tables in
-    other comments.
-
-    Returns {resolved model path: (line, the command after "generator")}. A separate
-    expat pass over the file (the scene loader keeps no comments): only whitespace may
-    stand between an element and its comment (on the same line, unless it is the
-    model's first child).
-    """
-    from ..scene.files import normalise_file_name
-
-    found: dict[Path, tuple[int, str]] = {}
-    parser = xml.parsers.expat.ParserCreate()
-    pending: list[tuple[str, int] | None] = [None]
-    inside = [False]   # within a <model>, before its first child element or text
-
-    def start(name: str, attrs: dict[str, str]) -> None:
-        pending[0] = None
-        inside[0] = False
-        if name.lower() == "model":
-            file = next((v for k, v in attrs.items() if k.lower() == "file"), None)
-            if file:
-                pending[0] = (file, parser.CurrentLineNumber)
-                inside[0] = True
-
-    def end(name: str) -> None:
-        inside[0] = False   # a comment after </model> or <model/> counts on its line only
-
-    def text(data: str) -> None:
-        if data.strip():
-            pending[0] = None
-
-    def comment(data: str) -> None:
-        if pending[0] is not None and (inside[0]
-                                       or parser.CurrentLineNumber == pending[0][1]):
-            match = _COMMENT.match(data)
-            if match:
-                file, line = pending[0]
-                found[(path.parent / normalise_file_name(file)).resolve()] = (line, match.group(1))
-        else:
-            # A table of "FILE  generator ARGS" lines (this project's scenes): weaker than
-            # a comment on the model's own line, so never replaces one.
-            first = parser.CurrentLineNumber
-            for i, row in enumerate(data.split("\n")):
-                match = _TABLE_ROW.match(row)
-                if match:
-                    found.setdefault((path.parent / normalise_file_name(match.group(1))).resolve(),
-                                     (first + i, match.group(2)))
-        pending[0] = None
-
-    parser.StartElementHandler = start
-    parser.EndElementHandler = end
-    parser.CharacterDataHandler = text
-    parser.CommentHandler = comment
-    # load_scene read the file already; on a late error what was parsed is kept.
-    from generator.inputs import read_input
-
-    with contextlib.suppress(xml.parsers.expat.ExpatError, OSError, ValueError):
-        parser.Parse(read_input(path, "scene"), True)
-    return found
 
 
 #: The generator's options: how a model is written, not which model it is.
@@ -144,7 +76,7 @@ def recorded_command(path: Path) -> list[str] | None:
     else:   # a .3d that is not PLY: another format, whatever its first line says
         return None
     for raw in texts:
-        match = _COMMENT.match(raw.decode("utf-8", "replace"))
+        match = COMMENT.match(raw.decode("utf-8", "replace"))
         if match:
             try:
                 return shlex.split(match.group(1))
@@ -216,28 +148,35 @@ class _Named:
     why: str = ""
 
 
-def _find(name: str, scene: Path, model: Path, tree: Tree | None
+def _find(name: str, scene: Path, model: Path, tree: Tree | None, search: bool = True
           ) -> tuple[Path | None, str]:
     """A file named in a comment, found within the scene's tree (``models_guard``)."""
     from .models_guard import Tree, find_input
 
-    return find_input(name, scene, model, tree or Tree((scene.parent,)))
+    return find_input(name, scene, model, tree or Tree((scene.parent,)), search)
 
 
 def _patch_for(stem: str, scene: Path, model: Path, tree: Tree | None
                ) -> tuple[Path | None, str]:
     """The patch file a patch model named ``stem`` is made from: comet.patch for a comet,
-    else teapot.patch, looked for in the usual places; with none, "" or a remark naming
-    one found outside the scene's tree (not read)."""
+    else teapot.patch, looked for in the usual places, then by a search of the allowed
+    tree (``models_guard.search_patch``); with none, a remark (one found outside the
+    scene's tree is named, not read)."""
+    from .models_guard import Tree, search_patch
+
     names = (*(_COMET_PATCHES if stem in ("comet", "cometa") else ()), "teapot.patch")
     remark = ""
     for name in names:
-        path, why = _find(name, scene, model, tree)
+        path, why = _find(name, scene, model, tree, search=False)
         if path is not None:
             return path, ""
         if "not read" in why and not remark:
             remark = f"; {why}"
-    return None, remark
+    path, searched = search_patch((model.stem + ".patch", *names), scene.parent,
+                                  tree or Tree((scene.parent,)))
+    if path is not None:
+        return path, f"none in the usual places: {searched}"
+    return None, f"; {searched}{remark}"
 
 
 def _from_name(model: Path, scene: Path, tree: Tree | None) -> _Named:
@@ -272,7 +211,8 @@ def _from_name(model: Path, scene: Path, tree: Tree | None) -> _Named:
                           f"scene's tree{remark}")
         argv = ["patch", shown_path(patch), words[1], out]
         return _Named(argv, "patch", True, "its file name",
-                      f"PATCHFILE: {shown_path(patch)}, the course's teapot")
+                      f"PATCHFILE: {shown_path(patch)}, the course's teapot"
+                      + (f" ({remark})" if remark else ""))
     usual = _USUAL.get(stem)
     if usual is None:
         from generator.cli import SHAPES
@@ -281,7 +221,10 @@ def _from_name(model: Path, scene: Path, tree: Tree | None) -> _Named:
         why = inferred.note
         if inferred.shown is not None:
             why = f"its name says {inferred.shown}, but {inferred.note}"
+        if len(words) == 1:   # torus.3d, sol.3d: a bare name, no parameters
+            why = _bare_hint(model.name, stem)
         return _Named(None, shape, False, why=why)
+    remark = ""
     if usual[0] == "patch":
         patch, remark = _patch_for(stem, scene, model, tree)
         if patch is None:
@@ -294,7 +237,33 @@ def _from_name(model: Path, scene: Path, tree: Tree | None) -> _Named:
         argv = [*usual, out]
     shown = " ".join(usual)
     return _Named(argv, argv[0], False, USUAL_SOURCE,
-                  f"{model.name} names no parameters: the course's usual {shown}")
+                  f"{model.name} names no parameters: the course's usual {shown}"
+                  + (f"; {remark}" if usual[0] == "patch" and remark else ""))
+
+
+#: Parameters to suggest for a bare shape name the course has no usual ones for (an
+#: example to adapt, never used to make a model).
+_EXAMPLE = {"torus": "1 0.25 32 16", "cylinder": "1 2 16 1", "ring": "1.5 2.5 32",
+            "stars": "500 100"}
+
+
+def _bare_hint(file: str, stem: str) -> str:
+    """Why a model named only ``stem`` (``torus.3d``, ``sol.3d``) cannot be made, and what
+    to write: the shape's parameters in a comment or the file name, or, for a name that is
+    no shape, which name it is and the comment that would make it."""
+    from generator.cli import SHAPES
+
+    if stem in SHAPES:
+        names = " ".join(name for name, _, _ in SHAPES[stem][1])
+        example = _EXAMPLE.get(stem, names)
+        ext = os.path.splitext(file)[1]
+        return (f"{file} names a {stem} without its parameters ({stem} {names}), and the "
+                f"course has no usual ones: write them in a comment beside its <model>, e.g. "
+                f"<!-- generator {stem} {example} {file} -->, or name the file "
+                f"{stem}_{names.replace(' ', '_')}{ext} ({stem}_{example.replace(' ', '_')}{ext})")
+    return (f"'{stem}' is not a shape of this generator ({', '.join(SHAPES)}): write the "
+            f"command that makes it in a comment beside its <model>, e.g. "
+            f"<!-- generator sphere 1 32 16 {file} -->")
 
 
 def _problem(argv: list[str]) -> tuple[str, list[str] | None]:
@@ -401,6 +370,10 @@ def _read_form(argv: list[str]) -> tuple[list[str], str]:
     return argv, ""
 
 
+#: Other groups' names of this generator's shapes, in a comment's command.
+_ALIASES = {"bezier": "patch"}
+
+
 def wanted_command(model: Path, comment: tuple[int, str] | None, scene: Path,
                    tree: Tree | None = None) -> tuple[Wanted | None, str]:
     """The command that makes ``model`` (resolved path), or None and why not."""
@@ -421,6 +394,10 @@ def wanted_command(model: Path, comment: tuple[int, str] | None, scene: Path,
     except ValueError:
         args = []
     notes: list[str] = []
+    if args and args[0].lower() in _ALIASES:
+        # 2021/22: "generator bezier teapot.patch 10 bezier.3d"
+        notes.append(f"'{args[0]}' read as this generator's {_ALIASES[args[0].lower()]}")
+        args = [_ALIASES[args[0].lower()], *args[1:]]
     if args and args[0] not in SHAPES and named.shape:
         # "generator 2 3 box_2_3.3d": the course's comments sometimes drop the shape.
         args = [named.shape, *args]
@@ -434,6 +411,9 @@ def wanted_command(model: Path, comment: tuple[int, str] | None, scene: Path,
     # The model's own path replaces the comment's output name (often the same).
     last = args[-1] if len(args) > 1 else ""
     params = args[1:-1] if os.path.splitext(last)[1].lower() in MODEL_EXTENSIONS else args[1:]
+    if len(params) < len(args) - 1 and os.path.basename(last) != model.name:
+        notes.append(f"the comment's output name {last} is not the model's: made as "
+                     f"{model.name}, the name the scene reads")
     argv, form = _read_form([args[0], *params, out])
     if form:
         notes.append(form)
