@@ -229,3 +229,24 @@ def test_a_model_named_without_parameters_says_what_to_run(
         assert f"'{name}' is not a shape of this generator (plane, box, sphere" in line
         assert f"<!-- generator sphere 1 32 16 {name}.3d -->" in line
 
+
+
+def test_the_search_has_an_entry_bound(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                       capsys: pytest.CaptureFixture[str]) -> None:
+    """A tree of many entries is searched no further than SEARCH_ENTRIES."""
+    from vkengine.commands import models_guard
+
+    group = tmp_path / "group"
+    (group / "a").mkdir(parents=True)
+    for i in range(10):
+        (group / "a" / f"f{i}.txt").write_text("x")
+    (group / "z").mkdir()
+    (group / "z" / "teapot.patch").write_text(PATCH)
+    scene = write_scene(group, '<model file="teapot.3d"/>\n')
+    monkeypatch.setattr(models_guard, "SEARCH_ENTRIES", 8)
+    code, _, err = run(scene, capsys, "--dry-run")
+    assert code == 1 and "no .patch file anywhere in the allowed tree" in err
+    monkeypatch.setattr(models_guard, "SEARCH_ENTRIES", 50)
+    _, out, err = run(scene, capsys, "--dry-run")
+    assert "would run: generator patch group/z/teapot.patch 10" in out, err
+    assert "group/z/teapot.patch is used" in out

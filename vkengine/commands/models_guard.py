@@ -34,6 +34,9 @@ class Tree:
     folder first, then the ``--allow-dir`` folders."""
 
     roots: tuple[Path, ...]
+    #: The ``*.patch`` files of the tree, once searched (``patch_files``): one search a run.
+    patches: list[Path] = field(default_factory=list, compare=False, hash=False, repr=False)
+    searched: list[bool] = field(default_factory=list, compare=False, hash=False, repr=False)
 
     @classmethod
     def of(cls, scene: Path, allowed: list[str] | None = None) -> Tree:
@@ -161,6 +164,14 @@ def patch_files(tree: Tree) -> list[Path]:
     """The ``*.patch`` regular files in ``tree`` (resolved, inside it), breadth-first from
     each root; hidden folders and links to folders are not entered, and the search stops
     after ``SEARCH_DEPTH`` levels or ``SEARCH_ENTRIES`` entries."""
+    if not tree.searched:
+        tree.patches.extend(_search(tree))
+        tree.searched.append(True)
+    return list(tree.patches)
+
+
+def _search(tree: Tree) -> list[Path]:
+    """``patch_files``'s search (not remembered)."""
     from generator.inputs import InputError, resolve
 
     found: dict[Path, None] = {}
