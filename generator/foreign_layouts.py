@@ -1,7 +1,9 @@
 """Other groups' text layouts that list indices or put each kind of attribute apart: a
 header of counts and an index section, one count for all sections, vertices then
-indices without counts, a few long lines. foreign_text.read_text tries them with its
-own; each returns a ``Found`` or raises ``NotThis`` saying why it does not fit.
+indices without counts, a few long lines, a count then all vertices on one line, a line
+each for position, normal and texture coordinates, vertices then ``i`` index lines.
+foreign_text.read_text tries them with its own; each returns a ``Found`` or raises
+``NotThis`` saying why it does not fit.
 """
 
 from __future__ import annotations
@@ -149,4 +151,61 @@ def unheaded(recs: list[Line], rows: Rows) -> Found:
                  + (", texture coordinates" if uv is not None else ""))
 
 
-__all__ = ["indexed", "long_lines", "one_count", "unheaded"]
+def count_one_line(recs: list[Line], rows: Rows) -> Found:
+    """a count, then all vertices on one line"""
+    count = count_of(recs[0], rows[0])
+    if count is None or count == 0 or len(recs) != 2:
+        raise NotThis("not a count line and one line of numbers")
+    size = rows[1].size
+    width = size // count if size % count == 0 else 0
+    if width not in WIDTHS:
+        raise NotThis(f"{size:,} numbers on the line for a count of {count:,}, not 3, 5, 6 or "
+                      "8 a vertex")
+    pos, nrm, uv = columns(width, block_of(rows[1], width))
+    return Found(pos, nrm, uv, layout=f"text, a vertex count line, then all vertices on one "
+                 f"line ({WIDTHS[width]})")
+
+
+#: The lines of a vertex where each attribute has its own line: their widths.
+_ATTRIBUTE_LINES = {(3, 3, 2): "position, normal, texture coordinates",
+                    (3, 2): "position, texture coordinates"}
+
+
+def attribute_lines(recs: list[Line], rows: Rows) -> Found:
+    """a line each for position, normal and texture coordinates"""
+    count = count_of(recs[0], rows[0])
+    skip = 1 if count is not None else 0
+    widths = np.fromiter((r.width for r in recs[skip:]), np.int64, len(recs) - skip)
+    pattern = next((p for p in _ATTRIBUTE_LINES if len(widths) and len(widths) % len(p) == 0
+                    and (widths.reshape(-1, len(p)) == np.asarray(p)).all()), None)
+    if pattern is None:
+        raise NotThis("lines that do not repeat 3, 3 and 2 (or 3 and 2) numbers")
+    k, shown = len(pattern), _ATTRIBUTE_LINES[pattern]
+    n = len(widths) // k
+    if count is not None and count not in (n, n // 3):
+        raise NotThis(f"the count line says {count:,}, the file has {n:,} vertices")
+    flat = rows[skip:].reshape(n, sum(pattern))
+    nrm = flat[:, 3:6] if k == 3 else None
+    return Found(flat[:, :3], nrm, flat[:, -2:], layout="text, "
+                 + ("a vertex count line, then " if skip else "") + f"a line each for {shown}")
+
+
+def i_lines(recs: list[Line], rows: Rows) -> Found:
+    """vertex lines, then 'i' lines of indices"""
+    nv = next((k for k, r in enumerate(recs) if r.word == b"i"), len(recs))
+    skip = 1 if nv > 1 and recs[0].width == 1 and count_of(recs[0], rows[0]) == nv - 1 else 0
+    widths = {r.width for r in recs[skip:nv]}
+    if len(widths) != 1 or (width := widths.pop()) not in WIDTHS:
+        raise NotThis(f"not {nv - skip:,} vertex lines of 3, 5, 6 or 8 numbers before the "
+                      "first 'i' line")
+    stray = next((r for r in recs[nv:] if r.word != b"i" or not r.width), None)
+    if stray is not None:
+        raise NotThis(f"line {stray.no}: not an 'i' line of indices among them")
+    faces, base = _base(rows[nv:], nv - skip)
+    pos, nrm, uv = columns(width, block_of(rows[skip:nv], width))
+    return Found(pos, nrm, uv, faces, layout=f"text, vertices ({WIDTHS[width]}), then {base} "
+                 "indices on 'i' lines")
+
+
+__all__ = ["attribute_lines", "count_one_line", "i_lines", "indexed", "long_lines",
+           "one_count", "unheaded"]

@@ -13,12 +13,15 @@ first line holding only a word is the model's name. The layouts, tried in this o
   count and a flag), which must count the vertices (or the triangles);
 * a line each for position, normal and texture coordinates of each vertex, after a flags
   line (``1;1;1``: positions, normals, texture coordinates) and a count;
+* a line each for position, normal and texture coordinates of each vertex, no header;
 * sections (all positions, then all normals, then all texture coordinates), each after
-  its count line or a line naming it;
+  its count line or a line naming it; a section of count 0 (no lines) is absent;
 * a header ``VERTICES TRIANGLES [anything]`` (or a count line before each section), the
   vertices, the triangles' vertex indices (0- or 1-based, three a line or one), then
   optionally as many normals and texture coordinates as vertices;
-* a few long lines: all positions, then optionally all indices, normals, coordinates.
+* a few long lines: all positions, then optionally all indices, normals, coordinates;
+* a count line, then all the vertices' numbers on one line (3, 5, 6 or 8 a vertex);
+* vertex lines, then ``i`` lines of indices (``i0``, ``i12``; 0- or 1-based).
 
 (The layouts with indices, or with one count for all sections, are foreign_layouts.py's.)
 """
@@ -180,7 +183,7 @@ def _read_lines(name: str, recs: list[Line], joined: bytes | None) -> Found:
         name_line, recs = recs[0].word.decode("latin-1"), recs[1:]
     if not recs:
         raise NotThis("no numbers in it")
-    stray = next((r for r in recs if r.word and r.width), None)
+    stray = next((r for r in recs if r.word and r.width and r.word != b"i"), None)
     if stray is not None:
         raise NotThis(f"line {stray.no} starts with {quote(stray.word.decode('latin-1'))}, "
                       "as no text format read here has it")
@@ -188,8 +191,10 @@ def _read_lines(name: str, recs: list[Line], joined: bytes | None) -> Found:
     tried: list[str] = []
     from . import foreign_layouts as more  # (which imports this module's helpers)
 
-    for layout in (more.indexed, _per_line, _flags, _sections, more.one_count, more.unheaded,
-                   more.long_lines):
+    layouts = (more.i_lines,) if any(r.word == b"i" for r in recs) else (
+        more.indexed, _per_line, _flags, more.attribute_lines, _sections, more.one_count,
+        more.unheaded, more.long_lines, more.count_one_line)
+    for layout in layouts:
         try:
             found = layout(recs, rows)
         except NotThis as exc:
@@ -364,8 +369,10 @@ def _runs(recs: list[Line], rows: Rows) -> list[tuple[int | None, int, int]]:
 
 def _sections(recs: list[Line], rows: Rows) -> Found:
     """sections of positions, normals and coordinates"""
-    runs = _runs(recs, rows)
-    if not 2 <= len(runs) <= 3:
+    every = _runs(recs, rows)
+    runs = [r for r in every if not (r[0] == 0 and r[1] == r[2])]  # "0": none of this kind
+    empty = len(every) - len(runs)
+    if not (1 if empty else 2) <= len(runs) <= 3:
         raise NotThis(f"{len(runs)} sections, not 2 or 3")
     blocks = []
     for count, a, b in runs:
@@ -382,7 +389,8 @@ def _sections(recs: list[Line], rows: Rows) -> Found:
     if sum(b is not None for b in (nrm, uv)) != len(blocks) - 1:
         raise NotThis("a section that is neither normals nor texture coordinates")
     return Found(pos, nrm, uv, layout="text, sections (positions, normals, texture "
-                 "coordinates), each after its count")
+                 "coordinates), each after its count"
+                 + (f", {empty} of them empty (count 0)" if empty else ""))
 
 
 __all__ = ["Found", "NotThis", "read_text"]

@@ -59,7 +59,8 @@ def test_each_format_reads_as_the_projects_own_model(tmp_path: Path, fmt: str,
 def test_generator_info_says_which_format_it_read(tmp_path: Path) -> None:
     for fmt, words in (("groups_semicolons", "one vertex a line (x y z nx ny nz u v)"),
                        ("indexed_header", "0-based indices"), ("xml_points", "XML"),
-                       ("binary_f64_8", "float64 records")):
+                       ("binary_f64_8", "float64 records"),
+                       ("i_lines_8", "0-based indices on 'i' lines")):
         path = write(tmp_path / f"{fmt}.3d", fmt, SHAPES["sphere"])
         done = subprocess.run([sys.executable, "-m", "generator", "info", str(path)],
                               capture_output=True, text=True, timeout=60)
@@ -158,6 +159,16 @@ def test_same_picture_as_the_projects_own_model(tmp_path: Path, shape: str, fmt:
     (b"0 0 0\n1 0 0\n0 1 0\n1 1 0\n", "4 vertices, not a multiple of 3"),
     (b"4\n0 0 0\n1 0 0\n0 1 0\n1 1 0\n3\n1 2 3\n", "0- or 1-based alike (ambiguous)"),
     (b"3\n0 0 0\n1 0 x\n0 1 0\n", ": line 3: 'x' is not a number"),
+    # 'i' index lines that read as 0- or 1-based alike; a stray line among them.
+    (b"0 0 0\n1 0 0\n0 1 0\n1 1 0\ni1\ni2\ni3\n", "0- or 1-based alike (ambiguous)"),
+    (b"0 0 0\n1 0 0\n0 1 0\ni0\ni1\n0 0 1\ni2\n", "line 6: not an 'i' line of indices"),
+    # A count and one line of numbers that is not 3, 5, 6 or 8 a vertex of that count.
+    (b"4\n0 0 0 1 0 0 0 1 0\n", "9 numbers on the line for a count of 4"),
+    # A line each for position, normal, texture coordinates, one normal line missing.
+    (b"0 0 0\n0 0 1\n0 0\n1 0 0\n1 0\n0 1 0\n0 0 1\n0 1\n",
+     "lines that do not repeat 3, 3 and 2"),
+    # Sections: an empty one (count 0) is absent, but the others must still agree.
+    (b"3\n0 0 0\n1 0 0\n0 1 0\n2\n0 0 1\n0 0 1\n0\n", "sections of different lengths"),
     (b"v 0 0 0\nv 1 0 0\nv 0 1 0\nn 0 0 1\n", "1 normal lines for 3 positions"),
     (b'<model size="6"><point x="0" y="0" z="0"/><point x="1" y="0" z="0"/>'
      b'<point x="0" y="1" z="0"/></model>', '<model size="6"> but 3 <point> elements'),

@@ -87,6 +87,26 @@ def _unheaded(mesh: Mesh) -> bytes:
             + _rows(v[:, 3:6], ".6f") + _rows(v[:, 6:8], ".6f")).encode()
 
 
+def _i_lines(width: int) -> Callable[[Mesh], bytes]:
+    def write(mesh: Mesh) -> bytes:  # vertices, then "i12" a line, 0-based, no counts
+        v = mesh.interleaved().astype(np.float64)[:, :width]
+        return (_rows(v, ".6f") + _rows(mesh.indices.reshape(-1, 1), "d", prefix="i")).encode()
+    return write
+
+
+def _count_one_line(width: int) -> Callable[[np.ndarray], str]:
+    return lambda c: f"{len(c)}\n" + _rows(c[:, :width].reshape(1, -1), "g").rstrip() + " \n"
+
+
+def _attribute_lines(c: np.ndarray) -> str:  # no header: position, normal, uv lines
+    return "".join(_rows(r[None, a:b], "g") for r in c for a, b in ((0, 3), (3, 6), (6, 8)))
+
+
+def _sections_no_uvs(c: np.ndarray) -> str:
+    n = len(c)
+    return f"{n}\n" + _rows(c[:, :3], "g") + f"{n}\n" + _rows(c[:, 3:6], "g") + "0\n"
+
+
 def _flags(c: np.ndarray) -> str:
     out = [f"1;1;1\n{len(c)}\n"]
     for row in c:
@@ -165,6 +185,12 @@ WRITERS: dict[str, tuple[Callable[[Mesh], bytes], str]] = {
     "prefixed_pnt": (_text(_prefixed_pnt), "pnt"),
     "flags_lines": (_text(_flags), "pnt"),
     "sections": (_text(_sections), "pnt"),
+    "sections_empty_uvs": (_text(_sections_no_uvs), "pn"),
+    "attribute_lines": (_text(_attribute_lines), "pnt"),
+    "count_one_line_xyz": (_text(_count_one_line(3)), "p"),
+    "count_one_line_8": (_text(_count_one_line(8)), "pnt"),
+    "i_lines_xyz": (_i_lines(3), "p"),
+    "i_lines_8": (_i_lines(8), "pnt"),
     "indexed_header": (_indexed_header, "pnt"),
     "indexed_counts_1_based": (_indexed_counts, "p"),
     "long_lines": (_long_lines, "pnt"),
