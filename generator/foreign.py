@@ -3,8 +3,8 @@
 Every group of the course wrote its own generator, and its .3d files are in its own
 format: text (foreign_text.py: a vertex a line, sections, indices...), XML (``<point
 x=".." y=".." z=".."/>``, ``<vertex .../>``) or binary (a 32-bit count, then float32 or
-float64 records of 3 or 8 values). ``read_course`` reads a file that is not PLY in any
-of them; OBJ text in a .3d file goes to the OBJ reader. Each three consecutive vertices
+float64 records of 3 or 8 values; or a count of floats, then sections of them).
+``read_course`` reads a file that is not PLY in any of them; OBJ text in a .3d file goes to the OBJ reader. Each three consecutive vertices
 are a triangle unless the file lists indices; normals the file lacks are computed
 (winding.crease_normals), texture coordinates it lacks are zero (``Mesh.has_uvs``
 False); a model whose triangles face both ways is drawn from both sides (winding.py).
@@ -229,6 +229,8 @@ def _binary(name: str, data: bytes) -> Found:
                     fits.append((k, size, counted))
     tried = ("a 32-bit count of vertices or triangles, then float32 or float64 records of "
              "3, 5, 6 or 8 values")
+    if not fits and (found := _float_sections(data, n)) is not None:
+        return found
     if not fits:
         raise ModelError(f"{name}: {NEITHER}: binary, {len(data):,} bytes, where {tried} "
                          f"would take 4 + a multiple of the count ({n:,}){command_hint(name)}")
@@ -247,6 +249,36 @@ def _binary(name: str, data: bytes) -> Found:
     uv = block[:, 3:5] if k == 5 else block[:, 6:8] if k == 8 else None
     return Found(block[:, :3], nrm, uv, layout=f"binary, a 32-bit count of {counted}, then "
                  f"float{8 * size} records ({_COLUMNS[k]})")
+
+
+def _float_sections(data: bytes, n: int) -> Found | None:
+    """A 32-bit count of floats, then that many float32 of positions, as many of normals,
+    then texture coordinates (2 a vertex; a section that is short, as one group's spheres
+    have it, is dropped); None where the file is not that, or its numbers not coordinates.
+    (No reading of _binary's fits a file of this size: 8 to 10.7 bytes per counted float.)"""
+    rest = (len(data) - 4) // 4
+    if n <= 0 or n % 3 or (len(data) - 4) % 4 or not 2 * n <= rest <= 2 * n + 2 * n // 3:
+        return None
+    values = np.frombuffer(data, "<f4", offset=4).astype(np.float64)
+    pos, nrm = values[:n].reshape(-1, 3), values[n:2 * n].reshape(-1, 3)
+    finite = np.isfinite(nrm).all(axis=1)
+    if not _plausible(pos) or finite.mean() < 0.9 or (np.abs(nrm[finite]) > 1e3).any():
+        return None
+    notes = []
+    with np.errstate(all="ignore"):
+        unit = np.abs(np.linalg.norm(nrm, axis=1) - 1) < 1e-2
+    if not unit.all():
+        notes.append(f"{int((~unit).sum()):,} of its {len(nrm):,} normals are not unit "
+                     "vectors: all computed")
+        nrm = None  # type: ignore[assignment]
+    uv = None
+    if rest == 2 * n + 2 * n // 3:
+        uv = values[2 * n:].reshape(-1, 2)
+    elif rest > 2 * n:
+        notes.append(f"texture coordinates for {(rest - 2 * n) // 2:,} of its {n // 3:,} "
+                     "vertices: dropped")
+    return Found(pos, nrm, uv, layout="binary, a 32-bit count of floats, then float32 "
+                 "sections (positions, normals, texture coordinates)", notes=notes)
 
 
 def _plausible(block: np.ndarray) -> bool:

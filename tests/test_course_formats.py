@@ -75,6 +75,21 @@ def test_generator_info_says_which_format_it_read(tmp_path: Path) -> None:
     assert "read as:   PLY 1.0" in done.stdout
 
 
+def test_short_texture_section_of_float_sections_is_dropped(tmp_path: Path) -> None:
+    # One group's binary spheres hold texture coordinates for only some of the vertices:
+    # the positions and normals read, the coordinates are dropped with a note.
+    own = SHAPES["sphere"]
+    data = WRITERS["binary_float_sections"][0](own)
+    (tmp_path / "s.3d").write_bytes(data[:len(data) - 8 * 12])
+    mesh, read_as = identify_model(tmp_path / "s.3d")
+    assert mesh.triangle_count == own.triangle_count and not mesh.has_uvs
+    assert "texture coordinates for" in read_as and "dropped" in read_as, read_as
+    # Beyond the full sections, or short of the normals: not this layout, refused.
+    for cut in (data + bytes(8), data[:4 + 4 * 3 * 3 * own.triangle_count * 2 - 4]):
+        (tmp_path / "s.3d").write_bytes(cut)
+        assert "binary" in _error(tmp_path / "s.3d")
+
+
 # --- winding -----------------------------------------------------------------------------
 
 

@@ -146,6 +146,13 @@ def _binary(k: int, dtype: str, per: int = 1) -> Callable[[Mesh], bytes]:
     return write
 
 
+def _float_sections(mesh: Mesh) -> bytes:
+    # A count of floats (3 a corner), then all positions, all normals, all coordinates.
+    c = corners(mesh).astype("<f4")
+    return struct.pack("<i", 3 * len(c)) + b"".join(
+        np.ascontiguousarray(c[:, a:b]).tobytes() for a, b in ((0, 3), (3, 6), (6, 8)))
+
+
 def _obj(mesh: Mesh) -> bytes:
     v = mesh.interleaved().astype(np.float64)
     faces = np.repeat(mesh.indices.astype(np.int64) + 1, 3, axis=1).reshape(-1, 3, 3)
@@ -203,6 +210,7 @@ WRITERS: dict[str, tuple[Callable[[Mesh], bytes], str]] = {
     "binary_f64_3": (_binary(3, "<f8"), "p"),
     "binary_f64_8": (_binary(8, "<f8"), "pnt"),
     "binary_triangles_f32_3": (_binary(3, "<f4", per=3), "p"),
+    "binary_float_sections": (_float_sections, "pnt"),
 }
 
 
