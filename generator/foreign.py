@@ -4,10 +4,10 @@ Every group of the course wrote its own generator, and its .3d files are in its 
 format: text (foreign_text.py: a vertex a line, sections, indices...), XML (``<point
 x=".." y=".." z=".."/>``, ``<vertex .../>``) or binary (a 32-bit count, then float32 or
 float64 records of 3 or 8 values; or a count of floats, then sections of them).
-``read_course`` reads a file that is not PLY in any of them; OBJ text in a .3d file goes to the OBJ reader. Each three consecutive vertices
-are a triangle unless the file lists indices; normals the file lacks are computed
-(winding.crease_normals), texture coordinates it lacks are zero (``Mesh.has_uvs``
-False); a model whose triangles face both ways is drawn from both sides (winding.py).
+``read_course`` reads a file that is not PLY in any of them; OBJ text in a .3d file goes
+to the OBJ reader. Each three consecutive vertices are a triangle unless the file lists
+indices; normals the file lacks are computed (winding.crease_normals), texture
+coordinates it lacks are zero (``Mesh.has_uvs`` False); a model whose triangles face both ways is drawn from both sides (winding.py).
 Every failure is one line, ``ModelError("path: what is wrong")``, naming what was tried
 where no format fits and what is ambiguous where two do.
 """
