@@ -7,7 +7,8 @@ float64 records of 3 or 8 values; or a count of floats, then sections of them).
 ``read_course`` reads a file that is not PLY in any of them; OBJ text in a .3d file goes
 to the OBJ reader. Each three consecutive vertices are a triangle unless the file lists
 indices; normals the file lacks are computed (winding.crease_normals), texture
-coordinates it lacks are zero (``Mesh.has_uvs`` False); a model whose triangles face both ways is drawn from both sides (winding.py).
+coordinates it lacks are zero (``Mesh.has_uvs`` False); a model whose triangles face
+both ways is drawn from both sides (winding.py).
 Every failure is one line, ``ModelError("path: what is wrong")``, naming what was tried
 where no format fits and what is ambiguous where two do.
 """
