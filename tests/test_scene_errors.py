@@ -82,7 +82,7 @@ CASES = [
     ("inf", world(tr('<scale x="inf"/>')), 'x="inf"', "not a finite number"),
     ("overflow", world(tr('<scale y="1e999"/>')), 'y="1e999"', "not a finite number"),
     ("rotate-no-angle", world(tr('<rotate x="1"/>')), "<rotate", '"angle" or "time"'),
-    ("rotate-zero-time", world(tr('<rotate time="0" y="1"/>')), "<rotate", "must not be zero"),
+    # rotate time="0" is a static rotate (issue 30, tests/test_survey_rules.py).
     ("rotate-tiny-time", world(tr('<rotate time="1e-9" y="1"/>')), "<rotate", "too short"),
     # A negative curve time runs it backwards (issue 30, tests/test_student_habits.py).
     ("too-large", world(tr('<translate x="1e300"/>')), 'x="1e300"', "too large"),

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import errno
 import os
+import re
 from pathlib import Path
 
 from generator.inputs import InputError, read_input, resolve
@@ -23,6 +24,9 @@ from generator.inputs import check as check_input
 from vkengine.errors import EngineError, SceneError
 from vkengine.scene._xml import XmlElement, quote
 from vkengine.scene.reader import AttrValue, ElementReader
+
+# A Windows drive (C:/...; backslashes are separators already).
+_DRIVE = re.compile(r"^[A-Za-z]:/")
 
 
 def read_scene_file(path: str | os.PathLike[str]) -> tuple[bytes, Path]:
@@ -147,13 +151,35 @@ class FileReader(ElementReader):
             return path
         other = case_insensitive(self.base, name)
         if other is None:
-            return path
+            moved = self.author_path(el, raw, name, what)
+            return path if moved is None else moved
         shown = os.path.relpath(other, self.base)
         self.warn(el, f'{what} file "{quote(raw)}" is not there as written: using '
                   f'"{quote(shown)}", whose name differs only in case (Windows and macOS '
                   "find it; Linux does not: rename one of them)", "file",
                   kind="file name case")
         return other
+
+    def author_path(self, el: XmlElement, raw: str, name: str, what: str) -> Path | None:
+        """A missing absolute path from the author's machine (``C:\\Users\\...\\gerador\\
+        sphere.3d``, ``/home/x/.../models/box.obj``): its trailing components found in the
+        scene's folder, the longest first, with a warning naming the file used; None when
+        the name is not absolute or no such file exists."""
+        drive = _DRIVE.match(name)
+        if drive is None and not name.startswith("/"):
+            return None
+        parts = [p for p in name[drive.end() if drive else 0:].split("/")
+                 if p not in ("", ".", "..")]
+        for i in range(len(parts)):
+            candidate = self.base.joinpath(*parts[i:])
+            if os.path.isfile(candidate):
+                shown = "/".join(parts[i:])
+                self.warn(el, f'{what} file "{quote(raw)}" is a path on the author\'s '
+                          f'machine and is not here: using "{quote(shown)}" in the scene\'s '
+                          "folder (write names relative to the scene)", "file",
+                          kind="author's path")
+                return candidate
+        return None
 
     def open_files(self) -> None:
         """Read every model and texture the scene names (check mode): a file that cannot be

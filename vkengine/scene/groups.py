@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -22,6 +22,8 @@ from vkengine.scene.models import ModelReader, has_models
 from vkengine.scene.program import NodeSpec
 from vkengine.scene.reader import AttrValue
 from vkengine.scene.schema import MAGNITUDE_LIMIT
+from vkengine.scene.types import Light
+from vkengine.scene.world import WorldReader
 
 # Shorter periods make t / period overflow for times a window reaches in days.
 MIN_PERIOD = 1e-3
@@ -73,11 +75,13 @@ def sequential(group: XmlElement) -> bool:
     return False
 
 
-class GroupReader(ModelReader):
-    """``<group>`` and ``<transform>``: fills ``nodes`` and ``paths`` (instances: models.py)."""
+class GroupReader(ModelReader, WorldReader):
+    """``<group>`` and ``<transform>``: fills ``nodes`` and ``paths`` (instances: models.py),
+    and ``group_lights`` with the ``<lights>`` written in a group."""
 
     nodes: list[NodeSpec]
     paths: list[CatmullRom]
+    group_lights: list[Light]
 
     def group_tree(self, top: XmlElement) -> None:
         """Walk one root group with an explicit stack (no recursion limit on nesting).
@@ -102,8 +106,41 @@ class GroupReader(ModelReader):
                 self.transform(child, g)
             elif child.name == "color":
                 g.colour = self.outside_colour(child)
+            elif child.name == "lights":
+                self.lights_in_group(child, g)
             else:
                 self.unknown(child, g.el)
+
+    def lights_in_group(self, el: XmlElement, g: GroupWalk) -> None:
+        """A ``<lights>`` inside a group: its lights placed by the group's matrix where the
+        walk meets them, at time 0, as the students' OpenGL engines placed them (the
+        modelview transformed a light's position and direction when it was set)."""
+        matrix = self.matrix_at_zero(g.state)
+        found = self.lights(el, len(self.group_lights))
+        animated = g.state[0] >= 0
+        self.warn(el, f"<{el.tag}> inside <{g.el.tag}>: its lights are placed by the group's "
+                  "transform" + (" at time 0 (they do not follow its animation)" if animated
+                                 else "") + ", as an OpenGL engine setting them while "
+                  "drawing the group did; write them in <world>", kind="lights in group")
+        for light in found:
+            position = matrix[:3, :3] @ light.position + matrix[:3, 3]
+            direction = matrix[:3, :3] @ light.direction
+            length = float(np.linalg.norm(direction))
+            if length > 0.0:
+                direction = direction / length
+            if light.kind == "directional":
+                position = light.position
+            self.group_lights.append(replace(light, position=position, direction=direction))
+
+    def matrix_at_zero(self, state: WalkState) -> np.ndarray:
+        """The world matrix of a walk state at time 0 (a timed rotate has turned 0)."""
+        node, matrix = state[0], state[1]
+        while node >= 0:
+            spec = self.nodes[node]
+            local = spec.curve.local_matrix(0.0) if spec.curve is not None else np.eye(4)
+            matrix = spec.pre @ local @ matrix
+            node = spec.parent
+        return matrix
 
     def open_group(self, group: XmlElement, state: WalkState, colour: Colour | None
                    ) -> GroupWalk:
@@ -112,6 +149,7 @@ class GroupReader(ModelReader):
         drew it); in any other its transforms apply to all of it, wherever they stand (the
         course's reading), and are applied here."""
         self.attrs(group)
+        self.bare_models(group)
         g = GroupWalk(group, iter(group.children), state, colour, sequential=sequential(group))
         if g.sequential:
             return g
@@ -131,6 +169,31 @@ class GroupReader(ModelReader):
             elif not drawn and (child.name == "group" or has_models(child)):
                 drawn = child.line
         return g
+
+    def bare_models(self, group: XmlElement) -> None:
+        """``<model>``s written directly in ``group``, without ``<models>``: each run of
+        them read as one ``<models>`` (as the 2019/20 engines that took them drew them),
+        with one warning a group."""
+        if not any(c.name == "model" for c in group.children):
+            return
+        children: list[XmlElement] = []
+        run: XmlElement | None = None
+        warned = False
+        for child in group.children:
+            if child.name != "model":
+                children.append(child)
+                run = None
+            elif run is not None:
+                run.children.append(child)
+            else:
+                if not warned:
+                    warned = True
+                    self.warn(child, f"<{child.tag}> directly in <{group.tag}>, without "
+                              "<models>: read as if inside <models>",
+                              kind="model outside models")
+                run = XmlElement("models", "models", {}, child.line, child.offset, [child])
+                children.append(run)
+        group.children = children
 
     def transform(self, transform: XmlElement, g: GroupWalk) -> None:
         """A ``<transform>`` met in the walk: its ops now in a sequential group (applied on
@@ -268,10 +331,12 @@ class GroupReader(ModelReader):
         if not timed:
             return axis, None, float(values["angle"])
         period = float(values["time"])
-        if period == 0.0:
-            self.error(op, '<rotate> time="0" must not be zero (a negative time spins the '
-                       "other way)", "time")
-            return None
+        if period == 0.0:   # 2019/20 engines: time 0 is no animation
+            angle = float(values.get("angle", 0.0))
+            self.warn(op, f'<rotate> time="0": a static rotate by angle {angle:g}, as the '
+                      "engines that wrote it read it (leave time out for that; a negative "
+                      "time spins the other way)", "time", kind="rotate time 0")
+            return axis, None, angle
         if abs(period) < MIN_PERIOD:
             self.error(op, f"<rotate> time {period:g} is too short (at least {MIN_PERIOD:g} "
                        "seconds a turn)", "time")

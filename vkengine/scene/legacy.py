@@ -24,6 +24,11 @@ ROOTS = {"world": "2020/21 to 2024/25", "scene": "2017/18 to 2019/20"}
 _OPS = ("translate", "rotate", "scale")
 _COLOUR = re.compile(r"^(diff|diffuse|spec|specular|emis|emiss|emissive|emit|emi|amb|ambi|ambient)"
                      r"(r|g|b)$")
+_HEX = re.compile(r"^\s*#([0-9a-fA-F]{6}|[0-9a-fA-F]{3})\s*$")
+_HEX_KIND = {"color": "diffuse", "colour": "diffuse", "diff": "diffuse", "diffuse": "diffuse",
+             "spec": "specular", "specular": "specular", "emis": "emissive",
+             "emiss": "emissive", "emissive": "emissive", "amb": "ambient",
+             "ambient": "ambient"}
 _KIND = {"diff": "diffuse", "spec": "specular", "emi": "emissive", "amb": "ambient"}
 
 
@@ -43,6 +48,8 @@ def read_dialect(doc: XmlDocument) -> str:
                 _colour_attributes(el)
                 if el.name == "light":
                     _old_light(el)
+        if el.name == "model":
+            _hex_colours(el)
         stack.extend(el.children)
     if not old:
         return ""
@@ -65,6 +72,13 @@ def _axis_and_align(el: XmlElement) -> None:
                 if item is not None and axis not in el.attrs:
                     del el.attrs[f"{prefix}{axis}"]
                     el.attrs[axis] = item
+    if el.name == "light":   # a spot's direction as dX dY dZ (2016/17)
+        for axis in "xyz":
+            item = el.attrs.get(f"d{axis}")
+            if item is not None and f"dir{axis}" not in el.attrs:
+                el.attrs[f"dir{axis}"] = el.attrs.pop(f"d{axis}")
+    if el.name in ("global_lights", "static_lights"):   # Seriyin's 2016/17 <lights>
+        el.name = "lights"
     if el.name == "translate" and "align" not in el.attrs:
         spelt = next((k for k in el.attrs if k.startswith("align")), None)
         if spelt is not None:
@@ -82,6 +96,12 @@ def _old_light(el: XmlElement) -> None:
         if item is not None and f"pos{axis}" not in el.attrs:
             del el.attrs[axis]
             el.attrs[f"pos{axis}"] = item
+    if kind in ("dir", "directional", "directionallight") \
+            and not any(f"dir{axis}" in el.attrs for axis in "xyz"):
+        for axis in "xyz":   # OpenGL's GL_POSITION (x, y, z, 0): towards the light
+            item = el.attrs.pop(f"pos{axis}", None)
+            if item is not None:
+                el.attrs[f"dir{axis}"] = item
     if "angle" in el.attrs and "cutoff" not in el.attrs:
         el.attrs["cutoff"] = el.attrs.pop("angle")
     if kind in ("point", "spot", "pointlight", "spotlight"):
@@ -89,7 +109,7 @@ def _old_light(el: XmlElement) -> None:
             el.attrs.setdefault(f"pos{axis}", (f"pos{axis.upper()}", "0"))
     if "spot" in kind:   # OpenGL's GL_SPOT_CUTOFF default: no cone
         el.attrs.setdefault("cutoff", ("cutoff", "180"))
-    if kind in ("spot", "directional", "spotlight", "directionallight"):
+    if kind in ("spot", "directional", "spotlight", "directionallight", "dir"):
         written = any(f"dir{axis}" in el.attrs for axis in "xyz")
         for axis in "xyz":
             default = "0" if written or axis != "z" else "-1" if "spot" in kind else "1"
@@ -167,3 +187,29 @@ def _colour_attributes(el: XmlElement) -> None:
     if texture is not None and el.name == "model":
         del el.attrs["texture"]
         el.children.insert(0, _element("texture", el, {"file": ("texture", texture[1])}))
+
+
+def _hex_colours(model: XmlElement) -> None:
+    """``<model color="#FDB813" diff="#FFFFFF" emis="#222222">`` (2019/20, 2025/26): the
+    hexadecimal colours as the ``<color>`` they stand for (``color`` is the diffuse colour;
+    ``#RGB`` is ``#RRGGBB``), each channel 0..255, as the old syntax's ``diffR`` ...
+    attributes. Joined to the model's ``<color>`` when it has one."""
+    parts: list[XmlElement] = []
+    for low in list(model.attrs):
+        kind = _HEX_KIND.get(low)
+        m = _HEX.match(model.attrs[low][1]) if kind else None
+        if kind is None or m is None:
+            continue
+        written = model.attrs.pop(low)[0]
+        digits = m.group(1)
+        if len(digits) == 3:
+            digits = "".join(c * 2 for c in digits)
+        attrs = {k: (written, str(int(digits[2 * i:2 * i + 2], 16))) for i, k in enumerate("rgb")}
+        parts.append(_element(kind, model, attrs))
+    if not parts:
+        return
+    own = next((c for c in model.children if c.name == "color"), None)
+    if own is None:
+        model.children.append(_element("color", model, children=parts))
+    else:
+        own.children += parts

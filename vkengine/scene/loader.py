@@ -72,7 +72,6 @@ from vkengine.scene.legacy import ROOTS, read_dialect
 from vkengine.scene.program import InstanceSpec, NodeSpec
 from vkengine.scene.scene import Scene
 from vkengine.scene.types import Camera, Light, Material
-from vkengine.scene.world import WorldReader
 
 T = TypeVar("T")
 # An XML declaration naming an encoding, which a Python string no longer has.
@@ -164,7 +163,7 @@ def _loader(path: str | os.PathLike[str], diag: Diagnostics, check_files: bool) 
     return loader
 
 
-class _Loader(WorldReader, GroupReader):
+class _Loader(GroupReader):
     """One scene file read into the scene's tables (the handlers' state is set here)."""
 
     def __init__(self, doc: XmlDocument, path: Path, diag: Diagnostics, check_files: bool) -> None:
@@ -182,6 +181,7 @@ class _Loader(WorldReader, GroupReader):
         self.file_kind: dict[Path, tuple[str, int]] = {}
         self.pending = []
         self.outside = []
+        self.group_lights: list[Light] = []
         self.dialect = ""
         """The warning of a file in an earlier year's syntax (legacy.py); "" for today's."""
 
@@ -223,6 +223,22 @@ class _Loader(WorldReader, GroupReader):
             _instances=self.instances,
         )
 
+    def none_drawn(self, root: XmlElement) -> None:
+        """A warning where the scene has ``<model>``s but none of them is drawn: the
+        picture would be empty without a word (each ignored element has its own warning)."""
+        if self.instances:
+            return
+        stack, first, count = [root], None, 0
+        while stack:
+            el = stack.pop()
+            if el.name == "model":
+                count += 1
+                first = el if first is None or el.line < first.line else first
+            stack.extend(el.children)
+        if first is not None and not self.diag.errors:
+            self.warn(first, f"none of the scene's {count} <model>s is drawn (see the "
+                      "warnings above): the picture is empty", kind="nothing drawn")
+
     def warn_guessed_encoding(self) -> None:
         """One warning where the file declared no encoding and was not UTF-8, one where
         attribute values had no quotes."""
@@ -261,7 +277,14 @@ class _Loader(WorldReader, GroupReader):
                 lights += self.lights(child, len(lights))
             elif child.name == "group":
                 self.group_tree(child)
+            elif child.name in ("models", "model"):
+                self.warn(child, f"<{child.tag}> directly in <{root.tag}>, outside any "
+                          "<group>: drawn as a group of its own", kind="models outside group")
+                self.group_tree(XmlElement("group", "group", {}, child.line, child.offset,
+                                           [child]))
             else:
                 self.unknown(child, root)
+        lights += self.group_lights
         self.check_light_count(lights)
+        self.none_drawn(root)
         return width, height, camera, lights, window_line

@@ -22,7 +22,7 @@ NUMBER, INTEGER, BOOL, TEXT, FILE, CHOICE = (
 # The spellings of <light type="...">, lower-case -> the kind the engine uses.
 LIGHT_TYPES: dict[str, LightKind] = {
     "point": "point", "pointlight": "point",
-    "directional": "directional", "directionallight": "directional",
+    "directional": "directional", "directionallight": "directional", "dir": "directional",
     "spot": "spot", "spotlight": "spot",
 }  # fmt: skip
 # <translate align="..."> (and any other boolean)
@@ -288,6 +288,23 @@ DIALECTS: tuple[tuple[str, str], ...] = (
     ('`<rotate angle="90" axisX="0" axisY="1" axisZ="0"/>`, `<translate time="10" '
      'alignAxis="true">`, `<scale scaleX="2" .../>`', "the axis `x y z`; `align`; the "
      "factors `x y z` (any year)"),
+    ('`<group><model file="a.3d"/></group>` (no `<models>`); `<models>` directly in '
+     "`<world>` or `<scene>`", "as if inside `<models>`; as a group of its own (a warning "
+     "each); a scene none of whose `<model>`s is drawn says so"),
+    ("`<lights>` inside a `<group>`", "placed by the group's transform, as OpenGL's "
+     "modelview placed them (at time 0 in an animated group), with a warning"),
+    ('`type="DIR" posX= posY= posZ=`, a spot\'s `dX dY dZ`, `<global_lights>` (2016/17, '
+     '`<scene>` root)',
+     "a directional light towards (posX, posY, posZ) (OpenGL's w = 0 position); the spot's "
+     "direction; `<lights>`"),
+    ('`<model file="a.3d" color="#FDB813" diff="#FFFFFF" emis="#222222"/>` (also `spec`, '
+     "`amb`, `#RGB`)", "the model's colours on the 0..255 scale (`color` is the diffuse), as "
+     "a `<color>` with `<diffuse>` ..."),
+    ('`<rotate angle="45" time="0" .../>`', "a static rotate by the angle (their engines "
+     "took time 0 as no animation), with a warning"),
+    ('`file="C:\\Users\\me\\gerador\\sphere.3d"`, `file="/home/me/cg/models/box.3d"` '
+     "missing", "its trailing names in the scene's folder, the longest first "
+     "(`gerador/sphere.3d`), with a warning naming the file used"),
     ("unknown elements and attributes",
      "warnings (with suggestions), never fatal; a known element in the wrong place (a "
      "`<color>` in `<world>`) is a warning saying where it belongs"),
