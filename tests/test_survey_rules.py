@@ -106,6 +106,12 @@ def test_lights_in_a_group_are_placed_by_its_transform(tmp_path: Path) -> None:
     assert centre(render(moved, "group_light_moved")).sum() > 300
 
 
+def test_a_bare_light_in_a_group_is_one_of_its_lights(tmp_path: Path) -> None:
+    path = scene_file(tmp_path, BOX + '<group><transform><translate y="2"/></transform>'
+                      '<light type="POINT" posX="1" posY="0" posZ="0"/></group>')
+    assert np.allclose(load_scene(path).lights[0].position, [1, 2, 0])
+
+
 def test_a_light_in_an_animated_group_is_placed_at_time_zero(tmp_path: Path) -> None:
     path = scene_file(tmp_path, BOX + '<group><transform><rotate time="10" y="1"/><translate '
                       'x="2"/></transform><lights><light type="point" posx="0" posy="0" '
@@ -148,6 +154,15 @@ def test_hex_colour_attributes_are_the_models_colours(tmp_path: Path) -> None:
     diff = scene_file(tmp_path, '<models><model file="box.3d" diff="#0000FF"/></models>', FRONT)
     r, g, b = centre(render(diff, "hex_diff"))
     assert b > 200 and r == g <= 60      # blue, over the default ambient 50
+
+
+def test_diff_wins_over_colour_and_the_alpha_is_not_drawn(tmp_path: Path) -> None:
+    meant = render(scene_file(tmp_path, '<models><model file="box.3d"><color><diffuse R="0" '
+                              'G="255" B="0"/></color></model></models>', FRONT), "hex_green")
+    path = scene_file(tmp_path, '<models><model file="box.3d" colour="#FF0000" '
+                      'diff="#00FF00AA"/></models>', FRONT)
+    assert np.array_equal(render(path, "hex_diff_alpha"), meant)
+    assert warned(path, 'unknown attribute "colour" on <model>')   # said, not drawn
 
 
 # (10) <rotate time="0"> (JoseFilipeFerreira 2019/20)

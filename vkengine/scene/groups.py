@@ -106,8 +106,9 @@ class GroupReader(ModelReader, WorldReader):
                 self.transform(child, g)
             elif child.name == "color":
                 g.colour = self.outside_colour(child)
-            elif child.name == "lights":
-                self.lights_in_group(child, g)
+            elif child.name in ("lights", "light"):   # a bare <light> (2019/20) too
+                self.lights_in_group(child if child.name == "lights" else XmlElement(
+                    "lights", "lights", {}, child.line, child.offset, [child]), g)
             else:
                 self.unknown(child, g.el)
 

@@ -24,10 +24,10 @@ ROOTS = {"world": "2020/21 to 2024/25", "scene": "2017/18 to 2019/20"}
 _OPS = ("translate", "rotate", "scale")
 _COLOUR = re.compile(r"^(diff|diffuse|spec|specular|emis|emiss|emissive|emit|emi|amb|ambi|ambient)"
                      r"(r|g|b)$")
-_HEX = re.compile(r"^\s*#([0-9a-fA-F]{6}|[0-9a-fA-F]{3})\s*$")
+_HEX = re.compile(r"^\s*#([0-9a-fA-F]{8}|[0-9a-fA-F]{6}|[0-9a-fA-F]{3})\s*$")
 _HEX_KIND = {"color": "diffuse", "colour": "diffuse", "diff": "diffuse", "diffuse": "diffuse",
              "spec": "specular", "specular": "specular", "emis": "emissive",
-             "emiss": "emissive", "emissive": "emissive", "amb": "ambient",
+             "emiss": "emissive", "emissive": "emissive", "amb": "ambient", "ambi": "ambient",
              "ambient": "ambient"}
 _KIND = {"diff": "diffuse", "spec": "specular", "emi": "emissive", "amb": "ambient"}
 
@@ -191,17 +191,21 @@ def _colour_attributes(el: XmlElement) -> None:
 
 def _hex_colours(model: XmlElement) -> None:
     """``<model color="#FDB813" diff="#FFFFFF" emis="#222222">`` (2019/20, 2025/26): the
-    hexadecimal colours as the ``<color>`` they stand for (``color`` is the diffuse colour;
-    ``#RGB`` is ``#RRGGBB``), each channel 0..255, as the old syntax's ``diffR`` ...
-    attributes. Joined to the model's ``<color>`` when it has one."""
+    hexadecimal colours as the ``<color>`` they stand for (``color`` is the diffuse colour
+    where no ``diff`` is written; ``#RGB`` is ``#RRGGBB``; the alpha of ``#RRGGBBAA`` is
+    not drawn), each channel 0..255, as the old syntax's ``diffR`` ... attributes. Joined to
+    the model's ``<color>`` when it has one."""
     parts: list[XmlElement] = []
-    for low in list(model.attrs):
-        kind = _HEX_KIND.get(low)
-        m = _HEX.match(model.attrs[low][1]) if kind else None
-        if kind is None or m is None:
-            continue
+    hexed = {low for low in model.attrs
+             if low in _HEX_KIND and _HEX.match(model.attrs[low][1])}
+    for low in sorted(hexed, key=lambda k: k in ("diff", "diffuse")):
+        kind = _HEX_KIND[low]
+        m = _HEX.match(model.attrs[low][1])
+        assert m is not None
+        if kind == "diffuse" and low in ("color", "colour") and hexed & {"diff", "diffuse"}:
+            continue   # the glColor of an unlit engine; diff is the diffuse
         written = model.attrs.pop(low)[0]
-        digits = m.group(1)
+        digits = m.group(1)[:6]
         if len(digits) == 3:
             digits = "".join(c * 2 for c in digits)
         attrs = {k: (written, str(int(digits[2 * i:2 * i + 2], 16))) for i, k in enumerate("rgb")}

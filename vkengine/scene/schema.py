@@ -291,15 +291,17 @@ DIALECTS: tuple[tuple[str, str], ...] = (
     ('`<group><model file="a.3d"/></group>` (no `<models>`); `<models>` directly in '
      "`<world>` or `<scene>`", "as if inside `<models>`; as a group of its own (a warning "
      "each); a scene none of whose `<model>`s is drawn says so"),
-    ("`<lights>` inside a `<group>`", "placed by the group's transform, as OpenGL's "
+    ("`<lights>` (or a bare `<light>`) inside a `<group>`",
+     "placed by the group's transform, as OpenGL's "
      "modelview placed them (at time 0 in an animated group), with a warning"),
     ('`type="DIR" posX= posY= posZ=`, a spot\'s `dX dY dZ`, `<global_lights>` (2016/17, '
      '`<scene>` root)',
      "a directional light towards (posX, posY, posZ) (OpenGL's w = 0 position); the spot's "
      "direction; `<lights>`"),
-    ('`<model file="a.3d" color="#FDB813" diff="#FFFFFF" emis="#222222"/>` (also `spec`, '
-     "`amb`, `#RGB`)", "the model's colours on the 0..255 scale (`color` is the diffuse), as "
-     "a `<color>` with `<diffuse>` ..."),
+    ('`<model file="a.3d" color="#FDB813" diff="#FFFFFF" emis="#222222"/>` (also `colour`, '
+     "`spec`, `amb`, `#RGB`, `#RRGGBBAA`)", "the model's colours on the 0..255 scale, as a "
+     "`<color>` with `<diffuse>` ... (`color` is the diffuse where no `diff` is written; "
+     "the alpha is not drawn)"),
     ('`<rotate angle="45" time="0" .../>`', "a static rotate by the angle (their engines "
      "took time 0 as no animation), with a warning"),
     ('`file="C:\\Users\\me\\gerador\\sphere.3d"`, `file="/home/me/cg/models/box.3d"` '
