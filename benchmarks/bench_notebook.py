@@ -89,7 +89,8 @@ return true;
 """
 
 
-def browser_side(scene: Path, size: tuple[int, int], work: Path, buffered: int) -> dict:
+def browser_side(scene: Path, size: tuple[int, int], work: Path, buffered: int | None
+                 ) -> dict:
     from helpers.chromium import browser
     from helpers.jupyter import jupyterlab
     from selenium.webdriver.common.action_chains import ActionChains
@@ -98,7 +99,8 @@ def browser_side(scene: Path, size: tuple[int, int], work: Path, buffered: int) 
     nb = nbformat.v4.new_notebook()
     nb.cells = [nbformat.v4.new_code_cell(
         f"import vkengine.notebook as vn\nv = vn.view({str(scene)!r}, size={size!r})\n"
-        f"v.canvas.max_buffered_frames = {buffered}\nv")]
+        + ("" if buffered is None else f"v.canvas.max_buffered_frames = {buffered}\n")
+        + "v")]
     nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3",
                                  "language": "python"}
     nbformat.write(nb, work / "bench.ipynb")
@@ -181,8 +183,9 @@ def main() -> int:
     ap.add_argument("--size", default="800x500")
     ap.add_argument("--frames", type=int, default=120)
     ap.add_argument("--no-browser", action="store_true")
-    ap.add_argument("--buffered", type=int, default=2,
-                    help="jupyter_rfb's max_buffered_frames (frames in flight; default 2)")
+    ap.add_argument("--buffered", type=int, default=None,
+                    help="jupyter_rfb's max_buffered_frames (frames in flight; default the "
+                    "view's, vkengine.notebook.widget.FRAMES_AHEAD)")
     args = ap.parse_args()
     w, h = (int(v) for v in args.size.split("x"))
     with tempfile.TemporaryDirectory(prefix="vkengine-bench-nb-") as tmp:
@@ -196,9 +199,12 @@ def main() -> int:
                   f"  (lossless PNG {r['png_kb']:.0f} kB)")
         if not args.no_browser:
             b = browser_side(todo[0], (w, h), work, args.buffered)
+            from vkengine.notebook.widget import FRAMES_AHEAD
+
+            inflight = FRAMES_AHEAD if args.buffered is None else args.buffered
             lat = sorted(b["latency_ms"])
             print(f"browser side (JupyterLab, headless Chromium), {todo[0].name} at "
-                  f"{b['size'][0]}x{b['size'][1]}, {args.buffered} frames in flight:")
+                  f"{b['size'][0]}x{b['size'][1]}, {inflight} frames in flight:")
             if lat:
                 print(f"  drag to frame shown: median {statistics.median(lat):.0f} ms, "
                       f"min {lat[0]:.0f}, max {lat[-1]:.0f} ({len(lat)} steps)")

@@ -215,6 +215,10 @@ def png_of(bundle: object) -> np.ndarray:
 def test_the_widget_turns_zooms_and_keeps_a_snapshot(tmp_path: Path) -> None:
     v = view(spinning(tmp_path), (200, 120))
     try:
+        # frames sent ahead of the browser's acknowledgement: more than jupyter-rfb's 2
+        from vkengine.notebook.widget import FRAMES_AHEAD
+
+        assert v.canvas.max_buffered_frames == FRAMES_AHEAD > 2
         snap = png_of(v._repr_mimebundle_())
         assert snap.shape == (120, 200, 3) and drawn(snap) > 0.05
         assert "application/vnd.jupyter.widget-view+json" in v._repr_mimebundle_()

@@ -34,12 +34,23 @@ def slider_time(t: float, length: float) -> float:
     return t if 0.0 <= t <= length else t % length
 
 
+#: Frames sent before the browser has shown one (jupyter_rfb's ``max_buffered_frames``,
+#: default 2). Each frame waits on a round trip through the Jupyter server and the
+#: browser: with 2 in flight that round trip, not the render, set the rate. Measured with
+#: ``benchmarks/bench_notebook.py`` (solar system, 798x498, JupyterLab in headless
+#: Chromium on this 2-core machine, other work running, load 2-3): 2 in flight 12.4
+#: frames/s dragging and 17.3 playing, 4 in flight 19.3 and 28.4, the drag-to-frame
+#: latency the same (106-109 ms median).
+FRAMES_AHEAD = 4
+
+
 class SceneCanvas(RemoteFrameBuffer):
     """The frame buffer: events go to the viewer, frames come from its session."""
 
     def __init__(self, viewer: Viewer, **kwargs: Any) -> None:
         self._viewer = weakref.ref(viewer)
         self.frame_bytes: deque[int] = deque(maxlen=60)
+        kwargs.setdefault("max_buffered_frames", FRAMES_AHEAD)
         super().__init__(**kwargs)
 
     def handle_event(self, event: dict) -> None:
