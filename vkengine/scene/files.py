@@ -24,10 +24,15 @@ from generator.inputs import InputError, read_input, resolve
 from generator.inputs import check as check_input
 from vkengine.errors import EngineError, SceneError
 from vkengine.scene._xml import XmlElement
+from vkengine.scene.asset_folders import asset_match
 from vkengine.scene.reader import AttrValue, ElementReader
 
 # A Windows drive (C:/...; backslashes are separators already).
 _DRIVE = re.compile(r"^[A-Za-z]:/")
+
+
+class AmbiguousAsset(FileNotFoundError):
+    """Several files of the name equally near in asset folders: none is taken."""
 
 
 def read_scene_file(path: str | os.PathLike[str]) -> tuple[bytes, Path]:
@@ -120,6 +125,9 @@ class FileReader(ElementReader):
             resolved = resolve(self.found(el, raw, what))
             if self.check_files:
                 check_input(resolved)
+        except AmbiguousAsset as err:
+            problem = (f"{what} file not found: {quote(str(self.base / raw), 300, quoted=False)}"
+                       f" ({err})")
         except FileNotFoundError:
             problem = f"{what} file not found: {quote(str(resolved), 300, quoted=False)}"
         except InputError as err:
@@ -155,6 +163,8 @@ class FileReader(ElementReader):
         other = case_insensitive(self.base, name)
         if other is None:
             moved = self.author_path(el, raw, name, what)
+            if moved is None:
+                moved = self.asset_folder(el, raw, name, what)
             return path if moved is None else moved
         shown = os.path.relpath(other, self.base)
         self.warn(el, f'{what} file "{quote(raw, quoted=False)}" is not there as written: '
@@ -183,6 +193,24 @@ class FileReader(ElementReader):
                           kind="author's path")
                 return candidate
         return None
+
+    def asset_folder(self, el: XmlElement, raw: str, name: str, what: str) -> Path | None:
+        """The file's base name in its group's asset folder (``3d/``, ``../models/``, ...:
+        ``asset_folders``), with a warning naming the file used; None when there is none;
+        ``AmbiguousAsset`` naming the candidates when several are equally near."""
+        found, candidates = asset_match(self.base, name)
+        if candidates:
+            shown = ", ".join(quote(os.path.relpath(c, self.base), quoted=False)
+                              for c in candidates)
+            raise AmbiguousAsset(f"{len(candidates)} equally near files of that name in "
+                                 f"asset folders, none used: {shown}")
+        if found is None:
+            return None
+        shown = quote(os.path.relpath(found, self.base), quoted=False)
+        self.warn(el, f'{what} file "{quote(raw, quoted=False)}" not found beside the scene; '
+                  f'using "{shown}" (its group\'s asset folder)', "file",
+                  kind="asset folder")
+        return found
 
     def open_files(self) -> None:
         """Read every model and texture the scene names (check mode): a file that cannot be
