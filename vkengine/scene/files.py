@@ -187,9 +187,10 @@ class FileReader(ElementReader):
             candidate = self.base.joinpath(*parts[i:])
             if os.path.isfile(candidate):
                 shown = "/".join(parts[i:])
-                self.warn(el, f'{what} file "{quote(raw)}" is a path on the author\'s '
-                          f'machine and is not here: using "{quote(shown)}" in the scene\'s '
-                          "folder (write names relative to the scene)", "file",
+                self.warn(el, f'{what} file "{quote(raw, quoted=False)}" is a path on the '
+                          "author's machine and is not here: using "
+                          f'"{quote(shown, quoted=False)}" in the scene\'s folder '
+                          "(write names relative to the scene)", "file",
                           kind="author's path")
                 return candidate
         return None
