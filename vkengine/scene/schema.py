@@ -307,6 +307,11 @@ DIALECTS: tuple[tuple[str, str], ...] = (
     ('`file="C:\\Users\\me\\gerador\\sphere.3d"`, `file="/home/me/cg/models/box.3d"` '
      "missing", "its trailing names in the scene's folder, the longest first "
      "(`gerador/sphere.3d`), with a warning naming the file used"),
+    ('`file="sphere.3d"` or `file="textures/earth.jpg"` with the file in `../3d/`, '
+     "`../../models/`, `texturas/` (the group's engine prefixed its folder)",
+     "the nearest single file of that last name in an asset folder of the scene's folder or "
+     "up to 3 above (not past a `.git` root), with a warning naming it; equally near "
+     "candidates: the not-found error, naming them"),
     ("unknown elements and attributes",
      "warnings (with suggestions), never fatal; a known element in the wrong place (a "
      "`<color>` in `<world>`) is a warning saying where it belongs"),
