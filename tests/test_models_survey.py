@@ -10,48 +10,15 @@ import os
 from pathlib import Path
 
 import pytest
+from helpers.models_cmd import PATCH, SECRET, every_file, run, write_scene
 
 import generator as g
-from vkengine.commands import models as cmd
 from vkengine.commands.models_guard import SEARCH_DEPTH
-
-PATCH = """1
-0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15
-16
-""" + "".join(f"{x}, {y}, 0\n" for y in range(4) for x in range(4))
-SECRET = "SECRET-TOKEN-4f2a9c"
 
 
 @pytest.fixture(autouse=True)
 def _in_tmp(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.chdir(tmp_path)
-
-
-def write_scene(folder: Path, models: str, name: str = "scene.xml") -> Path:
-    folder.mkdir(parents=True, exist_ok=True)
-    path = folder / name
-    path.write_text('<world>\n<window width="64" height="64"/>\n<camera><position x="0" y="0" '
-                    'z="5"/><lookAt x="0" y="0" z="0"/><up x="0" y="1" z="0"/><projection '
-                    f'fov="60" near="1" far="100"/></camera>\n<group>\n<models>\n{models}'
-                    "</models>\n</group>\n</world>\n")
-    return path
-
-
-def run(scene: Path, capsys: pytest.CaptureFixture[str], *extra: str) -> tuple[int, str, str]:
-    code = cmd.main([str(scene), *extra])
-    out = capsys.readouterr()
-    return code, out.out, out.err
-
-
-def every_file(root: Path) -> dict[str, tuple[int, int]]:
-    """Every entry under ``root`` (links not followed): relative path -> (size, mtime_ns)."""
-    found = {}
-    for folder, dirs, files in os.walk(root):
-        for name in dirs + files:
-            path = Path(folder, name)
-            st = path.lstat()
-            found[str(path.relative_to(root))] = (st.st_size, st.st_mtime_ns)
-    return found
 
 
 def made_from(model: Path, patch: Path, tessellation: int) -> None:
@@ -228,7 +195,6 @@ def test_a_model_named_without_parameters_says_what_to_run(
         line = lines[f"group/{name}.3d"]
         assert f"'{name}' is not a shape of this generator (plane, box, sphere" in line
         assert f"<!-- generator sphere 1 32 16 {name}.3d -->" in line
-
 
 
 def test_the_search_has_an_entry_bound(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
