@@ -84,7 +84,7 @@ _PLY_HEADER = re.compile(rb"(?m)^(end_header|element vertex|format (ascii|binary
 
 def identify_model(path: str | os.PathLike[str]) -> tuple[Mesh, str]:
     """``read_model``'s Mesh and the format it read, in words (``generator info``)."""
-    from .errors import ModelError
+    from .errors import reading
     from .formats import read_foreign
     from .inputs import open_input, read_input
     from .ply import read_ply
@@ -93,19 +93,13 @@ def identify_model(path: str | os.PathLike[str]) -> tuple[Mesh, str]:
     ext = os.path.splitext(name)[1].lower()
     if ext in FOREIGN_EXTENSIONS:
         return read_foreign(name, ext), f"{ext.lstrip('.').upper()} (through trimesh)"
-    try:
+    with reading(name):
         # PLY is bounded by its header's counts (read_ply), the others by LIMITS["model"].
         with open_input(name) as f:
             head = f.read(4096)
         if head.startswith(b"ply") or _PLY_HEADER.search(head):
             return read_ply(name), "PLY 1.0"  # (a damaged header: read_ply says what is wrong)
         data = read_input(name, "model")
-    except FileNotFoundError:
-        raise ModelError(f"{name}: cannot read: no such file") from None
-    except OSError as exc:
-        raise ModelError(f"{name}: cannot read: {exc.strerror or exc}") from None
-    except MemoryError:
-        raise ModelError(f"{name}: not enough memory to read it") from None
     from .foreign import read_course
 
     return read_course(name, data)

@@ -12,6 +12,7 @@ import contextlib
 import os
 import re
 import sys
+from collections.abc import Iterator
 
 
 class ModelError(Exception):
@@ -29,6 +30,20 @@ class UsageError(Exception):
     integer >= 3 (got '2')"``.
     """
 
+
+
+@contextlib.contextmanager
+def reading(name: str) -> Iterator[None]:
+    """Reading the model file ``name``: a missing file, a system error or no memory as the
+    one-line ``ModelError`` the model readers raise."""
+    try:
+        yield
+    except FileNotFoundError:
+        raise ModelError(f"{name}: cannot read: no such file") from None
+    except OSError as exc:
+        raise ModelError(f"{name}: cannot read: {exc.strerror or exc}") from None
+    except MemoryError:
+        raise ModelError(f"{name}: not enough memory to read it") from None
 
 def quote(text: str, limit: int = 60, quoted: bool = True) -> str:
     """``text`` for a one-line message: its repr (``quoted``) or itself, cut to ``limit``

@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from . import FOREIGN_EXTENSIONS  # noqa: F401 (read_model's list, named here as before)
-from .errors import ModelError
+from .errors import ModelError, reading
 from .inputs import InputError, read_input, resolve
 from .mesh import Mesh, vertex_normals
 
@@ -74,14 +74,8 @@ def read_foreign(path: str | os.PathLike[str], ext: str | None = None) -> Mesh:
     name = os.fspath(path)
     ext = (ext or os.path.splitext(name)[1]).lower()
     kind = _KIND.get(ext, ext.lstrip(".").upper())
-    try:
+    with reading(name):
         data = read_input(name, "model")
-    except FileNotFoundError:
-        raise ModelError(f"{name}: cannot read: no such file") from None
-    except OSError as exc:
-        raise ModelError(f"{name}: cannot read: {exc.strerror or exc}") from None
-    except MemoryError:
-        raise ModelError(f"{name}: not enough memory to read it") from None
     try:
         import trimesh
     except ImportError:
