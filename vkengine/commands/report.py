@@ -38,7 +38,7 @@ import os
 import re
 import secrets
 import tempfile
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -99,20 +99,26 @@ def _root(arg: str) -> Path:
     return Path(os.path.normpath(p if folder else p.parent))
 
 
-def grouping(scene: Path, roots: Sequence[Path]) -> tuple[str, str]:
-    """(group, the scene's path within it): the first folder under the first root that
-    holds the scene; a scene right in its root is in the root folder's group."""
+def _holding(scene: Path, roots: Sequence[Path]) -> Iterator[tuple[Path, tuple[str, ...]]]:
+    """(root, ``scene``'s path parts within it) for each of ``roots`` that holds it, in order."""
     norm = Path(os.path.normpath(scene))
     for root in roots:
         try:
             rel = norm.relative_to(root)
         except ValueError:
             continue
-        if rel.parts and rel.parts[0] == "..":
-            continue
-        if len(rel.parts) > 1:
-            return rel.parts[0], Path(*rel.parts[1:]).as_posix()
-        return (root.absolute().name or "/"), rel.as_posix()
+        if rel.parts[:1] != ("..",):
+            yield root, rel.parts
+
+
+def grouping(scene: Path, roots: Sequence[Path]) -> tuple[str, str]:
+    """(group, the scene's path within it): the first folder under the first root that
+    holds the scene; a scene right in its root is in the root folder's group."""
+    for root, parts in _holding(scene, roots):
+        if len(parts) > 1:
+            return parts[0], Path(*parts[1:]).as_posix()
+        return (root.absolute().name or "/"), Path(*parts).as_posix()
+    norm = Path(os.path.normpath(scene))
     return (norm.absolute().parent.name or "/"), norm.name
 
 
@@ -120,16 +126,10 @@ def group_folder(scene: Path, inputs: Sequence[str]) -> Path:
     """The folder of ``scene``'s group (the submission): the first folder under the root of
     the arguments that holds it, or that root for a scene right in it; a scene named
     alone, its own folder. A batch reads only files inside it (``Job.tree``)."""
-    roots = [_root(a) for a in inputs]
-    norm = Path(os.path.normpath(scene))
-    for root in roots:
-        try:
-            rel = norm.relative_to(root)
-        except ValueError:
-            continue
-        if rel.parts and rel.parts[0] != "..":
-            return root / rel.parts[0] if len(rel.parts) > 1 else root
-    return norm.parent
+    for root, parts in _holding(scene, [_root(a) for a in inputs]):
+        if parts:
+            return root / parts[0] if len(parts) > 1 else root
+    return Path(os.path.normpath(scene)).parent
 
 
 def where(error: str | None) -> tuple[str | None, int | None]:
