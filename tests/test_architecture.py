@@ -365,6 +365,57 @@ def test_the_cycle_check_finds_a_seeded_window_cycle() -> None:
     assert "vkengine.window.title" in cycle and "vkengine.window" in cycle, cycle
 
 
+def _base_names(cls: ast.ClassDef) -> list[str]:
+    return [b.id if isinstance(b, ast.Name) else b.attr for b in cls.bases
+            if isinstance(b, (ast.Name, ast.Attribute))]
+
+
+def scene_readers(sources: dict[str, str]) -> set[str]:
+    """The loader's reader classes: the classes of vkengine/scene named ``...Reader``."""
+    return {node.name for source in sources.values() for node in ast.walk(ast.parse(source))
+            if isinstance(node, ast.ClassDef) and node.name.endswith("Reader")}
+
+
+def mixin_violations(sources: dict[str, str]) -> list[str]:
+    """``file:line: Class(Base)`` for each class of vkengine/scene (``sources``: file ->
+    text) that inherits from one of the loader's reader classes: they are composed (each
+    handed the ``ElementReader``, the ``LoadState`` and the readers it uses), never
+    chained as mixins."""
+    readers = scene_readers(sources)
+    found = []
+    for name, source in sources.items():
+        for node in ast.walk(ast.parse(source, name)):
+            if isinstance(node, ast.ClassDef):
+                found += [f"{name}:{node.lineno}: {node.name}({base})"
+                          for base in _base_names(node) if base in readers]
+    return found
+
+
+def _scene_sources() -> dict[str, str]:
+    return {str(p.relative_to(ROOT)): p.read_text() for p in sorted(SCENE.glob("*.py"))}
+
+
+def test_no_scene_reader_inherits_another() -> None:
+    sources = _scene_sources()
+    assert {"ElementReader", "ColourReader", "FileReader", "WorldReader", "ModelReader",
+            "GroupReader"} <= scene_readers(sources)   # the scan sees them
+    found = mixin_violations(sources)
+    assert not found, "a mixin chain in the scene loader:\n" + "\n".join(found)
+
+
+def test_the_mixin_check_finds_a_seeded_chain() -> None:
+    sources = _scene_sources()
+    # What groups.py had: the group reader built on the model and world readers.
+    seeded = {**sources, "vkengine/scene/chain.py": (
+        "from vkengine.scene import models, world\n"
+        "class GroupReader(models.ModelReader, world.WorldReader):\n    pass\n"
+        "class Other(ElementReader):\n    pass\n")}
+    assert mixin_violations(seeded) == [
+        "vkengine/scene/chain.py:2: GroupReader(ModelReader)",
+        "vkengine/scene/chain.py:2: GroupReader(WorldReader)",
+        "vkengine/scene/chain.py:4: Other(ElementReader)"]
+
+
 def test_no_test_module_imports_another() -> None:
     """Shared test code lives in tests/helpers/ (or conftest.py): a test module imported by
     another would run its tests twice and tie the two files together."""

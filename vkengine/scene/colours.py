@@ -19,8 +19,8 @@ from pathlib import Path
 import numpy as np
 
 from vkengine.scene._xml import XmlElement
-from vkengine.scene.program import InstanceSpec
 from vkengine.scene.reader import AttrValue, ElementReader
+from vkengine.scene.state import LoadState
 from vkengine.scene.types import Material
 
 DEFAULT_COLOR: dict[str, tuple[float, ...]] = {
@@ -89,20 +89,20 @@ def flat_material(m: Material) -> Material:
                     texture=m.texture, flat=True)
 
 
-class ColourReader(ElementReader):
-    """``<color>`` and the colour children of lights and colours."""
+class ColourReader:
+    """``<color>`` and the colour children of lights and colours: appends to
+    ``state.outside`` the ``<color>``s outside a model; ``resolve_colours`` and
+    ``fill_unlit`` set the materials of ``state.instances`` (``state.pending``,
+    ``state.material_index``) once the lights are known."""
 
-    instances: list[InstanceSpec]
-    material_index: dict[Material, int]
-    pending: list[tuple[int, Colour, Path | None]]
-    """Instances whose material is a glColor's: (instance, colour, texture)."""
-    outside: list[Colour]
-    """The ``<color>``s outside a ``<model>``, in document order."""
+    def __init__(self, read: ElementReader, state: LoadState) -> None:
+        self.read = read
+        self.state = state
 
     def colour(self, el: XmlElement, outside: bool) -> Colour:
         """A ``<color>``: its material over the default, and its flat colour (for scenes
         without lights) where it is a glColor: r g b written, or outside a model."""
-        values = self.attrs(el)
+        values = self.read.attrs(el)
         colors = dict(DEFAULT_COLOR)
         flat: tuple[float, ...] | None = None
         if any(k in values for k in "rgb"):
@@ -117,7 +117,7 @@ class ColourReader(ElementReader):
     def outside_colour(self, el: XmlElement) -> Colour:
         """A ``<color>`` outside a ``<model>``: the current colour from here on."""
         made = self.colour(el, outside=True)
-        self.outside.append(made)
+        self.state.outside.append(made)
         return made
 
     def glcolor_rgb(self, el: XmlElement, values: dict[str, AttrValue]) -> tuple[float, ...]:
@@ -129,7 +129,7 @@ class ColourReader(ElementReader):
         for key, v in zip("rgb", rgb, strict=True):
             top = 255.0 / scale
             if not 0.0 <= v <= top and key in values:
-                self.warn(el, f"<{el.tag}> {el.attrs[key][0]}={v:g} is outside 0..{top:g}: "
+                self.read.warn(el, f"<{el.tag}> {el.attrs[key][0]}={v:g} is outside 0..{top:g}: "
                           f"taken as {min(max(v, 0.0), top):g}, as glColor clamps it", key,
                           kind="colour range")
             out.append(min(max(v, 0.0), top) * scale)
@@ -139,12 +139,12 @@ class ColourReader(ElementReader):
         """The materials of the models that took a glColor, now that it is known whether
         the scene is lit; and the warning of each ``<color>`` outside a model."""
         self.pending_materials(lit)
-        for colour in self.outside:
+        for colour in self.state.outside:
             self.warn_outside(colour, lit)
 
     def pending_materials(self, lit: bool) -> None:
         """The material of each model that took a glColor (``pending``)."""
-        for index, colour, texture in self.pending:
+        for index, colour, texture in self.state.pending:
             if lit or colour.flat is None:
                 material = make_material(colour, texture)
             else:  # unlit: the flat colour alone, as glColor drew without lighting
@@ -152,23 +152,23 @@ class ColourReader(ElementReader):
                 material = Material(diffuse=black, ambient=black, specular=black,
                                     emissive=np.array(colour.flat) / 255.0, texture=texture,
                                     flat=True)
-            self.instances[index].material = self.material_index.setdefault(
-                material, len(self.material_index))
+            self.state.instances[index].material = self.state.material_index.setdefault(
+                material, len(self.state.material_index))
 
     def fill_unlit(self, world: XmlElement) -> bool:
         """In a scene without lights: when some model has a texture or a colour, make every
         material flat (drawn filled and unlit) and say so in one warning; True then."""
-        materials = list(self.material_index)
-        used = {i.material for i in self.instances}
+        materials = list(self.state.material_index)
+        used = {i.material for i in self.state.instances}
         if not any(materials[k].texture is not None or materials[k].flat
                    or not _default_colours(materials[k]) for k in used):
             return False
-        self.material_index = {}
-        remap = [self.material_index.setdefault(flat_material(m), len(self.material_index))
-                 for m in materials]
-        for inst in self.instances:
+        index: dict[Material, int] = {}
+        self.state.material_index = index
+        remap = [index.setdefault(flat_material(m), len(index)) for m in materials]
+        for inst in self.state.instances:
             inst.material = remap[inst.material]
-        self.warn(world, "no <lights>, but textures or colours: drawn filled and unlit "
+        self.read.warn(world, "no <lights>, but textures or colours: drawn filled and unlit "
                   "(textures at full brightness, colours flat, models without either white), "
                   "as the students' engines drew such scenes; add <lights> to light them",
                   kind="filled without lights")
@@ -178,7 +178,7 @@ class ColourReader(ElementReader):
         """The warning of a ``<color>`` outside a model: which models took it, and how."""
         el = colour.el
         if not colour.took:
-            self.warn(el, f"<{el.tag}> outside a <model> colours no model: none after it "
+            self.read.warn(el, f"<{el.tag}> outside a <model> colours no model: none after it "
                       "in its group takes it (a model's own <color> wins)",
                       kind="colour outside a model")
             return
@@ -193,7 +193,7 @@ class ColourReader(ElementReader):
             how = "as their diffuse colour"
         else:
             how = "as their material"
-        self.warn(el, f"<{el.tag}> outside a <model> is the current colour, as glColor: "
+        self.read.warn(el, f"<{el.tag}> outside a <model> is the current colour, as glColor: "
                   f"the models after it take it ({how}): {shown}",
                   kind="colour outside a model")
 
@@ -201,12 +201,12 @@ class ColourReader(ElementReader):
             written: list[float]) -> tuple[float, ...]:
         """r g b of ``el`` (0..255) over ``default``; appends the written ones to
         ``written``."""
-        rgb = self.vec(values, ("r", "g", "b"), default)
+        rgb = self.read.vec(values, ("r", "g", "b"), default)
         for key, v in zip("rgb", rgb, strict=True):
             if key in values:
                 written.append(v)
                 if not 0.0 <= v <= 255.0:
-                    self.warn(el, f"<{el.tag}> value {v:g} is outside 0..255: drawn as "
+                    self.read.warn(el, f"<{el.tag}> value {v:g} is outside 0..255: drawn as "
                               "written, as OpenGL does (it does not clamp material and light "
                               "colours)", key, kind="colour range")
         return tuple(rgb)
@@ -221,23 +221,23 @@ class ColourReader(ElementReader):
             if child.name == "color" and el.name == "light":
                 continue   # the light reads it (world.py)
             if child.name not in colors and not shine:
-                self.unknown(child, el)
-            elif not self.first(child, seen):
+                self.read.unknown(child, el)
+            elif not self.read.first(child, seen):
                 continue
             elif child.name in colors:
-                values = self.attrs(child)
-                self.no_children(child)
+                values = self.read.attrs(child)
+                self.read.no_children(child)
                 colors[child.name] = self.rgb(child, values, colors[child.name], written)
             else:
-                values = self.attrs(child)
-                self.no_children(child)
+                values = self.read.attrs(child)
+                self.read.no_children(child)
                 shininess = float(values.get("value", 0.0))
                 if shininess < 0.0:
-                    self.error(child, f"shininess {shininess:g} is outside 0..128 (a "
+                    self.read.error(child, f"shininess {shininess:g} is outside 0..128 (a "
                                "negative exponent cannot be drawn)", "value")
                     shininess = 0.0
                 elif shininess > 128.0:
-                    self.warn(child, f"shininess {shininess:g} is outside 0..128, which "
+                    self.read.warn(child, f"shininess {shininess:g} is outside 0..128, which "
                               "OpenGL refuses (an OpenGL engine keeps its previous "
                               "shininess): drawn as written", "value", kind="shininess range")
         return shininess
@@ -245,6 +245,6 @@ class ColourReader(ElementReader):
     def small_scale(self, el: XmlElement, written: list[float], what: str) -> None:
         """Warn when every colour component written is <= 1 and some is > 0."""
         if written and max(written) <= 1.0 and max(written) > 0.0:
-            self.warn(el, f"the <{el.tag}> components are all between 0 and 1, but colours "
+            self.read.warn(el, f"the <{el.tag}> components are all between 0 and 1, but colours "
                       "are on a 0..255 scale: drawn as written (nearly black); for a 0..1 "
                       "colour multiply by 255 (0.8 -> 204)", kind=f"0..1 {what}")

@@ -26,6 +26,7 @@ from vkengine.errors import EngineError, SceneError
 from vkengine.scene._xml import XmlElement
 from vkengine.scene.asset_folders import asset_match
 from vkengine.scene.reader import AttrValue, ElementReader
+from vkengine.scene.state import LoadState
 
 # A Windows drive (C:/...; backslashes are separators already).
 _DRIVE = re.compile(r"^[A-Za-z]:/")
@@ -96,43 +97,39 @@ def os_reason(err: OSError, name: str) -> str:
     return err.strerror or str(err)
 
 
-class FileReader(ElementReader):
-    """The ``file`` attributes of ``<model>`` and ``<texture>``."""
+class FileReader:
+    """The ``file`` attributes of ``<model>`` and ``<texture>``, resolved against
+    ``state.base`` (checked when ``state.check_files``): fills ``state.files``,
+    ``state.file_lines`` and ``state.file_kind``."""
 
-    base: Path
-    """The scene file's folder: file names are relative to it."""
-    check_files: bool
-    files: dict[str, Path | None]
-    """File name as written -> resolved path (None: unusable, reported)."""
-    file_lines: dict[Path, int]
-    """File -> the first scene line naming it."""
-    file_kind: dict[Path, tuple[str, int]]
-    """File -> (model or texture, column of the element first naming it)."""
+    def __init__(self, read: ElementReader, state: LoadState) -> None:
+        self.read = read
+        self.state = state
 
     def file_path(self, el: XmlElement, values: dict[str, AttrValue], what: str) -> Path | None:
         raw = values.get("file")
         if raw is None:
-            if self.absent(el, "file"):
-                self.error(el, f'<{quote(el.tag, quoted=False)}> needs attribute "file"',
+            if self.read.absent(el, "file"):
+                self.read.error(el, f'<{quote(el.tag, quoted=False)}> needs attribute "file"',
                            kind="missing attribute")
             return None
         assert isinstance(raw, str)
-        if raw in self.files:  # big scenes name the same few files thousands of times
-            return self.files[raw]
+        if raw in self.state.files:  # big scenes name the same few files thousands of times
+            return self.state.files[raw]
         resolved: Path | None = None
         problem = ""
         try:
             resolved = resolve(self.found(el, raw, what))
-            if self.check_files:
+            if self.state.check_files:
                 check_input(resolved)
         except AmbiguousAsset as err:
-            problem = (f"{what} file not found: {quote(str(self.base / raw), 300, quoted=False)}"
-                       f" ({err})")
+            shown = quote(str(self.state.base / raw), 300, quoted=False)
+            problem = f"{what} file not found: {shown} ({err})"
         except FileNotFoundError:
             problem = f"{what} file not found: {quote(str(resolved), 300, quoted=False)}"
         except InputError as err:
             # A folder, a FIFO, a device, a loop of symbolic links: said as what it is.
-            shown = quote(str(resolved or self.base / raw), 300, quoted=False)
+            shown = quote(str(resolved or self.state.base / raw), 300, quoted=False)
             problem = (f"{what} file not found: {shown} (it is a folder)"
                        if err.errno == errno.EISDIR else f"{what} file {shown}: {err.strerror}")
             resolved = None
@@ -144,12 +141,12 @@ class FileReader(ElementReader):
             resolved = None
             problem = f'{what} file name "{quote(raw, quoted=False)}" contains a NUL byte'
         if problem:
-            self.error(el, problem, "file", kind=f"{what} file")
+            self.read.error(el, problem, "file", kind=f"{what} file")
             resolved = None
-        self.files[raw] = resolved
+        self.state.files[raw] = resolved
         if resolved is not None:
-            self.file_lines.setdefault(resolved, el.line)
-            self.file_kind.setdefault(resolved, (what, self.doc.column(el.offset)))
+            self.state.file_lines.setdefault(resolved, el.line)
+            self.state.file_kind.setdefault(resolved, (what, self.read.doc.column(el.offset)))
         return resolved
 
     def found(self, el: XmlElement, raw: str, what: str) -> Path:
@@ -157,17 +154,17 @@ class FileReader(ElementReader):
         name that exists only in another case found as Windows and macOS find it (with a
         warning naming both)."""
         name = normalise_file_name(raw)
-        path = self.base / name
+        path = self.state.base / name
         if "\x00" in name or os.path.lexists(path):
             return path
-        other = case_insensitive(self.base, name)
+        other = case_insensitive(self.state.base, name)
         if other is None:
             moved = self.author_path(el, raw, name, what)
             if moved is None:
                 moved = self.asset_folder(el, raw, name, what)
             return path if moved is None else moved
-        shown = os.path.relpath(other, self.base)
-        self.warn(el, f'{what} file "{quote(raw, quoted=False)}" is not there as written: '
+        shown = os.path.relpath(other, self.state.base)
+        self.read.warn(el, f'{what} file "{quote(raw, quoted=False)}" is not there as written: '
                   f'using "{quote(shown, quoted=False)}", whose name differs only in case '
                   "(Windows and macOS find it; Linux does not: rename one of them)", "file",
                   kind="file name case")
@@ -184,10 +181,10 @@ class FileReader(ElementReader):
         parts = [p for p in name[drive.end() if drive else 0:].split("/")
                  if p not in ("", ".", "..")]
         for i in range(len(parts)):
-            candidate = self.base.joinpath(*parts[i:])
+            candidate = self.state.base.joinpath(*parts[i:])
             if os.path.isfile(candidate):
                 shown = "/".join(parts[i:])
-                self.warn(el, f'{what} file "{quote(raw, quoted=False)}" is a path on the '
+                self.read.warn(el, f'{what} file "{quote(raw, quoted=False)}" is a path on the '
                           "author's machine and is not here: using "
                           f'"{quote(shown, quoted=False)}" in the scene\'s folder '
                           "(write names relative to the scene)", "file",
@@ -199,16 +196,16 @@ class FileReader(ElementReader):
         """The file's base name in its group's asset folder (``3d/``, ``../models/``, ...:
         ``asset_folders``), with a warning naming the file used; None when there is none;
         ``AmbiguousAsset`` naming the candidates when several are equally near."""
-        found, candidates = asset_match(self.base, name)
+        found, candidates = asset_match(self.state.base, name)
         if candidates:
-            shown = ", ".join(quote(os.path.relpath(c, self.base), quoted=False)
+            shown = ", ".join(quote(os.path.relpath(c, self.state.base), quoted=False)
                               for c in candidates)
             raise AmbiguousAsset(f"{len(candidates)} equally near files of that name in "
                                  f"asset folders, none used: {shown}")
         if found is None:
             return None
-        shown = quote(os.path.relpath(found, self.base), quoted=False)
-        self.warn(el, f'{what} file "{quote(raw, quoted=False)}" not found beside the scene; '
+        shown = quote(os.path.relpath(found, self.state.base), quoted=False)
+        self.read.warn(el, f'{what} file "{quote(raw, quoted=False)}" not found beside the scene; '
                   f'using "{shown}" (its group\'s asset folder)', "file",
                   kind="asset folder")
         return found
@@ -219,17 +216,17 @@ class FileReader(ElementReader):
         from generator import ModelError, read_model
         from vkengine.scene.images import read_image
 
-        for path, line in self.file_lines.items():
-            kind, col = self.file_kind[path]
+        for path, line in self.state.file_lines.items():
+            kind, col = self.state.file_kind[path]
             try:
                 if kind == "model":
                     read_model(path)
                 else:
                     read_image(path)
             except (ModelError, EngineError) as err:
-                self.diag.error(line, col, f"cannot use the {kind} file: {err}")
+                self.read.diag.error(line, col, f"cannot use the {kind} file: {err}")
             except (OSError, ValueError, MemoryError) as err:
-                self.diag.error(line, col, f"cannot read the {kind} file "
+                self.read.diag.error(line, col, f"cannot read the {kind} file "
                                 f"{quote(str(path), 300, quoted=False)}: "
                                 f"{err.strerror if isinstance(err, OSError) else err}")
 

@@ -17,13 +17,13 @@ import numpy as np
 from generator.errors import quote
 from vkengine.scene import transforms as tf
 from vkengine.scene._xml import XmlElement
-from vkengine.scene.colours import Colour
+from vkengine.scene.colours import Colour, ColourReader
 from vkengine.scene.curves import CatmullRom
 from vkengine.scene.models import ModelReader, has_models
 from vkengine.scene.program import NodeSpec
-from vkengine.scene.reader import AttrValue
+from vkengine.scene.reader import AttrValue, ElementReader
 from vkengine.scene.schema import MAGNITUDE_LIMIT
-from vkengine.scene.types import Light
+from vkengine.scene.state import LoadState
 from vkengine.scene.world import WorldReader
 
 # Shorter periods make t / period overflow for times a window reaches in days.
@@ -76,13 +76,18 @@ def sequential(group: XmlElement) -> bool:
     return False
 
 
-class GroupReader(ModelReader, WorldReader):
-    """``<group>`` and ``<transform>``: fills ``nodes`` and ``paths`` (instances: models.py),
-    and ``group_lights`` with the ``<lights>`` written in a group."""
+class GroupReader:
+    """``<group>`` and ``<transform>``: fills ``state.nodes`` and ``state.paths``, and
+    ``state.group_lights`` with the ``<lights>`` written in a group (read by ``world``);
+    the ``<models>`` are read by ``models``, the ``<color>``s outside them by ``colours``."""
 
-    nodes: list[NodeSpec]
-    paths: list[CatmullRom]
-    group_lights: list[Light]
+    def __init__(self, read: ElementReader, state: LoadState, models: ModelReader,
+                 colours: ColourReader, world: WorldReader) -> None:
+        self.read = read
+        self.state = state
+        self.models = models
+        self.colours = colours
+        self.world = world
 
     def group_tree(self, top: XmlElement) -> None:
         """Walk one root group with an explicit stack (no recursion limit on nesting).
@@ -102,25 +107,25 @@ class GroupReader(ModelReader, WorldReader):
                 g.drew(child)
                 stack.append(self.open_group(child, g.state, g.colour))
             elif child.name == "models":
-                self.models(child, g)
+                self.models.models(child, g)
             elif child.name == "transform":
                 self.transform(child, g)
             elif child.name == "color":
-                g.colour = self.outside_colour(child)
+                g.colour = self.colours.outside_colour(child)
             elif child.name in ("lights", "light"):   # a bare <light> (2019/20) too
                 self.lights_in_group(child if child.name == "lights" else XmlElement(
                     "lights", "lights", {}, child.line, child.offset, [child]), g)
             else:
-                self.unknown(child, g.el)
+                self.read.unknown(child, g.el)
 
     def lights_in_group(self, el: XmlElement, g: GroupWalk) -> None:
         """A ``<lights>`` inside a group: its lights placed by the group's matrix where the
         walk meets them, at time 0, as the students' OpenGL engines placed them (the
         modelview transformed a light's position and direction when it was set)."""
         matrix = self.matrix_at_zero(g.state)
-        found = self.lights(el, len(self.group_lights))
+        found = self.world.lights(el, len(self.state.group_lights))
         animated = g.state[0] >= 0
-        self.warn(el, f"<{el.tag}> inside <{g.el.tag}>: its lights are placed by the group's "
+        self.read.warn(el, f"<{el.tag}> inside <{g.el.tag}>: its lights are placed by the group's "
                   "transform" + (" at time 0 (they do not follow its animation)" if animated
                                  else "") + ", as an OpenGL engine setting them while "
                   "drawing the group did; write them in <world>", kind="lights in group")
@@ -132,13 +137,13 @@ class GroupReader(ModelReader, WorldReader):
                 direction = direction / length
             if light.kind == "directional":
                 position = light.position
-            self.group_lights.append(replace(light, position=position, direction=direction))
+            self.state.group_lights.append(replace(light, position=position, direction=direction))
 
     def matrix_at_zero(self, state: WalkState) -> np.ndarray:
         """The world matrix of a walk state at time 0 (a timed rotate has turned 0)."""
         node, matrix = state[0], state[1]
         while node >= 0:
-            spec = self.nodes[node]
+            spec = self.state.nodes[node]
             local = spec.curve.local_matrix(0.0) if spec.curve is not None else np.eye(4)
             matrix = spec.pre @ local @ matrix
             node = spec.parent
@@ -150,20 +155,21 @@ class GroupReader(ModelReader, WorldReader):
         ``<transform>`` is read in document order (``sequential``, as the students' engines
         drew it); in any other its transforms apply to all of it, wherever they stand (the
         course's reading), and are applied here."""
-        self.attrs(group)
+        self.read.attrs(group)
         self.bare_models(group)
         g = GroupWalk(group, iter(group.children), state, colour, sequential=sequential(group))
         if g.sequential:
             return g
         transforms = [c for c in group.children if c.name == "transform"]
         if len(transforms) > 1:
-            self.warn(transforms[1], "more than one <transform> in a group; they are applied "
+            self.read.warn(transforms[1], "more than one <transform> in a group; they are applied "
                       "in order", kind="several transforms")
         drawn = 0
         for child in group.children:
             if child.name == "transform":
                 if drawn:
-                    self.warn(child, f"<{child.tag}> after models of its group (line {drawn}): "
+                    self.read.warn(child, f"<{child.tag}> after models of its group (line "
+                              f"{drawn}): "
                               "applied to the whole group, as if written first (an engine "
                               "that draws in document order would not move what comes before "
                               "it; write the <transform> first)", kind="transform after models")
@@ -190,7 +196,7 @@ class GroupReader(ModelReader, WorldReader):
             else:
                 if not warned:
                     warned = True
-                    self.warn(child, f"<{child.tag}> directly in <{group.tag}>, without "
+                    self.read.warn(child, f"<{child.tag}> directly in <{group.tag}>, without "
                               "<models>: read as if inside <models>",
                               kind="model outside models")
                 run = XmlElement("models", "models", {}, child.line, child.offset, [child])
@@ -203,10 +209,10 @@ class GroupReader(ModelReader, WorldReader):
         if g.sequential:
             g.transforms += 1
             if g.transforms == 2:
-                self.warn(transform, "more than one <transform> in a group; they are applied "
+                self.read.warn(transform, "more than one <transform> in a group; they are applied "
                           "in order", kind="several transforms")
             if g.drawn:
-                self.warn(transform, f"<{transform.tag}> after models of its group (line "
+                self.read.warn(transform, f"<{transform.tag}> after models of its group (line "
                           f"{g.drawn}): the picture depends on the order: as models follow it "
                           "too, the group is read in document order, as the students' OpenGL "
                           "engines drew it: the models and groups before it are drawn without "
@@ -215,7 +221,7 @@ class GroupReader(ModelReader, WorldReader):
             self.transform_ops(transform, g)
         for op in transform.children:
             if op.name == "color":
-                g.colour = self.outside_colour(op)
+                g.colour = self.colours.outside_colour(op)
 
     def transform_ops(self, transform: XmlElement, g: GroupWalk) -> None:
         """Apply a ``<transform>``'s ops to the group's state (``GroupWalk``).
@@ -224,7 +230,7 @@ class GroupReader(ModelReader, WorldReader):
         whose ``pre`` is ``rel`` and restarts ``rel`` at identity.
         """
         state = g.state
-        self.attrs(transform)
+        self.read.attrs(transform)
         # A curve node made by this group and followed at once by a timed rotate (nothing
         # static between, nothing else can use it yet) takes the rotate as its "spin": one
         # node instead of two, which halves the per-frame work of the course's usual
@@ -235,17 +241,17 @@ class GroupReader(ModelReader, WorldReader):
             if name == "color":  # read where the walk meets the transform
                 continue
             if name not in ("translate", "rotate", "scale"):
-                self.unknown(op, transform)
+                self.read.unknown(op, transform)
                 continue
             fusable, spin_target = spin_target, -1
-            values = self.attrs(op)
-            if name == "translate" and not self.absent(op, "time"):
+            values = self.read.attrs(op)
+            if name == "translate" and not self.read.absent(op, "time"):
                 made = self.curve_node(op, values, state)
                 if made is not None:
                     state = made
                     spin_target = state[0]
             elif name == "rotate":
-                self.no_children(op)
+                self.read.no_children(op)
                 state = self.rotate_op(op, values, state, fusable)
             else:
                 state = self.static_op(op, values, state)
@@ -263,8 +269,8 @@ class GroupReader(ModelReader, WorldReader):
         grown = tr + lin * extent
         if self.too_large(op, lin, grown):
             return None
-        self.nodes.append(NodeSpec(node, rel, curve=curve))
-        return len(self.nodes) - 1, np.eye(4), lin, grown
+        self.state.nodes.append(NodeSpec(node, rel, curve=curve))
+        return len(self.state.nodes) - 1, np.eye(4), lin, grown
 
     def static_op(self, op: XmlElement, values: dict[str, AttrValue], state: WalkState
                   ) -> WalkState:
@@ -272,16 +278,16 @@ class GroupReader(ModelReader, WorldReader):
         node, rel, lin, tr = state
         if op.name == "translate":
             if op.children:
-                self.error(op, "<translate> with <point>s needs a time")
+                self.read.error(op, "<translate> with <point>s needs a time")
                 return state
-            v = self.vec(values, ("x", "y", "z"), (0.0, 0.0, 0.0))
+            v = self.read.vec(values, ("x", "y", "z"), (0.0, 0.0, 0.0))
             grown = tr + lin * math.hypot(*v)
             if not self.too_large(op, lin, grown):
                 tr = grown
                 rel = rel @ tf.translate(*v)
         else:
-            self.no_children(op)
-            v = self.vec(values, ("x", "y", "z"), (1.0, 1.0, 1.0))
+            self.read.no_children(op)
+            v = self.read.vec(values, ("x", "y", "z"), (1.0, 1.0, 1.0))
             grown = lin * max(abs(v[0]), abs(v[1]), abs(v[2]))
             if not self.too_large(op, grown, tr):
                 lin = grown
@@ -303,15 +309,15 @@ class GroupReader(ModelReader, WorldReader):
         if angle:  # both angle and time: the turn starts at that angle (same axis: commutes)
             rel = rel @ tf.rotate(angle, axis)
         elif fusable >= 0:
-            self.nodes[fusable].spin = rot
+            self.state.nodes[fusable].spin = rot
             return state
-        self.nodes.append(NodeSpec(node, rel, rotate=rot))
-        return len(self.nodes) - 1, np.eye(4), lin, tr
+        self.state.nodes.append(NodeSpec(node, rel, rotate=rot))
+        return len(self.state.nodes) - 1, np.eye(4), lin, tr
 
     def too_large(self, op: XmlElement, lin: float, tr: float) -> bool:
         if max(lin, tr) <= MAGNITUDE_LIMIT:
             return False
-        self.error(op, f"with this <{op.tag}> the model's transform exceeds the engine's "
+        self.read.error(op, f"with this <{op.tag}> the model's transform exceeds the engine's "
                    f"range of +-{MAGNITUDE_LIMIT:g} (the GPU computes in float32)")
         return True
 
@@ -320,14 +326,14 @@ class GroupReader(ModelReader, WorldReader):
         """(unit axis, period or None, angle) of a ``<rotate>``; None: no rotation."""
         timed = "time" in values
         if not timed and "angle" not in values:
-            if self.absent(op, "time") and self.absent(op, "angle"):
-                self.error(op, '<rotate> needs attribute "angle" or "time"',
+            if self.read.absent(op, "time") and self.read.absent(op, "angle"):
+                self.read.error(op, '<rotate> needs attribute "angle" or "time"',
                            kind="missing attribute")
             return None
-        axis = np.array(self.vec(values, ("x", "y", "z"), (0.0, 0.0, 0.0)))
+        axis = np.array(self.read.vec(values, ("x", "y", "z"), (0.0, 0.0, 0.0)))
         length = float(np.linalg.norm(axis))
         if length == 0.0:
-            self.warn(op, "<rotate> axis (x, y, z) is zero: no rotation", kind="zero axis")
+            self.read.warn(op, "<rotate> axis (x, y, z) is zero: no rotation", kind="zero axis")
             return None
         axis = axis / length
         if not timed:
@@ -335,12 +341,12 @@ class GroupReader(ModelReader, WorldReader):
         period = float(values["time"])
         if period == 0.0:   # 2019/20 engines: time 0 is no animation
             angle = float(values.get("angle", 0.0))
-            self.warn(op, f'<rotate> time="0": a static rotate by angle {angle:g}, as the '
+            self.read.warn(op, f'<rotate> time="0": a static rotate by angle {angle:g}, as the '
                       "engines that wrote it read it (leave time out for that; a negative "
                       "time spins the other way)", "time", kind="rotate time 0")
             return axis, None, angle
         if abs(period) < MIN_PERIOD:
-            self.error(op, f"<rotate> time {period:g} is too short (at least {MIN_PERIOD:g} "
+            self.read.error(op, f"<rotate> time {period:g} is too short (at least {MIN_PERIOD:g} "
                        "seconds a turn)", "time")
             return None
         # A negative period turns the other way: about the opposite axis. With an angle
@@ -356,7 +362,7 @@ class GroupReader(ModelReader, WorldReader):
         origin; None after an error."""
         for key in ("x", "y", "z"):
             if key in op.attrs:
-                self.warn(op, f'<{op.tag}> with time: "{op.attrs[key][0]}" ignored', key)
+                self.read.warn(op, f'<{op.tag}> with time: "{op.attrs[key][0]}" ignored', key)
                 break
         written = values.get("time")
         period = None if written is None else float(written)
@@ -367,24 +373,24 @@ class GroupReader(ModelReader, WorldReader):
         if period is None:
             ok = False  # an unusable value, reported already
         elif not float(period) > 0.0:
-            self.error(op, f'<{op.tag}> time="{quote(op.attrs["time"][1], quoted=False)}" '
+            self.read.error(op, f'<{op.tag}> time="{quote(op.attrs["time"][1], quoted=False)}" '
                        "must not be zero (a negative time runs the curve backwards)", "time")
             ok = False
         elif float(period) < MIN_PERIOD:
-            self.error(op, f"<{op.tag}> time {period:g} is too short (at least "
+            self.read.error(op, f"<{op.tag}> time {period:g} is too short (at least "
                        f"{MIN_PERIOD:g} seconds a loop)", "time")
             ok = False
         align = bool(values.get("align", False))
         points = []
         for child in op.children:
             if child.name != "point":
-                self.unknown(child, op)
+                self.read.unknown(child, op)
                 continue
-            p = self.attrs(child)
-            self.no_children(child)
-            points.append(self.vec(p, ("x", "y", "z"), (0.0, 0.0, 0.0)))
+            p = self.read.attrs(child)
+            self.read.no_children(child)
+            points.append(self.read.vec(p, ("x", "y", "z"), (0.0, 0.0, 0.0)))
         if len(points) < 4:
-            self.error(op, f"a Catmull-Rom <{op.tag}> needs at least 4 <point>s, found "
+            self.read.error(op, f"a Catmull-Rom <{op.tag}> needs at least 4 <point>s, found "
                        f"{len(points)}")
             return None
         if not ok or period is None:   # period None: not ok
@@ -393,5 +399,5 @@ class GroupReader(ModelReader, WorldReader):
         if backwards:  # from the first point towards the last: the same loop reversed
             pts = np.concatenate((pts[:1], pts[:0:-1]))
         curve = CatmullRom(pts, float(period), align, line=op.line)
-        self.paths.append(curve)
+        self.state.paths.append(curve)
         return curve, CR_OVERSHOOT * float(np.sqrt((pts * pts).sum(axis=1).max()))

@@ -5,11 +5,13 @@ raises at the first error when loading for rendering and collects every error an
 for ``vkengine check``. Attributes are read through the table in schema.py (type, default,
 accepted spellings), which docs/scene-format.md is tested against.
 
-The loader is put together from one element handler a module: reader.py (messages and
-attribute values, atof.py for numbers as C reads them), files.py (the scene file and the
-files it names), world.py (window, camera, lights), groups.py (groups and transforms),
-models.py (models and instances) and colours.py (colours and materials). This module
-drives them: ``load_scene``, ``check_scene`` and ``read_named``.
+The loader is put together from one reader object an element family, one a module, each
+handed what it uses: reader.py's ``ElementReader`` (messages and attribute values, atof.py
+for numbers as C reads them), state.py's ``LoadState`` (the tables being built) and the
+readers it calls: files.py (the scene file and the files it names), world.py (window,
+camera, lights), groups.py (groups and transforms), models.py (models and instances) and
+colours.py (colours and materials). This module makes them and drives them:
+``load_scene``, ``check_scene`` and ``read_named``.
 
 Conventions the loader settles (the course leaves them open):
 
@@ -65,14 +67,17 @@ import numpy as np
 from generator.errors import quote
 from vkengine.errors import EngineError, SceneError
 from vkengine.scene._xml import XmlDocument, XmlElement, parse_xml
-from vkengine.scene.curves import CatmullRom
+from vkengine.scene.colours import ColourReader
 from vkengine.scene.diagnostics import Diagnostics
-from vkengine.scene.files import read_scene_file
+from vkengine.scene.files import FileReader, read_scene_file
 from vkengine.scene.groups import GroupReader
 from vkengine.scene.legacy import ROOTS, read_dialect
-from vkengine.scene.program import InstanceSpec, NodeSpec
+from vkengine.scene.models import ModelReader
+from vkengine.scene.reader import ElementReader
 from vkengine.scene.scene import Scene
-from vkengine.scene.types import Camera, Light, Material
+from vkengine.scene.state import LoadState
+from vkengine.scene.types import Camera, Light
+from vkengine.scene.world import WorldReader
 
 T = TypeVar("T")
 # An XML declaration naming an encoding, which a Python string no longer has.
@@ -160,106 +165,70 @@ def _loader(path: str | os.PathLike[str], diag: Diagnostics, check_files: bool) 
     data, resolved = read_scene_file(path)
     doc = parse_xml(data, str(path))
     loader = _Loader(doc, resolved, diag, check_files)
-    loader.dialect = read_dialect(doc)   # earlier years' syntax, rewritten into today's
+    loader.state.dialect = read_dialect(doc)   # earlier years' syntax, rewritten into today's
     return loader
 
 
-class _Loader(GroupReader):
-    """One scene file read into the scene's tables (the handlers' state is set here)."""
+class _Loader:
+    """One scene file read into the scene's tables: ``state`` (a ``LoadState``), filled by
+    one reader an element family, each handed the ``ElementReader`` (messages, attribute
+    values) and the state and readers it uses."""
 
     def __init__(self, doc: XmlDocument, path: Path, diag: Diagnostics, check_files: bool) -> None:
-        super().__init__(doc, diag)
-        self.path = path
-        self.base = path.parent
-        self.check_files = check_files
-        self.nodes: list[NodeSpec] = []
-        self.instances: list[InstanceSpec] = []
-        self.model_index: dict[Path, int] = {}
-        self.material_index: dict[Material, int] = {}
-        self.paths: list[CatmullRom] = []
-        self.files: dict[str, Path | None] = {}
-        self.file_lines: dict[Path, int] = {}
-        self.file_kind: dict[Path, tuple[str, int]] = {}
-        self.pending = []
-        self.outside = []
-        self.group_lights: list[Light] = []
-        self.dialect = ""
-        """The warning of a file in an earlier year's syntax (legacy.py); "" for today's."""
+        self.read = ElementReader(doc, diag)
+        self.state = LoadState(path, check_files)
+        self.colours = ColourReader(self.read, self.state)
+        self.files = FileReader(self.read, self.state)
+        self.world = WorldReader(self.read, self.colours)
+        models = ModelReader(self.read, self.state, self.files, self.colours)
+        self.groups = GroupReader(self.read, self.state, models, self.colours, self.world)
 
     def load(self) -> Scene | None:
         """The scene; None when collecting and there were errors."""
-        root = self.doc.root
-        self.warn_guessed_encoding()
+        read, state = self.read, self.state
+        root = read.doc.root
+        warn_guessed_encoding(read.doc, read.diag)
         if root.name != "world":
             years = " or ".join(f"<{k}> ({v})" for k, v in ROOTS.items())
-            self.error(root, f"the root element is <{quote(root.tag, quoted=False)}>, not one "
+            read.error(root, f"the root element is <{quote(root.tag, quoted=False)}>, not one "
                        f"of the course's: expected {years}")
             return None
-        if self.dialect:
-            self.warn(root, self.dialect, kind="earlier syntax")
-        self.attrs(root)
-        width, height, camera, lights, window_line = self.world(root)
-        self.resolve_colours(bool(lights))
-        filled = not lights and self.fill_unlit(root)
-        if self.diag.errors:
+        if state.dialect:
+            read.warn(root, state.dialect, kind="earlier syntax")
+        read.attrs(root)
+        width, height, camera, lights, window_line = self.world_children(root)
+        self.colours.resolve_colours(bool(lights))
+        filled = not lights and self.colours.fill_unlit(root)
+        if read.diag.errors:
             return None
         return Scene(
-            path=self.path,
-            name=self.path.name,
+            path=state.path,
+            name=state.path.name,
             width=width,
             height=height,
             camera=camera,
             lights=lights,
-            model_files=list(self.model_index),
-            materials=list(self.material_index),
-            instance_model=np.array([i.model for i in self.instances], dtype=np.int32),
-            instance_material=np.array([i.material for i in self.instances], dtype=np.int32),
-            paths=self.paths,
-            warnings=self.diag.warning_lines(),
-            file_lines=self.file_lines,
+            model_files=list(state.model_index),
+            materials=list(state.material_index),
+            instance_model=np.array([i.model for i in state.instances], dtype=np.int32),
+            instance_material=np.array([i.material for i in state.instances], dtype=np.int32),
+            paths=state.paths,
+            warnings=read.diag.warning_lines(),
+            file_lines=state.file_lines,
             window_line=window_line,
             filled_unlit=filled,
-            camera_written=not self.dialect or any(c.name == "camera" for c in root.children),
-            _nodes=self.nodes,
-            _instances=self.instances,
+            camera_written=not state.dialect or any(c.name == "camera" for c in root.children),
+            _nodes=state.nodes,
+            _instances=state.instances,
         )
 
-    def none_drawn(self, root: XmlElement) -> None:
-        """A warning where the scene has ``<model>``s but none of them is drawn: the
-        picture would be empty without a word (each ignored element has its own warning)."""
-        if self.instances:
-            return
-        stack, first, count = [root], None, 0
-        while stack:
-            el = stack.pop()
-            if el.name == "model":
-                count += 1
-                first = el if first is None or el.line < first.line else first
-            stack.extend(el.children)
-        if first is not None and not self.diag.errors:
-            self.warn(first, f"none of the scene's {count} <model>s is drawn (see the "
-                      "warnings above): the picture is empty", kind="nothing drawn")
+    def open_files(self) -> None:
+        """Read every model and texture the scene names (check mode)."""
+        self.files.open_files()
 
-    def warn_guessed_encoding(self) -> None:
-        """One warning where the file declared no encoding and was not UTF-8, one where
-        attribute values had no quotes."""
-        if self.doc.unquoted:
-            self.diag.warning(self.doc.unquoted, 1, "attribute values without quotes "
-                              "(x=10): not XML, read as TinyXML reads them, with the quotes "
-                              'added; write x="10"', "unquoted values")
-        if self.doc.guessed is None:
-            return
-        codec, offset = self.doc.guessed
-        data = self.doc.data
-        name = "Windows-1252" if codec == "windows-1252" else "Latin-1 (ISO-8859-1)"
-        self.diag.warning(data.count(b"\n", 0, offset) + 1, self.doc.column(offset),
-                          f"not UTF-8 text (byte 0x{data[offset]:02x}) and no encoding "
-                          f"declared: read as {name}, as Windows editors save it; declare "
-                          f'it: <?xml version="1.0" encoding="{codec}"?>',
-                          "encoding guessed")
-
-    def world(self, root: XmlElement) -> tuple[int, int, Camera, list[Light], int]:
+    def world_children(self, root: XmlElement) -> tuple[int, int, Camera, list[Light], int]:
         """Read ``<world>``'s children: (width, height, camera, lights, line of <window>)."""
+        read, world = self.read, self.world
         width = height = 512
         camera = Camera()
         lights: list[Light] = []
@@ -267,25 +236,61 @@ class _Loader(GroupReader):
         window_line = 0
         for child in root.children:
             if child.name in ("window", "camera"):
-                if not self.first(child, seen):
+                if not read.first(child, seen):
                     continue
                 if child.name == "window":
-                    width, height = self.window(child)
+                    width, height = world.window(child)
                     window_line = child.line
                 else:
-                    camera = self.camera(child)
+                    camera = world.camera(child)
             elif child.name == "lights":
-                lights += self.lights(child, len(lights))
+                lights += world.lights(child, len(lights))
             elif child.name == "group":
-                self.group_tree(child)
+                self.groups.group_tree(child)
             elif child.name in ("models", "model"):
-                self.warn(child, f"<{child.tag}> directly in <{root.tag}>, outside any "
+                read.warn(child, f"<{child.tag}> directly in <{root.tag}>, outside any "
                           "<group>: drawn as a group of its own", kind="models outside group")
-                self.group_tree(XmlElement("group", "group", {}, child.line, child.offset,
-                                           [child]))
+                self.groups.group_tree(XmlElement("group", "group", {}, child.line,
+                                                  child.offset, [child]))
             else:
-                self.unknown(child, root)
-        lights += self.group_lights
-        self.check_light_count(lights)
-        self.none_drawn(root)
+                read.unknown(child, root)
+        lights += self.state.group_lights
+        world.check_light_count(lights)
+        none_drawn(read, self.state, root)
         return width, height, camera, lights, window_line
+
+
+def none_drawn(read: ElementReader, state: LoadState, root: XmlElement) -> None:
+    """A warning where the scene has ``<model>``s but none of them is drawn: the picture
+    would be empty without a word (each ignored element has its own warning)."""
+    if state.instances:
+        return
+    stack, first, count = [root], None, 0
+    while stack:
+        el = stack.pop()
+        if el.name == "model":
+            count += 1
+            first = el if first is None or el.line < first.line else first
+        stack.extend(el.children)
+    if first is not None and not read.diag.errors:
+        read.warn(first, f"none of the scene's {count} <model>s is drawn (see the "
+                  "warnings above): the picture is empty", kind="nothing drawn")
+
+
+def warn_guessed_encoding(doc: XmlDocument, diag: Diagnostics) -> None:
+    """One warning where the file declared no encoding and was not UTF-8, one where
+    attribute values had no quotes."""
+    if doc.unquoted:
+        diag.warning(doc.unquoted, 1, "attribute values without quotes "
+                     "(x=10): not XML, read as TinyXML reads them, with the quotes "
+                     'added; write x="10"', "unquoted values")
+    if doc.guessed is None:
+        return
+    codec, offset = doc.guessed
+    data = doc.data
+    name = "Windows-1252" if codec == "windows-1252" else "Latin-1 (ISO-8859-1)"
+    diag.warning(data.count(b"\n", 0, offset) + 1, doc.column(offset),
+                 f"not UTF-8 text (byte 0x{data[offset]:02x}) and no encoding "
+                 f"declared: read as {name}, as Windows editors save it; declare "
+                 f'it: <?xml version="1.0" encoding="{codec}"?>',
+                 "encoding guessed")

@@ -15,7 +15,8 @@ from vkengine.scene._xml import XmlElement
 from vkengine.scene.colours import Colour, ColourReader, glcolor, make_material
 from vkengine.scene.files import FileReader
 from vkengine.scene.program import InstanceSpec
-from vkengine.scene.types import Material
+from vkengine.scene.reader import ElementReader
+from vkengine.scene.state import LoadState
 
 if TYPE_CHECKING:
     from vkengine.scene.groups import GroupWalk
@@ -26,15 +27,20 @@ def has_models(el: XmlElement) -> bool:
     return el.name == "models" and any(c.name == "model" for c in el.children)
 
 
-class ModelReader(FileReader, ColourReader):
-    """Fills ``instances``, ``model_index`` and ``material_index``."""
+class ModelReader:
+    """``<models>`` and ``<model>``: fills ``state.instances``, ``state.model_index``,
+    ``state.material_index`` and ``state.pending`` (a glColor's models); their files are
+    read by ``files``, their colours by ``colours``."""
 
-    instances: list[InstanceSpec]
-    model_index: dict[Path, int]
-    material_index: dict[Material, int]
+    def __init__(self, read: ElementReader, state: LoadState, files: FileReader,
+                 colours: ColourReader) -> None:
+        self.read = read
+        self.state = state
+        self.files = files
+        self.colours = colours
 
     def models(self, models: XmlElement, g: GroupWalk) -> None:
-        self.attrs(models)
+        self.read.attrs(models)
         children = models.children
         if has_models(models):
             g.drew(models)
@@ -43,10 +49,10 @@ class ModelReader(FileReader, ColourReader):
             model = children[i]
             i += 1
             if model.name == "color":  # before the models, or a glColor between them
-                g.colour = self.outside_colour(model)
+                g.colour = self.colours.outside_colour(model)
                 continue
             if model.name != "model":
-                self.unknown(model, models)
+                self.read.unknown(model, models)
                 continue
             extra = self.siblings(model, children, i)
             i += len(extra)
@@ -62,7 +68,8 @@ class ModelReader(FileReader, ColourReader):
                 and not glcolor(children[i]):
             sib = children[i]
             file = model.attrs.get("file", ("file", "..."))[1]
-            self.warn(sib, f"<{sib.tag}> after <{model.tag} file=\"{quote(file, quoted=False)}\"/> "
+            shown = quote(file, quoted=False)
+            self.read.warn(sib, f"<{sib.tag}> after <{model.tag} file=\"{shown}\"/> "
                       f"(line {model.line}) is taken as that model's; write it inside: "
                       f'<model file="{quote(file, quoted=False)}"><{sib.tag} .../></model>',
                       kind="sibling of a model")
@@ -73,8 +80,8 @@ class ModelReader(FileReader, ColourReader):
     def model(self, model: XmlElement, children: list[XmlElement], g: GroupWalk) -> None:
         """One ``<model>`` (``children``: its own and its siblings'): an instance, drawn with
         the group's state, unless its file or texture is unusable."""
-        values = self.attrs(model)
-        file_path = self.file_path(model, values, "model")
+        values = self.read.attrs(model)
+        file_path = self.files.file_path(model, values, "model")
         texture, own, ok = self.material(model, children)
         colour = own if own is not None else g.colour
         if colour is not None and colour.outside:
@@ -82,15 +89,15 @@ class ModelReader(FileReader, ColourReader):
             colour.took.append(f"{shown} (line {model.line})")
         if file_path is None or not ok:
             return
-        m_index = self.model_index.setdefault(file_path, len(self.model_index))
+        m_index = self.state.model_index.setdefault(file_path, len(self.state.model_index))
         node, rel = g.state[0], g.state[1]
         if colour is None or (colour.flat is None and not colour.outside):
             material = make_material(colour, texture)
-            t_index = self.material_index.setdefault(material, len(self.material_index))
+            t_index = self.state.material_index.setdefault(material, len(self.state.material_index))
         else:  # lit or flat: known once every light is read (load)
             t_index = -1
-            self.pending.append((len(self.instances), colour, texture))
-        self.instances.append(InstanceSpec(node, rel, m_index, t_index))
+            self.state.pending.append((len(self.state.instances), colour, texture))
+        self.state.instances.append(InstanceSpec(node, rel, m_index, t_index))
 
     def material(self, model: XmlElement, children: list[XmlElement]
                  ) -> tuple[Path | None, Colour | None, bool]:
@@ -101,14 +108,14 @@ class ModelReader(FileReader, ColourReader):
         ok = True
         for child in children:
             if child.name not in ("texture", "color"):
-                self.unknown(child, model)
-            elif not self.first(child, seen):
+                self.read.unknown(child, model)
+            elif not self.read.first(child, seen):
                 continue
             elif child.name == "texture":
-                values = self.attrs(child)
-                self.no_children(child)
-                texture = self.file_path(child, values, "texture")
+                values = self.read.attrs(child)
+                self.read.no_children(child)
+                texture = self.files.file_path(child, values, "texture")
                 ok = ok and texture is not None
             else:
-                own = self.colour(child, outside=False)
+                own = self.colours.colour(child, outside=False)
         return texture, own, ok

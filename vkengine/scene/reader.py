@@ -1,10 +1,11 @@
 """``ElementReader``: where a scene element is, what is wrong with it, and its attributes.
 
-The base of the loader's element handlers (world.py, groups.py, models.py, colours.py,
-files.py): problems are reported at an element or one of its attributes through
-``Diagnostics`` (an error inside an unknown element is a warning), unknown and misplaced
-elements are warned about with a suggestion and still checked inside, and attributes are
-read through the table in schema.py (type, default, accepted spellings).
+Handed to each of the loader's readers (world.py, groups.py, models.py, colours.py,
+files.py), which hold it rather than inherit it: problems are reported at an element or
+one of its attributes through ``Diagnostics`` (an error inside an unknown element is a
+warning), unknown and misplaced elements are warned about with a suggestion and still
+checked inside, and attributes are read through the table in schema.py (type, default,
+accepted spellings).
 """
 
 from __future__ import annotations

@@ -12,7 +12,7 @@ import numpy as np
 from generator.errors import quote
 from vkengine.scene._xml import XmlElement
 from vkengine.scene.colours import ColourReader
-from vkengine.scene.reader import AttrValue, closest
+from vkengine.scene.reader import AttrValue, ElementReader, closest
 from vkengine.scene.schema import LIGHT_TYPES
 from vkengine.scene.types import Camera, Light
 
@@ -58,24 +58,30 @@ def _vec_text(v: np.ndarray) -> str:
     return ", ".join(f"{x:.6g}" for x in v.tolist())
 
 
-class WorldReader(ColourReader):
-    """The children of ``<world>`` other than the groups."""
+class WorldReader:
+    """The children of ``<world>`` other than the groups: each method returns what it
+    read (the window's size, the camera, the lights); the lights' colours are read by
+    ``colours``."""
+
+    def __init__(self, read: ElementReader, colours: ColourReader) -> None:
+        self.read = read
+        self.colours = colours
 
     def window(self, el: XmlElement) -> tuple[int, int]:
-        values = self.attrs(el)
-        self.no_children(el)
+        values = self.read.attrs(el)
+        self.read.no_children(el)
         size = []
         for key in ("width", "height"):
             value = float(values.get(key, 512.0))
             if value < 1 or not value.is_integer():
-                self.error(el, f'<{el.tag}> {key}="{quote(el.attrs[key][1], quoted=False)}" '
+                self.read.error(el, f'<{el.tag}> {key}="{quote(el.attrs[key][1], quoted=False)}" '
                            "must be a positive integer", key)
                 value = 512.0
             size.append(int(value))
         return size[0], size[1]
 
     def camera(self, el: XmlElement) -> Camera:
-        self.attrs(el)
+        self.read.attrs(el)
         d = Camera()
         vectors = {
             "position": tuple(d.position.tolist()),
@@ -87,25 +93,25 @@ class WorldReader(ColourReader):
         projection = el
         for child in el.children:
             if child.name not in ("position", "lookat", "up", "projection"):
-                self.unknown(child, el)
+                self.read.unknown(child, el)
                 continue
-            if not self.first(child, seen):
+            if not self.read.first(child, seen):
                 continue
-            values = self.attrs(child)
-            self.no_children(child)
+            values = self.read.attrs(child)
+            self.read.no_children(child)
             if child.name == "projection":
                 projection = child
                 fov = float(values.get("fov", fov))
                 near = float(values.get("near", near))
                 far = float(values.get("far", far))
             else:
-                vectors[child.name] = self.vec(values, ("x", "y", "z"), vectors[child.name])
+                vectors[child.name] = self.read.vec(values, ("x", "y", "z"), vectors[child.name])
         self.check_projection(projection, fov, near, far)
         if not 0.0 < fov < 180.0:
             fov = d.fov
         position, look_at, up = (np.array(vectors[k]) for k in ("position", "lookat", "up"))
         up = self.check_view(el, position, look_at, up)
-        if self.diag.errors:
+        if self.read.diag.errors:
             return d
         return Camera(position=position, look_at=look_at, up=up, fov=fov, near=near, far=far)
 
@@ -113,13 +119,13 @@ class WorldReader(ColourReader):
                          far: float) -> None:
         """Report a field of view outside (0, 180), near <= 0 or >= far, far / near too big."""
         if not 0.0 < fov < 180.0:
-            self.error(projection, f"fov {fov:g} must be between 0 and 180 degrees", "fov")
+            self.read.error(projection, f"fov {fov:g} must be between 0 and 180 degrees", "fov")
         if near <= 0.0:
-            self.error(projection, f"near {near:g} must be positive", "near")
+            self.read.error(projection, f"near {near:g} must be positive", "near")
         elif near >= far:
-            self.error(projection, f"near {near:g} must be less than far {far:g}", "far")
+            self.read.error(projection, f"near {near:g} must be less than far {far:g}", "far")
         elif far / near > DEPTH_RATIO:
-            self.warn(projection, f"far / near = {far / near:.3g} is over {DEPTH_RATIO:g}: "
+            self.read.warn(projection, f"far / near = {far / near:.3g} is over {DEPTH_RATIO:g}: "
                       "distant surfaces may fight in the depth buffer (raise near)", "far")
 
     def check_view(self, el: XmlElement, position: np.ndarray, look_at: np.ndarray,
@@ -131,16 +137,16 @@ class WorldReader(ColourReader):
         fl = float(np.linalg.norm(forward))
         ul = float(np.linalg.norm(up))
         if fl == 0.0:
-            self.error(el, "the camera position and lookAt are the same point")
+            self.read.error(el, "the camera position and lookAt are the same point")
         elif ul == 0.0:
-            self.error(el, "the camera up vector is zero")
+            self.read.error(el, "the camera up vector is zero")
         elif np.linalg.norm(np.cross(forward / fl, up / ul)) < 1e-9:
             chosen = sensible_up(forward / fl)
             vertical = abs(forward[1]) / fl > 0.5
             view = (" (looking straight " + ("down" if forward[1] < 0 else "up") + ")"
                     if vertical else "")
             how = ", a top view with X to the right" if vertical else ""
-            self.warn(el, f"the camera up vector is parallel to the view direction{view}: "
+            self.read.warn(el, f"the camera up vector is parallel to the view direction{view}: "
                       f"up taken as ({_vec_text(chosen)}){how}, as their engines drew it "
                       "(write another <up> to choose)", kind="camera up")
             return chosen
@@ -149,7 +155,7 @@ class WorldReader(ColourReader):
     def lights(self, el: XmlElement, before: int = 0) -> list[Light]:
         """The usable ``<light>``s of ``<lights>`` (``before``: those of earlier ``<lights>``
         elements; the one past ``MAX_LIGHTS`` in all is kept in ``first_extra_light``)."""
-        self.attrs(el)
+        self.read.attrs(el)
         lights: list[Light] = []
         for light in el.children:
             if light.name == "light":
@@ -159,7 +165,7 @@ class WorldReader(ColourReader):
                     if before + len(lights) == MAX_LIGHTS + 1:
                         self.first_extra_light = light
             else:
-                self.unknown(light, el)
+                self.read.unknown(light, el)
         return lights
 
     def check_light_count(self, lights: list[Light]) -> None:
@@ -167,42 +173,42 @@ class WorldReader(ColourReader):
         refuse the scene; ``vkengine check`` says so first)."""
         extra = getattr(self, "first_extra_light", None)
         if len(lights) > MAX_LIGHTS and extra is not None:
-            self.error(extra, f"{len(lights)} lights; the engine draws at most {MAX_LIGHTS}")
+            self.read.error(extra, f"{len(lights)} lights; the engine draws at most {MAX_LIGHTS}")
 
     def light(self, el: XmlElement) -> Light | None:
-        values = self.attrs(el)
+        values = self.read.attrs(el)
         written = values.get("type")
         if written is None:
-            if self.absent(el, "type"):
-                self.error(el, '<light> needs attribute "type"', kind="missing attribute")
+            if self.read.absent(el, "type"):
+                self.read.error(el, '<light> needs attribute "type"', kind="missing attribute")
             return None
         assert isinstance(written, str)
         kind = LIGHT_TYPES.get(written)
         if kind is None:
             guess = closest(written, tuple(LIGHT_TYPES))
             tip = f'; did you mean "{guess}"?' if guess else ""
-            self.error(el, f'unknown light type "{quote(el.attrs["type"][1], quoted=False)}" '
+            self.read.error(el, f'unknown light type "{quote(el.attrs["type"][1], quoted=False)}" '
                        f"(expected point, directional or spot){tip}", "type")
             return None
         for low in el.attrs:
             if low in ALL_NEEDS and low not in LIGHT_USES[kind]:
-                self.warn(el, f'not used by a {kind} light "{el.attrs[low][0]}" on '
+                self.read.warn(el, f'not used by a {kind} light "{el.attrs[low][0]}" on '
                           f"<{el.tag}> (ignored)", low, kind="attribute not used")
         position, direction, cutoff = self.light_placement(el, values, kind)
         colors = dict(LIGHT_COLOR)
         written_rgb: list[float] = []
         if any(k in values for k in "rgb"):
-            rgb = self.rgb(el, values, colors["diffuse"], written_rgb)
+            rgb = self.colours.rgb(el, values, colors["diffuse"], written_rgb)
             colors["diffuse"] = colors["specular"] = rgb
-        self.color_children(el, colors, written_rgb)
+        self.colours.color_children(el, colors, written_rgb)
         for child in el.children:   # a <color> in a light: its colours, as if written in it
             if child.name == "color":
-                own = self.attrs(child)
+                own = self.read.attrs(child)
                 if any(k in own for k in "rgb"):
-                    rgb = self.rgb(child, own, colors["diffuse"], written_rgb)
+                    rgb = self.colours.rgb(child, own, colors["diffuse"], written_rgb)
                     colors["diffuse"] = colors["specular"] = rgb
-                self.color_children(child, colors, written_rgb)
-        self.small_scale(el, written_rgb, "light")
+                self.colours.color_children(child, colors, written_rgb)
+        self.colours.small_scale(el, written_rgb, "light")
         attenuation, exponent = self.light_fading(el, values, kind)
         return Light(kind=kind, position=position, direction=direction, cutoff=cutoff,
                      attenuation=attenuation, exponent=exponent,
@@ -214,20 +220,20 @@ class WorldReader(ColourReader):
         att = np.array([float(values.get(k, d)) for k, d in FADING])
         if (att < 0.0).any():
             key = FADING[int(np.argmax(att < 0.0))][0]
-            self.error(el, f"<{el.tag}> {el.attrs[key][0]}={values[key]:g}: attenuation "
+            self.read.error(el, f"<{el.tag}> {el.attrs[key][0]}={values[key]:g}: attenuation "
                        "must not be negative (OpenGL refuses it)", key)
             att = np.array([1.0, 0.0, 0.0])
         elif not att.any():
-            self.error(el, f"<{el.tag}> constant, linear and quadratic attenuation are all "
+            self.read.error(el, f"<{el.tag}> constant, linear and quadratic attenuation are all "
                        "0: the light would be infinitely bright", "constant")
             att = np.array([1.0, 0.0, 0.0])
         exponent = float(values.get("exponent", 0.0))
         if exponent < 0.0:
-            self.error(el, f"spot exponent {exponent:g} must not be negative (OpenGL refuses "
+            self.read.error(el, f"spot exponent {exponent:g} must not be negative (OpenGL refuses "
                        "it)", "exponent")
             exponent = 0.0
         elif exponent > 128.0:
-            self.warn(el, f"spot exponent {exponent:g} is outside 0..128, which OpenGL "
+            self.read.warn(el, f"spot exponent {exponent:g} is outside 0..128, which OpenGL "
                       "refuses: drawn as written", "exponent", kind="spot exponent")
         if kind == "directional":   # OpenGL: a directional light never fades
             att = np.array([1.0, 0.0, 0.0])
@@ -240,27 +246,27 @@ class WorldReader(ColourReader):
         direction = np.zeros(3)
         cutoff = 180.0
         if kind != "directional":
-            position = np.array([self.required(el, values, k) for k in POS])
+            position = np.array([self.read.required(el, values, k) for k in POS])
         if kind != "point":
-            direction = np.array([self.required(el, values, k) for k in DIR])
+            direction = np.array([self.read.required(el, values, k) for k in DIR])
             length = float(np.linalg.norm(direction))
             if length == 0.0:
-                self.error(el, f"the {kind} light's direction is zero")
+                self.read.error(el, f"the {kind} light's direction is zero")
                 direction = np.array([0.0, 0.0, 1.0])
             else:
                 direction = direction / length
         if kind == "spot":
-            cutoff = self.required(el, values, "cutoff", 180.0)
+            cutoff = self.read.required(el, values, "cutoff", 180.0)
             if not 0.0 <= cutoff <= 180.0:
-                self.error(el, f"spot cutoff {cutoff:g} must be in [0, 180] degrees (the "
+                self.read.error(el, f"spot cutoff {cutoff:g} must be in [0, 180] degrees (the "
                            "cone's half-angle)", "cutoff")
                 cutoff = 180.0
             elif cutoff == 0.0:
-                self.warn(el, "spot cutoff 0 lights only the exact axis of the spot, as in "
+                self.read.warn(el, "spot cutoff 0 lights only the exact axis of the spot, as in "
                           "OpenGL: nothing this light lights will show", "cutoff",
                           kind="spot cutoff")
             elif 90.0 < cutoff < 180.0:
-                self.warn(el, f"spot cutoff {cutoff:g}: OpenGL refuses cutoffs between 90 "
+                self.read.warn(el, f"spot cutoff {cutoff:g}: OpenGL refuses cutoffs between 90 "
                           "and 180 (an OpenGL engine keeps 180 and lights all around); drawn "
                           f"as a cone of {cutoff:g} degrees about the axis", "cutoff",
                           kind="spot cutoff")
