@@ -416,6 +416,39 @@ def test_the_mixin_check_finds_a_seeded_chain() -> None:
         "vkengine/scene/chain.py:4: Other(ElementReader)"]
 
 
+#: Where ``print`` may stand: the command line and what it runs for the person at the
+#: terminal (the window's key help, frame summary and screenshot lines, the notebook's
+#: error line), the developer tools run as scripts, and the handlers of vkengine/log.py.
+#: The library (gpu, rendering, scene, io, api, ...) logs instead (vkengine/log.py).
+PRINTS_ALLOWED = ("vkengine.commands", "vkengine.window", "vkengine.notebook",
+                  "vkengine.__main__", "vkengine.log", "vkengine.scene.doc",
+                  "vkengine.assets.make_font")
+
+
+def print_calls(name: str, source: str) -> list[str]:
+    """``module:line: print`` for each ``print(...)`` in library module ``name``."""
+    if any(_within(name, p) for p in PRINTS_ALLOWED):
+        return []
+    return [f"{name}:{node.lineno}: print" for node in ast.walk(ast.parse(source))
+            if isinstance(node, ast.Call) and isinstance(node.func, ast.Name)
+            and node.func.id == "print"]
+
+
+def test_library_code_prints_nothing() -> None:
+    found = []
+    for path in sorted((ROOT / "vkengine").rglob("*.py")):
+        found += print_calls(module_name(path), path.read_text(encoding="utf-8"))
+    assert not found, "library code prints (log it: vkengine/log.py):\n" + "\n".join(found)
+
+
+def test_the_print_check_finds_a_seeded_print() -> None:
+    # What rendering/resources.py had for a downscaled texture.
+    seeded = 'def _warn(line):\n    print(f"vkengine: warning: {line}", file=sys.stderr)\n'
+    assert print_calls("vkengine.rendering.resources", seeded) == [
+        "vkengine.rendering.resources:2: print"]
+    assert print_calls("vkengine.commands.cli", seeded) == []
+
+
 def test_no_test_module_imports_another() -> None:
     """Shared test code lives in tests/helpers/ (or conftest.py): a test module imported by
     another would run its tests twice and tie the two files together."""

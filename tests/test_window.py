@@ -538,20 +538,21 @@ def test_frame_steps_where_the_clock_cannot_step_keep_the_window_drawing(
 
 def test_a_window_resized_past_the_device_limit_is_kept_within_it(
         open_app: Callable, lit_scene: Path, tmp_path: Path,
-        capsys: pytest.CaptureFixture) -> None:
+        caplog: pytest.LogCaptureFixture) -> None:
     app = open_app(lit_scene, screenshots=str(tmp_path))
     limit = app.ctx.max_target_size
     pump(app)
-    capsys.readouterr()
+    caplog.clear()
     for _ in range(2):   # from outside, as a window manager or xdotool would
         xdotool("windowsize", "--sync", window_id(app), str(limit[0] + 3616), "64")
         pump(app, lambda: app.targets.swapchain.width == limit[0], frames=6)
     sc = app.targets.swapchain
     assert (sc.width, sc.height) == (limit[0], 64)
     assert app.glfw.get_framebuffer_size(app.window) == (limit[0], 64)
-    err = capsys.readouterr().err
-    assert err.count("\n") == 1 and err.startswith("vkengine: warning: the window was resized "
-                                                  f"to {limit[0] + 3616}x64"), err
+    # One warning, logged (the command line prints it as "vkengine: warning: ...").
+    told = [r for r in caplog.records if r.name.startswith("vkengine")]
+    assert [r.levelname for r in told] == ["WARNING"], told
+    assert told[0].getMessage().startswith(f"the window was resized to {limit[0] + 3616}x64")
     app.request_screenshot()
     pump(app, lambda: bool(app.shots.saved))
     with Image.open(app.shots.saved[0]) as shot:

@@ -35,7 +35,6 @@ from .io import (
     gif_durations,
     image_format,
     make_output_folder,
-    progress,
     write_gif,
     write_image,
     write_png,
@@ -60,7 +59,7 @@ __all__ = ["IMAGE_FORMATS", "POLYGONS", "SHADINGS", "CacheInfo", "RenderArgs", "
            "check_image_size",
            "check_output", "check_output_file", "check_output_folder", "check_pixels",
            "check_size", "check_time", "gif_durations", "image_format", "make_output_folder",
-           "progress", "render", "render_options", "write_gif", "write_image", "write_png",
+           "render", "render_options", "write_gif", "write_image", "write_png",
            "write_video"]
 
 
@@ -368,7 +367,8 @@ class Renderer:
                ) -> _Frames:
         """(H, W, 4) uint8 renders of ``scene`` at each of ``times``, one GPU set-up for
         all; ``options`` as for ``render``. The arguments are checked and the scene loaded
-        now; the target is made at the first ``next()``. ``close()`` on the iterator, or
+        now (a scene read from a path logs its warnings: vkengine/log.py); the target is
+        made at the first ``next()``. ``close()`` on the iterator, or
         on the Renderer, destroys it; after the Renderer's, ``next()`` raises
         ``EngineError``. A ``KeyboardInterrupt`` (Ctrl-C) while a frame is drawn or
         waited for ends the iterator, its target destroyed once the GPU is done."""
@@ -383,6 +383,8 @@ class Renderer:
         size = check_size(size)
         opts = render_options(**options)
         loaded = self.load(scene)
+        if loaded is not scene:   # read here: its warnings told (logged, vkengine/log.py)
+            loaded.log_warnings()
         it = _Frames(self._lock, self._frames(loaded, checked, size, opts))
         with self._lock:
             self._held.iterators.add(it)

@@ -5,15 +5,13 @@
 * ``write_gif`` / ``write_video``: an animated GIF, an mp4 through ffmpeg.
 * ``check_output``, ``check_image_size``, ``check_output_file``, ``check_output_folder``:
   the one-line ``EngineError`` for an output the engine cannot write, before rendering.
-* ``progress``: a progress bar on stderr for the commands' loops.
 """
 
 from __future__ import annotations
 
 import errno
 import os
-import sys
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import TYPE_CHECKING, BinaryIO
 
@@ -334,14 +332,3 @@ def _save(path: Path, write: Callable[[BinaryIO], object]) -> Path:
     return path
 
 
-def progress(items: Iterable, total: int, label: str = "") -> Iterator:
-    """``items`` unchanged, with a progress bar on stderr when stderr is a terminal."""
-    show = sys.stderr.isatty()
-    for k, item in enumerate(items):
-        yield item
-        if show:
-            done = (k + 1) * 30 // max(total, 1)
-            print(f"\r[{'#' * done}{'.' * (30 - done)}] {k + 1}/{total} {label}", end="",
-                  file=sys.stderr, flush=True)
-    if show:
-        print(file=sys.stderr)

@@ -182,7 +182,7 @@ def run_jobs(jobs: list[Job], options: RenderArgs, device: str | None,
              size: tuple[int, int] | None, workers: int) -> list[Outcome]:
     """Every job's ``Outcome``, in the order of ``jobs``; ``workers`` > 1 spreads them over
     that many processes (spawned: a Vulkan context must not be forked)."""
-    from ..io import progress
+    from .common import progress
 
     if workers <= 1 or len(jobs) <= 1:
         outcomes = [run_job(j, options, device, size)

@@ -24,6 +24,7 @@ from typing import TYPE_CHECKING
 
 from ..errors import EngineError, SceneError, is_vulkan_error, printable
 from ..keys import KEYS
+from ..log import cli_output
 from .common import (
     IMAGE_EXTENSIONS,
     Parser,
@@ -159,7 +160,8 @@ def main(argv: list[str] | None = None, *, offscreen_hint: str | None = None) ->
     told to run instead (``vkengine demo`` names its own ``--offscreen``)."""
     _printable_streams()
     try:
-        return _main(argv, offscreen_hint)
+        with cli_output(printable):   # the library's warnings as "vkengine: warning: ..."
+            return _main(argv, offscreen_hint)
     except BrokenPipeError as exc:
         if exc.filename is not None:
             raise
@@ -323,8 +325,7 @@ def _run(parser: argparse.ArgumentParser, args: argparse.Namespace,
         from ..io import check_not_input
 
         check_not_input(args.output, [args.scene, *scene.file_lines], "--output")
-    for w in scene.warnings:
-        print(printable(f"vkengine: warning: {w}"), file=sys.stderr)
+    scene.log_warnings()   # printed by the handler main() installs
     opts = RenderOptions(shading=args.shading, axes=args.axes, paths=args.paths,
                          normals=args.normals, polygon=args.polygon, samples=args.msaa,
                          lod=args.lod == "on")
@@ -423,8 +424,9 @@ def write_sequence(off: OffscreenRenderer, output: str | Path, frames: int, fps:
     as one set (``sequence.write_frames``: an earlier run's frames never mixed in).
     Returns the paths written.
     """
-    from ..io import check_output, progress, write_gif, write_video
+    from ..io import check_output, write_gif, write_video
     from ..provenance import look_of_renderer
+    from .common import progress
 
     base = Path(output)
     kind = check_output(base)

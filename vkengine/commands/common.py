@@ -1,5 +1,5 @@
 """What every command of ``vkengine`` shares: the one-line usage-error parser, the
-argument types, and the exit status that reports validation messages.
+argument types, the exit status that reports validation messages, and the progress bar.
 
 A usage error is one line on stderr and exit 2 (``Parser``); a value is quoted cut short
 (``generator.errors.quote``: a 1 MB argument stays one short line), imported where a
@@ -11,7 +11,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
 from typing import NoReturn
 
@@ -25,6 +25,19 @@ IMAGE_EXTENSIONS = ".png .jpg .bmp .tif .webp .gif"
 MAX_FRAMES = 1_000_000
 #: The longest a GIF frame can be shown: its delay is 16 bits of 1/100 s.
 MAX_GIF_FRAME_TIME = 655.35
+
+
+def progress(items: Iterable, total: int, label: str = "") -> Iterator:
+    """``items`` unchanged, with a progress bar on stderr when stderr is a terminal."""
+    show = sys.stderr.isatty()
+    for k, item in enumerate(items):
+        yield item
+        if show:
+            done = (k + 1) * 30 // max(total, 1)
+            print(f"\r[{'#' * done}{'.' * (30 - done)}] {k + 1}/{total} {label}", end="",
+                  file=sys.stderr, flush=True)
+    if show:
+        print(file=sys.stderr)
 
 
 def check_frame_rate(fps: float, output: str | Path | None = None, what: str = "--fps"

@@ -17,13 +17,16 @@ loaders list portability drivers at all (``instance_choice``, a pure function).
 from __future__ import annotations
 
 import os
-import sys
 from collections.abc import Collection, Sequence
 
 from ..errors import DeviceError, is_vulkan_error
+from ..log import VALIDATION, child
 from . import driver
 from .lifetime import DeletionQueue
 from .vk import CData, ffi, result_name, vk
+
+# The layer's messages, each logged (vkengine/log.py): ``vkengine: validation: ...``.
+_validation = child(VALIDATION)
 
 VALIDATION_LAYER = "VK_LAYER_KHRONOS_validation"
 DEBUG_UTILS = "VK_EXT_debug_utils"
@@ -92,7 +95,7 @@ class ValidationLog:
         text = text_of(data.pMessage)
         self.messages.append(text)
         if self.echo:
-            print(f"vkengine: validation: {text}", file=sys.stderr, flush=True)
+            _validation.warning("%s", text)
         return vk.VK_FALSE
 
 
@@ -260,7 +263,7 @@ def _create_quietly(info: CData, exts: list[str]) -> CData:
         validation_log.echo = echo
     if echo:
         for text in validation_log.messages[seen:]:
-            print(f"vkengine: validation: {text}", file=sys.stderr, flush=True)
+            _validation.warning("%s", text)
     return instance
 
 

@@ -17,7 +17,6 @@ lines made by lines.py.
 
 from __future__ import annotations
 
-import sys
 from dataclasses import dataclass
 
 import numpy as np
@@ -32,6 +31,7 @@ from ..gpu.pipeline import PipelineLayout, create_render_pass
 from ..gpu.tally import Tally
 from ..gpu.vk import CData, VkBuffer, ffi, vk
 from ..interrupts import uninterrupted
+from ..log import child
 from ..scene import Frame, Scene
 from ..scene.loader import read_named
 from . import layouts as L
@@ -46,6 +46,8 @@ from .lights import MAX_LIGHTS, LightTable
 from .pipelines import POLYGON_MODES, PipelineCache, PipelineKind
 from .record import HAND_OVER_QUERIES, Batch, PassRecorder, pass_parts
 from .resources import GpuMesh, MeshCache, ModelPrefetch, TextureCache, uv_warnings
+
+_log = child(__name__)
 
 # Below this many instances the CPU path costs less than building the compute pipeline
 # (LLVM compiles it on lavapipe: ~0.1 s more before a one-frame render's first pixel).
@@ -175,7 +177,7 @@ class SceneRenderer:
                 np.array([m.radius for m in gpu_meshes] or [0.0]))
             scene.camera_written = True
         for line in uv_warnings(scene, gpu_meshes):
-            self.textures.warn(line)
+            _log.warning("%s", line)
         gpu_textures = [read_named(scene, self.textures.get, p)
                         for p in scene.program.texture_files]
         self.count.textures(gpu_textures)
@@ -455,12 +457,13 @@ def _pick_samples(ctx: Context, wanted: int | None, polygon: str = "fill") -> in
     By default 4 on a GPU and 1 on a CPU rasteriser such as lavapipe, where 4x MSAA
     measured 3 to 8 times the frame time (benchmarks/bench_render.py). A count the
     device lacks (lavapipe has 1 and 4) gets a one-line notice of the count used, as
-    does one asked of a wireframe or point drawing, which is never multisampled.
+    does one asked of a wireframe or point drawing, which is never multisampled (logged at
+    INFO: vkengine/log.py).
     """
     if polygon != "fill":
         if wanted not in (None, 1):
-            print(f"vkengine: MSAA {wanted}: {polygon} drawing is not multisampled (the "
-                  "course's aliased lines); using 1", file=sys.stderr)
+            _log.info("MSAA %s: %s drawing is not multisampled (the course's aliased "
+                      "lines); using 1", wanted, polygon)
         return 1
     if wanted is None:   # on the context's counts (tests may narrow them)
         return choices.default_count(ctx.limits.sample_counts,
@@ -468,8 +471,7 @@ def _pick_samples(ctx: Context, wanted: int | None, polygon: str = "fill") -> in
     n = ctx.nearest_samples(wanted)
     if n != wanted:
         counts = ", ".join(map(str, ctx.limits.sample_counts))
-        print(f"vkengine: MSAA {wanted}: {ctx.device_name} supports {counts}; using {n}",
-              file=sys.stderr)
+        _log.info("MSAA %s: %s supports %s; using %s", wanted, ctx.device_name, counts, n)
     return n
 
 

@@ -6,8 +6,6 @@ index buffer (or one texture) for it: the seed's ``VertexBuffers`` map.
 
 from __future__ import annotations
 
-import sys
-from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -22,11 +20,14 @@ from ..gpu.context import Context
 from ..gpu.image import Image, create_texture
 from ..gpu.memory import Buffer, upload_buffer
 from ..gpu.vk import vk
+from ..log import child
 from ..scene.images import read_image, to_rgba  # noqa: F401  (read here for the caches)
 
 if TYPE_CHECKING:
     from ..scene import Scene
     from .lod import MeshLod
+
+_log = child(__name__)
 
 
 @dataclass
@@ -189,19 +190,18 @@ def uv_warnings(scene: Scene, meshes: list[GpuMesh]) -> list[str]:
 
 
 def _warn(line: str) -> None:
-    print(f"vkengine: warning: {line}", file=sys.stderr)
+    _log.warning("%s", line)
 
 
 class TextureCache:
     """One ``GpuTexture`` per distinct image file; ``None`` maps to a 1x1 white texture.
 
     Images larger than the device's ``maxImageDimension2D`` are downscaled to it, with
-    a ``warn(line)`` (default: a ``vkengine: warning:`` line on stderr).
+    a warning on the ``vkengine.rendering.resources`` logger (vkengine/log.py).
     """
 
-    def __init__(self, ctx: Context, warn: Callable[[str], None] = _warn) -> None:
+    def __init__(self, ctx: Context) -> None:
         self.ctx = ctx
-        self.warn = warn
         self._textures: dict[Path | None, GpuTexture] = {}
 
     def get(self, path: Path | None) -> GpuTexture:
@@ -209,7 +209,7 @@ class TextureCache:
         tex = self._textures.get(key)
         if tex is None:
             rgba = (np.full((1, 1, 4), 255, dtype=np.uint8) if key is None
-                    else read_image(key, self.ctx.limits.max_image_dimension, self.warn))
+                    else read_image(key, self.ctx.limits.max_image_dimension, _warn))
             translucent = bool((rgba[..., 3] < 255).any())
             tex = self._textures[key] = GpuTexture(create_texture(self.ctx, rgba), translucent)
         return tex

@@ -34,6 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
+from vkengine.log import child
 from vkengine.scene.curves import CatmullRom, CurveTable, align_rows
 from vkengine.scene.program import (
     CURVE_KINDS,
@@ -45,6 +46,9 @@ from vkengine.scene.program import (
     build_program,
 )
 from vkengine.scene.types import Camera, Frame, Light, Material
+
+# A scene's warnings, logged by ``Scene.log_warnings``.
+_log = child("vkengine.scene")
 
 LEVEL_LOOP_MAX = 48
 
@@ -348,6 +352,12 @@ class Scene:
         # The specs are only needed to build the program.
         self._nodes = []
         self._instances = []
+
+    def log_warnings(self) -> None:
+        """Each of ``warnings`` logged on the ``vkengine.scene`` logger (vkengine/log.py):
+        how the command line, the window and ``vkengine.render`` show them."""
+        for line in self.warnings:
+            _log.warning("%s", line)
 
     @property
     def has_lights(self) -> bool:

@@ -25,6 +25,7 @@ from ..gpu import driver
 from ..gpu.context import Context, create_context
 from ..gpu.lifetime import DeletionQueue
 from ..gpu.vk import ffi, vk
+from ..log import child
 from ..rendering.frame import FrameData, FrameLoop
 from ..rendering.overlay import Overlay
 from ..rendering.record import WINDOW_DENSITY
@@ -42,6 +43,9 @@ from .title import RSS_FRAMES, LoopStats, OverlayText, TitleBar, overlay_lines
 if TYPE_CHECKING:
     from .xdisplay import XDisplayGuard
 
+# Its warnings are logged (vkengine/log.py); its own lines (the keys, the frame summary,
+# "reloaded ...") are what the window says to the person at it: printed.
+_log = child(__name__)
 
 # pyGLFW's switch between the X11 and the Wayland build of GLFW in its wheel.
 GLFW_BUILD_VAR = "PYGLFW_LIBRARY_VARIANT"
@@ -237,9 +241,9 @@ class WindowApp:
         size = (min(width, limit[0]), min(height, limit[1]))
         if not self._said_clamped:
             self._said_clamped = True
-            print(f"vkengine: warning: the window was resized to {width}x{height}; "
-                  f"{self.ctx.device_name} renders at most {limit[0]}x{limit[1]}, so it is "
-                  f"kept at {size[0]}x{size[1]}", file=sys.stderr, flush=True)
+            _log.warning("the window was resized to %sx%s; %s renders at most %sx%s, so it "
+                         "is kept at %sx%s", width, height, self.ctx.device_name, *limit,
+                         *size)
         self.glfw.set_window_size(self.window, *size)
 
     def reload(self) -> bool:
@@ -268,8 +272,7 @@ class WindowApp:
 
     def _adopt(self, scene: Scene, renderer: SceneRenderer) -> None:
         """Draw ``scene`` with ``renderer`` from the next frame on (a reload that worked)."""
-        for w in scene.warnings:
-            print(f"vkengine: warning: {w}", file=sys.stderr)
+        scene.log_warnings()
         old = self.targets   # None while no images could be made yet (minimised)
         if old is not None:
             old.destroy(keep_swapchain=True)   # framebuffers of the old render pass
