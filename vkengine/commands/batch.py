@@ -194,13 +194,21 @@ def run_jobs(jobs: list[Job], options: RenderArgs, device: str | None,
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
     ctx = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=ctx) as pool:
+    with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=ctx,
+                             initializer=_worker_start) as pool:
         futures = {pool.submit(run_job, j, options, device, size): i
                    for i, j in enumerate(jobs)}
         done: dict[int, Outcome] = {}
         for f in progress(as_completed(futures), len(jobs), "scenes"):
             done[futures[f]] = f.result()
     return [done[i] for i in range(len(jobs))]
+
+
+def _worker_start() -> None:
+    """A worker process prints the library's warnings and notices as the command does."""
+    from ..log import use_cli_output
+
+    use_cli_output(printable)
 
 
 def _err(line: str) -> None:
