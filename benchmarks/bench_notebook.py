@@ -1,20 +1,31 @@
 """The notebook view's frame rate, drag-to-frame latency and bytes per frame.
 
     .venv/bin/python benchmarks/bench_notebook.py [--size 800x500] [--frames N]
-        [--no-browser] [SCENE ...]
+        [--no-browser] [--no-kernel] [--browser-scenes N] [--rounds R]
+        [--compare REV] [SCENE ...]
 
 Kernel side, for each scene (default: examples/10_solar_system.xml and, where
 ../shared/reference is there, the course's test_3_2, test_4_1 and test_4_6): a
 ``ViewSession`` at ``--size`` turned by one drag step a frame, each frame rendered, read
 back and compressed as jupyter_rfb sends it (JPEG at quality 80; the lossless PNG it sends
-0.3 s after the last move is listed too). Prints frames/s (1 / mean time of drag + render
-+ encode), mean and p95 ms, and kB per frame.
+0.3 s after the last move is listed too), and the same at the reduced size and quality a
+view uses while the pointer is down (``widget.MOVING_SCALE``, ``widget.MOVING_QUALITY``).
+Prints frames/s (1 / mean time of drag + render + encode), mean and p95 ms, kB per frame.
 
 Browser side (unless ``--no-browser``): JupyterLab on 127.0.0.1 and headless Chromium
-(as tests/test_notebook_browser.py), a notebook with ``view(SCENE, size)`` of the first
-scene. Measured in the page, with ``performance.now()``: the latency from a pointer move
-(a drag step by Selenium, then a pause) to the next frame shown (the ``load`` of the view's
-image), the frames shown per second during a continuous drag, and while playing.
+(as tests/test_notebook_browser.py), one notebook cell showing ``view(SCENE, size)`` of
+each of the first ``--browser-scenes`` scenes in turn. The pointer is driven as a mouse
+would be, through Chromium's input (DevTools ``Input.dispatchMouseEvent``), and timed in
+the page (``performance.now()``) and in the kernel (a recorder wrapped around the view's
+canvas): the latency from a single drag step to the next frame shown, the frames shown a
+second during a continuous drag at 60 pointer moves a second (and where the time of each
+frame went: render and read-back, JPEG, kernel to page, decode, the page's
+acknowledgement back to the kernel; the latency from the pointer move a frame shows to
+its being shown), the bytes a frame, and the frames shown a second while playing.
+``--compare REV`` runs each scene also with the notebook package of git revision ``REV``
+(copied into the temporary folder as a package of its own), interleaved with today's,
+``--rounds`` times: an A/B on the same server, browser and kernel. Each run prints the
+machine's load average beside it.
 
 The machine this runs on is shared: the figures move with its load; run it a few times.
 """
@@ -22,7 +33,10 @@ The machine this runs on is shared: the figures move with its load; run it a few
 from __future__ import annotations
 
 import argparse
+import json
+import os
 import statistics
+import subprocess
 import sys
 import tempfile
 import time
@@ -36,7 +50,7 @@ from jupyter_rfb._utils import array2compressed  # noqa: E402
 
 from vkengine.notebook.session import ViewSession  # noqa: E402
 
-COURSE = ("phase3/test_3_2", "phase4/test_4_1", "phase4/test_4_6")
+COURSE = ("phase4/test_4_1", "phase4/test_4_6", "phase3/test_3_2")
 
 
 def scenes(work: Path) -> list[Path]:
@@ -56,21 +70,27 @@ def scenes(work: Path) -> list[Path]:
     return found
 
 
-def kernel_side(scene: Path, size: tuple[int, int], frames: int) -> dict:
+def load() -> str:
+    return Path("/proc/loadavg").read_text().split()[0] if Path("/proc/loadavg").is_file() \
+        else "?"
+
+
+def kernel_side(scene: Path, size: tuple[int, int], frames: int, scale: float = 1.0,
+                quality: int = 80) -> dict:
     s = ViewSession(scene, size)
     try:
         s.clock.paused = True
         for _ in range(5):
             s.drag("left", 4, 1)
-            array2compressed(s.frame(), 80)
+            array2compressed(s.frame(scale), quality)
         times, sizes = [], []
         for _ in range(frames):
             t0 = time.perf_counter()
             s.drag("left", 4, 1)
-            _, data = array2compressed(s.frame(), 80)
+            _, data = array2compressed(s.frame(scale), quality)
             times.append(time.perf_counter() - t0)
             sizes.append(len(data))
-        _, png = array2compressed(s.last, 100)
+        _, png = array2compressed(s.frame(), 100)
     finally:
         s.close()
     mean = statistics.fmean(times)
@@ -79,138 +99,438 @@ def kernel_side(scene: Path, size: tuple[int, int], frames: int) -> dict:
             "jpeg_kb": statistics.fmean(sizes) / 1000, "png_kb": len(png) / 1000}
 
 
+# -- the browser side ---------------------------------------------------------------------
+
+#: Run in the kernel once: ``hook(view)`` records, in wall-clock seconds (the page's
+#: clocks are read as the same), each event the canvas gets, each frame drawn, each frame
+#: sent and each acknowledgement from the page; ``dump()`` prints and clears them.
+KERNEL_HOOK = """
+import json as _json, time as _time
+_T = {"ev": [], "draw": [], "send": [], "fb": []}
+def hook(v):
+    c = v.canvas
+    he, gf, sd = c.handle_event, c.get_frame, c.send
+    def handle_event(e):
+        _T["ev"].append((_time.time(), e.get("type"), e.get("timestamp")))
+        he(e)
+    def get_frame():
+        t0 = _time.time(); a = gf()
+        _T["draw"].append((t0, _time.time(), None if a is None else int(a.shape[1])))
+        return a
+    def send(content, buffers=None):
+        if isinstance(content, dict) and content.get("type") == "framebufferdata":
+            _T["send"].append((_time.time(), content["index"], content["mimetype"],
+                               len(buffers[0]) if buffers else 0, content["timestamp"]))
+        sd(content, buffers)
+    c.handle_event, c.get_frame, c.send = handle_event, get_frame, send
+    c.observe(lambda ch: _T["fb"].append((_time.time(), ch["new"].get("index"),
+                                          ch["new"].get("localtime"))),
+              names="_frame_feedback")
+    return v
+def dump():
+    print(_json.dumps(_T))
+    for k in _T: _T[k].clear()
+"""
+
+#: The page's clock (ms since the epoch) for each frame that reaches the view (the
+#: object URL the widget makes of it), each image shown (``load``) and each pointer move.
 INSTRUMENT = """
-const img = document.querySelector('img.renderview-view');
-window.__vk = {loads: [], moves: []};
-img.addEventListener('load', () => window.__vk.loads.push(performance.now()));
-img.parentElement.addEventListener('pointermove',
-    () => window.__vk.moves.push(performance.now()), true);
+const img = arguments[0];
+const now = () => performance.timeOrigin + performance.now();
+if (!window.__vkURL) {
+  window.__vkURL = URL.createObjectURL;
+  URL.createObjectURL = (b) => { if (window.__vk && b && b.size !== undefined)
+    window.__vk.blobs.push([now(), b.size]); return window.__vkURL(b); };
+}
+window.__vk = {loads: [], moves: [], blobs: [], origin: performance.timeOrigin};
+img.addEventListener('load', () => window.__vk.loads.push(now()));
+img.addEventListener('pointermove', () => window.__vk.moves.push(now()), true);
 return true;
 """
 
+RUN_CELL = """
+const done = arguments[arguments.length - 1];
+(async () => {
+  const nb = window.jupyterapp.shell.currentWidget.content;
+  nb.widgets[0].model.sharedModel.setSource(arguments[0]);
+  nb.activeCellIndex = 0;
+  await window.jupyterapp.commands.execute('notebook:run-cell');
+  done(true);
+})();
+"""
 
-def browser_side(scene: Path, size: tuple[int, int], work: Path, buffered: int | None
-                 ) -> dict:
-    from helpers.chromium import browser
-    from helpers.jupyter import jupyterlab
-    from selenium.webdriver.common.action_chains import ActionChains
+KERNEL_EXEC = """
+const done = arguments[arguments.length - 1];
+const k = window.jupyterapp.shell.currentWidget.sessionContext.session.kernel;
+const f = k.requestExecute({code: arguments[0], store_history: false});
+let out = '';
+f.onIOPub = (m) => { if (m.header.msg_type === 'stream') out += m.content.text;
+                     if (m.header.msg_type === 'error') out += 'ERROR ' + m.content.evalue; };
+f.done.then(() => done(out), (e) => done('ERROR ' + e));
+"""
+
+VIEW_IMG = """
+const nb = window.jupyterapp.shell.currentWidget.content;
+const i = nb.widgets[0].node.querySelector('img.renderview-view');
+return i && i.complete && i.naturalWidth > 1 && i.getBoundingClientRect().width > 0
+    ? i : null;
+"""
+
+
+class Page:
+    """The notebook page in Chromium: its cell, its kernel and a mouse."""
+
+    def __init__(self, driver: object) -> None:
+        self.driver = driver
+
+    def js(self, script: str, *args: object) -> object:
+        return self.driver.execute_script(script, *args)   # type: ignore[attr-defined]
+
+    def run_cell(self, code: str) -> None:
+        self.driver.execute_async_script(RUN_CELL, code)   # type: ignore[attr-defined]
+
+    def kernel(self, code: str) -> str:
+        out = self.driver.execute_async_script(KERNEL_EXEC, code)   # type: ignore
+        if str(out).startswith("ERROR"):
+            raise SystemExit(f"bench_notebook: the kernel said {out}")
+        return str(out)
+
+    def mouse(self, kind: str, x: float, y: float, pressed: bool = True) -> None:
+        self.driver.execute_cdp_cmd("Input.dispatchMouseEvent", {   # type: ignore
+            "type": kind, "x": x, "y": y, "button": "left" if pressed else "none",
+            "buttons": 1 if pressed else 0, "clickCount": 1})
+
+    def drag(self, x: float, y: float, seconds: float, dx: float, hz: float = 60.0
+             ) -> float:
+        """Press at (x, y), move by ``dx`` at up to ``hz`` moves a second for ``seconds``
+        (or one move where 0; back and forth by 60 moves), release; the moves dispatched a
+        second (Chromium answers each once its page has taken it)."""
+        self.mouse("mousePressed", x, y)
+        start = time.perf_counter()
+        i = 0
+        while i == 0 or time.perf_counter() - start < seconds:
+            x += dx if (i // 60) % 2 == 0 else -dx
+            ahead = start + (i + 1) / hz - time.perf_counter()
+            if ahead > 0:
+                time.sleep(ahead)
+            self.mouse("mouseMoved", x, y)
+            i += 1
+        rate = i / (time.perf_counter() - start)
+        self.mouse("mouseReleased", x, y)
+        return rate
+
+    def main_thread(self) -> dict[str, float]:
+        """The page's main-thread seconds so far (DevTools' Performance metrics)."""
+        got = self.driver.execute_cdp_cmd("Performance.getMetrics", {})   # type: ignore
+        return {m["name"]: m["value"] for m in got["metrics"] if m["name"] in (
+            "TaskDuration", "ScriptDuration", "LayoutDuration", "RecalcStyleDuration")}
+
+
+def cpu_seconds(pids: dict[str, list[int]]) -> dict[str, float]:
+    """CPU seconds (user + system) used so far by each group of processes."""
+    tick = os.sysconf("SC_CLK_TCK")
+    out = {}
+    for name, group in pids.items():
+        total = 0
+        for pid in group:
+            try:
+                fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            total += int(fields[11]) + int(fields[12])
+        out[name] = total / tick
+    return out
+
+
+def descendants(root: int) -> list[int]:
+    """``root`` and the processes under it."""
+    parent = {}
+    for d in Path("/proc").iterdir():
+        if d.name.isdigit():
+            try:
+                parent[int(d.name)] = int((d / "stat").read_text().rsplit(")", 1)[1].split()[1])
+            except OSError:
+                continue
+    found, todo = [root], [root]
+    while todo:
+        p = todo.pop()
+        kids = [c for c, pp in parent.items() if pp == p]
+        found += kids
+        todo += kids
+    return found
+
+
+def open_view(page: Page, package: str, scene: Path, size: tuple[int, int]) -> object:
+    page.run_cell(f"try:\n    v.close()\nexcept NameError:\n    pass\n"
+                  f"import {package} as vn\nv = hook(vn.view({str(scene)!r}, size={size!r}))"
+                  "\nv")
+    img = _wait(lambda: page.js(VIEW_IMG))
+    time.sleep(1.5)   # past its lossless frame
+    return img
+
+
+def measure(page: Page, img: object, drag_s: float, play_s: float,
+            pids: dict[str, list[int]]) -> dict:
     from selenium.webdriver.common.by import By
 
+    page.js(INSTRUMENT, img)
+    r = page.js("const r = arguments[0].getBoundingClientRect();"
+                "return [r.left + r.width / 2, r.top + r.height / 2];", img)
+    x, y = r   # type: ignore[misc]
+    latencies = []
+    for _ in range(8):   # single drag steps, each let settle
+        page.js("window.__vk.loads = []; window.__vk.moves = [];")
+        page.drag(x, y, 0, 8)
+        time.sleep(0.7)
+        vk = page.js("return window.__vk")
+        if vk["moves"]:   # type: ignore[index]
+            after = [t for t in vk["loads"] if t > vk["moves"][-1]]   # type: ignore
+            if after:
+                latencies.append(after[0] - vk["moves"][-1])   # type: ignore[index]
+    page.kernel("dump()")
+    page.js("for (const k of ['loads', 'moves', 'blobs']) window.__vk[k] = [];")
+    cpu0, main0 = cpu_seconds(pids), page.main_thread()
+    sent = page.drag(x, y, drag_s, 4)
+    cpu1, main1 = cpu_seconds(pids), page.main_thread()
+    time.sleep(0.5)
+    vk = page.js("return window.__vk")
+    kt = json.loads(page.kernel("dump()"))
+    drag = drag_figures(vk, kt)   # type: ignore[arg-type]
+    frames = max(drag["frames"], 1)
+    drag["cpu_ms"] = {k: (cpu1[k] - cpu0[k]) * 1000 / frames for k in cpu0}
+    drag["cpu_ms"]["page main thread"] = (main1["TaskDuration"] - main0["TaskDuration"]) \
+        * 1000 / frames
+    drag["dispatched_per_s"] = sent
+    box = page.js("return arguments[0].closest('.vkengine-view')", img)
+    play = box.find_element(By.CSS_SELECTOR, ".vkengine-play")   # type: ignore[attr-defined]
+    play.click()
+    time.sleep(1)
+    page.js("window.__vk.loads = [];")
+    time.sleep(play_s)
+    loads = page.js("return window.__vk.loads")
+    play.click()
+    play_fps = (len(loads) - 1) / ((loads[-1] - loads[0]) / 1000) \
+        if len(loads) > 1 else 0.0   # type: ignore[arg-type,index]
+    return {"latency_ms": statistics.median(latencies) if latencies else float("nan"),
+            "play_fps": play_fps, **drag}
+
+
+def drag_figures(vk: dict, kt: dict) -> dict:
+    """The continuous drag's figures from the page's and the kernel's records."""
+    moves, loads = vk["moves"], vk["loads"]
+    span = (moves[-1] - moves[0]) / 1000 if len(moves) > 1 else float("nan")
+    t0, t1 = moves[0] / 1000, moves[-1] / 1000 + 0.05
+    inside = [t for t in loads if t0 * 1000 <= t <= t1 * 1000]
+    sends = [s for s in kt["send"] if t0 <= s[0] <= t1 and "jpeg" in s[2]]
+    draws = [d for d in kt["draw"] if t0 <= d[0] <= t1]
+    events = [e for e in kt["ev"] if e[1] == "pointer_move" and t0 <= e[0] <= t1]
+    stages: dict[str, list[float]] = {k: [] for k in (
+        "render", "encode", "to_page", "decode", "ack", "shown_after_move")}
+    for d in draws:
+        stages["render"].append(d[1] - d[0])
+    for s in sends:
+        stages["encode"].append(s[0] - s[4])
+    matched = pair_frames(vk["blobs"], sends, loads)
+    for send, blob_t, load_t in matched:
+        stages["to_page"].append(blob_t / 1000 - send[0])
+        stages["decode"].append((load_t - blob_t) / 1000)
+        shown = [e for e in kt["ev"] if e[1] == "pointer_move" and e[0] <= send[4]]
+        if shown and shown[-1][2] is not None:   # the move the frame shows, page clock
+            stages["shown_after_move"].append(load_t / 1000 - (vk["origin"] / 1000
+                                                               + shown[-1][2]))
+    by_index = {s[1]: s for s in sends}
+    for f in kt["fb"]:
+        if f[1] in by_index and f[2]:
+            stages["ack"].append(f[0] - f[2])
+    ms = {k: statistics.median(v) * 1000 if v else float("nan") for k, v in stages.items()}
+    return {"drag_fps": len(inside) / span, "frames": len(inside), "moves_per_s": len(moves) / span,
+            "events_per_s": len(events) / span, "renders_per_s": len(draws) / span,
+            "kb": statistics.fmean(s[3] for s in sends) / 1000 if sends else float("nan"),
+            "width": statistics.median(d[2] for d in draws if d[2]) if draws else 0,
+            **{f"{k}_ms": v for k, v in ms.items()}}
+
+
+def pair_frames(blobs: list, sends: list, loads: list) -> list[tuple]:
+    """(kernel send, page arrival, page shown) for the frames found in both records, in
+    order, by their byte counts."""
+    out, j = [], 0
+    for blob_t, size in blobs:
+        k = j
+        while k < len(sends) and sends[k][3] != size:
+            k += 1
+        if k == len(sends):
+            continue
+        j = k + 1
+        after = [t for t in loads if t >= blob_t]
+        if after:
+            out.append((sends[k], blob_t, after[0]))
+    return out
+
+
+def old_package(rev: str, work: Path) -> str:
+    """The notebook package of git revision ``rev`` as package ``vkengine_notebook_old``
+    under ``work`` (its relative imports of the engine made absolute)."""
+    name = "vkengine_notebook_old"
+    (work / name).mkdir()
+    listing = subprocess.run(["git", "-C", str(ROOT), "ls-tree", "--name-only", rev,
+                              "vkengine/notebook/"], capture_output=True, text=True,
+                             check=True).stdout.split()
+    for path in listing:
+        if path.endswith(".py"):
+            text = subprocess.run(["git", "-C", str(ROOT), "show", f"{rev}:{path}"],
+                                  capture_output=True, text=True, check=True).stdout
+            (work / name / Path(path).name).write_text(text.replace("from ..", "from vkengine."))
+    return name
+
+
+#: ``--quiet-kernel``: the kernel publishes no busy/idle status around the comm messages
+#: it handles (ipykernel sends two for each, and JupyterLab redraws its kernel indicators
+#: and the page's title for each): an experiment, to see what they cost. Undone after.
+QUIET = """
+_k = get_ipython().kernel
+_loud = _k._publish_status
+def _quiet(status, channel, parent=None):
+    p = parent or _k.get_parent(channel)
+    if p and p.get("header", {}).get("msg_type") == "comm_msg":
+        return
+    _loud(status, channel, parent)
+_k._publish_status = _quiet
+"""
+LOUD = "del _k._publish_status"
+
+
+def browser_side(todo: list[Path], size: tuple[int, int], work: Path, args: argparse.Namespace
+                 ) -> list[dict]:
+    from helpers.chromium import browser
+    from helpers.jupyter import jupyterlab
+
+    packages = [("today", "vkengine.notebook", "")]
+    if args.compare:
+        packages.insert(0, (args.compare, old_package(args.compare, work), ""))
+    if args.quiet_kernel:
+        packages.append(("quiet", "vkengine.notebook", QUIET))
     nb = nbformat.v4.new_notebook()
-    nb.cells = [nbformat.v4.new_code_cell(
-        f"import vkengine.notebook as vn\nv = vn.view({str(scene)!r}, size={size!r})\n"
-        + ("" if buffered is None else f"v.canvas.max_buffered_frames = {buffered}\n")
-        + "v")]
+    nb.cells = [nbformat.v4.new_code_cell("")]
     nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3",
                                  "language": "python"}
     nbformat.write(nb, work / "bench.ipynb")
+    results = []
+    os.environ["PYTHONPATH"] = os.pathsep.join(filter(None, [str(work),
+                                                              os.environ.get("PYTHONPATH")]))
     with tempfile.TemporaryDirectory() as profile, jupyterlab(work, work / "lab") as lab:
         driver = browser(Path(profile), "1400,1000")
+        page = Page(driver)
         try:
-            driver.get(lab.page("bench.ipynb"))
-            _wait(lambda: driver.execute_script(
+            driver.get(lab.page("bench.ipynb"))   # type: ignore[attr-defined]
+            _wait(lambda: page.js(
                 "const a = window.jupyterapp; const w = a && a.shell.currentWidget;"
                 "return !!(w && w.sessionContext && w.sessionContext.session &&"
                 " w.sessionContext.session.kernel && w.sessionContext.session.kernel"
                 ".connectionStatus === 'connected');"))
-            driver.execute_script("window.jupyterapp.commands.execute("
-                                  "'notebook:run-all-cells')")
-            _wait(lambda: driver.execute_script(
-                "const i = document.querySelector('img.renderview-view');"
-                "return i && i.complete && i.naturalWidth > 0"))
-            time.sleep(2)
-            driver.execute_script(INSTRUMENT)
-            img = driver.find_element(By.CSS_SELECTOR, "img.renderview-view")
-            shown = (int(img.get_attribute("naturalWidth")),
-                     int(img.get_attribute("naturalHeight")))
-            # Latency: one drag step, then a pause longer than a frame.
-            latencies = []
-            for _ in range(15):
-                driver.execute_script("window.__vk.loads = []; window.__vk.moves = [];")
-                ActionChains(driver, duration=0).move_to_element(img).click_and_hold() \
-                    .move_by_offset(8, 0).release().perform()
-                time.sleep(0.25)
-                vk = driver.execute_script("return window.__vk")
-                if vk["moves"] and vk["loads"]:
-                    after = [t for t in vk["loads"] if t > vk["moves"][-1]]
-                    if after:
-                        latencies.append(after[0] - vk["moves"][-1])
-                time.sleep(0.3)   # past the lossless frame
-            # A continuous drag: frames shown per second while it lasts.
-            driver.execute_script("window.__vk.loads = []; window.__vk.moves = [];")
-            chain = ActionChains(driver, duration=20).move_to_element(img).click_and_hold()
-            for i in range(100):
-                chain.move_by_offset(3 if i < 50 else -3, 0)
-            chain.release().perform()
-            vk = driver.execute_script("return window.__vk")
-            drag_fps = _rate(vk["loads"], vk["moves"])
-            # Playing: the clock runs, a new frame as soon as the browser took the last.
-            play = driver.find_element(By.CSS_SELECTOR, ".vkengine-play")
-            play.click()
-            time.sleep(1)
-            driver.execute_script("window.__vk.loads = [];")
-            time.sleep(5)
-            loads = driver.execute_script("return window.__vk.loads")
-            play.click()
-            play_fps = (len(loads) - 1) / ((loads[-1] - loads[0]) / 1000) if len(loads) > 1 \
-                else 0.0
-            status = driver.find_element(By.CSS_SELECTOR, ".vkengine-status").text
+            page.kernel(KERNEL_HOOK)
+            driver.execute_cdp_cmd("Performance.enable", {})   # type: ignore[attr-defined]
+            for rnd in range(args.rounds):
+                for scene in todo:
+                    for label, package, setup in packages:
+                        avg = load()
+                        if setup:
+                            page.kernel(setup)
+                        img = open_view(page, package, scene, size)
+                        r = measure(page, img, args.drag, args.play, pids(page, driver))
+                        if setup:
+                            page.kernel(LOUD)
+                        r.update(scene=scene.name, code=label, round=rnd, load=avg)
+                        print_run(r)
+                        results.append(r)
+            page.run_cell("v.close()")
         finally:
-            driver.quit()
-    return {"size": shown, "latency_ms": latencies, "drag_fps": drag_fps,
-            "play_fps": play_fps, "status": status}
+            driver.quit()   # type: ignore[attr-defined]
+    return results
 
 
-def _rate(loads: list[float], moves: list[float]) -> float:
-    """Frames shown per second between the first and the last pointer move."""
-    if len(moves) < 2:
-        return 0.0
-    inside = [t for t in loads if moves[0] <= t <= moves[-1] + 50]
-    return len(inside) / ((moves[-1] - moves[0]) / 1000)
+def pids(page: Page, driver: object) -> dict[str, list[int]]:
+    """The processes whose CPU time a drag is charged: the kernel, the Jupyter server
+    (the kernel's parent) and Chromium (the driver's processes)."""
+    kernel = int(page.kernel("import os; print(os.getpid())"))
+    server = int(Path(f"/proc/{kernel}/stat").read_text().rsplit(")", 1)[1].split()[1])
+    chrome = descendants(driver.service.process.pid)   # type: ignore[attr-defined]
+    return {"kernel": [kernel], "server": [server], "chromium": chrome}
 
 
-def _wait(check: object, timeout: float = 120.0) -> None:
+def print_run(r: dict) -> None:
+    print(f"  {r['scene']:20s} {r['code']:8s} load {r['load']:>5s}  drag "
+          f"{r['drag_fps']:5.1f} frames/s (moves {r['moves_per_s']:4.0f}/s, events "
+          f"{r['events_per_s']:4.1f}/s, renders {r['renders_per_s']:4.1f}/s, width "
+          f"{r['width']:.0f}, {r['kb']:5.1f} kB)  play {r['play_fps']:5.1f}  step latency "
+          f"{r['latency_ms']:4.0f} ms | ms: render {r['render_ms']:4.1f} JPEG "
+          f"{r['encode_ms']:4.1f} to page {r['to_page_ms']:5.1f} decode {r['decode_ms']:4.1f}"
+          f" ack {r['ack_ms']:5.1f} move-to-shown {r['shown_after_move_ms']:5.0f}",
+          flush=True)
+    print(f"      moves dispatched {r['dispatched_per_s']:4.0f}/s; CPU ms a frame shown: "
+          + ", ".join(f"{k} {v:.0f}" for k, v in r["cpu_ms"].items()), flush=True)
+
+
+def summary(results: list[dict]) -> None:
+    print("medians over the rounds:")
+    keys = sorted({(r["scene"], r["code"]) for r in results}, key=lambda k: (k[0], k[1]))
+    for scene, code in keys:
+        rs = [r for r in results if (r["scene"], r["code"]) == (scene, code)]
+        m = {k: statistics.median(r[k] for r in rs) for k in (
+            "drag_fps", "play_fps", "latency_ms", "shown_after_move_ms", "kb")}
+        print(f"  {scene:20s} {code:8s} drag {m['drag_fps']:5.1f} frames/s  play "
+              f"{m['play_fps']:5.1f}  step latency {m['latency_ms']:4.0f} ms  move-to-shown "
+              f"{m['shown_after_move_ms']:4.0f} ms  {m['kb']:5.1f} kB  (loads "
+              f"{', '.join(r['load'] for r in rs)})")
+
+
+def _wait(check: object, timeout: float = 120.0) -> object:
     deadline = time.monotonic() + timeout
-    while not check():   # type: ignore[operator]
+    while True:
+        got = check()   # type: ignore[operator]
+        if got:
+            return got
         if time.monotonic() > deadline:
             raise SystemExit("bench_notebook: timed out waiting for JupyterLab")
         time.sleep(0.25)
 
 
 def main() -> int:
+    from vkengine.notebook.widget import MOVING_QUALITY, MOVING_SCALE
+
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("scenes", nargs="*", type=Path)
     ap.add_argument("--size", default="800x500")
     ap.add_argument("--frames", type=int, default=120)
     ap.add_argument("--no-browser", action="store_true")
-    ap.add_argument("--buffered", type=int, default=None,
-                    help="jupyter_rfb's max_buffered_frames (frames in flight; default the "
-                    "view's, vkengine.notebook.widget.FRAMES_AHEAD)")
+    ap.add_argument("--no-kernel", action="store_true")
+    ap.add_argument("--browser-scenes", type=int, default=3,
+                    help="how many of the scenes to open in the browser (default 3)")
+    ap.add_argument("--rounds", type=int, default=1)
+    ap.add_argument("--drag", type=float, default=3.0, help="seconds of continuous drag")
+    ap.add_argument("--play", type=float, default=4.0, help="seconds of playing")
+    ap.add_argument("--quiet-kernel", action="store_true",
+                    help="also today's view with no busy/idle status for comm messages")
+    ap.add_argument("--compare", metavar="REV",
+                    help="also the notebook package of git revision REV, interleaved")
     args = ap.parse_args()
     w, h = (int(v) for v in args.size.split("x"))
     with tempfile.TemporaryDirectory(prefix="vkengine-bench-nb-") as tmp:
         work = Path(tmp)
         todo = [p.resolve() for p in args.scenes] or scenes(work)
-        print(f"kernel side, {w}x{h}, {args.frames} drag steps (render + read-back + JPEG):")
-        for scene in todo:
-            r = kernel_side(scene, (w, h), args.frames)
-            print(f"  {scene.name:24s} {r['fps']:6.1f} frames/s  mean {r['mean_ms']:5.1f} ms"
-                  f"  p95 {r['p95_ms']:5.1f} ms  JPEG {r['jpeg_kb']:5.1f} kB/frame"
-                  f"  (lossless PNG {r['png_kb']:.0f} kB)")
+        if not args.no_kernel:
+            print(f"kernel side, {w}x{h}, {args.frames} drag steps (render + read-back + "
+                  f"JPEG), load {load()}:")
+            for scene in todo:
+                for scale, quality in ((1.0, 80), (MOVING_SCALE, MOVING_QUALITY)):
+                    r = kernel_side(scene, (w, h), args.frames, scale, quality)
+                    print(f"  {scene.name:22s} x{scale:<4g} q{quality:<3d} {r['fps']:6.1f} "
+                          f"frames/s  mean {r['mean_ms']:5.1f} ms  p95 {r['p95_ms']:5.1f} ms"
+                          f"  JPEG {r['jpeg_kb']:5.1f} kB/frame  (lossless PNG "
+                          f"{r['png_kb']:.0f} kB)")
         if not args.no_browser:
-            b = browser_side(todo[0], (w, h), work, args.buffered)
-            from vkengine.notebook.widget import FRAMES_AHEAD
-
-            inflight = FRAMES_AHEAD if args.buffered is None else args.buffered
-            lat = sorted(b["latency_ms"])
-            print(f"browser side (JupyterLab, headless Chromium), {todo[0].name} at "
-                  f"{b['size'][0]}x{b['size'][1]}, {inflight} frames in flight:")
-            if lat:
-                print(f"  drag to frame shown: median {statistics.median(lat):.0f} ms, "
-                      f"min {lat[0]:.0f}, max {lat[-1]:.0f} ({len(lat)} steps)")
-            print(f"  frames shown during a continuous drag: {b['drag_fps']:.1f} frames/s")
-            print(f"  frames shown while playing: {b['play_fps']:.1f} frames/s")
-            print(f"  the widget's status line: {b['status']}")
+            print(f"browser side (JupyterLab, headless Chromium), {w}x{h} asked:")
+            results = browser_side(todo[:args.browser_scenes], (w, h), work, args)
+            summary(results)
     return 0
 
 

@@ -101,9 +101,11 @@ class ViewSession:
         self.error: str | None = None
         self.message = ""
         self.last: np.ndarray | None = None
-        self._target = ExitStack()
-        self._off: object | None = None
-        self._built: tuple[Scene, tuple[int, int]] | None = None
+        # Render targets by size: the cell's and the smaller one drawn while the pointer
+        # is down (a drag switches between them each time: made once, kept until the
+        # scene or the cell's size changes).
+        self._targets: dict[tuple[int, int], tuple[ExitStack, object]] = {}
+        self._built: Scene | None = None
         path = self.source if isinstance(self.source, str | os.PathLike) and not \
             is_xml_text(self.source) else None
         self.watch = ReloadWatcher(scene_files(self.scene)) if watch and path else None
@@ -122,24 +124,37 @@ class ViewSession:
         w, h = min(MAX_SIZE[0], most[0]), min(MAX_SIZE[1], most[1])
         self.size = (min(max(int(width), 1), w), min(max(int(height), 1), h))
 
-    def _target_for(self) -> object:
-        if self._built != (self.scene, self.size):
-            self._release()
-            self._off = self._target.enter_context(
-                self.renderer.target(self.scene, self.size, self.options))
-            self._built = (self.scene, self.size)
-        return self._off
+    def scaled(self, scale: float) -> tuple[int, int]:
+        """``size`` times ``scale`` (at least 1x1; ``size`` itself at 1)."""
+        w, h = self.size
+        if scale >= 1.0:
+            return w, h
+        return max(round(w * scale), 1), max(round(h * scale), 1)
 
-    def frame(self) -> np.ndarray:
-        """The scene now, as (H, W, 4) uint8, at ``size``; the clock advances while it runs.
-        A view that cannot draw (its scene's files broken since) gives the last picture."""
+    def _target_for(self, size: tuple[int, int] | None = None) -> object:
+        size = size or self.size
+        if self._built is not self.scene:
+            self._release()
+        if size not in self._targets:
+            for old in [s for s in self._targets if s != self.size]:   # at most two
+                self._targets.pop(old)[0].close()
+            stack = ExitStack()
+            off = stack.enter_context(self.renderer.target(self.scene, size, self.options))
+            self._targets[size] = (stack, off)
+            self._built = self.scene
+        return self._targets[size][1]
+
+    def frame(self, scale: float = 1.0) -> np.ndarray:
+        """The scene now, as (H, W, 4) uint8, at ``size`` (times ``scale``, for the frames
+        drawn while the pointer is down); the clock advances while it runs. A view that
+        cannot draw (its scene's files broken since) gives the last picture."""
         if self.closed:
             raise EngineError("this view was closed")
         now = _now()
         self.clock.advance(now - self._clock_at)
         self._clock_at = now
         try:
-            off = self._target_for()
+            off = self._target_for(self.scaled(scale))
         except EngineError as exc:
             self._release()
             self.error = str(exc)
@@ -147,8 +162,10 @@ class ViewSession:
                 raise
             return self.last
         off.view = self.camera.view(self.scene.camera)   # type: ignore[attr-defined]
-        self.last = off.draw(self.clock.time, read=True)   # type: ignore[attr-defined]
-        return self.last
+        picture = off.draw(self.clock.time, read=True)   # type: ignore[attr-defined]
+        if scale >= 1.0:
+            self.last = picture   # the picture at rest (snapshot(), and after an error)
+        return picture
 
     # -- the controls ---------------------------------------------------------------------
 
@@ -250,8 +267,9 @@ class ViewSession:
     # -- the end ----------------------------------------------------------------------------
 
     def _release(self) -> None:
-        self._target.close()
-        self._off = self._built = None
+        while self._targets:
+            self._targets.popitem()[1][0].close()
+        self._built = None
 
     def close(self) -> None:
         """Destroy the render target (and the Renderer where the view made its own);

@@ -14,8 +14,10 @@ from typing import Any
 import ipywidgets as widgets
 import numpy as np
 from jupyter_rfb import RemoteFrameBuffer
+from traitlets import Dict
 
 from ..api import Renderer
+from ..errors import EngineError
 from . import shared
 from .session import WATCH_INTERVAL, ViewSession
 from .still import png_bytes
@@ -42,10 +44,21 @@ def slider_time(t: float, length: float) -> float:
 #: frames/s dragging and 17.3 playing, 4 in flight 19.3 and 28.4, the drag-to-frame
 #: latency the same (106-109 ms median).
 FRAMES_AHEAD = 4
+#: While the pointer is down (a drag: orbit, pan, zoom), frames are drawn at this part of
+#: the cell's size (the browser scales them up) and sent at ``MOVING_QUALITY``; the frame
+#: drawn when the button is released is at full size and the view's ``quality``, and the
+#: lossless PNG that follows it is the picture at rest, as before. Measured with
+#: ``benchmarks/bench_notebook.py`` (docs/notebook.md): see there for the figures.
+MOVING_SCALE = 0.5
+MOVING_QUALITY = 80
 
 
 class SceneCanvas(RemoteFrameBuffer):
     """The frame buffer: events go to the viewer, frames come from its session."""
+
+    #: The page's acknowledgement of each frame, not echoed back to the page (ipywidgets 8
+    #: echoes every change a page makes; this one is only for the kernel's flow control).
+    _frame_feedback = Dict({}).tag(sync=True, echo_update=False)
 
     def __init__(self, viewer: Viewer, **kwargs: Any) -> None:
         self._viewer = weakref.ref(viewer)
@@ -79,8 +92,12 @@ class Viewer(widgets.VBox):
     """
 
     def __init__(self, scene: object, size: tuple[int, int] | None = None, *,
-                 play: bool = False, quality: int = 80, renderer: Renderer | None = None,
+                 play: bool = False, quality: int = 80, moving_scale: float = MOVING_SCALE,
+                 moving_quality: int = MOVING_QUALITY, renderer: Renderer | None = None,
                  device: str | int | None = None, **kwargs: Any) -> None:
+        if not (isinstance(moving_scale, int | float) and 0.05 <= moving_scale <= 1.0):
+            raise EngineError(f"moving_scale {moving_scale!r}: expected a number from 0.05 "
+                              "to 1 (the part of the cell's size drawn while dragging)")
         if renderer is None and device is None:
             renderer = shared.shared_renderer()
         self.session = ViewSession(scene, size, renderer=renderer, device=device, **kwargs)
@@ -110,6 +127,9 @@ class Viewer(widgets.VBox):
         self._status_at = 0.0
         self._syncing = False
         self._press: tuple[float, float, str] | None = None
+        self.quality, self.moving_scale, self.moving_quality = \
+            quality, float(moving_scale), moving_quality
+        self._reduced = False   # the last frame drawn was a smaller one of a drag
         self.input_at: float | None = None
         self.latencies: deque[float] = deque(maxlen=120)
         self.play.observe(self._on_play, names="value")
@@ -138,7 +158,11 @@ class Viewer(widgets.VBox):
         s = self.session
         if s.closed:
             return None
-        frame = s.frame()
+        moving = self._press is not None
+        # While the pointer is down: a smaller frame, and the lossy quality of a drag.
+        self.canvas.quality = self.moving_quality if moving else self.quality
+        frame = s.frame(self.moving_scale if moving else 1.0)
+        self._reduced = moving and self.moving_scale < 1.0
         now = time.perf_counter()
         self._drawn.append(now)
         if self.input_at is not None:
@@ -146,7 +170,9 @@ class Viewer(widgets.VBox):
             self.input_at = None
         if not s.clock.paused:
             self.canvas.request_draw()   # the next frame as soon as the browser takes it
-        if now - self._status_at >= STATUS_EVERY or s.clock.paused:
+        # The status line at most every STATUS_EVERY while moving (each change is a message
+        # the page lays out), and on the frame that ends a move.
+        if now - self._status_at >= STATUS_EVERY or (s.clock.paused and not moving):
             self._status_at = now
             self._show_status()
         return frame
@@ -199,6 +225,8 @@ class Viewer(widgets.VBox):
             return
         elif kind == "pointer_up":
             self._press = None
+            if self._reduced:   # the picture at rest: the full size, the view's quality
+                self.canvas.request_draw()
             return
         elif kind == "pointer_move":
             if self._press is None:
