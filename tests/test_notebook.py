@@ -255,6 +255,66 @@ def test_the_widget_turns_zooms_and_keeps_a_snapshot(tmp_path: Path) -> None:
     assert v.session.closed
 
 
+def test_a_drag_sends_smaller_frames_and_the_release_the_picture_at_rest(tmp_path: Path
+                                                                      ) -> None:
+    from vkengine.notebook.widget import MOVING_QUALITY, MOVING_SCALE
+
+    path = spinning(tmp_path)
+    v = view(path, (200, 120))
+    full = view(path, (200, 120), moving_scale=1.0)   # as every frame was drawn before
+    try:
+        assert MOVING_SCALE < 1.0
+        requests: list[int] = []
+        v.canvas.request_draw = lambda: requests.append(1)   # type: ignore[method-assign]
+        changes: list[object] = []
+        v.status.observe(changes.append, names="value")
+        v.next_frame()
+        for w in (v, full):
+            w.on_event(pointer("pointer_down", 100, 60))
+        moving = []
+        for x in (110, 120, 130, 140):
+            for w in (v, full):
+                w.on_event(pointer("pointer_move", x, 60))
+            moving.append(v.next_frame())
+            assert full.next_frame().shape == (120, 200, 4)
+        # While the pointer is down: half the size, the drag's JPEG quality, and the
+        # status line (a message the page lays out) not on every frame.
+        assert {m.shape for m in moving} == {(60, 100, 4)}
+        assert v.canvas.quality == MOVING_QUALITY
+        assert len(changes) <= 2, changes
+        # The release asks for one more frame: the full size at the view's quality, the
+        # same pixels as a view that drew every frame at full size.
+        requests.clear()
+        for w in (v, full):
+            w.on_event(pointer("pointer_up", 140, 60))
+        assert requests == [1]
+        rest = v.next_frame()
+        assert v.canvas.quality == v.quality == 80
+        assert rest.shape == (120, 200, 4)
+        assert np.array_equal(rest, full.next_frame())
+        assert np.array_equal(np.asarray(Image.open(io.BytesIO(v.snapshot())))[..., :3],
+                              rest[..., :3])
+        # A click without a move asks for nothing more.
+        requests.clear()
+        v.on_event(pointer("pointer_down", 100, 60))
+        v.on_event(pointer("pointer_up", 100, 60))
+        assert requests == []
+        # Two render targets at most (the cell's size and the drag's), none after close.
+        assert len(v.session._targets) == 2
+        v.on_event({"type": "resize", "width": 180, "height": 100})
+        assert v.next_frame().shape == (100, 180, 4)
+        assert list(v.session._targets) == [(180, 100)]
+        # The page's acknowledgements of frames are not echoed back to it.
+        assert v.canvas.trait_metadata("_frame_feedback", "echo_update") is False
+        assert v.canvas.trait_metadata("_frame_feedback", "sync") is True
+    finally:
+        v.close()
+        full.close()
+    assert not v.session._targets
+    with pytest.raises(EngineError, match=r"^moving_scale 0: expected a number from 0.05"):
+        view(path, (200, 120), moving_scale=0)
+
+
 def test_the_widget_shows_a_reload_error_and_keeps_the_picture(tmp_path: Path) -> None:
     path = spinning(tmp_path)
     v = view(path, (160, 100))

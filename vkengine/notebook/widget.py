@@ -308,7 +308,7 @@ class Viewer(widgets.VBox):
 
     def close(self) -> None:
         """Close the widget and destroy its Vulkan objects (idempotent)."""
-        if self.session.closed:
+        if "session" not in self.__dict__ or self.session.closed:   # or refused when made
             return
         if self._poll_handle is not None:
             self._poll_handle.cancel()
