@@ -47,8 +47,7 @@ sys.path.insert(0, str(ROOT / "tests"))
 
 import nbformat  # noqa: E402
 from jupyter_rfb._utils import array2compressed  # noqa: E402
-from notebook_page import (  # noqa: E402
-    INSTRUMENT, KERNEL_HOOK, VIEW_IMG, Page, cpu_seconds, load, pids)
+from notebook_page import INSTRUMENT, KERNEL_HOOK, VIEW_IMG, Page, cpu_seconds, load, pids  # noqa: E402
 
 from vkengine.notebook.session import ViewSession  # noqa: E402
 
