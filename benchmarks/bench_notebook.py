@@ -47,7 +47,16 @@ sys.path.insert(0, str(ROOT / "tests"))
 
 import nbformat  # noqa: E402
 from jupyter_rfb._utils import array2compressed  # noqa: E402
-from notebook_page import INSTRUMENT, KERNEL_HOOK, VIEW_IMG, Page, cpu_seconds, load, pids  # noqa: E402
+from notebook_page import (  # noqa: E402
+    INSTRUMENT,
+    KERNEL_HOOK,
+    PAGE_ALONE,
+    VIEW_IMG,
+    Page,
+    cpu_seconds,
+    load,
+    pids,
+)
 
 from vkengine.notebook.session import ViewSession  # noqa: E402
 
@@ -289,6 +298,16 @@ def hover(page: Page, img: object, group: dict[str, list[int]], seconds: float =
               " to the kernel; CPU ms a second: " + ", ".join(
                   f"{k} {(c1[k] - c0[k]) * 1000 / span:.0f}" for k in c0) + f"  (load {avg})",
               flush=True)
+    for w in (798, 399):   # frames shown by the page alone, no kernel, no message
+        avg, c0 = load(), cpu_seconds(group)
+        n, ms, size = page.driver.execute_async_script(   # type: ignore[attr-defined]
+            PAGE_ALONE, img, w, seconds)
+        c1 = cpu_seconds(group)
+        print(f"  the page alone showing {w}-pixel-wide JPEGs ({size / 1000:.0f} kB): "
+              f"{n / ms * 1000:.1f} frames/s; CPU ms a frame: " + ", ".join(
+                  f"{k} {(c1[k] - c0[k]) * 1000 / max(n, 1):.1f}" for k in c0)
+              + f"  (load {avg})", flush=True)
+    page.run_cell("v.close()")
 
 
 def print_run(r: dict) -> None:

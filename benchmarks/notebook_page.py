@@ -82,6 +82,37 @@ f.onIOPub = (m) => { if (m.header.msg_type === 'stream') out += m.content.text;
 f.done.then(() => done(out), (e) => done('ERROR ' + e));
 """
 
+#: Frames shown with no kernel at all: two JPEGs of ``arguments[1]`` pixels wide (drawn on
+#: a canvas, quality 0.8) set in turn as the view's image, each once the last has loaded,
+#: for ``arguments[2]`` seconds; [frames shown, ms, bytes of one].
+PAGE_ALONE = """
+const done = arguments[arguments.length - 1];
+const img = arguments[0], w = arguments[1], secs = arguments[2];
+(async () => {
+  const c = document.createElement('canvas');
+  c.width = w; c.height = Math.round(w * 5 / 8);
+  const g = c.getContext('2d');
+  const blobs = [];
+  for (let k = 0; k < 2; k++) {
+    g.fillStyle = k ? '#123' : '#321'; g.fillRect(0, 0, c.width, c.height);
+    for (let i = 0; i < 300; i++) {
+      g.fillStyle = `hsl(${(i * 7 + k * 90) % 360},80%,50%)`; g.beginPath();
+      g.arc((i * 97) % c.width, (i * 61) % c.height, 3 + (i % 20), 0, 7); g.fill();
+    }
+    blobs.push(await new Promise((r) => c.toBlob(r, 'image/jpeg', 0.8)));
+  }
+  let n = 0; const t0 = performance.now();
+  const step = () => {
+    const ms = performance.now() - t0;
+    if (ms > secs * 1000) { done([n, ms, blobs[0].size]); return; }
+    const u = URL.createObjectURL(blobs[n % 2]);
+    img.onload = () => { URL.revokeObjectURL(u); n++; requestAnimationFrame(step); };
+    img.src = u;
+  };
+  requestAnimationFrame(step);
+})();
+"""
+
 VIEW_IMG = """
 const nb = window.jupyterapp.shell.currentWidget.content;
 const i = nb.widgets[0].node.querySelector('img.renderview-view');
