@@ -106,10 +106,12 @@ def kernel_side(scene: Path, size: tuple[int, int], frames: int, scale: float = 
 
 # -- the browser side ---------------------------------------------------------------------
 
-def open_view(page: Page, package: str, scene: Path, size: tuple[int, int]) -> object:
+def open_view(page: Page, package: str, scene: Path, size: tuple[int, int],
+              buffered: int | None = None) -> object:
     page.run_cell(f"try:\n    v.close()\nexcept NameError:\n    pass\n"
                   f"import {package} as vn\nv = hook(vn.view({str(scene)!r}, size={size!r}))"
-                  "\nv")
+                  + ("" if buffered is None else f"\nv.canvas.max_buffered_frames = {buffered}")
+                  + "\nv")
     img = _wait(lambda: page.js(VIEW_IMG))
     time.sleep(1.5)   # past its lossless frame
     return img
@@ -263,7 +265,7 @@ def browser_side(todo: list[Path], size: tuple[int, int], work: Path, args: argp
                 for scene in todo:
                     for label, package in packages:
                         avg = load()
-                        img = open_view(page, package, scene, size)
+                        img = open_view(page, package, scene, size, args.buffered)
                         r = measure(page, img, args.drag, args.play, pids(page, driver))
                         r.update(scene=scene.name, code=label, round=rnd, load=avg)
                         print_run(r)
@@ -358,6 +360,9 @@ def main() -> int:
     ap.add_argument("--no-kernel", action="store_true")
     ap.add_argument("--browser-scenes", type=int, default=3,
                     help="how many of the scenes to open in the browser (default 3)")
+    ap.add_argument("--buffered", type=int, default=None,
+                    help="jupyter_rfb's max_buffered_frames (frames in flight; default the "
+                    "view's, vkengine.notebook.widget.FRAMES_AHEAD)")
     ap.add_argument("--rounds", type=int, default=1)
     ap.add_argument("--drag", type=float, default=3.0, help="seconds of continuous drag")
     ap.add_argument("--play", type=float, default=4.0, help="seconds of playing")
