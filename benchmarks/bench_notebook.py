@@ -2,7 +2,7 @@
 
     .venv/bin/python benchmarks/bench_notebook.py [--size 800x500] [--frames N]
         [--no-browser] [--no-kernel] [--browser-scenes N] [--rounds R]
-        [--compare REV] [SCENE ...]
+        [--compare REV] [--buffered N] [SCENE ...]
 
 Kernel side, for each scene (default: examples/10_solar_system.xml and, where
 ../shared/reference is there, the course's test_3_2, test_4_1 and test_4_6): a
