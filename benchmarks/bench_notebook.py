@@ -2,7 +2,7 @@
 
     .venv/bin/python benchmarks/bench_notebook.py [--size 800x500] [--frames N]
         [--no-browser] [--no-kernel] [--browser-scenes N] [--rounds R]
-        [--compare REV] [--buffered N] [SCENE ...]
+        [--compare REV] [--buffered N] [--quiet-moves] [SCENE ...]
 
 Kernel side, for each scene (default: examples/10_solar_system.xml and, where
 ../shared/reference is there, the course's test_3_2, test_4_1 and test_4_6): a
@@ -231,14 +231,32 @@ def old_package(rev: str, work: Path) -> str:
     return name
 
 
+#: ``--quiet-moves``, an experiment: the kernel publishes no busy/idle status around the
+#: pointer events it handles (jupyter-rfb's custom comm messages; the acknowledgements,
+#: state changes, keep theirs: ipywidgets waits for their idle). Not for use: the page
+#: keeps each such message's future, waiting for its idle.
+QUIET = """
+_k = get_ipython().kernel
+_loud = _k._publish_status
+def _quiet(status, channel, parent=None):
+    p = parent or _k.get_parent(channel) or {}
+    data = (p.get("content") or {}).get("data") or {}
+    if p.get("header", {}).get("msg_type") == "comm_msg" and data.get("method") == "custom":
+        return
+    _loud(status, channel, parent)
+"""
+
+
 def browser_side(todo: list[Path], size: tuple[int, int], work: Path, args: argparse.Namespace
                  ) -> list[dict]:
     from helpers.chromium import browser
     from helpers.jupyter import jupyterlab
 
-    packages = [("today", "vkengine.notebook")]
+    packages = [("today", "vkengine.notebook", "")]
     if args.compare:
-        packages.insert(0, (args.compare, old_package(args.compare, work)))
+        packages.insert(0, (args.compare, old_package(args.compare, work), ""))
+    if args.quiet_moves:
+        packages.append(("quiet", "vkengine.notebook", "_k._publish_status = _quiet"))
     nb = nbformat.v4.new_notebook()
     nb.cells = [nbformat.v4.new_code_cell("")]
     nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3",
@@ -257,14 +275,15 @@ def browser_side(todo: list[Path], size: tuple[int, int], work: Path, args: argp
                 "return !!(w && w.sessionContext && w.sessionContext.session &&"
                 " w.sessionContext.session.kernel && w.sessionContext.session.kernel"
                 ".connectionStatus === 'connected');"))
-            page.kernel(KERNEL_HOOK)
+            page.kernel(KERNEL_HOOK + QUIET)
             driver.execute_cdp_cmd("Performance.enable", {})   # type: ignore[attr-defined]
             hover(page, open_view(page, "vkengine.notebook", todo[0], size),
                   pids(page, driver))
             for rnd in range(args.rounds):
                 for scene in todo:
-                    for label, package in packages:
+                    for label, package, setup in packages:
                         avg = load()
+                        page.kernel(setup or "_k.__dict__.pop('_publish_status', None)")
                         img = open_view(page, package, scene, size, args.buffered)
                         r = measure(page, img, args.drag, args.play, pids(page, driver))
                         r.update(scene=scene.name, code=label, round=rnd, load=avg)
@@ -366,6 +385,9 @@ def main() -> int:
     ap.add_argument("--rounds", type=int, default=1)
     ap.add_argument("--drag", type=float, default=3.0, help="seconds of continuous drag")
     ap.add_argument("--play", type=float, default=4.0, help="seconds of playing")
+    ap.add_argument("--quiet-moves", action="store_true",
+                    help="also today's view with no busy/idle status for pointer events "
+                    "(an experiment: what they cost)")
     ap.add_argument("--compare", metavar="REV",
                     help="also the notebook package of git revision REV, interleaved")
     args = ap.parse_args()
