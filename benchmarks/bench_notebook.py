@@ -25,7 +25,11 @@ its being shown), the bytes a frame, and the frames shown a second while playing
 ``--compare REV`` runs each scene also with the notebook package of git revision ``REV``
 (copied into the temporary folder as a package of its own), interleaved with today's,
 ``--rounds`` times: an A/B on the same server, browser and kernel. Each run prints the
-machine's load average beside it.
+machine's load average beside it. First, once: the CPU the processes spend on pointer
+moves over the view with no button held (each a message to the kernel, nothing drawn)
+and beside it (no message), and the page alone showing JPEGs with no kernel at all.
+``--quiet-moves`` (an experiment) adds each view in a kernel that publishes no busy/idle
+status around pointer events.
 
 The machine this runs on is shared: the figures move with its load; run it a few times.
 """
