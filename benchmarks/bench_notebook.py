@@ -9,7 +9,7 @@ Kernel side, for each scene (default: examples/10_solar_system.xml and, where
 ``ViewSession`` at ``--size`` turned by one drag step a frame, each frame rendered, read
 back and compressed as jupyter_rfb sends it (JPEG at quality 80; the lossless PNG it sends
 0.3 s after the last move is listed too), and the same at the reduced size and quality a
-view uses while the pointer is down (``widget.MOVING_SCALE``, ``widget.MOVING_QUALITY``).
+view uses while the pointer is down (``widget.MOVING_SCALE``, at the same quality).
 Prints frames/s (1 / mean time of drag + render + encode), mean and p95 ms, kB per frame.
 
 Browser side (unless ``--no-browser``): JupyterLab on 127.0.0.1 and headless Chromium
@@ -373,7 +373,7 @@ def _wait(check: object, timeout: float = 120.0) -> object:
 
 
 def main() -> int:
-    from vkengine.notebook.widget import MOVING_QUALITY, MOVING_SCALE
+    from vkengine.notebook.widget import MOVING_SCALE
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("scenes", nargs="*", type=Path)
@@ -403,7 +403,7 @@ def main() -> int:
             print(f"kernel side, {w}x{h}, {args.frames} drag steps (render + read-back + "
                   f"JPEG), load {load()}:")
             for scene in todo:
-                for scale, quality in ((1.0, 80), (MOVING_SCALE, MOVING_QUALITY)):
+                for scale, quality in ((1.0, 80), (MOVING_SCALE, 80)):
                     r = kernel_side(scene, (w, h), args.frames, scale, quality)
                     print(f"  {scene.name:22s} x{scale:<4g} q{quality:<3d} {r['fps']:6.1f} "
                           f"frames/s  mean {r['mean_ms']:5.1f} ms  p95 {r['p95_ms']:5.1f} ms"

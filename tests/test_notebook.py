@@ -257,7 +257,7 @@ def test_the_widget_turns_zooms_and_keeps_a_snapshot(tmp_path: Path) -> None:
 
 def test_a_drag_sends_smaller_frames_and_the_release_the_picture_at_rest(tmp_path: Path
                                                                       ) -> None:
-    from vkengine.notebook.widget import MOVING_QUALITY, MOVING_SCALE
+    from vkengine.notebook.widget import MOVING_SCALE
 
     path = spinning(tmp_path)
     v = view(path, (200, 120))
@@ -280,7 +280,7 @@ def test_a_drag_sends_smaller_frames_and_the_release_the_picture_at_rest(tmp_pat
         # While the pointer is down: half the size, the drag's JPEG quality, and the
         # status line (a message the page lays out) not on every frame.
         assert {m.shape for m in moving} == {(60, 100, 4)}
-        assert v.canvas.quality == MOVING_QUALITY
+        assert v.canvas.quality == v.moving_quality == v.quality   # the default
         assert len(changes) <= 2, changes
         # The release asks for one more frame: the full size at the view's quality, the
         # same pixels as a view that drew every frame at full size.
@@ -313,6 +313,19 @@ def test_a_drag_sends_smaller_frames_and_the_release_the_picture_at_rest(tmp_pat
     assert not v.session._targets
     with pytest.raises(EngineError, match=r"^moving_scale 0: expected a number from 0.05"):
         view(path, (200, 120), moving_scale=0)
+    # A drag's own quality; a lossless view stays lossless while dragged.
+    for quality, moving, expected in ((80, 40, 40), (100, None, 100)):
+        w = view(path, (200, 120), quality=quality, moving_quality=moving)
+        try:
+            w.on_event(pointer("pointer_down", 100, 60))
+            w.on_event(pointer("pointer_move", 120, 60))
+            w.next_frame()
+            assert w.canvas.quality == expected
+            w.on_event(pointer("pointer_up", 120, 60))
+            w.next_frame()
+            assert w.canvas.quality == quality
+        finally:
+            w.close()
 
 
 def test_the_widget_shows_a_reload_error_and_keeps_the_picture(tmp_path: Path) -> None:

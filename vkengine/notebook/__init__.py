@@ -65,9 +65,9 @@ def view(scene: object, size: tuple[int, int] | None = None, **kwargs: Any) -> V
     Keywords: ``time`` (start, s), ``play`` (start running), ``fps`` (the step of [ and ]),
     ``watch`` (reload a file that changes), ``quality`` (JPEG quality while moving),
     ``moving_scale`` and ``moving_quality`` (the size, as a part of the cell's, and the JPEG
-    quality of the frames drawn while a mouse button is held: default 0.5 and 80; the
-    frame at the release is full size), ``renderer`` or ``device``, and the render options
-    of ``vkengine.render``.
+    quality of the frames drawn while a mouse button is held: default 0.5 and ``quality``;
+    the frame at the release is full size), ``renderer`` or ``device``, and the render
+    options of ``vkengine.render``.
     """
     one_line_errors()
     missing = missing_packages()

@@ -45,12 +45,12 @@ def slider_time(t: float, length: float) -> float:
 #: latency the same (106-109 ms median).
 FRAMES_AHEAD = 4
 #: While the pointer is down (a drag: orbit, pan, zoom), frames are drawn at this part of
-#: the cell's size (the browser scales them up) and sent at ``MOVING_QUALITY``; the frame
+#: the cell's size (the browser scales them up) and sent at the view's ``moving_quality``
+#: (default its ``quality``: a view of quality 100 sends lossless frames still); the frame
 #: drawn when the button is released is at full size and the view's ``quality``, and the
 #: lossless PNG that follows it is the picture at rest, as before. Measured with
 #: ``benchmarks/bench_notebook.py`` (docs/notebook.md): see there for the figures.
 MOVING_SCALE = 0.5
-MOVING_QUALITY = 80
 
 
 class SceneCanvas(RemoteFrameBuffer):
@@ -93,7 +93,7 @@ class Viewer(widgets.VBox):
 
     def __init__(self, scene: object, size: tuple[int, int] | None = None, *,
                  play: bool = False, quality: int = 80, moving_scale: float = MOVING_SCALE,
-                 moving_quality: int = MOVING_QUALITY, renderer: Renderer | None = None,
+                 moving_quality: int | None = None, renderer: Renderer | None = None,
                  device: str | int | None = None, **kwargs: Any) -> None:
         if not (isinstance(moving_scale, int | float) and 0.05 <= moving_scale <= 1.0):
             raise EngineError(f"moving_scale {moving_scale!r}: expected a number from 0.05 "
@@ -128,7 +128,7 @@ class Viewer(widgets.VBox):
         self._syncing = False
         self._press: tuple[float, float, str] | None = None
         self.quality, self.moving_scale, self.moving_quality = \
-            quality, float(moving_scale), moving_quality
+            quality, float(moving_scale), quality if moving_quality is None else moving_quality
         self._reduced = False   # the last frame drawn was a smaller one of a drag
         self.input_at: float | None = None
         self.latencies: deque[float] = deque(maxlen=120)
