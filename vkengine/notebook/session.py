@@ -41,11 +41,14 @@ def load_source(source: object) -> Scene:
         return source
     if is_xml_text(source):
         assert isinstance(source, str)
-        return load_scene_text(source)
-    if isinstance(source, str | os.PathLike):
-        return load_scene(source)
-    raise EngineError(f"scene must be a path, a string of XML or a vkengine.scene.Scene, "
-                      f"got {type(source).__name__}")
+        scene = load_scene_text(source)
+    elif isinstance(source, str | os.PathLike):
+        scene = load_scene(source)
+    else:
+        raise EngineError(f"scene must be a path, a string of XML or a vkengine.scene.Scene, "
+                          f"got {type(source).__name__}")
+    scene.log_warnings()   # on the vkengine logger, as render() and the window do
+    return scene
 
 
 def animation_length(scene: Scene) -> float:
