@@ -100,3 +100,19 @@ def test_empty_and_single_model_scenes(tmp_path: Path) -> None:
     program = load_scene(path, check_files=False).program
     plan = plan_batches(program, np.array([False]))
     assert plan.batches[["first", "count", "model", "texture"]].tolist() == [(0, 5, 0, 0)]
+
+
+def test_the_plan_carries_each_instance_bounding_sphere_and_the_batch_columns() -> None:
+    program = random_program(7, n=50)
+    centres = np.arange(12, dtype=np.float64).reshape(4, 3)
+    radii = np.array([1.0, 2.0, 3.0, 4.0])
+    plan = plan_batches(program, np.zeros(len(program.texture_files), bool), centres, radii)
+    model = program.instances["model"]
+    np.testing.assert_array_equal(plan.centre, centres[model])
+    np.testing.assert_array_equal(plan.radius, radii[model])
+    assert len(plan) == len(plan.batches)
+    assert plan.firsts == plan.batches["first"].tolist()
+    assert plan.counts == plan.batches["count"].tolist() and sum(plan.counts) == 50
+    # Without spheres (a plan of the order alone): points at the origin.
+    bare = plan_batches(program, np.zeros(len(program.texture_files), bool))
+    assert not bare.radius.any() and bare.centre.shape == (50, 3)

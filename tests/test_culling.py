@@ -44,7 +44,7 @@ def gpu_worlds(off: OffscreenRenderer, t: float) -> np.ndarray:
     assert r.culling is not None
     sorted_worlds = r.slots[r._last_slot].draw_view["world"].copy()
     out = np.empty_like(sorted_worlds)
-    out[r.order] = sorted_worlds
+    out[r.plan.order] = sorted_worlds
     return out
 
 

@@ -41,6 +41,7 @@ from ..gpu.tally import Tally
 from ..gpu.vk import CData, ffi, lib, vk
 from ..scene import Scene, SceneProgram
 from . import layouts as L
+from .batching import BatchPlan
 from .frame import CullFrame, SceneFrame
 
 MAX_DEPTH = 32
@@ -91,19 +92,18 @@ def node_table(program: SceneProgram) -> np.ndarray:
     return nodes
 
 
-def instance_table(program: SceneProgram, order: np.ndarray, batch_of: np.ndarray,
-                   centre: np.ndarray, radius: np.ndarray) -> np.ndarray:
-    """(N,) ``layouts.CULL_INSTANCE`` records in draw order ``order`` (scene index per
-    sorted position)."""
+def instance_table(program: SceneProgram, plan: BatchPlan) -> np.ndarray:
+    """(N,) ``layouts.CULL_INSTANCE`` records in the plan's draw order."""
+    order = plan.order
     src = program.instances[order]
     n = src.shape[0]
     out = np.zeros(max(n, 1), dtype=L.CULL_INSTANCE)[:n]
     out["rel"] = src["rel"]
-    out["bound"][:, :3] = centre[order]
-    out["bound"][:, 3] = radius[order]
+    out["bound"][:, :3] = plan.centre[order]
+    out["bound"][:, 3] = plan.radius[order]
     out["node"] = np.where(src["node"] >= 0, src["node"].astype(np.uint32), NONE)
     out["material"] = src["material"]
-    out["batch"] = batch_of
+    out["batch"] = plan.batch_of
     return out
 
 
@@ -128,32 +128,30 @@ def frustum_planes(clip: np.ndarray) -> np.ndarray:
     return planes / norms
 
 
-def cull_on_cpu(world: np.ndarray, centre: np.ndarray, radius: np.ndarray,
-                planes: np.ndarray, order: np.ndarray, batch_of: np.ndarray,
-                batches: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def cull_on_cpu(world: np.ndarray, plan: BatchPlan, planes: np.ndarray,
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The CPU twin of the compute pass, with whole-array numpy.
 
-    ``world`` (N, 4, 4) in scene order, ``centre`` (N, 3) and ``radius`` (N,) each
-    instance's mesh bounding sphere in model space, ``planes`` (6, 4) from
-    ``frustum_planes``, ``order`` (N,) scene index per draw position, ``batch_of`` (N,)
-    batch per draw position. Returns the visible instances' scene indices in draw order,
+    ``world`` (N, 4, 4) in scene order, ``plan`` the batches with each instance's mesh
+    bounding sphere in model space, ``planes`` (6, 4) from ``frustum_planes``. Returns the
+    visible instances' scene indices in draw order,
     batch by batch; per batch (B,) how many; and per instance (N,) the world-space
     bounding-sphere centres (3 columns) and radii, for the batch distances.
     """
-    c = centre
+    c, order = plan.centre, plan.order
     wc = (world[:, :3, 3] + world[:, :3, 0] * c[:, 0:1] + world[:, :3, 1] * c[:, 1:2]
           + world[:, :3, 2] * c[:, 2:3])
     # Elementwise over (N,) columns: numpy's reductions over tiny axes cost ~5x more.
     sq = world[:, :3, :3] ** 2
     cols = sq[:, 0, :] + sq[:, 1, :] + sq[:, 2, :]          # squared axis lengths
     scale = np.sqrt(np.maximum(np.maximum(cols[:, 0], cols[:, 1]), cols[:, 2]))
-    r = scale * radius
+    r = scale * plan.radius
     dist = planes[:, :3] @ wc.T + planes[:, 3:4]            # (6, N) signed distances
     nearest = dist[0]
     for row in dist[1:]:
         nearest = np.minimum(nearest, row)
     inside = (nearest >= -r)[order]
-    counts = np.bincount(batch_of[inside], minlength=batches)
+    counts = np.bincount(plan.batch_of[inside], minlength=len(plan))
     return order[inside], counts, wc, r
 
 
@@ -165,24 +163,22 @@ class GpuCulling:
     renderer's, for ``--stats``; default: the context's).
     """
 
-    def __init__(self, ctx: Context, scene: Scene, order: np.ndarray, batch_of: np.ndarray,
-                 centre: np.ndarray, radius: np.ndarray, frames: list[SceneFrame],
+    def __init__(self, ctx: Context, scene: Scene, plan: BatchPlan, frames: list[SceneFrame],
                  tally: Tally | None = None) -> None:
         self.ctx = ctx
         self.tally = ctx.tally if tally is None else tally
         self.deletions = DeletionQueue()
-        self.batch_count = int(batch_of.max()) + 1 if batch_of.size else 0
+        self.batch_count = len(plan)
         self.instance_count = scene.instance_count
         self.groups = -(-self.instance_count // WORKGROUP)
         with self.deletions.guard():
-            self._build(scene, order, batch_of, centre, radius, frames)
+            self._build(scene, plan, frames)
 
-    def _build(self, scene: Scene, order: np.ndarray, batch_of: np.ndarray,
-               centre: np.ndarray, radius: np.ndarray, frames: list[SceneFrame]) -> None:
+    def _build(self, scene: Scene, plan: BatchPlan, frames: list[SceneFrame]) -> None:
         ctx, dev, q = self.ctx, self.ctx.device, self.deletions
         program = scene.program
         static = [
-            instance_table(program, order, batch_of, centre, radius),
+            instance_table(program, plan),
             node_table(program),
             program.segments.astype(np.float32),
         ]

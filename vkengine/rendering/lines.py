@@ -12,7 +12,7 @@ from . import layouts as L
 
 if TYPE_CHECKING:
     from ..scene import CatmullRom, Frame
-    from .record import Batch
+    from .batching import Batch
     from .renderer import RenderOptions
 
 AXIS_LENGTH = 100.0

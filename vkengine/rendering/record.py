@@ -27,16 +27,14 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import NamedTuple
 
 from ..gpu.context import Context
 from ..gpu.vk import CData, VkBuffer, ffi, lib, vk
+from .batching import Batch
 from .frame import SceneFrame
 from .handover import HAND_OVER, HAND_OVER_QUERIES, MIN_PART_TRIANGLES, plan_pass
 from .pipelines import LINES, PipelineCache, PipelineKind
-
-if TYPE_CHECKING:
-    from .resources import GpuMesh
 
 GRAPHICS = vk.VK_PIPELINE_BIND_POINT_GRAPHICS
 BOTTOM_OF_PIPE = vk.VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT
@@ -59,19 +57,19 @@ def pass_parts(ctx: Context) -> int:
     return DEFAULT_PARTS if ctx.info.kind == vk.VK_PHYSICAL_DEVICE_TYPE_CPU else 1
 
 
-@dataclass
-class Batch:
-    """Instances ``first .. first+count`` of the sorted draw buffer, all of one mesh."""
+class BatchDraw(NamedTuple):
+    """What ``record`` binds and draws for one batch in one polygon mode (``_plan``)."""
 
-    mesh: GpuMesh
-    texture_set: CData
-    first: int
-    count: int
-    translucent: bool
-    unlit: bool = False             # material has no diffuse or specular colour
-    textured: bool = True           # False: the white texture, so nothing to sample
-    flat: bool = False              # a glColor's flat colour: coloured also without lights
-    vertex_buffers: CData = None   # prebuilt cffi array for the raw bind call
+    pipeline: CData          # VkPipeline
+    texture_set: CData       # VkDescriptorSet[1]
+    vertex_array: CData      # VkBuffer[1], for the bind call
+    vertices: VkBuffer       # its handle, to tell a change
+    indices: VkBuffer
+    index_count: int
+
+
+#: Per batch, what ``record`` draws it with in one polygon mode.
+DrawPlan = list[BatchDraw]
 
 
 @dataclass
@@ -104,7 +102,7 @@ class PassRecorder:
         for i in range(4):
             self._s.clears[0].color.float32[i] = background[i]
         self._s.clears[1].depthStencil.depth = 1.0
-        self._plans: dict[str, list[tuple]] = {}
+        self._plans: dict[str, DrawPlan] = {}
         # Per batch, the triangles of one instance of its full mesh (a level of detail
         # draws fewer: record() overrides those).
         self._triangles = [b.mesh.index_count // 3 for b in batches]
@@ -149,7 +147,7 @@ class PassRecorder:
         self.hand_overs = self._walk(cmd, steps, plan, lod, pool)
         lib.vkCmdEndRenderPass(cmd)
 
-    def _walk(self, cmd: CData, steps: list, plan: list[tuple],
+    def _walk(self, cmd: CData, steps: list, plan: DrawPlan,
               lod: dict[int, tuple[VkBuffer, int, int]] | None, pool: CData) -> int:
         """Record ``steps`` (handover.plan_pass), binding what changes between draws;
         returns how many timestamps were written."""
@@ -184,11 +182,9 @@ class PassRecorder:
             lib.vkCmdDrawIndexed(cmd, index_count, count, first_index, 0, first)
         return written
 
-    def _plan(self, polygon: str) -> list[tuple]:
-        """Per batch, what ``record`` binds and draws in polygon mode ``polygon``: pipeline,
-        texture set (``VkDescriptorSet[1]``), vertex buffer (``VkBuffer[1]`` and the
-        handle, to tell a change), index buffer and index count."""
-        plan = []
+    def _plan(self, polygon: str) -> DrawPlan:
+        """Per batch, what ``record`` binds and draws in polygon mode ``polygon``."""
+        plan: DrawPlan = []
         tex_arrays: dict[int, CData] = {}
         for b in self.batches:
             kind = PipelineKind.for_batch(lit_scene=self.lit_scene, unlit=b.unlit,
@@ -196,8 +192,9 @@ class PassRecorder:
                                           polygon=polygon, flat=b.flat)
             key = int(ffi.cast("uintptr_t", b.texture_set))
             tex = tex_arrays.setdefault(key, ffi.new("VkDescriptorSet[1]", [b.texture_set]))
-            plan.append((self.pipelines.get(kind), tex, b.vertex_buffers,
-                         b.mesh.vertices.handle, b.mesh.indices.handle, b.mesh.index_count))
+            plan.append(BatchDraw(self.pipelines.get(kind), tex, b.vertex_buffers,
+                                  b.mesh.vertices.handle, b.mesh.indices.handle,
+                                  b.mesh.index_count))
         self._plans[polygon] = plan
         return plan
 
@@ -224,4 +221,4 @@ class PassRecorder:
 
 
 __all__ = ["DEFAULT_PARTS", "HAND_OVER_QUERIES", "MIN_PART_TRIANGLES", "PARTS_VAR",
-           "WINDOW_DENSITY", "Batch", "PassRecorder", "pass_parts"]
+           "WINDOW_DENSITY", "BatchDraw", "DrawPlan", "PassRecorder", "pass_parts"]

@@ -36,15 +36,15 @@ from ..scene import Frame, Scene
 from ..scene.loader import read_named
 from . import layouts as L
 from . import lines, lod
-from .batching import draw_order, plan_batches
+from .batching import Batch, draw_order, plan_batches
 from .camera import framing_camera, perspective
 from .counting import ResourceCount
 from .culling import GpuCulling, cull_on_cpu, eye_position, frustum_planes
 from .culling import supported as gpu_culling_supported
 from .frame import FRAMES_IN_FLIGHT, FrameData, SceneFrame
-from .lights import MAX_LIGHTS, LightTable
-from .pipelines import POLYGON_MODES, PipelineCache, PipelineKind
-from .record import HAND_OVER_QUERIES, Batch, PassRecorder, pass_parts
+from .lights import LightTable
+from .pipelines import PipelineCache, PipelineKind
+from .record import HAND_OVER_QUERIES, PassRecorder, pass_parts
 from .resources import GpuMesh, MeshCache, ModelPrefetch, TextureCache, uv_warnings
 
 # Below this many instances the CPU path costs less than building the compute pipeline
@@ -220,15 +220,13 @@ class SceneRenderer:
         self.slots = [SceneFrame.create(ctx, i, scene.instance_count, len(scene.lights),
                                         tally, q, queries) for i in range(frames)]
         for sf in self.slots:
-            sf.batch_first = list(self._batch_firsts)
-            sf.batch_count = list(self._batch_counts)
+            sf.batch_first = list(self.plan.firsts)
+            sf.batch_count = list(self.plan.counts)
         use_gpu = self.options.gpu_culling
         if use_gpu is None:
             use_gpu = scene.instance_count >= GPU_CULLING_MIN_INSTANCES
         if use_gpu and scene.instance_count and gpu_culling_supported(scene):
-            self.culling = q.adopt(GpuCulling(ctx, scene, self.order, self._batch_of,
-                                              self._bound_centre, self._bound_radius,
-                                              self.slots, tally))
+            self.culling = q.adopt(GpuCulling(ctx, scene, self.plan, self.slots, tally))
         set0 = ds.allocate_sets(ctx, self.pool, self.set0_layout, frames, tally=tally)
         for sf, dset in zip(self.slots, set0, strict=True):
             sf.set0_array = ffi.new("VkDescriptorSet[1]", [dset])
@@ -245,29 +243,18 @@ class SceneRenderer:
     def _build_batches(self, gpu_meshes: list[GpuMesh], gpu_textures: list,
                        tex_sets: list) -> None:
         scene = self.scene
-        plan = plan_batches(scene.program,
-                            np.array([t.translucent for t in gpu_textures], dtype=bool))
-        self.order = plan.order
+        # With each instance's mesh bounding sphere, for culling and ordering batches.
+        plan = self.plan = plan_batches(
+            scene.program, np.array([t.translucent for t in gpu_textures], dtype=bool),
+            np.array([m.centre for m in gpu_meshes]), np.array([m.radius for m in gpu_meshes]))
         self.batches: list[Batch] = []
         for first, count, model, tex, translucent, unlit, flat in plan.batches.tolist():
             mesh = gpu_meshes[model]
-            b = Batch(mesh, tex_sets[tex], first, count, translucent, unlit=unlit,
-                      textured=tex != 0, flat=flat)
-            b.vertex_buffers = ffi.new("VkBuffer[1]", [mesh.vertices.handle])
-            self.batches.append(b)
-        # Per instance: its mesh's bounding sphere, for culling and ordering batches.
-        mesh_idx = scene.program.instances["model"]
-        centres = np.array([m.centre for m in gpu_meshes] or [np.zeros(3)])
-        radii = np.array([m.radius for m in gpu_meshes] or [0.0])
-        self._bound_centre = centres[mesh_idx]   # scene order
-        self._bound_radius = radii[mesh_idx]
+            self.batches.append(Batch(
+                mesh, tex_sets[tex], first, count, translucent, unlit=unlit,
+                textured=tex != 0, flat=flat,
+                vertex_buffers=ffi.new("VkBuffer[1]", [mesh.vertices.handle])))
         self._instance_material = np.asarray(scene.instance_material, dtype=np.uint32)
-        # Every instance of each batch, in the draw buffer's order: the GPU path's draws.
-        self._batch_firsts = plan.batches["first"].tolist()
-        self._batch_counts = plan.batches["count"].tolist()
-        self._batch_starts = plan.batches["first"]
-        self._batch_of = plan.batch_of
-        self._batch_table = plan.batches
         self.draw_order: list[int] = list(range(len(self.batches)))
 
     @property
@@ -348,9 +335,8 @@ class SceneRenderer:
         front already cover: on lavapipe that doubles the frame rate of test_4_6.
         """
         world = state.world                                     # (N, 4, 4), scene order
-        idx, counts, centre, radius = cull_on_cpu(
-            world, self._bound_centre, self._bound_radius, frustum_planes(proj @ view),
-            self.order, self._batch_of, len(self.batches))
+        plan = self.plan
+        idx, counts, centre, radius = cull_on_cpu(world, plan, frustum_planes(proj @ view))
         k = idx.size
         d = sf.draw_view
         d["world"][:k] = world[idx]
@@ -359,17 +345,17 @@ class SceneRenderer:
         sf.batch_first = (np.cumsum(counts) - counts).tolist()
         if self._lods:   # per batch, its visible instances' largest screen scale
             r = radius[idx]
-            scale = r / np.maximum(self._bound_radius[idx], 1e-30)
+            scale = r / np.maximum(plan.radius[idx], 1e-30)
             sf.lod_sizes = lod.batch_max(lod.screen_sizes(centre[idx], r, scale, view, proj),
                                          counts)
         if len(self.batches) > 1:
             far = np.sqrt(((centre - eye_position(view)) ** 2).sum(axis=1)) + radius
-            self._order_batches(np.maximum.reduceat(far[self.order], self._batch_starts))
+            self._order_batches(np.maximum.reduceat(far[plan.order], plan.batches["first"]))
 
     def _order_batches(self, far: np.ndarray) -> None:
         """Opaque batches near to far, then translucent ones far to near, by ``far`` (B,)."""
         if len(self.batches) > 1:
-            self.draw_order = draw_order(self._batch_table, far)
+            self.draw_order = draw_order(self.plan.batches, far)
 
     def _write_lines(self, sf: SceneFrame, t: float, state: Frame | None) -> None:
         """The overlay lines; ``state`` is the scene at ``t`` if already evaluated."""
@@ -377,7 +363,8 @@ class SceneRenderer:
         if not (opts.axes or opts.paths or opts.normals or sf.line_count):
             return
         data = lines.overlay(opts, self.scene.paths, t,
-                             lambda: state or self.scene.evaluate(t), self.batches, self.order)
+                             lambda: state or self.scene.evaluate(t), self.batches,
+                             self.plan.order)
         sf.grow_lines(self.ctx, data.nbytes, self.count.made)
         if data.size:
             sf.lines.write(data)
@@ -391,7 +378,7 @@ class SceneRenderer:
         if self.culling is not None:
             assert sf.cull is not None  # GpuCulling gave every slot its part
             self.culling.record(cmd, sf.cull)
-            counts, firsts = self._batch_counts, self._batch_firsts
+            counts, firsts = self.plan.counts, self.plan.firsts
         else:
             counts, firsts = sf.batch_count, sf.batch_first
         sizes = sf.lod_sizes
@@ -473,5 +460,4 @@ def _pick_samples(ctx: Context, wanted: int | None, polygon: str = "fill") -> in
     return n
 
 
-__all__ = ["GPU_CULLING_MIN_INSTANCES", "MAX_LIGHTS", "POLYGON_MODES", "Batch",
-           "RenderOptions", "SceneRenderer", "Stats"]
+__all__ = ["GPU_CULLING_MIN_INSTANCES", "RenderOptions", "SceneRenderer", "Stats"]
