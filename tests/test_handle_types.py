@@ -1,7 +1,9 @@
 """The Vulkan handles have types of their own (``gpu/vk.py``: ``VkBuffer``, ``VkImage``...),
 so that mypy tells a raw handle from the wrapper that owns it (``memory.Buffer``,
 ``image.Image``) and one kind of handle from another. mypy is run on a small file that
-makes each mistake once, and on the same calls made right, which must pass."""
+makes each mistake once, and on the same calls made right, which must pass. The modes
+(``vkengine/modes.py``: shading, polygon mode, memory use, present mode) are ``Literal``
+types, so a misspelt one is a mistake of the same file."""
 
 from __future__ import annotations
 
@@ -12,9 +14,11 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 HEADER = """\
+from vkengine.gpu.context import Context
 from vkengine.gpu.image import Image, barrier, copy_to_buffer
-from vkengine.gpu.memory import Buffer, host_read_barrier
+from vkengine.gpu.memory import Buffer, create_buffer, host_read_barrier
 from vkengine.gpu.vk import CData, VkBuffer
+from vkengine.rendering.renderer import RenderOptions
 
 
 def uses(buffer: Buffer) -> None: ...
@@ -32,6 +36,11 @@ def calls(cmd: CData, buffer: Buffer, image: Image) -> None:
     host_read_barrier(buffer)
     copy_to_buffer(cmd, image.handle, buffer.handle, 1, 1)
     barrier(cmd, image.handle, 0, 0, 0, 0, 0, 0)
+
+
+def modes(ctx: Context) -> RenderOptions:
+    create_buffer(ctx, 16, 0, use="readback").destroy()
+    return RenderOptions(shading="gouraud", polygon="line")
 """
 
 # Each function that mypy must refuse, with the words of each message it gives.
@@ -49,6 +58,12 @@ MISTAKES = {
     "    copy_to_buffer(cmd, buffer.handle, image.handle, 1, 1)\n":
         ('Argument 2 to "copy_to_buffer" has incompatible type "VkBuffer"; expected "VkImage"',
          'Argument 3 to "copy_to_buffer" has incompatible type "VkImage"; expected "VkBuffer"'),
+    # Misspelt modes, which a plain string would have let through to a silent fallback.
+    "def bad_shading() -> RenderOptions:\n    return RenderOptions(shading=\"gourad\")\n":
+        ('Argument "shading" to "RenderOptions" has incompatible type "Literal[\'gourad\']"',),
+    "def bad_memory(ctx: Context) -> Buffer:\n"
+    "    return create_buffer(ctx, 4, 0, use=\"staging\")\n":
+        ('Argument "use" to "create_buffer" has incompatible type "Literal[\'staging\']"',),
 }
 
 

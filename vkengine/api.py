@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING, TypedDict, Unpack
 
 import numpy as np
 
+from . import modes
 from .arguments import SHOWN, fs_path, shown, shown_size
 from .errors import EngineError, SceneError, vulkan_errors
 from .interrupts import uninterrupted
@@ -41,6 +42,7 @@ from .io import (
     write_png,
     write_video,
 )
+from .modes import PolygonMode, Shading
 
 if TYPE_CHECKING:
     from .gpu.context import Context
@@ -49,10 +51,10 @@ if TYPE_CHECKING:
     from .rendering.renderer import RenderOptions
     from .scene import Scene
 
-SHADINGS = ("phong", "gouraud")
+SHADINGS = modes.SHADINGS
 #: A path as ``open()`` takes it.
 PathArg = str | bytes | os.PathLike[str] | os.PathLike[bytes]
-POLYGONS = ("fill", "line", "point")
+POLYGONS = modes.POLYGON_MODES
 
 # The writers and output checks (``vkengine.io``) are re-exported: ``vkengine.api.write_image``
 # and ``check_image_size`` are documented under this name.
@@ -102,23 +104,24 @@ class RenderArgs(TypedDict, total=False):
     axes: bool
     paths: bool
     normals: bool
-    shading: str
-    polygon: str | None
+    shading: Shading
+    polygon: PolygonMode | None
     samples: int | None
     lod: bool
 
 
 def render_options(*, axes: bool = False, paths: bool = False, normals: bool = False,
-                   shading: str = "phong", polygon: str | None = None,
+                   shading: Shading = "phong", polygon: PolygonMode | None = None,
                    samples: int | None = None, lod: bool = True) -> RenderOptions:
     """A checked ``RenderOptions``; unknown values are one-line ``EngineError``s."""
     from .rendering.renderer import RenderOptions
 
-    if shading not in SHADINGS:
-        raise EngineError(f"shading {shading!r}: expected one of {', '.join(SHADINGS)}")
-    if polygon is not None and polygon not in POLYGONS:
-        raise EngineError(f"polygon {polygon!r}: expected one of {', '.join(POLYGONS)} "
-                          "(or None: fill when lit, line when unlit)")
+    shading = modes.choice(shading, SHADINGS,
+                           f"shading {shading!r}: expected one of {', '.join(SHADINGS)}")
+    if polygon is not None:
+        polygon = modes.choice(polygon, POLYGONS,
+                               f"polygon {polygon!r}: expected one of {', '.join(POLYGONS)} "
+                               "(or None: fill when lit, line when unlit)")
     if samples is not None and (not isinstance(samples, numbers.Integral)
                                 or isinstance(samples, bool) or not 1 <= samples <= 64):
         raise EngineError(f"samples {shown(samples)}: expected a positive integer (at most "
@@ -345,8 +348,8 @@ class Renderer:
 
     def render(self, scene: PathArg | Scene, time: float = 0.0,
                size: tuple[int, int] | None = None, *, axes: bool = False,
-               paths: bool = False, normals: bool = False, shading: str = "phong",
-               polygon: str | None = None, samples: int | None = None,
+               paths: bool = False, normals: bool = False, shading: Shading = "phong",
+               polygon: PolygonMode | None = None, samples: int | None = None,
                lod: bool = True) -> np.ndarray:
         """Render ``scene`` (path or ``Scene``) at scene time ``time`` (seconds).
 
@@ -449,8 +452,9 @@ def _vulkan_errors(scene: Scene, size: tuple[int, int]) -> Iterator[None]:
 def render(path: PathArg, time: float = 0.0,
            size: tuple[int, int] | None = None,
            *, axes: bool = False, paths: bool = False, normals: bool = False,
-           shading: str = "phong", polygon: str | None = None, samples: int | None = None,
-           lod: bool = True, device: str | int | None = None) -> np.ndarray:
+           shading: Shading = "phong", polygon: PolygonMode | None = None,
+           samples: int | None = None, lod: bool = True,
+           device: str | int | None = None) -> np.ndarray:
     """Render the scene file at ``path`` for scene time ``time`` (seconds), once.
 
     ``size`` is (width, height); default the scene's window. ``samples`` is the MSAA count

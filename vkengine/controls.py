@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
+from .modes import PolygonMode
 from .rendering.camera import look_at
 
 if TYPE_CHECKING:
@@ -218,10 +219,11 @@ def step_clock(clock: SceneClock, frames: int) -> str:
 
 
 class PolygonOptions(Protocol):
-    polygon: str | None
+    polygon: PolygonMode | None
 
 
-def cycle_polygon(options: PolygonOptions, current: str, modes: Sequence[str],
+def cycle_polygon(options: PolygonOptions, current: PolygonMode,
+                  modes: Sequence[PolygonMode],
                   device_name: str) -> str:
     """``F``: the polygon mode after ``current`` among ``modes`` (those the device draws)
     set in ``options``; the line to tell the user."""

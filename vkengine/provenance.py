@@ -27,6 +27,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from .errors import EngineError
+from .modes import POLYGON_MODES, SHADINGS, PolygonMode, Shading, choice
 
 if TYPE_CHECKING:
     from .api import RenderArgs
@@ -56,8 +57,8 @@ class Look:
     scene: str                 # the scene's file name
     time: float
     size: tuple[int, int]
-    shading: str = "phong"
-    polygon: str | None = None
+    shading: Shading = "phong"
+    polygon: PolygonMode | None = None
     axes: bool = False
     paths: bool = False
     normals: bool = False
@@ -156,15 +157,14 @@ def parse_look(text: dict[str, str], where: str) -> Look | None:
         size = (int(w), int(h))
         if not math.isfinite(time) or time < 0 or min(size) < 1:
             raise ValueError(f"time {v['time']!r} or size {v['size']!r} out of range")
-        if v["shading"] not in ("phong", "gouraud"):
-            raise ValueError(f"{PREFIX}shading {v['shading']!r}")
-        if v["polygon"] not in ("fill", "line", "point", "auto"):
-            raise ValueError(f"{PREFIX}polygon {v['polygon']!r}")
+        shading = choice(v["shading"], SHADINGS, f"{PREFIX}shading {v['shading']!r}",
+                         ValueError)
+        polygon = None if v["polygon"] == "auto" else choice(
+            v["polygon"], POLYGON_MODES, f"{PREFIX}polygon {v['polygon']!r}", ValueError)
         msaa = None if v["msaa"] == "auto" else int(v["msaa"])
         if msaa is not None and not 1 <= msaa <= 64:
             raise ValueError(f"{PREFIX}msaa {v['msaa']!r}")
-        return Look(v["scene"], time, size, shading=v["shading"],
-                    polygon=None if v["polygon"] == "auto" else v["polygon"],
+        return Look(v["scene"], time, size, shading=shading, polygon=polygon,
                     axes=_flag(v["axes"], "axes"), paths=_flag(v["paths"], "paths"),
                     normals=_flag(v["normals"], "normals"), lod=_flag(v["lod"], "lod"),
                     msaa=msaa, software=text.get("Software", ""))

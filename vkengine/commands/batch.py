@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..errors import EngineError, is_vulkan_error, printable
+from ..modes import POLYGON_MODES, SHADINGS
 from .batch_compare import compare_all, compare_one  # noqa: F401  (importable here too)
 from .batch_plan import (  # noqa: F401  (the planning's public names, importable here too)
     NAME_MAX,
@@ -280,9 +281,9 @@ def build_parser() -> argparse.ArgumentParser:
                    "scene's window)")
     p.add_argument("--axes", action=argparse.BooleanOptionalAction, default=None,
                    help="draw the axes (default: off; on with --compare, as the course)")
-    p.add_argument("--shading", choices=("phong", "gouraud"),
+    p.add_argument("--shading", choices=SHADINGS,
                    help="default phong; gouraud with --compare, as the course")
-    p.add_argument("--polygon", choices=("fill", "line", "point"))
+    p.add_argument("--polygon", choices=POLYGON_MODES)
     p.add_argument("--msaa", type=positive_int, metavar="N")
     p.add_argument("--device", metavar="NAME", help="Vulkan device (as for vkengine)")
     return p

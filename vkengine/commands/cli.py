@@ -24,6 +24,7 @@ from typing import TYPE_CHECKING
 
 from ..errors import EngineError, SceneError, is_vulkan_error, printable
 from ..keys import KEYS
+from ..modes import POLYGON_MODES, PRESENT_MODES, SHADINGS, choice
 from .common import (
     IMAGE_EXTENSIONS,
     Parser,
@@ -118,10 +119,10 @@ def build_parser() -> argparse.ArgumentParser:
                    "blue)")
     p.add_argument("--paths", action="store_true", help="draw the Catmull-Rom paths")
     p.add_argument("--normals", action="store_true", help="draw vertex normals")
-    p.add_argument("--polygon", choices=("fill", "line", "point"),
+    p.add_argument("--polygon", choices=POLYGON_MODES,
                    help="polygon mode (default: fill for lit scenes and unlit ones with "
                    "textures or colours, line for the others)")
-    p.add_argument("--shading", choices=("phong", "gouraud"), default="phong",
+    p.add_argument("--shading", choices=SHADINGS, default="phong",
                    help="per-fragment (phong, default) or per-vertex (gouraud) lighting")
     p.add_argument("--lod", choices=("on", "off"), default="on",
                    help="level of detail: far or small objects drawn from simplified "
@@ -140,7 +141,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--screenshots", metavar="DIR", default=".",
                    help="folder for the window's S screenshots (default: the current one; "
                    "made if missing, but its parent must exist)")
-    p.add_argument("--present", choices=("fifo", "mailbox", "immediate"), default="fifo",
+    p.add_argument("--present", choices=PRESENT_MODES, default="fifo",
                    help="window present mode (default fifo; with X shared memory, see "
                    "VKENGINE_PRESENT in docs/usage.md, each frame is shown at once)")
     p.add_argument("--device", metavar="NAME", help="Vulkan device: its index in "
@@ -325,9 +326,12 @@ def _run(parser: argparse.ArgumentParser, args: argparse.Namespace,
         check_not_input(args.output, [args.scene, *scene.file_lines], "--output")
     for w in scene.warnings:
         print(printable(f"vkengine: warning: {w}"), file=sys.stderr)
-    opts = RenderOptions(shading=args.shading, axes=args.axes, paths=args.paths,
-                         normals=args.normals, polygon=args.polygon, samples=args.msaa,
-                         lod=args.lod == "on")
+    # The modes argparse checked against the same tuples, as their Literal types.
+    polygon = (None if args.polygon is None
+               else choice(args.polygon, POLYGON_MODES, f"--polygon {args.polygon}"))
+    opts = RenderOptions(shading=choice(args.shading, SHADINGS, f"--shading {args.shading}"),
+                         axes=args.axes, paths=args.paths, normals=args.normals,
+                         polygon=polygon, samples=args.msaa, lod=args.lod == "on")
     if args.output:
         return _offscreen(scene, args, opts, t0)
     hint = offscreen_hint or (f"render to a file with --output OUT.png, e.g. 'vkengine "
@@ -345,7 +349,8 @@ def _run(parser: argparse.ArgumentParser, args: argparse.Namespace,
     from ..window import WindowOptions, run_window
 
     settings = WindowOptions(
-        size=args.size, present=args.present, device=args.device, frames=args.frames,
+        size=args.size, present=choice(args.present, PRESENT_MODES, f"--present {args.present}"),
+        device=args.device, frames=args.frames,
         stats=args.stats, time=args.time, fps=args.fps, screenshots=args.screenshots,
         overlay_seconds=0.0 if args.frames else 4.0)
     if offscreen_hint:

@@ -29,6 +29,7 @@ from typing import TYPE_CHECKING, Final, Literal
 import numpy as np
 
 from ..errors import EngineError, printable
+from ..modes import Shading
 from .compare_measures import (  # noqa: F401  (the figures, importable from here too)
     BAND_PIXELS,
     DILATE,
@@ -155,7 +156,7 @@ def _same_file(a: Path, b: Path) -> bool:
 def run_compare(source: Path, reference: Path, *, time: float | None = None,
                 max_mae: float | Default | None = DEFAULT,
                 min_iou: float | Default | None = DEFAULT,
-                axes: bool | None = None, shading: str | None = None,
+                axes: bool | None = None, shading: Shading | None = None,
                 objects: bool = False, out: Path | None = None,
                 renderer: Renderer | None = None, allow: tuple[Path, ...] = ()
                 ) -> tuple[Result, np.ndarray, np.ndarray]:
@@ -229,7 +230,7 @@ def _limits(kind: tuple[float | None, float | None], max_mae: float | Default | 
 
 def _compare_scene(source: Path, reference: Path, ref_full: np.ndarray, look: Look | None,
                    renderer: Renderer, time: float | None, axes: bool | None,
-                   shading: str | None, given: tuple[float | Default | None, ...], *,
+                   shading: Shading | None, given: tuple[float | Default | None, ...], *,
                    allow: tuple[Path, ...] = (), out: Path | None = None
                    ) -> tuple[Result, np.ndarray, np.ndarray]:
     """``run_compare`` of a scene: rendered in the reference's look (or the course's),

@@ -46,6 +46,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..errors import DeviceError
+from ..modes import MemoryUse
 from .suballocator import (
     HOST_VISIBLE,
     LINEAR,
@@ -164,7 +165,7 @@ class Allocator:
 
     # -- allocation -----------------------------------------------------------------------
 
-    def allocate(self, req: Requirements, use: str, kind: str = LINEAR,
+    def allocate(self, req: Requirements, use: MemoryUse, kind: str = LINEAR,
                  resource: tuple[str, Any] | None = None) -> Allocation:
         """Memory for ``req`` (``buffer_requirements``/``image_requirements``) of ``use``;
         ``resource`` (``("buffer", handle)`` or ``("image", handle)``) gets dedicated
@@ -175,10 +176,10 @@ class Allocator:
                                  dedicated=resource if wants and resource else None,
                                  requires_dedicated=req.requires_dedicated)
 
-    def allocate_buffer(self, buffer: Any, use: str) -> Allocation:
+    def allocate_buffer(self, buffer: Any, use: MemoryUse) -> Allocation:
         return self.allocate(self.buffer_requirements(buffer), use, LINEAR, ("buffer", buffer))
 
-    def allocate_image(self, image: Any, use: str = "device",
+    def allocate_image(self, image: Any, use: MemoryUse = "device",
                        kind: str = OPTIMAL) -> Allocation:
         return self.allocate(self.image_requirements(image), use, kind, ("image", image))
 

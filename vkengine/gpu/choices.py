@@ -12,6 +12,7 @@ from collections.abc import Sequence
 from typing import Protocol
 
 from ..errors import DeviceError
+from ..modes import POLYGON_MODES, PolygonMode
 from .vk import vk
 
 
@@ -113,13 +114,13 @@ def default_samples(limits: DeviceLimits, cpu_device: bool) -> int:
     return default_count(limits.sample_counts, cpu_device)
 
 
-def polygon_modes(limits: DeviceLimits) -> tuple[str, ...]:
+def polygon_modes(limits: DeviceLimits) -> tuple[PolygonMode, ...]:
     """The polygon modes the device draws: fill always; line and point need
     ``fillModeNonSolid``."""
-    return ("fill", "line", "point") if limits.non_solid_fill else ("fill",)
+    return POLYGON_MODES if limits.non_solid_fill else ("fill",)
 
 
-def check_polygon(limits: DeviceLimits, polygon: str, device_name: str,
+def check_polygon(limits: DeviceLimits, polygon: PolygonMode, device_name: str,
                   why: str = "") -> None:
     """Raise a one-line ``DeviceError`` where ``polygon`` is a mode the device cannot draw.
 

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..modes import MemoryUse
 from .context import Context
 from .suballocator import Allocation
 from .tally import Tally
@@ -36,7 +37,7 @@ class Buffer:
     size: int
     mapped: CData = None
     tally: Tally | None = None   # where it is counted while alive (create_buffer sets it)
-    use: str = "stream"          # suballocator.memory_type_for's use
+    use: MemoryUse = "stream"    # suballocator.memory_type_for's use
 
     @property
     def memory(self) -> VkDeviceMemory | None:
@@ -89,13 +90,13 @@ class Buffer:
         self.destroy()
 
 
-def allocate(ctx: Context, buffer: VkBuffer, use: str) -> Allocation:
+def allocate(ctx: Context, buffer: VkBuffer, use: MemoryUse) -> Allocation:
     """Memory of ``use`` for ``buffer`` from the device's allocator (the caller binds it)."""
     return ctx.allocator.allocate_buffer(buffer, use)
 
 
 def create_buffer(ctx: Context, size: int, usage: int, host: bool = True,
-                  tally: Tally | None = None, *, use: str | None = None) -> Buffer:
+                  tally: Tally | None = None, *, use: MemoryUse | None = None) -> Buffer:
     """A buffer of ``size`` bytes in memory of ``use`` (suballocator.memory_type_for; default
     ``"stream"`` when ``host``, else ``"device"``), mapped where that memory is
     host-visible. It is counted in ``tally`` (default: ``ctx.tally``) until destroyed."""

@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from ..errors import DeviceError
+from ..modes import MEMORY_USES, MemoryUse
 
 # VkMemoryPropertyFlagBits, as the specification numbers them (no binding needed here).
 DEVICE_LOCAL = 0x1
@@ -39,7 +40,7 @@ DEVICE_UNCACHED_AMD = 0x80
 # Types chosen only when nothing else fits (slow or special-purpose memory).
 _AVOID = LAZILY_ALLOCATED | DEVICE_COHERENT_AMD | DEVICE_UNCACHED_AMD
 
-USES = ("device", "upload", "stream", "readback")
+USES = MEMORY_USES
 LINEAR, OPTIMAL = "linear", "optimal"   # buffers and linear images; optimally tiled images
 MiB = 1 << 20
 DEFAULT_BLOCK_SIZE = 64 * MiB
@@ -47,7 +48,7 @@ MAX_ALLOCATIONS_VAR = "VKENGINE_MAX_ALLOCATIONS"
 
 # Per use: tiers of (flags required, flags refused), the first tier with an allowed type
 # wins (the lowest index in it: drivers list their preferred types first).
-_TIERS: dict[str, tuple[tuple[int, int], ...]] = {
+_TIERS: dict[MemoryUse, tuple[tuple[int, int], ...]] = {
     "device": (
         (DEVICE_LOCAL, HOST_VISIBLE | _AVOID),   # VRAM a discrete GPU's host cannot see
         (DEVICE_LOCAL, _AVOID),                  # unified memory: lavapipe, Intel, Apple
@@ -78,7 +79,7 @@ _TIERS: dict[str, tuple[tuple[int, int], ...]] = {
 
 
 def memory_type_for(memory_types: Sequence[tuple[int, int]], type_bits: int,
-                    use: str) -> int:
+                    use: MemoryUse) -> int:
     """The index of the memory type for a resource of ``use`` among those ``type_bits``
     allows; ``memory_types`` is ``(propertyFlags, heapIndex)`` per type
     (``Context.limits.memory_types``). Protected memory is never chosen; lazily allocated and

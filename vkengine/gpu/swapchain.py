@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 from ..errors import EngineError
+from ..modes import PresentMode
 from .context import Context
 from .image import COLOR, create_view
 from .vk import CData, check, ffi, lib, result_name, vk
@@ -14,7 +15,7 @@ from .vk import CData, check, ffi, lib, result_name, vk
 if TYPE_CHECKING:  # xshm.py is imported only where the window uses it
     from .xshm import XShm
 
-PRESENT_MODES = {
+PRESENT_MODES: dict[PresentMode, int] = {
     "fifo": vk.VK_PRESENT_MODE_FIFO_KHR,
     "mailbox": vk.VK_PRESENT_MODE_MAILBOX_KHR,
     "immediate": vk.VK_PRESENT_MODE_IMMEDIATE_KHR,
@@ -102,7 +103,7 @@ def image_count(default: int, low: int, high: int | None) -> int:
 
 
 def create_swapchain(ctx: Context, fns: SwapchainFns, surface: CData, fmt: int, width: int,
-                     height: int, mode: str, old: Swapchain | None = None) -> Swapchain:
+                     height: int, mode: PresentMode, old: Swapchain | None = None) -> Swapchain:
     caps, cw, ch = surface_extent(ctx, surface)
     if cw != 0xFFFFFFFF:  # the surface dictates the size
         width, height = cw, ch

@@ -19,6 +19,7 @@ from ..scene import Scene, load_scene, load_scene_text
 from ..window.reload import WATCH_INTERVAL, ReloadWatcher, scene_files
 
 if TYPE_CHECKING:
+    from ..modes import PolygonMode
     from ..rendering.renderer import RenderOptions
 
 #: Sizes in the cell are kept within this (a huge browser window renders no 8K frames).
@@ -190,12 +191,12 @@ class ViewSession:
             return False
         return True
 
-    def _polygon(self) -> str:
+    def _polygon(self) -> PolygonMode:
         if self.options.polygon:
             return self.options.polygon
         return "fill" if self.scene.has_lights else "line"
 
-    def _polygon_modes(self) -> list[str]:
+    def _polygon_modes(self) -> list[PolygonMode]:
         from ..gpu.choices import polygon_modes
 
         return list(polygon_modes(self.renderer.context.limits))

@@ -13,13 +13,13 @@ from ..gpu.context import Context
 from ..gpu.lifetime import DeletionQueue
 from ..gpu.pipeline import LINE_FORMAT, PipelineDesc, create_pipeline
 from ..gpu.vk import CData, vk
+from ..modes import PolygonMode, Shading
 from . import layouts as L
 
 # Where a mesh edge lies exactly on an axis (a cone's base spokes), the course shows the
 # axis: meshes get a few depth units of bias away from the viewer.
 MESH_DEPTH_BIAS = 4.0
-POLYGON_MODES = ("fill", "line", "point")
-_POLY = {"fill": vk.VK_POLYGON_MODE_FILL, "line": vk.VK_POLYGON_MODE_LINE,
+_POLY: dict[PolygonMode, int] = {"fill": vk.VK_POLYGON_MODE_FILL, "line": vk.VK_POLYGON_MODE_LINE,
          "point": vk.VK_POLYGON_MODE_POINT}
 
 
@@ -37,13 +37,13 @@ class PipelineKind:
     """Everything that tells two of the scene's pipelines apart."""
 
     program: Program
-    polygon: str = "fill"      # one of POLYGON_MODES
+    polygon: PolygonMode = "fill"
     blend: bool = False        # translucent: blended, no depth writes
     textured: bool = True      # False: the white texture, nothing to sample
 
     @classmethod
     def for_batch(cls, *, lit_scene: bool, unlit: bool, translucent: bool, textured: bool,
-                  polygon: str, flat: bool = False) -> PipelineKind:
+                  polygon: PolygonMode, flat: bool = False) -> PipelineKind:
         """The kind that draws a batch: lit scenes by material, unlit scenes white, except
         ``flat`` materials (a glColor: emissive only), which the unlit program draws."""
         if not lit_scene and not flat:
@@ -74,10 +74,10 @@ class PipelineCache:
     """
 
     def __init__(self, ctx: Context, render_pass: CData, layout: CData, samples: int,
-                 shading: str, lights: LightCounts) -> None:
+                 shading: Shading, lights: LightCounts) -> None:
         self.ctx = ctx
         self.render_pass, self.layout, self.samples = render_pass, layout, samples
-        self.shading = "gouraud" if shading == "gouraud" else "phong"
+        self.shading = shading
         self.lights = lights
         self._pipelines: dict[PipelineKind, CData] = {}
         self.deletions = DeletionQueue()
@@ -118,5 +118,5 @@ class PipelineCache:
         self.deletions.flush()
 
 
-__all__ = ["LINES", "MESH_DEPTH_BIAS", "POLYGON_MODES", "LightCounts", "PipelineCache",
+__all__ = ["LINES", "MESH_DEPTH_BIAS", "LightCounts", "PipelineCache",
            "PipelineKind", "Program"]

@@ -31,6 +31,7 @@ from typing import NamedTuple
 
 from ..gpu.context import Context
 from ..gpu.vk import CData, VkBuffer, ffi, lib, vk
+from ..modes import PolygonMode
 from .batching import Batch
 from .frame import SceneFrame
 from .handover import HAND_OVER, HAND_OVER_QUERIES, MIN_PART_TRIANGLES, plan_pass
@@ -102,14 +103,14 @@ class PassRecorder:
         for i in range(4):
             self._s.clears[0].color.float32[i] = background[i]
         self._s.clears[1].depthStencil.depth = 1.0
-        self._plans: dict[str, DrawPlan] = {}
+        self._plans: dict[PolygonMode, DrawPlan] = {}
         # Per batch, the triangles of one instance of its full mesh (a level of detail
         # draws fewer: record() overrides those).
         self._triangles = [b.mesh.index_count // 3 for b in batches]
         self._begin: dict[tuple[int, int, int], CData] = {}
 
     def record(self, cmd: CData, frame: SceneFrame, counts: list[int], firsts: list[int],
-               draw_order: list[int], polygon: str, framebuffer: CData, width: int,
+               draw_order: list[int], polygon: PolygonMode, framebuffer: CData, width: int,
                height: int, lod: dict[int, tuple[VkBuffer, int, int]] | None = None) -> None:
         """The pass drawing ``counts[i]`` instances of batch ``i`` from ``firsts[i]``, in
         ``draw_order``, after ``frame``'s overlay lines. ``lod``: batches drawn from a
@@ -182,7 +183,7 @@ class PassRecorder:
             lib.vkCmdDrawIndexed(cmd, index_count, count, first_index, 0, first)
         return written
 
-    def _plan(self, polygon: str) -> DrawPlan:
+    def _plan(self, polygon: PolygonMode) -> DrawPlan:
         """Per batch, what ``record`` binds and draws in polygon mode ``polygon``."""
         plan: DrawPlan = []
         tex_arrays: dict[int, CData] = {}

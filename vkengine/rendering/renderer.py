@@ -32,6 +32,7 @@ from ..gpu.pipeline import PipelineLayout, create_render_pass
 from ..gpu.tally import Tally
 from ..gpu.vk import CData, VkBuffer, ffi, vk
 from ..interrupts import uninterrupted
+from ..modes import PolygonMode, Shading
 from ..scene import Frame, Scene
 from ..scene.loader import read_named
 from . import layouts as L
@@ -56,11 +57,11 @@ GPU_CULLING_MIN_INSTANCES = 64
 class RenderOptions:
     """What the user can switch; ``samples`` is clamped to what the device offers."""
 
-    shading: str = "phong"      # "phong" (per fragment) or "gouraud" (per vertex)
+    shading: Shading = "phong"  # "phong" (per fragment) or "gouraud" (per vertex)
     axes: bool = False
     paths: bool = False
     normals: bool = False
-    polygon: str | None = None  # "fill", "line", "point"; None: fill if lit, else line
+    polygon: PolygonMode | None = None  # None: fill if lit, else line
     samples: int | None = None  # None: 4 on a GPU, 1 on a CPU device (see _pick_samples)
     background: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)
     # Animate and cull on the GPU (culling.py): None for scenes of GPU_CULLING_MIN_INSTANCES
@@ -258,7 +259,7 @@ class SceneRenderer:
         self.draw_order: list[int] = list(range(len(self.batches)))
 
     @property
-    def polygon(self) -> str:
+    def polygon(self) -> PolygonMode:
         """The polygon mode in use: scenes without lights are wireframe, as in the course,
         except those with textures or colours (``Scene.filled_unlit``)."""
         if self.options.polygon:
@@ -428,7 +429,7 @@ class SceneRenderer:
             self.deletions.flush()
 
 
-def _polygon_origin(scene: Scene, asked: str | None) -> str:
+def _polygon_origin(scene: Scene, asked: PolygonMode | None) -> str:
     """Who asked for a polygon mode, for the message refusing it: the option, or the
     scene (without lights, drawn as wireframe as in the course)."""
     if asked:
@@ -436,7 +437,7 @@ def _polygon_origin(scene: Scene, asked: str | None) -> str:
     return f"{scene.path}: a scene without lights, drawn as wireframe (polygon mode line)"
 
 
-def _pick_samples(ctx: Context, wanted: int | None, polygon: str = "fill") -> int:
+def _pick_samples(ctx: Context, wanted: int | None, polygon: PolygonMode = "fill") -> int:
     """The MSAA sample count: the one the device supports nearest ``wanted``.
 
     By default 4 on a GPU and 1 on a CPU rasteriser such as lavapipe, where 4x MSAA

@@ -25,6 +25,7 @@ from ..gpu import driver
 from ..gpu.context import Context, create_context
 from ..gpu.lifetime import DeletionQueue
 from ..gpu.vk import ffi, vk
+from ..modes import PresentMode
 from ..rendering.frame import FrameData, FrameLoop
 from ..rendering.overlay import Overlay
 from ..rendering.record import WINDOW_DENSITY
@@ -52,7 +53,7 @@ class WindowOptions:
     """How ``vkengine SCENE.xml`` runs its window (the CLI's window options)."""
 
     size: tuple[int, int] | None = None   # None: the scene's window, fitted to the screen
-    present: str = "fifo"
+    present: PresentMode = "fifo"
     device: str | None = None
     frames: int | None = None             # draw this many frames, print timings, exit
     stats: bool = False

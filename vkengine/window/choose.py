@@ -13,13 +13,14 @@ from ..errors import EngineError
 from ..gpu.context import Context
 from ..gpu.swapchain import HOST_MEMORY, host_memory_supported
 from ..gpu.vk import vk
+from ..modes import PresentMode
 from . import present
 from .handles import CData, Glfw, GlfwWindow
 from .present import PATH_VAR, PATHS, Presenter
 
 
 def choose_presenter(ctx: Context, glfw: Glfw, window: GlfwWindow, surface: CData,
-                     mode: str) -> Presenter:
+                     mode: PresentMode) -> Presenter:
     """The presenter for this window (module docs); ``VKENGINE_PRESENT`` decides first."""
     want = os.environ.get(PATH_VAR, "").strip().lower() or "auto"
     if want not in PATHS:

@@ -42,6 +42,7 @@ from ..gpu.swapchain import (
 )
 from ..gpu.sync import Semaphore
 from ..gpu.vk import check, ffi, vk
+from ..modes import PresentMode
 from ..rendering.frame import FrameData
 from .handles import CData
 
@@ -199,7 +200,7 @@ class WsiPresenter(_PresentThread):
     final_layout = PRESENT_LAYOUT
     semaphores = True   # each frame waits for its image and signals its end
 
-    def __init__(self, ctx: Context, surface: CData, mode: str, why: str) -> None:
+    def __init__(self, ctx: Context, surface: CData, mode: PresentMode, why: str) -> None:
         self.ctx, self.surface, self.mode = ctx, surface, mode
         self.fns = SwapchainFns.load(ctx)
         # The raw entry points the frame loop calls.
