@@ -42,7 +42,7 @@ def gpu_worlds(off: OffscreenRenderer, t: float) -> np.ndarray:
     off.draw(t, read=True)
     r = off.renderer
     assert r.culling is not None
-    sorted_worlds = r.slots[r._last_slot].draw_view["world"].copy()
+    sorted_worlds = r.slots[r.drawn.slot].draw_view["world"].copy()
     out = np.empty_like(sorted_worlds)
     out[r.plan.order] = sorted_worlds
     return out

@@ -283,7 +283,7 @@ def test_gpu_culling_path_picks_the_same_levels(ctx, tmp_path: Path) -> None:
                 for b in off.renderer.batches:
                     assert b.mesh.lod is None or b.mesh.lod.wait(120)
             pics[gpu] = off.draw(0.0, read=True)
-            sizes[gpu] = off.renderer.slots[off.renderer._last_slot].lod_sizes
+            sizes[gpu] = off.renderer.slots[off.renderer.drawn.slot].lod_sizes
             tris[gpu] = off.renderer.stats().triangles
     np.testing.assert_allclose(sizes[True], sizes[False], rtol=1e-4)
     assert tris[True] == tris[False]

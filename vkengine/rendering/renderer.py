@@ -18,7 +18,7 @@ lines made by lines.py.
 from __future__ import annotations
 
 import sys
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -27,17 +27,17 @@ from ..gpu import descriptors as ds
 from ..gpu.context import Context
 from ..gpu.image import create_sampler
 from ..gpu.lifetime import DeletionQueue
-from ..gpu.memory import create_buffer
+from ..gpu.memory import Buffer, create_buffer
 from ..gpu.pipeline import PipelineLayout, create_render_pass
 from ..gpu.tally import Tally
-from ..gpu.vk import CData, VkBuffer, ffi, vk
+from ..gpu.vk import CData, VkBuffer, VkDescriptorSetLayout, VkSampler, ffi, vk
 from ..interrupts import uninterrupted
 from ..modes import PolygonMode, Shading
 from ..scene import Frame, Scene
 from ..scene.loader import read_named
 from . import layouts as L
 from . import lines, lod
-from .batching import Batch, draw_order, plan_batches
+from .batching import Batch, BatchPlan, draw_order, plan_batches
 from .camera import framing_camera, perspective
 from .counting import ResourceCount
 from .culling import GpuCulling, cull_on_cpu, eye_position, frustum_planes
@@ -46,7 +46,7 @@ from .frame import FRAMES_IN_FLIGHT, FrameData, SceneFrame
 from .lights import LightTable
 from .pipelines import PipelineCache, PipelineKind
 from .record import HAND_OVER_QUERIES, PassRecorder, pass_parts
-from .resources import GpuMesh, MeshCache, ModelPrefetch, TextureCache, uv_warnings
+from .resources import GpuMesh, GpuTexture, MeshCache, ModelPrefetch, TextureCache, uv_warnings
 
 # Below this many instances the CPU path costs less than building the compute pipeline
 # (LLVM compiles it on lavapipe: ~0.1 s more before a one-frame render's first pixel).
@@ -95,6 +95,48 @@ class Stats:
         return [f"{k.replace('_', ' ')}: {v}" for k, v in self.__dict__.items()]
 
 
+@dataclass
+class SceneLayouts:
+    """The scene's descriptor set layouts and their pipeline layout: set 0 per frame
+    (uniforms, draws, materials, lights), set 1 per texture (one immutable sampler)."""
+
+    set0: VkDescriptorSetLayout
+    sampler: VkSampler
+    set1: VkDescriptorSetLayout
+    pipeline: PipelineLayout
+    deletions: DeletionQueue
+
+    @classmethod
+    def create(cls, ctx: Context) -> SceneLayouts:
+        dev, q = ctx.device, DeletionQueue()
+        with q.guard():
+            set0 = ds.create_layout(ctx, [ds.UBO, ds.SSBO, ds.SSBO, ds.UBO])
+            q.push(lambda: vk.vkDestroyDescriptorSetLayout(dev, set0, None))
+            # One sampler (trilinear, repeat) serves every texture: an immutable part of
+            # the texture set layout.
+            sampler = create_sampler(ctx)
+            q.push(lambda: vk.vkDestroySampler(dev, sampler, None))
+            set1 = ds.create_layout(ctx, [ds.SAMPLER], vk.VK_SHADER_STAGE_FRAGMENT_BIT,
+                                    immutable_sampler=sampler)
+            q.push(lambda: vk.vkDestroyDescriptorSetLayout(dev, set1, None))
+            pipeline = q.adopt(PipelineLayout.create(ctx, [set0, set1]))
+        return cls(set0, sampler, set1, pipeline, q)
+
+    def destroy(self) -> None:
+        self.deletions.flush()
+
+
+@dataclass
+class DrawState:
+    """What the last frames chose, for the next frame and for ``stats``: the batches'
+    draw order, the slot ``prepare`` last wrote and the batches ``record`` last drew from
+    a coarser level (batch -> index buffer, first index, index count; lod.draws)."""
+
+    order: list[int]
+    slot: int = 0
+    lod: dict[int, tuple[VkBuffer, int, int]] = field(default_factory=dict)
+
+
 class SceneRenderer:
     """GPU state for one scene and one colour format; see the module docstring.
 
@@ -124,50 +166,54 @@ class SceneRenderer:
         # What this renderer holds, for --stats: what it creates is counted in its own
         # tally (a child of the context's) by the gpu layer as it makes it.
         self.count = ResourceCount(Tally(parent=ctx.tally))
-        self.deletions = DeletionQueue()
+        self.deletions = q = DeletionQueue()
         # Last of all (pushed first): the memory blocks left empty go back to the device.
-        self.deletions.push(ctx.allocator.trim)
-        self.culling: GpuCulling | None = None
+        q.push(ctx.allocator.trim)
         # Caches passed in are shared with other renders (vkengine.Renderer) and outlive
         # this one: they are not destroyed here.
         self.meshes = meshes if meshes is not None else MeshCache(ctx, prefetch)
         self.textures = textures if textures is not None else TextureCache(ctx)
         for cache, shared in ((self.meshes, meshes), (self.textures, textures)):
             if shared is None:
-                self.deletions.adopt(cache)
-        with self.deletions.guard():
-            self._build(final_layout, frames)
+                q.adopt(cache)
+        with q.guard():
+            self.render_pass = create_render_pass(ctx, color_format, self.depth_format,
+                                                  self.samples, final_layout)
+            q.push(lambda: vk.vkDestroyRenderPass(ctx.device, self.render_pass, None))
+            self.layouts = q.adopt(SceneLayouts.create(ctx))
+            # The shaders see the lights sorted by kind, with the counts as constants.
+            self.lights = LightTable(ctx, scene.lights, scene.path)
+            self.pipelines = q.adopt(PipelineCache(ctx, self.render_pass,
+                                                   self.layouts.pipeline.handle, self.samples,
+                                                   self.options.shading, self.lights.counts))
+            # The pipeline the scene needs first, compiled while models are still read.
+            self.pipelines.get(PipelineKind.for_batch(lit_scene=scene.has_lights, unlit=False,
+                                                      translucent=False, textured=True,
+                                                      polygon=self.polygon))
+            gpu_meshes, gpu_textures = self._read_assets()
+            self.pool = ds.create_pool(ctx, frames + len(gpu_textures),
+                                       {ds.UBO: 2 * frames, ds.SSBO: 2 * frames,
+                                        ds.SAMPLER: len(gpu_textures)})
+            q.push(lambda: vk.vkDestroyDescriptorPool(ctx.device, self.pool, None))
+            self.materials = q.adopt(self._material_buffer())
+            self.plan, self.batches = self._plan_batches(gpu_meshes, gpu_textures)
+            self.slots, self.culling = self._build_frames(frames)
+            self.recorder = PassRecorder(self.render_pass, self.layouts.pipeline.handle,
+                                         self.samples, self.options.background, self.batches,
+                                         self.pipelines, scene.has_lights, pass_parts(ctx),
+                                         self.hand_over_density)
+        # The batches whose model has levels (built once per model, on a worker thread).
+        self.lods = ([(i, ml) for i, b in enumerate(self.batches)
+                      if (ml := lod.start(b.mesh)) is not None] if self.options.lod else [])
+        self.instance_material = np.asarray(scene.instance_material, dtype=np.uint32)
+        self.drawn = DrawState(list(range(len(self.batches))))
 
     # -- set-up -------------------------------------------------------------------------
 
-    def _build(self, final_layout: int, frames: int) -> None:
-        ctx, scene, q = self.ctx, self.scene, self.deletions
-        dev = ctx.device
-        self.render_pass = create_render_pass(ctx, self.color_format, self.depth_format,
-                                              self.samples, final_layout)
-        q.push(lambda: vk.vkDestroyRenderPass(dev, self.render_pass, None))
-        self.set0_layout = ds.create_layout(ctx, [ds.UBO, ds.SSBO, ds.SSBO, ds.UBO])
-        q.push(lambda: vk.vkDestroyDescriptorSetLayout(dev, self.set0_layout, None))
-        # One sampler (trilinear, repeat) serves every texture: an immutable part of the
-        # texture set layout.
-        self.sampler = create_sampler(ctx)
-        q.push(lambda: vk.vkDestroySampler(dev, self.sampler, None))
-        self.set1_layout = ds.create_layout(ctx, [ds.SAMPLER], vk.VK_SHADER_STAGE_FRAGMENT_BIT,
-                                            immutable_sampler=self.sampler)
-        q.push(lambda: vk.vkDestroyDescriptorSetLayout(dev, self.set1_layout, None))
-        self.layout = q.adopt(PipelineLayout.create(ctx, [self.set0_layout, self.set1_layout]))
-
-        # The shaders see the lights sorted by kind, with the counts as constants.
-        self.lights = LightTable(ctx, scene.lights, scene.path)
-        self.pipelines = q.adopt(PipelineCache(ctx, self.render_pass, self.layout.handle,
-                                               self.samples, self.options.shading,
-                                               self.lights.counts))
-        # The pipeline the scene needs first, compiled while models are still being read.
-        self.pipelines.get(PipelineKind.for_batch(lit_scene=scene.has_lights, unlit=False,
-                                                  translucent=False, textured=True,
-                                                  polygon=self.polygon))
-
-        # Meshes and textures, memoised by path; the white texture serves untextured draws.
+    def _read_assets(self) -> tuple[list[GpuMesh], list[GpuTexture]]:
+        """The scene's meshes and textures, memoised by path (the white texture serves
+        untextured draws); the camera of a scene without one, framing the meshes."""
+        scene = self.scene
         gpu_meshes = [read_named(scene, self.meshes.get, p) for p in scene.model_files]
         self.count.meshes(gpu_meshes)
         if not scene.camera_written:   # the syntax before 2020/21 has no camera
@@ -180,18 +226,11 @@ class SceneRenderer:
         gpu_textures = [read_named(scene, self.textures.get, p)
                         for p in scene.program.texture_files]
         self.count.textures(gpu_textures)
+        return gpu_meshes, gpu_textures
 
-        self.pool = ds.create_pool(ctx, frames + len(gpu_textures),
-                                   {ds.UBO: 2 * frames, ds.SSBO: 2 * frames,
-                                    ds.SAMPLER: len(gpu_textures)})
-        q.push(lambda: vk.vkDestroyDescriptorPool(dev, self.pool, None))
-        tally = self.count.made
-        tex_sets = ds.allocate_sets(ctx, self.pool, self.set1_layout, len(gpu_textures),
-                                    tally=tally)
-        for dset, tex in zip(tex_sets, gpu_textures, strict=True):
-            ds.write_image(ctx, dset, tex.image.view, self.sampler)
-
-        # Materials: static, one buffer shared by all frames.
+    def _material_buffer(self) -> Buffer:
+        """The materials: static, one buffer shared by all frames."""
+        scene = self.scene
         mats = np.zeros(max(len(scene.materials), 1), dtype=L.MATERIAL)
         for i, m in enumerate(scene.materials):
             mats[i]["diffuse"] = (*m.diffuse, 1.0)
@@ -199,37 +238,29 @@ class SceneRenderer:
             mats[i]["specular"] = (*m.specular, 1.0)
             mats[i]["emissive"] = (*m.emissive, 1.0)
             mats[i]["shininess"] = m.shininess
-        self.materials = q.adopt(create_buffer(ctx, mats.nbytes,
-                                               vk.VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
-                                               tally=tally, use="stream"))
-        self.materials.write(mats)
+        buffer = create_buffer(self.ctx, mats.nbytes, vk.VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
+                               tally=self.count.made, use="stream")
+        buffer.write(mats)
+        return buffer
 
-        self._build_batches(gpu_meshes, gpu_textures, tex_sets)
-        self._build_frames(frames)
-        self._last_slot = 0
-        # The batches whose model has levels (built once per model, on a worker thread).
-        self._lods = ([(i, ml) for i, b in enumerate(self.batches)
-                       if (ml := lod.start(b.mesh)) is not None] if self.options.lod else [])
-        self._lod_draws: dict[int, tuple[VkBuffer, int, int]] = {}
-
-    def _build_frames(self, frames: int) -> None:
-        """The frame slots, the culling pass where the scene takes it, descriptor set 0 of
-        each slot and the pass recorder."""
+    def _build_frames(self, frames: int) -> tuple[list[SceneFrame], GpuCulling | None]:
+        """The frame slots, each with its descriptor set 0, and the culling pass where the
+        scene takes it."""
         ctx, scene, q, tally = self.ctx, self.scene, self.deletions, self.count.made
-        parts = pass_parts(ctx)
-        queries = HAND_OVER_QUERIES if parts > 1 else 0
-        self.slots = [SceneFrame.create(ctx, i, scene.instance_count, len(scene.lights),
-                                        tally, q, queries) for i in range(frames)]
-        for sf in self.slots:
+        queries = HAND_OVER_QUERIES if pass_parts(ctx) > 1 else 0
+        slots = [SceneFrame.create(ctx, i, scene.instance_count, len(scene.lights),
+                                   tally, q, queries) for i in range(frames)]
+        for sf in slots:
             sf.batch_first = list(self.plan.firsts)
             sf.batch_count = list(self.plan.counts)
+        culling = None
         use_gpu = self.options.gpu_culling
         if use_gpu is None:
             use_gpu = scene.instance_count >= GPU_CULLING_MIN_INSTANCES
         if use_gpu and scene.instance_count and gpu_culling_supported(scene):
-            self.culling = q.adopt(GpuCulling(ctx, scene, self.plan, self.slots, tally))
-        set0 = ds.allocate_sets(ctx, self.pool, self.set0_layout, frames, tally=tally)
-        for sf, dset in zip(self.slots, set0, strict=True):
+            culling = q.adopt(GpuCulling(ctx, scene, self.plan, slots, tally))
+        set0 = ds.allocate_sets(ctx, self.pool, self.layouts.set0, frames, tally=tally)
+        for sf, dset in zip(slots, set0, strict=True):
             sf.set0_array = ffi.new("VkDescriptorSet[1]", [dset])
             ds.write_buffers(ctx, dset, [
                 (ds.UBO, sf.uniforms.handle, sf.uniforms.size),
@@ -237,26 +268,27 @@ class SceneRenderer:
                 (ds.SSBO, self.materials.handle, self.materials.size),
                 (ds.UBO, sf.lights.handle, sf.lights.size),
             ])
-        self.recorder = PassRecorder(self.render_pass, self.layout.handle, self.samples,
-                                     self.options.background, self.batches, self.pipelines,
-                                     scene.has_lights, parts, self.hand_over_density)
+        return slots, culling
 
-    def _build_batches(self, gpu_meshes: list[GpuMesh], gpu_textures: list,
-                       tex_sets: list) -> None:
-        scene = self.scene
-        # With each instance's mesh bounding sphere, for culling and ordering batches.
-        plan = self.plan = plan_batches(
+    def _plan_batches(self, gpu_meshes: list[GpuMesh], gpu_textures: list[GpuTexture]
+                      ) -> tuple[BatchPlan, list[Batch]]:
+        """The batch plan, with each instance's mesh bounding sphere (for culling and
+        ordering batches), and the batches with their texture sets and vertex buffers."""
+        ctx, scene = self.ctx, self.scene
+        plan = plan_batches(
             scene.program, np.array([t.translucent for t in gpu_textures], dtype=bool),
             np.array([m.centre for m in gpu_meshes]), np.array([m.radius for m in gpu_meshes]))
-        self.batches: list[Batch] = []
+        tex_sets = ds.allocate_sets(ctx, self.pool, self.layouts.set1, len(gpu_textures),
+                                    tally=self.count.made)
+        for dset, tex in zip(tex_sets, gpu_textures, strict=True):
+            ds.write_image(ctx, dset, tex.image.view, self.layouts.sampler)
+        batches = []
         for first, count, model, tex, translucent, unlit, flat in plan.batches.tolist():
             mesh = gpu_meshes[model]
-            self.batches.append(Batch(
-                mesh, tex_sets[tex], first, count, translucent, unlit=unlit,
-                textured=tex != 0, flat=flat,
-                vertex_buffers=ffi.new("VkBuffer[1]", [mesh.vertices.handle])))
-        self._instance_material = np.asarray(scene.instance_material, dtype=np.uint32)
-        self.draw_order: list[int] = list(range(len(self.batches)))
+            batches.append(Batch(mesh, tex_sets[tex], first, count, translucent, unlit=unlit,
+                                 textured=tex != 0, flat=flat,
+                                 vertex_buffers=ffi.new("VkBuffer[1]", [mesh.vertices.handle])))
+        return plan, batches
 
     @property
     def polygon(self) -> PolygonMode:
@@ -281,7 +313,7 @@ class SceneRenderer:
         The frame's previous submission must have finished (its fence waited for).
         """
         sf = frame.scene = self.slots[frame.index]
-        self._last_slot = frame.index
+        self.drawn.slot = frame.index
         # What depends on the camera only is rewritten when the camera moved.
         camera = view.tobytes() + proj.tobytes()
         moved = camera != sf.camera
@@ -293,7 +325,7 @@ class SceneRenderer:
             cull = sf.cull
             assert cull is not None  # GpuCulling gave every slot its part
             self.culling.prepare(cull, t)
-            if self._lods:
+            if self.lods:
                 sizes = GpuCulling.take_sizes(cull)
                 if sizes is not None:
                     sf.lod_sizes = lod.from_gpu(sizes, proj)
@@ -341,10 +373,10 @@ class SceneRenderer:
         k = idx.size
         d = sf.draw_view
         d["world"][:k] = world[idx]
-        d["material"][:k] = self._instance_material[idx]
+        d["material"][:k] = self.instance_material[idx]
         sf.batch_count = counts.tolist()
         sf.batch_first = (np.cumsum(counts) - counts).tolist()
-        if self._lods:   # per batch, its visible instances' largest screen scale
+        if self.lods:   # per batch, its visible instances' largest screen scale
             r = radius[idx]
             scale = r / np.maximum(plan.radius[idx], 1e-30)
             sf.lod_sizes = lod.batch_max(lod.screen_sizes(centre[idx], r, scale, view, proj),
@@ -356,7 +388,7 @@ class SceneRenderer:
     def _order_batches(self, far: np.ndarray) -> None:
         """Opaque batches near to far, then translucent ones far to near, by ``far`` (B,)."""
         if len(self.batches) > 1:
-            self.draw_order = draw_order(self.plan.batches, far)
+            self.drawn.order = draw_order(self.plan.batches, far)
 
     def _write_lines(self, sf: SceneFrame, t: float, state: Frame | None) -> None:
         """The overlay lines; ``state`` is the scene at ``t`` if already evaluated."""
@@ -383,10 +415,10 @@ class SceneRenderer:
         else:
             counts, firsts = sf.batch_count, sf.batch_first
         sizes = sf.lod_sizes
-        self._lod_draws = ({} if sizes is None
-                           else lod.draws(self.ctx, self._lods, sizes, height))
-        self.recorder.record(cmd, sf, counts, firsts, self.draw_order, self.polygon,
-                             framebuffer, width, height, self._lod_draws)
+        self.drawn.lod = ({} if sizes is None
+                          else lod.draws(self.ctx, self.lods, sizes, height))
+        self.recorder.record(cmd, sf, counts, firsts, self.drawn.order, self.polygon,
+                             framebuffer, width, height, self.drawn.lod)
 
     def forget_framebuffer(self, framebuffer: CData) -> None:
         """Drop cached begin-infos of a framebuffer that is being destroyed."""
@@ -398,14 +430,14 @@ class SceneRenderer:
         s.textures = len(self.count.texture_ids)
         s.buffers = self.count.buffers
         s.descriptor_sets = self.count.descriptor_sets
-        last = self.slots[self._last_slot]
+        last = self.slots[self.drawn.slot]
         if self.culling is None:
             counts = last.batch_count
         else:
             assert last.cull is not None  # GpuCulling gave every slot its part
             counts = self.culling.visible(last.cull).tolist()
         s.draws = sum(1 for c in counts if c) + (1 if last.line_count else 0)
-        drawn = self._lod_draws
+        drawn = self.drawn.lod
         s.hand_overs = self.recorder.hand_overs
         s.triangles = sum((drawn[i][2] if i in drawn else b.mesh.index_count) // 3 * c
                           for i, (b, c) in enumerate(zip(self.batches, counts, strict=True)))
