@@ -48,7 +48,7 @@ def path(request: pytest.FixtureRequest, xdisplay: str,
 
 def on_screen(app: object, display: str) -> np.ndarray:
     """The window's pixels as the X server holds them, (H, W, 3) uint8."""
-    app.presenter.drain()
+    app.screen.presenter.drain()
     app.loop.wait_all()
     glfw = app.glfw
     x, y = glfw.get_window_pos(app.window)
@@ -64,7 +64,7 @@ def on_screen(app: object, display: str) -> np.ndarray:
 def test_the_x_screen_shows_the_rendered_frame(open_app: Callable, scene: Path, path: str,
                                                xdisplay: str) -> None:
     app = open_app(scene)
-    assert (app.presenter.description == SHM) == (path == "shm")
+    assert (app.screen.presenter.description == SHM) == (path == "shm")
     for t in (0.0, 1.5):
         app.clock.time = t
         pump(app, frames=3)
@@ -81,8 +81,8 @@ def test_after_resizes_the_x_screen_shows_the_frame(open_app: Callable, scene: P
     glfw = app.glfw
     for w, h in [(97, 243), (400, 120), (263, 171)]:
         glfw.set_window_size(app.window, w, h)
-        pump(app, lambda w=w, h=h: (app.targets.swapchain.width,
-                                    app.targets.swapchain.height) == (w, h), timeout=5)
+        pump(app, lambda w=w, h=h: (app.screen.targets.swapchain.width,
+                                    app.screen.targets.swapchain.height) == (w, h), timeout=5)
     app.clock.time = 0.7
     pump(app, frames=3)
     assert_same_picture(on_screen(app, xdisplay),
@@ -204,7 +204,7 @@ def test_two_shared_memory_images_show_the_frame(open_app: Callable, scene: Path
     monkeypatch.setenv("VKENGINE_PRESENT", "shm")
     monkeypatch.setenv("VKENGINE_SWAPCHAIN_IMAGES", "2")
     app = open_app(scene)
-    assert len(app.targets.swapchain.images) == 2
+    assert len(app.screen.targets.swapchain.images) == 2
     for t in (0.3, 0.9, 2.1):   # each image in turn, and back to the first
         app.clock.time = t
         pump(app, frames=1)
@@ -279,9 +279,9 @@ def test_a_16_bit_display_shows_the_frame(scene: Path, display_16: str,
                     WindowOptions(present="immediate", overlay_seconds=0.0))
     try:
         app.clock.paused = True
-        assert app.presenter.description == SHM
+        assert app.screen.presenter.description == SHM
         pump(app, frames=3)
-        app.presenter.drain()
+        app.screen.presenter.drain()
         app.loop.wait_all()
         w, h = app.glfw.get_framebuffer_size(app.window)
         ref = vkengine.render(scene, time=0.0)[..., :3].astype(int)

@@ -280,9 +280,9 @@ def test_hundred_resizes_then_the_right_picture(open_app: Callable, lit_scene: P
     sizes[-1] = (301, 187)
     for w, h in sizes:
         glfw.set_window_size(app.window, w, h)
-        pump(app, lambda w=w, h=h: (app.targets.swapchain.width,
-                                    app.targets.swapchain.height) == (w, h), timeout=5)
-        sc = app.targets.swapchain
+        pump(app, lambda w=w, h=h: (app.screen.targets.swapchain.width,
+                                    app.screen.targets.swapchain.height) == (w, h), timeout=5)
+        sc = app.screen.targets.swapchain
         assert (sc.width, sc.height) == (w, h) == glfw.get_framebuffer_size(app.window)
     app.clock.time = 1.25
     assert_same_picture(app.capture(), vkengine.render(lit_scene, time=1.25, size=(301, 187)))
@@ -313,21 +313,21 @@ def test_minimise_and_restore(open_app: Callable, lit_scene: Path) -> None:
     # Zero size (how other platforms minimise; X11 windows cannot be 0x0): the
     # framebuffer-size callback says 0x0, so no swapchain can be made and nothing drawn.
     real_size = glfw.get_framebuffer_size
-    sc = app.targets.swapchain
+    sc = app.screen.targets.swapchain
     glfw_module = sys.modules[glfw.__name__]
     try:
         glfw_module.get_framebuffer_size = lambda window: (0, 0)
         app.resized()
         for _ in range(3):
             assert app.draw_frame() is False
-        assert app.targets.swapchain is sc
+        assert app.screen.targets.swapchain is sc
         with pytest.raises(vkengine.EngineError, match="minimised"):
             app.capture()
     finally:
         glfw_module.get_framebuffer_size = real_size
     app.resized()
     assert app.draw_frame() is True
-    assert app.targets.swapchain is not sc
+    assert app.screen.targets.swapchain is not sc
     assert_same_picture(app.capture(), ref)
 
 
@@ -545,8 +545,8 @@ def test_a_window_resized_past_the_device_limit_is_kept_within_it(
     capsys.readouterr()
     for _ in range(2):   # from outside, as a window manager or xdotool would
         xdotool("windowsize", "--sync", window_id(app), str(limit[0] + 3616), "64")
-        pump(app, lambda: app.targets.swapchain.width == limit[0], frames=6)
-    sc = app.targets.swapchain
+        pump(app, lambda: app.screen.targets.swapchain.width == limit[0], frames=6)
+    sc = app.screen.targets.swapchain
     assert (sc.width, sc.height) == (limit[0], 64)
     assert app.glfw.get_framebuffer_size(app.window) == (limit[0], 64)
     err = capsys.readouterr().err

@@ -34,9 +34,10 @@ from ..scene import Scene, load_scene
 from .choose import choose_presenter
 from .handles import CData, Glfw, GlfwWindow
 from .input import Input
-from .present import OPTIONAL_EXTENSIONS, Presenter, PresentImages
+from .present import OPTIONAL_EXTENSIONS, PresentImages
 from .reload import ReloadWatcher, scene_files
-from .screenshot import ScreenshotFolder, read_copy, record_copy
+from .screen import Screen
+from .screenshot import Capture, ScreenshotFolder, record_copy
 from .targets import Targets
 from .title import RSS_FRAMES, LoopStats, OverlayText, TitleBar, overlay_lines
 
@@ -105,52 +106,80 @@ class WindowApp:
             raise EngineError("cannot open a window: GLFW could not connect to the display "
                               "(is DISPLAY or WAYLAND_DISPLAY right?); "
                               f"{self.settings.offscreen_hint}")
-        self.window: GlfwWindow | None = None
-        self.xguard: XDisplayGuard | None = None
-        self._said_gone = False
         # close() runs these in reverse: the X guard goes last, after glfw.terminate
         # (XCloseDisplay), where errors of the last requests arrive.
         self.deletions = q = DeletionQueue()
+        self.xguard: XDisplayGuard | None = None
+        self._said_gone = False
         q.push(self._release_xguard)
         q.push(glfw.terminate)
         with q.guard():
-            self._open_window()
-            self._open_device()
-            self._start_drawing()
-            self._start_controls()
+            self.window: GlfwWindow | None = self._open_window()
+            self.xguard = self._x_guard()
+            self.ctx, self.surface = self._open_device()
+            self.screen = self._open_screen()
+            self.renderer = self._new_renderer(self.scene)
+            q.push(lambda: self.renderer.destroy())   # the one drawing then (reload: another)
+            self.overlay = q.adopt(Overlay(self.ctx, self.screen.format, self.screen.layout))
+            self.loop = q.adopt(FrameLoop(self.ctx, present=self.screen.presenter.semaphores,
+                                          swapchain=self.screen.presenter.swapchain_array))
+            q.push(self.screen.destroy_targets)
+            q.push(self.ctx.wait_idle)
+            q.push(self.screen.presenter.stop)   # first of all: it presents from the above
+            # A window manager keeps the window within what the device renders into; where
+            # none does (or a client resizes it past that), Screen.recreate shrinks it back.
+            g = self.glfw
+            g.set_window_size_limits(self.window, g.DONT_CARE, g.DONT_CARE,
+                                     *self.ctx.max_target_size)
+            self.screen.recreate(self.renderer, self.overlay)
+            # The controls: camera, clock, screenshots, overlay, title, the file watcher
+            # and the input.
+            s = self.settings
+            self.camera = CameraRig(scene.camera)
+            self.clock = SceneClock(s.time, s.fps)
+            self.frames = 0
+            self._capture: Capture | None = None   # what the next frame is also read for
+            self.shots = ScreenshotFolder(s.screenshots)
+            self.text = OverlayText(s.overlay_seconds)
+            self.titlebar = TitleBar(g, self.window, scene.name)
+            self.watcher = ReloadWatcher(scene_files(scene)) if s.watch else None
+            self.input = Input(self)
 
     # -- set-up, in steps ------------------------------------------------------------------
 
-    def _open_window(self) -> None:
-        """The GLFW window, at the scene's size fitted to the screen, and on X11 its guard."""
+    def _open_window(self) -> GlfwWindow:
+        """The GLFW window, at the scene's size fitted to the screen."""
         glfw, s = self.glfw, self.settings
         glfw.window_hint(glfw.CLIENT_API, glfw.NO_API)
         glfw.window_hint(glfw.VISIBLE, glfw.TRUE if s.visible else glfw.FALSE)
         w, h = s.size or _fit_screen(glfw, self.scene.width, self.scene.height)
-        self.window = glfw.create_window(w, h, f"{self.scene.name} - vkengine", None, None)
-        if not self.window:
+        window = glfw.create_window(w, h, f"{self.scene.name} - vkengine", None, None)
+        if not window:
             raise EngineError("cannot create a window on this display")
         self.deletions.push(self._destroy_window)
-        if glfw.get_platform() == glfw.PLATFORM_X11:
-            from .xdisplay import XDisplayGuard
+        return window
 
-            try:
-                self.xguard = XDisplayGuard(glfw.get_x11_window(self.window))
-            except (OSError, AttributeError):   # no loadable libX11: Xlib's defaults
-                self.xguard = None
+    def _x_guard(self) -> XDisplayGuard | None:
+        """On X11, the guard that tells a window destroyed by another client."""
+        glfw = self.glfw
+        if glfw.get_platform() != glfw.PLATFORM_X11:
+            return None
+        from .xdisplay import XDisplayGuard
 
-    def _open_device(self) -> None:
+        try:
+            return XDisplayGuard(glfw.get_x11_window(self.window))
+        except (OSError, AttributeError):   # no loadable libX11: Xlib's defaults
+            return None
+
+    def _open_device(self) -> tuple[Context, CData]:
         """The Vulkan context and the window's surface."""
-        q = self.deletions
         exts = list(self.glfw.get_required_instance_extensions() or [])
-        self.ctx: Context
-        self.surface: CData
-        self.ctx, self.surface = create_context(device=self.settings.device,
-                                                instance_extensions=exts,
-                                                surface_factory=self._make_surface,
-                                                optional_extensions=OPTIONAL_EXTENSIONS)
-        q.push(self.ctx.destroy)
-        q.push(self._destroy_surface)
+        ctx, surface = create_context(device=self.settings.device, instance_extensions=exts,
+                                      surface_factory=self._make_surface,
+                                      optional_extensions=OPTIONAL_EXTENSIONS)
+        self.deletions.push(ctx.destroy)
+        self.deletions.push(self._destroy_surface)
+        return ctx, surface
 
     def _make_surface(self, instance: CData) -> CData:
         out = ffi.new("VkSurfaceKHR*")
@@ -158,47 +187,12 @@ class WindowApp:
             raise EngineError("cannot create a Vulkan surface for the window")
         return out[0]
 
-    def _start_drawing(self) -> None:
-        """The presenter, the renderer, the overlay, the frames in flight and the first
-        images to draw into."""
-        ctx, q = self.ctx, self.deletions
-        self.presenter: Presenter = choose_presenter(ctx, self.glfw, self.window,
-                                                     self.surface, self.settings.present)
-        q.push(self.presenter.close)
-        self.format = self.presenter.format
-        self.renderer = self._new_renderer(self.scene)
-        q.push(lambda: self.renderer.destroy())   # the one drawing then (reload replaces it)
-        self.overlay = q.adopt(Overlay(ctx, self.format, self.layout))
-        self.loop = q.adopt(FrameLoop(ctx, present=self.presenter.semaphores,
-                                      swapchain=self.presenter.swapchain_array))
-        self.targets: Targets | None = None
-        q.push(self._destroy_targets)
-        q.push(ctx.wait_idle)
-        q.push(self.presenter.stop)   # first of all: it presents from the objects above
-        # A window manager keeps the window within what the device renders into; where
-        # none does (or a client resizes it past that), _recreate shrinks it back.
-        self.glfw.set_window_size_limits(self.window, self.glfw.DONT_CARE,
-                                         self.glfw.DONT_CARE, *ctx.max_target_size)
-        self._said_clamped = False
-        self._resized = not self._recreate()
-
-    def _start_controls(self) -> None:
-        """Camera, clock, screenshots, overlay, title, the file watcher and the input."""
-        s = self.settings
-        self.camera = CameraRig(self.scene.camera)
-        self.clock = SceneClock(s.time, s.fps)
-        self.frames = 0
-        self._capture: dict | None = None
-        self.shots = ScreenshotFolder(s.screenshots)
-        self.text = OverlayText(s.overlay_seconds)
-        self.titlebar = TitleBar(self.glfw, self.window, self.scene.name)
-        self.watcher = ReloadWatcher(scene_files(self.scene)) if s.watch else None
-        self.input = Input(self)
-
-    @property
-    def layout(self) -> int:
-        """The layout render passes leave the window's images in."""
-        return self.presenter.final_layout
+    def _open_screen(self) -> Screen:
+        """The presenter (the window's present path) and, later, its images."""
+        presenter = choose_presenter(self.ctx, self.glfw, self.window, self.surface,
+                                     self.settings.present)
+        self.deletions.push(presenter.close)
+        return Screen(self.ctx, self.glfw, self.window, presenter)
 
     @property
     def title(self) -> str:
@@ -208,40 +202,9 @@ class WindowApp:
         return self.camera.view(self.scene.camera)
 
     def resized(self) -> None:
-        self._resized = True
+        self.screen.resized = True
 
     # -- swapchain and live reload ---------------------------------------------------------
-
-    def _recreate(self) -> bool:
-        """(Re)build the swapchain at the framebuffer's size; False while minimised."""
-        w, h = self.glfw.get_framebuffer_size(self.window)
-        if w == 0 or h == 0:
-            return False
-        limit = self.ctx.max_target_size
-        if w > limit[0] or h > limit[1]:
-            self._clamp_window(w, h, limit)
-            self._resized = True   # drawn again once the window has the smaller size
-            return False
-        self.presenter.drain()
-        self.ctx.wait_idle()
-        old = self.targets
-        if old is not None:
-            old.destroy(keep_swapchain=True)
-        sc = self.presenter.swapchain(w, h, old.swapchain if old else None)
-        self.targets = self._targets(self.renderer, sc)
-        self._resized = False
-        return True
-
-    def _clamp_window(self, width: int, height: int, limit: tuple[int, int]) -> None:
-        """Shrink a window resized past the device's largest image (16384 on lavapipe)
-        back to it; said once per window."""
-        size = (min(width, limit[0]), min(height, limit[1]))
-        if not self._said_clamped:
-            self._said_clamped = True
-            print(f"vkengine: warning: the window was resized to {width}x{height}; "
-                  f"{self.ctx.device_name} renders at most {limit[0]}x{limit[1]}, so it is "
-                  f"kept at {size[0]}x{size[1]}", file=sys.stderr, flush=True)
-        self.glfw.set_window_size(self.window, *size)
 
     def reload(self) -> bool:
         """Load the scene file again and draw it from now on, keeping the camera (unless it
@@ -252,7 +215,7 @@ class WindowApp:
         scene = None
         try:
             scene = load_scene(self.scene.path)
-            self.presenter.drain()   # the new renderer uploads through the queue
+            self.screen.presenter.drain()   # the new renderer uploads through the queue
             self.ctx.wait_idle()
             renderer = self._new_renderer(scene)
         except EngineError as exc:
@@ -271,13 +234,10 @@ class WindowApp:
         """Draw ``scene`` with ``renderer`` from the next frame on (a reload that worked)."""
         for w in scene.warnings:
             print(f"vkengine: warning: {w}", file=sys.stderr)
-        old = self.targets   # None while no images could be made yet (minimised)
-        if old is not None:
-            old.destroy(keep_swapchain=True)   # framebuffers of the old render pass
+        self.screen.detach()   # framebuffers of the old render pass
         self.renderer.destroy()
         self.renderer, self.scene = renderer, scene
-        if old is not None:
-            self.targets = self._targets(renderer, old.swapchain)
+        self.screen.attach(renderer, self.overlay)
         self.camera.adopt(scene.camera)
         if self.watcher is not None:
             self.watcher.watch(scene_files(scene))
@@ -286,43 +246,37 @@ class WindowApp:
         self.titlebar.show()
 
     def _new_renderer(self, scene: Scene) -> SceneRenderer:
-        return SceneRenderer(self.ctx, scene, self.format, self.layout, self.options,
+        return SceneRenderer(self.ctx, scene, self.screen.format, self.screen.layout,
+                             self.options,
                              hand_over_density=WINDOW_DENSITY)
-
-    def _targets(self, renderer: SceneRenderer, sc: PresentImages) -> Targets:
-        return Targets(self.ctx, renderer, self.overlay, sc, self.presenter.semaphores)
-
-    def _current_targets(self) -> Targets:
-        """The targets being drawn into (there are some once a frame could be drawn)."""
-        if self.targets is None:
-            raise EngineError("the window has no images to draw into yet (minimised?)")
-        return self.targets
 
     # -- frames -----------------------------------------------------------------------------
 
     def draw_frame(self) -> bool:
         """Acquire, prepare, record, submit, present one frame; False if nothing was drawn."""
-        if self._resized and not self._recreate():
+        screen = self.screen
+        if screen.resized and not screen.recreate(self.renderer, self.overlay):
             return False
-        t = self._current_targets()
+        t = screen.current()
         frame = self.loop.current
         self.loop.wait(frame)
-        image = self.presenter.acquire(frame, t.swapchain)
+        image = screen.presenter.acquire(frame, t.swapchain)
         if image is None:   # out of date
-            self._recreate()
+            screen.recreate(self.renderer, self.overlay)
             return False
         capture = self._capture
         self._record(frame, t, image, capture)
         self._submit(frame, t, image)
-        if self.presenter.present(frame, image):
-            self._resized = True
+        if screen.presenter.present(frame, image):
+            screen.resized = True
         if capture is not None:
             self._read_capture(frame, t.swapchain, capture)
         self.loop.advance()
         self.frames += 1
         return True
 
-    def _record(self, frame: FrameData, t: Targets, image: int, capture: dict | None) -> None:
+    def _record(self, frame: FrameData, t: Targets, image: int,
+                capture: Capture | None) -> None:
         """Record ``frame`` into its command buffer: the scene, the overlay when shown, the
         copy a screenshot reads, and what the presenter adds at the end."""
         cmd = self.loop.start(frame)
@@ -336,36 +290,36 @@ class WindowApp:
                                 sc.width, sc.height,
                                 self.text.vertices(lines, sc.width, sc.height))
         if capture is not None:
-            capture["buffer"] = record_copy(self.ctx, cmd, sc, image, self.layout)
-        self.presenter.record_end(cmd, sc, image)
+            capture.buffer = record_copy(self.ctx, cmd, sc, image, self.screen.layout)
+        self.screen.presenter.record_end(cmd, sc, image)
 
     def _submit(self, frame: FrameData, t: Targets, image: int) -> None:
         """Submit ``frame``: the presenter sets up its semaphores, the queue is shared with
         the presenter's under its lock."""
-        presenter = self.presenter
+        presenter = self.screen.presenter
         presenter.before_submit(frame, t.render_done[image].array if t.render_done else None)
         with presenter.queue_lock:
             self.loop.submit(frame)
 
-    def _read_capture(self, frame: FrameData, sc: PresentImages, capture: dict) -> None:
+    def _read_capture(self, frame: FrameData, sc: PresentImages, capture: Capture) -> None:
         """Once ``frame`` is rendered, its pixels into ``capture`` (and a PNG for S)."""
         self.loop.wait(frame)
         self._capture = None
-        capture["pixels"] = read_copy(capture.pop("buffer"), sc)
-        if capture.get("save"):
-            self.shots.save(capture["pixels"], self.scene.name)
+        capture.read(sc)
+        if capture.save and capture.pixels is not None:
+            self.shots.save(capture.pixels, self.scene.name)
 
     def request_screenshot(self) -> None:
         """The next frame is also written to a PNG (the S key)."""
-        self._capture = {"save": True}
+        self._capture = Capture(save=True)
 
     def capture(self) -> np.ndarray:
         """Draw one frame and return its swapchain image as (H, W, 4) uint8 RGBA."""
-        request: dict = {}
+        request = Capture()
         for _ in range(100):
             self._capture = request
-            if self.draw_frame():
-                return request["pixels"]
+            if self.draw_frame() and request.pixels is not None:
+                return request.pixels
             self.glfw.wait_events_timeout(0.01)   # minimised or out of date: try again
         self._capture = None
         raise EngineError("cannot capture the window: nothing could be drawn (minimised?)")
@@ -411,7 +365,7 @@ class WindowApp:
             self.titlebar.frame(now)
             if stats.add(time.perf_counter() - now) == frames:
                 break
-        self.presenter.drain()   # the last frame shown too
+        self.screen.presenter.drain()   # the last frame shown too
         self.loop.wait_all()
         return stats.summary()
 
@@ -422,10 +376,6 @@ class WindowApp:
     def _release_xguard(self) -> None:
         if self.xguard is not None:
             self.xguard.release()
-
-    def _destroy_targets(self) -> None:
-        if self.targets is not None:
-            self.targets.destroy()
 
     def _destroy_window(self) -> None:
         self.glfw.destroy_window(self.window)
@@ -473,12 +423,12 @@ def run_window(scene: Scene, options: RenderOptions, settings: WindowOptions) ->
 
 def _print_summary(app: WindowApp, s: dict) -> None:
     """What ``--frames N`` prints after the run: timings, the present path, memory."""
-    sc = app._current_targets().swapchain
+    sc = app.screen.current().swapchain
     print(f"vkengine: {s['frames']} frames, {s['fps']:.1f} frames/s, mean "
           f"{s['mean_ms']:.2f} ms, p99 {s['p99_ms']:.2f} ms, Python CPU "
           f"{s['cpu_ms']:.3f} ms/frame ({app.ctx.device_name}, "
           f"{sc.width}x{sc.height})\n"
-          f"vkengine: presented through {app.presenter.description}")
+          f"vkengine: presented through {app.screen.presenter.description}")
     rss = s["rss_mb_at"]
     if len(rss) == len(RSS_FRAMES):
         print("vkengine: RSS " + ", ".join(f"frame {k}: {v:.1f} MB"

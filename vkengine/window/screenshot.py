@@ -4,6 +4,7 @@ of a swapchain image into numpy (``record_copy`` in the frame, ``read_copy`` aft
 from __future__ import annotations
 
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -55,6 +56,24 @@ class ScreenshotFolder:
         return path
 
 
+@dataclass
+class Capture:
+    """A frame's pixels asked for: ``save`` also writes them to a PNG (the S key);
+    ``buffer`` is the copy the frame recorded (``record_copy``), ``pixels`` what ``read``
+    made of it once the frame was done."""
+
+    save: bool = False
+    buffer: Buffer | None = None
+    pixels: np.ndarray | None = None
+
+    def read(self, sc: PresentImages) -> None:
+        """The recorded copy into ``pixels`` (its frame is done); the buffer is freed."""
+        if self.buffer is None:
+            raise EngineError("no copy of the frame was recorded to read")
+        self.pixels = read_copy(self.buffer, sc)
+        self.buffer = None
+
+
 def record_copy(ctx: Context, cmd: CData, sc: PresentImages, image: int,
                 layout: int) -> Buffer:
     """Record a copy of swapchain image ``image`` (in ``layout``, left so) into a new
@@ -97,4 +116,4 @@ def read_copy(buf: Buffer, sc: PresentImages) -> np.ndarray:
     return px
 
 
-__all__ = ["RGB_565", "ScreenshotFolder", "read_copy", "record_copy", "unpack_565"]
+__all__ = ["RGB_565", "Capture", "ScreenshotFolder", "read_copy", "record_copy", "unpack_565"]
