@@ -76,8 +76,8 @@ def depth_aspect(fmt: int) -> int:
     """The image aspects of a depth format: depth, and stencil where the format has it (a
     view of a depth/stencil attachment names both)."""
     if fmt in _STENCIL:
-        return vk.VK_IMAGE_ASPECT_DEPTH_BIT | vk.VK_IMAGE_ASPECT_STENCIL_BIT
-    return vk.VK_IMAGE_ASPECT_DEPTH_BIT
+        return int(vk.VK_IMAGE_ASPECT_DEPTH_BIT | vk.VK_IMAGE_ASPECT_STENCIL_BIT)
+    return int(vk.VK_IMAGE_ASPECT_DEPTH_BIT)
 
 
 def sample_counts(color_bits: int, depth_bits: int) -> tuple[int, ...]:

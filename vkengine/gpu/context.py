@@ -69,7 +69,7 @@ class Context:
     # The device's memory (allocator.py): every buffer's and image's; made with the device
     # and destroyed in ``deletions`` after every resource, before the device.
     _allocator: Allocator | None = None
-    _keep: list = field(default_factory=list)
+    _keep: list[CData] = field(default_factory=list)
     # Instance, messenger, surface, device and pool, destroyed in reverse by destroy().
     deletions: DeletionQueue = field(default_factory=DeletionQueue)
     # The buffers and images the gpu layer made on this device and that are alive, and the
@@ -201,7 +201,7 @@ def create_context(
 
 
 def _open_device(instance: CData, chosen: DeviceInfo, family: int, validation: bool,
-                 present: bool, optional_extensions: Sequence[str], keep: list,
+                 present: bool, optional_extensions: Sequence[str], keep: list[CData],
                  deletions: DeletionQueue) -> Context:
     """The logical device of ``chosen`` and the context around it, with its command pool
     and pipeline cache; every destroy call pushed on ``deletions``."""

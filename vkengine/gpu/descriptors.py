@@ -27,7 +27,7 @@ def create_layout(ctx: Context, types: list[int], stages: int = ALL,
         pImmutableSamplers=samplers if t == SAMPLER else None)
         for i, t in enumerate(types)]
     info = vk.VkDescriptorSetLayoutCreateInfo(bindingCount=len(bindings), pBindings=bindings)
-    return vk.vkCreateDescriptorSetLayout(ctx.device, info, None)
+    return VkDescriptorSetLayout(vk.vkCreateDescriptorSetLayout(ctx.device, info, None))
 
 
 def create_pool(ctx: Context, sets: int, counts: dict[int, int]) -> CData:

@@ -62,7 +62,7 @@ def create_view(ctx: Context, image: VkImage, fmt: int, aspect: int, mips: int =
                                      baseArrayLayer=0, layerCount=1)
     info = vk.VkImageViewCreateInfo(image=image, viewType=vk.VK_IMAGE_VIEW_TYPE_2D, format=fmt,
                                     subresourceRange=rng)
-    return vk.vkCreateImageView(ctx.device, info, None)
+    return VkImageView(vk.vkCreateImageView(ctx.device, info, None))
 
 
 def create_image(ctx: Context, width: int, height: int, fmt: int, usage: int,
@@ -212,7 +212,7 @@ def create_sampler(ctx: Context, mip_levels: int = 1000) -> VkSampler:
         mipmapMode=vk.VK_SAMPLER_MIPMAP_MODE_LINEAR, addressModeU=rep, addressModeV=rep,
         addressModeW=rep, minLod=0.0, maxLod=float(mip_levels),
     )
-    return vk.vkCreateSampler(ctx.device, info, None)
+    return VkSampler(vk.vkCreateSampler(ctx.device, info, None))
 
 
 __all__ = ["COLOR", "DEPTH", "Image", "barrier", "copy_to_buffer", "create_image",

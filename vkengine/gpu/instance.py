@@ -75,7 +75,8 @@ def text_of(value: CData) -> str:
     """A char array of the binding's as ``str`` (it gives ``str`` or cdata)."""
     if isinstance(value, str):
         return value
-    return ffi.string(value).decode("utf-8", "replace")
+    text: str = ffi.string(value).decode("utf-8", "replace")
+    return text
 
 
 class ValidationLog:
@@ -93,7 +94,7 @@ class ValidationLog:
         self.messages.append(text)
         if self.echo:
             print(f"vkengine: validation: {text}", file=sys.stderr, flush=True)
-        return vk.VK_FALSE
+        return int(vk.VK_FALSE)
 
 
 validation_log = ValidationLog()
@@ -142,7 +143,7 @@ def _instance_version() -> int:
     try:
         return int(vk.vkEnumerateInstanceVersion())
     except Exception:   # missing from a 1.0 loader: the binding's own error
-        return vk.VK_MAKE_VERSION(1, 0, 0)
+        return int(vk.VK_MAKE_VERSION(1, 0, 0))
 
 
 def _instance_extensions(layer: str | None = None) -> set[str]:
@@ -177,7 +178,7 @@ def messenger_info() -> CData:
     )
 
 
-def create_messenger(instance: CData, deletions: DeletionQueue, keep: list) -> CData:
+def create_messenger(instance: CData, deletions: DeletionQueue, keep: list[CData]) -> CData:
     """The debug-utils messenger of ``instance`` (created with validation), its destroy
     call pushed on ``deletions``; ``keep`` holds what the binding must keep alive."""
     create = vk.vkGetInstanceProcAddr(instance, "vkCreateDebugUtilsMessengerEXT")
@@ -189,7 +190,8 @@ def create_messenger(instance: CData, deletions: DeletionQueue, keep: list) -> C
     return messenger
 
 
-def create_instance(validation: bool, extensions: Sequence[str]) -> tuple[CData, list]:
+def create_instance(validation: bool, extensions: Sequence[str]
+                    ) -> tuple[CData, list[CData]]:
     """The instance, and what the binding must keep alive as long as it lives."""
     # The driver is chosen before the loader's first scan (which loads a driver library);
     # a window chooses it earlier still, before GLFW's own scan (window.WindowApp).
@@ -197,7 +199,7 @@ def create_instance(validation: bool, extensions: Sequence[str]) -> tuple[CData,
     layers: list[str] = []
     version = min(_instance_version(), API_VERSION)
     exts, flags = instance_choice(_instance_extensions(), version, extensions)
-    keep: list = []
+    keep: list[CData] = []
     next_info = None
     if validation:
         if not _layer_available(VALIDATION_LAYER):

@@ -53,7 +53,7 @@ class VertexFormat:
     def stride(self) -> int:
         return 4 * sum(self.sizes)
 
-    def describe(self) -> tuple[list, list]:
+    def describe(self) -> tuple[list[CData], list[CData]]:
         binding = vk.VkVertexInputBindingDescription(
             binding=0, stride=self.stride, inputRate=vk.VK_VERTEX_INPUT_RATE_VERTEX)
         fmts = {2: vk.VK_FORMAT_R32G32_SFLOAT, 3: vk.VK_FORMAT_R32G32B32_SFLOAT,

@@ -10,10 +10,10 @@ from ..errors import EngineError
 from ..modes import PresentMode
 from .context import Context
 from .image import COLOR, create_view
-from .vk import CData, check, ffi, lib, result_name, vk
+from .vk import CData, VkImage, VkImageView, check, ffi, lib, result_name, vk
 
 if TYPE_CHECKING:  # xshm.py is imported only where the window uses it
-    from .xshm import XShm
+    from .xshm import Segment, XShm
 
 PRESENT_MODES: dict[PresentMode, int] = {
     "fifo": vk.VK_PRESENT_MODE_FIFO_KHR,
@@ -59,8 +59,8 @@ class Swapchain:
     format: int
     width: int
     height: int
-    images: list = field(default_factory=list)
-    views: list = field(default_factory=list)
+    images: list[VkImage] = field(default_factory=list)
+    views: list[VkImageView] = field(default_factory=list)
     present_mode: int = vk.VK_PRESENT_MODE_FIFO_KHR
 
     def destroy(self) -> None:
@@ -78,8 +78,8 @@ def surface_format(ctx: Context, surface: CData) -> int:
     formats = [f.format for f in get(ctx.physical_device, surface)]
     for want in PREFERRED_FORMATS:
         if want in formats:
-            return want
-    return formats[0]
+            return int(want)
+    return int(formats[0])
 
 
 def surface_extent(ctx: Context, surface: CData) -> tuple[CData, int, int]:
@@ -146,8 +146,8 @@ HOST_MEMORY = "VK_EXT_external_memory_host"
 _HOST_ALLOCATION = vk.VK_EXTERNAL_MEMORY_HANDLE_TYPE_HOST_ALLOCATION_BIT_EXT
 # What the X server reads, per (depth, bits per pixel) of the window (xshm.PIXEL_LAYOUTS,
 # little-endian): 0x00RRGGBB words, or 16-bit 5-6-5 words, red in the top bits.
-SHM_FORMATS = {(24, 32): vk.VK_FORMAT_B8G8R8A8_UNORM,
-               (16, 16): vk.VK_FORMAT_R5G6B5_UNORM_PACK16}
+SHM_FORMATS: dict[tuple[int, int], int] = {(24, 32): vk.VK_FORMAT_B8G8R8A8_UNORM,
+                                           (16, 16): vk.VK_FORMAT_R5G6B5_UNORM_PACK16}
 SHM_FORMAT = SHM_FORMATS[24, 32]
 
 
@@ -169,7 +169,7 @@ class ShmImage:
 
     handle: CData
     memory: CData
-    segment: object      # xshm.Segment
+    segment: Segment
     offset: int          # byte of the first pixel in the segment
     stride_px: int       # pixels from one row to the next
 
@@ -184,9 +184,9 @@ class ShmSwapchain:
     format: int
     width: int
     height: int
-    images: list = field(default_factory=list)
-    views: list = field(default_factory=list)
-    shm: list = field(default_factory=list)     # ShmImage per image
+    images: list[VkImage] = field(default_factory=list)
+    views: list[VkImageView] = field(default_factory=list)
+    shm: list[ShmImage] = field(default_factory=list)   # per image
 
     def destroy(self) -> None:
         dev = self.ctx.device

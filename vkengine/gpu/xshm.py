@@ -111,7 +111,8 @@ _LSB_FIRST = 0
 # 32-bit words, and 16-bit RRRRRGGGGGGBBBBB (every X server's depth 16 is 5-6-5; 15 is
 # 5-5-5), both little-endian (checked in _check_server).
 PIXEL_LAYOUTS = ((24, 32), (16, 16))
-_libs: tuple | None = None
+#: libxcb, libxcb-shm and the C library, loaded on first use.
+_libs: tuple[CData, CData, CData] | None = None
 
 
 class XShmUnavailable(Exception):
@@ -126,7 +127,7 @@ class XShmError(Exception):
         self.code = code
 
 
-def _load() -> tuple:
+def _load() -> tuple[CData, CData, CData]:
     global _libs
     if _libs is None:
         try:
@@ -262,7 +263,7 @@ class XShm:
         return Segment(self, size)
 
     def put(self, segment: Segment, offset: int, stride_px: int, width: int,
-            height: int) -> tuple:
+            height: int) -> tuple[CData, CData]:
         """Ask the server to copy ``width`` x ``height`` pixels (rows ``stride_px`` apart,
         from byte ``offset``) of ``segment`` into the window's top-left corner; returns
         what ``wait`` takes. The requests are sent, not waited for: the put, and a request
@@ -275,7 +276,7 @@ class XShm:
         xcb.xcb_flush(self.conn)
         return put, done
 
-    def wait(self, cookies: tuple) -> None:
+    def wait(self, cookies: tuple[CData, CData]) -> None:
         """Return once the server has done the ``put`` of ``cookies`` (the segment may be
         written again); ``XShmError`` if it failed (the window destroyed, say)."""
         xcb, _, libc = _load()

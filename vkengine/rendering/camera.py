@@ -9,7 +9,8 @@ import numpy as np
 from ..scene import Camera, Scene
 from ..scene.transforms import look_at as _scene_look_at
 
-_last_look_at: list = [None, None]
+#: The last look_at result, by its inputs' bytes (one entry).
+_last_look_at: dict[bytes, np.ndarray] = {}
 
 
 def look_at(eye: np.ndarray, target: np.ndarray, up: np.ndarray) -> np.ndarray:
@@ -20,11 +21,13 @@ def look_at(eye: np.ndarray, target: np.ndarray, up: np.ndarray) -> np.ndarray:
     """
     eye, target, up = (np.asarray(a, dtype=np.float64) for a in (eye, target, up))
     key = eye.tobytes() + target.tobytes() + up.tobytes()
-    if key == _last_look_at[0]:
-        return _last_look_at[1]
+    last = _last_look_at.get(key)
+    if last is not None:
+        return last
     m = _scene_look_at(eye, target, up).astype(np.float32)
     m.flags.writeable = False
-    _last_look_at[:] = [key, m]
+    _last_look_at.clear()
+    _last_look_at[key] = m
     return m
 
 

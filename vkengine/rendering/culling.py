@@ -109,7 +109,8 @@ def instance_table(program: SceneProgram, plan: BatchPlan) -> np.ndarray:
 
 def eye_position(view: np.ndarray) -> np.ndarray:
     """(3,) world-space eye position of a view matrix (rotation and translation only)."""
-    return -view[:3, :3].T @ view[:3, 3]
+    eye: np.ndarray = -view[:3, :3].T @ view[:3, 3]
+    return eye
 
 
 def frustum_planes(clip: np.ndarray) -> np.ndarray:
@@ -125,7 +126,8 @@ def frustum_planes(clip: np.ndarray) -> np.ndarray:
     flat = norms[:, 0] == 0.0
     planes[flat] = (0.0, 0.0, 0.0, 1.0)
     norms[flat] = 1.0
-    return planes / norms
+    unit: np.ndarray = planes / norms
+    return unit
 
 
 def cull_on_cpu(world: np.ndarray, plan: BatchPlan, planes: np.ndarray,

@@ -131,7 +131,9 @@ def attribute_keys(normals: np.ndarray, uvs: np.ndarray) -> np.ndarray:
     # its tile with u = 0.99, where copies of a pole are too (else a seam cracks there).
     ut = uvs * np.float32(UV_TILES)
     ub = (np.floor(ut) - ((ut > 0) & (ut % UV_TILES == 0))).astype(np.int64) & 15
-    return (nb[:, 0] << 4 | nb[:, 1] << 2 | nb[:, 2]) << 8 | (ub[:, 0] << 4 | ub[:, 1])
+    keys: np.ndarray = (nb[:, 0] << 4 | nb[:, 1] << 2 | nb[:, 2]) << 8 | (ub[:, 0] << 4
+                                                                          | ub[:, 1])
+    return keys
 
 
 def cluster(positions: np.ndarray, attributes: np.ndarray, grid: int,
@@ -434,7 +436,8 @@ def screen_sizes(world_centre: np.ndarray, world_radius: np.ndarray, scale: np.n
     infinite where the sphere reaches the eye. ``world_centre`` (K, 3), ``world_radius`` and
     ``scale`` (K,) (its world matrix's largest axis length)."""
     depth = -(world_centre @ view[2, :3] + view[2, 3]) - world_radius
-    return pixels_per_unit(proj, 1, depth) * np.asarray(scale, dtype=np.float64)
+    sizes: np.ndarray = pixels_per_unit(proj, 1, depth) * np.asarray(scale, dtype=np.float64)
+    return sizes
 
 
 def from_gpu(sizes: np.ndarray, proj: np.ndarray) -> np.ndarray | None:
@@ -443,7 +446,8 @@ def from_gpu(sizes: np.ndarray, proj: np.ndarray) -> np.ndarray | None:
     (None for any other: the pass knows depth, not w)."""
     if proj[3, 3] != 0 or proj[3, 2] != -1:
         return None
-    return sizes * (abs(float(proj[1, 1])) / 2.0)
+    scaled: np.ndarray = sizes * (abs(float(proj[1, 1])) / 2.0)
+    return scaled
 
 
 def batch_max(values: np.ndarray, counts: np.ndarray) -> np.ndarray:

@@ -21,8 +21,8 @@ from ..gpu.lifetime import DeletionQueue
 from ..gpu.memory import create_buffer
 from ..gpu.pipeline import PipelineDesc, PipelineLayout, VertexFormat, create_pipeline
 from ..gpu.vk import CData, ffi, lib, vk
+from ..scene.images import read_image
 from .frame import FrameData, OverlayFrame
-from .resources import read_image
 
 # Per vertex: clip-space x, y; atlas texel u, v; colour r, g, b, a (float32 each).
 OVERLAY_FORMAT = VertexFormat((2, 2, 4))

@@ -34,7 +34,7 @@ from ..gpu.vk import CData, VkBuffer, ffi, lib, vk
 from ..modes import PolygonMode
 from .batching import Batch
 from .frame import SceneFrame
-from .handover import HAND_OVER, HAND_OVER_QUERIES, MIN_PART_TRIANGLES, plan_pass
+from .handover import HAND_OVER, HAND_OVER_QUERIES, MIN_PART_TRIANGLES, Step, plan_pass
 from .pipelines import LINES, PipelineCache, PipelineKind
 
 GRAPHICS = vk.VK_PIPELINE_BIND_POINT_GRAPHICS
@@ -148,7 +148,7 @@ class PassRecorder:
         self.hand_overs = self._walk(cmd, steps, plan, lod, pool)
         lib.vkCmdEndRenderPass(cmd)
 
-    def _walk(self, cmd: CData, steps: list, plan: DrawPlan,
+    def _walk(self, cmd: CData, steps: list[Step], plan: DrawPlan,
               lod: dict[int, tuple[VkBuffer, int, int]] | None, pool: CData) -> int:
         """Record ``steps`` (handover.plan_pass), binding what changes between draws;
         returns how many timestamps were written."""
@@ -156,7 +156,7 @@ class PassRecorder:
         batch = pipe = tex = vertices = indices = None
         first_index = index_count = written = 0
         for step in steps:
-            if step is HAND_OVER:
+            if isinstance(step, str):   # HAND_OVER
                 lib.vkCmdWriteTimestamp(cmd, BOTTOM_OF_PIPE, pool, written)
                 written += 1
                 continue

@@ -41,7 +41,7 @@ from ..gpu.swapchain import (
     surface_format,
 )
 from ..gpu.sync import Semaphore
-from ..gpu.vk import check, ffi, vk
+from ..gpu.vk import VkImage, VkImageView, check, ffi, vk
 from ..modes import PresentMode
 from ..rendering.frame import FrameData
 from .handles import CData
@@ -63,8 +63,8 @@ class PresentImages(Protocol):
     format: int
     width: int
     height: int
-    images: list
-    views: list
+    images: list[VkImage]
+    views: list[VkImageView]
 
     def destroy(self) -> None: ...
 
