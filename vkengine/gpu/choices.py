@@ -12,6 +12,7 @@ from collections.abc import Sequence
 from typing import Protocol
 
 from ..errors import DeviceError
+from ..modes import POLYGON_MODES, PolygonMode
 from .vk import vk
 
 
@@ -75,8 +76,8 @@ def depth_aspect(fmt: int) -> int:
     """The image aspects of a depth format: depth, and stencil where the format has it (a
     view of a depth/stencil attachment names both)."""
     if fmt in _STENCIL:
-        return vk.VK_IMAGE_ASPECT_DEPTH_BIT | vk.VK_IMAGE_ASPECT_STENCIL_BIT
-    return vk.VK_IMAGE_ASPECT_DEPTH_BIT
+        return int(vk.VK_IMAGE_ASPECT_DEPTH_BIT | vk.VK_IMAGE_ASPECT_STENCIL_BIT)
+    return int(vk.VK_IMAGE_ASPECT_DEPTH_BIT)
 
 
 def sample_counts(color_bits: int, depth_bits: int) -> tuple[int, ...]:
@@ -113,13 +114,13 @@ def default_samples(limits: DeviceLimits, cpu_device: bool) -> int:
     return default_count(limits.sample_counts, cpu_device)
 
 
-def polygon_modes(limits: DeviceLimits) -> tuple[str, ...]:
+def polygon_modes(limits: DeviceLimits) -> tuple[PolygonMode, ...]:
     """The polygon modes the device draws: fill always; line and point need
     ``fillModeNonSolid``."""
-    return ("fill", "line", "point") if limits.non_solid_fill else ("fill",)
+    return POLYGON_MODES if limits.non_solid_fill else ("fill",)
 
 
-def check_polygon(limits: DeviceLimits, polygon: str, device_name: str,
+def check_polygon(limits: DeviceLimits, polygon: PolygonMode, device_name: str,
                   why: str = "") -> None:
     """Raise a one-line ``DeviceError`` where ``polygon`` is a mode the device cannot draw.
 
