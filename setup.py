@@ -3,7 +3,7 @@
 They stay in the repository's top-level folders (``shaders/``, ``scenes/``, ``examples/``);
 a wheel carries copies of them as ``vkengine/_data/<folder>/``, where ``vkengine/data.py``
 finds them through ``importlib.resources``. ``DATA`` names what each folder contributes
-(``tests/test_wheel.py`` builds a wheel and renders from it outside the checkout, so a file
+(``tests/project/test_wheel.py`` builds a wheel and renders from it outside the checkout, so a file
 left out here fails it). An editable install copies nothing: it reads the folders in place.
 """
 

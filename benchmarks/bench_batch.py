@@ -3,7 +3,7 @@
     .venv/bin/python benchmarks/bench_batch.py [--repeat 3] [--jobs 1]
 
 The reference scenes (../shared/reference: those with a screenshot, and test_1_6 if it
-loads) get their models generated as tests/test_conformance.py does. Then, in the course's
+loads) get their models generated as tests/rendering/test_conformance.py does. Then, in the course's
 look (axes, Gouraud) at each scene's window size:
 
 * single: each scene rendered by one ``vkengine.render()`` call in one Python process (a

@@ -66,7 +66,7 @@ def child(args: argparse.Namespace) -> None:
             xml, size = SCENE, (1920, 1080)
         else:
             from conftest import REFERENCE
-            from test_conformance import prepare_scene
+            from helpers.reference import prepare_scene
             xml = prepare_scene(REFERENCE / "phase4" / f"{args.scene}.xml", Path(tmp))
             size = None
         scene = load_scene(xml)

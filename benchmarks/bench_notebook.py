@@ -11,7 +11,7 @@ back and compressed as jupyter_rfb sends it (JPEG at quality 80; the lossless PN
 + encode), mean and p95 ms, and kB per frame.
 
 Browser side (unless ``--no-browser``): JupyterLab on 127.0.0.1 and headless Chromium
-(as tests/test_notebook_browser.py), a notebook with ``view(SCENE, size)`` of the first
+(as tests/notebook/test_notebook_browser.py), a notebook with ``view(SCENE, size)`` of the first
 scene. Measured in the page, with ``performance.now()``: the latency from a pointer move
 (a drag step by Selenium, then a pause) to the next frame shown (the ``load`` of the view's
 image), the frames shown per second during a continuous drag, and while playing.

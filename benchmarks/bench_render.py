@@ -23,7 +23,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
 
 from conftest import REFERENCE  # noqa: E402
-from test_conformance import prepare_scene  # noqa: E402
+from helpers.reference import prepare_scene  # noqa: E402
 
 from generator import box, cone, sphere, write_model  # noqa: E402
 from vkengine.gpu.context import create_context  # noqa: E402

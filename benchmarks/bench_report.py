@@ -3,7 +3,7 @@
     .venv/bin/python benchmarks/bench_report.py [--groups 20] [--repeat 3] [--jobs 1]
 
 The course's reference scenes (../shared/reference: the 15 scenes, their models generated
-as tests/test_conformance.py does) are copied ``--groups`` times as
+as tests/rendering/test_conformance.py does) are copied ``--groups`` times as
 ``submissions/g01/phase1/test_1_1.xml``...; then the whole command
 
     vkengine batch submissions --out OUT --compare ../shared/reference [--report REPORT]

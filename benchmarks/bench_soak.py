@@ -11,7 +11,7 @@ a Vulkan context: instance, device, caches, a target) and drops it; its finalize
 descriptors (/proc/self/fd) and threads (/proc/self/task) are read after the warm-up
 rounds (the allocator's and the driver's first allocations) and then every tenth of the
 count; the figure is the growth from the warm-up to the end. ``--close`` calls ``close()``
-instead, for comparison. ``--json`` prints one JSON object (tests/test_dropped_renderers.py
+instead, for comparison. ``--json`` prints one JSON object (tests/api/test_dropped_renderers.py
 runs a smaller count this way). Set VKENGINE_VALIDATION=0 to time it without the layer.
 """
 

@@ -115,7 +115,7 @@ def scene_file(name: str, tmp: Path) -> Path:
         path.write_text(empty_scene(int(m[1]), int(m[2])))
         return path
     from conftest import REFERENCE
-    from test_conformance import prepare_scene
+    from helpers.reference import prepare_scene
 
     return prepare_scene(REFERENCE / "phase4" / f"{name}.xml", tmp / name)
 

@@ -12,7 +12,8 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
-from test_conformance import REFERENCE, prepare_scene  # noqa: E402
+from conftest import REFERENCE  # noqa: E402
+from helpers.reference import prepare_scene  # noqa: E402
 
 # The tests' conftest turns validation on for the process it is imported into: a benchmark
 # measures the engine as users run it.

@@ -1,5 +1,5 @@
 // GPU data layouts shared by every shader. Each struct has a numpy twin in
-// vkengine/rendering/layouts.py (GLSL_TWINS); tests/test_layouts.py checks every field's
+// vkengine/rendering/layouts.py (GLSL_TWINS); tests/rendering/test_layouts.py checks every field's
 // offset and size against it, and the constant ids against layouts.SpecConstant.
 // A shader that declares its own bindings (cull.comp) defines LAYOUTS_STRUCTS_ONLY first.
 

@@ -16,7 +16,7 @@
 #      VKENGINE_DEVICE) names the device, as for vkengine.
 #   2. the course's reference scenes (../shared/reference) rendered on the device and on
 #      lavapipe (where the machine has it): each picture compared with the course's
-#      screenshot and with lavapipe's, within the bounds tests/test_conformance.py uses
+#      screenshot and with lavapipe's, within the bounds tests/rendering/test_conformance.py uses
 #      (tests/helpers/reference.py SCENES: MAE and IoU).
 #   3. the demo's frame rate: benchmarks/bench_demo.py's offscreen loop (1920x1080, no
 #      MSAA, no validation) on the device.
@@ -84,6 +84,7 @@ import tempfile
 from pathlib import Path
 
 sys.path.insert(0, "tests")
+sys.path.insert(0, "tests/rendering")  # test_conformance
 import numpy as np
 from PIL import Image
 

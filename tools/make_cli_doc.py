@@ -1,5 +1,5 @@
 """Write docs/cli.md, every command and option of ``vkengine`` and ``generator``, from their
-argparse parsers (tests/test_cli_doc.py fails when the file differs from what this makes).
+argparse parsers (tests/commands/test_cli_doc.py fails when the file differs from what this makes).
 
     .venv/bin/python tools/make_cli_doc.py            # rewrite docs/cli.md
     .venv/bin/python tools/make_cli_doc.py --check    # exit 1 if docs/cli.md is out of date

@@ -1,6 +1,7 @@
-"""What the tests of ``vkengine models`` on submissions share (test_models_guard.py,
-test_models_survey.py): a patch file, a secret that must never be printed, a scene of
-models, the command run in-process, and a listing of every file under a folder."""
+"""What the tests of ``vkengine models`` on submissions share
+(tests/commands/test_models_guard.py, tests/commands/test_models_other_layouts.py): a patch
+file, a secret that must never be printed, a scene of models, the command run in-process,
+and a listing of every file under a folder."""
 
 from __future__ import annotations
 

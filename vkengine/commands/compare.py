@@ -1,6 +1,6 @@
 """``vkengine compare``: a render (or a scene) against a reference screenshot.
 
-The figures are the conformance tests' (tests/test_conformance.py uses these functions):
+The figures are the conformance tests' (tests/rendering/test_conformance.py uses these functions):
 both images are blurred (Gaussian, sigma 1.5 px) so that a line a pixel off costs little,
 then MAE is the mean absolute RGB difference (0..255) and IoU the intersection over union
 of the drawn masks (luma > 20, dilated by 5 px). Screenshots of the course engine are whole

@@ -17,7 +17,7 @@ Two jobs, two sets of thresholds:
   object's MAE up to 6.7, its IoU down to 0.54 for small planets): the look keeps the
   count and compare draws it again; it is not a tolerance. The thresholds, ``OWN`` for
   the whole image and ``OWN_OBJECT`` for each top-level group's region, sit between the
-  driver's 0.03 and the faintest seeded mistake of tests/test_grading.py (2 levels in an
+  driver's 0.03 and the faintest seeded mistake of tests/commands/test_grading.py (2 levels in an
   object, an object's IoU 0.964): a margin of about 50 over what the driver does.
   The scene passes only when the whole image and every object pass.
 

@@ -2,7 +2,7 @@
 
 Each takes the ``DeviceLimits`` that ``read_limits`` gathered once (device.py), so every
 choice can be tested against the tables of real drivers in tests/data/devices/ without a
-GPU (tests/test_device_tables.py). The memory type of a use is chosen by the allocator
+GPU (tests/gpu/test_device_tables.py). The memory type of a use is chosen by the allocator
 (``suballocator.memory_type_for``).
 """
 

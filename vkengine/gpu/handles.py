@@ -5,7 +5,7 @@ device and command pool); ``DeviceHandle`` is the base of every wrapped Vulkan h
 from a device. This module imports nothing of the gpu layer but the binding, so that the
 modules below ``context.py`` (commands, sync, lifetime) name the context's type without
 importing it: the gpu layer's imports form no cycle, not even type-only ones
-(tests/test_architecture.py checks it).
+(tests/project/test_architecture.py checks it).
 """
 
 from __future__ import annotations

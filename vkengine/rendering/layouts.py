@@ -1,7 +1,7 @@
 """Every GPU data layout as a numpy dtype, and the specialization constant ids: declared once.
 
 The GLSL twins are in shaders/layouts.glsl (``GLSL_TWINS`` names them, with the block
-layout each is used in); tests/test_layouts.py compiles a probe and checks every field's
+layout each is used in); tests/rendering/test_layouts.py compiles a probe and checks every field's
 offset, type and size against these dtypes, so a field reordered on one side only fails a
 test instead of drawing a wrong picture. A padding field ``pad`` of k elements is the GLSL
 members ``pad0 .. pad{k-1}``.

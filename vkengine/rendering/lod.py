@@ -25,8 +25,8 @@ build C++ on install; its fast ``simplify_sloppy`` is clustering too).
 
 Which level a batch gets (``draws``): the coarsest whose screen error is at most
 ``PIXEL_ERROR`` pixels at its nearest visible instance. The budget is the conformance tests'
-measure: blurred MAE < 0.5 (0..255) against the full mesh (tests/test_lod.py renders scenes
-both ways and compares). On the CPU path (scenes under 64 instances, or
+measure: blurred MAE < 0.5 (0..255) against the full mesh (tests/rendering/test_lod.py renders
+scenes both ways and compares). On the CPU path (scenes under 64 instances, or
 ``gpu_culling=False``) the sizes come from the frame's own culling; on the GPU path the
 culling pass writes each batch's largest scale / depth (shaders/cull.comp) and the frame uses
 those of its previous submission, two frames old (a camera rushing towards a model gets its
@@ -52,7 +52,7 @@ if TYPE_CHECKING:  # the gpu layer is imported where a level is uploaded
 # Screen error a level may have where it is drawn: the farthest any vertex moved, in pixels.
 # It is a loose bound (most vertices move along the surface): measured at 512x512, levels
 # at up to 7 px stayed under MAE 0.25 against the full mesh on a sphere, a torus and a box
-# (Phong and Gouraud, textured or not; the budget is 0.5; tests/test_lod.py checks it).
+# (Phong and Gouraud, textured or not; the budget is 0.5; tests/rendering/test_lod.py checks it).
 PIXEL_ERROR = 6.0
 # Models with fewer triangles get no levels: their draw costs less than choosing would save.
 MIN_TRIANGLES = 256

@@ -5,7 +5,7 @@
 
 Each part lies between a start marker's line and its end marker; the text between is
 replaced by what ``vkengine.scene.schema`` and ``years`` make of their tables
-(tests/test_scene_doc.py and tests/test_dialect_round2.py check that the document holds
+(tests/scene/test_scene_doc.py and tests/scene/test_opengl_habits.py check that the document holds
 exactly that text).
 """
 

@@ -2,7 +2,7 @@
 
 The loader reads attributes through this table (their type, default and accepted
 spellings), suggests the nearest name for a misspelt one, and ``docs/scene-format.md`` is
-tested against it (tests/test_scene_doc.py), so the format, the loader and the documentation
+tested against it (tests/scene/test_scene_doc.py), so the format, the loader and the documentation
 cannot drift apart. Names are matched case-insensitively; the table holds them lower-case.
 """
 

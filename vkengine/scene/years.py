@@ -1,6 +1,6 @@
 """The course's scene syntax year by year, 2017/18 to 2024/25: what each year's statement
 allowed and how this engine reads it. docs/scene-format.md's table of years is generated
-from ``YEARS`` (``python -m vkengine.scene.doc``; tests/test_scene_doc.py checks it); the
+from ``YEARS`` (``python -m vkengine.scene.doc``; tests/scene/test_scene_doc.py checks it); the
 rewriting of the earlier syntax is legacy.py's, the roots are ``legacy.ROOTS``.
 
 Sources: the statements ("Practical Assignment CG - YEAR") as groups keep them in their

@@ -13,7 +13,7 @@ difference heat map) beside it. The gallery's pictures (docs/examples/NAME.png,
 Regenerate the goldens after a deliberate change to an example or to the renderer, then
 look at every picture before committing it:
 
-    VKENGINE_UPDATE_GOLDEN=1 .venv/bin/python -m pytest tests/test_examples.py
+    VKENGINE_UPDATE_GOLDEN=1 .venv/bin/python -m pytest tests/rendering/test_examples.py
 
 and the gallery's pictures likewise with ``VKENGINE_UPDATE_GALLERY=1``. Nothing here needs
 the course's files (../shared): no test is skipped without them.
@@ -34,7 +34,7 @@ import pytest
 from vkengine.commands import examples as examples_cmd
 from vkengine.commands.compare import compare, read_image, side_by_side
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 EXAMPLES = ROOT / "examples"
 GOLDEN = ROOT / "tests" / "golden"
 GALLERY = ROOT / "docs" / "examples"

@@ -19,7 +19,7 @@ import pytest
 
 from vkengine.gpu import driver
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def _load_fetch():

@@ -17,7 +17,7 @@ from helpers.scenes import animated_scene
 from vkengine.errors import EngineError
 from vkengine.gpu.vk import VulkanError, check, result_name, vk
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_check_names_the_result_and_the_call() -> None:

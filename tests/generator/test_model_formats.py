@@ -284,7 +284,8 @@ def test_generator_info_reads_foreign_formats(tmp_path: Path) -> None:
     assert "vertices:  4" in done.stdout and "triangles: 2" in done.stdout
     assert "(none in the file: zero)" in done.stdout
     # Another group's format whose count does not match its lines (issue 30: one that
-    # matches is read, test_course_formats.py): refused in one line naming the command.
+    # matches is read, tests/generator/test_course_formats.py): refused in one line naming
+    # the command.
     (tmp_path / "sphere_1_10_10.3d").write_text("4\n0 0 0\n1 0 0\n0 1 0\n")
     done = subprocess.run([sys.executable, "-m", "generator", "info",
                            str(tmp_path / "sphere_1_10_10.3d")],
@@ -308,7 +309,8 @@ def test_other_groups_text_format_names_the_command(tmp_path: Path, name: str,
                                                     command: str) -> None:
     path = tmp_path / name
     # Another group's format (a count, then x y z lines) but two vertices short of its count:
-    # since issue 30 a file that fits is read (test_course_formats.py), this one is refused.
+    # since issue 30 a file that fits is read (tests/generator/test_course_formats.py), this
+    # one is refused.
     path.write_text("5\n0 0 0\n1,0,0\n0 1 0\n")
     text = _error(path)
     assert "not this project's model format" in text

@@ -22,7 +22,7 @@ import pytest
 import generator as g
 from generator._atomic import atomic_writer
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 ENV = {**os.environ, "PYTHONPATH": str(ROOT), "PYTHONWARNINGS": "error"}
 GENERATOR = [sys.executable, "-W", "error", "-m", "generator"]
 # The real command line, with the model writer's file made to stall after its first

@@ -12,7 +12,7 @@ import pytest
 import generator as g
 from generator import Mesh, ModelError, UsageError
 
-TEAPOT = Path(__file__).resolve().parent.parent / "scenes" / "models" / "teapot.patch"
+TEAPOT = Path(__file__).resolve().parents[2] / "scenes" / "models" / "teapot.patch"
 
 # --- helpers ---------------------------------------------------------------------------------
 
@@ -411,7 +411,7 @@ BAD_PATCHES = [
     ("1\n" + ", ".join(["0"] * 16) + "\n1\n1, x, 2\n", "numbers"),
     ("1\n" + ", ".join(["0"] * 15 + ["5"]) + "\n1\n1, 2, 3\n", "out of range"),
     # One point more than declared is read as the students' readers read it (issue 30,
-    # tests/test_student_habits.py); two more are still an error.
+    # tests/scene/test_student_habits.py); two more are still an error.
     ("1\n" + ", ".join(["0"] * 16) + "\n1\n1, 2, 3\n4, 5, 6\n7, 8, 9\n", "unexpected data"),
     ("1\n" + ", ".join(["0"] * 16) + "\n1\nnan, 2, 3\n", "finite"),
     ("1\n" + ", ".join(["0"] * 16) + "\n1\n1e39, 2, 3\n", "float32 range"),

@@ -3,7 +3,7 @@
 The session (camera, clock, keys, reload) and the widget are driven here in this process,
 with jupyter_rfb's events as the browser sends them; the example notebook is executed
 headless with nbclient in a fresh kernel (the validation layer on there too) and must
-leave its pictures in the saved file. tests/test_notebook_browser.py opens it in
+leave its pictures in the saved file. tests/notebook/test_notebook_browser.py opens it in
 JupyterLab in headless Chromium.
 """
 

@@ -25,7 +25,7 @@ from PIL import Image
 import vkengine
 from vkengine.errors import EngineError
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 LIGHT = '<light type="directional" dirx="0.3" diry="0.5" dirz="1"/>'
 
 

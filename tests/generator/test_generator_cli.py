@@ -13,7 +13,7 @@ import pytest
 import generator as g
 from generator.cli import main
 
-TEAPOT = str(Path(__file__).resolve().parent.parent / "scenes" / "models" / "teapot.patch")
+TEAPOT = str(Path(__file__).resolve().parents[2] / "scenes" / "models" / "teapot.patch")
 
 
 def run(argv: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str, str]:
@@ -204,7 +204,7 @@ def test_cli_matches_library(tmp_path: Path) -> None:
 STRICT = [sys.executable, "-W", "error", "-m", "generator"]
 STRICT_ENV = {
     **os.environ,
-    "PYTHONPATH": str(Path(__file__).resolve().parent.parent),
+    "PYTHONPATH": str(Path(__file__).resolve().parents[2]),
     "PYTHONWARNINGS": "error",
 }
 HUGE = "9" * 1_000_000  # a 1 MB line: quoted cut short

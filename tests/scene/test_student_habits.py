@@ -337,7 +337,7 @@ def test_light_extension_values(tmp_path: Path) -> None:
 
 # ------------------------------------------------------------------ 3. patch files
 
-TEAPOT = Path(__file__).resolve().parents[1].parent / "shared" / "reference" / "teapot.patch"
+TEAPOT = Path(__file__).resolve().parents[2].parent / "shared" / "reference" / "teapot.patch"
 
 
 def teapot_variants() -> dict[str, str]:

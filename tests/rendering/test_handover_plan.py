@@ -1,6 +1,6 @@
 """The hand-over plan (vkengine/rendering/handover.py) on plain numbers alone: no GPU.
 
-tests/test_hand_over.py checks on the device that the plan draws the same pictures; here
+tests/rendering/test_hand_over.py checks on the device that the plan draws the same pictures; here
 the plan itself: equal parts, no part under the minimum, instanced draws split at instance
 boundaries, small passes whole, and every instance drawn once, in the order given.
 """
@@ -86,7 +86,7 @@ def test_no_part_under_the_minimum() -> None:
 
 
 def test_instanced_draws_are_split_at_instance_boundaries() -> None:
-    # 100 spheres of 800 triangles and a plane of 32 (test_hand_over.py's crowd): 7
+    # 100 spheres of 800 triangles and a plane of 32 (tests/rendering/test_hand_over.py's crowd): 7
     # hand-overs, some inside the spheres' draw, and never inside an instance.
     triangles, counts, firsts = [32, 800], [1, 100], [0, 1]
     steps = plan_pass([1, 0], triangles, counts, firsts, 8)

@@ -23,7 +23,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 LIGHT = '<light type="directional" dirx="1" diry="1" dirz="1"/>'
 SCENE = f"""<world>
   <window width="160" height="120"/>

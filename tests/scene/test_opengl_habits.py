@@ -106,7 +106,7 @@ def test_colour_outside_a_model_colours_the_models_after_it_without_lights(
     img = render(path, "glcolor_unlit")
     # Before the fix every body was white: the <color>s were ignored. Since issue 30 a scene
     # without lights that has colours is drawn filled and unlit, each model in its flat
-    # colour (tests/test_student_habits.py): the bodies are discs, not wireframes.
+    # colour (tests/scene/test_student_habits.py): the bodies are discs, not wireframes.
     assert colours(img, -6) == {(255, 153, 0)}
     assert colours(img, -2) == {(0, 0, 255)}
     assert colours(img, 2) == {(0, 255, 0)}       # a nested group inherits it
@@ -156,7 +156,7 @@ def test_colour_outside_a_model_is_the_diffuse_colour_with_lights(tmp_path: Path
 
 def test_a_glcolor_between_models_colours_the_later_ones(tmp_path: Path) -> None:
     # <color r g b/> after a self-closed model is glColor for what follows (a <color> with
-    # children there still belongs to that model, tests/test_scene_dialect.py).
+    # children there still belongs to that model, tests/scene/test_scene_dialects.py).
     body = ('<group>\n<models>\n<model file="a.3d"/>\n<color r="0" g="0" b="1"/>\n'
             '<model file="b.3d"/>\n<model file="c.3d"/>\n</models>\n</group>\n'
             '<group>\n<color r="1" g="0" b="0"/>\n</group>')

@@ -2,7 +2,7 @@
 
 The gpu layer's creation functions report what they make to a ``Tally``; buffers and
 images report their own destruction. ``--stats`` reads a renderer's counts from there
-(tests/test_culling.py::test_stats_count_what_was_created checks them against the Vulkan
+(tests/rendering/test_culling.py::test_stats_count_what_was_created checks them against the Vulkan
 calls); here the tally itself, and that the context's tally returns to where it was once
 everything made on it is destroyed.
 """

@@ -43,12 +43,13 @@ def world(body: str, head: str = HEAD) -> str:
 # (id, document, text on the offending line, words the message must contain)
 CASES = [
     ("unclosed", world("<group>\n<models>\n</group>"), "</group>", "syntax error"),
-    # An unquoted value is read as TinyXML reads it (issue 30, tests/test_course_years.py);
+    # An unquoted value is read as TinyXML reads it (issue 30, tests/scene/test_course_years.py);
     # an attribute without a value is still an error.
     ("bad-attr-syntax", world('<group x>\n</group>'), "<group x>", "syntax error"),
     ("undefined-entity", world("<group>&nope;\n</group>"), "&nope;", "undefined entity"),
     ("junk-after-root", HEAD + "</world>\n<world/>\n", "<world/>", "syntax error"),
-    # <scene>, the course's root of 2017/18 to 2019/20, is read (issue 30, test_course_years.py)
+    # <scene>, the course's root of 2017/18 to 2019/20, is read (issue 30,
+    # tests/scene/test_course_years.py)
     ("root-not-world", "<yaf>\n<group/>\n</yaf>\n", "<yaf>",
      "expected <world> (2020/21 to 2024/25) or <scene> (2017/18 to 2019/20)"),
     ("light-type", world('<lights>\n<light type="laser" posx="1" posy="1" posz="1"/>\n</lights>'),
@@ -82,9 +83,9 @@ CASES = [
     ("inf", world(tr('<scale x="inf"/>')), 'x="inf"', "not a finite number"),
     ("overflow", world(tr('<scale y="1e999"/>')), 'y="1e999"', "not a finite number"),
     ("rotate-no-angle", world(tr('<rotate x="1"/>')), "<rotate", '"angle" or "time"'),
-    # rotate time="0" is a static rotate (issue 30, tests/test_survey_rules.py).
+    # rotate time="0" is a static rotate (issue 30, tests/scene/test_other_groups_habits.py).
     ("rotate-tiny-time", world(tr('<rotate time="1e-9" y="1"/>')), "<rotate", "too short"),
-    # A negative curve time runs it backwards (issue 30, tests/test_student_habits.py).
+    # A negative curve time runs it backwards (issue 30, tests/scene/test_student_habits.py).
     ("too-large", world(tr('<translate x="1e300"/>')), 'x="1e300"', "too large"),
     ("scales-overflow", world(tr('<scale x="1e10"/>\n<scale y="1e10"/>')), 'y="1e10"',
      "exceeds the engine's range"),
@@ -98,7 +99,7 @@ CASES = [
      "<translate>", "needs a time"),
     (
         "point-bad-number",
-        # no leading number: "1,5" is 1 as C's atof reads it (tests/test_dialect_round2.py)
+        # no leading number: "1,5" is 1 as C's atof reads it (tests/scene/test_opengl_habits.py)
         world(tr(f'<translate time="2">\n{PTS3}\n<point x=",5"/>\n</translate>')),
         'x=",5"',
         "not a number",
@@ -119,9 +120,10 @@ CASES = [
     ("eye-is-target",
      world("", HEAD.replace('<position x="3" y="2" z="1" />', '<position x="0" y="0" z="0"/>')),
      "<camera>", "same point"),
-    # An up vector along the view is replaced, with a warning (tests/test_student_habits.py).
+    # An up vector along the view is replaced, with a warning (tests/scene/test_student_habits.py).
     # A colour outside 0..255 and a shininess above 128 are drawn as written, with a
-    # warning, as OpenGL accepts them or an engine can draw them (tests/test_dialect_round2.py);
+    # warning, as OpenGL accepts them or an engine can draw them
+    # (tests/scene/test_opengl_habits.py);
     # a negative shininess cannot be drawn.
     (
         "shininess-range",
@@ -215,7 +217,7 @@ def test_missing_unreadable_and_non_utf8_files(tmp_path: Path) -> None:
     with pytest.raises(SceneError, match="is a directory"):
         load_scene(tmp_path)
     # A file not UTF-8 without a declaration is read as Windows-1252 (issue 30,
-    # tests/test_student_habits.py); one declared UTF-8 is still an error.
+    # tests/scene/test_student_habits.py); one declared UTF-8 is still an error.
     bad = tmp_path / "latin.xml"
     bad.write_bytes(b'<?xml version="1.0" encoding="UTF-8"?>\n<world>\n<!-- caf\xe9 -->\n'
                     b"</world>\n")

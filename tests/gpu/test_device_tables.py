@@ -25,7 +25,7 @@ from vkengine.gpu.device import DeviceLimits
 from vkengine.gpu.suballocator import memory_type_for
 from vkengine.rendering import record
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 DEVICE_LOCAL, HOST_VISIBLE, HOST_COHERENT, HOST_CACHED, LAZY = 0x1, 0x2, 0x4, 0x8, 0x10
 PROTECTED, AMD_DEVICE_COHERENT_UNCACHED = 0x20, 0xC0
 D16, X8_D24, D32, D24_S8, D32_S8 = 124, 125, 126, 129, 130   # VkFormat values

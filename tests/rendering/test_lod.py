@@ -23,7 +23,7 @@ from vkengine.rendering.renderer import RenderOptions
 from vkengine.scene import load_scene
 
 BUDGET = 0.5
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def level(chain: lod.LodChain, k: int) -> np.ndarray:

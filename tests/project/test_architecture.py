@@ -5,7 +5,7 @@ from __future__ import annotations
 import ast
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SCENE = ROOT / "vkengine" / "scene"
 
 
@@ -369,7 +369,7 @@ def test_no_test_module_imports_another() -> None:
     """Shared test code lives in tests/helpers/ (or conftest.py): a test module imported by
     another would run its tests twice and tie the two files together."""
     tests = ROOT / "tests"
-    test_modules = {p.stem for p in tests.glob("test_*.py")}
+    test_modules = {p.stem for p in tests.rglob("test_*.py")}
     found = []
     for path in sorted(tests.rglob("*.py")):
         for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"), str(path))):

@@ -69,7 +69,7 @@ def test_five_mistakes_in_one_run(tmp_path: Path) -> None:
          "you mean <position>?"),
         (5, "z=", "error", '<lookAt> z="abc" is not a number'),
         (8, "type=", "error", 'unknown light type "laser"'),
-        # (time="0" is a static rotate since issue 30: tests/test_survey_rules.py)
+        # (time="0" is a static rotate since issue 30: tests/scene/test_other_groups_habits.py)
         (12, "time=", "error", "<rotate> time 1e-09 is too short"),
         (16, "<model", "error", "cannot use the model file: " + str(tmp_path / "corrupt.3d")),
         (17, "file=", "error", "model file not found: " + str(tmp_path / "missing.3d")),
