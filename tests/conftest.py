@@ -12,8 +12,14 @@
   ``VKENGINE_REQUIRE_REFERENCE=1`` (set by .ci/run) it fails instead.
 * ``display`` is that server as ``DISPLAY``; ``open_app`` opens WindowApps on it.
 
-Markers, put on every test at collection (``pytest_collection_modifyitems``); ``make
-test-fast`` runs ``-m "not vulkan and not window"``, the CPU-only lane:
+Marks, written: every module has a ``pytestmark`` at its top, ``pytest.mark.cpu``,
+``pytest.mark.vulkan`` or ``[pytest.mark.vulkan, pytest.mark.window]``, and a test that needs
+more than its module says has its own ``@pytest.mark.vulkan`` / ``@pytest.mark.window`` (a
+module of CPU and Vulkan tests is marked cpu; ``-m`` sees every mark of a test, so a mark is
+only ever added). ``make test-fast`` runs ``-m "not vulkan and not window"``, the CPU-only
+lane. At collection (``pytest_collection_modifyitems``) the marks are checked against this
+rule, and collection fails, listing every test whose marks say less than it needs and the
+mark to write:
 
 * ``window``: the test uses the ``xdisplay`` fixture, directly or through another fixture
   (``display``, ``open_app``), or starts an Xvfb of its own (``start_xvfb``).
@@ -26,9 +32,13 @@ test-fast`` runs ``-m "not vulkan and not window"``, the CPU-only lane:
   objects (``create_context``, ``OffscreenRenderer``, ``SceneRenderer``, ``vkengine.render``,
   ``vkengine.Renderer``, ``WindowApp``, ...: so does the ``gpu`` fixture) or the raw
   binding (``vulkan``, ``vkengine.gpu.vk``), or calls ``cli.main`` / ``batch.main`` /
-  ``demo.main`` to draw. tests/helpers/marks.py reads this from the code. A test written
-  ``@pytest.mark.vulkan`` is one too; ``@pytest.mark.cpu`` on a test overrides the rule.
+  ``demo.main`` to draw. tests/helpers/marks.py reads this from the code.
 * ``cpu``: every other test (no Vulkan, no X server).
+
+A written mark may say more than the rule sees (``vulkan`` or ``window`` for what a test
+reaches in a way the rule cannot read: a kernel or a script it starts, an Xvfb of a
+fixture's own), never less, but for ``@pytest.mark.cpu`` written on the test itself, which
+overrides the vulkan rule where it sees a name but the test makes no Vulkan object.
 
 The marks cannot drift: a test without the ``vulkan`` mark that creates a Vulkan instance
 in this process (``vkCreateInstance`` is counted) or starts a ``vkengine`` subprocess that
@@ -139,21 +149,46 @@ def _starts_xvfb(item: pytest.Item) -> bool:
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
-    """Mark every test ``window``, ``vulkan`` or ``cpu`` by the rule in this docstring."""
+    """Check every test's written marks against the rule in this docstring; collection
+    fails, listing each test whose marks disagree and what to write."""
     from helpers.marks import module_draws, needs_vulkan
 
+    problems = []
     for item in items:
         window = "xdisplay" in item.fixturenames or _starts_xvfb(item)
-        if window:
-            item.add_marker(pytest.mark.window)
-        if item.get_closest_marker("cpu") is not None:
-            continue
-        if item.get_closest_marker("vulkan") is None and (module_draws(item.path) or any(
-                needs_vulkan(path, name) for path, name in _fixture_functions(item)
-                if path.suffix == ".py" and path.is_file())):
-            item.add_marker(pytest.mark.vulkan)
-        if item.get_closest_marker("vulkan") is None and not window:
-            item.add_marker(pytest.mark.cpu)
+        vulkan = module_draws(item.path) or any(
+            needs_vulkan(path, name) for path, name in _fixture_functions(item)
+            if path.suffix == ".py" and path.is_file())
+        problem = mark_problem(item, vulkan=vulkan, window=window)
+        if problem is not None:
+            problems.append(f"  {item.nodeid}: {problem}")
+    if problems:
+        raise pytest.UsageError(
+            f"{len(problems)} test(s) marked otherwise than they need (tests/conftest.py, "
+            "'Marks'):\n" + "\n".join(problems))
+
+
+def _written(item: pytest.Item, name: str) -> list[pytest.Node]:
+    """The nodes (the test, its class, its module) that carry mark ``name``."""
+    return [node for node in item.listchain() if any(m.name == name for m in node.own_markers)]
+
+
+def mark_problem(item: pytest.Item, *, vulkan: bool, window: bool) -> str | None:
+    """What is wrong with ``item``'s written marks, given what the rule finds it needs
+    (``vulkan``, ``window``); None when they agree."""
+    cpu_on, vulkan_on, window_on = (_written(item, n) for n in ("cpu", "vulkan", "window"))
+    if not (cpu_on or vulkan_on):
+        return (f"no mark: write pytestmark = pytest.mark.{'vulkan' if vulkan else 'cpu'} "
+                "at the top of its module (or mark the test)")
+    if cpu_on and item in cpu_on and (vulkan_on or window_on):
+        return ("marked cpu on the test and vulkan or window too: a test in a vulkan module "
+                "that needs no Vulkan goes into a module marked cpu")
+    if vulkan and not vulkan_on and item not in cpu_on:
+        return ("it uses Vulkan: mark the test @pytest.mark.vulkan (or @pytest.mark.cpu, "
+                "where it makes no Vulkan object)")
+    if window and not window_on:
+        return "it uses an X server (xdisplay, start_xvfb): mark it @pytest.mark.window"
+    return None
 
 
 # -- what a test did: Vulkan instances made here, engine subprocesses started ---------------

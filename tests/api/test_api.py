@@ -19,6 +19,8 @@ import vkengine
 from vkengine.errors import EngineError
 from vkengine.io import gif_durations
 
+pytestmark = pytest.mark.vulkan
+
 LIGHT = '<light type="directional" dirx="0" diry="0" dirz="1"/>'
 
 

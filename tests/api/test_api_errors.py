@@ -24,6 +24,8 @@ import vkengine
 from vkengine.api import check_image_size
 from vkengine.errors import EngineError
 
+pytestmark = pytest.mark.cpu
+
 LIGHT = '<light type="directional" dirx="0" diry="0" dirz="1"/>'
 PIXELS = np.full((4, 6, 3), 200, np.uint8)
 HUGE = 10**400
@@ -102,6 +104,7 @@ def test_the_api_refuses_in_one_short_line(scene: Path, what: str,
     assert_one_line(err, *parts)
 
 
+@pytest.mark.vulkan
 def test_render_takes_every_path_open_takes(scene: Path) -> None:
     with vkengine.Renderer() as r:
         want = r.render(scene)

@@ -25,6 +25,8 @@ from helpers.scenes import colour, model, scene_file
 
 import vkengine
 
+pytestmark = pytest.mark.cpu
+
 LIGHT = '<light type="directional" dirx="0" diry="0" dirz="1"/>'
 
 
@@ -32,6 +34,7 @@ def lit(tmp: Path) -> Path:
     return scene_file(tmp, model("sphere.3d", colour(diffuse="255 255 255")), LIGHT, size=32)
 
 
+@pytest.mark.vulkan
 def test_a_dropped_renderer_destroys_its_context_at_once(tmp_path: Path) -> None:
     scene = lit(tmp_path)
     r = vkengine.Renderer()
@@ -44,6 +47,7 @@ def test_a_dropped_renderer_destroys_its_context_at_once(tmp_path: Path) -> None
     assert (vkengine.render(scene) == first).all()
 
 
+@pytest.mark.vulkan
 def test_an_open_iterator_keeps_its_renderer_until_it_goes(tmp_path: Path) -> None:
     scene = lit(tmp_path)
     r = vkengine.Renderer()
@@ -57,6 +61,7 @@ def test_an_open_iterator_keeps_its_renderer_until_it_goes(tmp_path: Path) -> No
     assert ctx.device is None
 
 
+@pytest.mark.vulkan
 def test_a_renderer_in_a_reference_cycle_is_freed_by_the_collector(tmp_path: Path) -> None:
     scene = lit(tmp_path)
     r = vkengine.Renderer()
@@ -69,6 +74,7 @@ def test_a_renderer_in_a_reference_cycle_is_freed_by_the_collector(tmp_path: Pat
     assert ctx.device is None
 
 
+@pytest.mark.vulkan
 def test_the_finalizer_frees_what_close_would_and_close_still_works(tmp_path: Path) -> None:
     """close() then dropping: the finalizer finds nothing left; a Renderer used again
     after close() gets its new context freed by the finalizer too."""
@@ -152,6 +158,7 @@ def test_running_out_of_descriptors_says_so(tmp_path: Path) -> None:
     assert "validation" not in done.stderr, done.stderr[-3000:]
 
 
+@pytest.mark.vulkan
 def test_finalizers_not_del(tmp_path: Path) -> None:
     """A finalizer, not ``__del__`` (which runs in any state, at any time, even while the
     interpreter shuts down): the Renderer and its frames() iterators have none."""

@@ -33,6 +33,8 @@ from helpers.scenes import colour, model, scene_file
 import vkengine
 from vkengine import interrupts
 
+pytestmark = pytest.mark.cpu
+
 LIGHT = '<light type="directional" dirx="0" diry="0" dirz="1"/>'
 TIMES = [0.0, 0.25, 0.5]
 
@@ -96,6 +98,7 @@ def test_uninterrupted_is_plain_outside_the_main_thread() -> None:
 
 # -- forced: KeyboardInterrupt raised by hand ------------------------------------------------
 
+@pytest.mark.vulkan
 @pytest.mark.parametrize("nth", [1, 2, 3])
 def test_an_interrupt_at_the_fence_wait_frees_everything_in_order(
         tmp_path: Path, monkeypatch: pytest.MonkeyPatch, nth: int) -> None:
@@ -170,6 +173,7 @@ def run_interrupted_at(r: vkengine.Renderer, scene: Path, nth: int | None) -> in
     return count
 
 
+@pytest.mark.vulkan
 def test_an_interrupt_at_any_line_of_a_frames_run_frees_everything(tmp_path: Path) -> None:
     """150 points spread over every line a frames() run executes outside the engine's
     held-back sections (``interrupts.uninterrupted``: making the target, recording and

@@ -19,6 +19,8 @@ from helpers.scenes import colour, model, scene_file
 import vkengine
 from vkengine.errors import EngineError
 
+pytestmark = pytest.mark.vulkan
+
 LIGHT = '<light type="directional" dirx="0" diry="0" dirz="1"/>'
 VKENGINE = [sys.executable, "-W", "error::RuntimeWarning", "-m", "vkengine"]
 

@@ -14,6 +14,8 @@ from PIL import Image
 
 import vkengine
 
+pytestmark = pytest.mark.vulkan
+
 LIGHT = '<light type="directional" dirx="0" diry="0" dirz="1"/>'
 
 

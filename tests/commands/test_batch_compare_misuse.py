@@ -20,6 +20,8 @@ import vkengine
 from vkengine.commands import compare as cmp
 from vkengine.errors import EngineError
 
+pytestmark = pytest.mark.vulkan
+
 LIGHT = '<light type="directional" dirx="0" diry="0" dirz="1"/>'
 
 

@@ -15,6 +15,8 @@ from vkengine.errors import SceneError
 from vkengine.scene import load_scene
 from vkengine.scene.loader import check_scene
 
+pytestmark = pytest.mark.vulkan
+
 FIVE = """<world>
     <window width="512" heigth="512"/>
     <camera>

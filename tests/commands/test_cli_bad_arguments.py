@@ -24,6 +24,8 @@ from vkengine.errors import DeviceError, EngineError
 from vkengine.gpu.device import DeviceInfo, choose_device
 from vkengine.gpu.vk import ffi, vk
 
+pytestmark = pytest.mark.vulkan
+
 LIGHT = '<light type="directional" dirx="0" diry="0" dirz="1"/>'
 
 

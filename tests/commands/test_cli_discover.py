@@ -20,6 +20,8 @@ from PIL import Image
 from vkengine.commands import cli, demo
 from vkengine.data import data_dir
 
+pytestmark = pytest.mark.vulkan
+
 LIGHT = '<light type="directional" dirx="0" diry="0" dirz="1"/>'
 
 
@@ -313,6 +315,7 @@ def test_demo_cache_folder_follows_xdg(monkeypatch: pytest.MonkeyPatch) -> None:
 
 # -- the window's start banner ----------------------------------------------------------------
 
+@pytest.mark.window
 def test_window_start_banner_points_at_h_without_the_key_list(xdisplay: str, scene: Path,
                                                               tmp_path: Path) -> None:
     from helpers.window import close_from_outside, start_engine

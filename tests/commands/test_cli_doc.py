@@ -8,7 +8,10 @@ import difflib
 import importlib.util
 from pathlib import Path
 
+import pytest
 from conftest import ROOT
+
+pytestmark = pytest.mark.cpu
 
 
 def make_cli_doc() -> object:

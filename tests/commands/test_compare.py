@@ -18,6 +18,8 @@ import vkengine
 from vkengine.commands.compare import client_area, compare, heat_map, side_by_side_image
 from vkengine.errors import EngineError
 
+pytestmark = pytest.mark.vulkan
+
 LIGHT = '<light type="directional" dirx="0" diry="0" dirz="1"/>'
 
 

@@ -13,6 +13,8 @@ import vkengine
 from vkengine.commands.demo import SCENE, ensure_models
 from vkengine.scene import load_scene
 
+pytestmark = pytest.mark.cpu
+
 LUMA = np.array([0.299, 0.587, 0.114])
 
 
@@ -73,6 +75,7 @@ def project(scene: object, point: np.ndarray, w: int, h: int) -> tuple[float, fl
     return (ndc[0] + 1) * w / 2, (ndc[1] + 1) * h / 2
 
 
+@pytest.mark.vulkan
 def test_default_view_sun_brightest_and_time_moves_planets(demo_scene: Path) -> None:
     a = vkengine.render(demo_scene, time=10.0, size=(960, 540))
     b = vkengine.render(demo_scene, time=14.0, size=(960, 540))
@@ -88,6 +91,7 @@ def test_default_view_sun_brightest_and_time_moves_planets(demo_scene: Path) -> 
     assert 200 < changed.sum() < 0.2 * changed.size
 
 
+@pytest.mark.vulkan
 def test_top_view_shows_at_least_eight_lit_bodies(demo_scene: Path, tmp_path: Path) -> None:
     xml = with_camera(demo_scene, tmp_path, np.array([0.0, 230.0, 0.01]), np.zeros(3),
                       np.array([0.0, 0.0, -1.0]))
@@ -109,6 +113,7 @@ def test_top_view_shows_at_least_eight_lit_bodies(demo_scene: Path, tmp_path: Pa
     assert abs(cx - 960) < 20 and abs(cy - 540) < 20
 
 
+@pytest.mark.vulkan
 def test_saturn_ring_shows_through_its_gaps(demo_scene: Path, tmp_path: Path) -> None:
     t = 10.0
     scene = load_scene(demo_scene)

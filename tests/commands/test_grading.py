@@ -29,6 +29,8 @@ from PIL import Image
 from vkengine.commands import examples as examples_cmd
 from vkengine.commands import models
 
+pytestmark = pytest.mark.vulkan
+
 SCENES = ("01_primitives", "03_timed_rotation", "04_catmull_rom", "05_textures",
           "06_lights", "07_teapot", "moon")
 SIZE = "320x240"

@@ -31,6 +31,8 @@ from PIL import Image
 
 import generator as g
 
+pytestmark = pytest.mark.cpu
+
 SECRET = "SECRET-TOKEN-7d1e05"
 CONTROL = re.compile("[\x00-\x09\x0b-\x1f\x7f-\x9f\u2028\u2029\u202a-\u202e\u2066-\u2069]")
 #: A name that would recolour a terminal, forge a line and reverse what follows.

@@ -15,6 +15,8 @@ from conftest import REFERENCE
 import generator as g
 from vkengine.commands import models as cmd
 
+pytestmark = pytest.mark.cpu
+
 TEAPOT = REFERENCE / "teapot.patch"
 PATCH = """1
 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15

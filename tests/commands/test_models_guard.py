@@ -13,6 +13,8 @@ from helpers.models_cmd import CONTROL, PATCH, SECRET, every_file, run, write_sc
 
 import generator as g
 
+pytestmark = pytest.mark.cpu
+
 
 @pytest.fixture(autouse=True)
 def _in_tmp(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:

@@ -15,6 +15,8 @@ from helpers.models_cmd import PATCH, SECRET, every_file, run, write_scene
 import generator as g
 from vkengine.commands.models_guard import SEARCH_DEPTH
 
+pytestmark = pytest.mark.cpu
+
 
 @pytest.fixture(autouse=True)
 def _in_tmp(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:

@@ -25,6 +25,8 @@ from PIL import Image
 import vkengine
 from vkengine.errors import EngineError
 
+pytestmark = pytest.mark.vulkan
+
 ROOT = Path(__file__).resolve().parents[2]
 LIGHT = '<light type="directional" dirx="0.3" diry="0.5" dirz="1"/>'
 

@@ -33,6 +33,8 @@ from vkengine.commands import cli, examples, report
 from vkengine.commands.batch_plan import Job, Outcome
 from vkengine.errors import EngineError
 
+pytestmark = pytest.mark.vulkan
+
 LIGHT = '<light type="directional" dirx="0.3" diry="0.5" dirz="1"/>'
 
 

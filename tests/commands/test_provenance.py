@@ -17,6 +17,8 @@ from vkengine.errors import EngineError
 from vkengine.io import write_image
 from vkengine.provenance import Look, look_of, parse_look, read_look
 
+pytestmark = pytest.mark.vulkan
+
 LIGHT = '<light type="directional" dirx="0.3" diry="0.5" dirz="1"/>'
 
 

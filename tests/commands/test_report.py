@@ -32,6 +32,8 @@ from PIL import Image
 import vkengine
 from vkengine.commands import report
 
+pytestmark = pytest.mark.vulkan
+
 SCHEMA = ROOT / "docs" / "report-schema.json"
 LIGHT = '<light type="directional" dirx="0.3" diry="0.5" dirz="1"/>'
 EVIL = "<script>alert(1)</script>"

@@ -22,6 +22,8 @@ import pytest
 import generator as g
 from generator._atomic import atomic_writer
 
+pytestmark = pytest.mark.cpu
+
 ROOT = Path(__file__).resolve().parents[2]
 ENV = {**os.environ, "PYTHONPATH": str(ROOT), "PYTHONWARNINGS": "error"}
 GENERATOR = [sys.executable, "-W", "error", "-m", "generator"]

@@ -20,6 +20,8 @@ from PIL import Image
 import generator as g
 from generator import ModelError, identify_model, read_model
 
+pytestmark = pytest.mark.vulkan
+
 SHAPES = {"sphere": g.sphere(1.0, 12, 8), "box": g.box(2.0, 2)}
 
 

@@ -12,6 +12,8 @@ import pytest
 import generator as g
 from generator import Mesh, ModelError, UsageError
 
+pytestmark = pytest.mark.cpu
+
 TEAPOT = Path(__file__).resolve().parents[2] / "scenes" / "models" / "teapot.patch"
 
 # --- helpers ---------------------------------------------------------------------------------

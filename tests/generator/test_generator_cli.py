@@ -13,6 +13,8 @@ import pytest
 import generator as g
 from generator.cli import main
 
+pytestmark = pytest.mark.cpu
+
 TEAPOT = str(Path(__file__).resolve().parents[2] / "scenes" / "models" / "teapot.patch")
 
 

@@ -17,6 +17,8 @@ from PIL import Image
 import generator as g
 from generator import ModelError, infer_command, read_model, vertex_normals
 
+pytestmark = pytest.mark.vulkan
+
 
 def _error(path: Path) -> str:
     with pytest.raises(ModelError) as info:

@@ -16,6 +16,8 @@ import pytest
 import generator as g
 from generator import ModelError, read_model
 
+pytestmark = pytest.mark.cpu
+
 HEAD = ("ply\nformat {fmt} 1.0\nelement vertex {n}\nproperty float x\nproperty float y\n"
         "property float z\nelement face {m}\nproperty list uchar {itype} vertex_indices\n"
         "end_header\n")

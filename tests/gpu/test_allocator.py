@@ -27,6 +27,8 @@ from vkengine.gpu.suballocator import (
     memory_type_for,
 )
 
+pytestmark = pytest.mark.vulkan
+
 UMA = [(DEVICE_LOCAL | HOST_VISIBLE | HOST_COHERENT | HOST_CACHED, 0)]   # lavapipe's one
 
 

@@ -20,6 +20,8 @@ from conftest import ROOT
 from helpers.scenes import model, scene_file
 from helpers.window import LIGHT
 
+pytestmark = pytest.mark.vulkan
+
 ALLOWED = {
     # VK_EXT_debug_utils (and VK_EXT_validation_features) are "special use: debugging"
     # extensions: they are enabled only with VKENGINE_VALIDATION, to receive these very
@@ -101,6 +103,7 @@ def test_demo_offscreen(tmp_path: Path) -> None:
     assert _not_allowed(done) == []
 
 
+@pytest.mark.window
 @pytest.mark.parametrize("present", ["auto", "wsi"])
 def test_a_window(xdisplay: str, tmp_path: Path, present: str) -> None:
     # auto: lavapipe on Xvfb presents through X shared memory; wsi: the Vulkan swapchain.

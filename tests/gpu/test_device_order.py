@@ -14,6 +14,8 @@ from vkengine.errors import DeviceError
 from vkengine.gpu.device import DeviceInfo, choose_device, device_order, explain_choice
 from vkengine.gpu.vk import vk
 
+pytestmark = pytest.mark.vulkan
+
 DISCRETE = vk.VK_PHYSICAL_DEVICE_TYPE_DISCRETE_GPU
 INTEGRATED = vk.VK_PHYSICAL_DEVICE_TYPE_INTEGRATED_GPU
 VIRTUAL = vk.VK_PHYSICAL_DEVICE_TYPE_VIRTUAL_GPU

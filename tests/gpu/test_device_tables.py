@@ -25,6 +25,8 @@ from vkengine.gpu.device import DeviceLimits
 from vkengine.gpu.suballocator import memory_type_for
 from vkengine.rendering import record
 
+pytestmark = pytest.mark.cpu
+
 ROOT = Path(__file__).resolve().parents[2]
 DEVICE_LOCAL, HOST_VISIBLE, HOST_COHERENT, HOST_CACHED, LAZY = 0x1, 0x2, 0x4, 0x8, 0x10
 PROTECTED, AMD_DEVICE_COHERENT_UNCACHED = 0x20, 0xC0

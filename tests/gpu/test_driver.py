@@ -19,6 +19,8 @@ import pytest
 
 from vkengine.gpu import driver
 
+pytestmark = pytest.mark.vulkan
+
 ROOT = Path(__file__).resolve().parents[2]
 
 

@@ -19,6 +19,8 @@ from PIL import Image as PILImage
 from generator import box, write_model
 from vkengine.gpu.tally import Tally
 
+pytestmark = pytest.mark.cpu
+
 
 def test_a_tally_reports_to_its_parents() -> None:
     root = Tally()
@@ -52,6 +54,7 @@ def test_a_tally_counts_from_many_threads() -> None:
     assert (child.buffers, child.images, root.images) == (0, 8000, 8000)
 
 
+@pytest.mark.vulkan
 def test_buffers_and_images_count_while_alive(gpu) -> None:
     from vkengine.gpu import descriptors as ds
     from vkengine.gpu.image import create_image, create_texture
@@ -87,6 +90,7 @@ def test_buffers_and_images_count_while_alive(gpu) -> None:
     assert (gpu.tally.buffers, gpu.tally.buffer_bytes, gpu.tally.images) == before
 
 
+@pytest.mark.vulkan
 def test_a_buffer_that_failed_is_not_counted(gpu, monkeypatch) -> None:
     from vkengine.gpu import memory
     from vkengine.gpu.vk import vk
@@ -101,6 +105,7 @@ def test_a_buffer_that_failed_is_not_counted(gpu, monkeypatch) -> None:
     assert gpu.tally.buffers == before
 
 
+@pytest.mark.vulkan
 def test_a_destroyed_renderer_leaves_the_context_tally_as_it_was(gpu, tmp_path: Path) -> None:
     from vkengine.rendering.offscreen import OffscreenRenderer
     from vkengine.rendering.renderer import RenderOptions

@@ -16,6 +16,8 @@ from helpers.scenes import animated_scene
 from vkengine.errors import EngineError
 from vkengine.gpu.lifetime import DeletionQueue
 
+pytestmark = pytest.mark.cpu
+
 # -- the queue itself (no GPU) ------------------------------------------------------------
 
 
@@ -72,6 +74,7 @@ def test_guard_destroys_what_was_built_and_keeps_the_first_error() -> None:
 # -- on the GPU -------------------------------------------------------------------------
 
 
+@pytest.mark.vulkan
 def test_the_validation_layer_reports_a_leak() -> None:
     from vkengine.gpu.context import create_context
     from vkengine.gpu.instance import validation_log
@@ -126,6 +129,7 @@ def _failure_points():
     }
 
 
+@pytest.mark.vulkan
 @pytest.mark.parametrize("where", list(_failure_points()))
 def test_a_failure_mid_construction_leaves_nothing(tmp_path: Path, monkeypatch, where) -> None:
     from vkengine.gpu.context import create_context
@@ -151,6 +155,7 @@ def test_a_failure_mid_construction_leaves_nothing(tmp_path: Path, monkeypatch, 
     assert validation_log.messages == []   # no object outlived its owner
 
 
+@pytest.mark.vulkan
 def test_a_context_that_fails_after_its_device_leaves_nothing(monkeypatch) -> None:
     # Nothing outlives the messenger to report a leaked device or instance: count them.
     from vkengine.gpu.commands import CommandPool
@@ -176,6 +181,7 @@ def test_a_context_that_fails_after_its_device_leaves_nothing(monkeypatch) -> No
     assert validation_log.messages == []
 
 
+@pytest.mark.vulkan
 def test_destroy_twice_and_after_a_failed_frame(tmp_path: Path) -> None:
     from vkengine.gpu.context import create_context
     from vkengine.rendering.offscreen import OffscreenRenderer
@@ -195,6 +201,7 @@ def test_destroy_twice_and_after_a_failed_frame(tmp_path: Path) -> None:
     ctx.destroy()   # idempotent too
 
 
+@pytest.mark.vulkan
 def test_engine_errors_mid_construction_are_one_line(tmp_path: Path) -> None:
     from vkengine.gpu.context import create_context
     from vkengine.rendering.offscreen import OffscreenRenderer

@@ -23,6 +23,8 @@ from vkengine.gpu.instance import (
     validation_features,
 )
 
+pytestmark = pytest.mark.cpu
+
 V1_0 = 1 << 22
 V1_1 = (1 << 22) | (1 << 12)
 SURFACE = ["VK_KHR_surface", "VK_EXT_metal_surface"]
@@ -85,6 +87,7 @@ def test_the_tests_run_with_synchronization_validation() -> None:
     assert os.environ[FEATURES_VAR] == "" or "sync" in os.environ[FEATURES_VAR].split(",")
 
 
+@pytest.mark.vulkan
 def test_the_instance_is_created_with_the_loaders_choice_and_the_layer_silent() -> None:
     from vkengine.gpu import instance as inst
     from vkengine.gpu.context import create_context
@@ -107,6 +110,7 @@ def test_the_instance_is_created_with_the_loaders_choice_and_the_layer_silent() 
     assert validation_log.messages == []
 
 
+@pytest.mark.vulkan
 def test_synchronization_validation_reports_a_hazard(monkeypatch: pytest.MonkeyPatch) -> None:
     """The check the sync setting relies on: two writes with no barrier between them."""
     from vkengine.gpu.context import create_context

@@ -13,10 +13,13 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 from helpers.reference import prepare_scene
 from PIL import Image
 
 from vkengine.gpu import driver
+
+pytestmark = pytest.mark.vulkan
 
 ROOT = Path(__file__).resolve().parents[2]
 ENV = {**os.environ, "PYTHONPATH": str(ROOT), "PYTHONWARNINGS": "error"}

@@ -5,11 +5,16 @@ from __future__ import annotations
 import subprocess
 import sys
 
+import pytest
+
 from vkengine.gpu.context import create_context
 from vkengine.gpu.instance import VALIDATION_LAYER, validation_log
 from vkengine.gpu.vk import vk
 
+pytestmark = pytest.mark.cpu
 
+
+@pytest.mark.vulkan
 def test_instance_device_and_empty_submit(report) -> None:
     ctx, _ = create_context(validation=True)
     try:
@@ -26,6 +31,7 @@ def test_instance_device_and_empty_submit(report) -> None:
            f"{VALIDATION_LAYER} active, empty command buffer submitted and waited for")
 
 
+@pytest.mark.vulkan
 def test_messenger_catches_a_leak() -> None:
     """The check the whole suite relies on: a leaked object is reported."""
     ctx, _ = create_context(validation=True)

@@ -10,7 +10,7 @@ import pytest
 from conftest import ROOT
 
 SCRIPT = ROOT / "tools" / "gpu_check.sh"
-pytestmark = pytest.mark.skipif(shutil.which("bash") is None, reason="no bash")
+pytestmark = [pytest.mark.cpu, pytest.mark.skipif(shutil.which('bash') is None, reason='no bash')]
 
 
 def test_the_script_parses() -> None:

@@ -22,6 +22,8 @@ import pytest
 from conftest import ROOT
 from PIL import Image
 
+pytestmark = pytest.mark.cpu
+
 README = ROOT / "README.md"
 MAX_LINES = 250
 

@@ -7,6 +7,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+pytestmark = pytest.mark.cpu
+
 
 def warn_from(module: str, category: type[Warning]) -> None:
     """Raise ``category`` as code of ``module`` would (the filter matches the module the

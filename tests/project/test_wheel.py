@@ -23,6 +23,8 @@ import numpy as np
 import pytest
 from PIL import Image
 
+pytestmark = pytest.mark.vulkan
+
 ROOT = Path(__file__).resolve().parents[2]
 LIGHT = '<light type="directional" dirx="1" diry="1" dirz="1"/>'
 SCENE = f"""<world>

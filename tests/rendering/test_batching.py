@@ -12,6 +12,8 @@ from vkengine.rendering.batching import BATCH, draw_order, plan_batches, unlit_m
 from vkengine.scene import Material, load_scene
 from vkengine.scene.program import InstanceSpec, build_program
 
+pytestmark = pytest.mark.cpu
+
 GREY, BLACK = (0.5, 0.5, 0.5), (0.0, 0.0, 0.0)
 
 

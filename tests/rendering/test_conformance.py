@@ -25,7 +25,7 @@ SCREENSHOT_CAMERA = {"phase1/test_1_3": ('<position x="3" y="-2" z="1" />',
                                          '<position x="3" y="2" z="1" />')}
 # Every test here reads ../shared/reference: skipped (or failed, under
 # VKENGINE_REQUIRE_REFERENCE=1) with the reason when it is missing.
-pytestmark = pytest.mark.usefixtures("reference")
+pytestmark = [pytest.mark.vulkan, pytest.mark.usefixtures('reference')]
 
 
 @pytest.mark.parametrize("name", list(SCENES))

@@ -14,6 +14,8 @@ from vkengine.rendering.offscreen import OffscreenRenderer
 from vkengine.rendering.renderer import RenderOptions
 from vkengine.scene import NodeKind, load_scene
 
+pytestmark = pytest.mark.vulkan
+
 # A camera far enough away to see every instance of the random scenes.
 CAMERA = ('<window width="96" height="96"/><camera><position x="30" y="40" z="50"/>'
           '<lookAt x="0" y="0" z="0"/><projection fov="60" near="1" far="1000"/></camera>'

@@ -34,6 +34,8 @@ import pytest
 from vkengine.commands import examples as examples_cmd
 from vkengine.commands.compare import compare, read_image, side_by_side
 
+pytestmark = pytest.mark.cpu
+
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLES = ROOT / "examples"
 GOLDEN = ROOT / "tests" / "golden"
@@ -126,6 +128,7 @@ def check_picture(picture: np.ndarray, expected_path: Path, artifact: str,
 
 # -- the pictures ---------------------------------------------------------------------------
 
+@pytest.mark.vulkan
 @pytest.mark.parametrize("name", SCENES)
 def test_example_matches_its_golden_image(name: str, workdir: Path, renderer) -> None:
     picture = render(renderer, workdir, name, GOLDEN_SIZE)
@@ -135,6 +138,7 @@ def test_example_matches_its_golden_image(name: str, workdir: Path, renderer) ->
     check_picture(picture, GOLDEN / f"{name}.png", name, UPDATE_GOLDEN, "golden image")
 
 
+@pytest.mark.vulkan
 @pytest.mark.parametrize("name", SCENES)
 def test_gallery_picture_is_current(name: str, workdir: Path, renderer) -> None:
     picture = render(renderer, workdir, name, GALLERY_SIZE)
@@ -150,6 +154,7 @@ def test_every_golden_and_gallery_picture_belongs_to_an_example() -> None:
     assert not set(VIEWS) - set(SCENES), "VIEWS names a scene that is not in examples/"
 
 
+@pytest.mark.vulkan
 def test_an_example_with_a_wrong_colour_fails(workdir: Path, renderer, tmp_path: Path
                                              ) -> None:
     """The comparison sees a change as small as one model's colour."""

@@ -17,9 +17,12 @@ from helpers.scenes import animated_scene
 from vkengine.errors import EngineError
 from vkengine.gpu.vk import VulkanError, check, result_name, vk
 
+pytestmark = pytest.mark.cpu
+
 ROOT = Path(__file__).resolve().parents[2]
 
 
+@pytest.mark.vulkan
 def test_check_names_the_result_and_the_call() -> None:
     assert check(vk.VK_SUCCESS, "vkQueueSubmit") == vk.VK_SUCCESS
     assert check(vk.VK_SUBOPTIMAL_KHR, "present", (0, vk.VK_SUBOPTIMAL_KHR)) > 0
@@ -54,6 +57,7 @@ def ctx():
     c.destroy()
 
 
+@pytest.mark.vulkan
 def test_each_frame_holds_its_own_state(ctx, tmp_path: Path) -> None:
     from vkengine.rendering.frame import FRAMES_IN_FLIGHT
     from vkengine.rendering.offscreen import OffscreenRenderer
@@ -78,6 +82,7 @@ def test_each_frame_holds_its_own_state(ctx, tmp_path: Path) -> None:
         assert not any(f.in_flight for f in frames)   # finish() waited for every one
 
 
+@pytest.mark.vulkan
 def test_window_frames_have_semaphores_and_present_infos(ctx) -> None:
     from vkengine.rendering.frame import FrameLoop
 
@@ -91,6 +96,7 @@ def test_window_frames_have_semaphores_and_present_infos(ctx) -> None:
     assert loop.frames == []
 
 
+@pytest.mark.vulkan
 def test_a_fence_that_times_out_is_one_line_and_nothing_is_re_recorded(ctx) -> None:
     from vkengine.rendering.frame import FrameLoop
 
@@ -123,6 +129,7 @@ class LostDevice:
         return vk.VK_ERROR_DEVICE_LOST
 
 
+@pytest.mark.vulkan
 def test_a_lost_device_at_submit_is_one_line(ctx, tmp_path: Path, monkeypatch) -> None:
     from vkengine.rendering import frame as frame_module
     from vkengine.rendering.offscreen import OffscreenRenderer
@@ -141,6 +148,8 @@ def test_a_lost_device_at_submit_is_one_line(ctx, tmp_path: Path, monkeypatch) -
         assert off.draw(0.0, read=True).any()
 
 
+@pytest.mark.vulkan
+@pytest.mark.window
 @pytest.mark.parametrize("path", ["wsi", "shm"])
 def test_a_window_frame_holds_all_its_parts(tmp_path: Path, xdisplay: str, monkeypatch,
                                             path: str) -> None:

@@ -28,6 +28,8 @@ from vkengine.rendering.record import (
     pass_parts,
 )
 
+pytestmark = pytest.mark.vulkan
+
 
 @pytest.fixture(scope="module")
 def ctx():
@@ -138,6 +140,7 @@ def test_how_many_parts(ctx, monkeypatch) -> None:
         assert pass_parts(none) == 1
 
 
+@pytest.mark.window
 def test_a_window_hands_over_only_a_dense_pass(tmp_path: Path, xdisplay: str,
                                              monkeypatch) -> None:
     from vkengine.rendering.renderer import RenderOptions

@@ -20,6 +20,8 @@ from vkengine.rendering.handover import (
     plan_pass,
 )
 
+pytestmark = pytest.mark.cpu
+
 
 def parts_of(steps: list, triangles: list[int]) -> list[int]:
     """The triangles of each part: the draws between two hand-overs."""

@@ -15,6 +15,8 @@ from vkengine.gpu.pipeline import LINE_FORMAT
 from vkengine.rendering import culling
 from vkengine.rendering import layouts as L
 
+pytestmark = pytest.mark.cpu
+
 SHADERS = Path(__file__).resolve().parents[2] / "shaders"
 # GL type enums in glslang's reflection -> (numpy kind, components)
 GL_TYPES = {0x1406: ("f", 1), 0x8B50: ("f", 2), 0x8B51: ("f", 3), 0x8B52: ("f", 4),

@@ -22,6 +22,8 @@ from vkengine.rendering.offscreen import OffscreenRenderer
 from vkengine.rendering.renderer import RenderOptions
 from vkengine.scene import load_scene
 
+pytestmark = pytest.mark.cpu
+
 BUDGET = 0.5
 ROOT = Path(__file__).resolve().parents[2]
 

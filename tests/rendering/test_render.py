@@ -15,6 +15,8 @@ from PIL import Image
 import vkengine
 from vkengine.errors import EngineError
 
+pytestmark = pytest.mark.vulkan
+
 
 def test_render_returns_rgba_image(tmp_path: Path) -> None:
     path = scene_file(tmp_path, model("sphere.3d"), '<light type="directional" dirx="0" '

@@ -10,11 +10,14 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pytest
 from helpers.reference import prepare_scene
 
 from vkengine.rendering.offscreen import OffscreenRenderer
 from vkengine.rendering.renderer import RenderOptions, SceneRenderer
 from vkengine.scene import load_scene
+
+pytestmark = pytest.mark.vulkan
 
 
 def _count_writes(monkeypatch) -> list[int]:

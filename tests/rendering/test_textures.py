@@ -18,6 +18,8 @@ from PIL import Image
 from vkengine.errors import EngineError
 from vkengine.rendering.resources import read_image
 
+pytestmark = pytest.mark.vulkan
+
 LIGHT = '<light type="directional" dirx="0" diry="0" dirz="1"/>'
 
 

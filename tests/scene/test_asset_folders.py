@@ -21,6 +21,8 @@ from vkengine.commands.cli import main
 from vkengine.errors import SceneError
 from vkengine.scene import load_scene
 
+pytestmark = pytest.mark.vulkan
+
 SHOTS = ARTIFACTS / "asset_folders"
 LIGHT = '<lights><light type="directional" dirx="0" diry="0" dirz="1"/></lights>'
 

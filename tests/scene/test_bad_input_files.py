@@ -27,6 +27,8 @@ from vkengine.errors import EngineError, SceneError
 from vkengine.scene import load_scene
 from vkengine.scene.loader import check_scene
 
+pytestmark = pytest.mark.vulkan
+
 BIN = Path(sys.executable).parent
 SCENE = """<world>
     <window width="32" height="32"/>

@@ -11,6 +11,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pytest
 from conftest import ARTIFACTS
 from PIL import Image
 
@@ -20,6 +21,8 @@ from vkengine.scene import load_scene
 from vkengine.scene.legacy import ROOTS
 from vkengine.scene.schema import DIALECTS
 from vkengine.scene.years import YEARS
+
+pytestmark = pytest.mark.cpu
 
 SHOTS = ARTIFACTS / "course_years"
 SIZE = (120, 90)
@@ -82,6 +85,7 @@ def files(tmp_path: Path) -> None:
     Image.new("RGB", (8, 8), (40, 220, 90)).save(tmp_path / "brick.png")
 
 
+@pytest.mark.vulkan
 def test_the_2017_to_2020_syntax_is_read_as_its_statement_describes(tmp_path: Path) -> None:
     files(tmp_path)
     old, new = tmp_path / "old.xml", tmp_path / "new.xml"
@@ -104,6 +108,7 @@ def test_the_2017_to_2020_syntax_is_read_as_its_statement_describes(tmp_path: Pa
         assert len(np.unique(img[..., :3].reshape(-1, 3), axis=0)) > 20   # lit, textured
 
 
+@pytest.mark.vulkan
 def test_phase_1_of_2017_models_directly_in_scene(tmp_path: Path) -> None:
     files(tmp_path)
     old = tmp_path / "phase1.xml"
@@ -120,6 +125,7 @@ def test_phase_1_of_2017_models_directly_in_scene(tmp_path: Path) -> None:
     assert set(np.unique(img[..., :3])) == {0, 255}   # the course's white wireframe
 
 
+@pytest.mark.vulkan
 def test_a_scene_without_camera_is_framed(tmp_path: Path) -> None:
     # The 2017/18 syntax has no camera: a solar system 40 units wide, seen from (1, 1, 1)
     # (the course's default camera, at (0, 0, 5), would stand inside the sun).
@@ -171,6 +177,7 @@ def test_the_dialect_table_covers_every_year() -> None:
     assert any("axisX" in w for w, _ in DIALECTS)
 
 
+@pytest.mark.vulkan
 def test_unquoted_values_of_the_2020_statement_as_tinyxml_reads_them(tmp_path: Path) -> None:
     files(tmp_path)
     # The 2020/21 statement's example, as written there (also `y=1,`).

@@ -23,6 +23,8 @@ from vkengine.scene.doc import DOC, PARTS, part, regenerate
 from vkengine.scene.loader import check_scene
 from vkengine.scene.schema import dialects_markdown
 
+pytestmark = pytest.mark.cpu
+
 SHOTS = ARTIFACTS / "dialect_round2"
 # 240 x 80 pixels, the camera 8 units away: 8.66 pixels a unit, (0, 0) at pixel (120, 40).
 W, H, PX = 240, 80, 120 / (8 * np.tan(np.radians(30)) * 3)
@@ -100,6 +102,7 @@ COLOURED = "\n".join([
 ])
 
 
+@pytest.mark.vulkan
 def test_colour_outside_a_model_colours_the_models_after_it_without_lights(
         tmp_path: Path) -> None:
     path = scene(tmp_path, COLOURED)
@@ -131,6 +134,7 @@ def test_colour_outside_a_model_colours_the_models_after_it_without_lights(
     assert w[2].endswith(f"sphere.3d (line {lines[2] + 5})")
 
 
+@pytest.mark.vulkan
 def test_colour_outside_a_model_is_the_diffuse_colour_with_lights(tmp_path: Path) -> None:
     img = render(scene(tmp_path, COLOURED, FRONT), "glcolor_lit")
     # The same bodies, each with its colour written inside its model: the same picture.
@@ -194,6 +198,7 @@ def test_glcolor_forms_and_ranges(tmp_path: Path) -> None:
 
 # ------------------------------------------------------------------ 2. numbers written loosely
 
+@pytest.mark.vulkan
 def test_loose_numbers_take_the_leading_number_as_atof(tmp_path: Path) -> None:
     loose = scene(tmp_path, '<group>\n<transform>\n<translate x="4/1.39" y="1,5"/>\n'
                   "<rotate angle=\"90'\" z=\"1\"/>\n</transform>\n"
@@ -238,6 +243,7 @@ def test_no_leading_number_is_still_an_error(tmp_path: Path, value: str) -> None
 
 # ------------------------------------------------------------------ 3. transform after models
 
+@pytest.mark.vulkan
 def test_a_transform_after_models_moves_only_the_later_ones(tmp_path: Path) -> None:
     sequential = scene(tmp_path, "\n".join([
         "<group>", '<models><model file="sphere.3d"/></models>',
@@ -267,6 +273,7 @@ def test_a_transform_after_models_moves_only_the_later_ones(tmp_path: Path) -> N
     assert load_scene(apart).warnings == []
 
 
+@pytest.mark.vulkan
 def test_a_transform_after_the_only_models_still_moves_the_whole_group(tmp_path: Path) -> None:
     # No models after it: nothing a sequential engine would split, and the engines that drew
     # such a file as meant read the transform first; the course's rule, with a warning.
@@ -310,6 +317,7 @@ def spot_scene(tmp: Path, cutoff: str, dirz: str = "-1", name: str = "spot.xml")
                  f'diry="0" dirz="{dirz}" cutoff="{cutoff}"/></lights>', name)
 
 
+@pytest.mark.vulkan
 def test_a_cutoff_0_spot_renders_and_lights_only_its_axis(tmp_path: Path) -> None:
     zero = spot_scene(tmp_path, "0")
     s = load_scene(zero)   # before the fix: "must be in (0, 180]"
@@ -337,6 +345,7 @@ def test_cutoffs_opengl_refuses_warn_and_impossible_ones_are_errors(tmp_path: Pa
     assert load_scene(spot_scene(tmp_path, "180")).warnings == []
 
 
+@pytest.mark.vulkan
 def test_colours_and_shininess_beyond_the_course_range_are_drawn_as_written(
         tmp_path: Path) -> None:
     side = ('<lights><light type="directional" dirx="0.8660254" diry="0" dirz="0.5">'

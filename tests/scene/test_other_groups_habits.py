@@ -8,6 +8,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pytest
 from conftest import ARTIFACTS
 from helpers.scenes import CAMERA, scene_file
 from PIL import Image
@@ -15,6 +16,8 @@ from PIL import Image
 import vkengine
 from vkengine.errors import SceneError
 from vkengine.scene import load_scene
+
+pytestmark = pytest.mark.cpu
 
 SHOTS = ARTIFACTS / "survey_rules"
 FRONT = '<light type="directional" dirx="0" diry="0" dirz="1"/>'
@@ -47,6 +50,7 @@ def centre(img: np.ndarray) -> np.ndarray:
 
 # (2) <model> directly inside <group> (JoseFilipeFerreira 2019/20)
 
+@pytest.mark.vulkan
 def test_a_model_directly_in_a_group_is_drawn_as_if_in_models(tmp_path: Path) -> None:
     meant = render(scene_file(tmp_path, BOX, FRONT), "models_meant")
     path = scene_file(tmp_path, '<model file="box.3d"/><model file="sphere.3d"/>', FRONT)
@@ -60,6 +64,7 @@ def test_a_model_directly_in_a_group_is_drawn_as_if_in_models(tmp_path: Path) ->
                                  "models_bare_box"), meant)
 
 
+@pytest.mark.vulkan
 def test_a_scene_whose_every_model_is_ignored_says_so(tmp_path: Path) -> None:
     path = scene_file(tmp_path, '<modles><model file="box.3d"/></modles>', FRONT)
     img = render(path, "nothing_drawn")
@@ -71,6 +76,7 @@ def test_a_scene_whose_every_model_is_ignored_says_so(tmp_path: Path) -> None:
 
 # (3) <models> directly in the root (Seriyin 2016/17)
 
+@pytest.mark.vulkan
 def test_models_directly_in_the_root_are_a_group(tmp_path: Path) -> None:
     meant = render(scene_file(tmp_path, BOX, FRONT), "root_meant")
     root = write(tmp_path, f'<world><window width="128" height="128"/>{CAMERA}<lights>{FRONT}'
@@ -83,6 +89,7 @@ def test_models_directly_in_the_root_are_a_group(tmp_path: Path) -> None:
 
 # (6) <lights> inside a <group> (TiagoFraga 2016/17, lxpnh98 2018/19)
 
+@pytest.mark.vulkan
 def test_lights_in_a_group_are_placed_by_its_transform(tmp_path: Path) -> None:
     group = ('<group><transform><translate x="0" y="0" z="3"/><rotate angle="180" y="1"/>'
              '</transform><lights><light type="point" posx="0" posy="0" posz="0"/>'
@@ -122,6 +129,7 @@ def test_a_light_in_an_animated_group_is_placed_at_time_zero(tmp_path: Path) -> 
 
 # (8) light spellings of 2016/17 (MiguelSilva, Seriyin)
 
+@pytest.mark.vulkan
 def test_dir_lights_spot_dx_and_global_lights(tmp_path: Path) -> None:
     path = write(tmp_path, '<scene><global_lights><light type="DIR" posX="0" posY="0" '
                  'posZ="1"/><light type="SpotLight" posX="0" posY="10" posZ="0" dX="0" '
@@ -141,6 +149,7 @@ def test_dir_lights_spot_dx_and_global_lights(tmp_path: Path) -> None:
 
 # (9) hexadecimal colours on <model> (1Plus0NE 2025/26, JoseFilipeFerreira 2019/20)
 
+@pytest.mark.vulkan
 def test_hex_colour_attributes_are_the_models_colours(tmp_path: Path) -> None:
     meant = render(scene_file(tmp_path, '<models><model file="box.3d"><color><diffuse R="253" '
                               'G="184" B="19"/><emissive R="34" G="34" B="34"/></color>'
@@ -156,6 +165,7 @@ def test_hex_colour_attributes_are_the_models_colours(tmp_path: Path) -> None:
     assert b > 200 and r == g <= 60      # blue, over the default ambient 50
 
 
+@pytest.mark.vulkan
 def test_diff_wins_over_colour_and_the_alpha_is_not_drawn(tmp_path: Path) -> None:
     meant = render(scene_file(tmp_path, '<models><model file="box.3d"><color><diffuse R="0" '
                               'G="255" B="0"/></color></model></models>', FRONT), "hex_green")
@@ -167,6 +177,7 @@ def test_diff_wins_over_colour_and_the_alpha_is_not_drawn(tmp_path: Path) -> Non
 
 # (10) <rotate time="0"> (JoseFilipeFerreira 2019/20)
 
+@pytest.mark.vulkan
 def test_rotate_time_zero_is_a_static_rotate(tmp_path: Path) -> None:
     static = render(scene_file(tmp_path, '<transform><rotate angle="45" y="1"/></transform>'
                                + BOX, FRONT), "rotate_static")
@@ -179,6 +190,7 @@ def test_rotate_time_zero_is_a_static_rotate(tmp_path: Path) -> None:
 
 # (11) absolute paths from the author's machine (PauloPinto2146, Qu4tro)
 
+@pytest.mark.vulkan
 def test_a_missing_absolute_path_is_found_by_its_trailing_names(tmp_path: Path) -> None:
     meant = render(scene_file(tmp_path, BOX, FRONT), "author_meant")
     (tmp_path / "gerador").mkdir()

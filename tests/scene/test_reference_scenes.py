@@ -16,7 +16,7 @@ from vkengine.scene import Material, load_scene
 
 # Every test here reads ../shared/reference: skipped (or failed, under
 # VKENGINE_REQUIRE_REFERENCE=1) with the reason when it is missing.
-pytestmark = pytest.mark.usefixtures("reference")
+pytestmark = [pytest.mark.cpu, pytest.mark.usefixtures('reference')]
 
 # name: (instances, distinct model files, lights, distinct materials, curves)
 EXPECTED = {

@@ -6,10 +6,13 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 import vkengine
 from generator import sphere, write_model
 from vkengine.scene import load_scene
+
+pytestmark = pytest.mark.cpu
 
 CAMERA = """<camera><position x="0" y="0" z="3"/><lookAt x="0" y="0" z="0"/>
 <up x="0" y="1" z="0"/><projection fov="60" near="1" far="100"/></camera>"""
@@ -52,6 +55,7 @@ def centre(img: np.ndarray) -> np.ndarray:
 
 # ------------------------------------------------------------------ light colours
 
+@pytest.mark.vulkan
 def test_light_rgb_attributes_colour_the_diffuse_light(tmp_path: Path) -> None:
     white = centre(vkengine.render(write_scene(tmp_path, lit_sphere(), f"<light {FRONT}/>")))
     red = centre(vkengine.render(write_scene(
@@ -63,6 +67,7 @@ def test_light_rgb_attributes_colour_the_diffuse_light(tmp_path: Path) -> None:
     assert half[0] == 0 and abs(half[1] - white[1] * 128 / 255) <= 2 and half[2] == 0
 
 
+@pytest.mark.vulkan
 def test_light_colour_children(tmp_path: Path) -> None:
     # <diffuse> child: blue diffuse light; <specular> child tints the highlight only.
     scene = load_scene(write_scene(tmp_path, lit_sphere(), f"""<light {FRONT}>
@@ -84,6 +89,7 @@ def test_light_colour_children(tmp_path: Path) -> None:
     assert rgb[0] > 200 and rgb[1] == 0 and rgb[2] == 0
 
 
+@pytest.mark.vulkan
 def test_light_ambient_adds_to_the_global_ambient(tmp_path: Path) -> None:
     # Material ambient 100, no diffuse: the global ambient (1) gives 100, a light's ambient
     # of 255 doubles it; for a spot light only inside its cone.
@@ -118,6 +124,7 @@ def load_text(path: Path, text: str) -> tuple[object, list[str]]:
     return scene, lines_of(scene)
 
 
+@pytest.mark.vulkan
 def test_light_type_spellings(tmp_path: Path) -> None:
     pos = 'posx="0" posy="0" posz="5"'
     spot = f'{pos} dirx="0" diry="0" dirz="-1" cutoff="40"'
@@ -133,6 +140,7 @@ def test_light_type_spellings(tmp_path: Path) -> None:
     assert spotlight.min() > 150
 
 
+@pytest.mark.vulkan
 def test_negative_rotate_time_spins_the_other_way(tmp_path: Path) -> None:
     def body(time: float) -> str:
         return (f'<transform><rotate time="{time}" x="0" y="0" z="1"/>'
@@ -150,6 +158,7 @@ def test_negative_rotate_time_spins_the_other_way(tmp_path: Path) -> None:
     assert rgb[:48].max() == 0 and rgb[48:].max() > 100  # below the centre
 
 
+@pytest.mark.vulkan
 def test_zero_rotation_axis_is_a_warning_and_no_rotation(tmp_path: Path) -> None:
     plain = vkengine.render(write_scene(tmp_path, '<transform><translate x="0.5"/></transform>'
                                         + lit_sphere(), f"<light {FRONT}/>"))
@@ -178,6 +187,7 @@ def test_empty_attribute_values_are_warnings_and_defaults(tmp_path: Path) -> Non
     np.testing.assert_allclose(scene.materials[0].diffuse * 255, (200, 10, 20), rtol=1e-6)
 
 
+@pytest.mark.vulkan
 def test_texture_and_colour_after_a_self_closed_model(tmp_path: Path) -> None:
     from PIL import Image
 
@@ -239,6 +249,7 @@ def test_declared_encoding_is_honoured(tmp_path: Path) -> None:
     assert load_scene(utf16, check_files=False).instance_count == 1
 
 
+@pytest.mark.vulkan
 def test_several_transforms_unknown_names_are_warnings(tmp_path: Path) -> None:
     path = write_scene(tmp_path, '<transform><translate x="0.5"/></transform>'
                        '<transform><scale x="0.5" y="0.5" z="0.5"/></transform>'

@@ -5,10 +5,13 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
+import pytest
 from conftest import ROOT
 
 from vkengine.scene import load_scene
 from vkengine.scene.schema import ELEMENTS, LIGHT_TYPES, SPELLING, reference_markdown
+
+pytestmark = pytest.mark.cpu
 
 DOC = ROOT / "docs" / "scene-format.md"
 START = "<!-- reference: generated from vkengine/scene/schema.py"

@@ -15,6 +15,8 @@ from vkengine.errors import SceneError
 from vkengine.scene import load_scene
 from vkengine.scene.diagnostics import SHOWN_PER_KIND as SHOWN
 
+pytestmark = pytest.mark.vulkan
+
 HEAD = """<world>
     <window width="512" height="512" />
     <camera>

@@ -11,6 +11,8 @@ from helpers.naive import naive, pts, random_op, random_scene
 from vkengine.scene import NodeKind, load_scene
 from vkengine.scene.scene import LEVEL_LOOP_MAX
 
+pytestmark = pytest.mark.cpu
+
 TIMES = [0.0, 0.37, 1.0, 2.5, 7.77, 123.4]
 
 

@@ -12,6 +12,8 @@ from vkengine.scene import CatmullRom, load_scene
 from vkengine.scene.curves import align_batch
 from vkengine.scene.transforms import normal_matrices
 
+pytestmark = pytest.mark.cpu
+
 WORLD = """<world>
   <camera><position x="0" y="0" z="10"/><lookAt x="0" y="0" z="0"/></camera>
   {body}

@@ -10,6 +10,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pytest
 from conftest import ARTIFACTS
 from PIL import Image
 
@@ -17,6 +18,8 @@ import vkengine
 from generator import sphere, write_model
 from vkengine.scene import load_scene
 from vkengine.scene.files import normalise_file_name
+
+pytestmark = pytest.mark.cpu
 
 SHOTS = ARTIFACTS / "student_habits"
 W = H = 96
@@ -49,6 +52,7 @@ def render(path: Path, shot: str) -> np.ndarray:
 
 # ------------------------------------------------------------------ 2. Windows and macOS
 
+@pytest.mark.vulkan
 def test_backslashes_are_folder_separators(tmp_path: Path) -> None:
     ball(tmp_path / "models" / "solar" / "ball.3d")
     assert normalise_file_name("models\\solar\\ball.3d") == "models/solar/ball.3d"
@@ -64,6 +68,7 @@ def test_backslashes_are_folder_separators(tmp_path: Path) -> None:
     np.testing.assert_array_equal(img, vkengine.render(posix))
 
 
+@pytest.mark.vulkan
 def test_a_name_that_differs_only_in_case_is_found_with_a_warning(tmp_path: Path) -> None:
     ball(tmp_path / "Models" / "Ball.3d")
     path = tmp_path / "case.xml"
@@ -89,6 +94,7 @@ def test_a_name_that_differs_only_in_case_is_found_with_a_warning(tmp_path: Path
         raise AssertionError("a missing file loaded")
 
 
+@pytest.mark.vulkan
 def test_windows_1252_bom_and_crlf_load(tmp_path: Path) -> None:
     ball(tmp_path / "ball.3d")
     text = world("<!-- a posição do Sol, ação -->\n" + model("ball.3d"))
@@ -120,6 +126,7 @@ def test_windows_1252_bom_and_crlf_load(tmp_path: Path) -> None:
 
 # ------------------------------------------------------------------ 3. what their engines drew
 
+@pytest.mark.vulkan
 def test_a_camera_looking_straight_down_gets_a_top_view(tmp_path: Path) -> None:
     ball(tmp_path / "ball.3d")
     down = ('<camera><position x="0" y="10" z="0"/><lookAt x="0" y="0" z="0"/>'
@@ -157,6 +164,7 @@ def rotated(tmp_path: Path, rotate: str, name: str) -> Path:
     return path
 
 
+@pytest.mark.vulkan
 def test_a_rotate_with_angle_and_time_starts_at_that_angle(tmp_path: Path) -> None:
     both = load_scene(rotated(tmp_path, '<rotate angle="90" time="8" z="1"/>', "both.xml"))
     assert both.warnings == []   # before: "angle ignored", and the turn started at 0
@@ -180,6 +188,7 @@ POINTS = ('<point x="3" y="0" z="0"/><point x="0" y="3" z="0"/><point x="-3" y="
           '<point x="0" y="-2" z="0"/><point x="1" y="-1" z="0"/>')
 
 
+@pytest.mark.vulkan
 def test_a_negative_curve_time_runs_it_backwards(tmp_path: Path) -> None:
     ball(tmp_path / "ball.3d")
     path = tmp_path / "curve.xml"
@@ -205,6 +214,7 @@ def test_a_negative_curve_time_runs_it_backwards(tmp_path: Path) -> None:
     render(path, "curve_backwards")
 
 
+@pytest.mark.vulkan
 def test_no_lights_with_textures_or_colours_is_drawn_filled_and_unlit(tmp_path: Path) -> None:
     ball(tmp_path / "ball.3d")
     Image.new("RGB", (4, 4), (200, 100, 50)).save(tmp_path / "brick.png")
@@ -258,6 +268,7 @@ def pixel(img: np.ndarray, x: float) -> int:
 POINT = '<light type="point" posx="0" posy="0" posz="8" {}/>'
 
 
+@pytest.mark.vulkan
 def test_attenuation_is_opengls(tmp_path: Path) -> None:
     # Light and eye at (0, 0, 8), the sphere's nearest point at distance 7 with N . L = 1:
     # 50 (ambient) + 200 (diffuse) / (constant + linear 7 + quadratic 49).
@@ -288,6 +299,7 @@ SPOT = ('<light type="spot" posx="0" posy="0" posz="8" dirx="0" diry="0" dirz="-
         'cutoff="60" {}/>')
 
 
+@pytest.mark.vulkan
 def test_spot_exponent_is_opengls(tmp_path: Path) -> None:
     # The sphere at (3, 0, 0): the ray from the eye (= the light) through its centre meets
     # it with N . L = 1, at cos 0.936 from the spot's axis: 50 + 200 * 0.936^exponent.
@@ -306,6 +318,7 @@ def test_spot_exponent_is_opengls(tmp_path: Path) -> None:
     assert np.array_equal(vkengine.render(e0, shading="gouraud"), plain)
 
 
+@pytest.mark.vulkan
 def test_a_lights_own_colours_in_a_color(tmp_path: Path) -> None:
     red = '<diffuse R="255" G="0" B="0"/><specular R="0" G="0" B="0"/>'
     children = vkengine.render(lit(tmp_path, POINT.format("").replace("/>", f">{red}</light>"),
@@ -354,6 +367,7 @@ def teapot_variants() -> dict[str, str]:
             "more": "\n".join(more) + "\n"}
 
 
+@pytest.mark.vulkan
 def test_patch_files_as_their_readers_read_them(tmp_path: Path) -> None:
     import subprocess
     import sys

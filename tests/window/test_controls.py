@@ -8,6 +8,8 @@ import pytest
 from vkengine.controls import FlyCamera, OrbitCamera
 from vkengine.rendering.camera import look_at
 
+pytestmark = pytest.mark.cpu
+
 UP = np.array([0.0, 1.0, 0.0])
 EYES = [(0.0, 0.0, 3.0), (3.0, 2.0, 1.0), (-0.7402, 1.182951, 1.376347), (5.0, -4.0, -2.0)]
 

@@ -28,6 +28,8 @@ from generator import sphere, write_model
 from vkengine.rendering.renderer import RenderOptions
 from vkengine.window import ReloadWatcher
 
+pytestmark = pytest.mark.vulkan
+
 DEADLINE = 60.0   # seconds for any one thing to happen
 
 
@@ -102,6 +104,7 @@ def run_until(app: object, done: Callable[[], bool], timeout: float = DEADLINE) 
     assert done(), "the window did not reload"
 
 
+@pytest.mark.window
 def test_reload_keeps_the_moved_camera_time_and_toggles(
         open_app: Callable, edited_scene: Path) -> None:
     app = open_app(edited_scene, RenderOptions(axes=True))
@@ -124,6 +127,7 @@ def test_reload_keeps_the_moved_camera_time_and_toggles(
     assert app.title.endswith("vkengine") or "frames/s" in app.title
 
 
+@pytest.mark.window
 def test_reload_takes_the_files_camera_until_the_user_moves(
         open_app: Callable, edited_scene: Path) -> None:
     app = open_app(edited_scene)
@@ -219,6 +223,7 @@ def overlay_off(e: Engine) -> None:
             return
 
 
+@pytest.mark.window
 def test_edit_break_and_fix_the_scene_while_the_window_runs(engine: Callable,
                                                              tmp_path: Path) -> None:
     scene = tmp_path / "scene.xml"
@@ -282,6 +287,7 @@ def test_edit_break_and_fix_the_scene_while_the_window_runs(engine: Callable,
         f"screenshot_scene_{k:03d}.png" for k in range(1, 6)]
 
 
+@pytest.mark.window
 def test_a_broken_model_keeps_the_picture_until_it_is_fixed(
         open_app: Callable, edited_scene: Path, capsys: pytest.CaptureFixture) -> None:
     app = open_app(edited_scene)
@@ -301,6 +307,7 @@ def test_a_broken_model_keeps_the_picture_until_it_is_fixed(
     assert_same_picture(app.capture(), good)
 
 
+@pytest.mark.window
 def test_a_model_made_a_symlink_loop_keeps_the_picture_until_it_is_fixed(
         open_app: Callable, edited_scene: Path, capsys: pytest.CaptureFixture) -> None:
     """The scene's model replaced by a symbolic-link loop while the window runs: one reload
@@ -325,6 +332,7 @@ def test_a_model_made_a_symlink_loop_keeps_the_picture_until_it_is_fixed(
     assert_same_picture(app.capture(), good)
 
 
+@pytest.mark.window
 def test_an_edited_texture_is_reloaded(open_app: Callable, tmp_path: Path) -> None:
     texture = tmp_path / "skin.png"
     Image.fromarray(np.full((8, 8, 3), (230, 40, 40), np.uint8)).save(texture)

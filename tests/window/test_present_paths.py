@@ -25,6 +25,8 @@ from PIL import ImageGrab
 
 import vkengine
 
+pytestmark = pytest.mark.vulkan
+
 SHM = "X shared memory (MIT-SHM)"
 BODY = ('<group><transform><rotate time="4" x="0" y="1" z="0"/></transform>'
         + model("box.3d", colour(diffuse="200 90 40", specular="255 255 255", shininess=30))
@@ -61,6 +63,7 @@ def on_screen(app: object, display: str) -> np.ndarray:
             return shot
 
 
+@pytest.mark.window
 def test_the_x_screen_shows_the_rendered_frame(open_app: Callable, scene: Path, path: str,
                                                xdisplay: str) -> None:
     app = open_app(scene)
@@ -75,6 +78,7 @@ def test_the_x_screen_shows_the_rendered_frame(open_app: Callable, scene: Path, 
         assert shot[..., :3].max() > 100
 
 
+@pytest.mark.window
 def test_after_resizes_the_x_screen_shows_the_frame(open_app: Callable, scene: Path,
                                                     path: str, xdisplay: str) -> None:
     app = open_app(scene)
@@ -110,6 +114,7 @@ def presented_through(done: subprocess.CompletedProcess) -> str:
     return line[0].removeprefix("vkengine: presented through ")
 
 
+@pytest.mark.window
 @pytest.mark.parametrize("present, expected", [
     (None, SHM), ("auto", SHM), ("shm", SHM),
     ("wsi", "the Vulkan swapchain (VKENGINE_PRESENT=wsi)")])
@@ -137,6 +142,7 @@ def test_without_mit_shm_the_swapchain_presents(scene: Path, no_shm_display: str
     assert said == "the Vulkan swapchain (the X server has no MIT-SHM extension)"
 
 
+@pytest.mark.window
 def test_memory_the_server_cannot_attach_falls_back(scene: Path, xdisplay: str) -> None:
     # The engine in an IPC namespace of its own: its segments are invisible to the X
     # server, as on a server in another container (or another machine).
@@ -151,6 +157,7 @@ def test_memory_the_server_cannot_attach_falls_back(scene: Path, xdisplay: str) 
                     "namespace))")
 
 
+@pytest.mark.window
 def test_a_misspelt_path_is_one_line(scene: Path, xdisplay: str) -> None:
     done = run_engine(scene, xdisplay, "fast")
     assert done.returncode == 1
@@ -198,6 +205,7 @@ def test_the_x_shared_memory_code_is_imported_only_for_an_x11_window() -> None:
                                         "VKENGINE_PRESENT=wsi", "[]"], done.stdout
 
 
+@pytest.mark.window
 def test_two_shared_memory_images_show_the_frame(open_app: Callable, scene: Path,
                                                  xdisplay: str,
                                                  monkeypatch: pytest.MonkeyPatch) -> None:

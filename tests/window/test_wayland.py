@@ -26,6 +26,8 @@ from conftest import ROOT
 from helpers.scenes import model, scene_file
 from helpers.window import LIGHT, SUMMARY
 
+pytestmark = pytest.mark.vulkan
+
 WESTON = shutil.which("weston")
 SOCKET = "vkengine-test"
 X11 = ("vkengine.gpu.xshm", "vkengine.window.shm", "vkengine.window.xdisplay")

@@ -40,6 +40,8 @@ import vkengine
 from vkengine.rendering.renderer import RenderOptions
 from vkengine.scene import load_scene
 
+pytestmark = pytest.mark.vulkan
+
 BODY = ('<group><transform><translate x="-0.6" y="0" z="0"/></transform>'
         + model("sphere.3d", colour(diffuse="220 120 60", specular="255 255 255",
                                     shininess=40))
@@ -68,6 +70,7 @@ def textured_scene(tmp_path_factory: pytest.TempPathFactory, reference: Path) ->
 
 # -- 1. the window shows what the offscreen renderer renders --------------------------------
 
+@pytest.mark.window
 @pytest.mark.parametrize("options", [dict(), dict(axes=True, shading="gouraud")],
                          ids=["phong", "gouraud-axes"])
 def test_window_and_offscreen_are_the_same_picture(open_app: Callable, lit_scene: Path,
@@ -82,6 +85,7 @@ def test_window_and_offscreen_are_the_same_picture(open_app: Callable, lit_scene
     assert img[..., :3].max() > 100   # something is drawn, not a black frame
 
 
+@pytest.mark.window
 def test_textured_reference_scene_window_matches_offscreen(open_app: Callable,
                                                            textured_scene: Path) -> None:
     app = open_app(textured_scene, RenderOptions(axes=True, shading="gouraud"))
@@ -95,6 +99,7 @@ def test_textured_reference_scene_window_matches_offscreen(open_app: Callable,
                                                  shading="gouraud"))
 
 
+@pytest.mark.window
 def test_many_animated_instances_window_matches_offscreen(open_app: Callable,
                                                          tmp_path: Path) -> None:
     # 80 orbiting boxes: enough for the GPU animation and culling pass in both renderers.
@@ -114,6 +119,7 @@ def test_many_animated_instances_window_matches_offscreen(open_app: Callable,
         assert_same_picture(img, vkengine.render(path, time=t))
 
 
+@pytest.mark.window
 def test_window_has_scene_size_and_title_with_frame_rate(open_app: Callable,
                                                          lit_scene: Path) -> None:
     app = open_app(lit_scene, present="fifo")   # the default (Xvfb does not pace it)
@@ -145,6 +151,7 @@ def press(app: object, key: str, until: Callable[[], bool]) -> None:
     assert until(), f"key {key!r} had no effect"
 
 
+@pytest.mark.window
 def test_mouse_drags_move_the_orbit_camera(open_app: Callable, textured_scene: Path) -> None:
     app = open_app(textured_scene)
     scene_view = app.scene.camera.view_matrix()
@@ -173,6 +180,7 @@ def test_mouse_drags_move_the_orbit_camera(open_app: Callable, textured_scene: P
     assert diff(app.capture(), rotated).mean() > 1
 
 
+@pytest.mark.window
 def test_keys_through_the_real_window(open_app: Callable, textured_scene: Path,
                                       tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
                                       capsys: pytest.CaptureFixture) -> None:
@@ -272,6 +280,7 @@ def test_keys_through_the_real_window(open_app: Callable, textured_scene: Path,
 
 # -- 3. resizing and minimising --------------------------------------------------------------
 
+@pytest.mark.window
 def test_hundred_resizes_then_the_right_picture(open_app: Callable, lit_scene: Path) -> None:
     app = open_app(lit_scene)
     glfw = app.glfw
@@ -288,6 +297,7 @@ def test_hundred_resizes_then_the_right_picture(open_app: Callable, lit_scene: P
     assert_same_picture(app.capture(), vkengine.render(lit_scene, time=1.25, size=(301, 187)))
 
 
+@pytest.mark.window
 def test_minimise_and_restore(open_app: Callable, lit_scene: Path) -> None:
     app = open_app(lit_scene)
     glfw = app.glfw
@@ -340,6 +350,7 @@ def run_engine(*args: str, display: str, timeout: float = 300) -> subprocess.Com
                           text=True, timeout=timeout, env=env, cwd=ROOT)
 
 
+@pytest.mark.window
 def test_frames_600_textured_scene(xdisplay: str, textured_scene: Path) -> None:
     done = run_engine(str(textured_scene), "--frames", "600", display=xdisplay)
     assert done.returncode == 0, done.stderr
@@ -355,6 +366,7 @@ def test_frames_600_textured_scene(xdisplay: str, textured_scene: Path) -> None:
     assert abs(at600 - at100) <= 5.0, (at100, at600)
 
 
+@pytest.mark.window
 @pytest.mark.parametrize("mode", ["immediate", "mailbox", "fifo"])
 def test_present_modes(xdisplay: str, lit_scene: Path, mode: str) -> None:
     done = run_engine(str(lit_scene), "--frames", "20", "--present", mode, display=xdisplay)
@@ -404,6 +416,7 @@ def test_overlay_text_layout() -> None:
     assert v[6:12, 3].min() == w and (v[-6:, 4:] == (1, 0, 0, 1)).all()
 
 
+@pytest.mark.window
 def test_overlay_in_the_window_and_its_screenshots(open_app: Callable, lit_scene: Path,
                                                    tmp_path: Path,
                                                    capsys: pytest.CaptureFixture) -> None:
@@ -430,6 +443,7 @@ def test_overlay_in_the_window_and_its_screenshots(open_app: Callable, lit_scene
     assert diff(app.capture(), ref).max() > 100
 
 
+@pytest.mark.window
 def test_overlay_hides_itself_after_the_start(open_app: Callable, lit_scene: Path) -> None:
     app = open_app(lit_scene, overlay_seconds=1.0)
     assert app.text.visible()
@@ -441,6 +455,7 @@ def test_overlay_hides_itself_after_the_start(open_app: Callable, lit_scene: Pat
 
 # -- 6. the window or the display taken away from outside -----------------------------------
 
+@pytest.mark.window
 def test_window_closed_from_outside_exits_with_one_line(xdisplay: str, lit_scene: Path,
                                                         tmp_path: Path) -> None:
     proc, wid = start_engine(lit_scene, xdisplay, tmp_path)
@@ -450,6 +465,7 @@ def test_window_closed_from_outside_exits_with_one_line(xdisplay: str, lit_scene
     assert err == ""   # no "X Error of failed request", no validation message
 
 
+@pytest.mark.window
 def test_lost_display_exits_with_one_line(lit_scene: Path, tmp_path: Path) -> None:
     from helpers.xvfb import start_xvfb, stop_xvfb
 
@@ -463,6 +479,7 @@ def test_lost_display_exits_with_one_line(lit_scene: Path, tmp_path: Path) -> No
     assert err == f"vkengine: lost the connection to the X display {display}; exiting\n"
 
 
+@pytest.mark.window
 def test_screenshot_that_cannot_be_written_is_one_line(open_app: Callable, lit_scene: Path,
                                                        tmp_path: Path,
                                                        capsys: pytest.CaptureFixture) -> None:
@@ -480,6 +497,7 @@ def test_screenshot_that_cannot_be_written_is_one_line(open_app: Callable, lit_s
     assert app.draw_frame()   # the window goes on
 
 
+@pytest.mark.window
 def test_an_unexpected_x_error_is_one_line(xdisplay: str, lit_scene: Path,
                                            tmp_path: Path) -> None:
     # An X error about no window of ours (here a pixmap that does not exist; Mesa's
@@ -511,6 +529,7 @@ def test_an_unexpected_x_error_is_one_line(xdisplay: str, lit_scene: Path,
 
 # -- hardening: frame rates and sizes the window cannot take -------------------------------
 
+@pytest.mark.window
 def test_a_window_fps_whose_frame_time_is_infinite_is_refused(display: str,
                                                               lit_scene: Path) -> None:
     from vkengine.window import WindowApp, WindowOptions
@@ -519,6 +538,7 @@ def test_a_window_fps_whose_frame_time_is_infinite_is_refused(display: str,
         WindowApp(load_scene(lit_scene), RenderOptions(), WindowOptions(fps=5e-324))
 
 
+@pytest.mark.window
 def test_frame_steps_where_the_clock_cannot_step_keep_the_window_drawing(
         open_app: Callable, lit_scene: Path, capsys: pytest.CaptureFixture) -> None:
     app = open_app(lit_scene, fps=30.0)
@@ -536,6 +556,7 @@ def test_frame_steps_where_the_clock_cannot_step_keep_the_window_drawing(
     assert app.clock.time == pytest.approx(31 / 30)
 
 
+@pytest.mark.window
 def test_a_window_resized_past_the_device_limit_is_kept_within_it(
         open_app: Callable, lit_scene: Path, tmp_path: Path,
         capsys: pytest.CaptureFixture) -> None:
