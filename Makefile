@@ -12,19 +12,25 @@ MESA  := .venv/mesa
 demo: deps
 	@$(PY) -m vkengine demo
 
-test: deps
-	@$(PY) -m pytest $(PYTEST_ARGS)
+# The suite's Python processes (pytest and the hundreds of commands it starts) keep their
+# compiled bytecode in .venv/pycache, also where PYTHONDONTWRITEBYTECODE is set: without it
+# each one compiles the engine from source again (the CPU-only lane took twice as long).
+PYCACHE := env -u PYTHONDONTWRITEBYTECODE PYTHONPYCACHEPREFIX=$(CURDIR)/.venv/pycache
 
-# The CPU-only lane: the tests marked neither vulkan nor window (tests/conftest.py marks
-# them); it needs only the virtualenv, not the Vulkan packages, Mesa or Xvfb.
+test: deps
+	@$(PYCACHE) $(PY) -m pytest $(PYTEST_ARGS)
+
+# The CPU-only lane: the tests marked neither vulkan nor window (every module writes its
+# marks; tests/conftest.py checks them); it needs only the virtualenv, not the Vulkan
+# packages, Mesa or Xvfb.
 test-fast: $(STAMP)
-	@$(PY) -m pytest -m "not vulkan and not window" $(PYTEST_ARGS)
+	@$(PYCACHE) $(PY) -m pytest -m "not vulkan and not window" $(PYTEST_ARGS)
 
 # The suite on every supported Python present, and on the lowest and newest dependencies
 # (tools/test_matrix.py; one virtualenv a lane under .venv-matrix/). LANES=py3.12,lowest
 # runs only those; PYTEST_ARGS as for test.
 test-matrix: deps
-	@$(PY) tools/test_matrix.py $(if $(LANES),--lanes $(LANES)) -- $(or $(PYTEST_ARGS),-q)
+	@$(PYCACHE) $(PY) tools/test_matrix.py $(if $(LANES),--lanes $(LANES)) -- $(or $(PYTEST_ARGS),-q)
 
 deps: debs $(STAMP) mesa
 

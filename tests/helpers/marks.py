@@ -63,6 +63,7 @@ class ModuleScan:
     def __init__(self, path: Path) -> None:
         self.path = path
         tree = ast.parse(path.read_text(encoding="utf-8"), str(path))
+        self.tree = tree
         self.names: dict[str, str] = {}
         self.functions: dict[str, ast.AST] = {}
         for node in tree.body:
@@ -218,7 +219,7 @@ def module_draws(path: Path) -> bool:
     with ``-m vkengine`` or ``VKENGINE`` followed by anything but a command that draws
     nothing, or handed to a helper whose first argument is not such a command)."""
     module = scan(Path(path).resolve())
-    tree = ast.parse(module.path.read_text(encoding="utf-8"))
+    tree = module.tree
     names = dict(module.names)
     for node in ast.walk(tree):
         names.update(_imports(node, module.path.stem))
