@@ -86,7 +86,8 @@ def crop_client(screenshot: np.ndarray, width: int, height: int, x: int = FRAME_
     """The window's (height, width, 3) client area of a course screenshot (whole window).
 
     The client area starts at (1, 31) behind a one-pixel border; a screenshot cut without
-    its left border (test_2_4.png is 513 wide) starts at x = 0. One cut short at the bottom
+    its left border (the course's test_2_4.png, ../shared/reference/phase2/, is 513 wide)
+    starts at x = 0. One cut short at the bottom
     gives fewer rows (``compare`` uses the common height).
     """
     if screenshot.shape[1] < width + 2:

@@ -113,7 +113,8 @@ def shown_path(path: Path) -> str:
     return os.curdir + os.sep + rel if rel.startswith("-") else rel
 
 
-# Bare model names the course uses, with the parameters of its own test scenes: the sphere
+# Bare model names the course uses, with the parameters of its own test scenes
+# (../shared/reference/phase1/ to phase4/, test_N_M.xml): the sphere
 # of test_1_3/test_1_5, the box of test_1_4, the cone of test_1_1, the plane of test_1_5,
 # and the Bezier teapot of test_3_x at tessellation 10 (also the solar system's comet).
 _USUAL: dict[str, list[str]] = {

@@ -47,7 +47,8 @@ SYSTEM_ICD_DIRS = ("/etc/vulkan/icd.d", "/usr/local/share/vulkan/icd.d", "/usr/s
 # Mesa's software rasterisers (lavapipe, llvmpipe) read their sampling switches from this
 # variable when the driver starts. "brilinear" blends two mip levels only near the middle
 # between them (one bilinear lookup elsewhere); "rho_approx" estimates the level of detail
-# the cheaper way the Vulkan spec allows. Measured on test_4_6 (Gouraud, 512x512): ~8-10 %
+# the cheaper way the Vulkan spec allows. Measured on the course's test_4_6 (four textured
+# models on a grass plane, ../shared/reference/phase4/; Gouraud, 512x512): ~8-10 %
 # less CPU per frame, the picture within 0.6 (mean, 0..255) of exact trilinear. Other
 # drivers ignore it; a user's own value (even empty: exact trilinear) is kept.
 SAMPLING_VAR = "GALLIVM_PERF"

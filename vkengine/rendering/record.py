@@ -17,8 +17,10 @@ reads. Where the cuts go is decided as data by ``handover.plan_pass`` (a plain l
 draws and hand-overs, tested without a GPU); ``record`` walks that list. The draws, their
 order and so the pictures are the same; GPUs get no timestamps. In a window the X server's
 copy of each frame needs the time a serial frame leaves idle: measured under Xvfb on two
-cores, hand-overs made sparse passes slower (test_4_6, the solar systems at 1900x900: fewer
-than 0.03 triangles a pixel) and dense ones much faster (1,000 to 10,000 instances at
+cores, hand-overs made sparse passes slower (test_4_6, the course's phase-4 scene of a
+textured cone, sphere, teapot and box on a grass plane that fills the view, in
+../shared/reference/phase4/; the solar systems at 1900x900: fewer than 0.03 triangles a
+pixel) and dense ones much faster (1,000 to 10,000 instances at
 512x512: 0.12 to 1.2 triangles a pixel), so a window hands over only a pass with at least
 ``WINDOW_DENSITY`` triangles per pixel (docs/performance.md has the figures).
 """

@@ -317,7 +317,8 @@ class SceneRenderer:
                 self._write_draws(sf, state, view, proj)
         elif self.scene.instance_count and (moved or self.scene.animated):
             # A still scene seen from where this frame last saw it draws what it drew: its
-            # draws, their culling and order stay (test_4_6: 0.2 ms of Python a frame).
+            # draws, their culling and order stay (the course's test_4_6, four textured
+            # models on a grass plane, ../shared/reference/phase4/: 0.2 ms of Python a frame).
             state = self.scene.evaluate(t)
             self._write_draws(sf, state, view, proj)
         self._write_lines(sf, t, state)
@@ -345,7 +346,9 @@ class SceneRenderer:
         ones near to far, then translucent ones far to near. A batch's depth is the
         farthest point of its instances' bounding spheres, so large backdrops (a ground
         plane, a sky) come last and early depth testing skips the pixels that objects in
-        front already cover: on lavapipe that doubles the frame rate of test_4_6.
+        front already cover: on lavapipe that doubles the frame rate of the course's
+        test_4_6 (a grass plane filling the view behind four textured models;
+        ../shared/reference/phase4/test_4_6.xml).
         """
         world = state.world                                     # (N, 4, 4), scene order
         idx, counts, centre, radius = cull_on_cpu(

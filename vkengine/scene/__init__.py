@@ -1,7 +1,7 @@
 """The scene model: the course's XML scene files as numpy data (no Vulkan here).
 
     from vkengine.scene import load_scene
-    scene = load_scene("scenes/test_3_1.xml")
+    scene = load_scene("scenes/solar_system.xml")
     frame = scene.evaluate(t)        # frame.world (N, 4, 4), frame.normal (N, 3, 3) float32
     scene.program                    # the scene as tables (program.py), what the GPU pass reads
 """

@@ -193,7 +193,9 @@ class WsiPresenter(_PresentThread):
 
     On lavapipe, vkQueuePresentKHR waits for the frame to be rendered and then copies it
     to the X server; on the present thread the main thread prepares the next frame
-    meanwhile (test_4_6: 4.2 ms a frame when presenting inline, of which 3.0 ms waiting).
+    meanwhile (the course's test_4_6, textured models on a grass plane at 512x512,
+    ../shared/reference/phase4/: 4.2 ms a frame when presenting inline, of which 3.0 ms
+    waiting).
     """
 
     final_layout = PRESENT_LAYOUT
