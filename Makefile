@@ -17,14 +17,16 @@ demo: deps
 # each one compiles the engine from source again (the CPU-only lane took twice as long).
 PYCACHE := env -u PYTHONDONTWRITEBYTECODE PYTHONPYCACHEPREFIX=$(CURDIR)/.venv/pycache
 
+# Two pytest processes side by side, each a half of the test folders (tools/run_tests.py);
+# JOBS=1 runs one, and so does a PYTEST_ARGS that names a test path.
 test: deps
-	@$(PYCACHE) $(PY) -m pytest $(PYTEST_ARGS)
+	@$(PYCACHE) $(PY) tools/run_tests.py $(PYTEST_ARGS)
 
 # The CPU-only lane: the tests marked neither vulkan nor window (every module writes its
 # marks; tests/conftest.py checks them); it needs only the virtualenv, not the Vulkan
 # packages, Mesa or Xvfb.
 test-fast: $(STAMP)
-	@$(PYCACHE) $(PY) -m pytest -m "not vulkan and not window" $(PYTEST_ARGS)
+	@$(PYCACHE) $(PY) tools/run_tests.py -m "not vulkan and not window" $(PYTEST_ARGS)
 
 # The suite on every supported Python present, and on the lowest and newest dependencies
 # (tools/test_matrix.py; one virtualenv a lane under .venv-matrix/). LANES=py3.12,lowest
