@@ -2,7 +2,7 @@
 immediate-mode OpenGL, walking a group's children in document order, changing OpenGL state
 as they met each element and reading numbers with atof. Each class has small scenes of the
 same shape as theirs, loaded and, where the picture changes, rendered under the validation
-layer (the pictures are saved in tests/_artifacts/dialect_round2/)."""
+layer (the pictures are saved in tests/_artifacts/opengl_habits/)."""
 
 from __future__ import annotations
 
@@ -25,7 +25,7 @@ from vkengine.scene.schema import dialects_markdown
 
 pytestmark = pytest.mark.cpu
 
-SHOTS = ARTIFACTS / "dialect_round2"
+SHOTS = ARTIFACTS / "opengl_habits"
 # 240 x 80 pixels, the camera 8 units away: 8.66 pixels a unit, (0, 0) at pixel (120, 40).
 W, H, PX = 240, 80, 120 / (8 * np.tan(np.radians(30)) * 3)
 CAMERA = ('<camera><position x="0" y="0" z="8"/><lookAt x="0" y="0" z="0"/>'

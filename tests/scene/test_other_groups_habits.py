@@ -1,7 +1,7 @@
 """Scene habits found in other groups' course scenes (issue 30, engineer g's survey, items
 2, 3, 6, 8, 9, 10, 11): each rule has a small scene of the same shape as theirs, loaded and,
 where the picture changes, rendered under the validation layer and compared with the same
-scene written in today's syntax (the pictures are saved in tests/_artifacts/survey_rules/)."""
+scene written in today's syntax (the pictures are saved in tests/_artifacts/other_groups_habits/)."""
 
 from __future__ import annotations
 
@@ -19,7 +19,7 @@ from vkengine.scene import load_scene
 
 pytestmark = pytest.mark.cpu
 
-SHOTS = ARTIFACTS / "survey_rules"
+SHOTS = ARTIFACTS / "other_groups_habits"
 FRONT = '<light type="directional" dirx="0" diry="0" dirz="1"/>'
 BOX = '<models><model file="box.3d"/></models>'
 
