@@ -1,7 +1,8 @@
 """Scene habits found in other groups' course scenes (issue 30, engineer g's survey, items
 2, 3, 6, 8, 9, 10, 11): each rule has a small scene of the same shape as theirs, loaded and,
 where the picture changes, rendered under the validation layer and compared with the same
-scene written in today's syntax (the pictures are saved in tests/_artifacts/other_groups_habits/)."""
+scene written in today's syntax (the pictures are saved in
+tests/_artifacts/other_groups_habits/)."""
 
 from __future__ import annotations
 
