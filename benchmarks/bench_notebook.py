@@ -13,7 +13,7 @@ view uses while the pointer is down (``widget.MOVING_SCALE``, at the same qualit
 Prints frames/s (1 / mean time of drag + render + encode), mean and p95 ms, kB per frame.
 
 Browser side (unless ``--no-browser``): JupyterLab on 127.0.0.1 and headless Chromium
-(as tests/test_notebook_browser.py), one notebook cell showing ``view(SCENE, size)`` of
+(as tests/notebook/test_notebook_browser.py), one notebook cell showing ``view(SCENE, size)`` of
 each of the first ``--browser-scenes`` scenes in turn. The pointer is driven as a mouse
 would be, through Chromium's input (DevTools ``Input.dispatchMouseEvent``), and timed in
 the page (``performance.now()``) and in the kernel (a recorder wrapped around the view's
