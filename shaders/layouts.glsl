@@ -20,7 +20,8 @@ struct Material {            // 80 bytes
 
 struct Light {               // 96 bytes, eye space; sorted directional, point, spot
     vec4 position;           // directional: unit xyz towards the light; else the position
-    vec4 direction;          // spot: unit direction, w = cos(cutoff); unused otherwise
+    vec4 direction;          // spot: unit direction, w = cos(cutoff); directional: xyz
+                             // the half vector with (0, 0, 1); unused otherwise
     vec4 diffuse;            // rgb 0..1 (default white); a unused
     vec4 specular;           // rgb 0..1 (default white)
     vec4 ambient;            // rgb 0..1 (default black)

@@ -21,14 +21,19 @@ layout(constant_id = 0) const uint DIRECTIONAL_COUNT = 0u;
 layout(constant_id = 1) const uint POINT_COUNT = 0u;
 layout(constant_id = 2) const uint SPOT_COUNT = 0u;
 layout(constant_id = 5) const bool ATTENUATED = false;
+// False for pipelines whose materials all have no specular colour (most course scenes):
+// the half vector and pow are then not compiled in. lavapipe runs both sides of a branch
+// on its SIMD lanes, so a per-fragment test alone did not save them.
+layout(constant_id = 6) const bool SPECULAR = true;
 
-void add_light(inout vec3 color, vec3 N, vec3 L, Light light, vec3 diffuse, vec3 specular,
-               float shininess, bool shiny) {
+// ``H`` is the half vector between L and the infinite viewer's (0, 0, 1).
+void add_light(inout vec3 color, vec3 N, vec3 L, vec3 H, Light light, vec3 diffuse,
+               vec3 specular, float shininess, bool shiny) {
     float nl = dot(N, L);
     if (nl > 0.0) {
         color += nl * light.diffuse.rgb * diffuse;
         if (shiny) {
-            float nh = max(dot(N, normalize(L + vec3(0.0, 0.0, 1.0))), 0.0);
+            float nh = max(dot(N, H), 0.0);
             color += (shininess > 0.0 ? pow(nh, shininess) : 1.0) * light.specular.rgb
                       * specular;
         }
@@ -48,34 +53,38 @@ float fade(Light light, vec3 P, float spot) {
 vec3 shade(vec3 P, vec3 N, vec3 base, vec3 ambient, vec3 diffuse, vec3 specular,
            float shininess) {
     vec3 color = base;
-    bool shiny = any(greaterThan(specular, vec3(0.0)));
+    bool shiny = SPECULAR && any(greaterThan(specular, vec3(0.0)));
     uint i = 0u;
+    // A directional light's half vector is the same everywhere: the CPU puts it in the
+    // light's direction (lights.py), so no fragment normalises it.
     for (uint k = 0u; k < DIRECTIONAL_COUNT; ++k, ++i) {
-        add_light(color, N, lights[i].position.xyz, lights[i], diffuse, specular, shininess,
-                  shiny);
+        add_light(color, N, lights[i].position.xyz, lights[i].direction.xyz, lights[i],
+                  diffuse, specular, shininess, shiny);
     }
     for (uint k = 0u; k < POINT_COUNT; ++k, ++i) {
         vec3 L = normalize(lights[i].position.xyz - P);
+        vec3 H = normalize(L + vec3(0.0, 0.0, 1.0));   // compiled out without SPECULAR
         if (ATTENUATED) {
             vec3 own = lights[i].ambient.rgb * ambient;
-            add_light(own, N, L, lights[i], diffuse, specular, shininess, shiny);
+            add_light(own, N, L, H, lights[i], diffuse, specular, shininess, shiny);
             color += fade(lights[i], P, 1.0) * own;
         } else {
-            add_light(color, N, L, lights[i], diffuse, specular, shininess, shiny);
+            add_light(color, N, L, H, lights[i], diffuse, specular, shininess, shiny);
         }
     }
     for (uint k = 0u; k < SPOT_COUNT; ++k, ++i) {
         vec3 L = normalize(lights[i].position.xyz - P);
+        vec3 H = normalize(L + vec3(0.0, 0.0, 1.0));
         // Outside the cone nothing: a hard edge, as with exponent 0.
         float spot = dot(-L, lights[i].direction.xyz);
         if (spot >= lights[i].direction.w) {
             if (ATTENUATED) {
                 vec3 own = lights[i].ambient.rgb * ambient;
-                add_light(own, N, L, lights[i], diffuse, specular, shininess, shiny);
+                add_light(own, N, L, H, lights[i], diffuse, specular, shininess, shiny);
                 color += fade(lights[i], P, spot) * own;
             } else {
                 color += lights[i].ambient.rgb * ambient;
-                add_light(color, N, L, lights[i], diffuse, specular, shininess, shiny);
+                add_light(color, N, L, H, lights[i], diffuse, specular, shininess, shiny);
             }
         }
     }

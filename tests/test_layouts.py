@@ -156,10 +156,10 @@ def test_specialization_constant_ids_match_their_names() -> None:
     assert declared == {c.name: {int(c)} for c in L.SpecConstant}
     assert [int(c) for c in L.SpecConstant] == list(range(len(L.SpecConstant)))
     assert L.spec_constants(directional_count=1, point_count=2, spot_count=3, textured=0,
-                            light_capacity=6, attenuated=1) == (1, 2, 3, 0, 6, 1)
+                            light_capacity=6, attenuated=1, specular=0) == (1, 2, 3, 0, 6, 1, 0)
     with pytest.raises(ValueError, match="TEXTURED"):
         L.spec_constants(directional_count=1, point_count=2, spot_count=3, light_capacity=6,
-                         attenuated=0)
+                         attenuated=0, specular=1)
 
 
 def test_cull_shader_constants_match_culling_py() -> None:

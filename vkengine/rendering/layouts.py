@@ -60,6 +60,7 @@ class SpecConstant(IntEnum):
     TEXTURED = 3
     LIGHT_CAPACITY = 4
     ATTENUATED = 5
+    SPECULAR = 6
 
 
 def spec_constants(**values: int) -> tuple[int, ...]:

@@ -58,7 +58,13 @@ class LightTable:
         for i, light in enumerate(self.lights):
             if light.kind == "directional":
                 d = rot @ light.direction
-                out[i]["position"] = (*(d / np.linalg.norm(d)), 0.0)
+                d = d / np.linalg.norm(d)
+                out[i]["position"] = (*d, 0.0)
+                # The half vector with the infinite viewer's (0, 0, 1): the same for every
+                # fragment, so the shaders read it (lighting.glsl); none where L is -z.
+                h = d + np.array([0.0, 0.0, 1.0])
+                size = np.linalg.norm(h)
+                out[i]["direction"][:3] = h / size if size > 1e-12 else 0.0
             else:
                 out[i]["position"] = (*(view @ np.append(light.position, 1.0))[:3], 1.0)
             if light.kind == "spot":

@@ -9,11 +9,15 @@ from __future__ import annotations
 from dataclasses import dataclass
 from enum import Enum
 
+import numpy as np
+
 from ..gpu.context import Context
 from ..gpu.lifetime import DeletionQueue
 from ..gpu.pipeline import LINE_FORMAT, PipelineDesc, create_pipeline
 from ..gpu.vk import CData, vk
+from ..scene import SceneProgram
 from . import layouts as L
+from .batching import BatchPlan
 
 # Where a mesh edge lies exactly on an axis (a cone's base spokes), the course shows the
 # axis: meshes get a few depth units of bias away from the viewer.
@@ -40,19 +44,31 @@ class PipelineKind:
     polygon: str = "fill"      # one of POLYGON_MODES
     blend: bool = False        # translucent: blended, no depth writes
     textured: bool = True      # False: the white texture, nothing to sample
+    specular: bool = True      # False: no material drawn has a specular colour
 
     @classmethod
     def for_batch(cls, *, lit_scene: bool, unlit: bool, translucent: bool, textured: bool,
-                  polygon: str, flat: bool = False) -> PipelineKind:
+                  polygon: str, flat: bool = False, specular: bool = True) -> PipelineKind:
         """The kind that draws a batch: lit scenes by material, unlit scenes white, except
-        ``flat`` materials (a glColor: emissive only), which the unlit program draws."""
+        ``flat`` materials (a glColor: emissive only), which the unlit program draws.
+        ``specular``: some material of the batch has a specular colour."""
         if not lit_scene and not flat:
             return cls(Program.FLAT, polygon, textured=textured)
         return cls(Program.UNLIT if unlit else Program.LIT, polygon, blend=translucent,
-                   textured=textured)
+                   textured=textured, specular=specular and not unlit)
 
 
 LINES = PipelineKind(Program.LINE)
+
+
+def batch_specular(program: SceneProgram, plan: BatchPlan) -> list[bool]:
+    """Per batch of ``plan``: whether some instance's material has a specular colour (its
+    pipeline then compiles the specular term in; the others leave it out)."""
+    if not plan.batches.shape[0]:
+        return []
+    shiny = np.asarray(program.materials["specular"].any(axis=1))
+    per_position = shiny[program.instances["material"][plan.order]]
+    return np.logical_or.reduceat(per_position, plan.batches["first"]).tolist()
 
 
 @dataclass(frozen=True)
@@ -111,7 +127,8 @@ class PipelineCache:
         n = self.lights
         return L.spec_constants(directional_count=n.directional, point_count=n.point,
                                 spot_count=n.spot, textured=int(kind.textured),
-                                light_capacity=n.capacity, attenuated=int(n.attenuated))
+                                light_capacity=n.capacity, attenuated=int(n.attenuated),
+                                specular=int(kind.specular))
 
     def destroy(self) -> None:
         self._pipelines.clear()
@@ -119,4 +136,4 @@ class PipelineCache:
 
 
 __all__ = ["LINES", "MESH_DEPTH_BIAS", "POLYGON_MODES", "LightCounts", "PipelineCache",
-           "PipelineKind", "Program"]
+           "PipelineKind", "Program", "batch_specular"]

@@ -71,6 +71,7 @@ class Batch:
     unlit: bool = False             # material has no diffuse or specular colour
     textured: bool = True           # False: the white texture, so nothing to sample
     flat: bool = False              # a glColor's flat colour: coloured also without lights
+    specular: bool = True           # False: none of its materials has a specular colour
     vertex_buffers: CData = None   # prebuilt cffi array for the raw bind call
 
 
@@ -193,7 +194,7 @@ class PassRecorder:
         for b in self.batches:
             kind = PipelineKind.for_batch(lit_scene=self.lit_scene, unlit=b.unlit,
                                           translucent=b.translucent, textured=b.textured,
-                                          polygon=polygon, flat=b.flat)
+                                          polygon=polygon, flat=b.flat, specular=b.specular)
             key = int(ffi.cast("uintptr_t", b.texture_set))
             tex = tex_arrays.setdefault(key, ffi.new("VkDescriptorSet[1]", [b.texture_set]))
             plan.append((self.pipelines.get(kind), tex, b.vertex_buffers,

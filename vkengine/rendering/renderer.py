@@ -43,7 +43,7 @@ from .culling import GpuCulling, cull_on_cpu, eye_position, frustum_planes
 from .culling import supported as gpu_culling_supported
 from .frame import FRAMES_IN_FLIGHT, FrameData, SceneFrame
 from .lights import MAX_LIGHTS, LightTable
-from .pipelines import POLYGON_MODES, PipelineCache, PipelineKind
+from .pipelines import POLYGON_MODES, PipelineCache, PipelineKind, batch_specular
 from .record import HAND_OVER_QUERIES, Batch, PassRecorder, pass_parts
 from .resources import GpuMesh, MeshCache, ModelPrefetch, TextureCache, uv_warnings
 
@@ -162,9 +162,9 @@ class SceneRenderer:
                                                self.samples, self.options.shading,
                                                self.lights.counts))
         # The pipeline the scene needs first, compiled while models are still being read.
-        self.pipelines.get(PipelineKind.for_batch(lit_scene=scene.has_lights, unlit=False,
-                                                  translucent=False, textured=True,
-                                                  polygon=self.polygon))
+        self.pipelines.get(PipelineKind.for_batch(
+            lit_scene=scene.has_lights, unlit=False, translucent=False, textured=True,
+            polygon=self.polygon, specular=bool(scene.program.materials["specular"].any())))
 
         # Meshes and textures, memoised by path; the white texture serves untextured draws.
         gpu_meshes = [read_named(scene, self.meshes.get, p) for p in scene.model_files]
@@ -249,10 +249,12 @@ class SceneRenderer:
                             np.array([t.translucent for t in gpu_textures], dtype=bool))
         self.order = plan.order
         self.batches: list[Batch] = []
-        for first, count, model, tex, translucent, unlit, flat in plan.batches.tolist():
+        specular = batch_specular(scene.program, plan)
+        for (first, count, model, tex, translucent, unlit, flat), shiny in zip(
+                plan.batches.tolist(), specular, strict=True):
             mesh = gpu_meshes[model]
             b = Batch(mesh, tex_sets[tex], first, count, translucent, unlit=unlit,
-                      textured=tex != 0, flat=flat)
+                      textured=tex != 0, flat=flat, specular=shiny)
             b.vertex_buffers = ffi.new("VkBuffer[1]", [mesh.vertices.handle])
             self.batches.append(b)
         # Per instance: its mesh's bounding sphere, for culling and ordering batches.
