@@ -12,11 +12,13 @@ engine (``PATH THEIRS.xml`` from ``--cwd``, its frames/s read from its window ti
 this engine on the system's Mesa (``VKENGINE_SYSTEM_MESA=1``) and on the one ``make``
 fetched, each ``--frames`` frames at the scene's window size, default settings (and with
 ``--gouraud`` once more with per-vertex lighting, the fixed-function look).
-``--other-env`` runs the other engine once more per round with those variables (another
-OpenGL driver, say: Mesa 25's unpacked into a folder, ``LD_LIBRARY_PATH`` and
-``LIBGL_DRIVERS_PATH`` pointing at it). Figures are medians over the rounds; every run is
-listed. Each engine reads models in its own format,
-so each scene is named twice: ``OURS.xml`` with this project's models, ``THEIRS.xml``
+``--drivers private`` leaves the system-Mesa runs out; ``--before DIR`` runs this engine
+once more per round from another checkout (``git archive OLD | tar -x -C DIR``), for a
+same-moment before/after. ``--other-env`` runs the other engine once more per round with
+those variables (another OpenGL driver, say: Mesa 25's unpacked into a folder,
+``LD_LIBRARY_PATH`` and ``LIBGL_DRIVERS_PATH`` pointing at it). Figures are medians over
+the rounds; every run is listed. Each engine reads models in its own format, so each scene
+is named twice: ``OURS.xml`` with this project's models, ``THEIRS.xml``
 (relative to ``--cwd``) with the other's.
 
     bench_cpp.py --engine ~/cg/Fase4/build/engine --cwd ~/cg/test_files_phase_4 \\
@@ -70,10 +72,13 @@ def theirs(args: argparse.Namespace, xml: str, env: dict[str, str]) -> float:
     return statistics.median(readings)
 
 
-def ours(xml: str, frames: int, env: dict[str, str], extra: tuple[str, ...] = ()) -> float:
+def ours(xml: str, frames: int, env: dict[str, str], extra: tuple[str, ...] = (),
+         tree: str | None = None) -> float:
+    """This engine's frames/s; ``tree``: the checkout (another commit's) to run it from."""
     cmd = [sys.executable, "-m", "vkengine", xml, "--frames", str(frames),
            "--size", window_size(Path(xml)), *extra]
-    done = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=600)
+    done = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=600,
+                          cwd=tree)
     m = SUMMARY.search(done.stdout)
     if done.returncode != 0 or m is None:
         raise SystemExit(f"bench_cpp: {xml} failed (exit {done.returncode})\n{done.stderr}")
@@ -91,6 +96,11 @@ def main() -> int:
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--gouraud", action="store_true")
     ap.add_argument("--other-env", metavar="LABEL:VAR=V,VAR=V")
+    ap.add_argument("--drivers", nargs="+", default=["system", "private"],
+                    choices=["system", "private"], help="this engine's runs (default both)")
+    ap.add_argument("--before", metavar="DIR",
+                    help="also run this engine from the checkout DIR (an earlier commit, "
+                         "e.g. from git archive) on the private Mesa: a 'before' column")
     ap.add_argument("scenes", nargs="+", metavar="NAME=OURS.xml:THEIRS.xml")
     args = ap.parse_args()
     pairs = []
@@ -105,7 +115,8 @@ def main() -> int:
                                                              "VKENGINE_VALIDATION")}
     base["DISPLAY"] = display
     runs: dict[tuple[str, str], list[float]] = {}
-    columns = (["other"] + ([f"other {extra[0]}"] if extra else []) + ["system", "private"]
+    columns = (["other"] + ([f"other {extra[0]}"] if extra else []) + args.drivers
+               + (["before"] if args.before else [])
                + (["private gouraud"] if args.gouraud else []))
     try:
         for _ in range(args.rounds):
@@ -114,9 +125,13 @@ def main() -> int:
                 if extra:
                     runs.setdefault((name, f"other {extra[0]}"), []).append(
                         theirs(args, other, {**base, **extra[1]}))
-                for drv in ("system", "private"):
+                for drv in args.drivers:
                     runs.setdefault((name, drv), []).append(
                         ours(mine, args.frames, driver_env(base, drv)))
+                if args.before:
+                    runs.setdefault((name, "before"), []).append(
+                        ours(mine, args.frames, driver_env(base, "private"), (),
+                             args.before))
                 if args.gouraud:
                     runs.setdefault((name, "private gouraud"), []).append(
                         ours(mine, args.frames, driver_env(base, "private"),
