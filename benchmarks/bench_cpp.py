@@ -17,9 +17,10 @@ once more per round from another checkout (``git archive OLD | tar -x -C DIR``),
 same-moment before/after. ``--other-env`` runs the other engine once more per round with
 those variables (another OpenGL driver, say: Mesa 25's unpacked into a folder,
 ``LD_LIBRARY_PATH`` and ``LIBGL_DRIVERS_PATH`` pointing at it). Figures are medians over
-the rounds; every run is listed. Each engine reads models in its own format, so each scene
-is named twice: ``OURS.xml`` with this project's models, ``THEIRS.xml``
-(relative to ``--cwd``) with the other's.
+the rounds; every run is listed; each round starts one run later than the one before (the
+order rotates), after a pause of 1 s between runs. Each engine reads models in its own
+format, so each scene is named twice: ``OURS.xml`` with this project's models,
+``THEIRS.xml`` (relative to ``--cwd``) with the other's.
 
     bench_cpp.py --engine ~/cg/Fase4/build/engine --cwd ~/cg/test_files_phase_4 \\
         test_4_6=/tmp/t46/test_4_6.xml:test_4_6.xml --rounds 3 --gouraud
@@ -34,6 +35,8 @@ import statistics
 import subprocess
 import sys
 import time
+from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -45,6 +48,7 @@ from bench_window import SUMMARY, driver_env, window_size  # noqa: E402
 from helpers.xvfb import start_xvfb, stop_xvfb  # noqa: E402
 
 WARM_UP = 3.0   # seconds of the other engine's title readings left out
+PAUSE = 1.0     # seconds between two runs
 
 
 def theirs(args: argparse.Namespace, xml: str, env: dict[str, str]) -> float:
@@ -85,6 +89,25 @@ def ours(xml: str, frames: int, env: dict[str, str], extra: tuple[str, ...] = ()
     return float(m[2])
 
 
+def round_runs(args: argparse.Namespace, extra: tuple[str, dict[str, str]] | None,
+               base: dict[str, str], mine: str, other: str
+               ) -> list[tuple[str, Callable[[], float]]]:
+    """One round's runs of one scene: (column, what measures it)."""
+    todo: list[tuple[str, Callable[[], float]]] = [
+        ("other", lambda: theirs(args, other, base))]
+    if extra:
+        todo.append((f"other {extra[0]}", lambda: theirs(args, other, {**base, **extra[1]})))
+    for drv in args.drivers:
+        todo.append((drv, partial(ours, mine, args.frames, driver_env(base, drv))))
+    if args.before:
+        todo.append(("before", lambda: ours(mine, args.frames, driver_env(base, "private"),
+                                            (), args.before)))
+    if args.gouraud:
+        todo.append(("private gouraud", lambda: ours(
+            mine, args.frames, driver_env(base, "private"), ("--shading", "gouraud"))))
+    return todo
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--engine", required=True, help="the other engine's program")
@@ -119,23 +142,14 @@ def main() -> int:
                + (["before"] if args.before else [])
                + (["private gouraud"] if args.gouraud else []))
     try:
-        for _ in range(args.rounds):
+        for r in range(args.rounds):
             for name, mine, other in pairs:
-                runs.setdefault((name, "other"), []).append(theirs(args, other, base))
-                if extra:
-                    runs.setdefault((name, f"other {extra[0]}"), []).append(
-                        theirs(args, other, {**base, **extra[1]}))
-                for drv in args.drivers:
-                    runs.setdefault((name, drv), []).append(
-                        ours(mine, args.frames, driver_env(base, drv)))
-                if args.before:
-                    runs.setdefault((name, "before"), []).append(
-                        ours(mine, args.frames, driver_env(base, "private"), (),
-                             args.before))
-                if args.gouraud:
-                    runs.setdefault((name, "private gouraud"), []).append(
-                        ours(mine, args.frames, driver_env(base, "private"),
-                             ("--shading", "gouraud")))
+                todo = round_runs(args, extra, base, mine, other)
+                # Each round starts at another run: whatever a run leaves behind (the X
+                # server still busy with the previous window's frames) falls on each alike.
+                for col, run in todo[r % len(todo):] + todo[:r % len(todo)]:
+                    time.sleep(PAUSE)
+                    runs.setdefault((name, col), []).append(run())
     finally:
         stop_xvfb(xvfb)
     print(f"frames/s, medians of {args.rounds} interleaved round(s), Xvfb {display}; "
