@@ -12,12 +12,15 @@ engine (``PATH THEIRS.xml`` from ``--cwd``, its frames/s read from its window ti
 this engine on the system's Mesa (``VKENGINE_SYSTEM_MESA=1``) and on the one ``make``
 fetched, each ``--frames`` frames at the scene's window size, default settings (and with
 ``--gouraud`` once more with per-vertex lighting, the fixed-function look).
-``--other-env`` runs the other engine once more per round with those variables (another
-OpenGL driver, say: Mesa 25's unpacked into a folder, ``LD_LIBRARY_PATH`` and
-``LIBGL_DRIVERS_PATH`` pointing at it). Figures are medians over the rounds; every run is
-listed. Each engine reads models in its own format,
-so each scene is named twice: ``OURS.xml`` with this project's models, ``THEIRS.xml``
-(relative to ``--cwd``) with the other's.
+``--drivers private`` leaves the system-Mesa runs out; ``--before DIR`` runs this engine
+once more per round from another checkout (``git archive OLD | tar -x -C DIR``), for a
+same-moment before/after. ``--other-env`` runs the other engine once more per round with
+those variables (another OpenGL driver, say: Mesa 25's unpacked into a folder,
+``LD_LIBRARY_PATH`` and ``LIBGL_DRIVERS_PATH`` pointing at it). Figures are medians over
+the rounds; every run is listed; each round starts one run later than the one before (the
+order rotates), after a pause of 1 s between runs. Each engine reads models in its own
+format, so each scene is named twice: ``OURS.xml`` with this project's models,
+``THEIRS.xml`` (relative to ``--cwd``) with the other's.
 
     bench_cpp.py --engine ~/cg/Fase4/build/engine --cwd ~/cg/test_files_phase_4 \\
         test_4_6=/tmp/t46/test_4_6.xml:test_4_6.xml --rounds 3 --gouraud
@@ -32,6 +35,8 @@ import statistics
 import subprocess
 import sys
 import time
+from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -43,6 +48,7 @@ from bench_window import SUMMARY, driver_env, window_size  # noqa: E402
 from helpers.xvfb import start_xvfb, stop_xvfb  # noqa: E402
 
 WARM_UP = 3.0   # seconds of the other engine's title readings left out
+PAUSE = 1.0     # seconds between two runs
 
 
 def theirs(args: argparse.Namespace, xml: str, env: dict[str, str]) -> float:
@@ -70,14 +76,36 @@ def theirs(args: argparse.Namespace, xml: str, env: dict[str, str]) -> float:
     return statistics.median(readings)
 
 
-def ours(xml: str, frames: int, env: dict[str, str], extra: tuple[str, ...] = ()) -> float:
+def ours(xml: str, frames: int, env: dict[str, str], extra: tuple[str, ...] = (),
+         tree: str | None = None) -> float:
+    """This engine's frames/s; ``tree``: the checkout (another commit's) to run it from."""
     cmd = [sys.executable, "-m", "vkengine", xml, "--frames", str(frames),
            "--size", window_size(Path(xml)), *extra]
-    done = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=600)
+    done = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=600,
+                          cwd=tree)
     m = SUMMARY.search(done.stdout)
     if done.returncode != 0 or m is None:
         raise SystemExit(f"bench_cpp: {xml} failed (exit {done.returncode})\n{done.stderr}")
     return float(m[2])
+
+
+def round_runs(args: argparse.Namespace, extra: tuple[str, dict[str, str]] | None,
+               base: dict[str, str], mine: str, other: str
+               ) -> list[tuple[str, Callable[[], float]]]:
+    """One round's runs of one scene: (column, what measures it)."""
+    todo: list[tuple[str, Callable[[], float]]] = [
+        ("other", lambda: theirs(args, other, base))]
+    if extra:
+        todo.append((f"other {extra[0]}", lambda: theirs(args, other, {**base, **extra[1]})))
+    for drv in args.drivers:
+        todo.append((drv, partial(ours, mine, args.frames, driver_env(base, drv))))
+    if args.before:
+        todo.append(("before", lambda: ours(mine, args.frames, driver_env(base, "private"),
+                                            (), args.before)))
+    if args.gouraud:
+        todo.append(("private gouraud", lambda: ours(
+            mine, args.frames, driver_env(base, "private"), ("--shading", "gouraud"))))
+    return todo
 
 
 def main() -> int:
@@ -91,6 +119,11 @@ def main() -> int:
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--gouraud", action="store_true")
     ap.add_argument("--other-env", metavar="LABEL:VAR=V,VAR=V")
+    ap.add_argument("--drivers", nargs="+", default=["system", "private"],
+                    choices=["system", "private"], help="this engine's runs (default both)")
+    ap.add_argument("--before", metavar="DIR",
+                    help="also run this engine from the checkout DIR (an earlier commit, "
+                         "e.g. from git archive) on the private Mesa: a 'before' column")
     ap.add_argument("scenes", nargs="+", metavar="NAME=OURS.xml:THEIRS.xml")
     args = ap.parse_args()
     pairs = []
@@ -105,22 +138,18 @@ def main() -> int:
                                                              "VKENGINE_VALIDATION")}
     base["DISPLAY"] = display
     runs: dict[tuple[str, str], list[float]] = {}
-    columns = (["other"] + ([f"other {extra[0]}"] if extra else []) + ["system", "private"]
+    columns = (["other"] + ([f"other {extra[0]}"] if extra else []) + args.drivers
+               + (["before"] if args.before else [])
                + (["private gouraud"] if args.gouraud else []))
     try:
-        for _ in range(args.rounds):
+        for r in range(args.rounds):
             for name, mine, other in pairs:
-                runs.setdefault((name, "other"), []).append(theirs(args, other, base))
-                if extra:
-                    runs.setdefault((name, f"other {extra[0]}"), []).append(
-                        theirs(args, other, {**base, **extra[1]}))
-                for drv in ("system", "private"):
-                    runs.setdefault((name, drv), []).append(
-                        ours(mine, args.frames, driver_env(base, drv)))
-                if args.gouraud:
-                    runs.setdefault((name, "private gouraud"), []).append(
-                        ours(mine, args.frames, driver_env(base, "private"),
-                             ("--shading", "gouraud")))
+                todo = round_runs(args, extra, base, mine, other)
+                # Each round starts at another run: whatever a run leaves behind (the X
+                # server still busy with the previous window's frames) falls on each alike.
+                for col, run in todo[r % len(todo):] + todo[:r % len(todo)]:
+                    time.sleep(PAUSE)
+                    runs.setdefault((name, col), []).append(run())
     finally:
         stop_xvfb(xvfb)
     print(f"frames/s, medians of {args.rounds} interleaved round(s), Xvfb {display}; "

@@ -62,7 +62,7 @@ def test_render_logs_the_scene_s_warnings(tmp_path: Path,
     scene_lines = [m for name, m in told if name == "vkengine.scene"]
     assert scene_lines == load_scene(path).warnings
     # The scene has no lights: drawn in lines, which are never multisampled (a notice).
-    assert ("vkengine.rendering.renderer", "MSAA 8: line drawing is not multisampled (the "
+    assert ("vkengine.gpu.choices", "MSAA 8: line drawing is not multisampled (the "
             "course's aliased lines); using 1") in told
 
 

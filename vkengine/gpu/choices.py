@@ -12,8 +12,11 @@ from collections.abc import Sequence
 from typing import Protocol
 
 from ..errors import DeviceError
+from ..log import child
 from ..modes import POLYGON_MODES, PolygonMode
 from .vk import vk
+
+_log = child(__name__)
 
 
 class DeviceLimits(Protocol):
@@ -114,6 +117,30 @@ def default_samples(limits: DeviceLimits, cpu_device: bool) -> int:
     return default_count(limits.sample_counts, cpu_device)
 
 
+def pick_samples(limits: DeviceLimits, cpu_device: bool, device_name: str, wanted: int | None,
+                 polygon: PolygonMode = "fill") -> int:
+    """The MSAA sample count: the one the device supports nearest ``wanted``.
+
+    By default 4 on a GPU and 1 on a CPU rasteriser such as lavapipe, where 4x MSAA
+    measured 3 to 8 times the frame time (benchmarks/bench_render.py). A count the
+    device lacks (lavapipe has 1 and 4) gets a one-line notice of the count used, as
+    does one asked of a wireframe or point drawing, which is never multisampled (logged at
+    INFO: vkengine/log.py).
+    """
+    if polygon != "fill":
+        if wanted not in (None, 1):
+            _log.info("MSAA %s: %s drawing is not multisampled (the course's aliased "
+                      "lines); using 1", wanted, polygon)
+        return 1
+    if wanted is None:   # on the device's counts (tests may narrow them)
+        return default_count(limits.sample_counts, cpu_device)
+    n = nearest_samples(limits, wanted)
+    if n != wanted:
+        counts = ", ".join(map(str, limits.sample_counts))
+        _log.info("MSAA %s: %s supports %s; using %s", wanted, device_name, counts, n)
+    return n
+
+
 def polygon_modes(limits: DeviceLimits) -> tuple[PolygonMode, ...]:
     """The polygon modes the device draws: fill always; line and point need
     ``fillModeNonSolid``."""
@@ -158,5 +185,5 @@ def gpu_timing(limits: DeviceLimits) -> bool:
 
 __all__ = ["DEPTH_NAMES", "DEPTH_PREFERENCE", "MAX_SAMPLES", "DeviceLimits", "check_polygon",
            "default_count", "default_samples", "depth_aspect", "depth_format", "gpu_timing",
-           "line_width", "max_samples", "nearest_count", "nearest_samples", "polygon_modes",
-           "sample_counts", "target_size"]
+           "line_width", "max_samples", "nearest_count", "nearest_samples", "pick_samples",
+           "polygon_modes", "sample_counts", "target_size"]

@@ -77,6 +77,7 @@ class Batch:
     unlit: bool = False             # material has no diffuse or specular colour
     textured: bool = True           # False: the white texture, so nothing to sample
     flat: bool = False              # a glColor's flat colour: coloured also without lights
+    specular: bool = True           # False: none of its materials has a specular colour
     vertex_buffers: CData = None   # prebuilt cffi array for the raw bind call
 
 

@@ -192,7 +192,7 @@ class PassRecorder:
         for b in self.batches:
             kind = PipelineKind.for_batch(lit_scene=self.lit_scene, unlit=b.unlit,
                                           translucent=b.translucent, textured=b.textured,
-                                          polygon=polygon, flat=b.flat)
+                                          polygon=polygon, flat=b.flat, specular=b.specular)
             key = int(ffi.cast("uintptr_t", b.texture_set))
             tex = tex_arrays.setdefault(key, ffi.new("VkDescriptorSet[1]", [b.texture_set]))
             plan.append(BatchDraw(self.pipelines.get(kind), tex, b.vertex_buffers,

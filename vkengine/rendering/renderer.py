@@ -44,7 +44,7 @@ from .culling import GpuCulling, cull_on_cpu, eye_position, frustum_planes
 from .culling import supported as gpu_culling_supported
 from .frame import FRAMES_IN_FLIGHT, FrameData, SceneFrame
 from .lights import LightTable
-from .pipelines import PipelineCache, PipelineKind
+from .pipelines import PipelineCache, PipelineKind, batch_specular
 from .record import HAND_OVER_QUERIES, PassRecorder, pass_parts
 from .resources import GpuMesh, GpuTexture, MeshCache, ModelPrefetch, TextureCache, uv_warnings
 
@@ -64,7 +64,7 @@ class RenderOptions:
     paths: bool = False
     normals: bool = False
     polygon: PolygonMode | None = None  # None: fill if lit, else line
-    samples: int | None = None  # None: 4 on a GPU, 1 on a CPU device (see _pick_samples)
+    samples: int | None = None  # None: 4 on a GPU, 1 on a CPU device (gpu/choices.pick_samples)
     background: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)
     # Animate and cull on the GPU (culling.py): None for scenes of GPU_CULLING_MIN_INSTANCES
     # or more instances, True for any scene (if its tree is not too deep), False never.
@@ -164,7 +164,9 @@ class SceneRenderer:
                               _polygon_origin(scene, self.options.polygon))
         # Multisampled lines resolve to partial coverage, dimming the aliased one-pixel
         # wireframe the course draws; so MSAA is for filled scenes only.
-        self.samples = _pick_samples(ctx, self.options.samples, self.polygon)
+        cpu = ctx.info.kind == vk.VK_PHYSICAL_DEVICE_TYPE_CPU
+        self.samples = choices.pick_samples(ctx.limits, cpu, ctx.device_name,
+                                            self.options.samples, self.polygon)
         # What this renderer holds, for --stats: what it creates is counted in its own
         # tally (a child of the context's) by the gpu layer as it makes it.
         self.count = ResourceCount(Tally(parent=ctx.tally))
@@ -189,9 +191,10 @@ class SceneRenderer:
                                                    self.layouts.pipeline.handle, self.samples,
                                                    self.options.shading, self.lights.counts))
             # The pipeline the scene needs first, compiled while models are still read.
-            self.pipelines.get(PipelineKind.for_batch(lit_scene=scene.has_lights, unlit=False,
-                                                      translucent=False, textured=True,
-                                                      polygon=self.polygon))
+            self.pipelines.get(PipelineKind.for_batch(
+                lit_scene=scene.has_lights, unlit=False, translucent=False, textured=True,
+                polygon=self.polygon,
+                specular=bool(scene.program.materials["specular"].any())))
             gpu_meshes, gpu_textures = self._read_assets()
             self.pool = ds.create_pool(ctx, frames + len(gpu_textures),
                                        {ds.UBO: 2 * frames, ds.SSBO: 2 * frames,
@@ -285,10 +288,12 @@ class SceneRenderer:
         for dset, tex in zip(tex_sets, gpu_textures, strict=True):
             ds.write_image(ctx, dset, tex.image.view, self.layouts.sampler)
         batches = []
-        for first, count, model, tex, translucent, unlit, flat in plan.batches.tolist():
+        specular = batch_specular(scene.program, plan)
+        for (first, count, model, tex, translucent, unlit, flat), shiny in zip(
+                plan.batches.tolist(), specular, strict=True):
             mesh = gpu_meshes[model]
             batches.append(Batch(mesh, tex_sets[tex], first, count, translucent, unlit=unlit,
-                                 textured=tex != 0, flat=flat,
+                                 textured=tex != 0, flat=flat, specular=shiny,
                                  vertex_buffers=ffi.new("VkBuffer[1]", [mesh.vertices.handle])))
         return plan, batches
 
@@ -472,30 +477,6 @@ def _polygon_origin(scene: Scene, asked: PolygonMode | None) -> str:
     if asked:
         return f"polygon mode {asked}"
     return f"{scene.path}: a scene without lights, drawn as wireframe (polygon mode line)"
-
-
-def _pick_samples(ctx: Context, wanted: int | None, polygon: PolygonMode = "fill") -> int:
-    """The MSAA sample count: the one the device supports nearest ``wanted``.
-
-    By default 4 on a GPU and 1 on a CPU rasteriser such as lavapipe, where 4x MSAA
-    measured 3 to 8 times the frame time (benchmarks/bench_render.py). A count the
-    device lacks (lavapipe has 1 and 4) gets a one-line notice of the count used, as
-    does one asked of a wireframe or point drawing, which is never multisampled (logged at
-    INFO: vkengine/log.py).
-    """
-    if polygon != "fill":
-        if wanted not in (None, 1):
-            _log.info("MSAA %s: %s drawing is not multisampled (the course's aliased "
-                      "lines); using 1", wanted, polygon)
-        return 1
-    if wanted is None:   # on the context's counts (tests may narrow them)
-        return choices.default_count(ctx.limits.sample_counts,
-                                     ctx.info.kind == vk.VK_PHYSICAL_DEVICE_TYPE_CPU)
-    n = ctx.nearest_samples(wanted)
-    if n != wanted:
-        counts = ", ".join(map(str, ctx.limits.sample_counts))
-        _log.info("MSAA %s: %s supports %s; using %s", wanted, ctx.device_name, counts, n)
-    return n
 
 
 __all__ = ["GPU_CULLING_MIN_INSTANCES", "RenderOptions", "SceneRenderer", "Stats"]
