@@ -10,7 +10,9 @@ folder: this project ships none of it). Each round runs, for every scene, the ot
 engine (``PATH THEIRS.xml`` from ``--cwd``, its frames/s read from its window title with
 ``--title``, the median of the readings after the first 3 s of ``--seconds``), then
 this engine on the system's Mesa (``VKENGINE_SYSTEM_MESA=1``) and on the one ``make``
-fetched, each ``--frames`` frames at the scene's window size, default settings (and with
+fetched, at the scene's window size, its frames/s read from its own title bar the same way
+(``--measure summary``: from the line that ``--frames`` frames print instead, a rate that
+counts the first frames and the pipelines' compilation), default settings (and with
 ``--gouraud`` once more with per-vertex lighting, the fixed-function look).
 ``--drivers private`` leaves the system-Mesa runs out; ``--before DIR`` runs this engine
 once more per round from another checkout (``git archive OLD | tar -x -C DIR``), for a
@@ -49,18 +51,21 @@ from helpers.xvfb import start_xvfb, stop_xvfb  # noqa: E402
 
 WARM_UP = 3.0   # seconds of the other engine's title readings left out
 PAUSE = 1.0     # seconds between two runs
+OUR_TITLE = r"- (\d+) frames/s, "   # this engine's title bar (window/title.py)
 
 
-def theirs(args: argparse.Namespace, xml: str, env: dict[str, str]) -> float:
-    """The other engine's median frames/s from its window title."""
-    proc = subprocess.Popen([args.engine, xml], cwd=args.cwd, env=env,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    title = re.compile(args.title)
+def title_rate(cmd: list[str], cwd: str | None, env: dict[str, str], pattern: str,
+               seconds: float) -> float:
+    """The median frames/s that a program's window title shows (group 1 of ``pattern``),
+    read twice a second from ``WARM_UP`` s after its start to ``seconds``."""
+    proc = subprocess.Popen(cmd, cwd=cwd, env=env, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    title = re.compile(pattern)
     readings, t0 = [], time.monotonic()
     try:
-        while time.monotonic() - t0 < args.seconds:
+        while time.monotonic() - t0 < seconds:
             time.sleep(0.5)
-            # Every window's title (the other engine is the server's only client now).
+            # Every window's title (the program is the server's only client now).
             names = subprocess.run(["xdotool", "search", "--name", ".", "getwindowname",
                                     "%@"], env=env, capture_output=True, text=True,
                                    timeout=30).stdout
@@ -71,18 +76,29 @@ def theirs(args: argparse.Namespace, xml: str, env: dict[str, str]) -> float:
         proc.kill()
         proc.wait()
     if not readings:
-        raise SystemExit(f"bench_cpp: no frames/s in {args.engine}'s window title "
-                         f"(--title {args.title!r}) for {xml}")
+        raise SystemExit(f"bench_cpp: no frames/s in the window title of {' '.join(cmd)} "
+                         f"(pattern {pattern!r})")
     return statistics.median(readings)
 
 
-def ours(xml: str, frames: int, env: dict[str, str], extra: tuple[str, ...] = (),
+def theirs(args: argparse.Namespace, xml: str, env: dict[str, str]) -> float:
+    """The other engine's median frames/s from its window title."""
+    return title_rate([args.engine, xml], args.cwd, env, args.title, args.seconds)
+
+
+def ours(args: argparse.Namespace, xml: str, env: dict[str, str], extra: tuple[str, ...] = (),
          tree: str | None = None) -> float:
-    """This engine's frames/s; ``tree``: the checkout (another commit's) to run it from."""
-    cmd = [sys.executable, "-m", "vkengine", xml, "--frames", str(frames),
-           "--size", window_size(Path(xml)), *extra]
-    done = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=600,
-                          cwd=tree)
+    """This engine's frames/s; ``tree``: the checkout (another commit's) to run it from.
+
+    ``--measure title`` (the default) reads its window title as the other engine's is read
+    (the same warm-up left out, the same seconds); ``summary`` takes the line ``--frames``
+    prints, whose rate counts every frame from the first, pipeline compilation included.
+    """
+    cmd = [sys.executable, "-m", "vkengine", xml, "--size", window_size(Path(xml)), *extra]
+    if args.measure == "title":
+        return title_rate(cmd, tree, env, OUR_TITLE, args.seconds)
+    done = subprocess.run([*cmd, "--frames", str(args.frames)], env=env, capture_output=True,
+                          text=True, timeout=600, cwd=tree)
     m = SUMMARY.search(done.stdout)
     if done.returncode != 0 or m is None:
         raise SystemExit(f"bench_cpp: {xml} failed (exit {done.returncode})\n{done.stderr}")
@@ -98,13 +114,13 @@ def round_runs(args: argparse.Namespace, extra: tuple[str, dict[str, str]] | Non
     if extra:
         todo.append((f"other {extra[0]}", lambda: theirs(args, other, {**base, **extra[1]})))
     for drv in args.drivers:
-        todo.append((drv, partial(ours, mine, args.frames, driver_env(base, drv))))
+        todo.append((drv, partial(ours, args, mine, driver_env(base, drv))))
     if args.before:
-        todo.append(("before", lambda: ours(mine, args.frames, driver_env(base, "private"),
+        todo.append(("before", lambda: ours(args, mine, driver_env(base, "private"),
                                             (), args.before)))
     if args.gouraud:
         todo.append(("private gouraud", lambda: ours(
-            mine, args.frames, driver_env(base, "private"), ("--shading", "gouraud"))))
+            args, mine, driver_env(base, "private"), ("--shading", "gouraud"))))
     return todo
 
 
@@ -115,7 +131,10 @@ def main() -> int:
     ap.add_argument("--title", default=r"FPS: ([\d.]+)",
                     help="regex whose group is frames/s in its window title")
     ap.add_argument("--seconds", type=float, default=9.0)
-    ap.add_argument("--frames", type=int, default=1500)
+    ap.add_argument("--frames", type=int, default=1500, help="with --measure summary")
+    ap.add_argument("--measure", choices=["title", "summary"], default="title",
+                    help="this engine's frames/s: from its window title, as the other's "
+                         "(default), or from the line --frames prints")
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--gouraud", action="store_true")
     ap.add_argument("--other-env", metavar="LABEL:VAR=V,VAR=V")

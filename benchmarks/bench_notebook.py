@@ -47,6 +47,9 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+# The checkout itself too: tests/generator/ would otherwise be taken for the generator
+# package (a namespace portion wins over an editable install's finder).
+sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tests"))
 
 import nbformat  # noqa: E402

@@ -44,6 +44,9 @@ import tempfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+# The checkout itself too: tests/generator/ would otherwise be taken for the generator
+# package (a namespace portion wins over an editable install's finder).
+sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tests"))
 
 from helpers.xvfb import start_xvfb, stop_xvfb  # noqa: E402

@@ -11,6 +11,9 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+# The checkout itself too: tests/generator/ would otherwise be taken for the generator
+# package (a namespace portion wins over an editable install's finder).
+sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tests"))
 from conftest import REFERENCE  # noqa: E402
 from helpers.reference import prepare_scene  # noqa: E402
