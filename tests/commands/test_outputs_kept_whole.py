@@ -237,7 +237,11 @@ def test_ctrl_c_during_a_sequence_keeps_no_frame_of_it(tmp_path: Path) -> None:
     proc = subprocess.Popen([sys.executable, "-m", "vkengine", str(scene), "-o",
                              str(out / "f.png"), "--frames", "100000", "--size", "128x128",
                              "--time", "0.5"], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+                            stderr=subprocess.PIPE, text=True,
+                            # SIGINT as a terminal gives it: a suite started in the
+                            # background of a shell (``make test &``) ignores SIGINT,
+                            # and its children would inherit that and never see this one.
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.monotonic() + 120
     while not any(out.glob(".f_frames-*/f_0004.png")) and time.monotonic() < deadline:
         time.sleep(0.2)   # until it has written a few frames of its own
