@@ -328,6 +328,22 @@ def test_a_drag_sends_smaller_frames_and_the_release_the_picture_at_rest(tmp_pat
             w.close()
 
 
+@pytest.mark.parametrize("keyword, value", [("quality", 500), ("quality", "high"),
+                                            ("moving_quality", 0), ("moving_quality", 40.5),
+                                            ("moving_quality", True)])
+def test_a_wrong_jpeg_quality_is_one_line_before_anything_is_made(
+        tmp_path: Path, keyword: str, value: object) -> None:
+    """Either quality out of 1..100 or not a whole number: one line naming it, at view()
+    (jupyter_rfb's own check raised a TraitError once the session was made, and the drag's
+    quality was first read at the first drag), and no view left open."""
+    path = spinning(tmp_path)
+    base = open_views()
+    with pytest.raises(EngineError, match=rf"^{keyword} {re.escape(repr(value))}: "
+                                          r"expected a whole number from 1 to 100"):
+        view(path, (200, 120), **{keyword: value})
+    assert open_views() == base
+
+
 def test_the_widget_shows_a_reload_error_and_keeps_the_picture(tmp_path: Path) -> None:
     path = spinning(tmp_path)
     v = view(path, (160, 100))
@@ -476,3 +492,28 @@ def test_the_example_notebook_runs_headless_and_keeps_its_pictures(tmp_path: Pat
     html, _ = nbconvert.HTMLExporter().from_notebook_node(nb)
     assert len(re.findall(r'<img[^>]*src="data:image/png;base64,', html)) == 5
     assert len(re.findall(r'<img[^>]*src="data:image/gif;base64,', html)) == 1
+
+
+def test_a_view_that_fails_half_way_frees_its_session(tmp_path: Path,
+                                                       monkeypatch: pytest.MonkeyPatch) -> None:
+    """An error after the view's session was made (here the snapshot's encoding) reaches
+    the caller, and the session is closed at once: before, it stayed open (the traceback
+    kept the half-made view alive) and the shared Renderer's close at the kernel's exit
+    failed on its open target."""
+    from vkengine.notebook import widget
+
+    made: list[ViewSession] = []
+
+    class Recorded(ViewSession):
+        def __init__(self, *args: object, **kwargs: object) -> None:
+            super().__init__(*args, **kwargs)  # type: ignore[arg-type]
+            made.append(self)
+
+    def refuse(_pixels: object) -> bytes:
+        raise MemoryError("no memory for the snapshot")
+
+    monkeypatch.setattr(widget, "ViewSession", Recorded)
+    monkeypatch.setattr(widget, "png_bytes", refuse)
+    with pytest.raises(MemoryError):
+        view(spinning(tmp_path), (64, 48))
+    assert len(made) == 1 and made[0].closed

@@ -53,6 +53,13 @@ FRAMES_AHEAD = 4
 MOVING_SCALE = 0.5
 
 
+def _check_quality(name: str, value: object) -> None:
+    """A JPEG quality as jupyter_rfb takes it (an int from 1 to 100), else one line."""
+    if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= 100:
+        raise EngineError(f"{name} {value!r}: expected a whole number from 1 to 100 (the "
+                          "JPEG quality of the frames sent)")
+
+
 class SceneCanvas(RemoteFrameBuffer):
     """The frame buffer: events go to the viewer, frames come from its session."""
 
@@ -98,45 +105,55 @@ class Viewer(widgets.VBox):
         if not (isinstance(moving_scale, int | float) and 0.05 <= moving_scale <= 1.0):
             raise EngineError(f"moving_scale {moving_scale!r}: expected a number from 0.05 "
                               "to 1 (the part of the cell's size drawn while dragging)")
+        # Both JPEG qualities before anything is made: a wrong one is a line, not a
+        # half-made view (jupyter_rfb's own check comes only once the canvas exists, and
+        # the drag's quality only at the first drag).
+        _check_quality("quality", quality)
+        if moving_quality is not None:
+            _check_quality("moving_quality", moving_quality)
         if renderer is None and device is None:
             renderer = shared.shared_renderer()
         self.session = ViewSession(scene, size, renderer=renderer, device=device, **kwargs)
-        s = self.session
-        s.clock.paused = not play
-        first = s.frame()
-        w, h = s.size
-        self.canvas = SceneCanvas(self, css_width=f"{w}px", css_height=f"{h}px",
-                                  quality=quality)
-        self.play = widgets.ToggleButton(value=play, icon="pause" if play else "play",
-                                         tooltip="play / pause (Space)",
-                                         layout=widgets.Layout(width="3em"))
-        self.slider = widgets.FloatSlider(value=slider_time(s.clock.time, s.length), min=0.0,
-                                          max=s.length, step=1.0 / s.clock.fps,
-                                          description="time", readout_format=".2f",
-                                          continuous_update=True,
-                                          layout=widgets.Layout(width="45%"))
-        self.status = widgets.Label(value="")
-        self.error = widgets.Label(value="", style={"text_color": "#c00000"})
-        super().__init__([self.canvas, widgets.HBox([self.play, self.slider, self.status]),
-                          self.error])
-        for part, name in ((self, "view"), (self.play, "play"), (self.slider, "time"),
-                        (self.status, "status"), (self.error, "error")):
-            part.add_class(f"vkengine-{name}")   # for the page's tests and style sheets
-        self._snapshot = png_bytes(first)
-        self._drawn: deque[float] = deque(maxlen=120)
-        self._status_at = 0.0
-        self._syncing = False
-        self._press: tuple[float, float, str] | None = None
-        self.quality, self.moving_scale, self.moving_quality = \
-            quality, float(moving_scale), quality if moving_quality is None else moving_quality
-        self._reduced = False   # the last frame drawn was a smaller one of a drag
-        self.input_at: float | None = None
-        self.latencies: deque[float] = deque(maxlen=120)
-        self.play.observe(self._on_play, names="value")
-        self.slider.observe(self._on_slider, names="value")
-        shared.opened(self)
-        self._poll_handle: asyncio.TimerHandle | None = None
-        self._schedule_poll()
+        try:   # past here a failure frees the session (the shared Renderer's target)
+            s = self.session
+            s.clock.paused = not play
+            first = s.frame()
+            w, h = s.size
+            self.canvas = SceneCanvas(self, css_width=f"{w}px", css_height=f"{h}px",
+                                      quality=quality)
+            self.play = widgets.ToggleButton(value=play, icon="pause" if play else "play",
+                                             tooltip="play / pause (Space)",
+                                             layout=widgets.Layout(width="3em"))
+            self.slider = widgets.FloatSlider(value=slider_time(s.clock.time, s.length), min=0.0,
+                                              max=s.length, step=1.0 / s.clock.fps,
+                                              description="time", readout_format=".2f",
+                                              continuous_update=True,
+                                              layout=widgets.Layout(width="45%"))
+            self.status = widgets.Label(value="")
+            self.error = widgets.Label(value="", style={"text_color": "#c00000"})
+            super().__init__([self.canvas, widgets.HBox([self.play, self.slider, self.status]),
+                              self.error])
+            for part, name in ((self, "view"), (self.play, "play"), (self.slider, "time"),
+                            (self.status, "status"), (self.error, "error")):
+                part.add_class(f"vkengine-{name}")   # for the page's tests and style sheets
+            self._snapshot = png_bytes(first)
+            self._drawn: deque[float] = deque(maxlen=120)
+            self._status_at = 0.0
+            self._syncing = False
+            self._press: tuple[float, float, str] | None = None
+            self.quality, self.moving_scale, self.moving_quality = \
+                quality, float(moving_scale), quality if moving_quality is None else moving_quality
+            self._reduced = False   # the last frame drawn was a smaller one of a drag
+            self.input_at: float | None = None
+            self.latencies: deque[float] = deque(maxlen=120)
+            self.play.observe(self._on_play, names="value")
+            self.slider.observe(self._on_slider, names="value")
+            shared.opened(self)
+            self._poll_handle: asyncio.TimerHandle | None = None
+            self._schedule_poll()
+        except BaseException:
+            self.session.close()
+            raise
 
     # -- output that stays in the saved notebook -------------------------------------------
 
@@ -308,7 +325,8 @@ class Viewer(widgets.VBox):
 
     def close(self) -> None:
         """Close the widget and destroy its Vulkan objects (idempotent)."""
-        if "session" not in self.__dict__ or self.session.closed:   # or refused when made
+        # Refused before its session was made, or failed after (__init__ closed it then).
+        if "session" not in self.__dict__ or self.session.closed:
             return
         if self._poll_handle is not None:
             self._poll_handle.cancel()
