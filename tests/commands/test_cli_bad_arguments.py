@@ -137,6 +137,15 @@ def test_window_size_over_the_device_limit_is_refused_before_a_window_opens(
                     f"{gpu.device_name} renders into (at most {max_w}x{max_h})")
 
 
+def test_a_display_that_does_not_answer_is_one_line_with_glfw_s_reason(
+        scene: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setitem(ENV, "DISPLAY", ":31999")
+    monkeypatch.delitem(ENV, "WAYLAND_DISPLAY", raising=False)
+    line = one_line(vkengine(str(scene), "--frames", "1"), 1)
+    assert line.startswith("vkengine: cannot open a window: GLFW could not connect"), line
+    assert "Failed to open display :31999" in line and "--output OUT.png" in line, line
+
+
 def test_window_over_the_device_limit_names_the_scene(gpu, tmp_path: Path) -> None:
     max_w, _ = gpu.max_target_size
     scene = scene_file(tmp_path, model("sphere.3d"), LIGHT, size=32)

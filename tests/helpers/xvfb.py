@@ -20,13 +20,19 @@ def start_xvfb(screen: str = "2048x1536x24", timeout: float = 20.0,
     arguments (``("-extension", "MIT-SHM")`` leaves that extension out).
 
     Returns (process, DISPLAY string such as ":5"); stop it with ``stop_xvfb``.
+
+    ``-noreset``: by default the server resets when its last client disconnects, and a
+    client that connects during the reset is refused (``glfw.init()`` false). Under load
+    this happened to 443 of 1,500 init/terminate pairs in a row here, none with
+    ``-noreset``; in the suite it was a window test that opened a second window right
+    after closing the first.
     """
     exe = shutil.which("Xvfb")
     if exe is None:
         raise XvfbError("Xvfb is not installed (Debian package 'xvfb'); run 'make test'")
     read_fd, write_fd = os.pipe()
     proc = subprocess.Popen([exe, "-displayfd", str(write_fd), "-screen", "0", screen,
-                             "-nolisten", "tcp", *extra], pass_fds=(write_fd,),
+                             "-nolisten", "tcp", "-noreset", *extra], pass_fds=(write_fd,),
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     os.close(write_fd)
     number = b""

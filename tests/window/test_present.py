@@ -26,8 +26,7 @@ pytestmark = [pytest.mark.vulkan, pytest.mark.window]
 
 @pytest.fixture(scope="module")
 def present_display() -> Iterator[str]:
-    """An Xvfb of this module's own: in the whole suite, the session's server once refused
-    GLFW's connection here (glfw.init() false) after a thousand tests had used it."""
+    """An Xvfb of this module's own, with a small screen."""
     from helpers.xvfb import xvfb_fixture
 
     yield from xvfb_fixture(screen="256x256x24")

@@ -106,8 +106,10 @@ class WindowApp:
         glfw.ERROR_REPORTING = "ignore"
         driver.select()   # before GLFW asks the Vulkan loader for its extensions
         if not glfw.init():
+            said = glfw_error_text(glfw)
             raise EngineError("cannot open a window: GLFW could not connect to the display "
-                              "(is DISPLAY or WAYLAND_DISPLAY right?); "
+                              f"{f'({said}; ' if said else '('}"
+                              "is DISPLAY or WAYLAND_DISPLAY right?); "
                               f"{self.settings.offscreen_hint}")
         # close() runs these in reverse: the X guard goes last, after glfw.terminate
         # (XCloseDisplay), where errors of the last requests arrive.
@@ -394,6 +396,17 @@ class WindowApp:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+def glfw_error_text(glfw: Glfw) -> str:
+    """GLFW's description of its last error ("X11: Failed to open display :1"), or ""."""
+    try:
+        _, text = glfw.get_error()
+    except Exception:   # an older pyGLFW without glfwGetError: the message goes without it
+        return ""
+    if isinstance(text, bytes):
+        text = text.decode("utf-8", "replace")
+    return " ".join(str(text or "").split())
 
 
 def _fit_screen(glfw: Glfw, width: int, height: int) -> tuple[int, int]:
