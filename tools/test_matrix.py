@@ -165,8 +165,10 @@ def run(lane: Lane, pytest_args: list[str]) -> tuple[int, float]:
            "PATH": f"{lane.bin}{os.pathsep}{os.environ.get('PATH', '')}"}
     env.pop("PYTHONHOME", None)
     t0 = time.perf_counter()
-    code = subprocess.run([str(lane.bin / "python"), "-m", "pytest", "-p", "no:cacheprovider",
-                           *pytest_args], cwd=ROOT, env=env).returncode
+    # tools/run_tests.py, as ``make test``: the suite as two pytest processes side by side
+    # (run with the lane's interpreter, it starts both with it).
+    code = subprocess.run([str(lane.bin / "python"), str(ROOT / "tools" / "run_tests.py"),
+                           "-p", "no:cacheprovider", *pytest_args], cwd=ROOT, env=env).returncode
     return code, time.perf_counter() - t0
 
 
