@@ -144,6 +144,10 @@ def test_a_display_that_does_not_answer_is_one_line_with_glfw_s_reason(
     line = one_line(vkengine(str(scene), "--frames", "1"), 1)
     assert line.startswith("vkengine: cannot open a window: GLFW could not connect"), line
     assert "Failed to open display :31999" in line and "--output OUT.png" in line, line
+    # GLFW repeats the DISPLAY it was given: its control characters are shown escaped.
+    monkeypatch.setitem(ENV, "DISPLAY", ":31999\x1b[31m\nforged")
+    line = one_line(vkengine(str(scene), "--frames", "1"), 1)
+    assert "display :31999\\x1b[31m\\nforged;" in line and "\x1b" not in line, line
 
 
 def test_window_over_the_device_limit_names_the_scene(gpu, tmp_path: Path) -> None:

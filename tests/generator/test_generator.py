@@ -561,13 +561,18 @@ def test_reader_trailing_bytes(tmp_path: Path) -> None:
     _expect_error(path, "unexpected bytes")
 
 
+def _garbage(seed: int) -> bytes:
+    """64 seeded random bytes that do not spell the PLY magic."""
+    return random.Random(seed).randbytes(64).replace(b"ply", b"xxx")
+
+
 def test_reader_garbage_is_always_one_clear_line(tmp_path: Path) -> None:
     # 400 seeded 64-byte files: each is refused with one line naming the file, whatever
     # layout its first bytes suggest (most: not this format; some: XML or a text layout).
     path = tmp_path / "x.3d"
     kinds = set()
     for seed in range(400):
-        path.write_bytes(random.Random(seed).randbytes(64).replace(b"ply", b"xxx"))
+        path.write_bytes(_garbage(seed))
         with pytest.raises(ModelError) as info:
             g.read_model(path)
         text = str(info.value)
@@ -583,7 +588,7 @@ def test_reader_bad_magic_and_garbage(tmp_path: Path) -> None:
     # Seeded, not os.urandom: about 1 random file in 200 begins with "<" or reads as a
     # text layout, and rightly gets another clear error (the sweep below): a matrix lane
     # failed on it once.
-    path.write_bytes(random.Random(0).randbytes(64).replace(b"ply", b"xxx"))
+    path.write_bytes(_garbage(0))
     _expect_error(path, "bad magic")
     path.write_bytes(b"ply\nformat ascii 1.0\nelement vertex 3\nbanana\nend_header\n")
     _expect_error(path, "unexpected 'banana'")

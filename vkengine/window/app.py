@@ -107,9 +107,9 @@ class WindowApp:
         driver.select()   # before GLFW asks the Vulkan loader for its extensions
         if not glfw.init():
             said = glfw_error_text(glfw)
+            reason = f"{said}; " if said else ""
             raise EngineError("cannot open a window: GLFW could not connect to the display "
-                              f"{f'({said}; ' if said else '('}"
-                              "is DISPLAY or WAYLAND_DISPLAY right?); "
+                              f"({reason}is DISPLAY or WAYLAND_DISPLAY right?); "
                               f"{self.settings.offscreen_hint}")
         # close() runs these in reverse: the X guard goes last, after glfw.terminate
         # (XCloseDisplay), where errors of the last requests arrive.
@@ -399,14 +399,14 @@ class WindowApp:
 
 
 def glfw_error_text(glfw: Glfw) -> str:
-    """GLFW's description of its last error ("X11: Failed to open display :1"), or ""."""
+    """GLFW's description of its last error ("X11: Failed to open display :1"), or "" (none,
+    or a libglfw older than 3.3, which has no glfwGetError). EngineError escapes whatever
+    control characters it holds."""
     try:
         _, text = glfw.get_error()
-    except Exception:   # an older pyGLFW without glfwGetError: the message goes without it
+    except AttributeError:
         return ""
-    if isinstance(text, bytes):
-        text = text.decode("utf-8", "replace")
-    return " ".join(str(text or "").split())
+    return text.decode("utf-8", "replace") if text else ""
 
 
 def _fit_screen(glfw: Glfw, width: int, height: int) -> tuple[int, int]:
