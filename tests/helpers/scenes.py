@@ -14,6 +14,17 @@ CAMERA = """<camera><position x="0" y="0" z="3"/><lookAt x="0" y="0" z="0"/>
 <up x="0" y="1" z="0"/><projection fov="60" near="1" far="100"/></camera>"""
 
 
+def render_saved(path: Path, folder: Path, shot: str) -> np.ndarray:
+    """``vkengine.render(path)`` (an RGBA array), also saved as ``folder/shot.png`` for a
+    person to look at."""
+    import vkengine
+
+    img = vkengine.render(path)
+    folder.mkdir(parents=True, exist_ok=True)
+    PILImage.fromarray(img).save(folder / f"{shot}.png")
+    return img
+
+
 def scene_file(tmp: Path, body: str, lights: str = "", size: int = 128,
                camera: str = CAMERA) -> Path:
     """A scene in ``tmp`` with unit sphere, 2x2 plane and box models available."""

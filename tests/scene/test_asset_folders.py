@@ -12,10 +12,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import ARTIFACTS
-from helpers.scenes import CAMERA
+from helpers.scenes import CAMERA, render_saved
 from PIL import Image
 
-import vkengine
 from generator import box, sphere, write_model
 from vkengine.commands.cli import main
 from vkengine.errors import SceneError
@@ -42,10 +41,7 @@ def model_at(path: Path) -> Path:
 
 
 def render(path: Path, shot: str) -> np.ndarray:
-    img = vkengine.render(path)
-    SHOTS.mkdir(parents=True, exist_ok=True)
-    Image.fromarray(img).save(SHOTS / f"{shot}.png")
-    return img[..., :3].astype(int)
+    return render_saved(path, SHOTS, shot)[..., :3].astype(int)
 
 
 def test_a_model_in_the_groups_3d_folder_is_found_and_drawn(tmp_path: Path) -> None:

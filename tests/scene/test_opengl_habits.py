@@ -13,9 +13,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import ARTIFACTS, ROOT
-from PIL import Image
+from helpers.scenes import render_saved
 
-import vkengine
 from generator import sphere, write_model
 from vkengine.errors import SceneError
 from vkengine.scene import Scene, load_scene
@@ -50,10 +49,7 @@ def loaded(tmp: Path, body: str, lights: str = "") -> tuple[Path, Scene]:
 
 
 def render(path: Path, shot: str) -> np.ndarray:
-    img = vkengine.render(path)
-    SHOTS.mkdir(parents=True, exist_ok=True)
-    Image.fromarray(img).save(SHOTS / f"{shot}.png")
-    return img[..., :3].astype(int)
+    return render_saved(path, SHOTS, shot)[..., :3].astype(int)
 
 
 def block(img: np.ndarray, x: float, y: float = 0.0) -> np.ndarray:

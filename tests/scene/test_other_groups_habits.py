@@ -11,10 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import ARTIFACTS
-from helpers.scenes import CAMERA, scene_file
-from PIL import Image
+from helpers.scenes import CAMERA, render_saved, scene_file
 
-import vkengine
 from vkengine.errors import SceneError
 from vkengine.scene import load_scene
 
@@ -26,10 +24,7 @@ BOX = '<models><model file="box.3d"/></models>'
 
 
 def render(path: Path, shot: str) -> np.ndarray:
-    img = vkengine.render(path)
-    SHOTS.mkdir(parents=True, exist_ok=True)
-    Image.fromarray(img).save(SHOTS / f"{shot}.png")
-    return img[..., :3].astype(int)
+    return render_saved(path, SHOTS, shot)[..., :3].astype(int)
 
 
 def warned(path: Path, text: str) -> bool:

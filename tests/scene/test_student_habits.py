@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import ARTIFACTS
+from helpers.scenes import render_saved
 from PIL import Image
 
 import vkengine
@@ -44,10 +45,7 @@ def ball(path: Path) -> Path:
 
 
 def render(path: Path, shot: str) -> np.ndarray:
-    img = vkengine.render(path)
-    SHOTS.mkdir(parents=True, exist_ok=True)
-    Image.fromarray(img).save(SHOTS / f"{shot}.png")
-    return img
+    return render_saved(path, SHOTS, shot)
 
 
 # ------------------------------------------------------------------ 2. Windows and macOS
